@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.22)
+project(chor VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(CHOR_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(CHOR_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(CHOR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(CHOR_TESTS "Build the tests" ON)
+
+add_compile_options(-Wall -Wextra)
+if(CHOR_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(CHOR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Where the shared recordings live; tests read them by path, never copy them.
+set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")
+
+add_subdirectory(src)
+if(CHOR_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CHOR_FUZZ)
+  add_subdirectory(fuzz)
+endif()

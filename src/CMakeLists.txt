@@ -1,0 +1,25 @@
+# One library for every layer; the CLI is a thin program on top of it.
+add_library(chor_lib
+  common/errors.cpp
+  common/atomic_file.cpp
+  common/npy.cpp
+  motion/skeleton.cpp
+  motion/clip.cpp
+  motion/bvh.cpp
+  motion/kinect_csv.cpp
+  motion/retarget.cpp
+  motion/resample.cpp
+  motion/clip_store.cpp
+  motion/corpus.cpp
+  motion/load.cpp
+)
+target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json)
+set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
+
+add_executable(chor
+  cli/main.cpp
+  cli/cmd_import.cpp
+  cli/cmd_info.cpp
+)
+target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

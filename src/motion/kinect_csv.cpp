@@ -1,0 +1,1 @@
+#include "motion/kinect_csv.hpp"

@@ -1,0 +1,18 @@
+// Kinect v2 skeleton CSV, the paper's sensor: one line per frame,
+//   timestamp (100 ns ticks), then x, y, z (metres, camera space), trackingState
+//   for each of the 25 joints in SDK JointType order.
+// Dropped frames are filled by resampling on the timestamps, so the clip has a
+// uniform rate; filled frames are marked Inferred at best.
+#pragma once
+#include <filesystem>
+#include <string>
+
+#include "motion/clip.hpp"
+
+namespace chor {
+
+// `name` is the file name used in errors ("NAME:LINE: field: ...").
+Clip parse_kinect_csv(const std::string& text, const std::string& name);
+Clip read_kinect_csv(const std::filesystem::path& path);
+
+}  // namespace chor

@@ -1,0 +1,55 @@
+#include "motion/skeleton.hpp"
+
+#include <stdexcept>
+
+namespace chor {
+
+std::optional<std::size_t> Skeleton::find(std::string_view name) const {
+  for (std::size_t j = 0; j < names.size(); ++j)
+    if (names[j] == name) return j;
+  return std::nullopt;
+}
+
+std::vector<std::pair<int, int>> Skeleton::bones() const {
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t j = 0; j < parents.size(); ++j)
+    if (parents[j] >= 0) out.emplace_back(parents[j], static_cast<int>(j));
+  return out;
+}
+
+void Skeleton::validate() const {
+  if (names.empty()) throw std::logic_error("skeleton has no joints");
+  if (parents.size() != names.size()) throw std::logic_error("skeleton: parents and names differ in size");
+  if (!rest_offsets.empty() && rest_offsets.size() != names.size())
+    throw std::logic_error("skeleton: rest offsets and names differ in size");
+  int roots = 0;
+  for (std::size_t j = 0; j < parents.size(); ++j) {
+    if (parents[j] == -1) ++roots;
+    else if (parents[j] < 0 || parents[j] >= static_cast<int>(size()) || parents[j] == static_cast<int>(j))
+      throw std::logic_error("skeleton: parent index out of range");
+    // Walking up from any joint must reach the root within size() steps.
+    int up = static_cast<int>(j);
+    for (std::size_t steps = 0; up != -1; ++steps) {
+      if (steps > size()) throw std::logic_error("skeleton: parents form a cycle");
+      up = parents[up];
+    }
+  }
+  if (roots != 1) throw std::logic_error("skeleton: needs exactly one root");
+}
+
+const Skeleton& kinect25_skeleton() {
+  static const Skeleton s = [] {
+    Skeleton k;
+    // Kinect SDK JointType order; the parents follow the SDK's bone list.
+    k.names = {"SpineBase",     "SpineMid",   "Neck",         "Head",      "ShoulderLeft",
+               "ElbowLeft",     "WristLeft",  "HandLeft",     "ShoulderRight", "ElbowRight",
+               "WristRight",    "HandRight",  "HipLeft",      "KneeLeft",  "AnkleLeft",
+               "FootLeft",      "HipRight",   "KneeRight",    "AnkleRight", "FootRight",
+               "SpineShoulder", "HandTipLeft", "ThumbLeft",   "HandTipRight", "ThumbRight"};
+    k.parents = {-1, 0, 20, 2, 20, 4, 5, 6, 20, 8, 9, 10, 0, 12, 13, 14, 0, 16, 17, 18, 1, 7, 6, 11, 10};
+    return k;
+  }();
+  return s;
+}
+
+}  // namespace chor

@@ -1,0 +1,32 @@
+// A skeleton: named joints in a tree with one root. BVH skeletons list parents
+// before children; Kinect's SDK order does not, so code must not assume it.
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace chor {
+
+using Vec3 = std::array<double, 3>;
+
+struct Skeleton {
+  std::vector<std::string> names;
+  std::vector<int> parents;        // -1 for the root
+  std::vector<Vec3> rest_offsets;  // metres from the parent (the root's: its rest position); empty if unknown
+
+  std::size_t size() const { return names.size(); }
+  std::optional<std::size_t> find(std::string_view name) const;
+  // Pairs (parent, child) for every joint that has a parent: the bones to draw or measure.
+  std::vector<std::pair<int, int>> bones() const;
+  // Throws std::logic_error unless names, parents and offsets agree in size and the parents form one tree.
+  void validate() const;
+  bool same_joints(const Skeleton& other) const { return names == other.names && parents == other.parents; }
+};
+
+// The canonical skeleton: Kinect v2's 25 joints in SDK JointType order (the
+// paper's 75-value frame). No rest offsets: the sensor does not report any.
+const Skeleton& kinect25_skeleton();
+
+}  // namespace chor

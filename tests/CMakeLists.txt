@@ -1,0 +1,13 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Each layer's tests sit in a folder named after it.
+file(GLOB CHOR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+add_executable(chor_tests ${CHOR_TEST_SOURCES})
+target_link_libraries(chor_tests PRIVATE chor_lib GTest::gtest GTest::gtest_main)
+target_include_directories(chor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(chor_tests PRIVATE
+  CHOR_SHARED_DATA="${CHOR_SHARED_DATA}"
+  CHOR_BINARY="$<TARGET_FILE:chor>")
+add_dependencies(chor_tests chor)
+gtest_discover_tests(chor_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,54 @@
+// Helpers shared by the tests: where the shared recordings are, scratch
+// folders, and running the chor program as a user would.
+#pragma once
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace chor::test {
+
+inline std::filesystem::path shared_data(const std::string& rel) {
+  std::filesystem::path p = std::filesystem::path(CHOR_SHARED_DATA) / rel;
+  if (!std::filesystem::exists(p)) ADD_FAILURE() << "shared data missing: " << p;
+  return p;
+}
+
+// A fresh folder under the system temp dir, removed when the object dies.
+struct TempDir {
+  std::filesystem::path path;
+  TempDir() {
+    std::random_device rd;
+    path = std::filesystem::temp_directory_path() / ("chor-test-" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  std::filesystem::path file(const std::string& name, const std::string& contents) const {
+    std::ofstream(path / name, std::ios::binary) << contents;
+    return path / name;
+  }
+};
+
+struct CliResult {
+  int exit_code;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs `chor ARGS` through the shell, capturing its output.
+inline CliResult run_chor(const std::string& args) {
+  TempDir tmp;
+  const auto out = tmp.path / "out.txt";
+  const std::string cmd = std::string(CHOR_BINARY) + " " + args + " > " + out.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(out);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
+}
+
+}  // namespace chor::test
