@@ -11,7 +11,7 @@ add_library(chor_lib
   motion/resample.cpp
   motion/clip_store.cpp
   motion/corpus.cpp
-  motion/load.cpp
+  motion/import.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json)
@@ -21,5 +21,6 @@ add_executable(chor
   cli/main.cpp
   cli/cmd_import.cpp
   cli/cmd_info.cpp
+  cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

@@ -1,1 +1,32 @@
-int main() { return 0; }
+// chor: learn a choreographer's movement language and generate dance in it.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "common/errors.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"chor: learns a choreographer's movement language from motion capture and generates new dance in it"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "chor 0.1.0");
+  chor::cli::add_import_command(app);
+  chor::cli::add_info_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const chor::InputError& e) {
+    fmt::print(stderr, "chor: error: {}\n", e.what());
+    return 1;
+  } catch (const chor::ParameterError& e) {
+    fmt::print(stderr, "chor: error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "chor: error: {}\n", e.what());
+    return 3;
+  }
+  return 0;
+}

@@ -283,7 +283,7 @@ Clip bvh_to_clip(const BvhFile& bvh, const BvhOptions& options, const std::strin
   Clip clip;
   clip.name = std::filesystem::path(name).stem().string();
   clip.fps = fps;
-  clip.source = {name, "bvh", 1.0 / bvh.frame_time};
+  clip.source = {name, "bvh", fps, 1.0 / bvh.frame_time};
   const std::size_t n = bvh.joints.size();
   for (const BvhJoint& j : bvh.joints) {
     clip.skeleton.names.push_back(j.name);

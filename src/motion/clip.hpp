@@ -16,7 +16,8 @@ enum class Tracking : std::uint8_t { NotTracked = 0, Inferred = 1, Tracked = 2 }
 struct ClipSource {
   std::string path;    // the file it was read from
   std::string format;  // "bvh", "kinect-csv", "npy"
-  double fps = 0;      // the rate it was recorded (or declared) at
+  double fps = 0;           // the rate it was read at (the file's, or the user's override)
+  double declared_fps = 0;  // the rate the file itself states (0 if it states none)
 };
 
 struct Clip {

@@ -3,6 +3,10 @@
 //   for each of the 25 joints in SDK JointType order.
 // Dropped frames are filled by resampling on the timestamps, so the clip has a
 // uniform rate; filled frames are marked Inferred at best.
+// LF or CRLF; blank lines are skipped; one trailing comma per line is allowed
+// (the Labanotation Suite's recorder writes one). The rate is measured from the
+// timestamps (1 frame: 30 fps); see measure_period in the .cpp for why it is
+// not simply the median delta.
 #pragma once
 #include <filesystem>
 #include <string>
@@ -11,7 +15,9 @@
 
 namespace chor {
 
-// `name` is the file name used in errors ("NAME:LINE: field: ...").
+// `name` is the file name used in errors ("NAME:LINE: field: ...") and as
+// the clip's source path; the clip is named after its stem.
+// Throws InputError on any malformed line, naming its 1-based line and column.
 Clip parse_kinect_csv(const std::string& text, const std::string& name);
 Clip read_kinect_csv(const std::filesystem::path& path);
 

@@ -143,7 +143,8 @@ TEST(Bvh, CrlfAndLfGiveTheSameClipAndLineNumbers) {
 TEST(Bvh, FrameRateOverrideReplacesTheHeader) {
   const Clip c = bvh_to_clip(parse_bvh(kTwoBones, "two.bvh"), {.fps_override = 60}, "two.bvh");
   EXPECT_DOUBLE_EQ(c.fps, 60.0);
-  EXPECT_DOUBLE_EQ(c.source.fps, 20.0) << "the source keeps the header's rate";
+  EXPECT_DOUBLE_EQ(c.source.fps, 60.0);
+  EXPECT_DOUBLE_EQ(c.source.declared_fps, 20.0) << "the source keeps the header's rate";
 }
 
 TEST(Bvh, LengthUnits) {

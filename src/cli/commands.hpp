@@ -1,0 +1,11 @@
+// The chor verbs. Each adds its subcommand to the app; the work is done by
+// the library, the CLI only parses flags and prints.
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace chor::cli {
+
+void add_import_command(CLI::App& app);
+void add_info_command(CLI::App& app);
+
+}  // namespace chor::cli

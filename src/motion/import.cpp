@@ -1,0 +1,102 @@
+#include "motion/import.hpp"
+
+#include <algorithm>
+#include <charconv>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+#include "motion/bvh.hpp"
+#include "motion/clip_store.hpp"
+#include "motion/kinect_csv.hpp"
+#include "motion/resample.hpp"
+
+namespace chor {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool is_motion_file(const fs::path& p) {
+  const std::string ext = p.extension().string();
+  if (ext == ".bvh" || ext == ".csv") return true;
+  // A chor clip is its JSON sidecar; the .npy beside it is not a second clip.
+  return ext == ".json" && p.filename().string().find(".confidence") == std::string::npos;
+}
+
+}  // namespace
+
+SkeletonMode parse_skeleton_mode(const std::string& text) {
+  if (text == "kinect25") return SkeletonMode::Kinect25;
+  if (text == "native") return SkeletonMode::Native;
+  throw ParameterError(fmt::format("--skeleton: '{}' is not kinect25 or native", text));
+}
+
+std::string to_string(SkeletonMode mode) { return mode == SkeletonMode::Kinect25 ? "kinect25" : "native"; }
+
+FpsOverride parse_fps_override(const std::string& text) {
+  FpsOverride o;
+  std::string number = text;
+  if (const auto eq = text.rfind('='); eq != std::string::npos) {
+    o.path_contains = text.substr(0, eq);
+    number = text.substr(eq + 1);
+  }
+  const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), o.fps);
+  if (ec != std::errc() || end != number.data() + number.size() || !(o.fps > 0) || o.fps > 100000)
+    throw ParameterError(fmt::format("--fps-in: '{}' is not a positive frame rate (N or PATTERN=N)", text));
+  return o;
+}
+
+std::vector<fs::path> collect_motion_files(const std::vector<fs::path>& inputs) {
+  std::vector<fs::path> files;
+  for (const fs::path& in : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(in, ec)) {
+      std::vector<fs::path> found;
+      for (const auto& e : fs::recursive_directory_iterator(in))
+        if (e.is_regular_file() && is_motion_file(e.path())) found.push_back(e.path());
+      std::sort(found.begin(), found.end());
+      files.insert(files.end(), found.begin(), found.end());
+    } else if (fs::exists(in, ec)) {
+      files.push_back(in);
+    } else {
+      throw InputError(in.string(), 0, "", "no such file or folder");
+    }
+  }
+  return files;
+}
+
+double fps_override_for(const fs::path& file, const ImportOptions& options) {
+  double fps = 0;
+  for (const FpsOverride& o : options.fps_in)
+    if (o.path_contains.empty() || file.string().find(o.path_contains) != std::string::npos) fps = o.fps;
+  return fps;
+}
+
+Clip read_motion_file(const fs::path& file, const ImportOptions& options) {
+  const std::string ext = file.extension().string();
+  const double fps_in = fps_override_for(file, options);
+  Clip clip;
+  if (ext == ".bvh") {
+    clip = read_bvh(file, {.metres_per_unit = options.metres_per_unit, .fps_override = fps_in});
+  } else if (ext == ".csv") {
+    clip = read_kinect_csv(file);
+  } else if (ext == ".json" || ext == ".npy") {
+    clip = load_clip(file);
+  } else {
+    throw InputError(file.string(), 0, "", "unknown file type (expected .bvh, .csv, or a chor clip .json/.npy)");
+  }
+  if (fps_in > 0) clip.fps = clip.source.fps = fps_in;
+  check_finite(clip, file.string());
+  return clip;
+}
+
+Clip import_clip(const fs::path& file, const ImportOptions& options) {
+  Clip clip = read_motion_file(file, options);
+  if (options.skeleton == SkeletonMode::Kinect25 && !clip.skeleton.same_joints(kinect25_skeleton()))
+    clip = retarget(clip, kinect25_skeleton(), options.joint_map ? *options.joint_map : cmu_to_kinect25_map());
+  if (options.fps > 0) clip = resample(clip, options.fps);
+  return clip;
+}
+
+}  // namespace chor

@@ -1,0 +1,46 @@
+// From recordings on disk to clips on the canonical skeleton and frame rate:
+// read (BVH, Kinect CSV, chor clip), retarget, resample.
+#pragma once
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "motion/clip.hpp"
+#include "motion/retarget.hpp"
+
+namespace chor {
+
+enum class SkeletonMode { Kinect25, Native };
+SkeletonMode parse_skeleton_mode(const std::string& text);
+std::string to_string(SkeletonMode mode);
+
+// "--fps-in 60" sets every file's rate; "--fps-in salsa=60" only those whose path contains "salsa".
+struct FpsOverride {
+  std::string path_contains;  // empty: every file
+  double fps = 0;
+};
+FpsOverride parse_fps_override(const std::string& text);
+
+struct ImportOptions {
+  std::vector<FpsOverride> fps_in;     // the last one that matches wins
+  double fps = 30;                     // target rate; 0 keeps each file's rate
+  SkeletonMode skeleton = SkeletonMode::Kinect25;
+  std::optional<JointMap> joint_map;   // for BVH to Kinect25; default: the CMU map
+  double metres_per_unit = 0.01;       // BVH length unit
+};
+
+// Files under `inputs` (folders are searched recursively) that chor can read,
+// sorted by path so that imports are reproducible. Throws InputError for a missing path.
+std::vector<std::filesystem::path> collect_motion_files(const std::vector<std::filesystem::path>& inputs);
+
+// The input rate `options` sets for `file`, or 0 to use the file's own.
+double fps_override_for(const std::filesystem::path& file, const ImportOptions& options);
+
+// Reads one file without changing skeleton or rate.
+Clip read_motion_file(const std::filesystem::path& file, const ImportOptions& options = {});
+
+// Reads one file and brings it to the options' skeleton and rate.
+Clip import_clip(const std::filesystem::path& file, const ImportOptions& options);
+
+}  // namespace chor
