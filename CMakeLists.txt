@@ -23,6 +23,12 @@ if(CHOR_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(CHOR_FUZZ)
+  # Instrument the library for coverage-guided fuzzing; the targets add the fuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -24,3 +24,5 @@ add_executable(chor
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)
+# build/chor: the path the README and scripts use.
+set_target_properties(chor PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -11,3 +11,11 @@ target_compile_definitions(chor_tests PRIVATE
   CHOR_BINARY="$<TARGET_FILE:chor>")
 add_dependencies(chor_tests chor)
 gtest_discover_tests(chor_tests DISCOVERY_TIMEOUT 60)
+
+# Python users load corpora with numpy alone: check it with Debian's python3-numpy.
+find_program(CHOR_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(CHOR_SYSTEM_PYTHON)
+  add_test(NAME Python.CorpusLoadsWithNumpy
+           COMMAND ${CHOR_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/check_corpus_numpy.py
+                   $<TARGET_FILE:chor> ${CHOR_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR})
+endif()

@@ -59,6 +59,7 @@ Header parse_header(const std::string& bytes, const std::string& name) {
     throw InputError(name, 0, "version", fmt::format("unsupported .npy version {}", major));
   }
   if (start + len > bytes.size()) throw InputError(name, 0, "header", "truncated");
+  if (len > 65536) throw InputError(name, 0, "header", "longer than 64 KiB");  // real headers are ~100 bytes
   const std::string header = bytes.substr(start, len);
   static const std::regex descr_re(R"('descr'\s*:\s*'([^']*)')");
   static const std::regex order_re(R"('fortran_order'\s*:\s*(True|False))");

@@ -12,8 +12,9 @@
 namespace chor {
 namespace {
 
-// Fraction of the lower Nyquist rate that passes; the Blackman skirt falls
-// from there to well below 1% by the lower Nyquist rate itself.
+// Where the gain is one half, as a fraction of the lower Nyquist rate; the
+// Blackman skirt runs from ~1 at 0.73 x to ~1e-4 at 1.07 x, so little that
+// would alias gets through.
 constexpr double kPassFraction = 0.9;
 // Kernel half-width in zero crossings of the sinc: longer is sharper but slower.
 constexpr double kZeroCrossings = 16;
@@ -51,8 +52,8 @@ struct Kernel {
   // Appends w(d0), w(d0 - 1), ..., `count` values, to `out`.
   void evaluate(double d0, std::size_t count, std::vector<double>& out) const {
     constexpr double pi = std::numbers::pi;
-    Phasor sine(pi * r * d0, -pi * r);               // sin(pi r d) for the sinc
-    Phasor window(pi * d0 / half_width, -pi / half_width);  // cos(pi d / half_width)
+    Phasor sine(pi * r * d0, -pi * r);                      // sin(pi r d), for the sinc
+    Phasor window(pi * d0 / half_width, -pi / half_width);  // cos(pi d / half_width), for the window
     for (std::size_t i = 0; i < count; ++i, sine.advance(), window.advance()) {
       const double x = pi * r * (d0 - static_cast<double>(i));
       // Near zero the rotated sine has lost its relative precision; the series has not.
@@ -161,7 +162,9 @@ std::vector<float> resample_signal(const float* x, std::size_t frames_in, std::s
   const Kernel kernel(fps_in, fps_out);
   const double step = fps_in / fps_out;
   Taps taps;
-  taps.weights.reserve(static_cast<std::size_t>(2 * kernel.half_width) + 2);
+  // Room for the widest kernel, or for the whole clip if that is shorter.
+  const double widest = std::min(2 * kernel.half_width + 2, static_cast<double>(frames_in));
+  taps.weights.reserve(static_cast<std::size_t>(widest));
   std::vector<double> acc(channels);
   for (std::size_t k = 0; k < frames_out; ++k) {
     compute_taps(kernel, static_cast<double>(k) * step, frames_in, taps);

@@ -206,6 +206,8 @@ std::string with(const std::string& from, const std::string& to) {
   return s.replace(at, from.size(), to);
 }
 
+void PrintTo(const BadBvh& b, std::ostream* os) { *os << b.label; }
+
 class BvhBadInput : public ::testing::TestWithParam<BadBvh> {};
 
 TEST_P(BvhBadInput, GivesOneClearError) {

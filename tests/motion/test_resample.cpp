@@ -125,7 +125,7 @@ TEST(ResampleSignal, ConstantsStayExactEverywhere) {
   const std::vector<Signal> in = {[](double) { return 1.75; }, [](double) { return -0.3; },
                                   [](double) { return 1234.5; }};
   const auto x = sample(in, 120, 500);
-  for (double fps_out : {30.0, 29.97, 50.0, 240.0}) {
+  for (double fps_out : {30.0, 29.97, 50.0, 240.0, 0.5}) {  // 0.5: a kernel wider than the clip
     const auto y = resample_signal(x.data(), 500, 3, 120, fps_out);
     ASSERT_EQ(y.size(), resampled_frame_count(500, 120, fps_out) * 3);
     for (std::size_t k = 0; k < y.size() / 3; ++k)

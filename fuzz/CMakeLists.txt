@@ -1,0 +1,10 @@
+# libFuzzer targets, one per reader of untrusted files. Configure a separate
+# build with clang: cmake -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCHOR_FUZZ=ON -DCHOR_TESTS=OFF
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "CHOR_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+endif()
+foreach(target fuzz_bvh fuzz_kinect_csv fuzz_npy)
+  add_executable(${target} ${target}.cpp)
+  target_link_libraries(${target} PRIVATE chor_lib)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()

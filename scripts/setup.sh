@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs everything chor needs on a fresh Debian 12 machine (as root, or with
+# sudo), then configures and builds it in ./build. Safe to run again.
+#   CHOR_WERROR=ON  scripts/setup.sh   warnings are errors (CI)
+#   CHOR_BUILD_TYPE=Debug scripts/setup.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  cmake ninja-build g++          # the build
+  clang libclang-rt-14-dev       # libFuzzer and the sanitizers' runtimes
+  libgtest-dev                   # unit tests
+  libcli11-dev                   # the command line
+  nlohmann-json3-dev             # JSON sidecars, manifests, joint maps
+  libfmt-dev                     # formatting of messages and tables
+  python3-numpy                  # the test that Python users can load our files with numpy alone
+)
+
+sudo_if_needed() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  sudo_if_needed apt-get update -qq
+  sudo_if_needed env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+cmake -S . -B build -G Ninja \
+  -DCMAKE_BUILD_TYPE="${CHOR_BUILD_TYPE:-RelWithDebInfo}" \
+  -DCHOR_WERROR="${CHOR_WERROR:-OFF}" >/dev/null
+cmake --build build
+echo "setup: built ./build/chor"

@@ -1,0 +1,132 @@
+// The chor program as a user runs it: exit codes, messages, files left behind.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "motion/corpus.hpp"
+#include "test_util.hpp"
+
+namespace chor {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_chor;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// Nothing of a failed import may stay: no corpus, no temporary folder.
+void expect_no_output(const test::TempDir& tmp) {
+  for (const auto& e : fs::directory_iterator(tmp.path))
+    EXPECT_EQ(e.path().extension(), ".bvh") << "left behind: " << e.path();
+}
+
+TEST(Cli, ImportBuildsACorpusAndPrintsTheSummary) {
+  test::TempDir tmp;
+  const std::string salsa = test::shared_data("cmu-dance/salsa").string();
+  const std::string kinect = test::shared_data("kinect-v2").string();
+  const auto r = run_chor("import " + salsa + "/01.bvh " + salsa + "/02.bvh " + kinect +
+                          " --fps-in salsa=60 --val-fraction 0.2 -o " + (tmp.path / "c").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "kinect25, 25 joints (75 values a frame)")) << r.output;
+  EXPECT_TRUE(contains(r.output, "train")) << r.output;
+  EXPECT_TRUE(contains(r.output, "validation")) << r.output;
+  EXPECT_TRUE(contains(r.output, "minutes")) << r.output;
+  const Corpus c = load_corpus(tmp.path / "c");
+  EXPECT_EQ(c.clips.size(), 9u) << "2 BVH + 7 Kinect files, split by whole clips";
+  EXPECT_DOUBLE_EQ(c.fps, 30);
+  EXPECT_GT(c.frames(Split::Validation), 0u);
+  // Importing again onto it needs --force.
+  const auto again = run_chor("import " + salsa + "/01.bvh -o " + (tmp.path / "c").string());
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_TRUE(contains(again.output, "--force")) << again.output;
+}
+
+TEST(Cli, InfoDescribesAFileAndACorpus) {
+  const auto r = run_chor("info " + test::shared_data("cmu-dance/salsa/01.bvh").string() + " --fps-in 60");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "frames       2243")) << r.output;
+  EXPECT_TRUE(contains(r.output, "rate         60 fps (the file says 120")) << r.output;
+  EXPECT_TRUE(contains(r.output, "duration     37.38 s")) << r.output;
+  EXPECT_TRUE(contains(r.output, "skeleton     57 joints")) << r.output;
+  EXPECT_TRUE(contains(r.output, "bounding box")) << r.output;
+  const auto k = run_chor("info " + test::shared_data("kinect-v2/Ges01_wavehand.csv").string());
+  ASSERT_EQ(k.exit_code, 0) << k.output;
+  EXPECT_TRUE(contains(k.output, "tracking")) << k.output;
+  EXPECT_TRUE(contains(k.output, "HandTipLeft")) << k.output;
+}
+
+struct BadFile {
+  const char* label;
+  std::string contents;
+  std::string expected;  // part of the error line, after the file name
+};
+
+void PrintTo(const BadFile& f, std::ostream* os) { *os << f.label; }
+
+class CliBadInput : public ::testing::TestWithParam<BadFile> {};
+
+TEST_P(CliBadInput, ImportFailsWithOneClearLineAndWritesNothing) {
+  const BadFile& c = GetParam();
+  test::TempDir tmp;
+  const fs::path bad = tmp.file("bad.bvh", c.contents);
+  const auto r = run_chor("import " + bad.string() + " -o " + (tmp.path / "corpus").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "chor: error: " + bad.string() + c.expected)) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+  expect_no_output(tmp);
+}
+
+const std::string kGood =
+    "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n  OFFSET 0 1 0\n }\n}\n"
+    "MOTION\nFrames: 2\nFrame Time: 0.1\n0 0 0\n1 1 1\n";
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliBadInput,
+    ::testing::Values(BadFile{"empty", "", ": empty file"},
+                      BadFile{"truncated", kGood.substr(0, kGood.size() - 6), ":14: Frames: the header says 2 frames, the file has 1"},
+                      BadFile{"wrong_channel_count", kGood.substr(0, kGood.size() - 6) + "1 1\n", ":15: frame 2: has 2 values"},
+                      BadFile{"non_numeric", kGood.substr(0, kGood.size() - 6) + "1 x 1\n", ":15: frame 2 value 2: 'x' is not a number"},
+                      BadFile{"nan", kGood.substr(0, kGood.size() - 6) + "1 nan 1\n", ":15: frame 2 value 2: 'nan' is not finite"}),
+    [](const auto& info) { return std::string(info.param.label); });
+
+TEST(Cli, MissingFilesAndBadParameters) {
+  test::TempDir tmp;
+  const std::string out = " -o " + (tmp.path / "c").string();
+  auto r = run_chor("import /no/such/file.bvh" + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.output, "/no/such/file.bvh: no such file or folder")) << r.output;
+  const std::string good = test::shared_data("cmu-dance/standard.bvh").string();
+  r = run_chor("import " + good + out + " --fps-in fast");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.output, "--fps-in: 'fast'")) << r.output;
+  r = run_chor("import " + good + out + " --val-fraction 2");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.output, "--val-fraction")) << r.output;
+  r = run_chor("import " + good + out + " --units furlong");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.output, "unknown length unit 'furlong'")) << r.output;
+  r = run_chor("import " + good + out + " --skeleton robot");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(fs::exists(tmp.path / "c"));
+  r = run_chor("info /no/such/corpus");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.output, "/no/such/corpus")) << r.output;
+  const std::string kinect_bad = tmp.file("k.csv", "123,1,2\n").string();
+  r = run_chor("info " + kinect_bad);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.output, kinect_bad + ":1:")) << r.output;
+}
+
+TEST(Cli, ABvhWithoutTheCmuJointsNeedsAMapOrNativeSkeleton) {
+  test::TempDir tmp;
+  const fs::path f = tmp.file("tiny.bvh", kGood);
+  auto r = run_chor("import " + f.string() + " -o " + (tmp.path / "c").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.output, "--joint-map")) << r.output;
+  r = run_chor("import " + f.string() + " --skeleton native --val-fraction 0 -o " + (tmp.path / "c").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(load_corpus(tmp.path / "c").skeleton.size(), 2u);
+}
+
+}  // namespace
+}  // namespace chor
