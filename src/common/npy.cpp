@@ -2,7 +2,8 @@
 
 #include <cstring>
 #include <limits>
-#include <regex>
+#include <charconv>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -43,6 +44,48 @@ struct Header {
   std::size_t data_offset;
 };
 
+// The text after "'key':" in the header dict (leading spaces skipped).
+std::string_view raw_value(std::string_view header, std::string_view key, const std::string& name) {
+  const std::string quoted = "'" + std::string(key) + "'";
+  std::size_t at = header.find(quoted);
+  if (at == std::string_view::npos) throw InputError(name, 0, std::string(key), "missing");
+  at = header.find_first_not_of(" ", at + quoted.size());
+  if (at == std::string_view::npos || header[at] != ':') throw InputError(name, 0, std::string(key), "malformed");
+  at = header.find_first_not_of(" ", at + 1);
+  if (at == std::string_view::npos) throw InputError(name, 0, std::string(key), "malformed");
+  return header.substr(at);
+}
+
+std::string quoted_value(std::string_view header, std::string_view key, const std::string& name) {
+  const std::string_view v = raw_value(header, key, name);
+  const std::size_t end = v.find('\'', 1);
+  if (v.empty() || v[0] != '\'' || end == std::string_view::npos)
+    throw InputError(name, 0, std::string(key), "must be a quoted string");
+  return std::string(v.substr(1, end - 1));
+}
+
+// "(3, 25, 3)", "(7,)" or "()" -> dimensions.
+std::vector<std::size_t> parse_shape(std::string_view v, const std::string& name) {
+  const std::size_t close = v.find(')');
+  if (v.empty() || v[0] != '(' || close == std::string_view::npos) throw InputError(name, 0, "shape", "must be a tuple");
+  std::vector<std::size_t> shape;
+  const std::string_view inner = v.substr(1, close - 1);
+  std::size_t pos = 0;
+  while (pos < inner.size()) {
+    while (pos < inner.size() && inner[pos] == ' ') ++pos;
+    if (pos == inner.size()) break;
+    std::size_t d = 0;
+    const auto [end, ec] = std::from_chars(inner.data() + pos, inner.data() + inner.size(), d);
+    if (ec != std::errc()) throw InputError(name, 0, "shape", "dimensions must be whole numbers");
+    shape.push_back(d);
+    pos = static_cast<std::size_t>(end - inner.data());
+    while (pos < inner.size() && inner[pos] == ' ') ++pos;
+    if (pos < inner.size() && inner[pos] != ',') throw InputError(name, 0, "shape", "dimensions must be separated by commas");
+    ++pos;
+  }
+  return shape;
+}
+
 Header parse_header(const std::string& bytes, const std::string& name) {
   if (bytes.size() < 10 || bytes.compare(0, 6, kMagic, 6) != 0)
     throw InputError(name, 0, "", "not a .npy file (bad magic bytes)");
@@ -60,24 +103,13 @@ Header parse_header(const std::string& bytes, const std::string& name) {
   }
   if (start + len > bytes.size()) throw InputError(name, 0, "header", "truncated");
   if (len > 65536) throw InputError(name, 0, "header", "longer than 64 KiB");  // real headers are ~100 bytes
-  const std::string header = bytes.substr(start, len);
-  static const std::regex descr_re(R"('descr'\s*:\s*'([^']*)')");
-  static const std::regex order_re(R"('fortran_order'\s*:\s*(True|False))");
-  static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
-  std::smatch m;
+  const std::string_view header(bytes.data() + start, len);
   Header h;
-  if (!std::regex_search(header, m, descr_re)) throw InputError(name, 0, "descr", "missing");
-  h.descr = m[1];
-  if (!std::regex_search(header, m, order_re)) throw InputError(name, 0, "fortran_order", "missing");
-  if (m[1] == "True") throw InputError(name, 0, "fortran_order", "Fortran-ordered arrays are not supported");
-  if (!std::regex_search(header, m, shape_re)) throw InputError(name, 0, "shape", "missing");
-  const std::string dims = m[1];
-  static const std::regex dim_re(R"(\s*(\d+)\s*(,|$))");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), dim_re); it != std::sregex_iterator(); ++it) {
-    const std::string digits = (*it)[1];
-    if (digits.size() > 15) throw InputError(name, 0, "shape", "dimension too large");
-    h.shape.push_back(std::stoull(digits));
-  }
+  h.descr = quoted_value(header, "descr", name);
+  const std::string_view order = raw_value(header, "fortran_order", name);
+  if (order.starts_with("True")) throw InputError(name, 0, "fortran_order", "Fortran-ordered arrays are not supported");
+  if (!order.starts_with("False")) throw InputError(name, 0, "fortran_order", "must be True or False");
+  h.shape = parse_shape(raw_value(header, "shape", name), name);
   h.data_offset = start + len;
   return h;
 }

@@ -6,26 +6,13 @@
 
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "common/json_field.hpp"
 #include "common/npy.hpp"
 
 namespace chor {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-namespace {
-
-template <typename T>
-T get_field(const json& j, const char* key, const std::string& file) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(file, 0, key, "missing");
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception& e) {
-    throw InputError(file, 0, key, fmt::format("has the wrong type ({})", e.what()));
-  }
-}
-
-}  // namespace
 
 json skeleton_to_json(const Skeleton& s) {
   json j = {{"joints", s.names}, {"parents", s.parents}};
@@ -35,10 +22,10 @@ json skeleton_to_json(const Skeleton& s) {
 
 Skeleton skeleton_from_json(const json& j, const std::string& file) {
   Skeleton s;
-  s.names = get_field<std::vector<std::string>>(j, "joints", file);
-  s.parents = get_field<std::vector<int>>(j, "parents", file);
+  s.names = json_field<std::vector<std::string>>(j, "joints", file);
+  s.parents = json_field<std::vector<int>>(j, "parents", file);
   if (j.contains("rest_offsets") && !j["rest_offsets"].is_null())
-    s.rest_offsets = get_field<std::vector<Vec3>>(j, "rest_offsets", file);
+    s.rest_offsets = json_field<std::vector<Vec3>>(j, "rest_offsets", file);
   try {
     s.validate();
   } catch (const std::logic_error& e) {
@@ -53,8 +40,8 @@ json source_to_json(const ClipSource& s) {
 
 ClipSource source_from_json(const json& j, const std::string& file) {
   if (j.is_null()) return {};
-  return {get_field<std::string>(j, "path", file), get_field<std::string>(j, "format", file),
-          get_field<double>(j, "fps", file), j.value("declared_fps", 0.0)};
+  return {json_field<std::string>(j, "path", file), json_field<std::string>(j, "format", file),
+          json_field<double>(j, "fps", file), j.value("declared_fps", 0.0)};
 }
 
 void check_finite(const Clip& clip, const std::string& file) {
@@ -97,22 +84,22 @@ Clip load_clip(const fs::path& path) {
   if (path.extension() == ".npy") json_path = path.parent_path() / (path.stem().string() + ".json");
   const std::string file = json_path.string();
   const json j = read_json_file(json_path);
-  if (get_field<std::string>(j, "format", file) != "chor.clip")
+  if (json_field<std::string>(j, "format", file) != "chor.clip")
     throw InputError(file, 0, "format", "is not 'chor.clip'");
   Clip clip;
-  clip.name = get_field<std::string>(j, "name", file);
-  clip.fps = get_field<double>(j, "fps", file);
+  clip.name = json_field<std::string>(j, "name", file);
+  clip.fps = json_field<double>(j, "fps", file);
   if (!(clip.fps > 0) || !std::isfinite(clip.fps)) throw InputError(file, 0, "fps", "must be a positive number");
-  clip.skeleton = skeleton_from_json(get_field<json>(j, "skeleton", file), file);
+  clip.skeleton = skeleton_from_json(json_field<json>(j, "skeleton", file), file);
   clip.source = source_from_json(j.value("source", json(nullptr)), file);
-  const fs::path npy = json_path.parent_path() / get_field<std::string>(j, "positions", file);
+  const fs::path npy = json_path.parent_path() / json_field<std::string>(j, "positions", file);
   auto positions = load_npy_f32(npy);
   if (positions.shape.size() != 3 || positions.shape[1] != clip.joints() || positions.shape[2] != 3)
     throw InputError(npy.string(), 0, "shape", fmt::format("expected (frames, {}, 3)", clip.joints()));
   clip.positions = std::move(positions.data);
   check_finite(clip, npy.string());
   if (j.contains("confidence") && !j["confidence"].is_null()) {
-    const fs::path conf = json_path.parent_path() / get_field<std::string>(j, "confidence", file);
+    const fs::path conf = json_path.parent_path() / json_field<std::string>(j, "confidence", file);
     auto c = load_npy_u8(conf);
     if (c.shape != std::vector<std::size_t>{clip.frames(), clip.joints()})
       throw InputError(conf.string(), 0, "shape", fmt::format("expected ({}, {})", clip.frames(), clip.joints()));

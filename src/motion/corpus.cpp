@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "common/json_field.hpp"
 #include "common/npy.hpp"
 #include "motion/clip_store.hpp"
 
@@ -89,16 +90,6 @@ std::string file_stem_for(std::size_t index, const std::string& name) {
   return fmt::format("{:04d}-{}", index, safe);
 }
 
-template <typename T>
-T field(const json& j, const char* key, const std::string& file) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(file, 0, key, "missing");
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception& e) {
-    throw InputError(file, 0, key, fmt::format("has the wrong type ({})", e.what()));
-  }
-}
-
 Split parse_split(const std::string& s, const std::string& file, const std::string& where) {
   if (s == "train") return Split::Train;
   if (s == "validation") return Split::Validation;
@@ -110,16 +101,16 @@ CorpusClip load_corpus_clip(const json& entry, const Corpus& corpus, const fs::p
   const std::string where = fmt::format("clips[{}]", index);
   if (!entry.is_object()) throw InputError(file, 0, where, "must be an object");
   CorpusClip cc;
-  cc.clip.name = field<std::string>(entry, "name", file);
+  cc.clip.name = json_field<std::string>(entry, "name", file);
   cc.clip.skeleton = corpus.skeleton;
   cc.clip.fps = corpus.fps;
-  cc.split = parse_split(field<std::string>(entry, "split", file), file, where);
-  const auto range = field<std::vector<std::size_t>>(entry, "source_frames", file);
+  cc.split = parse_split(json_field<std::string>(entry, "split", file), file, where);
+  const auto range = json_field<std::vector<std::size_t>>(entry, "source_frames", file);
   if (range.size() != 2 || range[0] > range[1]) throw InputError(file, 0, where + ".source_frames", "must be [begin, end]");
   cc.source_begin = range[0];
   cc.source_end = range[1];
   cc.clip.source = source_from_json(entry.value("source", json(nullptr)), file);
-  const fs::path npy = dir / field<std::string>(entry, "positions", file);
+  const fs::path npy = dir / json_field<std::string>(entry, "positions", file);
   auto a = load_npy_f32(npy);
   if (a.shape.size() != 3 || a.shape[1] != corpus.skeleton.size() || a.shape[2] != 3)
     throw InputError(npy.string(), 0, "shape", fmt::format("expected (frames, {}, 3)", corpus.skeleton.size()));
@@ -128,7 +119,7 @@ CorpusClip load_corpus_clip(const json& entry, const Corpus& corpus, const fs::p
   cc.clip.positions = std::move(a.data);
   check_finite(cc.clip, npy.string());
   if (entry.contains("confidence") && !entry["confidence"].is_null()) {
-    const fs::path conf = dir / field<std::string>(entry, "confidence", file);
+    const fs::path conf = dir / json_field<std::string>(entry, "confidence", file);
     auto c = load_npy_u8(conf);
     if (c.shape != std::vector<std::size_t>{cc.clip.frames(), cc.clip.joints()})
       throw InputError(conf.string(), 0, "shape", "does not match the positions");
@@ -268,21 +259,21 @@ Corpus load_corpus(const fs::path& path) {
   const std::string file = (dir / "corpus.json").string();
   if (!fs::exists(dir / "corpus.json")) throw InputError(file, 0, "", "not a chor corpus (no corpus.json)");
   const json j = read_json_file(dir / "corpus.json");
-  if (field<std::string>(j, "format", file) != "chor.corpus") throw InputError(file, 0, "format", "is not 'chor.corpus'");
-  if (field<int>(j, "version", file) != 1) throw InputError(file, 0, "version", "unsupported corpus version");
+  if (json_field<std::string>(j, "format", file) != "chor.corpus") throw InputError(file, 0, "format", "is not 'chor.corpus'");
+  if (json_field<int>(j, "version", file) != 1) throw InputError(file, 0, "version", "unsupported corpus version");
   Corpus corpus;
-  corpus.fps = field<double>(j, "fps", file);
+  corpus.fps = json_field<double>(j, "fps", file);
   if (!(corpus.fps > 0) || !std::isfinite(corpus.fps)) throw InputError(file, 0, "fps", "must be positive");
-  const json sk = field<json>(j, "skeleton", file);
+  const json sk = json_field<json>(j, "skeleton", file);
   corpus.skeleton = skeleton_from_json(sk, file);
   corpus.skeleton_name = sk.value("name", "native");
-  const json split = field<json>(j, "split", file);
-  corpus.split_mode = field<std::string>(split, "mode", file);
-  corpus.val_fraction = field<double>(split, "val_fraction", file);
-  corpus.seed = field<std::uint64_t>(split, "seed", file);
-  const json norm = field<json>(j, "normalization", file);
-  corpus.normalization.mean = field<std::vector<float>>(norm, "mean", file);
-  corpus.normalization.std = field<std::vector<float>>(norm, "std", file);
+  const json split = json_field<json>(j, "split", file);
+  corpus.split_mode = json_field<std::string>(split, "mode", file);
+  corpus.val_fraction = json_field<double>(split, "val_fraction", file);
+  corpus.seed = json_field<std::uint64_t>(split, "seed", file);
+  const json norm = json_field<json>(j, "normalization", file);
+  corpus.normalization.mean = json_field<std::vector<float>>(norm, "mean", file);
+  corpus.normalization.std = json_field<std::vector<float>>(norm, "std", file);
   const std::size_t dims = corpus.skeleton.size() * 3;
   if (corpus.normalization.mean.size() != dims || corpus.normalization.std.size() != dims)
     throw InputError(file, 0, "normalization", fmt::format("needs {} values per statistic", dims));
@@ -290,7 +281,7 @@ Corpus load_corpus(const fs::path& path) {
     if (!std::isfinite(corpus.normalization.mean[d]) || !(corpus.normalization.std[d] > 0) ||
         !std::isfinite(corpus.normalization.std[d]))
       throw InputError(file, 0, fmt::format("normalization[{}]", d), "mean must be finite and std positive");
-  const json clips = field<json>(j, "clips", file);
+  const json clips = json_field<json>(j, "clips", file);
   if (!clips.is_array()) throw InputError(file, 0, "clips", "must be a list");
   for (std::size_t i = 0; i < clips.size(); ++i) corpus.clips.push_back(load_corpus_clip(clips[i], corpus, dir, i));
   return corpus;
