@@ -17,7 +17,7 @@ bool contains(const std::string& text, const std::string& part) { return text.fi
 // Nothing of a failed import may stay: no corpus, no temporary folder.
 void expect_no_output(const test::TempDir& tmp) {
   for (const auto& e : fs::directory_iterator(tmp.path))
-    EXPECT_EQ(e.path().extension(), ".bvh") << "left behind: " << e.path();
+    EXPECT_TRUE(e.path().extension() == ".bvh" || e.path().extension() == ".csv") << "left behind: " << e.path();
 }
 
 TEST(Cli, ImportBuildsACorpusAndPrintsTheSummary) {
@@ -57,6 +57,7 @@ TEST(Cli, InfoDescribesAFileAndACorpus) {
 
 struct BadFile {
   const char* label;
+  std::string file_name;
   std::string contents;
   std::string expected;  // part of the error line, after the file name
 };
@@ -68,7 +69,7 @@ class CliBadInput : public ::testing::TestWithParam<BadFile> {};
 TEST_P(CliBadInput, ImportFailsWithOneClearLineAndWritesNothing) {
   const BadFile& c = GetParam();
   test::TempDir tmp;
-  const fs::path bad = tmp.file("bad.bvh", c.contents);
+  const fs::path bad = tmp.file(c.file_name, c.contents);
   const auto r = run_chor("import " + bad.string() + " -o " + (tmp.path / "corpus").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_TRUE(contains(r.output, "chor: error: " + bad.string() + c.expected)) << r.output;
@@ -80,13 +81,31 @@ const std::string kGood =
     "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n  OFFSET 0 1 0\n }\n}\n"
     "MOTION\nFrames: 2\nFrame Time: 0.1\n0 0 0\n1 1 1\n";
 
+// A Kinect v2 CSV line: timestamp, then x, y, z, state for 25 joints.
+std::string kinect_row(long ticks, const std::string& first_x = "0.1") {
+  std::string row = std::to_string(ticks);
+  for (int j = 0; j < 25; ++j) row += "," + (j == 0 ? first_x : std::string("0.1")) + ",0.2,2.5,2";
+  return row;
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Cases, CliBadInput,
-    ::testing::Values(BadFile{"empty", "", ": empty file"},
-                      BadFile{"truncated", kGood.substr(0, kGood.size() - 6), ":14: Frames: the header says 2 frames, the file has 1"},
-                      BadFile{"wrong_channel_count", kGood.substr(0, kGood.size() - 6) + "1 1\n", ":15: frame 2: has 2 values"},
-                      BadFile{"non_numeric", kGood.substr(0, kGood.size() - 6) + "1 x 1\n", ":15: frame 2 value 2: 'x' is not a number"},
-                      BadFile{"nan", kGood.substr(0, kGood.size() - 6) + "1 nan 1\n", ":15: frame 2 value 2: 'nan' is not finite"}),
+    ::testing::Values(
+        BadFile{"bvh_empty", "bad.bvh", "", ": empty file"},
+        BadFile{"bvh_truncated", "bad.bvh", kGood.substr(0, kGood.size() - 6),
+                ":14: Frames: the header says 2 frames, the file has 1"},
+        BadFile{"bvh_wrong_channel_count", "bad.bvh", kGood.substr(0, kGood.size() - 6) + "1 1\n",
+                ":15: frame 2: has 2 values"},
+        BadFile{"bvh_non_numeric", "bad.bvh", kGood.substr(0, kGood.size() - 6) + "1 x 1\n",
+                ":15: frame 2 value 2: 'x' is not a number"},
+        BadFile{"bvh_nan", "bad.bvh", kGood.substr(0, kGood.size() - 6) + "1 nan 1\n",
+                ":15: frame 2 value 2: 'nan' is not finite"},
+        BadFile{"kinect_empty", "bad.csv", "\n\n", ": no frames"},
+        BadFile{"kinect_wrong_columns", "bad.csv", kinect_row(0) + "\n" + kinect_row(333333).substr(0, 40) + "\n",
+                ":2: expected 101 columns"},
+        BadFile{"kinect_nan", "bad.csv", kinect_row(0, "nan") + "\n", ":1: column 2 (SpineBase.x): 'nan' is not finite"},
+        BadFile{"kinect_non_numeric", "bad.csv", kinect_row(0) + "\n" + kinect_row(333333, "abc") + "\n",
+                ":2: column 2 (SpineBase.x): 'abc' is not a number"}),
     [](const auto& info) { return std::string(info.param.label); });
 
 TEST(Cli, MissingFilesAndBadParameters) {
