@@ -32,6 +32,11 @@ endif()
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# The BLAS under the numeric core, by its pkg-config name (openblas: Debian's
+# pthread build; the benchmark picks among the installed ones).
+set(CHOR_BLAS "openblas" CACHE STRING "pkg-config name of the BLAS to link")
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BLAS REQUIRED IMPORTED_TARGET ${CHOR_BLAS})
 
 # Where the shared recordings live; tests read them by path, never copy them.
 set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")

@@ -12,9 +12,12 @@ add_library(chor_lib
   motion/clip_store.cpp
   motion/corpus.cpp
   motion/import.cpp
+  nn/lstm.cpp
+  nn/mdn.cpp
+  nn/model.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 
 add_executable(chor

@@ -1,0 +1,21 @@
+// Row-major matrix products on the BLAS, for float and double alike, so that
+// the same layer code runs in float for speed and in double for gradient checks.
+#pragma once
+#include <cblas.h>
+
+namespace chor::nn {
+
+// C[M,N] = alpha * op(A) op(B) + beta * C, row-major; op(X) = X or X^T.
+inline void gemm(bool trans_a, bool trans_b, int M, int N, int K, float alpha, const float* A, int lda,
+                 const float* B, int ldb, float beta, float* C, int ldc) {
+  cblas_sgemm(CblasRowMajor, trans_a ? CblasTrans : CblasNoTrans, trans_b ? CblasTrans : CblasNoTrans, M, N, K,
+              alpha, A, lda, B, ldb, beta, C, ldc);
+}
+
+inline void gemm(bool trans_a, bool trans_b, int M, int N, int K, double alpha, const double* A, int lda,
+                 const double* B, int ldb, double beta, double* C, int ldc) {
+  cblas_dgemm(CblasRowMajor, trans_a ? CblasTrans : CblasNoTrans, trans_b ? CblasTrans : CblasNoTrans, M, N, K,
+              alpha, A, lda, B, ldb, beta, C, ldc);
+}
+
+}  // namespace chor::nn

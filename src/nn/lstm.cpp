@@ -1,0 +1,191 @@
+#include "nn/lstm.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "nn/blas.hpp"
+
+namespace chor::nn {
+
+namespace {
+
+template <typename T>
+T sigmoid(T v) {
+  return T(1) / (T(1) + std::exp(-v));
+}
+
+}  // namespace
+
+std::size_t LstmShape::parameters() const {
+  const std::size_t h = hidden, in = input;
+  return 4 * h * in + 4 * h * h + 4 * h + 3 * h;
+}
+
+template <typename T>
+LstmWeights<T> LstmShape::weights(T* base) const {
+  const std::size_t h = hidden, in = input;
+  LstmWeights<T> w;
+  w.w_ih = base;
+  w.w_hh = w.w_ih + 4 * h * in;
+  w.bias = w.w_hh + 4 * h * h;
+  w.w_ci = w.bias + 4 * h;
+  w.w_cf = w.w_ci + h;
+  w.w_co = w.w_cf + h;
+  return w;
+}
+
+template <typename T>
+void LstmActivations<T>::resize(int t, int b, int h) {
+  steps = t;
+  batch = b;
+  size = h;
+  const std::size_t frame = static_cast<std::size_t>(b) * h;
+  gates.resize(static_cast<std::size_t>(t) * frame * 4);
+  cell.resize(static_cast<std::size_t>(t + 1) * frame);
+  hidden.resize(static_cast<std::size_t>(t + 1) * frame);
+  tanh_c.resize(static_cast<std::size_t>(t) * frame);
+}
+
+// ---------------------------------------------------------------- forward
+
+// Gate nonlinearities and the cell update for one step, fused in one pass.
+// `g` holds the pre-activations on entry and the activations on exit.
+template <typename T>
+void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T* c_prev, T* c, T* tc, T* h) {
+  for (int b = 0; b < batch; ++b) {
+    T* gi = g + static_cast<std::size_t>(b) * 4 * H;
+    T* gf = gi + H;
+    T* gg = gf + H;
+    T* go = gg + H;
+    const std::size_t row = static_cast<std::size_t>(b) * H;
+    for (int k = 0; k < H; ++k) {
+      const T cp = c_prev[row + k];
+      const T i = sigmoid(gi[k] + w.w_ci[k] * cp);
+      const T f = sigmoid(gf[k] + w.w_cf[k] * cp);
+      const T gv = std::tanh(gg[k]);
+      const T cv = f * cp + i * gv;
+      const T o = sigmoid(go[k] + w.w_co[k] * cv);
+      const T t = std::tanh(cv);
+      gi[k] = i;
+      gf[k] = f;
+      gg[k] = gv;
+      go[k] = o;
+      c[row + k] = cv;
+      tc[row + k] = t;
+      h[row + k] = o * t;
+    }
+  }
+}
+
+template <typename T>
+void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
+                  const T* c0, LstmActivations<T>& acts) {
+  const int H = shape.hidden, G = 4 * H;
+  acts.resize(steps, batch, H);
+  const std::size_t frame = static_cast<std::size_t>(batch) * H;
+  if (h0) std::copy(h0, h0 + frame, acts.hidden.begin());
+  else std::fill(acts.hidden.begin(), acts.hidden.begin() + frame, T(0));
+  if (c0) std::copy(c0, c0 + frame, acts.cell.begin());
+  else std::fill(acts.cell.begin(), acts.cell.begin() + frame, T(0));
+  // The input projections of all steps in one GEMM, bias included.
+  T* gates = acts.gates.data();
+  for (int r = 0; r < steps * batch; ++r) std::copy(w.bias, w.bias + G, gates + static_cast<std::size_t>(r) * G);
+  gemm(false, true, steps * batch, G, shape.input, T(1), x, shape.input, w.w_ih, shape.input, T(1), gates, G);
+  for (int t = 0; t < steps; ++t) {
+    T* g = gates + static_cast<std::size_t>(t) * batch * G;
+    const T* h_prev = acts.hidden.data() + t * frame;
+    // Only the recurrent product runs per step.
+    gemm(false, true, batch, G, H, T(1), h_prev, H, w.w_hh, H, T(1), g, G);
+    lstm_cell_forward(batch, H, w, g, acts.cell.data() + t * frame, acts.cell.data() + (t + 1) * frame,
+                      acts.tanh_c.data() + t * frame, acts.hidden.data() + (t + 1) * frame);
+  }
+}
+
+// ---------------------------------------------------------------- backward
+
+// One step's gate gradients from dh (the output's) and dc (the cell's, from
+// the step after). Writes the pre-activation gradients to dg, turns dc into
+// the gradient of c_{t-1}, and accumulates the peephole gradients.
+template <typename T>
+void lstm_cell_backward(int batch, int H, const LstmWeights<T>& w, const T* g, const T* c_prev, const T* c,
+                        const T* tc, const T* dh, T* dc, T* dg, LstmWeights<T>& grads) {
+  for (int b = 0; b < batch; ++b) {
+    const std::size_t row = static_cast<std::size_t>(b) * H;
+    const T* gi = g + row * 4;
+    const T* gf = gi + H;
+    const T* gg = gf + H;
+    const T* go = gg + H;
+    T* di = dg + row * 4;
+    T* df = di + H;
+    T* dgg = df + H;
+    T* dout = dgg + H;
+    for (int k = 0; k < H; ++k) {
+      const T i = gi[k], f = gf[k], gv = gg[k], o = go[k], t = tc[row + k], cp = c_prev[row + k];
+      const T dhv = dh[row + k];
+      const T da_o = dhv * t * o * (T(1) - o);
+      const T dcv = dc[row + k] + dhv * o * (T(1) - t * t) + da_o * w.w_co[k];
+      const T da_i = dcv * gv * i * (T(1) - i);
+      const T da_f = dcv * cp * f * (T(1) - f);
+      const T da_g = dcv * i * (T(1) - gv * gv);
+      di[k] = da_i;
+      df[k] = da_f;
+      dgg[k] = da_g;
+      dout[k] = da_o;
+      dc[row + k] = dcv * f + da_i * w.w_ci[k] + da_f * w.w_cf[k];
+      grads.w_ci[k] += da_i * cp;
+      grads.w_cf[k] += da_f * cp;
+      grads.w_co[k] += da_o * c[row + k];
+    }
+  }
+}
+
+template <typename T>
+void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, const LstmActivations<T>& acts,
+                   const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
+                   LstmBackwardScratch<T>& s) {
+  const int H = shape.hidden, G = 4 * H, steps = acts.steps, batch = acts.batch;
+  const std::size_t frame = static_cast<std::size_t>(batch) * H;
+  s.dgates.resize(static_cast<std::size_t>(steps) * batch * G);
+  s.dh.resize(frame);
+  s.dc.resize(frame);
+  if (dc_last) std::copy(dc_last, dc_last + frame, s.dc.begin());
+  else std::fill(s.dc.begin(), s.dc.end(), T(0));
+  std::vector<T>& dh = s.dh;  // gradient of h_t: from the output and from step t+1
+  if (dh_last) std::copy(dh_last, dh_last + frame, dh.begin());
+  else std::fill(dh.begin(), dh.end(), T(0));
+  for (int t = steps - 1; t >= 0; --t) {
+    const T* dyt = dy + t * frame;
+    for (std::size_t k = 0; k < frame; ++k) dh[k] += dyt[k];
+    T* dg = s.dgates.data() + static_cast<std::size_t>(t) * batch * G;
+    lstm_cell_backward(batch, H, w, acts.gates.data() + static_cast<std::size_t>(t) * batch * G,
+                       acts.cell.data() + t * frame, acts.cell.data() + (t + 1) * frame,
+                       acts.tanh_c.data() + t * frame, dh.data(), s.dc.data(), dg, grads);
+    // dh_{t-1} = dgates_t W_hh
+    gemm(false, false, batch, H, G, T(1), dg, G, w.w_hh, H, T(0), dh.data(), H);
+  }
+  if (dh0) std::copy(dh.begin(), dh.end(), dh0);
+  if (dc0) std::copy(s.dc.begin(), s.dc.end(), dc0);
+  // Weight gradients over the whole window in large GEMMs.
+  const int rows = steps * batch;
+  const T* dgates = s.dgates.data();
+  gemm(true, false, G, H, rows, T(1), dgates, G, acts.hidden.data(), H, T(1), grads.w_hh, H);  // h_{t-1}
+  gemm(true, false, G, shape.input, rows, T(1), dgates, G, x, shape.input, T(1), grads.w_ih, shape.input);
+  for (int r = 0; r < rows; ++r) {
+    const T* d = dgates + static_cast<std::size_t>(r) * G;
+    for (int k = 0; k < G; ++k) grads.bias[k] += d[k];
+  }
+  if (dx) gemm(false, false, rows, shape.input, G, T(1), dgates, G, w.w_ih, shape.input, T(0), dx, shape.input);
+}
+
+#define CHOR_INSTANTIATE_LSTM(T)                                                                              \
+  template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                   \
+  template struct LstmActivations<T>;                                                                        \
+  template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*, \
+                                LstmActivations<T>&);                                                        \
+  template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,   \
+                                 const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                      \
+                                 LstmBackwardScratch<T>&);
+CHOR_INSTANTIATE_LSTM(float)
+CHOR_INSTANTIATE_LSTM(double)
+
+}  // namespace chor::nn

@@ -1,0 +1,109 @@
+#include "nn/mdn.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "nn/blas.hpp"
+
+namespace chor::nn {
+
+template <typename T>
+void mdn_project(const MdnShape& shape, const MdnWeights<T>& w, const T* h, int rows, T* z) {
+  const int out = shape.outputs();
+  for (int r = 0; r < rows; ++r) std::copy(w.bias, w.bias + out, z + static_cast<std::size_t>(r) * out);
+  gemm(false, true, rows, out, shape.hidden, T(1), h, shape.hidden, w.weight, shape.hidden, T(1), z, out);
+}
+
+namespace {
+
+// One frame: returns its NLL; fills dz (if not null) with scale * dNLL/dz.
+// `log_p` is scratch of m values. Computed in double whatever T is: the
+// exponentials of far-away targets would overflow float.
+template <typename T>
+double frame_nll(const MdnShape& s, const T* z, const T* target, T* dz, double scale, std::vector<double>& log_p,
+                 std::vector<double>& alpha) {
+  const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
+  const T* za = z;
+  const T* zs = z + m;
+  const T* zm = z + m + m * sv;
+  // log softmax of the mixture logits
+  double zmax = za[0];
+  for (int k = 1; k < m; ++k) zmax = std::max<double>(zmax, za[k]);
+  double zsum = 0;
+  for (int k = 0; k < m; ++k) zsum += std::exp(za[k] - zmax);
+  const double log_norm = zmax + std::log(zsum);
+  const double half_log_2pi = 0.5 * std::log(2 * std::numbers::pi);
+  for (int k = 0; k < m; ++k) {
+    alpha[k] = std::exp(za[k] - log_norm);
+    double lp = za[k] - log_norm - c * half_log_2pi;
+    for (int d = 0; d < c; ++d) {
+      const double ls = std::max<double>(zs[k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
+      const double diff = static_cast<double>(target[d]) - zm[k * c + d];
+      lp -= 0.5 * diff * diff * std::exp(-2 * ls) + (sv == 1 ? 0 : ls);
+    }
+    if (sv == 1) lp -= c * std::max<double>(zs[k], s.log_sigma_min);
+    log_p[k] = lp;
+  }
+  double pmax = log_p[0];
+  for (int k = 1; k < m; ++k) pmax = std::max(pmax, log_p[k]);
+  double psum = 0;
+  for (int k = 0; k < m; ++k) psum += std::exp(log_p[k] - pmax);
+  const double lse = pmax + std::log(psum);
+  if (dz) {
+    for (int k = 0; k < m; ++k) {
+      const double gamma = std::exp(log_p[k] - lse);  // the component's posterior responsibility
+      dz[k] = static_cast<T>(scale * (alpha[k] - gamma));
+      double dls_iso = 0;
+      for (int d = 0; d < c; ++d) {
+        const double raw = zs[k * sv + (sv == 1 ? 0 : d)];
+        const double inv_var = std::exp(-2 * std::max(raw, s.log_sigma_min));
+        const double diff = static_cast<double>(zm[k * c + d]) - target[d];
+        dz[m + m * sv + k * c + d] = static_cast<T>(scale * gamma * diff * inv_var);
+        const double dls = gamma * (1 - diff * diff * inv_var);
+        if (sv == 1) dls_iso += dls;
+        else dz[m + k * c + d] = static_cast<T>(raw > s.log_sigma_min ? scale * dls : 0);
+      }
+      if (sv == 1) dz[m + k] = static_cast<T>(zs[k] > s.log_sigma_min ? scale * dls_iso : 0);
+    }
+  }
+  return -lse;
+}
+
+}  // namespace
+
+template <typename T>
+double mdn_nll(const MdnShape& shape, const T* z, const T* target, int rows, T* dz, double scale) {
+  const int out = shape.outputs();
+  std::vector<double> log_p(shape.mixtures), alpha(shape.mixtures);
+  double total = 0;
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t o = static_cast<std::size_t>(r) * out;
+    total += frame_nll(shape, z + o, target + static_cast<std::size_t>(r) * shape.dims, dz ? dz + o : nullptr, scale,
+                       log_p, alpha);
+  }
+  return total;
+}
+
+template <typename T>
+void mdn_project_backward(const MdnShape& shape, const MdnWeights<T>& w, const T* h, const T* dz, int rows,
+                          MdnWeights<T>& grads, T* dh) {
+  const int out = shape.outputs();
+  gemm(true, false, out, shape.hidden, rows, T(1), dz, out, h, shape.hidden, T(1), grads.weight, shape.hidden);
+  for (int r = 0; r < rows; ++r) {
+    const T* d = dz + static_cast<std::size_t>(r) * out;
+    for (int k = 0; k < out; ++k) grads.bias[k] += d[k];
+  }
+  if (dh) gemm(false, false, rows, shape.hidden, out, T(1), dz, out, w.weight, shape.hidden, T(0), dh, shape.hidden);
+}
+
+#define CHOR_INSTANTIATE_MDN(T)                                                                            \
+  template void mdn_project<T>(const MdnShape&, const MdnWeights<T>&, const T*, int, T*);                  \
+  template double mdn_nll<T>(const MdnShape&, const T*, const T*, int, T*, double);                        \
+  template void mdn_project_backward<T>(const MdnShape&, const MdnWeights<T>&, const T*, const T*, int,    \
+                                        MdnWeights<T>&, T*);
+CHOR_INSTANTIATE_MDN(float)
+CHOR_INSTANTIATE_MDN(double)
+
+}  // namespace chor::nn

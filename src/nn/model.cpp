@@ -1,0 +1,132 @@
+#include "nn/model.hpp"
+
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+
+namespace chor::nn {
+
+void ModelConfig::validate() const {
+  auto need = [](bool ok, const char* field, const std::string& what) {
+    if (!ok) throw ParameterError(fmt::format("{}: {}", field, what));
+  };
+  need(input > 0, "input", "a frame needs at least one value");
+  need(layers > 0, "layers", "the model needs at least one LSTM layer");
+  need(hidden > 0, "hidden", "an LSTM layer needs at least one cell");
+  need(mixtures > 0, "mixtures", "the MDN needs at least one component");
+  need(sigma_min > 0 && std::isfinite(sigma_min), "sigma_min", "must be positive");
+  need(static_cast<double>(hidden) * hidden * layers < 2e9, "hidden", "model too large");
+}
+
+ModelLayout make_layout(const ModelConfig& config) {
+  config.validate();
+  ModelLayout L;
+  L.config = config;
+  std::size_t offset = 0;
+  auto add = [&](std::string name, std::vector<std::size_t> shape) {
+    std::size_t size = 1;
+    for (std::size_t d : shape) size *= d;
+    L.tensors.push_back({std::move(name), std::move(shape), offset, size});
+    offset += size;
+  };
+  const std::size_t H = config.hidden;
+  for (int l = 0; l < config.layers; ++l) {
+    const LstmShape s{l == 0 ? config.input : config.hidden, config.hidden};
+    L.lstm.push_back(s);
+    const std::string p = fmt::format("rnn.layers.{}.", l);
+    // The order LstmShape::weights lays them out in.
+    add(p + "weight_ih", {4 * H, static_cast<std::size_t>(s.input)});
+    add(p + "weight_hh", {4 * H, H});
+    add(p + "bias", {4 * H});
+    add(p + "w_ci", {H});
+    add(p + "w_cf", {H});
+    add(p + "w_co", {H});
+  }
+  L.head = MdnShape{config.hidden, config.input, config.mixtures, config.diagonal_sigma, std::log(config.sigma_min)};
+  add("head.lin.weight", {static_cast<std::size_t>(L.head.outputs()), H});
+  add("head.lin.bias", {static_cast<std::size_t>(L.head.outputs())});
+  L.parameters = offset;
+  return L;
+}
+
+std::size_t ModelLayout::lstm_offset(int layer) const { return tensors[static_cast<std::size_t>(layer) * 6].offset; }
+std::size_t ModelLayout::head_offset() const { return tensors[lstm.size() * 6].offset; }
+
+const TensorInfo* ModelLayout::find(const std::string& name) const {
+  for (const TensorInfo& t : tensors)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
+template <typename T>
+void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<T>& params) {
+  params.assign(layout.parameters, T(0));
+  std::mt19937_64 rng(seed);
+  const double k = 1.0 / std::sqrt(static_cast<double>(layout.config.hidden));
+  std::uniform_real_distribution<double> u(-k, k);
+  for (T& p : params) p = static_cast<T>(u(rng));
+}
+
+template <typename T>
+double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+                  T* grads, RecurrentState<T>* state) {
+  const int layers = static_cast<int>(L.lstm.size()), c = L.config.input, H = L.config.hidden;
+  const int rows = steps * batch, out = L.head.outputs();
+  ws.layers.resize(layers);
+  ws.scratch.resize(layers);
+  auto w_of = [&](const T* base, int l) { return L.lstm[l].weights(const_cast<T*>(base) + L.lstm_offset(l)); };
+  const bool carry = state && !state->h.empty();
+  // forward through the stack
+  for (int l = 0; l < layers; ++l) {
+    const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    lstm_forward(L.lstm[l], w_of(params, l), in, steps, batch, carry ? state->h[l].data() : nullptr,
+                 carry ? state->c[l].data() : nullptr, ws.layers[l]);
+  }
+  const MdnWeights<T> head = mdn_weights(L.head, const_cast<T*>(params) + L.head_offset());
+  ws.z.resize(static_cast<std::size_t>(rows) * out);
+  const T* top = ws.layers[layers - 1].outputs();
+  mdn_project(L.head, head, top, rows, ws.z.data());
+  const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
+  const double scale = 1.0 / rows;
+  if (grads) ws.dz.resize(ws.z.size());
+  const double nll = mdn_nll(L.head, ws.z.data(), target, rows, grads ? ws.dz.data() : nullptr, scale) * scale;
+  if (state) {
+    state->h.resize(layers);
+    state->c.resize(layers);
+    for (int l = 0; l < layers; ++l) {
+      const std::size_t n = static_cast<std::size_t>(batch) * H;
+      state->h[l].assign(ws.layers[l].last_hidden(), ws.layers[l].last_hidden() + n);
+      state->c[l].assign(ws.layers[l].last_cell(), ws.layers[l].last_cell() + n);
+    }
+  }
+  if (!grads) return nll;
+  // backward: head, then the stack from the top
+  MdnWeights<T> head_grads = mdn_weights(L.head, grads + L.head_offset());
+  ws.dtop.resize(static_cast<std::size_t>(rows) * H);
+  mdn_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
+  for (int l = layers - 1; l >= 0; --l) {
+    const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    LstmWeights<T> g = w_of(grads, l);
+    T* dx = nullptr;
+    if (l > 0) {
+      ws.dlayer.resize(static_cast<std::size_t>(rows) * H);
+      dx = ws.dlayer.data();
+    }
+    lstm_backward<T>(L.lstm[l], w_of(params, l), in, ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr,
+                  nullptr, ws.scratch[l]);
+    if (dx) std::swap(ws.dtop, ws.dlayer);
+  }
+  return nll;
+}
+
+template void init_parameters<float>(const ModelLayout&, std::uint64_t, std::vector<float>&);
+template void init_parameters<double>(const ModelLayout&, std::uint64_t, std::vector<double>&);
+template double model_loss<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
+                                  float*, RecurrentState<float>*);
+template double model_loss<double>(const ModelLayout&, const double*, const double*, int, int,
+                                   ModelWorkspace<double>&, double*, RecurrentState<double>*);
+
+}  // namespace chor::nn

@@ -1,0 +1,69 @@
+// chor-rnn: stacked peephole LSTM layers feeding an MDN head, its parameters
+// in one flat buffer (so that optimizers, clipping and files see one array)
+// with named views laid out as PyTorch's reference model names them.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "nn/lstm.hpp"
+#include "nn/mdn.hpp"
+
+namespace chor::nn {
+
+struct ModelConfig {
+  int input = 75;      // c: values a frame
+  int hidden = 1024;   // cells per LSTM layer
+  int layers = 3;
+  int mixtures = 20;   // m
+  bool diagonal_sigma = false;
+  double sigma_min = 1e-4;  // in normalized units
+  void validate() const;    // throws ParameterError naming the field
+};
+
+// One named tensor in the flat parameter buffer.
+struct TensorInfo {
+  std::string name;  // e.g. "rnn.layers.0.weight_ih", "head.lin.weight"
+  std::vector<std::size_t> shape;
+  std::size_t offset = 0, size = 0;
+};
+
+struct ModelLayout {
+  ModelConfig config;
+  std::vector<LstmShape> lstm;
+  MdnShape head;
+  std::vector<TensorInfo> tensors;
+  std::size_t parameters = 0;
+  std::size_t lstm_offset(int layer) const;
+  std::size_t head_offset() const;
+  const TensorInfo* find(const std::string& name) const;
+};
+
+ModelLayout make_layout(const ModelConfig& config);
+
+// Uniform(-1/sqrt(H), 1/sqrt(H)) for every parameter, as PyTorch's LSTM does.
+template <typename T>
+void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<T>& params);
+
+// Everything one forward/backward over a [T+1, B, c] window needs, sized once.
+template <typename T>
+struct ModelWorkspace {
+  std::vector<LstmActivations<T>> layers;
+  std::vector<LstmBackwardScratch<T>> scratch;
+  std::vector<T> z, dz, dtop, dlayer;  // head outputs and gradients
+};
+
+// The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.
+template <typename T>
+struct RecurrentState {
+  std::vector<std::vector<T>> h, c;
+};
+
+// Mean NLL per frame of x[1..T] given x[0..T-1], x time-major [T+1, B, c].
+// With grads (same layout as params, accumulated +=), also the backward pass.
+// `state` (may be null) gives the initial state and receives the final one.
+template <typename T>
+double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
+                  ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr);
+
+}  // namespace chor::nn
