@@ -7,7 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(
-  cmake ninja-build g++          # the build
+  cmake ninja-build g++ pkg-config  # the build
+  libopenblas-dev                # the BLAS under the numeric core (matrix products)
   clang libclang-rt-14-dev       # libFuzzer and the sanitizers' runtimes
   libgtest-dev                   # unit tests
   libcli11-dev                   # the command line
