@@ -3,7 +3,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "CHOR_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
-foreach(target fuzz_bvh fuzz_kinect_csv fuzz_npy)
+foreach(target fuzz_bvh fuzz_kinect_csv fuzz_npy fuzz_safetensors)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE chor_lib)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)

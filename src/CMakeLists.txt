@@ -3,6 +3,7 @@ add_library(chor_lib
   common/errors.cpp
   common/atomic_file.cpp
   common/npy.cpp
+  common/safetensors.cpp
   motion/skeleton.cpp
   motion/clip.cpp
   motion/bvh.cpp
@@ -15,6 +16,9 @@ add_library(chor_lib
   nn/lstm.cpp
   nn/mdn.cpp
   nn/model.cpp
+  train/optimizer.cpp
+  train/windows.cpp
+  train/trainer.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS)
@@ -24,6 +28,7 @@ add_executable(chor
   cli/main.cpp
   cli/cmd_import.cpp
   cli/cmd_info.cpp
+  cli/cmd_train.cpp
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

@@ -7,6 +7,7 @@
 
 #include "cli/commands.hpp"
 #include "common/errors.hpp"
+#include "train/trainer.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"chor: learns a choreographer's movement language from motion capture and generates new dance in it"};
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "chor 0.1.0");
   chor::cli::add_import_command(app);
   chor::cli::add_info_command(app);
+  chor::cli::add_train_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -24,6 +26,9 @@ int main(int argc, char** argv) {
   } catch (const chor::ParameterError& e) {
     fmt::print(stderr, "chor: error: {}\n", e.what());
     return 2;
+  } catch (const chor::train::TrainingError& e) {
+    fmt::print(stderr, "chor: error: {}\n", e.what());
+    return 4;
   } catch (const std::exception& e) {
     fmt::print(stderr, "chor: error: {}\n", e.what());
     return 3;

@@ -255,6 +255,7 @@ bool is_corpus(const fs::path& path) {
 }
 
 Corpus load_corpus(const fs::path& path) {
+  if (!fs::exists(path)) throw InputError(path.string(), 0, "", "no such corpus folder");
   const fs::path dir = fs::is_directory(path) ? path : path.parent_path();
   const std::string file = (dir / "corpus.json").string();
   if (!fs::exists(dir / "corpus.json")) throw InputError(file, 0, "", "not a chor corpus (no corpus.json)");

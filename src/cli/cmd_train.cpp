@@ -1,0 +1,123 @@
+// chor train: a corpus -> a run folder with the model, checkpoints and a log.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "common/errors.hpp"
+#include "motion/corpus.hpp"
+#include "motion/clip_store.hpp"
+#include "train/trainer.hpp"
+
+namespace chor::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TrainArgs {
+  std::string corpus, run, optimizer = "rmsprop";
+  train::TrainConfig config;
+  bool resume = false, force = false, quiet = false;
+  bool steps_given = false;
+};
+
+std::string duration(double seconds) {
+  const long s = static_cast<long>(seconds + 0.5);
+  if (s >= 3600) return fmt::format("{}h{:02d}m", s / 3600, (s / 60) % 60);
+  if (s >= 60) return fmt::format("{}m{:02d}s", s / 60, s % 60);
+  return fmt::format("{}s", s);
+}
+
+// A one-line progress bar on a terminal; plain lines at the log interval otherwise.
+class Progress {
+ public:
+  Progress(bool quiet, int log_every) : tty_(isatty(STDERR_FILENO) != 0), quiet_(quiet), log_every_(log_every) {}
+
+  void operator()(const train::StepReport& r) {
+    if (r.val_nll) last_val_ = fmt::format("{:.3f}{}", *r.val_nll, r.best ? "*" : "");
+    if (quiet_) return;
+    fps_ = fps_ == 0 ? r.frames_per_s : 0.9 * fps_ + 0.1 * r.frames_per_s;
+    const double eta = r.step > 0 ? r.elapsed_s / static_cast<double>(r.step - first_ + 1) * (r.steps - r.step) : 0;
+    if (first_ == 0) first_ = r.step;
+    const int width = 24, filled = static_cast<int>(width * r.step / std::max(1L, r.steps));
+    const std::string line = fmt::format("step {:>6}/{} [{}{}] loss {:8.3f}  val {:>9}  {:7.0f} frames/s  ETA {}",
+                                         r.step, r.steps, std::string(filled, '='), std::string(width - filled, ' '),
+                                         r.loss, last_val_, fps_, duration(eta));
+    if (tty_) fmt::print(stderr, "\r{}\x1b[K{}", line, r.step == r.steps ? "\n" : "");
+    else if (r.step % log_every_ == 0 || r.val_nll || r.step == r.steps) fmt::print(stderr, "{}\n", line);
+  }
+
+ private:
+  bool tty_, quiet_;
+  int log_every_;
+  long first_ = 0;
+  double fps_ = 0;
+  std::string last_val_ = "-";
+};
+
+void run_train(TrainArgs& a) {
+  const Corpus corpus = load_corpus(a.corpus);
+  train::TrainConfig config = a.config;
+  if (a.resume) {
+    const fs::path cfg = fs::path(a.run) / "config.json";
+    if (!fs::exists(cfg)) throw InputError(a.run, 0, "", "not a run to resume (no config.json)");
+    const long steps = config.steps;
+    config = train::train_config_from_json(read_json_file(cfg).at("train"), cfg.string());
+    if (a.steps_given) config.steps = steps;  // a resumed run may be asked to go further
+  } else {
+    if (fs::exists(a.run) && !fs::is_empty(a.run)) {
+      if (!a.force) throw ParameterError(fmt::format("{} already holds a run (use --resume to continue it, --force to replace it)", a.run));
+      fs::remove_all(a.run);
+    }
+    config.optimizer.kind = train::parse_optimizer(a.optimizer);
+    config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
+  }
+  Progress progress(a.quiet, config.log_every);
+  if (!a.quiet)
+    fmt::print(stderr, "training {}x{} peephole LSTM + MDN (m {}) on {} ({} training frames), B {} T {}, {}\n",
+               config.model.layers, config.model.hidden, config.model.mixtures, a.corpus, corpus.frames(Split::Train),
+               config.batch, config.seq, train::to_string(config.optimizer.kind));
+  train::train(corpus, a.corpus, config, a.run, a.resume, [&](const train::StepReport& r) { progress(r); });
+  fmt::print("run {}\n", a.run);
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto a = std::make_shared<TrainArgs>();
+  train::TrainConfig& c = a->config;
+  CLI::App* cmd = app.add_subcommand("train", "Train the chor-rnn model (peephole LSTM + MDN) on a corpus");
+  cmd->add_option("corpus", a->corpus, "Corpus folder (from chor import)")->required();
+  cmd->add_option("-o,--output", a->run, "Run folder to write")->required();
+  cmd->add_option("--layers", c.model.layers, "LSTM layers")->capture_default_str();
+  cmd->add_option("--hidden", c.model.hidden, "Cells per LSTM layer (the paper: 1024)")->capture_default_str();
+  cmd->add_option("--mixtures", c.model.mixtures, "MDN components")->capture_default_str();
+  cmd->add_flag("--diagonal-sigma", c.model.diagonal_sigma, "A sigma per component and dimension (default: one per component, as the paper)");
+  cmd->add_option("--sigma-min", c.model.sigma_min, "Floor of the MDN widths, in normalized units")->capture_default_str();
+  cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; the paper: 1024)")->capture_default_str();
+  cmd->add_option("--batch", c.batch, "Windows per step (the paper: 512)")->capture_default_str();
+  auto* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();
+  cmd->add_option("--optimizer", a->optimizer, "rmsprop (the paper's) or adam")->capture_default_str()
+      ->check(CLI::IsMember({"rmsprop", "adam"}));
+  cmd->add_option("--lr", c.optimizer.lr, "Learning rate")->capture_default_str();
+  cmd->add_option("--clip", c.optimizer.clip_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
+  cmd->add_option("--weight-decay", c.optimizer.weight_decay, "L2 weight decay")->capture_default_str();
+  cmd->add_option("--val-every", c.val_every, "Steps between validations")->capture_default_str();
+  cmd->add_option("--val-windows", c.val_windows, "Validation windows")->capture_default_str();
+  cmd->add_option("--checkpoint-every", c.checkpoint_every, "Steps between checkpoints")->capture_default_str();
+  cmd->add_option("--log-every", c.log_every, "Steps between log lines")->capture_default_str();
+  cmd->add_option("--seed", c.seed, "Seed of the initial weights and the window sampling")->capture_default_str();
+  cmd->add_flag("--resume", a->resume, "Continue the run in --output from its latest checkpoint");
+  cmd->add_flag("--force", a->force, "Replace an existing run");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
+  cmd->callback([a, steps] {
+    a->steps_given = steps->count() > 0;
+    run_train(*a);
+  });
+}
+
+}  // namespace chor::cli

@@ -1,0 +1,328 @@
+#include "train/trainer.hpp"
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common/atomic_file.hpp"
+#include "common/errors.hpp"
+#include "common/json_field.hpp"
+#include "common/safetensors.hpp"
+#include "motion/clip_store.hpp"
+#include "train/windows.hpp"
+
+namespace chor::train {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// ---------------------------------------------------------------- configuration
+
+void TrainConfig::validate() const {
+  model.validate();
+  optimizer.validate();
+  auto need = [](bool ok, const char* field, const std::string& what) {
+    if (!ok) throw ParameterError(fmt::format("{}: {}", field, what));
+  };
+  need(seq >= 1 && seq <= 100000, "--seq", "must be between 1 and 100000 frames");
+  need(batch >= 1 && batch <= 100000, "--batch", "must be between 1 and 100000 windows");
+  need(steps >= 1, "--steps", "must be at least 1");
+  need(val_every >= 1, "--val-every", "must be at least 1");
+  need(checkpoint_every >= 1, "--checkpoint-every", "must be at least 1");
+  need(log_every >= 1, "--log-every", "must be at least 1");
+  need(val_windows >= 1, "--val-windows", "must be at least 1");
+}
+
+json to_json(const TrainConfig& c) {
+  const nn::ModelConfig& m = c.model;
+  const OptimizerConfig& o = c.optimizer;
+  return {{"model",
+           {{"input", m.input}, {"hidden", m.hidden}, {"layers", m.layers}, {"mixtures", m.mixtures},
+            {"diagonal_sigma", m.diagonal_sigma}, {"sigma_min", m.sigma_min}, {"cell", "peephole"}}},
+          {"optimizer",
+           {{"kind", to_string(o.kind)}, {"lr", o.lr}, {"rms_decay", o.rms_decay}, {"beta1", o.beta1},
+            {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
+          {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
+          {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
+          {"seed", c.seed}};
+}
+
+TrainConfig train_config_from_json(const json& j, const std::string& file) {
+  TrainConfig c;
+  const json m = json_field<json>(j, "model", file), o = json_field<json>(j, "optimizer", file);
+  c.model = {json_field<int>(m, "input", file), json_field<int>(m, "hidden", file), json_field<int>(m, "layers", file),
+             json_field<int>(m, "mixtures", file), json_field<bool>(m, "diagonal_sigma", file),
+             json_field<double>(m, "sigma_min", file)};
+  c.optimizer.kind = parse_optimizer(json_field<std::string>(o, "kind", file));
+  c.optimizer.lr = json_field<double>(o, "lr", file);
+  c.optimizer.rms_decay = json_field<double>(o, "rms_decay", file);
+  c.optimizer.beta1 = json_field<double>(o, "beta1", file);
+  c.optimizer.beta2 = json_field<double>(o, "beta2", file);
+  c.optimizer.eps = json_field<double>(o, "eps", file);
+  c.optimizer.weight_decay = json_field<double>(o, "weight_decay", file);
+  c.optimizer.clip_norm = json_field<double>(o, "clip_norm", file);
+  c.seq = json_field<int>(j, "seq", file);
+  c.batch = json_field<int>(j, "batch", file);
+  c.steps = json_field<long>(j, "steps", file);
+  c.val_every = json_field<int>(j, "val_every", file);
+  c.checkpoint_every = json_field<int>(j, "checkpoint_every", file);
+  c.log_every = json_field<int>(j, "log_every", file);
+  c.val_windows = json_field<int>(j, "val_windows", file);
+  c.seed = json_field<std::uint64_t>(j, "seed", file);
+  return c;
+}
+
+namespace {
+
+// ---------------------------------------------------------------- files of a run
+
+SafeTensorsFile params_file(const nn::ModelLayout& layout, const std::vector<float>& params, long step) {
+  SafeTensorsFile f;
+  for (const nn::TensorInfo& t : layout.tensors) f.tensors.push_back(make_f32(t.name, t.shape, params.data() + t.offset));
+  f.metadata["format"] = "chor.model";
+  f.metadata["step"] = std::to_string(step);
+  return f;
+}
+
+std::vector<float> params_from_file(const nn::ModelLayout& layout, const SafeTensorsFile& f, const std::string& file) {
+  std::vector<float> params(layout.parameters);
+  for (const nn::TensorInfo& t : layout.tensors) {
+    const SafeTensor* st = f.find(t.name);
+    if (!st) throw InputError(file, 0, t.name, "tensor missing");
+    if (st->shape != t.shape) throw InputError(file, 0, t.name, "shape differs from config.json's model");
+    const std::vector<float> v = as_f32(*st, file);
+    std::copy(v.begin(), v.end(), params.begin() + static_cast<std::ptrdiff_t>(t.offset));
+  }
+  for (float p : params)
+    if (!std::isfinite(p)) throw InputError(file, 0, "", "parameters contain NaN or infinity");
+  return params;
+}
+
+struct RunState {
+  long step = 0;
+  std::string rng;
+  double best_val = std::numeric_limits<double>::infinity();
+  long best_step = 0;
+};
+
+json to_json(const RunState& s) {
+  return {{"step", s.step}, {"rng", s.rng}, {"best_val_nll", std::isfinite(s.best_val) ? json(s.best_val) : json(nullptr)},
+          {"best_step", s.best_step}};
+}
+
+RunState run_state_from_json(const json& j, const std::string& file) {
+  RunState s;
+  s.step = json_field<long>(j, "step", file);
+  s.rng = json_field<std::string>(j, "rng", file);
+  if (!j.at("best_val_nll").is_null()) s.best_val = json_field<double>(j, "best_val_nll", file);
+  s.best_step = json_field<long>(j, "best_step", file);
+  return s;
+}
+
+void save_latest(const fs::path& run, const nn::ModelLayout& layout, const std::vector<float>& params,
+                 const OptimizerState& opt, const RunState& state) {
+  build_directory_atomic(run / "checkpoints" / "latest", true, [&](const fs::path& dir) {
+    save_safetensors(dir / "model.safetensors", params_file(layout, params, state.step));
+    SafeTensorsFile o;  // RMSProp keeps only the second moment; Adam both
+    if (!opt.second.empty()) o.tensors.push_back(make_f32("second_moment", {opt.second.size()}, opt.second.data()));
+    if (!opt.first.empty()) o.tensors.push_back(make_f32("first_moment", {opt.first.size()}, opt.first.data()));
+    o.metadata["optimizer_step"] = std::to_string(opt.step);
+    save_safetensors(dir / "optimizer.safetensors", o);
+    write_file_atomic(dir / "state.json", to_json(state).dump(1) + "\n");
+  });
+}
+
+void save_best(const fs::path& run, const nn::ModelLayout& layout, const std::vector<float>& params, long step,
+               double val) {
+  build_directory_atomic(run / "checkpoints" / "best", true, [&](const fs::path& dir) {
+    save_safetensors(dir / "model.safetensors", params_file(layout, params, step));
+    write_file_atomic(dir / "state.json", json{{"step", step}, {"val_nll", val}}.dump(1) + "\n");
+  });
+}
+
+std::uint64_t parse_count(const std::string& text, const std::string& file, const char* field) {
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size())
+    throw InputError(file, 0, field, fmt::format("'{}' is not a whole number", text));
+  return v;
+}
+
+OptimizerState load_optimizer(const fs::path& file, std::size_t n) {
+  const SafeTensorsFile f = load_safetensors(file);
+  OptimizerState s;
+  for (const char* name : {"first_moment", "second_moment"}) {
+    const SafeTensor* t = f.find(name);
+    if (!t) continue;
+    std::vector<float> v = as_f32(*t, file.string());
+    if (v.size() != n) throw InputError(file.string(), 0, name, "size differs from the model's");
+    (std::string(name) == "first_moment" ? s.first : s.second) = std::move(v);
+  }
+  const auto it = f.metadata.find("optimizer_step");
+  if (it == f.metadata.end()) throw InputError(file.string(), 0, "optimizer_step", "missing from the metadata");
+  s.step = parse_count(it->second, file.string(), "optimizer_step");
+  return s;
+}
+
+json run_config(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config) {
+  json skeleton = skeleton_to_json(corpus.skeleton);
+  skeleton["name"] = corpus.skeleton_name;
+  return {{"format", "chor.run"},
+          {"version", 1},
+          {"corpus", corpus_path},
+          {"fps", corpus.fps},
+          {"skeleton", skeleton},
+          {"normalization", {{"mean", corpus.normalization.mean}, {"std", corpus.normalization.std}}},
+          {"train", to_json(config)}};
+}
+
+// Keeps the log lines up to `step`: after a resume the log continues exactly from the checkpoint.
+void truncate_log(const fs::path& log, long step) {
+  if (!fs::exists(log)) return;
+  std::ifstream in(log);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    try {
+      if (json::parse(line).value("step", 0L) <= step) kept += line + "\n";
+    } catch (const json::exception&) {  // a line cut by a crash
+    }
+  }
+  write_file_atomic(log, kept);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- validation
+
+double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
+                      int max_windows, int batch) {
+  const Sequences val = normalized_sequences(corpus, Split::Validation);
+  const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
+  if (refs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  nn::ModelWorkspace<float> ws;
+  std::vector<float> x;
+  double total = 0;
+  for (std::size_t first = 0; first < refs.size(); first += static_cast<std::size_t>(batch)) {
+    const std::size_t count = std::min(refs.size() - first, static_cast<std::size_t>(batch));
+    gather_windows(val, refs, first, count, seq + 1, x);
+    total += nn::model_loss<float>(layout, params.data(), x.data(), seq, static_cast<int>(count), ws, nullptr) *
+             static_cast<double>(count);
+  }
+  return total / static_cast<double>(refs.size());
+}
+
+// ---------------------------------------------------------------- training
+
+void train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
+           bool resume, const std::function<void(const StepReport&)>& report) {
+  TrainConfig config = given;
+  const int dims = static_cast<int>(corpus.skeleton.size() * 3);
+  if (config.model.input != dims)
+    throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {}", config.model.input, dims));
+  config.validate();
+  const nn::ModelLayout layout = nn::make_layout(config.model);
+  const Sequences train_seqs = normalized_sequences(corpus, Split::Train);
+  if (train_seqs.frames.empty()) throw ParameterError(fmt::format("{}: the corpus has no training clips", corpus_path));
+  WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
+
+  std::vector<float> params;
+  OptimizerState opt;
+  RunState state;
+  const fs::path latest = run / "checkpoints" / "latest";
+  if (resume) {
+    if (!fs::exists(latest / "state.json"))
+      throw InputError(run.string(), 0, "", "has no checkpoint to resume from (checkpoints/latest/state.json)");
+    state = run_state_from_json(read_json_file(latest / "state.json"), (latest / "state.json").string());
+    params = params_from_file(layout, load_safetensors(latest / "model.safetensors"),
+                              (latest / "model.safetensors").string());
+    opt = load_optimizer(latest / "optimizer.safetensors", params.size());
+    sampler.set_rng_state(state.rng);
+    truncate_log(run / "log.jsonl", state.step);
+  } else {
+    fs::create_directories(run / "checkpoints");
+    nn::init_parameters(layout, config.seed, params);
+  }
+  // config.json says how to rebuild the model; rewritten on resume for the new step count.
+  write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");
+
+  nn::ModelWorkspace<float> ws;
+  std::vector<float> grads(params.size()), batch;
+  std::ofstream log(run / "log.jsonl", std::ios::app);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long step = state.step + 1; step <= config.steps; ++step) {
+    const auto s0 = std::chrono::steady_clock::now();
+    sampler.sample(config.batch, batch);
+    std::fill(grads.begin(), grads.end(), 0.f);
+    const double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, config.batch, ws,
+                                              grads.data());
+    const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
+    if (!std::isfinite(loss) || !std::isfinite(norm))
+      throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "
+                                      "checkpoint is {} (step {})",
+                                      step, loss, norm, latest.string(), state.step));
+    optimizer_step(config.optimizer, opt, params, grads);
+    const auto s1 = std::chrono::steady_clock::now();
+    StepReport r;
+    r.step = step;
+    r.steps = config.steps;
+    r.loss = loss;
+    r.grad_norm = norm;
+    r.frames_per_s = config.batch * config.seq / std::chrono::duration<double>(s1 - s0).count();
+    r.elapsed_s = std::chrono::duration<double>(s1 - t0).count();
+    state.step = step;
+    if (step % config.val_every == 0 || step == config.steps) {
+      const double val = validation_nll(layout, params, corpus, config.seq, config.val_windows, config.batch);
+      if (std::isfinite(val)) {
+        r.val_nll = val;
+        if (val < state.best_val) {
+          state.best_val = val;
+          state.best_step = step;
+          r.best = true;
+          save_best(run, layout, params, step, val);
+        }
+      }
+    }
+    if (step % config.checkpoint_every == 0 || step == config.steps) {
+      state.rng = sampler.rng_state();
+      save_latest(run, layout, params, opt, state);
+    }
+    if (step % config.log_every == 0 || r.val_nll || step == config.steps) {
+      json line = {{"step", step},  {"loss", loss},         {"loss_per_dim", loss / dims},
+                   {"grad_norm", norm}, {"frames_per_s", r.frames_per_s}, {"elapsed_s", r.elapsed_s},
+                   {"lr", config.optimizer.lr}};
+      if (r.val_nll) {
+        line["val_nll"] = *r.val_nll;
+        line["val_nll_per_dim"] = *r.val_nll / dims;
+      }
+      log << line.dump() << "\n" << std::flush;
+    }
+    report(r);
+  }
+  // Without held-out windows, the last weights are the best we know.
+  if (!fs::exists(run / "checkpoints" / "best")) save_best(run, layout, params, state.step, state.best_val);
+}
+
+LoadedModel load_model(const fs::path& run, const std::string& which) {
+  const fs::path cfg = run / "config.json";
+  if (!fs::exists(cfg)) throw InputError(run.string(), 0, "", "not a chor run folder (no config.json)");
+  LoadedModel m;
+  m.config = read_json_file(cfg);
+  if (json_field<std::string>(m.config, "format", cfg.string()) != "chor.run")
+    throw InputError(cfg.string(), 0, "format", "is not 'chor.run'");
+  const TrainConfig tc = train_config_from_json(json_field<json>(m.config, "train", cfg.string()), cfg.string());
+  m.layout = nn::make_layout(tc.model);
+  fs::path weights = run / "checkpoints" / which / "model.safetensors";
+  if (!fs::exists(weights)) weights = run / "checkpoints" / "latest" / "model.safetensors";
+  const SafeTensorsFile f = load_safetensors(weights);
+  m.params = params_from_file(m.layout, f, weights.string());
+  const auto it = f.metadata.find("step");
+  m.step = it == f.metadata.end() ? 0 : static_cast<long>(parse_count(it->second, weights.string(), "step"));
+  return m;
+}
+
+}  // namespace chor::train

@@ -1,0 +1,77 @@
+// Training chor-rnn on a corpus: random windows, BPTT over each, RMSProp or
+// Adam, validation NLL on fixed held-out windows, best and latest checkpoints
+// written atomically, and exact resumption.
+//
+// A run folder:
+//   config.json                 model and training settings, corpus skeleton, rate and normalization
+//   checkpoints/latest/         model.safetensors, optimizer.safetensors, state.json (step, RNG, best)
+//   checkpoints/best/           model.safetensors, state.json (the lowest validation NLL so far)
+//   log.jsonl                   one JSON object per logged step
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "motion/corpus.hpp"
+#include "nn/model.hpp"
+#include "train/optimizer.hpp"
+
+namespace chor::train {
+
+struct TrainConfig {
+  nn::ModelConfig model{.input = 75, .hidden = 256, .layers = 3, .mixtures = 20};
+  OptimizerConfig optimizer;
+  int seq = 64;     // T: frames per window the network is unrolled over
+  int batch = 16;   // B: windows per step
+  long steps = 1000;
+  int val_every = 100;
+  int checkpoint_every = 100;
+  int log_every = 10;
+  int val_windows = 64;  // validation windows (fixed, evenly spread over the held-out clips)
+  std::uint64_t seed = 1;
+  void validate() const;
+};
+
+nlohmann::json to_json(const TrainConfig& config);
+TrainConfig train_config_from_json(const nlohmann::json& j, const std::string& file);
+
+struct StepReport {
+  long step = 0, steps = 0;
+  double loss = 0;           // mean NLL per frame of this step's batch
+  double grad_norm = 0;      // before clipping
+  double frames_per_s = 0;   // B*T per second of this step (forward, backward, update)
+  double elapsed_s = 0;
+  std::optional<double> val_nll;  // when validated at this step
+  bool best = false;
+};
+
+// Trains from scratch (run must not hold a run yet, or replace) or resumes
+// from run/checkpoints/latest (config from run/config.json, `steps` may grow).
+// `report` is called after every step. Throws ParameterError / InputError,
+// and TrainingError when the loss turns NaN (the last checkpoint stays good).
+void train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config,
+           const std::filesystem::path& run, bool resume, const std::function<void(const StepReport&)>& report);
+
+class TrainingError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Mean NLL per frame over the validation windows of `corpus` (parameters in float).
+double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus,
+                      int seq, int max_windows, int batch);
+
+// The run folder's config.json and a checkpoint's parameters, for the verbs that load a model.
+struct LoadedModel {
+  nn::ModelLayout layout;
+  std::vector<float> params;
+  nlohmann::json config;  // config.json as written
+  long step = 0;
+};
+LoadedModel load_model(const std::filesystem::path& run, const std::string& which = "best");
+
+}  // namespace chor::train

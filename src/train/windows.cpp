@@ -1,0 +1,93 @@
+#include "train/windows.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+
+namespace chor::train {
+
+Sequences normalized_sequences(const Corpus& corpus, Split split) {
+  Sequences s;
+  s.dims = static_cast<int>(corpus.skeleton.size() * 3);
+  const auto& mean = corpus.normalization.mean;
+  const auto& std = corpus.normalization.std;
+  for (const CorpusClip& cc : corpus.clips) {
+    if (cc.split != split) continue;
+    std::vector<float> f(cc.clip.positions.size());
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const std::size_t d = i % static_cast<std::size_t>(s.dims);
+      f[i] = (cc.clip.positions[i] - mean[d]) / std[d];
+    }
+    s.names.push_back(cc.clip.name);
+    s.frames.push_back(std::move(f));
+  }
+  return s;
+}
+
+void gather_windows(const Sequences& seqs, const std::vector<WindowRef>& refs, std::size_t first, std::size_t count,
+                    int window, std::vector<float>& out) {
+  const std::size_t dims = static_cast<std::size_t>(seqs.dims);
+  out.resize(static_cast<std::size_t>(window) * count * dims);
+  for (std::size_t b = 0; b < count; ++b) {
+    const WindowRef& r = refs[first + b];
+    const float* src = seqs.frames[r.clip].data() + r.start * dims;
+    for (int t = 0; t < window; ++t)
+      std::copy(src + t * dims, src + (t + 1) * dims, out.data() + (static_cast<std::size_t>(t) * count + b) * dims);
+  }
+}
+
+WindowSampler::WindowSampler(const Sequences& seqs, int window, std::uint64_t seed)
+    : seqs_(seqs), window_(window), rng_(seed) {
+  for (std::size_t c = 0; c < seqs.frames.size(); ++c) {
+    prefix_.push_back(total_);
+    const std::size_t n = seqs.length(c);
+    if (n >= static_cast<std::size_t>(window)) total_ += n - window + 1;
+  }
+  if (total_ == 0) {
+    std::size_t longest = 0;
+    for (std::size_t c = 0; c < seqs.frames.size(); ++c) longest = std::max(longest, seqs.length(c));
+    throw ParameterError(fmt::format("--seq {}: windows of {} frames are longer than every training clip "
+                                     "(the longest has {} frames)",
+                                     window - 1, window, longest));
+  }
+}
+
+void WindowSampler::sample(int batch, std::vector<float>& out) {
+  refs_.resize(static_cast<std::size_t>(batch));
+  for (WindowRef& r : refs_) {
+    // rng() % total: portable across standard libraries (the bias is below 1e-12).
+    const std::size_t pos = rng_() % total_;
+    const auto it = std::upper_bound(prefix_.begin(), prefix_.end(), pos) - 1;
+    r.clip = static_cast<std::size_t>(it - prefix_.begin());
+    r.start = pos - *it;
+  }
+  gather_windows(seqs_, refs_, 0, refs_.size(), window_, out);
+}
+
+std::string WindowSampler::rng_state() const {
+  std::ostringstream ss;
+  ss << rng_;
+  return ss.str();
+}
+
+void WindowSampler::set_rng_state(const std::string& state) {
+  std::istringstream ss(state);
+  ss >> rng_;
+  if (!ss) throw InputError("checkpoint", 0, "rng", "is not a saved generator state");
+}
+
+std::vector<WindowRef> fixed_windows(const Sequences& seqs, int window, std::size_t max) {
+  std::vector<WindowRef> all;
+  for (std::size_t c = 0; c < seqs.frames.size(); ++c)
+    for (std::size_t s = 0; s + window <= seqs.length(c); s += window) all.push_back({c, s});
+  if (all.size() <= max) return all;
+  // Evenly spaced over all clips, not just the first ones.
+  std::vector<WindowRef> some;
+  for (std::size_t i = 0; i < max; ++i) some.push_back(all[i * all.size() / max]);
+  return some;
+}
+
+}  // namespace chor::train

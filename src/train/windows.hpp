@@ -1,0 +1,55 @@
+// From a corpus to the model's batches: clips normalized with the corpus
+// statistics, random training windows, and a fixed set of validation windows.
+// A window is T+1 consecutive frames: the model reads frames 0..T-1 and
+// predicts 1..T. Batches are time-major: [T+1, B, c].
+#pragma once
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "motion/corpus.hpp"
+
+namespace chor::train {
+
+struct Sequences {
+  int dims = 0;
+  std::vector<std::string> names;
+  std::vector<std::vector<float>> frames;  // per clip: [frames, dims], normalized
+  std::size_t length(std::size_t clip) const { return frames[clip].size() / static_cast<std::size_t>(dims); }
+};
+
+// The clips of one split, (x - mean) / std per dimension.
+Sequences normalized_sequences(const Corpus& corpus, Split split);
+
+struct WindowRef {
+  std::size_t clip = 0, start = 0;
+};
+
+// Copies windows [first, first + count) of `refs` into out [window, count, dims].
+void gather_windows(const Sequences& seqs, const std::vector<WindowRef>& refs, std::size_t first, std::size_t count,
+                    int window, std::vector<float>& out);
+
+// Uniform over every window position of every clip long enough (so longer
+// clips are drawn more often). Its generator state is saved in checkpoints.
+class WindowSampler {
+ public:
+  WindowSampler(const Sequences& seqs, int window, std::uint64_t seed);
+  void sample(int batch, std::vector<float>& out);
+  std::string rng_state() const;
+  void set_rng_state(const std::string& state);
+  std::size_t positions() const { return total_; }
+
+ private:
+  const Sequences& seqs_;
+  int window_;
+  std::vector<std::size_t> prefix_;  // windows in clips before clip i
+  std::size_t total_ = 0;
+  std::mt19937_64 rng_;
+  std::vector<WindowRef> refs_;
+};
+
+// Non-overlapping windows from the start of every clip long enough, at most `max` of them.
+std::vector<WindowRef> fixed_windows(const Sequences& seqs, int window, std::size_t max);
+
+}  // namespace chor::train
