@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrainArgs {
-  std::string corpus, run, optimizer = "rmsprop";
+  std::string corpus, run, optimizer = "rmsprop", target = "absolute";
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -74,8 +74,10 @@ void run_train(TrainArgs& a) {
       fs::remove_all(a.run);
     }
     config.optimizer.kind = train::parse_optimizer(a.optimizer);
+    config.model.delta = a.target == "delta";
     config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
   }
+  config.validate();
   Progress progress(a.quiet, config.log_every);
   if (!a.quiet)
     fmt::print(stderr, "training {}x{} peephole LSTM + MDN (m {}) on {} ({} training frames), B {} T {}, {}\n",
@@ -98,6 +100,10 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--mixtures", c.model.mixtures, "MDN components")->capture_default_str();
   cmd->add_flag("--diagonal-sigma", c.model.diagonal_sigma, "A sigma per component and dimension (default: one per component, as the paper)");
   cmd->add_option("--sigma-min", c.model.sigma_min, "Floor of the MDN widths, in normalized units")->capture_default_str();
+  cmd->add_option("--target", a->target,
+                  "What the MDN models: absolute (the next frame, as the paper) or delta (the motion to it)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"absolute", "delta"}));
   cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; the paper: 1024)")->capture_default_str();
   cmd->add_option("--batch", c.batch, "Windows per step (the paper: 512)")->capture_default_str();
   auto* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();

@@ -90,6 +90,12 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   const T* top = ws.layers[layers - 1].outputs();
   mdn_project(L.head, head, top, rows, ws.z.data());
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
+  if (L.config.delta) {
+    // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
+    ws.target.resize(static_cast<std::size_t>(rows) * c);
+    for (std::size_t i = 0; i < ws.target.size(); ++i) ws.target[i] = target[i] - x[i];
+    target = ws.target.data();
+  }
   const double scale = 1.0 / rows;
   if (grads) ws.dz.resize(ws.z.size());
   const double nll = mdn_nll(L.head, ws.z.data(), target, rows, grads ? ws.dz.data() : nullptr, scale) * scale;

@@ -18,6 +18,9 @@ struct ModelConfig {
   int mixtures = 20;   // m
   bool diagonal_sigma = false;
   double sigma_min = 1e-4;  // in normalized units
+  // The MDN's means are offsets from the current frame (mu = x_t + z_mu), so it
+  // models the motion x_{t+1} - x_t; the paper's model predicts x_{t+1} itself.
+  bool delta = false;
   void validate() const;    // throws ParameterError naming the field
 };
 
@@ -51,6 +54,7 @@ struct ModelWorkspace {
   std::vector<LstmActivations<T>> layers;
   std::vector<LstmBackwardScratch<T>> scratch;
   std::vector<T> z, dz, dtop, dlayer;  // head outputs and gradients
+  std::vector<T> target;               // x_{t+1} - x_t when the model predicts motion
 };
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.

@@ -43,7 +43,8 @@ json to_json(const TrainConfig& c) {
   const OptimizerConfig& o = c.optimizer;
   return {{"model",
            {{"input", m.input}, {"hidden", m.hidden}, {"layers", m.layers}, {"mixtures", m.mixtures},
-            {"diagonal_sigma", m.diagonal_sigma}, {"sigma_min", m.sigma_min}, {"cell", "peephole"}}},
+            {"diagonal_sigma", m.diagonal_sigma}, {"sigma_min", m.sigma_min}, {"cell", "peephole"},
+            {"target", m.delta ? "delta" : "absolute"}}},
           {"optimizer",
            {{"kind", to_string(o.kind)}, {"lr", o.lr}, {"rms_decay", o.rms_decay}, {"beta1", o.beta1},
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
@@ -58,6 +59,9 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.model = {json_field<int>(m, "input", file), json_field<int>(m, "hidden", file), json_field<int>(m, "layers", file),
              json_field<int>(m, "mixtures", file), json_field<bool>(m, "diagonal_sigma", file),
              json_field<double>(m, "sigma_min", file)};
+  const std::string target = m.value("target", "absolute");
+  if (target != "absolute" && target != "delta") throw InputError(file, 0, "target", "must be absolute or delta");
+  c.model.delta = target == "delta";
   c.optimizer.kind = parse_optimizer(json_field<std::string>(o, "kind", file));
   c.optimizer.lr = json_field<double>(o, "lr", file);
   c.optimizer.rms_decay = json_field<double>(o, "rms_decay", file);
@@ -214,6 +218,28 @@ double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& p
              static_cast<double>(count);
   }
   return total / static_cast<double>(refs.size());
+}
+
+double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows) {
+  const Sequences train = normalized_sequences(corpus, Split::Train);
+  const std::size_t dims = static_cast<std::size_t>(train.dims);
+  double sq = 0, n = 0;
+  for (const auto& f : train.frames)
+    for (std::size_t i = dims; i < f.size(); ++i, ++n) sq += (f[i] - f[i - dims]) * static_cast<double>(f[i] - f[i - dims]);
+  const double var = sq / n;  // per dimension
+  const Sequences val = normalized_sequences(corpus, Split::Validation);
+  const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
+  if (refs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double total = 0, frames = 0;
+  for (const WindowRef& r : refs) {
+    const float* f = val.frames[r.clip].data() + r.start * dims;
+    for (int t = 1; t <= seq; ++t, ++frames) {
+      double d2 = 0;
+      for (std::size_t k = 0; k < dims; ++k) d2 += std::pow(f[t * dims + k] - f[(t - 1) * dims + k], 2);
+      total += 0.5 * static_cast<double>(dims) * std::log(2 * M_PI * var) + d2 / (2 * var);
+    }
+  }
+  return total / frames;
 }
 
 // ---------------------------------------------------------------- training

@@ -65,6 +65,11 @@ class TrainingError : public std::runtime_error {
 double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus,
                       int seq, int max_windows, int batch);
 
+// The baseline the model must beat: an isotropic Gaussian centred on the
+// previous frame (x_{t+1} ~ N(x_t, s^2 I), s^2 fitted on the training frames),
+// mean NLL per frame on the same validation windows as validation_nll.
+double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows);
+
 // The run folder's config.json and a checkpoint's parameters, for the verbs that load a model.
 struct LoadedModel {
   nn::ModelLayout layout;

@@ -1,0 +1,215 @@
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "common/errors.hpp"
+#include "common/safetensors.hpp"
+#include "motion/corpus.hpp"
+#include "motion/import.hpp"
+#include "train/optimizer.hpp"
+#include "train/trainer.hpp"
+#include "train/windows.hpp"
+#include "test_util.hpp"
+
+namespace chor::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A corpus of real dance: four salsa takes and two Indian solos, on Kinect25 at 30 fps.
+const Corpus& dance_corpus() {
+  static const Corpus corpus = [] {
+    ImportOptions o;
+    o.fps_in = {parse_fps_override("salsa=60")};
+    std::vector<Clip> clips;
+    for (const char* f : {"salsa/01.bvh", "salsa/02.bvh", "salsa/03.bvh", "salsa/04.bvh", "indian/04.bvh",
+                          "indian/06.bvh"})
+      clips.push_back(import_clip(test::shared_data(std::string("cmu-dance/") + f), o));
+    return build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
+  }();
+  return corpus;
+}
+
+TrainConfig small_config(long steps) {
+  TrainConfig c;
+  c.model = {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3};
+  c.seq = 16;
+  c.batch = 4;
+  c.steps = steps;
+  c.val_every = 20;
+  c.checkpoint_every = 1000;
+  c.log_every = 10;
+  c.val_windows = 8;
+  return c;
+}
+
+std::vector<float> weights_of(const fs::path& run) { return load_model(run, "latest").params; }
+
+TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
+  for (OptimizerKind kind : {OptimizerKind::RMSProp, OptimizerKind::Adam}) {
+    test::TempDir tmp;
+    TrainConfig c = small_config(100);
+    c.optimizer.kind = kind;
+    train(dance_corpus(), "corpus", c, tmp.path / "once", false, [](const StepReport&) {});
+    c.steps = 50;
+    train(dance_corpus(), "corpus", c, tmp.path / "twice", false, [](const StepReport&) {});
+    c.steps = 100;
+    long first_resumed = 0;
+    train(dance_corpus(), "corpus", c, tmp.path / "twice", true, [&](const StepReport& r) {
+      if (!first_resumed) first_resumed = r.step;
+    });
+    EXPECT_EQ(first_resumed, 51);
+    const auto once = weights_of(tmp.path / "once"), twice = weights_of(tmp.path / "twice");
+    ASSERT_EQ(once.size(), twice.size());
+    EXPECT_TRUE(once == twice) << to_string(kind) << ": 50 + resume + 50 steps differ from 100 steps";
+    // The weights did move: the comparison is not of two untouched initializations.
+    std::vector<float> init;
+    nn::init_parameters(nn::make_layout(c.model), c.seed, init);
+    EXPECT_FALSE(init == once);
+    // The log continues without a gap or a repeated step.
+    std::ifstream log(tmp.path / "twice" / "log.jsonl");
+    std::string line;
+    long last = 0;
+    while (std::getline(log, line)) {
+      const long step = nlohmann::json::parse(line)["step"];
+      EXPECT_GT(step, last);
+      last = step;
+    }
+    EXPECT_EQ(last, 100);
+  }
+}
+
+TEST(Training, ASmallModelLearnsRealDance) {
+  test::TempDir tmp;
+  const Corpus& corpus = dance_corpus();
+  TrainConfig c = small_config(300);
+  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8, .delta = true};
+  c.seq = 32;
+  c.batch = 16;
+  c.val_every = 100;
+  c.val_windows = 32;
+  std::vector<float> init;
+  const nn::ModelLayout layout = nn::make_layout(c.model);
+  nn::init_parameters(layout, c.seed, init);
+  const double initial = validation_nll(layout, init, corpus, c.seq, c.val_windows, c.batch);
+  const double baseline = previous_frame_gaussian_nll(corpus, c.seq, c.val_windows);
+  double last_val = 0;
+  train(corpus, "corpus", c, tmp.path / "run", false, [&](const StepReport& r) {
+    if (r.val_nll) last_val = *r.val_nll;
+  });
+  std::printf("  validation NLL per frame: initial %.1f, after 300 steps %.1f; previous-frame Gaussian %.1f\n",
+              initial, last_val, baseline);
+  EXPECT_LT(last_val, initial - 100) << "well below its initial value";
+  EXPECT_LT(last_val, baseline - 10) << "better than a Gaussian centred on the previous frame";
+  // The best checkpoint holds the lowest validation NLL.
+  const LoadedModel best = load_model(tmp.path / "run", "best");
+  EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), last_val, 1e-3);
+}
+
+TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
+  test::TempDir tmp;
+  const Corpus& corpus = dance_corpus();
+  TrainConfig c = small_config(200);
+  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8};
+  c.seq = 32;
+  c.batch = 16;
+  c.val_every = 200;
+  std::vector<float> init;
+  const nn::ModelLayout layout = nn::make_layout(c.model);
+  nn::init_parameters(layout, c.seed, init);
+  const double initial = validation_nll(layout, init, corpus, c.seq, c.val_windows, c.batch);
+  double last_val = 0;
+  train(corpus, "corpus", c, tmp.path / "run", false, [&](const StepReport& r) {
+    if (r.val_nll) last_val = *r.val_nll;
+  });
+  std::printf("  absolute target: validation NLL per frame initial %.1f, after 200 steps %.1f\n", initial, last_val);
+  EXPECT_LT(last_val, 0.6 * initial);
+}
+
+TEST(Training, AnExplodingLossStopsAndKeepsTheLastGoodCheckpoint) {
+  test::TempDir tmp;
+  TrainConfig c = small_config(50);
+  c.optimizer.lr = 1e37;  // overflows float within two steps
+  c.optimizer.clip_norm = 0;
+  c.checkpoint_every = 1;
+  try {
+    train(dance_corpus(), "corpus", c, tmp.path / "run", false, [](const StepReport&) {});
+    FAIL() << "a NaN loss did not stop training";
+  } catch (const TrainingError& e) {
+    EXPECT_NE(std::string(e.what()).find("step 2: the loss is"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(step 1)"), std::string::npos) << e.what();
+  }
+  const LoadedModel m = load_model(tmp.path / "run", "latest");
+  EXPECT_EQ(m.step, 1);
+}
+
+TEST(Training, BadParametersAreRefused) {
+  test::TempDir tmp;
+  TrainConfig c = small_config(10);
+  c.model.layers = 0;
+  EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "a", false, [](const StepReport&) {}), ParameterError);
+  c = small_config(10);
+  c.seq = 100000;
+  try {
+    train(dance_corpus(), "corpus", c, tmp.path / "b", false, [](const StepReport&) {});
+    FAIL();
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("longer than every training clip"), std::string::npos) << e.what();
+  }
+  c = small_config(10);
+  c.model.input = 12;
+  EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "c", false, [](const StepReport&) {}), ParameterError);
+  c = small_config(10);
+  c.optimizer.lr = -1;
+  EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "d", false, [](const StepReport&) {}), ParameterError);
+  EXPECT_THROW(train(dance_corpus(), "corpus", small_config(10), tmp.path / "none", true, [](const StepReport&) {}),
+               InputError);
+}
+
+TEST(Optimizer, RmsPropAndAdamStepsMatchTheirFormulas) {
+  OptimizerConfig c;
+  c.lr = 0.1;
+  OptimizerState s;
+  std::vector<float> p = {1.f, -2.f}, g = {0.5f, -1.f};
+  optimizer_step(c, s, p, g);
+  // v = 0.01 g^2; p -= lr g / (sqrt(v) + eps) = lr * sign(g) * 10
+  EXPECT_NEAR(p[0], 1.f - 0.1f * 10.f, 1e-5);
+  EXPECT_NEAR(p[1], -2.f + 0.1f * 10.f, 1e-5);
+  c.kind = OptimizerKind::Adam;
+  OptimizerState a;
+  p = {1.f};
+  g = {3.f};
+  optimizer_step(c, a, p, g);
+  EXPECT_NEAR(p[0], 1.f - 0.1f, 1e-6) << "Adam's first step is lr * sign(g)";
+  std::vector<float> big = {3.f, 4.f};
+  EXPECT_NEAR(clip_gradient_norm(big, 1.0), 5.0, 1e-9);
+  EXPECT_NEAR(big[0], 0.6f, 1e-5);
+  EXPECT_NEAR(big[1], 0.8f, 1e-5);
+}
+
+TEST(Windows, SamplingCoversClipsInProportionAndIsReproducible) {
+  Sequences s;
+  s.dims = 1;
+  s.frames = {std::vector<float>(20, 0.f), std::vector<float>(110, 1.f), std::vector<float>(5, 2.f)};
+  WindowSampler a(s, 11, 3), b(s, 11, 3);
+  EXPECT_EQ(a.positions(), 10u + 100u) << "the 5-frame clip is too short for an 11-frame window";
+  std::vector<float> xa, xb;
+  int from_long = 0;
+  for (int i = 0; i < 200; ++i) {
+    a.sample(4, xa);
+    b.sample(4, xb);
+    ASSERT_EQ(xa, xb);
+    for (int k = 0; k < 4; ++k) from_long += xa[k] == 1.f;
+    for (float v : xa) EXPECT_NE(v, 2.f);
+  }
+  EXPECT_NEAR(from_long / 800.0, 100.0 / 110.0, 0.05);
+  const std::string saved = a.rng_state();
+  a.sample(4, xa);
+  b.set_rng_state(saved);
+  b.sample(4, xb);
+  EXPECT_EQ(xa, xb);
+}
+
+}  // namespace
+}  // namespace chor::train
