@@ -14,7 +14,7 @@ add_library(chor_lib
   motion/corpus.cpp
   motion/import.cpp
   nn/lstm.cpp
-  nn/mdn.cpp
+  nn/head.cpp
   nn/model.cpp
   train/optimizer.cpp
   train/windows.cpp

@@ -1,12 +1,14 @@
 // chor train: a corpus -> a run folder with the model, checkpoints and a log.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
 #include "motion/clip_store.hpp"
@@ -19,7 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrainArgs {
-  std::string corpus, run, optimizer = "rmsprop", target = "absolute";
+  std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn";
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -39,6 +41,7 @@ class Progress {
 
   void operator()(const train::StepReport& r) {
     if (r.val_nll) last_val_ = fmt::format("{:.3f}{}", *r.val_nll, r.best ? "*" : "");
+    else if (r.val_mse) last_val_ = fmt::format("{:.4f}{}", *r.val_mse, r.best ? "*" : "");
     if (quiet_) return;
     fps_ = fps_ == 0 ? r.frames_per_s : 0.9 * fps_ + 0.1 * r.frames_per_s;
     const double eta = r.step > 0 ? r.elapsed_s / static_cast<double>(r.step - first_ + 1) * (r.steps - r.step) : 0;
@@ -59,8 +62,30 @@ class Progress {
   std::string last_val_ = "-";
 };
 
+std::string figure(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "-"; }
+
+void print_metrics(const train::RunMetrics& m, int seq, const std::string& model) {
+  fmt::print("\nvalidation: {} windows of {} frames           NLL/frame   MSE/value (normalized)\n", m.model.windows,
+             seq + 1);
+  if (!model.empty()) fmt::print("  {:<40} {:>10} {:>10}\n", model, figure(m.model.nll), figure(m.model.mse));
+  fmt::print("  {:<40} {:>10} {:>10}\n", "constant velocity (eq. 7)", "-", figure(m.constant_velocity_mse));
+  fmt::print("  {:<40} {:>10} {:>10}\n", "Gaussian on the previous frame", figure(m.previous_frame_nll), "-");
+}
+
+// The paper's eq. (7) needs no training: measure it and write its metrics.
+void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
+  const train::RunMetrics m = train::baseline_metrics(corpus, a.config.seq, a.config.val_windows);
+  fs::create_directories(a.run);
+  nlohmann::json j = train::to_json(m);
+  j["model"] = {{"name", "constant-velocity"}, {"val_nll", nullptr},
+                {"val_mse", std::isfinite(m.constant_velocity_mse) ? nlohmann::json(m.constant_velocity_mse) : nlohmann::json(nullptr)}};
+  write_file_atomic(fs::path(a.run) / "metrics.json", j.dump(1) + "\n");
+  print_metrics(m, a.config.seq, "");
+}
+
 void run_train(TrainArgs& a) {
   const Corpus corpus = load_corpus(a.corpus);
+  if (a.loss == "constant-velocity") return run_constant_velocity(a, corpus);
   train::TrainConfig config = a.config;
   if (a.resume) {
     const fs::path cfg = fs::path(a.run) / "config.json";
@@ -75,6 +100,7 @@ void run_train(TrainArgs& a) {
     }
     config.optimizer.kind = train::parse_optimizer(a.optimizer);
     config.model.delta = a.target == "delta";
+    config.model.head = a.loss == "mse" ? nn::HeadKind::Mse : nn::HeadKind::Mdn;
     config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
   }
   config.validate();
@@ -83,8 +109,11 @@ void run_train(TrainArgs& a) {
     fmt::print(stderr, "training {}x{} peephole LSTM + MDN (m {}) on {} ({} training frames), B {} T {}, {}\n",
                config.model.layers, config.model.hidden, config.model.mixtures, a.corpus, corpus.frames(Split::Train),
                config.batch, config.seq, train::to_string(config.optimizer.kind));
-  train::train(corpus, a.corpus, config, a.run, a.resume, [&](const train::StepReport& r) { progress(r); });
+  const train::RunMetrics m =
+      train::train(corpus, a.corpus, config, a.run, a.resume, [&](const train::StepReport& r) { progress(r); });
   fmt::print("run {}\n", a.run);
+  print_metrics(m, config.seq,
+                fmt::format("this model ({}, step {})", config.model.head == nn::HeadKind::Mdn ? "MDN" : "MSE", m.step));
 }
 
 }  // namespace
@@ -100,6 +129,11 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--mixtures", c.model.mixtures, "MDN components")->capture_default_str();
   cmd->add_flag("--diagonal-sigma", c.model.diagonal_sigma, "A sigma per component and dimension (default: one per component, as the paper)");
   cmd->add_option("--sigma-min", c.model.sigma_min, "Floor of the MDN widths, in normalized units")->capture_default_str();
+  cmd->add_option("--loss", a->loss,
+                  "mdn (the paper's model), mse (a plain regression LSTM, Figure 3's baseline) or constant-velocity "
+                  "(eq. 7, no training: only measured)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"mdn", "mse", "constant-velocity"}));
   cmd->add_option("--target", a->target,
                   "What the MDN models: absolute (the next frame, as the paper) or delta (the motion to it)")
       ->capture_default_str()

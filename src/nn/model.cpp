@@ -45,7 +45,8 @@ ModelLayout make_layout(const ModelConfig& config) {
     add(p + "w_cf", {H});
     add(p + "w_co", {H});
   }
-  L.head = MdnShape{config.hidden, config.input, config.mixtures, config.diagonal_sigma, std::log(config.sigma_min)};
+  L.head = HeadShape{config.hidden, config.input, config.mixtures, config.diagonal_sigma, std::log(config.sigma_min),
+                     config.head};
   add("head.lin.weight", {static_cast<std::size_t>(L.head.outputs()), H});
   add("head.lin.bias", {static_cast<std::size_t>(L.head.outputs())});
   L.parameters = offset;
@@ -85,10 +86,10 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
     lstm_forward(L.lstm[l], w_of(params, l), in, steps, batch, carry ? state->h[l].data() : nullptr,
                  carry ? state->c[l].data() : nullptr, ws.layers[l]);
   }
-  const MdnWeights<T> head = mdn_weights(L.head, const_cast<T*>(params) + L.head_offset());
+  const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
   ws.z.resize(static_cast<std::size_t>(rows) * out);
   const T* top = ws.layers[layers - 1].outputs();
-  mdn_project(L.head, head, top, rows, ws.z.data());
+  head_project(L.head, head, top, rows, ws.z.data());
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
   if (L.config.delta) {
     // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
@@ -98,7 +99,10 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   }
   const double scale = 1.0 / rows;
   if (grads) ws.dz.resize(ws.z.size());
-  const double nll = mdn_nll(L.head, ws.z.data(), target, rows, grads ? ws.dz.data() : nullptr, scale) * scale;
+  T* dz = grads ? ws.dz.data() : nullptr;
+  const double nll = (L.head.kind == HeadKind::Mdn ? mdn_nll(L.head, ws.z.data(), target, rows, dz, scale)
+                                                   : mse_loss(L.head, ws.z.data(), target, rows, dz, scale)) *
+                     scale;
   if (state) {
     state->h.resize(layers);
     state->c.resize(layers);
@@ -110,9 +114,9 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   }
   if (!grads) return nll;
   // backward: head, then the stack from the top
-  MdnWeights<T> head_grads = mdn_weights(L.head, grads + L.head_offset());
+  HeadWeights<T> head_grads = head_weights(L.head, grads + L.head_offset());
   ws.dtop.resize(static_cast<std::size_t>(rows) * H);
-  mdn_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
+  head_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
   for (int l = layers - 1; l >= 0; --l) {
     const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
     LstmWeights<T> g = w_of(grads, l);
@@ -128,6 +132,20 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   return nll;
 }
 
+template <typename T>
+const std::vector<T>& point_predictions(const ModelLayout& L, const T* x, int steps, int batch, ModelWorkspace<T>& ws) {
+  const std::size_t n = static_cast<std::size_t>(steps) * batch * L.config.input;
+  ws.prediction.resize(n);
+  point_prediction(L.head, ws.z.data(), steps * batch, ws.prediction.data());
+  if (L.config.delta)
+    for (std::size_t i = 0; i < n; ++i) ws.prediction[i] += x[i];
+  return ws.prediction;
+}
+
+template const std::vector<float>& point_predictions<float>(const ModelLayout&, const float*, int, int,
+                                                            ModelWorkspace<float>&);
+template const std::vector<double>& point_predictions<double>(const ModelLayout&, const double*, int, int,
+                                                              ModelWorkspace<double>&);
 template void init_parameters<float>(const ModelLayout&, std::uint64_t, std::vector<float>&);
 template void init_parameters<double>(const ModelLayout&, std::uint64_t, std::vector<double>&);
 template double model_loss<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "nn/lstm.hpp"
-#include "nn/mdn.hpp"
+#include "nn/head.hpp"
 
 namespace chor::nn {
 
@@ -21,6 +21,7 @@ struct ModelConfig {
   // The MDN's means are offsets from the current frame (mu = x_t + z_mu), so it
   // models the motion x_{t+1} - x_t; the paper's model predicts x_{t+1} itself.
   bool delta = false;
+  HeadKind head = HeadKind::Mdn;  // Mse: the plain regression LSTM, the paper's Figure 3 baseline
   void validate() const;    // throws ParameterError naming the field
 };
 
@@ -34,7 +35,7 @@ struct TensorInfo {
 struct ModelLayout {
   ModelConfig config;
   std::vector<LstmShape> lstm;
-  MdnShape head;
+  HeadShape head;
   std::vector<TensorInfo> tensors;
   std::size_t parameters = 0;
   std::size_t lstm_offset(int layer) const;
@@ -55,6 +56,7 @@ struct ModelWorkspace {
   std::vector<LstmBackwardScratch<T>> scratch;
   std::vector<T> z, dz, dtop, dlayer;  // head outputs and gradients
   std::vector<T> target;               // x_{t+1} - x_t when the model predicts motion
+  std::vector<T> prediction;           // point predictions of x_{t+1}
 };
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.
@@ -63,11 +65,19 @@ struct RecurrentState {
   std::vector<std::vector<T>> h, c;
 };
 
-// Mean NLL per frame of x[1..T] given x[0..T-1], x time-major [T+1, B, c].
+// The loss of x[1..T] given x[0..T-1], x time-major [T+1, B, c]: the mean NLL
+// per frame (MDN) or the mean squared error per value (regression). The head's
+// outputs stay in ws.z [T*B, outputs].
 // With grads (same layout as params, accumulated +=), also the backward pass.
 // `state` (may be null) gives the initial state and receives the final one.
 template <typename T>
 double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
                   ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr);
+
+// After model_loss: the point prediction of every x_{t+1} [T*B, c] (the
+// mixture's mean for the MDN), in ws.prediction.
+template <typename T>
+const std::vector<T>& point_predictions(const ModelLayout& layout, const T* x, int steps, int batch,
+                                        ModelWorkspace<T>& ws);
 
 }  // namespace chor::nn

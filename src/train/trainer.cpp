@@ -44,7 +44,7 @@ json to_json(const TrainConfig& c) {
   return {{"model",
            {{"input", m.input}, {"hidden", m.hidden}, {"layers", m.layers}, {"mixtures", m.mixtures},
             {"diagonal_sigma", m.diagonal_sigma}, {"sigma_min", m.sigma_min}, {"cell", "peephole"},
-            {"target", m.delta ? "delta" : "absolute"}}},
+            {"target", m.delta ? "delta" : "absolute"}, {"loss", m.head == nn::HeadKind::Mdn ? "mdn" : "mse"}}},
           {"optimizer",
            {{"kind", to_string(o.kind)}, {"lr", o.lr}, {"rms_decay", o.rms_decay}, {"beta1", o.beta1},
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
@@ -62,6 +62,9 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   const std::string target = m.value("target", "absolute");
   if (target != "absolute" && target != "delta") throw InputError(file, 0, "target", "must be absolute or delta");
   c.model.delta = target == "delta";
+  const std::string loss = m.value("loss", "mdn");
+  if (loss != "mdn" && loss != "mse") throw InputError(file, 0, "loss", "must be mdn or mse");
+  c.model.head = loss == "mdn" ? nn::HeadKind::Mdn : nn::HeadKind::Mse;
   c.optimizer.kind = parse_optimizer(json_field<std::string>(o, "kind", file));
   c.optimizer.lr = json_field<double>(o, "lr", file);
   c.optimizer.rms_decay = json_field<double>(o, "rms_decay", file);
@@ -203,21 +206,53 @@ void truncate_log(const fs::path& log, long step) {
 
 // ---------------------------------------------------------------- validation
 
-double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
-                      int max_windows, int batch) {
+ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
+                                     const Corpus& corpus, int seq, int max_windows, int batch) {
   const Sequences val = normalized_sequences(corpus, Split::Validation);
   const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
-  if (refs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  ValidationMetrics m;
+  m.windows = refs.size();
+  if (refs.empty()) return m;
   nn::ModelWorkspace<float> ws;
   std::vector<float> x;
-  double total = 0;
+  const std::size_t dims = static_cast<std::size_t>(val.dims);
+  double loss = 0, sq = 0, values = 0;
   for (std::size_t first = 0; first < refs.size(); first += static_cast<std::size_t>(batch)) {
     const std::size_t count = std::min(refs.size() - first, static_cast<std::size_t>(batch));
     gather_windows(val, refs, first, count, seq + 1, x);
-    total += nn::model_loss<float>(layout, params.data(), x.data(), seq, static_cast<int>(count), ws, nullptr) *
-             static_cast<double>(count);
+    loss += nn::model_loss<float>(layout, params.data(), x.data(), seq, static_cast<int>(count), ws, nullptr) *
+            static_cast<double>(count);
+    const std::vector<float>& pred = nn::point_predictions(layout, x.data(), seq, static_cast<int>(count), ws);
+    // Row t predicts x[t+1]; from t = 1 on, so that constant velocity has x[t-1].
+    for (std::size_t i = count * dims; i < pred.size(); ++i, ++values) {
+      const double d = pred[i] - x[i + count * dims];
+      sq += d * d;
+    }
   }
-  return total / static_cast<double>(refs.size());
+  if (layout.head.kind == nn::HeadKind::Mdn) m.nll = loss / static_cast<double>(refs.size());
+  m.mse = values > 0 ? sq / values : m.mse;
+  return m;
+}
+
+double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
+                      int max_windows, int batch) {
+  return validation_metrics(layout, params, corpus, seq, max_windows, batch).nll;
+}
+
+double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows) {
+  const Sequences val = normalized_sequences(corpus, Split::Validation);
+  const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
+  const std::size_t dims = static_cast<std::size_t>(val.dims);
+  double sq = 0, values = 0;
+  for (const WindowRef& r : refs) {
+    const float* f = val.frames[r.clip].data() + r.start * dims;
+    for (int t = 1; t < seq; ++t)
+      for (std::size_t k = 0; k < dims; ++k, ++values) {
+        const double d = 2.0 * f[t * dims + k] - f[(t - 1) * dims + k] - f[(t + 1) * dims + k];
+        sq += d * d;
+      }
+  }
+  return values > 0 ? sq / values : std::numeric_limits<double>::quiet_NaN();
 }
 
 double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows) {
@@ -244,7 +279,23 @@ double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_window
 
 // ---------------------------------------------------------------- training
 
-void train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
+RunMetrics baseline_metrics(const Corpus& corpus, int seq, int max_windows) {
+  RunMetrics m;
+  m.constant_velocity_mse = constant_velocity_mse(corpus, seq, max_windows);
+  m.previous_frame_nll = previous_frame_gaussian_nll(corpus, seq, max_windows);
+  return m;
+}
+
+json to_json(const RunMetrics& m) {
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  return {{"step", m.step},
+          {"validation_windows", m.model.windows},
+          {"model", {{"val_nll", num(m.model.nll)}, {"val_mse", num(m.model.mse)}}},
+          {"constant_velocity", {{"val_nll", nullptr}, {"val_mse", num(m.constant_velocity_mse)}}},
+          {"previous_frame_gaussian", {{"val_nll", num(m.previous_frame_nll)}, {"val_mse", nullptr}}}};
+}
+
+RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
            bool resume, const std::function<void(const StepReport&)>& report) {
   TrainConfig config = given;
   const int dims = static_cast<int>(corpus.skeleton.size() * 3);
@@ -302,9 +353,13 @@ void train(const Corpus& corpus, const std::string& corpus_path, const TrainConf
     r.elapsed_s = std::chrono::duration<double>(s1 - t0).count();
     state.step = step;
     if (step % config.val_every == 0 || step == config.steps) {
-      const double val = validation_nll(layout, params, corpus, config.seq, config.val_windows, config.batch);
+      const ValidationMetrics vm =
+          validation_metrics(layout, params, corpus, config.seq, config.val_windows, config.batch);
+      // The MDN is judged by its NLL, the regression baseline by its MSE.
+      const double val = layout.head.kind == nn::HeadKind::Mdn ? vm.nll : vm.mse;
+      if (vm.windows > 0) r.val_mse = vm.mse;
       if (std::isfinite(val)) {
-        r.val_nll = val;
+        if (layout.head.kind == nn::HeadKind::Mdn) r.val_nll = val;
         if (val < state.best_val) {
           state.best_val = val;
           state.best_step = step;
@@ -317,7 +372,7 @@ void train(const Corpus& corpus, const std::string& corpus_path, const TrainConf
       state.rng = sampler.rng_state();
       save_latest(run, layout, params, opt, state);
     }
-    if (step % config.log_every == 0 || r.val_nll || step == config.steps) {
+    if (step % config.log_every == 0 || r.val_mse || step == config.steps) {
       json line = {{"step", step},  {"loss", loss},         {"loss_per_dim", loss / dims},
                    {"grad_norm", norm}, {"frames_per_s", r.frames_per_s}, {"elapsed_s", r.elapsed_s},
                    {"lr", config.optimizer.lr}};
@@ -325,12 +380,18 @@ void train(const Corpus& corpus, const std::string& corpus_path, const TrainConf
         line["val_nll"] = *r.val_nll;
         line["val_nll_per_dim"] = *r.val_nll / dims;
       }
+      if (r.val_mse) line["val_mse"] = *r.val_mse;
       log << line.dump() << "\n" << std::flush;
     }
     report(r);
   }
   // Without held-out windows, the last weights are the best we know.
   if (!fs::exists(run / "checkpoints" / "best")) save_best(run, layout, params, state.step, state.best_val);
+  RunMetrics metrics = baseline_metrics(corpus, config.seq, config.val_windows);
+  metrics.step = state.step;
+  metrics.model = validation_metrics(layout, params, corpus, config.seq, config.val_windows, config.batch);
+  write_file_atomic(run / "metrics.json", to_json(metrics).dump(1) + "\n");
+  return metrics;
 }
 
 LoadedModel load_model(const fs::path& run, const std::string& which) {

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -45,30 +46,57 @@ struct StepReport {
   double grad_norm = 0;      // before clipping
   double frames_per_s = 0;   // B*T per second of this step (forward, backward, update)
   double elapsed_s = 0;
-  std::optional<double> val_nll;  // when validated at this step
+  std::optional<double> val_nll;  // when validated at this step (MDN)
+  std::optional<double> val_mse;  // when validated at this step
   bool best = false;
 };
-
-// Trains from scratch (run must not hold a run yet, or replace) or resumes
-// from run/checkpoints/latest (config from run/config.json, `steps` may grow).
-// `report` is called after every step. Throws ParameterError / InputError,
-// and TrainingError when the loss turns NaN (the last checkpoint stays good).
-void train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config,
-           const std::filesystem::path& run, bool resume, const std::function<void(const StepReport&)>& report);
 
 class TrainingError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
-// Mean NLL per frame over the validation windows of `corpus` (parameters in float).
+// A model on the validation windows of `corpus` (seq + 1 frames each, at most
+// max_windows): the mean NLL per frame (MDN only, else NaN), and the mean
+// squared error per value of its point prediction (the mixture's mean) of
+// frames 2..T of every window, the frames constant velocity can predict too.
+struct ValidationMetrics {
+  double nll = std::numeric_limits<double>::quiet_NaN();
+  double mse = std::numeric_limits<double>::quiet_NaN();
+  std::size_t windows = 0;
+};
+ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
+                                     const Corpus& corpus, int seq, int max_windows, int batch);
 double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus,
                       int seq, int max_windows, int batch);
 
-// The baseline the model must beat: an isotropic Gaussian centred on the
+// The paper's eq. (7) baseline, x_{t+1} = 2 x_t - x_{t-1} (no training): its
+// mean squared error per value on the same frames as validation_metrics.
+double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows);
+
+// The model beside the baselines on the same validation windows, as written
+// to run/metrics.json at the end of training.
+struct RunMetrics {
+  long step = 0;
+  ValidationMetrics model;
+  double constant_velocity_mse = std::numeric_limits<double>::quiet_NaN();
+  double previous_frame_nll = std::numeric_limits<double>::quiet_NaN();
+};
+RunMetrics baseline_metrics(const Corpus& corpus, int seq, int max_windows);
+nlohmann::json to_json(const RunMetrics& m);
+
+
+// The MDN's other yardstick: an isotropic Gaussian centred on the
 // previous frame (x_{t+1} ~ N(x_t, s^2 I), s^2 fitted on the training frames),
 // mean NLL per frame on the same validation windows as validation_nll.
 double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows);
+
+// Trains from scratch (run must not hold a run yet, or replace) or resumes
+// from run/checkpoints/latest (config from run/config.json, `steps` may grow).
+// `report` is called after every step. Throws ParameterError / InputError,
+// and TrainingError when the loss turns NaN (the last checkpoint stays good).
+RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config,
+           const std::filesystem::path& run, bool resume, const std::function<void(const StepReport&)>& report);
 
 // The run folder's config.json and a checkpoint's parameters, for the verbs that load a model.
 struct LoadedModel {

@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "nn/lstm.hpp"
-#include "nn/mdn.hpp"
+#include "nn/head.hpp"
 #include "nn/model.hpp"
 
 namespace chor::nn {
@@ -35,7 +35,8 @@ void check_gradient(const char* what, std::vector<double>& v, const std::vector<
     const double down = f();
     v[i] = keep;
     const double numeric = (up - down) / (2 * eps);
-    const double err = std::abs(numeric - analytic[i]) / std::max(1e-4, std::abs(numeric) + std::abs(analytic[i]));
+    // Relative error; below 1e-3 in size, absolute (rounding in the differences is ~1e-10).
+    const double err = std::abs(numeric - analytic[i]) / std::max(1e-3, std::abs(numeric) + std::abs(analytic[i]));
     worst = std::max(worst, err);
     EXPECT_LT(err, 1e-6) << what << "[" << i << "]: analytic " << analytic[i] << " numeric " << numeric;
   }
@@ -77,21 +78,21 @@ TEST(GradientCheck, PeepholeLstmLayer) {
 
 void check_mdn(bool diagonal) {
   std::mt19937_64 rng(diagonal ? 11 : 13);
-  const MdnShape shape{5, 4, 3, diagonal, std::log(1e-4)};
+  const HeadShape shape{5, 4, 3, diagonal, std::log(1e-4)};
   const int rows = 6;
   std::vector<double> params = random_vector(shape.parameters(), rng, 0.5);
   std::vector<double> h = random_vector(static_cast<std::size_t>(rows) * shape.hidden, rng);
   const std::vector<double> target = random_vector(static_cast<std::size_t>(rows) * shape.dims, rng);
   std::vector<double> z(static_cast<std::size_t>(rows) * shape.outputs()), dz(z.size());
   auto loss = [&] {
-    mdn_project(shape, mdn_weights(shape, params.data()), h.data(), rows, z.data());
+    head_project(shape, head_weights(shape, params.data()), h.data(), rows, z.data());
     return mdn_nll(shape, z.data(), target.data(), rows, static_cast<double*>(nullptr), 1.0);
   };
   loss();
   mdn_nll(shape, z.data(), target.data(), rows, dz.data(), 1.0);
   std::vector<double> grads(params.size(), 0.0), dh(h.size());
-  MdnWeights<double> g = mdn_weights(shape, grads.data());
-  mdn_project_backward(shape, mdn_weights(shape, params.data()), h.data(), dz.data(), rows, g, dh.data());
+  HeadWeights<double> g = head_weights(shape, grads.data());
+  head_project_backward(shape, head_weights(shape, params.data()), h.data(), dz.data(), rows, g, dh.data());
   check_gradient(diagonal ? "mdn (diagonal) parameters" : "mdn parameters", params, grads, loss);
   check_gradient(diagonal ? "mdn (diagonal) input" : "mdn input", h, dh, loss);
 }
@@ -100,10 +101,20 @@ TEST(GradientCheck, MdnHeadIsotropicSigma) { check_mdn(false); }
 TEST(GradientCheck, MdnHeadDiagonalSigma) { check_mdn(true); }
 
 TEST(GradientCheck, WholeModel) {
-  for (bool diagonal : {false, true}) {
+  struct Variant {
+    const char* name;
+    bool diagonal, delta;
+    HeadKind head;
+  };
+  for (const Variant& v : {Variant{"model", false, false, HeadKind::Mdn},
+                           Variant{"model (diagonal sigma)", true, false, HeadKind::Mdn},
+                           Variant{"model (delta target)", false, true, HeadKind::Mdn},
+                           Variant{"model (MSE regression)", false, false, HeadKind::Mse}}) {
+    const bool diagonal = v.diagonal;
     std::mt19937_64 rng(diagonal ? 17 : 19);
     const ModelLayout layout = make_layout({.input = 4, .hidden = 5, .layers = 3, .mixtures = 3,
-                                            .diagonal_sigma = diagonal, .sigma_min = 1e-4});
+                                            .diagonal_sigma = diagonal, .sigma_min = 1e-4, .delta = v.delta,
+                                            .head = v.head});
     std::vector<double> params;
     init_parameters(layout, 5, params);
     for (double& p : params) p *= 2;  // larger weights: gates away from their linear middle
@@ -113,13 +124,13 @@ TEST(GradientCheck, WholeModel) {
     auto loss = [&] { return model_loss<double>(layout, params.data(), x.data(), steps, batch, ws, nullptr); };
     std::vector<double> grads(params.size(), 0.0);
     model_loss(layout, params.data(), x.data(), steps, batch, ws, grads.data());
-    check_gradient(diagonal ? "model (diagonal sigma)" : "model", params, grads, loss);
+    check_gradient(v.name, params, grads, loss);
   }
 }
 
 TEST(Mdn, NllIsStableForFarAwayTargetsAndNarrowWidths) {
   // Targets 1e4 sigmas away overflow a naive exp(); log-sum-exp keeps the loss finite.
-  const MdnShape shape{1, 2, 2, false, std::log(1e-4)};
+  const HeadShape shape{1, 2, 2, false, std::log(1e-4)};
   std::vector<double> z = {0.0, 0.0, -3.0, -3.0, 0.0, 0.0, 1.0, 1.0};
   const std::vector<double> target = {500.0, -500.0};
   std::vector<double> dz(z.size());
@@ -139,7 +150,7 @@ TEST(Mdn, NllIsStableForFarAwayTargetsAndNarrowWidths) {
 
 TEST(Mdn, NllOfAStandardNormalMatchesTheFormula) {
   // One component, sigma 1, mean 0: NLL = c/2 log(2 pi) + |t|^2 / 2.
-  const MdnShape shape{1, 3, 1, false, std::log(1e-4)};
+  const HeadShape shape{1, 3, 1, false, std::log(1e-4)};
   const std::vector<double> z = {0.3, 0.0, 0.0, 0.0, 0.0};
   const std::vector<double> t = {1.0, -2.0, 0.5};
   EXPECT_NEAR(mdn_nll(shape, z.data(), t.data(), 1, static_cast<double*>(nullptr), 1.0),

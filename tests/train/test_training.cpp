@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -125,6 +126,31 @@ TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
   });
   std::printf("  absolute target: validation NLL per frame initial %.1f, after 200 steps %.1f\n", initial, last_val);
   EXPECT_LT(last_val, 0.6 * initial);
+}
+
+TEST(Training, BaselinesAreMeasuredOnTheSameWindows) {
+  test::TempDir tmp;
+  const Corpus& corpus = dance_corpus();
+  TrainConfig c = small_config(60);
+  c.model.head = nn::HeadKind::Mse;
+  const RunMetrics mse = train(corpus, "corpus", c, tmp.path / "mse", false, [](const StepReport&) {});
+  EXPECT_TRUE(std::isnan(mse.model.nll)) << "a regression model has no likelihood";
+  EXPECT_GT(mse.model.mse, 0);
+  EXPECT_TRUE(std::isfinite(mse.model.mse));
+  // Constant velocity has a low one-step error (the paper's point: yet it generates nothing).
+  EXPECT_LT(mse.constant_velocity_mse, 0.05);
+  EXPECT_LT(mse.constant_velocity_mse, mse.model.mse) << "60 steps of a 2x16 LSTM do not beat it";
+  c.model.head = nn::HeadKind::Mdn;
+  const RunMetrics mdn = train(corpus, "corpus", c, tmp.path / "mdn", false, [](const StepReport&) {});
+  EXPECT_TRUE(std::isfinite(mdn.model.nll));
+  EXPECT_TRUE(std::isfinite(mdn.model.mse));
+  EXPECT_EQ(mdn.model.windows, mse.model.windows);
+  EXPECT_DOUBLE_EQ(mdn.constant_velocity_mse, mse.constant_velocity_mse) << "the same validation windows";
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(tmp.path / "mdn" / "metrics.json"));
+  EXPECT_DOUBLE_EQ(j["model"]["val_nll"].get<double>(), mdn.model.nll);
+  EXPECT_DOUBLE_EQ(j["constant_velocity"]["val_mse"].get<double>(), mdn.constant_velocity_mse);
+  EXPECT_TRUE(j["constant_velocity"]["val_nll"].is_null());
+  EXPECT_DOUBLE_EQ(j["previous_frame_gaussian"]["val_nll"].get<double>(), mdn.previous_frame_nll);
 }
 
 TEST(Training, AnExplodingLossStopsAndKeepsTheLastGoodCheckpoint) {

@@ -1,4 +1,4 @@
-#include "nn/mdn.hpp"
+#include "nn/head.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 namespace chor::nn {
 
 template <typename T>
-void mdn_project(const MdnShape& shape, const MdnWeights<T>& w, const T* h, int rows, T* z) {
+void head_project(const HeadShape& shape, const HeadWeights<T>& w, const T* h, int rows, T* z) {
   const int out = shape.outputs();
   for (int r = 0; r < rows; ++r) std::copy(w.bias, w.bias + out, z + static_cast<std::size_t>(r) * out);
   gemm(false, true, rows, out, shape.hidden, T(1), h, shape.hidden, w.weight, shape.hidden, T(1), z, out);
@@ -22,7 +22,7 @@ namespace {
 // `log_p` is scratch of m values. Computed in double whatever T is: the
 // exponentials of far-away targets would overflow float.
 template <typename T>
-double frame_nll(const MdnShape& s, const T* z, const T* target, T* dz, double scale, std::vector<double>& log_p,
+double frame_nll(const HeadShape& s, const T* z, const T* target, T* dz, double scale, std::vector<double>& log_p,
                  std::vector<double>& alpha) {
   const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
   const T* za = z;
@@ -74,7 +74,7 @@ double frame_nll(const MdnShape& s, const T* z, const T* target, T* dz, double s
 }  // namespace
 
 template <typename T>
-double mdn_nll(const MdnShape& shape, const T* z, const T* target, int rows, T* dz, double scale) {
+double mdn_nll(const HeadShape& shape, const T* z, const T* target, int rows, T* dz, double scale) {
   const int out = shape.outputs();
   std::vector<double> log_p(shape.mixtures), alpha(shape.mixtures);
   double total = 0;
@@ -87,8 +87,42 @@ double mdn_nll(const MdnShape& shape, const T* z, const T* target, int rows, T* 
 }
 
 template <typename T>
-void mdn_project_backward(const MdnShape& shape, const MdnWeights<T>& w, const T* h, const T* dz, int rows,
-                          MdnWeights<T>& grads, T* dh) {
+double mse_loss(const HeadShape& shape, const T* z, const T* target, int rows, T* dz, double scale) {
+  const std::size_t n = static_cast<std::size_t>(rows) * shape.dims;
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = static_cast<double>(z[i]) - target[i];
+    total += d * d;
+    if (dz) dz[i] = static_cast<T>(scale * 2 * d / shape.dims);
+  }
+  return total / shape.dims;
+}
+
+template <typename T>
+void point_prediction(const HeadShape& s, const T* z, int rows, T* out) {
+  const int out_size = s.outputs(), m = s.mixtures, c = s.dims;
+  for (int r = 0; r < rows; ++r) {
+    const T* zr = z + static_cast<std::size_t>(r) * out_size;
+    T* o = out + static_cast<std::size_t>(r) * c;
+    if (s.kind == HeadKind::Mse) {
+      std::copy(zr, zr + c, o);
+      continue;
+    }
+    double zmax = zr[0], sum = 0;
+    for (int k = 1; k < m; ++k) zmax = std::max<double>(zmax, zr[k]);
+    for (int k = 0; k < m; ++k) sum += std::exp(zr[k] - zmax);
+    const T* mu = zr + m + m * s.sigma_values();
+    std::fill(o, o + c, T(0));
+    for (int k = 0; k < m; ++k) {
+      const T alpha = static_cast<T>(std::exp(zr[k] - zmax) / sum);
+      for (int d = 0; d < c; ++d) o[d] += alpha * mu[k * c + d];
+    }
+  }
+}
+
+template <typename T>
+void head_project_backward(const HeadShape& shape, const HeadWeights<T>& w, const T* h, const T* dz, int rows,
+                          HeadWeights<T>& grads, T* dh) {
   const int out = shape.outputs();
   gemm(true, false, out, shape.hidden, rows, T(1), dz, out, h, shape.hidden, T(1), grads.weight, shape.hidden);
   for (int r = 0; r < rows; ++r) {
@@ -98,12 +132,14 @@ void mdn_project_backward(const MdnShape& shape, const MdnWeights<T>& w, const T
   if (dh) gemm(false, false, rows, shape.hidden, out, T(1), dz, out, w.weight, shape.hidden, T(0), dh, shape.hidden);
 }
 
-#define CHOR_INSTANTIATE_MDN(T)                                                                            \
-  template void mdn_project<T>(const MdnShape&, const MdnWeights<T>&, const T*, int, T*);                  \
-  template double mdn_nll<T>(const MdnShape&, const T*, const T*, int, T*, double);                        \
-  template void mdn_project_backward<T>(const MdnShape&, const MdnWeights<T>&, const T*, const T*, int,    \
-                                        MdnWeights<T>&, T*);
-CHOR_INSTANTIATE_MDN(float)
-CHOR_INSTANTIATE_MDN(double)
+#define CHOR_INSTANTIATE_HEAD(T)                                                                            \
+  template void head_project<T>(const HeadShape&, const HeadWeights<T>&, const T*, int, T*);                  \
+  template double mdn_nll<T>(const HeadShape&, const T*, const T*, int, T*, double);                        \
+  template double mse_loss<T>(const HeadShape&, const T*, const T*, int, T*, double);                       \
+  template void point_prediction<T>(const HeadShape&, const T*, int, T*);                                   \
+  template void head_project_backward<T>(const HeadShape&, const HeadWeights<T>&, const T*, const T*, int,    \
+                                        HeadWeights<T>&, T*);
+CHOR_INSTANTIATE_HEAD(float)
+CHOR_INSTANTIATE_HEAD(double)
 
 }  // namespace chor::nn
