@@ -29,6 +29,7 @@ add_executable(chor
   cli/cmd_import.cpp
   cli/cmd_info.cpp
   cli/cmd_train.cpp
+  cli/cmd_bench.cpp
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

@@ -8,5 +8,6 @@ namespace chor::cli {
 void add_import_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 }  // namespace chor::cli

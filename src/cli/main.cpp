@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   chor::cli::add_import_command(app);
   chor::cli::add_info_command(app);
   chor::cli::add_train_command(app);
+  chor::cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

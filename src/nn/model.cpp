@@ -72,24 +72,39 @@ void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<
 }
 
 template <typename T>
+void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+                   RecurrentState<T>* state) {
+  const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
+  ws.layers.resize(layers);
+  ws.scratch.resize(layers);
+  const bool carry = state && !state->h.empty();
+  for (int l = 0; l < layers; ++l) {
+    const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    lstm_forward(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
+                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l]);
+  }
+  const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
+  ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
+  head_project(L.head, head, ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
+  if (!state) return;
+  state->h.resize(layers);
+  state->c.resize(layers);
+  const std::size_t n = static_cast<std::size_t>(batch) * H;
+  for (int l = 0; l < layers; ++l) {
+    state->h[l].assign(ws.layers[l].last_hidden(), ws.layers[l].last_hidden() + n);
+    state->c[l].assign(ws.layers[l].last_cell(), ws.layers[l].last_cell() + n);
+  }
+}
+
+template <typename T>
 double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
                   T* grads, RecurrentState<T>* state) {
   const int layers = static_cast<int>(L.lstm.size()), c = L.config.input, H = L.config.hidden;
-  const int rows = steps * batch, out = L.head.outputs();
-  ws.layers.resize(layers);
-  ws.scratch.resize(layers);
+  const int rows = steps * batch;
   auto w_of = [&](const T* base, int l) { return L.lstm[l].weights(const_cast<T*>(base) + L.lstm_offset(l)); };
-  const bool carry = state && !state->h.empty();
-  // forward through the stack
-  for (int l = 0; l < layers; ++l) {
-    const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
-    lstm_forward(L.lstm[l], w_of(params, l), in, steps, batch, carry ? state->h[l].data() : nullptr,
-                 carry ? state->c[l].data() : nullptr, ws.layers[l]);
-  }
+  model_forward(L, params, x, steps, batch, ws, state);
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
-  ws.z.resize(static_cast<std::size_t>(rows) * out);
   const T* top = ws.layers[layers - 1].outputs();
-  head_project(L.head, head, top, rows, ws.z.data());
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
   if (L.config.delta) {
     // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
@@ -103,15 +118,6 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   const double nll = (L.head.kind == HeadKind::Mdn ? mdn_nll(L.head, ws.z.data(), target, rows, dz, scale)
                                                    : mse_loss(L.head, ws.z.data(), target, rows, dz, scale)) *
                      scale;
-  if (state) {
-    state->h.resize(layers);
-    state->c.resize(layers);
-    for (int l = 0; l < layers; ++l) {
-      const std::size_t n = static_cast<std::size_t>(batch) * H;
-      state->h[l].assign(ws.layers[l].last_hidden(), ws.layers[l].last_hidden() + n);
-      state->c[l].assign(ws.layers[l].last_cell(), ws.layers[l].last_cell() + n);
-    }
-  }
   if (!grads) return nll;
   // backward: head, then the stack from the top
   HeadWeights<T> head_grads = head_weights(L.head, grads + L.head_offset());
@@ -142,6 +148,43 @@ const std::vector<T>& point_predictions(const ModelLayout& L, const T* x, int st
   return ws.prediction;
 }
 
+template <typename T>
+void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, std::mt19937_64& rng, T* out) {
+  const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
+  if (s.kind == HeadKind::Mse) {
+    std::copy(z, z + c, out);
+    return;
+  }
+  // The component: softmax of the logits at the given temperature (or the argmax).
+  int k = 0;
+  for (int j = 1; j < m; ++j)
+    if (z[j] > z[k]) k = j;
+  if (!ctl.most_likely) {
+    std::vector<double> w(m);
+    double zmax = z[k], sum = 0;
+    for (int j = 0; j < m; ++j) sum += w[j] = std::exp((z[j] - zmax) / ctl.temperature);
+    double u = std::uniform_real_distribution<double>(0, sum)(rng);
+    for (k = 0; k < m - 1 && u >= w[k]; ++k) u -= w[k];
+  }
+  const T* mu = z + m + m * sv + k * c;
+  if (ctl.most_likely) {
+    std::copy(mu, mu + c, out);
+    return;
+  }
+  std::normal_distribution<double> normal(0, 1);
+  for (int d = 0; d < c; ++d) {
+    const double ls = std::max<double>(z[m + k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
+    out[d] = static_cast<T>(mu[d] + ctl.sigma_scale * std::exp(ls) * normal(rng));
+  }
+}
+
+template void model_forward<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
+                                   RecurrentState<float>*);
+template void model_forward<double>(const ModelLayout&, const double*, const double*, int, int,
+                                    ModelWorkspace<double>&, RecurrentState<double>*);
+template void sample_frame<float>(const HeadShape&, const float*, const SamplingControls&, std::mt19937_64&, float*);
+template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, std::mt19937_64&,
+                                   double*);
 template const std::vector<float>& point_predictions<float>(const ModelLayout&, const float*, int, int,
                                                             ModelWorkspace<float>&);
 template const std::vector<double>& point_predictions<double>(const ModelLayout&, const double*, int, int,

@@ -3,6 +3,7 @@
 // with named views laid out as PyTorch's reference model names them.
 #pragma once
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,24 @@ struct RecurrentState {
 template <typename T>
 double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
                   ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr);
+
+// Forward only: the head's outputs for x [T, B, c] in ws.z [T*B, outputs],
+// from and into `state` (null: from zeros, not kept). Generation runs it with T = 1.
+template <typename T>
+void model_forward(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
+                   ModelWorkspace<T>& ws, RecurrentState<T>* state);
+
+// Draws one frame [c] from the head's output z for one stream: a component
+// from softmax(alpha logits / temperature), then its Gaussian with sigma
+// scaled by sigma_scale (1, 1: the paper's unbiased sampling). For the
+// regression head, z itself.
+struct SamplingControls {
+  double temperature = 1.0;
+  double sigma_scale = 1.0;
+  bool most_likely = false;  // take the most likely component's mean
+};
+template <typename T>
+void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, std::mt19937_64& rng, T* out);
 
 // After model_loss: the point prediction of every x_{t+1} [T*B, c] (the
 // mixture's mean for the MDN), in ws.prediction.

@@ -1,5 +1,8 @@
 // The chor program as a user runs it: exit codes, messages, files left behind.
 #include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
@@ -145,6 +148,29 @@ TEST(Cli, ABvhWithoutTheCmuJointsNeedsAMapOrNativeSkeleton) {
   r = run_chor("import " + f.string() + " --skeleton native --val-fraction 0 -o " + (tmp.path / "c").string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(load_corpus(tmp.path / "c").skeleton.size(), 2u);
+}
+
+}  // namespace
+}  // namespace chor
+
+namespace chor {
+namespace {
+
+TEST(Cli, BenchPrintsOneJsonObjectPerMeasurement) {
+  const auto r = test::run_chor("bench --config S --mode generate --repeats 1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    for (const char* key : {"config", "mode", "batch", "seq", "frames_per_s", "gflops", "peak_rss_mb"})
+      EXPECT_TRUE(j.contains(key)) << key << " in " << line;
+    EXPECT_GT(j["frames_per_s"].get<double>(), 0);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2) << "single-stream and 16-stream generation";
+  EXPECT_NE(test::run_chor("bench --config Q").exit_code, 0);
 }
 
 }  // namespace

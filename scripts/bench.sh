@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# chor's speed beside the PyTorch reference, measured here in the same run,
+# reported as ratios. Needs build/chor and the reference's packages
+# (../shared/bench/peer.sh --install, once, as root).
+#   scripts/bench.sh [S|M|P|all]
+# Like peer.sh, it unsets OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE for its commands
+# only (OpenBLAS then uses its AVX-512 kernels); tests and CI keep them.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+which=${1:-all}
+peer=${CHOR_PEER:-../shared/bench/peer.sh}
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+chor() { env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ./build/chor "$@"; }
+
+chor bench --config "$which" --json | tee "$out/chor.jsonl"
+configs=$([ "$which" = all ] && echo "S M P" || echo "$which")
+for c in $configs; do
+  case $c in
+    S) args="--layers 3 --hidden 256 --mix 8 --batch 32 --seq 128" ;;
+    M) args="--layers 3 --hidden 512 --mix 16 --batch 32 --seq 128" ;;
+    P) args="--layers 3 --hidden 1024 --mix 20 --batch 16 --seq 64" ;;
+  esac
+  for cell in fused peephole; do
+    "$peer" --cell $cell --mode train $args --tag "$c" | sed "s/^{/{\"bench_config\": \"$c\", /" >> "$out/peer.jsonl"
+  done
+  for b in 1 16; do
+    "$peer" --cell fused --mode generate ${args/--batch [0-9]*/} --batch $b --tag "$c" \
+      | sed "s/^{/{\"bench_config\": \"$c\", \"streams\": $b, /" >> "$out/peer.jsonl"
+  done
+done
+/usr/bin/python3 - "$out/chor.jsonl" "$out/peer.jsonl" <<'PY'
+import json, sys
+chor = [json.loads(l) for l in open(sys.argv[1])]
+peer = [json.loads(l) for l in open(sys.argv[2])]
+print(f"\n{'config':<6} {'mode':<11} {'chor fr/s':>10} {'torch fr/s':>11} {'ratio':>6}")
+for r in chor:
+    if r["mode"] == "gemm":
+        continue
+    c, mode = r["config"], r["mode"]
+    if mode == "train":
+        ref = [p for p in peer if p.get("bench_config") == c and p.get("mode", "train") == "train"]
+        best = max(ref, key=lambda p: p["frames_per_s"], default=None)  # the reference's faster cell
+    else:
+        streams = 1 if mode == "generate" else 16
+        best = next((p for p in peer if p.get("bench_config") == c and p.get("streams") == streams), None)
+    if best:
+        print(f"{c:<6} {mode:<11} {r['frames_per_s']:>10.0f} {best['frames_per_s']:>11.0f} {r['frames_per_s'] / best['frames_per_s']:>6.2f}")
+PY

@@ -1,0 +1,179 @@
+// chor bench: training and generation speed of the numeric core, in the
+// reference's configurations, so that runs compare as ratios against
+// ../shared/bench/peer_pytorch.py measured on the same machine (scripts/bench.sh).
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "common/errors.hpp"
+#include "nn/blas.hpp"
+#include "nn/model.hpp"
+#include "train/optimizer.hpp"
+
+namespace chor::cli {
+
+namespace {
+
+struct BenchConfig {
+  const char* name;
+  int layers, hidden, mixtures, batch, seq;
+};
+
+// The reference's sizes (../shared/bench/README.md).
+constexpr BenchConfig kConfigs[] = {{"S", 3, 256, 8, 32, 128}, {"M", 3, 512, 16, 32, 128}, {"P", 3, 1024, 20, 16, 64}};
+
+struct BenchArgs {
+  std::string config = "all", mode = "all";
+  int repeats = 0;  // 0: by size
+  bool json = false;
+};
+
+using Clock = std::chrono::steady_clock;
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Multiply-adds x2 of one forward pass over `rows` frames.
+double forward_flops(const nn::ModelLayout& L, double rows) {
+  double f = 0;
+  for (const nn::LstmShape& s : L.lstm) f += 2.0 * rows * (s.input + s.hidden) * 4.0 * s.hidden;
+  return f + 2.0 * rows * L.config.hidden * L.head.outputs();
+}
+
+std::vector<float> smooth_frames(std::size_t frames, int streams, int dims, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0, 6.28);
+  std::vector<float> x(frames * streams * dims);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const std::size_t t = i / (static_cast<std::size_t>(streams) * dims);
+    x[i] = static_cast<float>(std::sin(0.05 * static_cast<double>(t) + u(rng)));
+  }
+  return x;
+}
+
+nlohmann::json report(const BenchConfig& c, const char* mode, int batch, int seq, double fps, double gflops) {
+  return {{"config", c.name}, {"mode", mode}, {"layers", c.layers}, {"hidden", c.hidden}, {"mixtures", c.mixtures},
+          {"batch", batch}, {"seq", seq}, {"frames_per_s", fps}, {"gflops", gflops}, {"peak_rss_mb", peak_rss_mb()}};
+}
+
+// Complete training steps: forward, backward, clipping and the RMSProp update.
+nlohmann::json bench_train(const BenchConfig& c, int repeats) {
+  const nn::ModelLayout L = nn::make_layout({.input = 75, .hidden = c.hidden, .layers = c.layers, .mixtures = c.mixtures});
+  std::vector<float> params, grads(L.parameters);
+  nn::init_parameters(L, 1, params);
+  std::mt19937_64 rng(2);
+  const std::vector<float> x = smooth_frames(c.seq + 1, c.batch, 75, rng);
+  nn::ModelWorkspace<float> ws;
+  train::OptimizerConfig oc;
+  train::OptimizerState os;
+  std::vector<double> times;
+  for (int i = 0; i < repeats + 2; ++i) {  // two warm-up steps size every buffer
+    const auto t0 = Clock::now();
+    std::fill(grads.begin(), grads.end(), 0.f);
+    nn::model_loss<float>(L, params.data(), x.data(), c.seq, c.batch, ws, grads.data());
+    train::clip_gradient_norm(grads, oc.clip_norm);
+    train::optimizer_step(oc, os, params, grads);
+    if (i >= 2) times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  const double t = median(times), rows = static_cast<double>(c.batch) * c.seq;
+  return report(c, "train", c.batch, c.seq, rows / t, 3 * forward_flops(L, rows) / t / 1e9);
+}
+
+// Autoregressive generation: each step runs the network one frame, samples
+// the MDN for every stream and feeds the samples back.
+nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
+  const nn::ModelLayout L = nn::make_layout({.input = 75, .hidden = c.hidden, .layers = c.layers, .mixtures = c.mixtures});
+  std::vector<float> params;
+  nn::init_parameters(L, 1, params);
+  std::mt19937_64 rng(3);
+  std::vector<float> x = smooth_frames(1, streams, 75, rng);
+  nn::ModelWorkspace<float> ws;
+  nn::RecurrentState<float> state;
+  const int out = L.head.outputs();
+  auto step = [&] {
+    nn::model_forward<float>(L, params.data(), x.data(), 1, streams, ws, &state);
+    for (int b = 0; b < streams; ++b) nn::sample_frame(L.head, ws.z.data() + b * out, {}, rng, x.data() + b * 75);
+  };
+  for (int i = 0; i < 5; ++i) step();
+  const auto t0 = Clock::now();
+  for (int i = 0; i < frames; ++i) step();
+  const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+  return report(c, streams == 1 ? "generate" : "generate16", streams, 1, frames * streams / t,
+                forward_flops(L, static_cast<double>(frames) * streams) / t / 1e9);
+}
+
+nlohmann::json bench_gemm() {
+  const int n = 2048;
+  std::vector<float> a(static_cast<std::size_t>(n) * n, 0.5f), b(a), c(a.size());
+  nn::gemm(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+  std::vector<double> times;
+  for (int i = 0; i < 5; ++i) {
+    const auto t0 = Clock::now();
+    nn::gemm(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+    times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  return {{"config", "gemm2048"}, {"mode", "gemm"}, {"frames_per_s", nullptr},
+          {"gflops", 2.0 * n * n * n / median(times) / 1e9}, {"peak_rss_mb", peak_rss_mb()}};
+}
+
+void print_row(const nlohmann::json& r, bool json) {
+  if (json) {
+    fmt::print("{}\n", r.dump());
+  } else if (r["mode"] == "gemm") {
+    fmt::print("  {:<10} {:<11} {:>12} {:>9.1f} {:>9.0f}\n", r["config"].get<std::string>(), "gemm", "-",
+               r["gflops"].get<double>(), r["peak_rss_mb"].get<double>());
+  } else {
+    fmt::print("  {:<10} {:<11} {:>12.0f} {:>9.1f} {:>9.0f}\n",
+               fmt::format("{} {}x{}", r["config"].get<std::string>(), r["layers"].get<int>(), r["hidden"].get<int>()),
+               r["mode"].get<std::string>(), r["frames_per_s"].get<double>(), r["gflops"].get<double>(),
+               r["peak_rss_mb"].get<double>());
+  }
+  std::fflush(stdout);
+}
+
+void run_bench(const BenchArgs& a) {
+  if (!a.json) fmt::print("  {:<10} {:<11} {:>12} {:>9} {:>9}\n", "config", "mode", "frames/s", "GFLOP/s", "peak MB");
+  if (a.mode == "all" || a.mode == "gemm") print_row(bench_gemm(), a.json);
+  for (const BenchConfig& c : kConfigs) {
+    if (a.config != "all" && a.config != c.name) continue;
+    const int big = c.hidden >= 1024 ? 1 : c.hidden >= 512 ? 2 : 4;
+    if (a.mode == "all" || a.mode == "train") print_row(bench_train(c, a.repeats ? a.repeats : 2 + 8 / big), a.json);
+    if (a.mode == "all" || a.mode == "generate") {
+      print_row(bench_generate(c, 1, a.repeats ? a.repeats * 10 : 400 / big), a.json);
+      print_row(bench_generate(c, 16, a.repeats ? a.repeats * 4 : 100 / big), a.json);
+    }
+  }
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app.add_subcommand("bench", "Measure training and generation speed (frames/s, GFLOP/s, peak memory)");
+  cmd->add_option("--config", a->config, "S (3x256), M (3x512), P (3x1024, the paper's) or all")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"S", "M", "P", "all"}));
+  cmd->add_option("--mode", a->mode, "train, generate, gemm or all")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"train", "generate", "gemm", "all"}));
+  cmd->add_option("--repeats", a->repeats, "Timed steps (0: by model size)");
+  cmd->add_flag("--json", a->json, "One JSON object per line");
+  cmd->callback([a] { run_bench(*a); });
+}
+
+}  // namespace chor::cli

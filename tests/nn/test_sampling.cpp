@@ -1,0 +1,86 @@
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "nn/model.hpp"
+
+namespace chor::nn {
+namespace {
+
+// Two components in 2-D: logits (0, log 3) -> weights 1/4, 3/4; sigma e^-1 and 1.
+const HeadShape kShape{1, 2, 2, false, std::log(1e-4)};
+const std::vector<double> kZ = {0.0, std::log(3.0), -1.0, 0.0, 5.0, 5.0, -5.0, 1.0};
+
+TEST(Sampling, UnbiasedSamplesFollowTheMixture) {
+  std::mt19937_64 rng(1);
+  double second = 0, sum_x = 0, sum_xx = 0;
+  const int n = 40000;
+  std::vector<double> out(2);
+  for (int i = 0; i < n; ++i) {
+    sample_frame(kShape, kZ.data(), {}, rng, out.data());
+    if (out[0] < 0) {  // component 2: mean (-5, 1), sigma 1
+      ++second;
+      sum_x += out[1];
+      sum_xx += out[1] * out[1];
+    }
+  }
+  EXPECT_NEAR(second / n, 0.75, 0.01);
+  const double mean = sum_x / second, var = sum_xx / second - mean * mean;
+  EXPECT_NEAR(mean, 1.0, 0.02);
+  EXPECT_NEAR(var, 1.0, 0.03);
+}
+
+TEST(Sampling, ControlsBiasTheDraw) {
+  std::mt19937_64 rng(2);
+  std::vector<double> out(2);
+  sample_frame(kShape, kZ.data(), {.most_likely = true}, rng, out.data());
+  EXPECT_EQ(out, (std::vector<double>{-5.0, 1.0})) << "the most likely component's mean";
+  int second = 0;
+  for (int i = 0; i < 2000; ++i) {
+    sample_frame(kShape, kZ.data(), {.temperature = 0.05}, rng, out.data());
+    second += out[0] < 0;
+  }
+  EXPECT_EQ(second, 2000) << "a low temperature all but always takes the heavier component";
+  double spread = 0;
+  for (int i = 0; i < 2000; ++i) {
+    sample_frame(kShape, kZ.data(), {.temperature = 0.05, .sigma_scale = 0.0}, rng, out.data());
+    spread += std::abs(out[1] - 1.0);
+  }
+  EXPECT_EQ(spread, 0.0) << "sigma scale 0 returns the component's mean";
+}
+
+TEST(Sampling, SameSeedSameFrames) {
+  std::mt19937_64 a(9), b(9);
+  std::vector<double> x(2), y(2);
+  for (int i = 0; i < 100; ++i) {
+    sample_frame(kShape, kZ.data(), {}, a, x.data());
+    sample_frame(kShape, kZ.data(), {}, b, y.data());
+    ASSERT_EQ(x, y);
+  }
+}
+
+TEST(Sampling, StepwiseForwardEqualsTheWholeWindow) {
+  // Generation runs the network a frame at a time, carrying the state: it must
+  // give exactly the outputs of one pass over the window.
+  const ModelLayout L = make_layout({.input = 3, .hidden = 6, .layers = 2, .mixtures = 2});
+  std::vector<double> params;
+  init_parameters(L, 4, params);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int steps = 6, batch = 2;
+  std::vector<double> x(static_cast<std::size_t>(steps) * batch * 3);
+  for (double& v : x) v = u(rng);
+  ModelWorkspace<double> whole, step;
+  model_forward<double>(L, params.data(), x.data(), steps, batch, whole, nullptr);
+  RecurrentState<double> state;
+  const std::size_t out = static_cast<std::size_t>(L.head.outputs()) * batch;
+  for (int t = 0; t < steps; ++t) {
+    model_forward<double>(L, params.data(), x.data() + t * batch * 3, 1, batch, step, &state);
+    for (std::size_t i = 0; i < out; ++i) ASSERT_NEAR(step.z[i], whole.z[t * out + i], 1e-12) << t;
+  }
+}
+
+}  // namespace
+}  // namespace chor::nn
