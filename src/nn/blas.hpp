@@ -6,8 +6,16 @@
 namespace chor::nn {
 
 // C[M,N] = alpha * op(A) op(B) + beta * C, row-major; op(X) = X or X^T.
+// One row (single-stream generation) goes to the matrix-vector product,
+// which reads the weights once without GEMM's packing.
 inline void gemm(bool trans_a, bool trans_b, int M, int N, int K, float alpha, const float* A, int lda,
                  const float* B, int ldb, float beta, float* C, int ldc) {
+  if (M == 1 && !trans_a) {
+    // c = op(B)^T a: B is [N, K] when transposed (c = B a), else [K, N] (c = B^T a).
+    if (trans_b) cblas_sgemv(CblasRowMajor, CblasNoTrans, N, K, alpha, B, ldb, A, 1, beta, C, 1);
+    else cblas_sgemv(CblasRowMajor, CblasTrans, K, N, alpha, B, ldb, A, 1, beta, C, 1);
+    return;
+  }
   cblas_sgemm(CblasRowMajor, trans_a ? CblasTrans : CblasNoTrans, trans_b ? CblasTrans : CblasNoTrans, M, N, K,
               alpha, A, lda, B, ldb, beta, C, ldc);
 }
