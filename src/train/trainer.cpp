@@ -50,7 +50,7 @@ json to_json(const TrainConfig& c) {
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
           {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
-          {"seed", c.seed}};
+          {"seed", c.seed}, {"tbptt", c.tbptt}};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -81,6 +81,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.log_every = json_field<int>(j, "log_every", file);
   c.val_windows = json_field<int>(j, "val_windows", file);
   c.seed = json_field<std::uint64_t>(j, "seed", file);
+  c.tbptt = j.value("tbptt", false);
   return c;
 }
 
@@ -113,13 +114,16 @@ std::vector<float> params_from_file(const nn::ModelLayout& layout, const SafeTen
 struct RunState {
   long step = 0;
   std::string rng;
+  std::vector<WindowRef> lanes;  // truncated BPTT
   double best_val = std::numeric_limits<double>::infinity();
   long best_step = 0;
 };
 
 json to_json(const RunState& s) {
+  json lanes = json::array();
+  for (const WindowRef& l : s.lanes) lanes.push_back({l.clip, l.start});
   return {{"step", s.step}, {"rng", s.rng}, {"best_val_nll", std::isfinite(s.best_val) ? json(s.best_val) : json(nullptr)},
-          {"best_step", s.best_step}};
+          {"best_step", s.best_step}, {"lanes", lanes}};
 }
 
 RunState run_state_from_json(const json& j, const std::string& file) {
@@ -128,12 +132,43 @@ RunState run_state_from_json(const json& j, const std::string& file) {
   s.rng = json_field<std::string>(j, "rng", file);
   if (!j.at("best_val_nll").is_null()) s.best_val = json_field<double>(j, "best_val_nll", file);
   s.best_step = json_field<long>(j, "best_step", file);
+  for (const auto& l : j.value("lanes", json::array())) {
+    const auto v = l.get<std::vector<std::size_t>>();
+    if (v.size() != 2) throw InputError(file, 0, "lanes", "each lane is [clip, start]");
+    s.lanes.push_back({v[0], v[1]});
+  }
   return s;
 }
 
+SafeTensorsFile recurrent_file(const nn::RecurrentState<float>& carried) {
+  SafeTensorsFile f;
+  for (std::size_t l = 0; l < carried.h.size(); ++l) {
+    f.tensors.push_back(make_f32(fmt::format("h.{}", l), {carried.h[l].size()}, carried.h[l].data()));
+    f.tensors.push_back(make_f32(fmt::format("c.{}", l), {carried.c[l].size()}, carried.c[l].data()));
+  }
+  return f;
+}
+
+nn::RecurrentState<float> recurrent_from_file(const fs::path& file, int layers, std::size_t size) {
+  nn::RecurrentState<float> carried;
+  if (!fs::exists(file)) return carried;
+  const SafeTensorsFile f = load_safetensors(file);
+  for (int l = 0; l < layers; ++l) {
+    const SafeTensor* h = f.find(fmt::format("h.{}", l));
+    const SafeTensor* c = f.find(fmt::format("c.{}", l));
+    if (!h || !c) throw InputError(file.string(), 0, fmt::format("h.{}", l), "tensor missing");
+    carried.h.push_back(as_f32(*h, file.string()));
+    carried.c.push_back(as_f32(*c, file.string()));
+    if (carried.h.back().size() != size || carried.c.back().size() != size)
+      throw InputError(file.string(), 0, fmt::format("h.{}", l), fmt::format("must hold batch x hidden = {} values", size));
+  }
+  return carried;
+}
+
 void save_latest(const fs::path& run, const nn::ModelLayout& layout, const std::vector<float>& params,
-                 const OptimizerState& opt, const RunState& state) {
+                 const OptimizerState& opt, const RunState& state, const nn::RecurrentState<float>& carried) {
   build_directory_atomic(run / "checkpoints" / "latest", true, [&](const fs::path& dir) {
+    if (!carried.h.empty()) save_safetensors(dir / "recurrent.safetensors", recurrent_file(carried));
     save_safetensors(dir / "model.safetensors", params_file(layout, params, state.step));
     SafeTensorsFile o;  // RMSProp keeps only the second moment; Adam both
     if (!opt.second.empty()) o.tensors.push_back(make_f32("second_moment", {opt.second.size()}, opt.second.data()));
@@ -186,6 +221,16 @@ json run_config(const Corpus& corpus, const std::string& corpus_path, const Trai
           {"skeleton", skeleton},
           {"normalization", {{"mean", corpus.normalization.mean}, {"std", corpus.normalization.std}}},
           {"train", to_json(config)}};
+}
+
+// A lane that starts a new clip starts from the zero state.
+void reset_lanes(nn::RecurrentState<float>& carried, const std::vector<bool>& restarted, int hidden) {
+  for (std::size_t l = 0; l < carried.h.size(); ++l)
+    for (std::size_t b = 0; b < restarted.size(); ++b)
+      if (restarted[b]) {
+        std::fill_n(carried.h[l].begin() + static_cast<std::ptrdiff_t>(b * hidden), hidden, 0.f);
+        std::fill_n(carried.c[l].begin() + static_cast<std::ptrdiff_t>(b * hidden), hidden, 0.f);
+      }
 }
 
 // Keeps the log lines up to `step`: after a resume the log continues exactly from the checkpoint.
@@ -310,6 +355,8 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   std::vector<float> params;
   OptimizerState opt;
   RunState state;
+  nn::RecurrentState<float> carried;  // truncated BPTT: the state each lane carries into its next window
+  std::vector<bool> restarted;
   const fs::path latest = run / "checkpoints" / "latest";
   if (resume) {
     if (!fs::exists(latest / "state.json"))
@@ -319,6 +366,9 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
                               (latest / "model.safetensors").string());
     opt = load_optimizer(latest / "optimizer.safetensors", params.size());
     sampler.set_rng_state(state.rng);
+    sampler.set_lanes(state.lanes);
+    carried = recurrent_from_file(latest / "recurrent.safetensors", config.model.layers,
+                                  static_cast<std::size_t>(config.batch) * config.model.hidden);
     truncate_log(run / "log.jsonl", state.step);
   } else {
     fs::create_directories(run / "checkpoints");
@@ -333,10 +383,15 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   const auto t0 = std::chrono::steady_clock::now();
   for (long step = state.step + 1; step <= config.steps; ++step) {
     const auto s0 = std::chrono::steady_clock::now();
-    sampler.sample(config.batch, batch);
+    if (config.tbptt) {
+      sampler.sample_sequential(config.batch, batch, restarted);
+      reset_lanes(carried, restarted, config.model.hidden);
+    } else {
+      sampler.sample(config.batch, batch);
+    }
     std::fill(grads.begin(), grads.end(), 0.f);
     const double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, config.batch, ws,
-                                              grads.data());
+                                              grads.data(), config.tbptt ? &carried : nullptr);
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm))
       throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "
@@ -370,7 +425,8 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
     }
     if (step % config.checkpoint_every == 0 || step == config.steps) {
       state.rng = sampler.rng_state();
-      save_latest(run, layout, params, opt, state);
+      state.lanes = sampler.lanes();
+      save_latest(run, layout, params, opt, state, carried);
     }
     if (step % config.log_every == 0 || r.val_mse || step == config.steps) {
       json line = {{"step", step},  {"loss", loss},         {"loss_per_dim", loss / dims},

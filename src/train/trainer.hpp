@@ -4,7 +4,8 @@
 //
 // A run folder:
 //   config.json                 model and training settings, corpus skeleton, rate and normalization
-//   checkpoints/latest/         model.safetensors, optimizer.safetensors, state.json (step, RNG, best)
+//   checkpoints/latest/         model.safetensors, optimizer.safetensors, state.json (step, RNG, best;
+//                               with truncated BPTT the lanes' positions, and recurrent.safetensors their state)
 //   checkpoints/best/           model.safetensors, state.json (the lowest validation NLL so far)
 //   log.jsonl                   one JSON object per logged step
 #pragma once
@@ -34,6 +35,9 @@ struct TrainConfig {
   int log_every = 10;
   int val_windows = 64;  // validation windows (fixed, evenly spread over the held-out clips)
   std::uint64_t seed = 1;
+  // Truncated BPTT: each batch lane walks its clip window after window,
+  // carrying the LSTM state across (gradients stop at window edges).
+  bool tbptt = false;
   void validate() const;
 };
 

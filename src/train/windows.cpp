@@ -55,16 +55,39 @@ WindowSampler::WindowSampler(const Sequences& seqs, int window, std::uint64_t se
   }
 }
 
+WindowRef WindowSampler::random_window() {
+  // rng() % total: portable across standard libraries (the bias is below 1e-12).
+  const std::size_t pos = rng_() % total_;
+  const auto it = std::upper_bound(prefix_.begin(), prefix_.end(), pos) - 1;
+  return {static_cast<std::size_t>(it - prefix_.begin()), pos - *it};
+}
+
 void WindowSampler::sample(int batch, std::vector<float>& out) {
   refs_.resize(static_cast<std::size_t>(batch));
-  for (WindowRef& r : refs_) {
-    // rng() % total: portable across standard libraries (the bias is below 1e-12).
-    const std::size_t pos = rng_() % total_;
-    const auto it = std::upper_bound(prefix_.begin(), prefix_.end(), pos) - 1;
-    r.clip = static_cast<std::size_t>(it - prefix_.begin());
-    r.start = pos - *it;
-  }
+  for (WindowRef& r : refs_) r = random_window();
   gather_windows(seqs_, refs_, 0, refs_.size(), window_, out);
+}
+
+void WindowSampler::sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted) {
+  const std::size_t n = static_cast<std::size_t>(batch);
+  restarted.assign(n, false);
+  if (lanes_.size() != n) lanes_.clear();
+  for (std::size_t b = 0; b < n; ++b) {
+    if (b == lanes_.size()) lanes_.push_back({0, seqs_.length(0)});  // a lane that has no clip yet
+    WindowRef& lane = lanes_[b];
+    if (lane.start + window_ > seqs_.length(lane.clip)) {
+      lane = random_window();
+      restarted[b] = true;
+    }
+  }
+  gather_windows(seqs_, lanes_, 0, n, window_, out);
+  for (WindowRef& lane : lanes_) lane.start += window_ - 1;
+}
+
+void WindowSampler::set_lanes(std::vector<WindowRef> lanes) {
+  for (const WindowRef& l : lanes)
+    if (l.clip >= seqs_.frames.size()) throw InputError("checkpoint", 0, "lanes", "names a clip the corpus lacks");
+  lanes_ = std::move(lanes);
 }
 
 std::string WindowSampler::rng_state() const {

@@ -36,6 +36,13 @@ class WindowSampler {
  public:
   WindowSampler(const Sequences& seqs, int window, std::uint64_t seed);
   void sample(int batch, std::vector<float>& out);
+  // Truncated BPTT: lane b continues its clip where its last window ended
+  // (windows overlap by one frame: the last target is the next first input);
+  // a lane whose clip runs out starts at a random window. restarted[b] says
+  // which lanes began afresh, so that their carried state is reset.
+  void sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted);
+  const std::vector<WindowRef>& lanes() const { return lanes_; }
+  void set_lanes(std::vector<WindowRef> lanes);
   std::string rng_state() const;
   void set_rng_state(const std::string& state);
   std::size_t positions() const { return total_; }
@@ -47,6 +54,8 @@ class WindowSampler {
   std::size_t total_ = 0;
   std::mt19937_64 rng_;
   std::vector<WindowRef> refs_;
+  std::vector<WindowRef> lanes_;  // where each lane's next window starts (truncated BPTT)
+  WindowRef random_window();
 };
 
 // Non-overlapping windows from the start of every clip long enough, at most `max` of them.

@@ -48,10 +48,12 @@ TrainConfig small_config(long steps) {
 std::vector<float> weights_of(const fs::path& run) { return load_model(run, "latest").params; }
 
 TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
-  for (OptimizerKind kind : {OptimizerKind::RMSProp, OptimizerKind::Adam}) {
+  for (const auto& [kind, tbptt] : {std::pair{OptimizerKind::RMSProp, false}, std::pair{OptimizerKind::Adam, false},
+                                    std::pair{OptimizerKind::RMSProp, true}}) {
     test::TempDir tmp;
     TrainConfig c = small_config(100);
     c.optimizer.kind = kind;
+    c.tbptt = tbptt;
     train(dance_corpus(), "corpus", c, tmp.path / "once", false, [](const StepReport&) {});
     c.steps = 50;
     train(dance_corpus(), "corpus", c, tmp.path / "twice", false, [](const StepReport&) {});
@@ -63,7 +65,8 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
     EXPECT_EQ(first_resumed, 51);
     const auto once = weights_of(tmp.path / "once"), twice = weights_of(tmp.path / "twice");
     ASSERT_EQ(once.size(), twice.size());
-    EXPECT_TRUE(once == twice) << to_string(kind) << ": 50 + resume + 50 steps differ from 100 steps";
+    EXPECT_TRUE(once == twice) << to_string(kind) << (tbptt ? " with truncated BPTT" : "")
+                               << ": 50 + resume + 50 steps differ from 100 steps";
     // The weights did move: the comparison is not of two untouched initializations.
     std::vector<float> init;
     nn::init_parameters(nn::make_layout(c.model), c.seed, init);
@@ -212,6 +215,33 @@ TEST(Optimizer, RmsPropAndAdamStepsMatchTheirFormulas) {
   EXPECT_NEAR(clip_gradient_norm(big, 1.0), 5.0, 1e-9);
   EXPECT_NEAR(big[0], 0.6f, 1e-5);
   EXPECT_NEAR(big[1], 0.8f, 1e-5);
+}
+
+TEST(Windows, TruncatedBpttLanesWalkTheirClips) {
+  Sequences s;
+  s.dims = 1;
+  std::vector<float> ramp(40);
+  for (int i = 0; i < 40; ++i) ramp[i] = static_cast<float>(i);
+  s.frames = {ramp};
+  WindowSampler sampler(s, 11, 1);
+  std::vector<float> x;
+  std::vector<bool> restarted;
+  sampler.sample_sequential(1, x, restarted);
+  EXPECT_TRUE(restarted[0]);
+  const float first = x[0];
+  sampler.sample_sequential(1, x, restarted);
+  if (first + 20 + 11 <= 40) {
+    EXPECT_FALSE(restarted[0]);
+    EXPECT_EQ(x[0], first + 10) << "the next window starts at the last one's final frame";
+    EXPECT_EQ(x[10], first + 20);
+  }
+  // The clip runs out within four windows of ten steps: a lane restarts.
+  bool again = false;
+  for (int i = 0; i < 4; ++i) {
+    sampler.sample_sequential(1, x, restarted);
+    again = again || restarted[0];
+  }
+  EXPECT_TRUE(again);
 }
 
 TEST(Windows, SamplingCoversClipsInProportionAndIsReproducible) {
