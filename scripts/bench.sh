@@ -22,11 +22,11 @@ for c in $configs; do
     P) args="--layers 3 --hidden 1024 --mix 20 --batch 16 --seq 64" ;;
   esac
   for cell in fused peephole; do
-    "$peer" --cell $cell --mode train $args --tag "$c" | sed "s/^{/{\"bench_config\": \"$c\", /" >> "$out/peer.jsonl"
+    "$peer" --cell $cell --mode train $args --tag "$c" | sed "s/^{/{\"bench_config\": \"$c\", /" | tee -a "$out/peer.jsonl"
   done
   for b in 1 16; do
     "$peer" --cell fused --mode generate ${args/--batch [0-9]*/} --batch $b --tag "$c" \
-      | sed "s/^{/{\"bench_config\": \"$c\", \"streams\": $b, /" >> "$out/peer.jsonl"
+      | sed "s/^{/{\"bench_config\": \"$c\", \"streams\": $b, /" | tee -a "$out/peer.jsonl"
   done
 done
 /usr/bin/python3 - "$out/chor.jsonl" "$out/peer.jsonl" <<'PY'
