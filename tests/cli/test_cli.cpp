@@ -175,3 +175,46 @@ TEST(Cli, BenchPrintsOneJsonObjectPerMeasurement) {
 
 }  // namespace
 }  // namespace chor
+
+namespace chor {
+namespace {
+
+TEST(Cli, TrainWritesARunAndResumes) {
+  test::TempDir tmp;
+  const std::string salsa = test::shared_data("cmu-dance/salsa").string();
+  const std::string corpus = (tmp.path / "c").string(), run = (tmp.path / "run").string();
+  ASSERT_EQ(run_chor("import " + salsa + "/01.bvh " + salsa + "/02.bvh " + salsa + "/03.bvh --fps-in 60 -q -o " +
+                     corpus).exit_code, 0);
+  const std::string small = " --layers 1 --hidden 8 --mixtures 2 --seq 16 --batch 4 --val-every 10 --log-every 5";
+  auto r = run_chor("train " + corpus + " -o " + run + small + " --steps 20");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "step     20/20")) << r.output;
+  EXPECT_TRUE(contains(r.output, "constant velocity (eq. 7)")) << r.output;
+  EXPECT_TRUE(contains(r.output, "Gaussian on the previous frame")) << r.output;
+  for (const char* f : {"config.json", "log.jsonl", "metrics.json", "checkpoints/latest/model.safetensors",
+                        "checkpoints/latest/optimizer.safetensors", "checkpoints/best/model.safetensors"})
+    EXPECT_TRUE(fs::exists(fs::path(run) / f)) << f;
+  // Training again into it needs --resume or --force; --resume continues from step 21.
+  r = run_chor("train " + corpus + " -o " + run + small + " --steps 30");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "--resume")) << r.output;
+  r = run_chor("train " + corpus + " -o " + run + " --resume --steps 30");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "step     30/30")) << r.output;
+  EXPECT_FALSE(contains(r.output, "step     20/30")) << "resumed, not restarted: " << r.output;
+}
+
+TEST(Cli, TrainRefusesBadInput) {
+  test::TempDir tmp;
+  auto r = run_chor("train /no/such/corpus -o " + (tmp.path / "run").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.output, "/no/such/corpus: no such corpus folder")) << r.output;
+  r = run_chor("train " + test::shared_data("cmu-dance").string() + " -o " + (tmp.path / "run").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.output, "not a chor corpus")) << r.output;
+  r = run_chor("train " + (tmp.path).string() + " -o " + (tmp.path / "run").string() + " --resume");
+  EXPECT_NE(r.exit_code, 0);
+}
+
+}  // namespace
+}  // namespace chor
