@@ -131,8 +131,9 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
       ws.dlayer.resize(static_cast<std::size_t>(rows) * H);
       dx = ws.dlayer.data();
     }
+    // One scratch for every layer: the backward pass visits them one at a time.
     lstm_backward<T>(L.lstm[l], w_of(params, l), in, ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr,
-                  nullptr, ws.scratch[l]);
+                     nullptr, ws.scratch[0]);
     if (dx) std::swap(ws.dtop, ws.dlayer);
   }
   return nll;
