@@ -1,6 +1,7 @@
 // chor train: a corpus -> a run folder with the model, checkpoints and a log.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -104,6 +105,13 @@ void run_train(TrainArgs& a) {
     config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
   }
   config.validate();
+  const bool can_validate = std::any_of(corpus.clips.begin(), corpus.clips.end(), [&](const CorpusClip& c) {
+    return c.split == Split::Validation && c.clip.frames() > static_cast<std::size_t>(config.seq);
+  });
+  if (!can_validate)
+    fmt::print(stderr, "note: no validation clip has {} frames, so nothing is validated and the best checkpoint is the "
+                       "last (import with --val-fraction, or train with a shorter --seq)\n",
+               config.seq + 1);
   Progress progress(a.quiet, config.log_every);
   if (!a.quiet)
     fmt::print(stderr, "training {}x{} peephole LSTM + MDN (m {}) on {} ({} training frames), B {} T {}, {}\n",
