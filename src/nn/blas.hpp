@@ -3,6 +3,9 @@
 #pragma once
 #include <cblas.h>
 
+#include <algorithm>
+#include <cstddef>
+
 namespace chor::nn {
 
 // C[M,N] = alpha * op(A) op(B) + beta * C, row-major; op(X) = X or X^T.
@@ -24,6 +27,21 @@ inline void gemm(bool trans_a, bool trans_b, int M, int N, int K, double alpha, 
                  const double* B, int ldb, double beta, double* C, int ldc) {
   cblas_dgemm(CblasRowMajor, trans_a ? CblasTrans : CblasNoTrans, trans_b ? CblasTrans : CblasNoTrans, M, N, K,
               alpha, A, lda, B, ldb, beta, C, ldc);
+}
+
+// out[r, :] = bias for every row: the starting value a GEMM then adds onto.
+template <typename T>
+void broadcast_rows(const T* bias, int rows, int cols, T* out) {
+  for (int r = 0; r < rows; ++r) std::copy(bias, bias + cols, out + static_cast<std::size_t>(r) * cols);
+}
+
+// sums[k] += sum over rows of d[r, k]: a bias's gradient.
+template <typename T>
+void add_column_sums(const T* d, int rows, int cols, T* sums) {
+  for (int r = 0; r < rows; ++r) {
+    const T* row = d + static_cast<std::size_t>(r) * cols;
+    for (int k = 0; k < cols; ++k) sums[k] += row[k];
+  }
 }
 
 }  // namespace chor::nn

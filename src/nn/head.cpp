@@ -12,7 +12,7 @@ namespace chor::nn {
 template <typename T>
 void head_project(const HeadShape& shape, const HeadWeights<T>& w, const T* h, int rows, T* z) {
   const int out = shape.outputs();
-  for (int r = 0; r < rows; ++r) std::copy(w.bias, w.bias + out, z + static_cast<std::size_t>(r) * out);
+  broadcast_rows(w.bias, rows, out, z);
   gemm(false, true, rows, out, shape.hidden, T(1), h, shape.hidden, w.weight, shape.hidden, T(1), z, out);
 }
 
@@ -125,10 +125,7 @@ void head_project_backward(const HeadShape& shape, const HeadWeights<T>& w, cons
                           HeadWeights<T>& grads, T* dh) {
   const int out = shape.outputs();
   gemm(true, false, out, shape.hidden, rows, T(1), dz, out, h, shape.hidden, T(1), grads.weight, shape.hidden);
-  for (int r = 0; r < rows; ++r) {
-    const T* d = dz + static_cast<std::size_t>(r) * out;
-    for (int k = 0; k < out; ++k) grads.bias[k] += d[k];
-  }
+  add_column_sums(dz, rows, out, grads.bias);
   if (dh) gemm(false, false, rows, shape.hidden, out, T(1), dz, out, w.weight, shape.hidden, T(0), dh, shape.hidden);
 }
 

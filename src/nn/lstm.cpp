@@ -89,7 +89,7 @@ void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, i
   else std::fill(acts.cell.begin(), acts.cell.begin() + frame, T(0));
   // The input projections of all steps in one GEMM, bias included.
   T* gates = acts.gates.data();
-  for (int r = 0; r < steps * batch; ++r) std::copy(w.bias, w.bias + G, gates + static_cast<std::size_t>(r) * G);
+  broadcast_rows(w.bias, steps * batch, G, gates);
   gemm(false, true, steps * batch, G, shape.input, T(1), x, shape.input, w.w_ih, shape.input, T(1), gates, G);
   for (int t = 0; t < steps; ++t) {
     T* g = gates + static_cast<std::size_t>(t) * batch * G;
@@ -170,10 +170,7 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
   const T* dgates = s.dgates.data();
   gemm(true, false, G, H, rows, T(1), dgates, G, acts.hidden.data(), H, T(1), grads.w_hh, H);  // h_{t-1}
   gemm(true, false, G, shape.input, rows, T(1), dgates, G, x, shape.input, T(1), grads.w_ih, shape.input);
-  for (int r = 0; r < rows; ++r) {
-    const T* d = dgates + static_cast<std::size_t>(r) * G;
-    for (int k = 0; k < G; ++k) grads.bias[k] += d[k];
-  }
+  add_column_sums(dgates, rows, G, grads.bias);
   if (dx) gemm(false, false, rows, shape.input, G, T(1), dgates, G, w.w_ih, shape.input, T(0), dx, shape.input);
 }
 
