@@ -51,13 +51,18 @@ class Tokenizer {
   }
 
   double number(const std::string& field) {
-    std::string_view w = next(field.c_str());
+    return to_number(next(field.c_str()), [&] { return field; });
+  }
+
+  // A finite number, or an error naming field() (called only on failure, so
+  // that the frame lines' millions of values cost no formatting).
+  template <typename Field>
+  double to_number(std::string_view w, const Field& field) const {
     if (w.size() > 1 && w[0] == '+') w.remove_prefix(1);  // from_chars rejects a leading '+'
     double v = 0;
     const auto [end, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
-    if (ec != std::errc() || end != w.data() + w.size())
-      fail(field, fmt::format("'{}' is not a number", w));
-    if (!std::isfinite(v)) fail(field, fmt::format("'{}' is not finite", w));
+    if (ec != std::errc() || end != w.data() + w.size()) fail(field(), fmt::format("'{}' is not a number", w));
+    if (!std::isfinite(v)) fail(field(), fmt::format("'{}' is not finite", w));
     return v;
   }
 
@@ -182,16 +187,6 @@ void parse_motion_header(Tokenizer& tok, BvhFile& bvh) {
   if (!(bvh.frame_time > 0)) tok.fail("Frame Time", "must be positive");
 }
 
-double parse_value(const Tokenizer& tok, std::size_t frame, std::size_t index, std::string_view word) {
-  if (word.size() > 1 && word[0] == '+') word.remove_prefix(1);  // from_chars rejects a leading '+'
-  double v = 0;
-  const auto [stop, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
-  const std::string field = fmt::format("frame {} value {}", frame + 1, index);
-  if (ec != std::errc() || stop != word.data() + word.size()) tok.fail(field, fmt::format("'{}' is not a number", word));
-  if (!std::isfinite(v)) tok.fail(field, fmt::format("'{}' is not finite", word));
-  return v;
-}
-
 // One frame line: exactly channel_count finite numbers.
 void parse_frame_line(Tokenizer& tok, const BvhFile& bvh, std::size_t frame, std::string_view line,
                       std::vector<double>& out) {
@@ -204,7 +199,9 @@ void parse_frame_line(Tokenizer& tok, const BvhFile& bvh, std::size_t frame, std
     const char* word_end = p;
     while (word_end < end && *word_end != ' ' && *word_end != '\t') ++word_end;
     ++count;
-    if (count <= bvh.channel_count) out.push_back(parse_value(tok, frame, count, std::string_view(p, word_end - p)));
+    if (count <= bvh.channel_count)
+      out.push_back(tok.to_number(std::string_view(p, word_end - p),
+                                  [&] { return fmt::format("frame {} value {}", frame + 1, count); }));
     p = word_end;
   }
   if (count != bvh.channel_count)
