@@ -251,47 +251,53 @@ void truncate_log(const fs::path& log, long step) {
 
 // ---------------------------------------------------------------- validation
 
-ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
-                                     const Corpus& corpus, int seq, int max_windows, int batch) {
-  const Sequences val = normalized_sequences(corpus, Split::Validation);
-  const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
+namespace {
+
+// The held-out windows, normalized once per run rather than at every validation.
+struct ValidationSet {
+  Sequences seqs;
+  std::vector<WindowRef> refs;
+  int seq = 0;
+};
+
+ValidationSet make_validation_set(const Corpus& corpus, int seq, int max_windows) {
+  ValidationSet v{normalized_sequences(corpus, Split::Validation), {}, seq};
+  v.refs = fixed_windows(v.seqs, seq + 1, static_cast<std::size_t>(max_windows));
+  return v;
+}
+
+ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const ValidationSet& v,
+                             int batch) {
   ValidationMetrics m;
-  m.windows = refs.size();
-  if (refs.empty()) return m;
+  m.windows = v.refs.size();
+  if (v.refs.empty()) return m;
   nn::ModelWorkspace<float> ws;
   std::vector<float> x;
-  const std::size_t dims = static_cast<std::size_t>(val.dims);
+  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   double loss = 0, sq = 0, values = 0;
-  for (std::size_t first = 0; first < refs.size(); first += static_cast<std::size_t>(batch)) {
-    const std::size_t count = std::min(refs.size() - first, static_cast<std::size_t>(batch));
-    gather_windows(val, refs, first, count, seq + 1, x);
-    loss += nn::model_loss<float>(layout, params.data(), x.data(), seq, static_cast<int>(count), ws, nullptr) *
+  for (std::size_t first = 0; first < v.refs.size(); first += static_cast<std::size_t>(batch)) {
+    const std::size_t count = std::min(v.refs.size() - first, static_cast<std::size_t>(batch));
+    gather_windows(v.seqs, v.refs, first, count, v.seq + 1, x);
+    loss += nn::model_loss<float>(layout, params.data(), x.data(), v.seq, static_cast<int>(count), ws, nullptr) *
             static_cast<double>(count);
-    const std::vector<float>& pred = nn::point_predictions(layout, x.data(), seq, static_cast<int>(count), ws);
+    const std::vector<float>& pred = nn::point_predictions(layout, x.data(), v.seq, static_cast<int>(count), ws);
     // Row t predicts x[t+1]; from t = 1 on, so that constant velocity has x[t-1].
     for (std::size_t i = count * dims; i < pred.size(); ++i, ++values) {
       const double d = pred[i] - x[i + count * dims];
       sq += d * d;
     }
   }
-  if (layout.head.kind == nn::HeadKind::Mdn) m.nll = loss / static_cast<double>(refs.size());
+  if (layout.head.kind == nn::HeadKind::Mdn) m.nll = loss / static_cast<double>(v.refs.size());
   m.mse = values > 0 ? sq / values : m.mse;
   return m;
 }
 
-double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
-                      int max_windows, int batch) {
-  return validation_metrics(layout, params, corpus, seq, max_windows, batch).nll;
-}
-
-double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows) {
-  const Sequences val = normalized_sequences(corpus, Split::Validation);
-  const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
-  const std::size_t dims = static_cast<std::size_t>(val.dims);
+double constant_velocity_on(const ValidationSet& v) {
+  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   double sq = 0, values = 0;
-  for (const WindowRef& r : refs) {
-    const float* f = val.frames[r.clip].data() + r.start * dims;
-    for (int t = 1; t < seq; ++t)
+  for (const WindowRef& r : v.refs) {
+    const float* f = v.seqs.frames[r.clip].data() + r.start * dims;
+    for (int t = 1; t < v.seq; ++t)
       for (std::size_t k = 0; k < dims; ++k, ++values) {
         const double d = 2.0 * f[t * dims + k] - f[(t - 1) * dims + k] - f[(t + 1) * dims + k];
         sq += d * d;
@@ -300,20 +306,22 @@ double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows) {
   return values > 0 ? sq / values : std::numeric_limits<double>::quiet_NaN();
 }
 
-double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows) {
-  const Sequences train = normalized_sequences(corpus, Split::Train);
+// Per-dimension variance of the frame-to-frame motion of the training clips.
+double motion_variance(const Sequences& train) {
   const std::size_t dims = static_cast<std::size_t>(train.dims);
   double sq = 0, n = 0;
   for (const auto& f : train.frames)
     for (std::size_t i = dims; i < f.size(); ++i, ++n) sq += (f[i] - f[i - dims]) * static_cast<double>(f[i] - f[i - dims]);
-  const double var = sq / n;  // per dimension
-  const Sequences val = normalized_sequences(corpus, Split::Validation);
-  const std::vector<WindowRef> refs = fixed_windows(val, seq + 1, static_cast<std::size_t>(max_windows));
-  if (refs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  return sq / n;
+}
+
+double previous_frame_on(double var, const ValidationSet& v) {
+  if (v.refs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   double total = 0, frames = 0;
-  for (const WindowRef& r : refs) {
-    const float* f = val.frames[r.clip].data() + r.start * dims;
-    for (int t = 1; t <= seq; ++t, ++frames) {
+  for (const WindowRef& r : v.refs) {
+    const float* f = v.seqs.frames[r.clip].data() + r.start * dims;
+    for (int t = 1; t <= v.seq; ++t, ++frames) {
       double d2 = 0;
       for (std::size_t k = 0; k < dims; ++k) d2 += std::pow(f[t * dims + k] - f[(t - 1) * dims + k], 2);
       total += 0.5 * static_cast<double>(dims) * std::log(2 * M_PI * var) + d2 / (2 * var);
@@ -322,13 +330,38 @@ double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_window
   return total / frames;
 }
 
+RunMetrics baselines_on(const Sequences& train, const ValidationSet& v) {
+  RunMetrics m;
+  m.constant_velocity_mse = constant_velocity_on(v);
+  m.previous_frame_nll = previous_frame_on(motion_variance(train), v);
+  return m;
+}
+
+}  // namespace
+
+ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
+                                     const Corpus& corpus, int seq, int max_windows, int batch) {
+  return metrics_on(layout, params, make_validation_set(corpus, seq, max_windows), batch);
+}
+
+double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
+                      int max_windows, int batch) {
+  return validation_metrics(layout, params, corpus, seq, max_windows, batch).nll;
+}
+
+double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows) {
+  return constant_velocity_on(make_validation_set(corpus, seq, max_windows));
+}
+
+double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows) {
+  return previous_frame_on(motion_variance(normalized_sequences(corpus, Split::Train)),
+                           make_validation_set(corpus, seq, max_windows));
+}
+
 // ---------------------------------------------------------------- training
 
 RunMetrics baseline_metrics(const Corpus& corpus, int seq, int max_windows) {
-  RunMetrics m;
-  m.constant_velocity_mse = constant_velocity_mse(corpus, seq, max_windows);
-  m.previous_frame_nll = previous_frame_gaussian_nll(corpus, seq, max_windows);
-  return m;
+  return baselines_on(normalized_sequences(corpus, Split::Train), make_validation_set(corpus, seq, max_windows));
 }
 
 json to_json(const RunMetrics& m) {
@@ -351,6 +384,7 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   const Sequences train_seqs = normalized_sequences(corpus, Split::Train);
   if (train_seqs.frames.empty()) throw ParameterError(fmt::format("{}: the corpus has no training clips", corpus_path));
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
+  const ValidationSet val_set = make_validation_set(corpus, config.seq, config.val_windows);
 
   std::vector<float> params;
   OptimizerState opt;
@@ -408,8 +442,7 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
     r.elapsed_s = std::chrono::duration<double>(s1 - t0).count();
     state.step = step;
     if (step % config.val_every == 0 || step == config.steps) {
-      const ValidationMetrics vm =
-          validation_metrics(layout, params, corpus, config.seq, config.val_windows, config.batch);
+      const ValidationMetrics vm = metrics_on(layout, params, val_set, config.batch);
       // The MDN is judged by its NLL, the regression baseline by its MSE.
       const double val = layout.head.kind == nn::HeadKind::Mdn ? vm.nll : vm.mse;
       if (vm.windows > 0) r.val_mse = vm.mse;
@@ -443,9 +476,9 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   }
   // Without held-out windows, the last weights are the best we know.
   if (!fs::exists(run / "checkpoints" / "best")) save_best(run, layout, params, state.step, state.best_val);
-  RunMetrics metrics = baseline_metrics(corpus, config.seq, config.val_windows);
+  RunMetrics metrics = baselines_on(train_seqs, val_set);
   metrics.step = state.step;
-  metrics.model = validation_metrics(layout, params, corpus, config.seq, config.val_windows, config.batch);
+  metrics.model = metrics_on(layout, params, val_set, config.batch);
   write_file_atomic(run / "metrics.json", to_json(metrics).dump(1) + "\n");
   return metrics;
 }
