@@ -161,11 +161,17 @@ void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, s
   for (int j = 1; j < m; ++j)
     if (z[j] > z[k]) k = j;
   if (!ctl.most_likely) {
-    std::vector<double> w(m);
-    double zmax = z[k], sum = 0;
-    for (int j = 0; j < m; ++j) sum += w[j] = std::exp((z[j] - zmax) / ctl.temperature);
+    // Two passes over the logits instead of a buffer: nothing is allocated per frame.
+    const double zmax = z[k];
+    auto weight = [&](int j) { return std::exp((z[j] - zmax) / ctl.temperature); };
+    double sum = 0;
+    for (int j = 0; j < m; ++j) sum += weight(j);
     double u = std::uniform_real_distribution<double>(0, sum)(rng);
-    for (k = 0; k < m - 1 && u >= w[k]; ++k) u -= w[k];
+    for (k = 0; k < m - 1; ++k) {
+      const double w = weight(k);
+      if (u < w) break;
+      u -= w;
+    }
   }
   const T* mu = z + m + m * sv + k * c;
   if (ctl.most_likely) {
