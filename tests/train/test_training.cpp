@@ -45,6 +45,23 @@ TrainConfig small_config(long steps) {
   return c;
 }
 
+// Validation NLL of the untrained model `c` would start from.
+double initial_validation_nll(const TrainConfig& c, const Corpus& corpus) {
+  std::vector<float> init;
+  const nn::ModelLayout layout = nn::make_layout(c.model);
+  nn::init_parameters(layout, c.seed, init);
+  return validation_nll(layout, init, corpus, c.seq, c.val_windows, c.batch);
+}
+
+// Trains `c` into `run` and returns the last validation NLL it reported.
+double train_to_last_validation(const TrainConfig& c, const Corpus& corpus, const fs::path& run) {
+  double last_val = 0;
+  train(corpus, "corpus", c, run, false, [&](const StepReport& r) {
+    if (r.val_nll) last_val = *r.val_nll;
+  });
+  return last_val;
+}
+
 std::vector<float> weights_of(const fs::path& run) { return load_model(run, "latest").params; }
 
 TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
@@ -93,15 +110,9 @@ TEST(Training, ASmallModelLearnsRealDance) {
   c.batch = 16;
   c.val_every = 100;
   c.val_windows = 32;
-  std::vector<float> init;
-  const nn::ModelLayout layout = nn::make_layout(c.model);
-  nn::init_parameters(layout, c.seed, init);
-  const double initial = validation_nll(layout, init, corpus, c.seq, c.val_windows, c.batch);
+  const double initial = initial_validation_nll(c, corpus);
   const double baseline = previous_frame_gaussian_nll(corpus, c.seq, c.val_windows);
-  double last_val = 0;
-  train(corpus, "corpus", c, tmp.path / "run", false, [&](const StepReport& r) {
-    if (r.val_nll) last_val = *r.val_nll;
-  });
+  const double last_val = train_to_last_validation(c, corpus, tmp.path / "run");
   std::printf("  validation NLL per frame: initial %.1f, after 300 steps %.1f; previous-frame Gaussian %.1f\n",
               initial, last_val, baseline);
   EXPECT_LT(last_val, initial - 100) << "well below its initial value";
@@ -119,14 +130,8 @@ TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
   c.seq = 32;
   c.batch = 16;
   c.val_every = 200;
-  std::vector<float> init;
-  const nn::ModelLayout layout = nn::make_layout(c.model);
-  nn::init_parameters(layout, c.seed, init);
-  const double initial = validation_nll(layout, init, corpus, c.seq, c.val_windows, c.batch);
-  double last_val = 0;
-  train(corpus, "corpus", c, tmp.path / "run", false, [&](const StepReport& r) {
-    if (r.val_nll) last_val = *r.val_nll;
-  });
+  const double initial = initial_validation_nll(c, corpus);
+  const double last_val = train_to_last_validation(c, corpus, tmp.path / "run");
   std::printf("  absolute target: validation NLL per frame initial %.1f, after 200 steps %.1f\n", initial, last_val);
   EXPECT_LT(last_val, 0.6 * initial);
 }
