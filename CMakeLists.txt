@@ -32,11 +32,20 @@ endif()
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
-# The BLAS under the numeric core, by its pkg-config name (openblas: Debian's
-# pthread build; the benchmark picks among the installed ones).
-set(CHOR_BLAS "openblas" CACHE STRING "pkg-config name of the BLAS to link")
+find_package(OpenMP REQUIRED)
+# The BLAS under the numeric core. OpenBLAS's OpenMP build by default: it runs
+# on the same OpenMP threads as the LSTM's time loops, where the pthread build
+# would keep its own threads spinning beside them (2 cores, 3-4 threads).
+# Debian installs each OpenBLAS build in its own folder; any other value is a
+# pkg-config name.
+set(CHOR_BLAS "openblas-openmp" CACHE STRING "openblas-openmp, openblas-pthread, openblas-serial, or a pkg-config name")
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(BLAS REQUIRED IMPORTED_TARGET ${CHOR_BLAS})
+if(CHOR_BLAS MATCHES "^openblas-(openmp|pthread|serial)$")
+  set(ENV{PKG_CONFIG_PATH} "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/${CHOR_BLAS}/pkgconfig:$ENV{PKG_CONFIG_PATH}")
+  pkg_check_modules(BLAS REQUIRED IMPORTED_TARGET openblas)
+else()
+  pkg_check_modules(BLAS REQUIRED IMPORTED_TARGET ${CHOR_BLAS})
+endif()
 
 # Where the shared recordings live; tests read them by path, never copy them.
 set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")

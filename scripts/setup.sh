@@ -8,8 +8,9 @@ cd "$(dirname "$0")/.."
 
 packages=(
   cmake ninja-build g++ pkg-config  # the build
-  libopenblas-dev                # the BLAS under the numeric core (matrix products)
+  libopenblas-openmp-dev         # the BLAS under the numeric core, its OpenMP build (shares our threads)
   clang libclang-rt-14-dev       # libFuzzer and the sanitizers' runtimes
+  libomp-14-dev                  # clang's OpenMP runtime, for the fuzz build
   libgtest-dev                   # unit tests
   libcli11-dev                   # the command line
   nlohmann-json3-dev             # JSON sidecars, manifests, joint maps

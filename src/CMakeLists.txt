@@ -14,6 +14,7 @@ add_library(chor_lib
   motion/corpus.cpp
   motion/import.cpp
   nn/lstm.cpp
+  nn/lstm_kernels.cpp
   nn/head.cpp
   nn/model.cpp
   train/optimizer.cpp
@@ -21,7 +22,7 @@ add_library(chor_lib
   train/trainer.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS)
+target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 
 add_executable(chor

@@ -1,11 +1,16 @@
 // chor bench: training and generation speed of the numeric core, in the
 // reference's configurations, so that runs compare as ratios against
 // ../shared/bench/peer_pytorch.py measured on the same machine (scripts/bench.sh).
+#include <omp.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <numeric>
+#include <thread>
 #include <random>
 #include <vector>
 
@@ -94,6 +99,55 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats) {
   return report(c, "train", c.batch, c.seq, rows / t, 3 * forward_flops(L, rows) / t / 1e9);
 }
 
+// The machine's memory read bandwidth, GB/s: every core summing its part of
+// a buffer far larger than the caches, best of three. Single-stream
+// generation of a large model reads every weight once a frame, so this bounds
+// it. Measured in a child process so that its buffer stays out of this
+// process's peak memory.
+double measure_read_bandwidth(int threads) {
+  std::vector<float> buffer(std::size_t(1) << 27, 1.0f);  // 512 MB
+  const std::size_t part = buffer.size() / threads;
+  std::vector<double> sums(threads);
+  double best = 0;
+  for (int i = 0; i < 3; ++i) {
+    const auto t0 = Clock::now();
+    std::vector<std::thread> pool;
+    for (int k = 0; k < threads; ++k)
+      pool.emplace_back([&, k] {
+        const float* p = buffer.data() + k * part;
+        float lanes[16] = {};
+        for (std::size_t j = 0; j + 16 <= part; j += 16)
+          for (int l = 0; l < 16; ++l) lanes[l] += p[j + l];
+        sums[k] = std::accumulate(lanes, lanes + 16, 0.0);
+      });
+    for (std::thread& t : pool) t.join();
+    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+    best = std::max(best, static_cast<double>(part * threads) * sizeof(float) / t / 1e9);
+  }
+  return std::accumulate(sums.begin(), sums.end(), 0.0) > 0 ? best : 0.0;
+}
+
+double read_bandwidth_gbs() {
+  static const double measured = [] {
+    const int threads = std::max(1, std::min<int>(omp_get_max_threads(), std::thread::hardware_concurrency()));
+    int fds[2];
+    if (pipe(fds) != 0) return 0.0;
+    const pid_t child = fork();
+    if (child == 0) {
+      const double gbs = measure_read_bandwidth(threads);
+      const ssize_t written = write(fds[1], &gbs, sizeof gbs);
+      _exit(written == sizeof gbs ? 0 : 1);
+    }
+    close(fds[1]);
+    double gbs = 0;
+    if (child < 0 || read(fds[0], &gbs, sizeof gbs) != sizeof gbs) gbs = 0;
+    close(fds[0]);
+    if (child > 0) waitpid(child, nullptr, 0);
+    return gbs;
+  }();
+  return measured;
+}
+
 // Autoregressive generation: each step runs the network one frame, samples
 // the MDN for every stream and feeds the samples back.
 nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
@@ -103,6 +157,7 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
   std::mt19937_64 rng(3);
   std::vector<float> x = smooth_frames(1, streams, 75, rng);
   nn::ModelWorkspace<float> ws;
+  ws.weights_fixed = true;  // packed once, not at every frame
   nn::RecurrentState<float> state;
   const int out = L.head.outputs();
   auto step = [&] {
@@ -113,8 +168,16 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
   const auto t0 = Clock::now();
   for (int i = 0; i < frames; ++i) step();
   const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-  return report(c, streams == 1 ? "generate" : "generate16", streams, 1, frames * streams / t,
-                forward_flops(L, static_cast<double>(frames) * streams) / t / 1e9);
+  nlohmann::json r = report(c, streams == 1 ? "generate" : "generate16", streams, 1, frames * streams / t,
+                            forward_flops(L, static_cast<double>(frames) * streams) / t / 1e9);
+  // Each step reads every weight once: the bound memory bandwidth sets.
+  const double weight_mb = static_cast<double>(L.parameters) * sizeof(float) / 1e6;
+  const double bound = read_bandwidth_gbs() * 1e3 / weight_mb * streams;
+  r["weight_mb"] = weight_mb;
+  r["read_bandwidth_gbs"] = read_bandwidth_gbs();
+  r["read_bound_frames_per_s"] = bound;
+  r["of_read_bound"] = frames * streams / t / bound;
+  return r;
 }
 
 nlohmann::json bench_gemm() {

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "nn/blas.hpp"
+#include "nn/lstm_kernels.hpp"
 
 namespace chor::nn {
 
@@ -79,7 +81,7 @@ void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T*
 
 template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts) {
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh) {
   const int H = shape.hidden, G = 4 * H;
   acts.resize(steps, batch, H);
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
@@ -91,6 +93,9 @@ void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, i
   T* gates = acts.gates.data();
   broadcast_rows(w.bias, steps * batch, G, gates);
   gemm(false, true, steps * batch, G, shape.input, T(1), x, shape.input, w.w_ih, shape.input, T(1), gates, G);
+  if constexpr (std::is_same_v<T, float>) {
+    if (packed_w_hh && kernels::applies(H)) return kernels::forward_steps(w, packed_w_hh, H, acts);
+  }
   for (int t = 0; t < steps; ++t) {
     T* g = gates + static_cast<std::size_t>(t) * batch * G;
     const T* h_prev = acts.hidden.data() + t * frame;
@@ -139,10 +144,39 @@ void lstm_cell_backward(int batch, int H, const LstmWeights<T>& w, const T* g, c
   }
 }
 
+// The time loop on the BLAS: per step the cells' gradients, then one GEMM for
+// dh_{t-1}. dh and dc hold the final state's gradients on entry, the initial
+// state's on exit.
+template <typename T>
+void blas_backward_steps(const LstmWeights<T>& w, int H, const LstmActivations<T>& acts, const T* dy, T* dh, T* dc,
+                    T* dgates, LstmWeights<T>& grads) {
+  const int G = 4 * H, steps = acts.steps, batch = acts.batch;
+  const std::size_t frame = static_cast<std::size_t>(batch) * H;
+  for (int t = steps - 1; t >= 0; --t) {
+    const T* dyt = dy + t * frame;
+    for (std::size_t k = 0; k < frame; ++k) dh[k] += dyt[k];
+    T* dg = dgates + static_cast<std::size_t>(t) * batch * G;
+    lstm_cell_backward(batch, H, w, acts.gates.data() + static_cast<std::size_t>(t) * batch * G,
+                       acts.cell.data() + t * frame, acts.cell.data() + (t + 1) * frame,
+                       acts.tanh_c.data() + t * frame, dh, dc, dg, grads);
+    // dh_{t-1} = dgates_t W_hh
+    gemm(false, false, batch, H, G, T(1), dg, G, w.w_hh, H, T(0), dh, H);
+  }
+}
+
+// The AVX-512 loop where it applies, else the BLAS one.
+template <typename T>
+void backward_steps(const LstmWeights<T>& w, const T* packed, int H, const LstmActivations<T>& acts, const T* dy,
+                    T* dh, T* dc, T* dgates, LstmWeights<T>& grads) {
+  if constexpr (std::is_same_v<T, float>)
+    if (packed && kernels::applies(H)) return kernels::backward_steps(w, packed, H, acts, dy, dh, dc, dgates, grads);
+  blas_backward_steps(w, H, acts, dy, dh, dc, dgates, grads);
+}
+
 template <typename T>
 void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, const LstmActivations<T>& acts,
                    const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
-                   LstmBackwardScratch<T>& s) {
+                   LstmBackwardScratch<T>& s, const T* packed_w_hh) {
   const int H = shape.hidden, G = 4 * H, steps = acts.steps, batch = acts.batch;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
   s.dgates.resize(static_cast<std::size_t>(steps) * batch * G);
@@ -150,20 +184,10 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
   s.dc.resize(frame);
   if (dc_last) std::copy(dc_last, dc_last + frame, s.dc.begin());
   else std::fill(s.dc.begin(), s.dc.end(), T(0));
-  std::vector<T>& dh = s.dh;  // gradient of h_t: from the output and from step t+1
-  if (dh_last) std::copy(dh_last, dh_last + frame, dh.begin());
-  else std::fill(dh.begin(), dh.end(), T(0));
-  for (int t = steps - 1; t >= 0; --t) {
-    const T* dyt = dy + t * frame;
-    for (std::size_t k = 0; k < frame; ++k) dh[k] += dyt[k];
-    T* dg = s.dgates.data() + static_cast<std::size_t>(t) * batch * G;
-    lstm_cell_backward(batch, H, w, acts.gates.data() + static_cast<std::size_t>(t) * batch * G,
-                       acts.cell.data() + t * frame, acts.cell.data() + (t + 1) * frame,
-                       acts.tanh_c.data() + t * frame, dh.data(), s.dc.data(), dg, grads);
-    // dh_{t-1} = dgates_t W_hh
-    gemm(false, false, batch, H, G, T(1), dg, G, w.w_hh, H, T(0), dh.data(), H);
-  }
-  if (dh0) std::copy(dh.begin(), dh.end(), dh0);
+  if (dh_last) std::copy(dh_last, dh_last + frame, s.dh.begin());
+  else std::fill(s.dh.begin(), s.dh.end(), T(0));
+  backward_steps(w, packed_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads);
+  if (dh0) std::copy(s.dh.begin(), s.dh.end(), dh0);
   if (dc0) std::copy(s.dc.begin(), s.dc.end(), dc0);
   // Weight gradients over the whole window in large GEMMs.
   const int rows = steps * batch;
@@ -178,10 +202,10 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
   template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                   \
   template struct LstmActivations<T>;                                                                        \
   template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*, \
-                                LstmActivations<T>&);                                                        \
+                                LstmActivations<T>&, const T*);                                                        \
   template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,   \
                                  const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                      \
-                                 LstmBackwardScratch<T>&);
+                                 LstmBackwardScratch<T>&, const T*);
 CHOR_INSTANTIATE_LSTM(float)
 CHOR_INSTANTIATE_LSTM(double)
 

@@ -60,9 +60,11 @@ struct LstmBackwardScratch {
 };
 
 // Forward over x [T, B, in] from the state (h0, c0) [B, H] (null: zeros).
+// packed_w_hh: W_hh as kernels::pack_recurrent lays it out, for the AVX-512
+// time loops (float only; null: the BLAS path). The same for the backward.
 template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts);
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr);
 
 // Backward: dy [T, B, H] is the loss gradient of every output h_t, dh_last and
 // dc_last [B, H] (may be null) that of the final state. Accumulates into grads
@@ -70,6 +72,6 @@ void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, i
 template <typename T>
 void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, const LstmActivations<T>& acts,
                    const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
-                   LstmBackwardScratch<T>& scratch);
+                   LstmBackwardScratch<T>& scratch, const T* packed_w_hh = nullptr);
 
 }  // namespace chor::nn

@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <random>
+#include <type_traits>
 
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "nn/lstm_kernels.hpp"
 
 namespace chor::nn {
 
@@ -71,18 +73,43 @@ void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<
   for (T& p : params) p = static_cast<T>(u(rng));
 }
 
+namespace {
+
+// Each layer's W_hh in the AVX-512 loop's layout, or none where it does not apply.
+template <typename T>
+const T* packed_recurrent(const ModelLayout& L, const T* params, int layer, ModelWorkspace<T>& ws) {
+  if constexpr (std::is_same_v<T, float>) {
+    const int H = L.config.hidden;
+    if (!kernels::applies(H)) return nullptr;
+    std::vector<T>& packed = ws.packed_w_hh[layer];
+    const bool fresh = ws.weights_fixed && ws.packed_for == params && !packed.empty();
+    if (!fresh) {
+      packed.resize(kernels::packed_size(H));
+      kernels::pack_recurrent(L.lstm[layer].weights(const_cast<T*>(params) + L.lstm_offset(layer)).w_hh, H,
+                              packed.data());
+    }
+    return packed.data();
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 template <typename T>
 void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
                    RecurrentState<T>* state) {
   const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
   ws.layers.resize(layers);
   ws.scratch.resize(layers);
+  ws.packed_w_hh.resize(layers);
   const bool carry = state && !state->h.empty();
   for (int l = 0; l < layers; ++l) {
     const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
     lstm_forward(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
-                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l]);
+                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l],
+                 packed_recurrent(L, params, l, ws));
   }
+  ws.packed_for = params;
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
   ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
   head_project(L.head, head, ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
@@ -133,7 +160,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
     }
     // One scratch for every layer: the backward pass visits them one at a time.
     lstm_backward<T>(L.lstm[l], w_of(params, l), in, ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr,
-                     nullptr, ws.scratch[0]);
+                     nullptr, ws.scratch[0], ws.packed_w_hh[l].empty() ? nullptr : ws.packed_w_hh[l].data());
     if (dx) std::swap(ws.dtop, ws.dlayer);
   }
   return nll;

@@ -58,6 +58,12 @@ struct ModelWorkspace {
   std::vector<T> z, dz, dtop, dlayer;  // head outputs and gradients
   std::vector<T> target;               // x_{t+1} - x_t when the model predicts motion
   std::vector<T> prediction;           // point predictions of x_{t+1}
+  // W_hh of each layer packed for the AVX-512 time loop (float only). Packed
+  // at every forward pass, unless the caller promises that the weights stay as
+  // they are (generation): then once per params pointer.
+  std::vector<std::vector<T>> packed_w_hh;
+  bool weights_fixed = false;
+  const T* packed_for = nullptr;
 };
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.

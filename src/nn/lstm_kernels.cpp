@@ -1,0 +1,389 @@
+#include "nn/lstm_kernels.hpp"
+
+#include <immintrin.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <string_view>
+#include <thread>
+#include <utility>
+
+// Only these functions use AVX-512, by attribute: the rest of the library, and
+// any inline code this file shares with it, stays baseline x86-64.
+#define CHOR_AVX512 __attribute__((target("avx512f,avx512dq,fma")))
+
+// GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps(), which its own
+// -Wuninitialized then flags at every inlined min/max/scalef (GCC bug 105593).
+#pragma GCC diagnostic ignored "-Wuninitialized"
+
+namespace chor::nn::kernels {
+
+namespace {
+
+// CHOR_KERNELS=0 in the environment selects the BLAS path (for comparisons).
+bool enabled_by_environment() {
+  const char* v = std::getenv("CHOR_KERNELS");
+  return !(v && std::string_view(v) == "0");
+}
+std::atomic<bool> enabled{enabled_by_environment()};
+
+constexpr int kBlock = 16;  // units per zmm register
+
+// ---------------------------------------------------------------- math
+// exp by Cody-Waite range reduction and Cephes' degree-6 polynomial (about
+// 1 ulp on the clamped range), then scalef by the power of two.
+CHOR_AVX512 inline __m512 exp16(__m512 x) {
+  x = _mm512_min_ps(_mm512_max_ps(x, _mm512_set1_ps(-88.0f)), _mm512_set1_ps(88.0f));
+  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
+                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  __m512 r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);
+  r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), r);
+  __m512 p = _mm512_set1_ps(1.9875691500e-4f);
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.3981999507e-3f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(8.3334519073e-3f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(4.1665795894e-2f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.6666665459e-1f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(5.0000001201e-1f));
+  p = _mm512_fmadd_ps(p, _mm512_mul_ps(r, r), _mm512_add_ps(r, _mm512_set1_ps(1.0f)));
+  return _mm512_scalef_ps(p, n);
+}
+
+CHOR_AVX512 inline __m512 sigmoid16(__m512 x) {
+  const __m512 one = _mm512_set1_ps(1.0f);
+  return _mm512_div_ps(one, _mm512_add_ps(one, exp16(_mm512_sub_ps(_mm512_setzero_ps(), x))));
+}
+
+// tanh: near 0 Cephes' odd polynomial (relative error ~1 ulp), elsewhere
+// 1 - 2 / (1 + e^{2x}), exact at both saturations.
+CHOR_AVX512 inline __m512 tanh16(__m512 x) {
+  const __m512 one = _mm512_set1_ps(1.0f);
+  const __m512 e = exp16(_mm512_add_ps(x, x));
+  const __m512 far = _mm512_sub_ps(one, _mm512_div_ps(_mm512_set1_ps(2.0f), _mm512_add_ps(one, e)));
+  const __m512 z = _mm512_mul_ps(x, x);
+  __m512 p = _mm512_set1_ps(-5.70498872745e-3f);
+  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(2.06390887954e-2f));
+  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(-5.37397155531e-2f));
+  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(1.33314422036e-1f));
+  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(-3.33332819422e-1f));
+  const __m512 near = _mm512_fmadd_ps(_mm512_mul_ps(p, z), x, x);
+  const __mmask16 small = _mm512_cmp_ps_mask(z, _mm512_set1_ps(0.625f * 0.625f), _CMP_LT_OQ);
+  return _mm512_mask_blend_ps(small, far, near);
+}
+
+// The slice [begin, end) of `count` items that thread `id` of `threads` owns.
+struct Slice {
+  int begin, end;
+};
+Slice slice_of(int count, int id, int threads) {
+  return {static_cast<int>(static_cast<long>(count) * id / threads),
+          static_cast<int>(static_cast<long>(count) * (id + 1) / threads)};
+}
+
+// The barrier between time steps: spinning on a cache line, then yielding.
+// libgomp's barrier sleeps on a futex once its spin budget runs out (soon, on
+// a loaded machine), and every wake-up is an interrupt to the other core,
+// hundreds a training step.
+class StepBarrier {
+ public:
+  // Called by one thread of the team, before a barrier between the others.
+  void set_threads(int threads) { threads_ = threads; }
+  void wait() {
+    if (threads_ == 1) return;
+    const int phase = phase_.load(std::memory_order_relaxed);
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == threads_) {
+      arrived_.store(0, std::memory_order_relaxed);
+      phase_.store(phase + 1, std::memory_order_release);
+      return;
+    }
+    for (int spins = 0; phase_.load(std::memory_order_acquire) == phase; ++spins) {
+      if (spins < (1 << 14)) _mm_pause();
+      else std::this_thread::yield();
+    }
+  }
+
+ private:
+  alignas(64) std::atomic<int> arrived_{0};
+  alignas(64) std::atomic<int> phase_{0};
+  int threads_ = 1;
+};
+
+// The batch in tiles of at most `most` rows whose sizes differ by at most one
+// (32 rows: 6 6 5 5 5 5, not 6 6 6 6 6 2: a tile streams the weights once
+// whatever its row count). Tile i is [begin(i), begin(i + 1)).
+struct RowTiles {
+  int rows, count;
+  RowTiles(int rows_, int most) : rows(rows_), count((rows_ + most - 1) / most) {}
+  int begin(int i) const { return static_cast<int>(static_cast<long>(rows) * i / count); }
+};
+
+// Threads for a loop whose every step does `flops`: below ~1 MFLOP a step the
+// barrier costs more than the second core gives.
+int threads_for(double flops, int slices) {
+  const int most = omp_get_max_threads();
+  const int by_work = flops < 1e6 ? 1 : most;
+  return std::max(1, std::min({most, by_work, slices}));
+}
+
+// ---------------------------------------------------------------- forward
+
+// R batch rows x 16 units x 4 gates: the recurrent product added to the input
+// projections in g, then the cell update, all in registers.
+template <int R>
+CHOR_AVX512 void forward_tile(const float* panel, int H, const float* h_prev, float* g, const LstmWeights<float>& w,
+                              const float* c_prev, float* c, float* tc, float* h, int unit) {
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  __m512 acc[R][4];
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 4
+    for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_loadu_ps(g + r * G + q * H + unit);
+  for (int k = 0; k < H; ++k) {
+    const float* wk = panel + static_cast<std::size_t>(k) * 64;
+    const __m512 w0 = _mm512_loadu_ps(wk), w1 = _mm512_loadu_ps(wk + 16), w2 = _mm512_loadu_ps(wk + 32),
+                 w3 = _mm512_loadu_ps(wk + 48);
+#pragma GCC unroll 16
+    for (int r = 0; r < R; ++r) {
+      const __m512 hb = _mm512_set1_ps(h_prev[static_cast<std::size_t>(r) * H + k]);
+      acc[r][0] = _mm512_fmadd_ps(hb, w0, acc[r][0]);
+      acc[r][1] = _mm512_fmadd_ps(hb, w1, acc[r][1]);
+      acc[r][2] = _mm512_fmadd_ps(hb, w2, acc[r][2]);
+      acc[r][3] = _mm512_fmadd_ps(hb, w3, acc[r][3]);
+    }
+  }
+  const __m512 wci = _mm512_loadu_ps(w.w_ci + unit), wcf = _mm512_loadu_ps(w.w_cf + unit),
+               wco = _mm512_loadu_ps(w.w_co + unit);
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r) {
+    const std::size_t row = static_cast<std::size_t>(r) * H + unit;
+    const __m512 cp = _mm512_loadu_ps(c_prev + row);
+    const __m512 i = sigmoid16(_mm512_fmadd_ps(wci, cp, acc[r][0]));
+    const __m512 f = sigmoid16(_mm512_fmadd_ps(wcf, cp, acc[r][1]));
+    const __m512 gv = tanh16(acc[r][2]);
+    const __m512 cv = _mm512_fmadd_ps(f, cp, _mm512_mul_ps(i, gv));
+    const __m512 o = sigmoid16(_mm512_fmadd_ps(wco, cv, acc[r][3]));
+    const __m512 t = tanh16(cv);
+    float* gr = g + r * G + unit;
+    _mm512_storeu_ps(gr, i);
+    _mm512_storeu_ps(gr + H, f);
+    _mm512_storeu_ps(gr + 2 * H, gv);
+    _mm512_storeu_ps(gr + 3 * H, o);
+    _mm512_storeu_ps(c + row, cv);
+    _mm512_storeu_ps(tc + row, t);
+    _mm512_storeu_ps(h + row, _mm512_mul_ps(o, t));
+  }
+}
+
+constexpr int kForwardRows = 6;  // 6 x 4 accumulators + 4 weights + 1 broadcast of 32 registers
+
+using ForwardTile = void (*)(const float*, int, const float*, float*, const LstmWeights<float>&, const float*, float*,
+                             float*, float*, int);
+template <int... R>
+constexpr ForwardTile forward_tile_of(int rows, std::integer_sequence<int, R...>) {
+  ForwardTile table[] = {forward_tile<R + 1>...};
+  return table[rows - 1];
+}
+
+}  // namespace
+
+bool available() {
+  static const bool cpu = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("fma");
+  return cpu && enabled.load(std::memory_order_relaxed);
+}
+
+void set_enabled(bool on) { enabled.store(on, std::memory_order_relaxed); }
+
+bool applies(int hidden) { return available() && hidden % kBlock == 0; }
+
+std::size_t packed_size(int H) { return static_cast<std::size_t>(8) * H * H; }
+
+void pack_recurrent(const float* w_hh, int H, float* packed) {
+  const int blocks = H / kBlock;
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  float* backward = packed + packed_size(H) / 2;
+#pragma omp parallel for schedule(static)
+  for (int p = 0; p < blocks; ++p) {
+    // forward: [block][k][gate][16]
+    for (int k = 0; k < H; ++k) {
+      float* out = packed + (static_cast<std::size_t>(p) * H + k) * 64;
+      for (int q = 0; q < 4; ++q)
+        for (int u = 0; u < kBlock; ++u)
+          out[q * kBlock + u] = w_hh[(static_cast<std::size_t>(q) * H + p * kBlock + u) * H + k];
+    }
+    // backward: [block][n][16]
+    float* out = backward + p * G * kBlock;
+    for (std::size_t n = 0; n < G; ++n)
+      for (int u = 0; u < kBlock; ++u) out[n * kBlock + u] = w_hh[n * H + p * kBlock + u];
+  }
+}
+
+void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts) {
+  const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
+  const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
+  const int threads = threads_for(8.0 * B * H * H, blocks);
+  StepBarrier barrier;
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp single
+    barrier.set_threads(omp_get_num_threads());
+    const Slice mine = slice_of(blocks, omp_get_thread_num(), omp_get_num_threads());
+    for (int t = 0; t < T; ++t) {
+      float* g = acts.gates.data() + t * B * G;
+      const float* h_prev = acts.hidden.data() + t * frame;
+      const float* c_prev = acts.cell.data() + t * frame;
+      float* c = acts.cell.data() + (t + 1) * frame;
+      float* h = acts.hidden.data() + (t + 1) * frame;
+      float* tc = acts.tanh_c.data() + t * frame;
+      for (int p = mine.begin; p < mine.end; ++p) {
+        const float* panel = packed + static_cast<std::size_t>(p) * H * 64;
+        const int unit = p * kBlock;
+        const RowTiles tiles(B, kForwardRows);
+        for (int i = 0; i < tiles.count; ++i) {
+          const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
+          const std::size_t at = static_cast<std::size_t>(r) * H;
+          forward_tile_of(rows, std::make_integer_sequence<int, kForwardRows>{})(
+              panel, H, h_prev + at, g + r * G, w, c_prev + at, c + at, tc + at, h + at, unit);
+        }
+      }
+      barrier.wait();
+    }
+  }
+}
+
+// ---------------------------------------------------------------- backward
+
+namespace {
+
+// dh[r, 16 Z units from `block`'s] = sum_n dg[r, n] W_hh[n, those units],
+// W_hh's columns packed per block as [n][16]: Z contiguous streams.
+template <int R, int Z>
+CHOR_AVX512 void backward_dh_tile(const float* blocks, int H, const float* dg, float* dh, int unit) {
+  const int G = 4 * H;
+  const std::size_t block_size = static_cast<std::size_t>(G) * kBlock;
+  __m512 acc[R][Z];
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 2
+    for (int z = 0; z < Z; ++z) acc[r][z] = _mm512_setzero_ps();
+  for (int n = 0; n < G; ++n) {
+    __m512 wz[Z];
+#pragma GCC unroll 2
+    for (int z = 0; z < Z; ++z) wz[z] = _mm512_loadu_ps(blocks + z * block_size + static_cast<std::size_t>(n) * kBlock);
+#pragma GCC unroll 16
+    for (int r = 0; r < R; ++r) {
+      const __m512 d = _mm512_set1_ps(dg[static_cast<std::size_t>(r) * G + n]);
+#pragma GCC unroll 2
+      for (int z = 0; z < Z; ++z) acc[r][z] = _mm512_fmadd_ps(d, wz[z], acc[r][z]);
+    }
+  }
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 2
+    for (int z = 0; z < Z; ++z) _mm512_storeu_ps(dh + static_cast<std::size_t>(r) * H + unit + 16 * z, acc[r][z]);
+}
+
+constexpr int kBackwardRows = 12;  // 12 x 2 accumulators + 2 weights + 1 broadcast
+
+using BackwardTile = void (*)(const float*, int, const float*, float*, int);
+template <int Z, int... R>
+constexpr BackwardTile backward_tile_of(int rows, std::integer_sequence<int, R...>) {
+  BackwardTile table[] = {backward_dh_tile<R + 1, Z>...};
+  return table[rows - 1];
+}
+
+// One step's cell backward for units [u0, u1) of every row (see lstm.cpp's
+// lstm_cell_backward for the scalar form of the same equations).
+CHOR_AVX512 void cell_backward(int B, int H, int u0, int u1, const LstmWeights<float>& w, const float* g,
+                               const float* c_prev, const float* c, const float* tc, const float* dy, float* dh,
+                               float* dc, float* dg, LstmWeights<float>& grads) {
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  const __m512 one = _mm512_set1_ps(1.0f);
+  for (int u = u0; u < u1; u += kBlock) {
+    const __m512 wci = _mm512_loadu_ps(w.w_ci + u), wcf = _mm512_loadu_ps(w.w_cf + u),
+                 wco = _mm512_loadu_ps(w.w_co + u);
+    __m512 gci = _mm512_setzero_ps(), gcf = _mm512_setzero_ps(), gco = _mm512_setzero_ps();
+    for (int b = 0; b < B; ++b) {
+      const std::size_t row = static_cast<std::size_t>(b) * H + u;
+      const float* gr = g + b * G + u;
+      const __m512 i = _mm512_loadu_ps(gr), f = _mm512_loadu_ps(gr + H), gv = _mm512_loadu_ps(gr + 2 * H),
+                   o = _mm512_loadu_ps(gr + 3 * H);
+      const __m512 t = _mm512_loadu_ps(tc + row), cp = _mm512_loadu_ps(c_prev + row);
+      const __m512 dhv = _mm512_add_ps(_mm512_loadu_ps(dh + row), _mm512_loadu_ps(dy + row));
+      const __m512 da_o = _mm512_mul_ps(_mm512_mul_ps(dhv, t), _mm512_mul_ps(o, _mm512_sub_ps(one, o)));
+      __m512 dcv = _mm512_add_ps(_mm512_loadu_ps(dc + row),
+                                 _mm512_mul_ps(_mm512_mul_ps(dhv, o), _mm512_fnmadd_ps(t, t, one)));
+      dcv = _mm512_fmadd_ps(da_o, wco, dcv);
+      const __m512 da_i = _mm512_mul_ps(_mm512_mul_ps(dcv, gv), _mm512_mul_ps(i, _mm512_sub_ps(one, i)));
+      const __m512 da_f = _mm512_mul_ps(_mm512_mul_ps(dcv, cp), _mm512_mul_ps(f, _mm512_sub_ps(one, f)));
+      const __m512 da_g = _mm512_mul_ps(_mm512_mul_ps(dcv, i), _mm512_fnmadd_ps(gv, gv, one));
+      float* dr = dg + b * G + u;
+      _mm512_storeu_ps(dr, da_i);
+      _mm512_storeu_ps(dr + H, da_f);
+      _mm512_storeu_ps(dr + 2 * H, da_g);
+      _mm512_storeu_ps(dr + 3 * H, da_o);
+      __m512 dcp = _mm512_mul_ps(dcv, f);
+      dcp = _mm512_fmadd_ps(da_i, wci, dcp);
+      dcp = _mm512_fmadd_ps(da_f, wcf, dcp);
+      _mm512_storeu_ps(dc + row, dcp);
+      gci = _mm512_fmadd_ps(da_i, cp, gci);
+      gcf = _mm512_fmadd_ps(da_f, cp, gcf);
+      gco = _mm512_fmadd_ps(da_o, _mm512_loadu_ps(c + row), gco);
+    }
+    _mm512_storeu_ps(grads.w_ci + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_ci + u), gci));
+    _mm512_storeu_ps(grads.w_cf + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_cf + u), gcf));
+    _mm512_storeu_ps(grads.w_co + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_co + u), gco));
+  }
+}
+
+// dh for units [u0, u1) of every row from dg of the whole step, in strips of
+// 32 units (16 for an odd last block).
+void backward_dh(const float* packed_t, int B, int H, int u0, int u1, const float* dg, float* dh) {
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  const RowTiles tiles(B, kBackwardRows);
+  for (int u = u0; u < u1; u += 2 * kBlock) {
+    const bool pair = u + 2 * kBlock <= u1;
+    const float* blocks = packed_t + static_cast<std::size_t>(u / kBlock) * G * kBlock;
+    for (int i = 0; i < tiles.count; ++i) {
+      const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
+      const auto rows_seq = std::make_integer_sequence<int, kBackwardRows>{};
+      const BackwardTile bt = pair ? backward_tile_of<2>(rows, rows_seq) : backward_tile_of<1>(rows, rows_seq);
+      bt(blocks, H, dg + r * G, dh + static_cast<std::size_t>(r) * H, u);
+    }
+  }
+}
+
+}  // namespace
+
+void backward_steps(const LstmWeights<float>& w, const float* packed, int H, const LstmActivations<float>& acts,
+                    const float* dy, float* dh, float* dc, float* dgates, LstmWeights<float>& grads) {
+  const float* packed_t = packed + packed_size(H) / 2;
+  const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
+  const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
+  const int threads = threads_for(8.0 * B * H * H, (blocks + 1) / 2);
+  StepBarrier barrier;
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp single
+    barrier.set_threads(omp_get_num_threads());
+    // Whole 32-unit strips per thread, so that its dh tiles and cells coincide.
+    const Slice strips = slice_of((blocks + 1) / 2, omp_get_thread_num(), omp_get_num_threads());
+    const int u0 = strips.begin * 2 * kBlock, u1 = std::min(H, strips.end * 2 * kBlock);
+    auto cell = [&](int t) {
+      cell_backward(B, H, u0, u1, w, acts.gates.data() + t * B * G, acts.cell.data() + t * frame,
+                    acts.cell.data() + (t + 1) * frame, acts.tanh_c.data() + t * frame, dy + t * frame, dh, dc,
+                    dgates + t * B * G, grads);
+    };
+    cell(T - 1);
+    barrier.wait();
+    for (int t = T - 1; t >= 0; --t) {
+      // dh_{t-1} = dg_t W_hh for my units, then step t-1's cells of the same units.
+      backward_dh(packed_t, B, H, u0, u1, dgates + t * B * G, dh);
+      if (t > 0) cell(t - 1);
+      barrier.wait();
+    }
+  }
+}
+
+}  // namespace chor::nn::kernels

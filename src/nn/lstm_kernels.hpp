@@ -1,0 +1,39 @@
+// The LSTM's time loops in float32 on AVX-512, threaded with OpenMP: per step
+// one barrier, each thread owning a slice of the hidden units. The recurrent
+// product and the gate arithmetic run fused in registers, reading W_hh straight
+// from a layout packed once per weight update, so nothing is repacked per step
+// (OpenBLAS repacks W_hh at every small GEMM). lstm.cpp falls back to the
+// BLAS path (and double precision always takes it) when these do not apply.
+#pragma once
+#include <cstddef>
+
+#include "nn/lstm.hpp"
+
+namespace chor::nn::kernels {
+
+// The CPU runs AVX-512F and the kernels are enabled (tests switch them off to
+// compare against the BLAS path).
+bool available();
+void set_enabled(bool on);
+// Whether a layer of H units can run here.
+bool applies(int hidden);
+
+// W_hh [4H, H] rearranged twice, packed_size(H) floats: for the forward
+// product, for each block of 16 units, for each k, the four gates' 16 weights
+// [H/16][H][4][16]; then for the backward product, for each block of 16
+// units, W_hh's 4H rows of those units [H/16][4H][16].
+std::size_t packed_size(int hidden);
+void pack_recurrent(const float* w_hh, int hidden, float* packed);
+
+// The forward time loop of lstm_forward: on entry acts.gates holds the input
+// projections and bias of every step, hidden[0] and cell[0] the initial state.
+void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts);
+
+// The backward time loop of lstm_backward: from dy [T, B, H] and the state
+// gradients in dh and dc (on entry those of the final state, on exit those of
+// the initial state), writes dgates [T, B, 4H] and accumulates the peephole
+// gradients.
+void backward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, const LstmActivations<float>& acts, const float* dy,
+                    float* dh, float* dc, float* dgates, LstmWeights<float>& grads);
+
+}  // namespace chor::nn::kernels

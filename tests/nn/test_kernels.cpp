@@ -1,0 +1,159 @@
+// The AVX-512 time loops against the double-precision BLAS path: the same
+// layer, forward and backward, on shapes that exercise every tile edge (row
+// counts not a multiple of the tiles, an odd number of 16-unit blocks, one
+// and two threads) and saturated gates.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "nn/lstm.hpp"
+#include "nn/lstm_kernels.hpp"
+#include "nn/model.hpp"
+
+namespace chor::nn {
+namespace {
+
+struct Case {
+  int input, hidden, batch, steps;
+  double weight_scale;
+  double tolerance = 1e-5;  // normwise, against double precision
+};
+
+// |a - b| / |b| over the whole array.
+double normwise(const std::vector<float>& a, const std::vector<double>& b) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    num += (a[i] - b[i]) * (a[i] - b[i]);
+    den += b[i] * b[i];
+  }
+  return std::sqrt(num / std::max(den, 1e-300));
+}
+
+template <typename T>
+std::vector<T> cast(const std::vector<double>& v) {
+  return std::vector<T>(v.begin(), v.end());
+}
+
+// Runs one layer forward and backward in T; returns outputs, final state,
+// parameter gradients, dx, dh0, dc0 concatenated in that order.
+template <typename T>
+std::vector<T> run_layer(const Case& k, const std::vector<double>& params64, const std::vector<double>& x64,
+                         const std::vector<double>& state64, const std::vector<double>& dy64) {
+  const LstmShape shape{k.input, k.hidden};
+  std::vector<T> params = cast<T>(params64), x = cast<T>(x64), dy = cast<T>(dy64), state = cast<T>(state64);
+  const std::size_t frame = static_cast<std::size_t>(k.batch) * k.hidden;
+  const T* h0 = state.data();
+  const T* c0 = state.data() + frame;
+  const LstmWeights<T> w = shape.weights(params.data());
+  std::vector<T> packed;
+  if constexpr (std::is_same_v<T, float>) {
+    packed.resize(kernels::packed_size(k.hidden));
+    kernels::pack_recurrent(w.w_hh, k.hidden, packed.data());
+  }
+  LstmActivations<T> acts;
+  lstm_forward(shape, w, x.data(), k.steps, k.batch, h0, c0, acts, packed.empty() ? nullptr : packed.data());
+  std::vector<T> grads(shape.parameters(), T(0)), dx(x.size()), dh0(frame), dc0(frame);
+  LstmWeights<T> g = shape.weights(grads.data());
+  LstmBackwardScratch<T> scratch;
+  // The final state's gradients are those of a loss on h_T and c_T too.
+  const T* dh_last = dy.data() + k.steps * frame;
+  const T* dc_last = dh_last + frame;
+  lstm_backward(shape, w, x.data(), acts, dy.data(), dh_last, dc_last, g, dx.data(), dh0.data(), dc0.data(), scratch,
+                packed.empty() ? nullptr : packed.data());
+  std::vector<T> out(acts.outputs(), acts.outputs() + k.steps * frame);
+  out.insert(out.end(), acts.last_cell(), acts.last_cell() + frame);
+  for (const std::vector<T>* v : {&grads, &dx, &dh0, &dc0}) out.insert(out.end(), v->begin(), v->end());
+  return out;
+}
+
+void check_case(const Case& k) {
+  std::mt19937_64 rng(k.hidden * 1000 + k.batch);
+  auto random = [&](std::size_t n, double scale) {
+    std::uniform_real_distribution<double> u(-scale, scale);
+    std::vector<double> v(n);
+    for (double& e : v) e = u(rng);
+    return v;
+  };
+  const LstmShape shape{k.input, k.hidden};
+  const std::size_t frame = static_cast<std::size_t>(k.batch) * k.hidden;
+  const std::vector<double> params = random(shape.parameters(), k.weight_scale / std::sqrt(double(k.hidden)));
+  const std::vector<double> x = random(static_cast<std::size_t>(k.steps) * k.batch * k.input, 1.0);
+  const std::vector<double> state = random(2 * frame, 0.5);
+  const std::vector<double> dy = random((k.steps + 2) * frame, 1.0);
+  const std::vector<double> reference = run_layer<double>(k, params, x, state, dy);
+  ASSERT_TRUE(kernels::applies(k.hidden));
+  const std::vector<float> fast = run_layer<float>(k, params, x, state, dy);
+  kernels::set_enabled(false);
+  const std::vector<float> blas = run_layer<float>(k, params, x, state, dy);
+  kernels::set_enabled(true);
+  for (float v : fast) ASSERT_TRUE(std::isfinite(v));
+  const double err_fast = normwise(fast, reference), err_blas = normwise(blas, reference);
+  std::printf("  H %4d B %2d T %d scale %.0f: normwise error AVX-512 %.1e, BLAS float %.1e\n", k.hidden, k.batch,
+              k.steps, k.weight_scale, err_fast, err_blas);
+  // float32 rounding over a few steps: both paths sit near 1e-7; allow 10x the BLAS path's.
+  EXPECT_LT(err_fast, k.tolerance);
+  EXPECT_LT(err_fast, std::max(10 * err_blas, 1e-6));
+}
+
+class LstmKernels : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!kernels::available()) GTEST_SKIP() << "this CPU has no AVX-512";
+  }
+};
+
+TEST_F(LstmKernels, MatchDoublePrecisionOnRaggedTiles) {
+  check_case({5, 32, 7, 5, 1.0});   // forward row tiles 6 + 1, backward 7
+  check_case({4, 48, 13, 4, 1.0});  // three 16-unit blocks: a 32 strip and a 16 strip; rows 12 + 1
+  check_case({3, 16, 1, 3, 1.0});   // one stream, one block
+}
+
+TEST_F(LstmKernels, MatchDoublePrecisionWithTwoThreads) {
+  check_case({75, 256, 16, 3, 1.0});  // enough work a step for both cores
+}
+
+TEST_F(LstmKernels, SaturatedGatesStayFinite) {
+  // Pre-activations in the hundreds: exp would overflow without the clamp.
+  // Saturated gates make the layer ill-conditioned: float32 itself (the BLAS
+  // path too) lands ~2e-3 from double, so only the ratio to it is tight.
+  check_case({5, 32, 6, 4, 200.0, 1e-2});
+}
+
+TEST_F(LstmKernels, ModelLossMatchesBlasPath) {
+  ModelConfig config;
+  config.input = 6;
+  config.hidden = 32;
+  config.layers = 2;
+  config.mixtures = 3;
+  const ModelLayout layout = make_layout(config);
+  std::vector<float> params;
+  init_parameters(layout, 3, params);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> n(0, 1);
+  const int steps = 6, batch = 5;
+  std::vector<float> x(static_cast<std::size_t>(steps + 1) * batch * config.input);
+  for (float& v : x) v = n(rng);
+  ModelWorkspace<float> ws;
+  std::vector<float> g_fast(params.size(), 0.f), g_blas(params.size(), 0.f);
+  const double fast = model_loss(layout, params.data(), x.data(), steps, batch, ws, g_fast.data());
+  kernels::set_enabled(false);
+  ModelWorkspace<float> ws_blas;
+  const double blas = model_loss(layout, params.data(), x.data(), steps, batch, ws_blas, g_blas.data());
+  kernels::set_enabled(true);
+  EXPECT_NEAR(fast, blas, 1e-5 * std::abs(blas));
+  const std::vector<double> reference(g_blas.begin(), g_blas.end());
+  EXPECT_LT(normwise(g_fast, reference), 1e-5);
+  // Changed weights are repacked: a second call sees them.
+  for (float& p : params) p *= 0.5f;
+  const double halved = model_loss(layout, params.data(), x.data(), steps, batch, ws, static_cast<float*>(nullptr));
+  kernels::set_enabled(false);
+  const double halved_blas = model_loss(layout, params.data(), x.data(), steps, batch, ws_blas, static_cast<float*>(nullptr));
+  kernels::set_enabled(true);
+  EXPECT_NEAR(halved, halved_blas, 1e-5 * std::abs(halved_blas));
+  EXPECT_GT(std::abs(halved - fast), 1e-3);
+}
+
+}  // namespace
+}  // namespace chor::nn
