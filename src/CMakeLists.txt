@@ -6,7 +6,9 @@ add_library(chor_lib
   common/safetensors.cpp
   motion/skeleton.cpp
   motion/clip.cpp
+  motion/rotation.cpp
   motion/bvh.cpp
+  motion/bvh_write.cpp
   motion/kinect_csv.cpp
   motion/retarget.cpp
   motion/resample.cpp
@@ -20,6 +22,7 @@ add_library(chor_lib
   train/optimizer.cpp
   train/windows.cpp
   train/trainer.cpp
+  generate/generate.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS OpenMP::OpenMP_CXX)
@@ -31,6 +34,7 @@ add_executable(chor
   cli/cmd_info.cpp
   cli/cmd_train.cpp
   cli/cmd_bench.cpp
+  cli/cmd_generate.cpp
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

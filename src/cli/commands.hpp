@@ -9,5 +9,6 @@ void add_import_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_generate_command(CLI::App& app);
 
 }  // namespace chor::cli

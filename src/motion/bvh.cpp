@@ -10,6 +10,7 @@
 
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "motion/rotation.hpp"
 
 namespace chor {
 
@@ -224,40 +225,17 @@ void parse_motion(Tokenizer& tok, const std::string& text, BvhFile& bvh) {
     tok.fail("Frames", fmt::format("the header says {} frames, the file has {} (truncated?)", bvh.frames, frame));
 }
 
-using Mat3 = std::array<double, 9>;  // row-major
-
-Mat3 multiply(const Mat3& a, const Mat3& b) {
-  Mat3 c{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      c[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
-  return c;
-}
-
-Vec3 rotate(const Mat3& m, const Vec3& v) {
-  return {m[0] * v[0] + m[1] * v[1] + m[2] * v[2], m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
-          m[6] * v[0] + m[7] * v[1] + m[8] * v[2]};
-}
-
-Mat3 axis_rotation(BvhChannel axis, double degrees) {
-  const double r = degrees * std::numbers::pi / 180.0, c = std::cos(r), s = std::sin(r);
-  switch (axis) {
-    case BvhChannel::Xrotation: return {1, 0, 0, 0, c, -s, 0, s, c};
-    case BvhChannel::Yrotation: return {c, 0, s, 0, 1, 0, -s, 0, c};
-    default: return {c, -s, 0, s, c, 0, 0, 0, 1};  // Zrotation
-  }
-}
-
 // A joint's local transform from its channel values: rotations compose in the
 // order the file lists them (R = R1 R2 R3); position channels add to the offset.
 void local_transform(const BvhJoint& j, const double* values, Vec3& translation, Mat3& rotation) {
   translation = j.offset;
-  rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  rotation = kIdentity3;
   for (std::size_t k = 0; k < j.channels.size(); ++k) {
     const BvhChannel c = j.channels[k];
     const double v = values[j.first_channel + k];
     if (c <= BvhChannel::Zposition) translation[static_cast<int>(c)] += v;
-    else rotation = multiply(rotation, axis_rotation(c, v));
+    else rotation = multiply(rotation, axis_rotation(static_cast<int>(c) - static_cast<int>(BvhChannel::Xrotation),
+                                                       v * std::numbers::pi / 180.0));
   }
 }
 

@@ -44,6 +44,22 @@ Clip bvh_to_clip(const BvhFile& bvh, const BvhOptions& options, const std::strin
 
 Clip read_bvh(const std::filesystem::path& path, const BvhOptions& options = {});
 
+// Writing: the inverse of bvh_to_clip. Each joint's rotation is solved from
+// the positions so that its bones point where the clip's joints are (a joint
+// with several children: the best fit of all of them); bone lengths are the
+// skeleton's rest offsets, or the clip's mean bone lengths when it has none
+// (Kinect). The root's position channels carry the clip's root. Channels are
+// CMU's: the root "Xposition Yposition Zposition Zrotation Yrotation
+// Xrotation", every other joint "Zrotation Xrotation Yrotation". Leaves named
+// "<parent>_End" become End Sites; other leaves get an End Site of their own.
+struct BvhWriteOptions {
+  double metres_per_unit = 0.01;  // centimetres, as the CMU files
+};
+BvhFile clip_to_bvh(const Clip& clip, const BvhWriteOptions& options = {});
+std::string format_bvh(const BvhFile& bvh);
+// Written atomically.
+void write_bvh(const Clip& clip, const std::filesystem::path& path, const BvhWriteOptions& options = {});
+
 // Length units a user may name: "m", "cm", "mm", "in", "ft" -> metres per unit.
 double metres_per_unit(const std::string& unit);
 

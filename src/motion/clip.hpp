@@ -15,7 +15,7 @@ enum class Tracking : std::uint8_t { NotTracked = 0, Inferred = 1, Tracked = 2 }
 // Where a clip came from, so that a corpus can say what it was built of.
 struct ClipSource {
   std::string path;    // the file it was read from
-  std::string format;  // "bvh", "kinect-csv", "npy"
+  std::string format;  // "bvh", "kinect-csv", "npy", "generated" (path: the run)
   double fps = 0;           // the rate it was read at (the file's, or the user's override)
   double declared_fps = 0;  // the rate the file itself states (0 if it states none)
 };

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <string_view>
 #include <vector>
@@ -264,5 +265,30 @@ Clip parse_kinect_csv(const std::string& text, const std::string& name) {
 }
 
 Clip read_kinect_csv(const std::filesystem::path& path) { return parse_kinect_csv(read_file(path), path.string()); }
+
+std::string format_kinect_csv(const Clip& clip) {
+  clip.validate();
+  if (!clip.skeleton.same_joints(kinect25_skeleton()))
+    throw ParameterError(fmt::format("clip {}: Kinect v2 CSV needs the kinect25 skeleton, the clip has {} joints ({}...)",
+                                     clip.name, clip.joints(), clip.skeleton.names[0]));
+  if (!(clip.fps > 0)) throw ParameterError(fmt::format("clip {}: fps must be positive to write Kinect CSV", clip.name));
+  std::string out;
+  auto line = std::back_inserter(out);
+  for (std::size_t t = 0; t < clip.frames(); ++t) {
+    fmt::format_to(line, "{}", std::llround(static_cast<double>(t) * kTicksPerSecond / clip.fps));
+    const float* p = clip.frame(t);
+    for (std::size_t j = 0; j < kJoints; ++j) {
+      const int state = clip.confidence.empty() ? static_cast<int>(Tracking::Tracked) : clip.confidence[t * kJoints + j];
+      // Floats in their shortest exact form: the reader gets the same bits back.
+      fmt::format_to(line, ",{},{},{},{}", p[j * 3], p[j * 3 + 1], p[j * 3 + 2], state);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+void write_kinect_csv(const Clip& clip, const std::filesystem::path& path) {
+  write_file_atomic(path, format_kinect_csv(clip));
+}
 
 }  // namespace chor

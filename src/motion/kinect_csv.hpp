@@ -21,4 +21,10 @@ namespace chor {
 Clip parse_kinect_csv(const std::string& text, const std::string& name);
 Clip read_kinect_csv(const std::filesystem::path& path);
 
+// Writing, as the reader reads it: frame k at round(k * 1e7 / fps) ticks;
+// each joint's state from the clip's confidence, Tracked when it has none.
+// Throws ParameterError unless the clip is on Kinect25's joints.
+std::string format_kinect_csv(const Clip& clip);
+void write_kinect_csv(const Clip& clip, const std::filesystem::path& path);  // atomically
+
 }  // namespace chor

@@ -1,0 +1,243 @@
+// chor generate: a trained run + a priming phrase -> K continuations as BVH,
+// Kinect v2 CSV and numpy clips, or a live stream of JSON lines.
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iterator>
+#include <regex>
+#include <set>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "common/atomic_file.hpp"
+#include "common/errors.hpp"
+#include "generate/generate.hpp"
+#include "motion/bvh.hpp"
+#include "motion/clip_store.hpp"
+#include "motion/kinect_csv.hpp"
+#include "motion/retarget.hpp"
+
+namespace chor::cli {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct GenerateArgs {
+  std::string model, checkpoint = "best", prime, output, formats = "bvh,npy";
+  std::vector<std::string> fps_in;
+  std::string units = "cm", joint_map;
+  generate::Settings settings;
+  bool stream = false, quiet = false;
+  double rate = 30;
+};
+
+struct PrimeSpec {
+  fs::path file;
+  generate::FrameRange range;
+};
+
+// "FILE", "FILE:START-END" or "FILE:START-" (frames of the file, END exclusive).
+PrimeSpec parse_prime(const std::string& text) {
+  static const std::regex range(R"((.*):(\d*)-(\d*))");
+  std::smatch m;
+  if (fs::exists(text) || !std::regex_match(text, m, range)) return {text, {}};
+  PrimeSpec spec{m[1].str(), {}};
+  try {
+    if (m[2].length()) spec.range.begin = std::stoul(m[2].str());
+    if (m[3].length()) spec.range.end = std::stoul(m[3].str());
+  } catch (const std::out_of_range&) {
+    throw ParameterError(fmt::format("--prime {}: the range is out of bounds", text));
+  }
+  if (spec.range.end && *spec.range.end <= spec.range.begin)
+    throw ParameterError(fmt::format("--prime {}: the range START-END needs START < END", text));
+  return spec;
+}
+
+std::set<std::string> parse_formats(const std::string& text, const generate::Model& model) {
+  std::set<std::string> formats;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string f = text.substr(start, comma - start);
+    if (f != "bvh" && f != "csv" && f != "npy")
+      throw ParameterError(fmt::format("--format: '{}' is not bvh, csv or npy", f));
+    formats.insert(f);
+    start = comma + 1;
+  }
+  if (formats.count("csv") && !model.skeleton.same_joints(kinect25_skeleton()))
+    throw ParameterError(fmt::format("--format csv: Kinect v2 CSV needs a kinect25 model; {} is on a {}-joint skeleton",
+                                     model.run.string(), model.skeleton.size()));
+  return formats;
+}
+
+ImportOptions prime_options(const GenerateArgs& a) {
+  ImportOptions o;
+  for (const std::string& f : a.fps_in) o.fps_in.push_back(parse_fps_override(f));
+  if (!a.joint_map.empty()) o.joint_map = load_joint_map(a.joint_map);
+  o.metres_per_unit = chor::metres_per_unit(a.units);
+  return o;
+}
+
+// Every variation in each format, then generate.json (written last: a folder
+// whose generate.json names a file holds that file complete).
+json write_outputs(const std::vector<Clip>& clips, const std::set<std::string>& formats, const fs::path& dir) {
+  fs::create_directories(dir);
+  json written = json::array();
+  for (const Clip& clip : clips) {
+    json files = json::array();
+    if (formats.count("bvh")) {
+      write_bvh(clip, dir / (clip.name + ".bvh"));
+      files.push_back(clip.name + ".bvh");
+    }
+    if (formats.count("csv")) {
+      write_kinect_csv(clip, dir / (clip.name + ".csv"));
+      files.push_back(clip.name + ".csv");
+    }
+    if (formats.count("npy")) {
+      save_clip(clip, dir);
+      files.push_back(clip.name + ".json");
+      files.push_back(clip.name + ".npy");
+    }
+    written.push_back({{"name", clip.name}, {"files", files}});
+  }
+  return written;
+}
+
+json provenance(const GenerateArgs& a, const generate::Model& model, const PrimeSpec& spec, const Clip& prime) {
+  const auto& s = a.settings;
+  return {{"format", "chor.generation"},
+          {"version", 1},
+          {"model", {{"run", model.run.string()}, {"checkpoint", model.checkpoint}, {"step", model.network.step}}},
+          {"prime",
+           {{"path", spec.file.string()},
+            {"range", {spec.range.begin, spec.range.end ? json(*spec.range.end) : json(nullptr)}},
+            {"frames", prime.frames()}}},
+          {"frames", s.frames},
+          {"fps", model.fps},
+          {"seed", s.seed},
+          {"sampling",
+           {{"temperature", s.sampling.temperature},
+            {"sigma_scale", s.sampling.sigma_scale},
+            {"most_likely", s.sampling.most_likely}}},
+          {"include_prime", s.include_prime}};
+}
+
+void print_model(const generate::Model& m) {
+  const nn::ModelConfig& c = m.network.layout.config;
+  fmt::print(stderr, "model  {} ({} checkpoint, step {}): {}x{} LSTM + {} (m {}), {} target, {} at {:g} fps\n",
+             m.run.string(), m.checkpoint, m.network.step, c.layers, c.hidden,
+             c.head == nn::HeadKind::Mdn ? "MDN" : "MSE", c.mixtures, c.delta ? "delta" : "absolute",
+             m.skeleton_name, m.fps);
+}
+
+// One JSON object per line: a header, then every frame of every variation.
+void stream_frames(const GenerateArgs& a, const generate::Model& model, const Clip& prime) {
+  if (a.settings.frames < 0) throw ParameterError("--frames: must be 0 (stream until stopped) or more");
+  if (!(a.rate >= 0)) throw ParameterError("--rate: frames per second must be 0 (as fast as possible) or more");
+  generate::Settings checked = a.settings;
+  checked.frames = 1;  // a stream may be endless; the other settings are checked as for files
+  checked.validate();
+  std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
+  generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling);
+  json header = {{"format", "chor.stream"},       {"version", 1},
+                 {"fps", model.fps},              {"rate", a.rate},
+                 {"variations", generator.streams()}, {"units", "m"},
+                 {"up", "y"},                     {"skeleton", skeleton_to_json(model.skeleton)}};
+  if (std::fputs((header.dump() + "\n").c_str(), stdout) < 0 || std::fflush(stdout) != 0) return;
+  const std::size_t joints = model.skeleton.size();
+  fmt::memory_buffer line;
+  const auto start = Clock::now();
+  for (long t = 0; a.settings.frames == 0 || t < a.settings.frames; ++t) {
+    if (a.rate > 0) std::this_thread::sleep_until(start + std::chrono::duration<double>(t / a.rate));
+    const std::vector<float>& frames = generator.next();
+    for (int k = 0; k < generator.streams(); ++k) {
+      line.clear();
+      fmt::format_to(std::back_inserter(line), "{{\"frame\":{},\"variation\":{},\"t\":{:.4f},\"positions\":[", t,
+                     k + 1, static_cast<double>(t) / model.fps);
+      const float* p = frames.data() + static_cast<std::size_t>(k) * joints * 3;
+      for (std::size_t j = 0; j < joints; ++j)
+        fmt::format_to(std::back_inserter(line), "{}[{:.5f},{:.5f},{:.5f}]", j ? "," : "", p[j * 3], p[j * 3 + 1],
+                       p[j * 3 + 2]);
+      line.append(std::string_view("]}\n"));
+      if (std::fwrite(line.data(), 1, line.size(), stdout) != line.size()) return;
+    }
+    if (std::fflush(stdout) != 0) return;
+  }
+}
+
+void run_generate(const GenerateArgs& a) {
+  const generate::Model model = generate::load_run(a.model, a.checkpoint);
+  const PrimeSpec spec = parse_prime(a.prime);
+  std::set<std::string> formats;
+  if (!a.stream) {  // the parameters first: a refusal should not wait for the prime
+    if (a.output.empty()) throw ParameterError("-o/--output: give a folder to write to (or --stream)");
+    formats = parse_formats(a.formats, model);
+    a.settings.validate();
+  }
+  const Clip prime = generate::read_prime(model, spec.file, spec.range, prime_options(a));
+  if (!a.quiet) {
+    print_model(model);
+    fmt::print(stderr, "prime  {} frames {}-{} -> {} frames at {:g} fps\n", spec.file.string(), spec.range.begin,
+               spec.range.end ? fmt::format("{}", *spec.range.end) : "end", prime.frames(), model.fps);
+  }
+  if (a.stream) return stream_frames(a, model, prime);
+  const auto t0 = Clock::now();
+  const std::vector<Clip> clips = generate::continuations(model, prime, a.settings);
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  json manifest = provenance(a, model, spec, prime);
+  manifest["variations"] = write_outputs(clips, formats, a.output);
+  for (std::size_t k = 0; k < clips.size(); ++k)
+    manifest["variations"][k]["sampler_seed"] = generate::variation_seed(a.settings.seed, static_cast<int>(k));
+  write_file_atomic(fs::path(a.output) / "generate.json", manifest.dump(1) + "\n");
+  const double frames = static_cast<double>(a.settings.frames) * a.settings.variations;
+  fmt::print("wrote {} variation(s) x {} frames ({:.1f} s at {:g} fps) to {}\n", clips.size(), a.settings.frames,
+             static_cast<double>(a.settings.frames) / model.fps, model.fps, a.output);
+  for (const Clip& c : clips) fmt::print("  {}\n", c.name);
+  fmt::print("generation: {:.0f} frames/s ({:.0f}x real time per variation)\n", frames / seconds,
+             static_cast<double>(a.settings.frames) / seconds / model.fps);
+}
+
+}  // namespace
+
+void add_generate_command(CLI::App& app) {
+  auto a = std::make_shared<GenerateArgs>();
+  generate::Settings& s = a->settings;
+  CLI::App* cmd = app.add_subcommand("generate", "Continue a movement phrase with a trained model (BVH, CSV, numpy, or a stream)");
+  cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
+  cmd->add_option("--checkpoint", a->checkpoint, "best (lowest validation NLL) or latest")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"best", "latest"}));
+  cmd->add_option("--prime", a->prime,
+                  "FILE[:START-END]: the phrase to continue (BVH, Kinect CSV or chor clip), frames START to END-1 "
+                  "of the file")
+      ->required();
+  cmd->add_option("--frames", s.frames, "Frames to generate (with --stream, 0: until stopped)")->capture_default_str();
+  cmd->add_option("--variations", s.variations, "Continuations to generate")->capture_default_str();
+  cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();
+  cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
+      ->capture_default_str();
+  cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
+      ->capture_default_str();
+  cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean (no randomness)");
+  cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
+  cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
+  cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")
+      ->capture_default_str();
+  cmd->add_flag("--stream", a->stream, "Print frames as JSON lines on stdout instead of writing files");
+  cmd->add_option("--rate", a->rate, "With --stream: frames per second (0: as fast as possible)")->capture_default_str();
+  cmd->add_option("--fps-in", a->fps_in, "The prime file's frame rate (N or PATTERN=N), as chor import");
+  cmd->add_option("--units", a->units, "The prime's BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_option("--joint-map", a->joint_map, "JSON map onto Kinect25 for a BVH prime, as chor import")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("-q,--quiet", a->quiet, "No model and prime lines on stderr");
+  cmd->callback([a] { run_generate(*a); });
+}
+
+}  // namespace chor::cli

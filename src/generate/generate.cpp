@@ -1,0 +1,215 @@
+#include "generate/generate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+#include "common/json_field.hpp"
+#include "motion/clip_store.hpp"
+#include "motion/resample.hpp"
+#include "motion/retarget.hpp"
+
+namespace chor::generate {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Frames the network reads at once while priming: bounds the activations a
+// long prime needs (the paper's model: ~120 kB a frame).
+constexpr int kPrimeChunk = 256;
+
+std::vector<float> float_list(const json& normalization, const char* key, std::size_t size, const std::string& file) {
+  const auto values = json_field<std::vector<float>>(normalization, key, file);
+  if (values.size() != size)
+    throw InputError(file, 0, fmt::format("normalization.{}", key),
+                     fmt::format("has {} values, the model reads {}", values.size(), size));
+  for (float v : values)
+    if (!std::isfinite(v)) throw InputError(file, 0, fmt::format("normalization.{}", key), "holds a non-finite value");
+  return values;
+}
+
+std::string where(const Clip& clip) { return clip.source.path.empty() ? clip.name : clip.source.path; }
+
+// splitmix64's finalizer: nearby seeds give unrelated streams.
+std::uint64_t mix(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+template <typename V>
+void repeat_rows(const V* row, std::size_t size, int times, std::vector<V>& out) {
+  out.resize(size * static_cast<std::size_t>(times));
+  for (int k = 0; k < times; ++k) std::copy(row, row + size, out.begin() + static_cast<std::ptrdiff_t>(k * size));
+}
+
+}  // namespace
+
+Model load_run(const fs::path& run, const std::string& checkpoint) {
+  if (checkpoint != "best" && checkpoint != "latest")
+    throw ParameterError(fmt::format("--checkpoint: '{}' is not best or latest", checkpoint));
+  const std::string file = (run / "config.json").string();
+  Model m;
+  m.run = run;
+  m.checkpoint = checkpoint;
+  try {
+    m.network = train::load_model(run, checkpoint);
+  } catch (const ParameterError& e) {  // a config.json whose model cannot be built
+    throw InputError(file, 0, "train.model", e.what());
+  }
+  const json& config = m.network.config;
+  m.fps = json_field<double>(config, "fps", file);
+  if (!(m.fps > 0) || !std::isfinite(m.fps)) throw InputError(file, 0, "fps", "must be a positive number");
+  const json skeleton = json_field<json>(config, "skeleton", file);
+  m.skeleton = skeleton_from_json(skeleton, file);
+  m.skeleton_name = skeleton.value("name", "native");
+  const std::size_t values = static_cast<std::size_t>(m.network.layout.config.input);
+  if (values != m.skeleton.size() * 3)
+    throw InputError(file, 0, "skeleton",
+                     fmt::format("has {} joints, the model reads {} values a frame", m.skeleton.size(), values));
+  const json normalization = json_field<json>(config, "normalization", file);
+  m.normalization.mean = float_list(normalization, "mean", values, file);
+  m.normalization.std = float_list(normalization, "std", values, file);
+  for (float s : m.normalization.std)
+    if (!(s > 0)) throw InputError(file, 0, "normalization.std", "holds a value that is not positive");
+  return m;
+}
+
+Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options) {
+  const std::string file = where(clip);
+  if (!clip.skeleton.same_joints(model.skeleton)) {
+    if (!model.skeleton.same_joints(kinect25_skeleton()))
+      throw InputError(file, 0, "skeleton",
+                       fmt::format("the prime's {} joints are not the model's {} ({} skeleton of {})", clip.joints(),
+                                   model.skeleton.size(), model.skeleton_name, model.run.string()));
+    try {
+      clip = retarget(clip, kinect25_skeleton(), options.joint_map ? *options.joint_map : cmu_to_kinect25_map());
+    } catch (const InputError& e) {
+      throw InputError(file, 0, "skeleton",
+                       fmt::format("cannot be put on the model's kinect25 skeleton ({}); give --joint-map FILE.json",
+                                   e.what()));
+    }
+  }
+  clip = resample(clip, model.fps);
+  if (clip.frames() < kMinPrimeFrames)
+    throw InputError(file, 0, "",
+                     fmt::format("the prime has {} frame(s) at the model's {} fps; generation needs at least {}",
+                                 clip.frames(), model.fps, kMinPrimeFrames));
+  clip.skeleton = model.skeleton;  // the same joints; the model's rest offsets, for export
+  return clip;
+}
+
+Clip read_prime(const Model& model, const fs::path& file, const FrameRange& range, const ImportOptions& options) {
+  Clip clip = read_motion_file(file, options);
+  const std::size_t end = range.end.value_or(clip.frames());
+  if (range.begin >= end || end > clip.frames())
+    throw ParameterError(fmt::format("--prime {}: frames {}-{} are not within the file's {} frames (0-{})",
+                                     file.string(), range.begin, end, clip.frames(), clip.frames()));
+  return conform_prime(model, slice_frames(clip, range.begin, end), options);
+}
+
+void Settings::validate() const {
+  if (frames < 1) throw ParameterError(fmt::format("--frames: {} (generate at least one frame)", frames));
+  if (variations < 1 || variations > 1024)
+    throw ParameterError(fmt::format("--variations: {} is not between 1 and 1024", variations));
+  if (!(sampling.temperature > 0) || !std::isfinite(sampling.temperature))
+    throw ParameterError(fmt::format("--temperature: {} must be positive", sampling.temperature));
+  if (!(sampling.sigma_scale >= 0) || !std::isfinite(sampling.sigma_scale))
+    throw ParameterError(fmt::format("--sigma-scale: {} must be 0 or more", sampling.sigma_scale));
+}
+
+std::uint64_t variation_seed(std::uint64_t seed, int variation) {
+  return mix(mix(seed) + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(variation + 1));
+}
+
+Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
+                     const nn::SamplingControls& sampling)
+    : model_(model), sampling_(sampling), streams_(streams), values_(model.network.layout.config.input) {
+  if (streams < 1) throw ParameterError("generation needs at least one stream");
+  if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
+    throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
+  for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
+  ws_.weights_fixed = true;  // pack the recurrent weights once, not at every frame
+  draw_.resize(values_);
+  frame_.resize(static_cast<std::size_t>(streams) * values_);
+  prime_network(prime);
+}
+
+// The network reads the prime but its last frame in one stream; every stream
+// then starts from that state, with the last frame to read next.
+void Generator::prime_network(const Clip& prime) {
+  const nn::ModelLayout& L = model_.network.layout;
+  const auto& mean = model_.normalization.mean;
+  const auto& spread = model_.normalization.std;
+  const int frames = static_cast<int>(prime.frames());
+  std::vector<float> x(prime.positions.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (prime.positions[i] - mean[i % values_]) / spread[i % values_];
+  nn::ModelWorkspace<float> ws;
+  ws.weights_fixed = true;  // pack the recurrent weights once, not per chunk
+  nn::RecurrentState<float> one;
+  for (int start = 0, steps = 0; start < frames - 1; start += steps) {
+    steps = std::min(kPrimeChunk, frames - 1 - start);
+    nn::model_forward<float>(L, model_.network.params.data(), x.data() + static_cast<std::size_t>(start) * values_,
+                             steps, 1, ws, &one);
+  }
+  repeat_rows(x.data() + static_cast<std::size_t>(frames - 1) * values_, values_, streams_, current_);
+  state_.h.resize(one.h.size());
+  state_.c.resize(one.c.size());
+  for (std::size_t l = 0; l < one.h.size(); ++l) {
+    repeat_rows(one.h[l].data(), one.h[l].size(), streams_, state_.h[l]);
+    repeat_rows(one.c[l].data(), one.c[l].size(), streams_, state_.c[l]);
+  }
+}
+
+const std::vector<float>& Generator::next() {
+  const nn::ModelLayout& L = model_.network.layout;
+  // Every stream reads its latest frame; the head gives the distribution of the next.
+  nn::model_forward<float>(L, model_.network.params.data(), current_.data(), 1, streams_, ws_, &state_);
+  const std::size_t outputs = L.head.outputs();
+  const auto& mean = model_.normalization.mean;
+  const auto& spread = model_.normalization.std;
+  for (int b = 0; b < streams_; ++b) {
+    nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
+    float* x = current_.data() + static_cast<std::size_t>(b) * values_;
+    float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
+    for (int d = 0; d < values_; ++d) {
+      // A delta model's sample is the motion from the current frame.
+      x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
+      out[d] = x[d] * spread[d] + mean[d];
+    }
+  }
+  ++generated_;
+  return frame_;
+}
+
+std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings) {
+  settings.validate();
+  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling);
+  const std::size_t values = static_cast<std::size_t>(model.network.layout.config.input);
+  const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
+  std::vector<Clip> clips(settings.variations);
+  for (int k = 0; k < settings.variations; ++k) {
+    Clip& c = clips[k];
+    c.name = fmt::format("{}-var{}", prime.name, k + 1);
+    c.skeleton = model.skeleton;
+    c.fps = model.fps;
+    c.source = {model.run.string(), "generated", model.fps, 0};
+    c.positions.reserve(frames * values);
+    if (settings.include_prime) c.positions = prime.positions;
+  }
+  for (long t = 0; t < settings.frames; ++t) {
+    const std::vector<float>& f = generator.next();
+    for (int k = 0; k < settings.variations; ++k) {
+      const auto begin = f.begin() + static_cast<std::ptrdiff_t>(k * values);
+      clips[k].positions.insert(clips[k].positions.end(), begin, begin + static_cast<std::ptrdiff_t>(values));
+    }
+  }
+  return clips;
+}
+
+}  // namespace chor::generate

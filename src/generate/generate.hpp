@@ -1,0 +1,99 @@
+// Generation: a trained run is primed with a movement phrase (the network
+// reads it to warm its state), then continues it frame by frame, sampling the
+// MDN and feeding each sample back, in K streams (variations) at once.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "motion/clip.hpp"
+#include "motion/corpus.hpp"
+#include "motion/import.hpp"
+#include "nn/model.hpp"
+#include "train/trainer.hpp"
+
+namespace chor::generate {
+
+// A run folder's network and what its frames mean: the corpus skeleton, rate
+// and normalization it was trained with.
+struct Model {
+  std::filesystem::path run;
+  std::string checkpoint;       // "best" or "latest"
+  train::LoadedModel network;   // layout, parameters, config.json
+  Skeleton skeleton;
+  std::string skeleton_name;    // "kinect25" or "native"
+  double fps = 30;
+  Normalization normalization;  // the model reads and predicts (x - mean) / std
+};
+
+// Throws InputError naming the file and field when the run is unreadable.
+Model load_run(const std::filesystem::path& run, const std::string& checkpoint = "best");
+
+// The fewest prime frames accepted: a phrase, not a pose.
+constexpr std::size_t kMinPrimeFrames = 2;
+
+// A recording brought to the model's skeleton and rate, as chor import does
+// (retargeted onto Kinect25 by `options.joint_map` or the CMU map, resampled).
+// `range` [begin, end) is in the file's own frames. Throws InputError for a
+// skeleton the model cannot read or a phrase under kMinPrimeFrames, and
+// ParameterError for a range outside the file.
+struct FrameRange {
+  std::size_t begin = 0;
+  std::optional<std::size_t> end;  // none: to the end of the file
+};
+Clip read_prime(const Model& model, const std::filesystem::path& file, const FrameRange& range,
+                const ImportOptions& options);
+// The same for a clip already read.
+Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
+
+struct Settings {
+  long frames = 300;
+  int variations = 1;
+  std::uint64_t seed = 1;
+  nn::SamplingControls sampling{};  // (1, 1, off): the paper's unbiased sampling
+  bool include_prime = false;     // start each clip with the prime
+  void validate() const;          // ParameterError naming the option
+};
+
+// The seed of variation k's sampler: the same (seed, k) always draws the same numbers.
+std::uint64_t variation_seed(std::uint64_t seed, int variation);
+
+// K streams continuing one prime. The network reads the prime (but its last
+// frame) once and its state is copied to every stream; each step then runs
+// the K streams in one forward pass over their latest frames, samples the MDN
+// for each and feeds the samples back. Nothing is allocated per frame after
+// the first.
+class Generator {
+ public:
+  Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
+            const nn::SamplingControls& sampling);
+
+  // The next frame of every stream, [streams][joints * 3] in metres.
+  const std::vector<float>& next();
+
+  int streams() const { return streams_; }
+  long frames_generated() const { return generated_; }
+
+ private:
+  void prime_network(const Clip& prime);
+
+  const Model& model_;
+  nn::SamplingControls sampling_;
+  int streams_, values_;
+  std::vector<std::mt19937_64> rngs_;
+  nn::ModelWorkspace<float> ws_;
+  nn::RecurrentState<float> state_;
+  std::vector<float> current_;     // [streams, values] the latest frame of each stream, normalized
+  std::vector<float> draw_;        // [values] one sample of the MDN
+  std::vector<float> frame_;       // [streams, values] the latest frames in metres
+  long generated_ = 0;
+};
+
+// K clips continuing `prime` by settings.frames frames each (named
+// NAME-1 ... NAME-K after the prime), on the model's skeleton and rate.
+std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings);
+
+}  // namespace chor::generate

@@ -1,0 +1,313 @@
+// Generation from a trained run: priming, sampling controls, determinism, the
+// delta target, export, and chor generate's files, stream and refusals.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.hpp"
+#include "common/errors.hpp"
+#include "generate/generate.hpp"
+#include "motion/bvh.hpp"
+#include "motion/clip_store.hpp"
+#include "motion/import.hpp"
+#include "motion/kinect_csv.hpp"
+#include "train/trainer.hpp"
+#include "test_util.hpp"
+#include "generate/allocation_counter.hpp"
+
+namespace chor::generate {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_chor;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+std::string salsa(const std::string& file) { return test::shared_data("cmu-dance/salsa/" + file).string(); }
+
+ImportOptions salsa_options() {
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  return o;
+}
+
+// A tiny model trained briefly on one salsa take (well under a second):
+// generation needs a real run folder, not good dance.
+fs::path train_tiny_run(const fs::path& dir, bool delta) {
+  std::vector<Clip> clips = {import_clip(salsa("01.bvh"), salsa_options())};
+  const Corpus corpus = build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
+  train::TrainConfig c;
+  c.model = {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3, .delta = delta};
+  c.seq = 16;
+  c.batch = 4;
+  c.steps = 20;
+  c.val_every = 10;
+  c.val_windows = 4;
+  const fs::path run = dir / (delta ? "delta-run" : "absolute-run");
+  train::train(corpus, "corpus", c, run, false, [](const train::StepReport&) {});
+  return run;
+}
+
+struct GenerateTest : ::testing::Test {
+  static void SetUpTestSuite() {
+    tmp = new test::TempDir;
+    run = train_tiny_run(tmp->path, true);
+    model = new Model(load_run(run));
+    prime = new Clip(read_prime(*model, salsa("02.bvh"), {100, 400}, salsa_options()));
+  }
+  static void TearDownTestSuite() {
+    delete prime;
+    delete model;
+    delete tmp;
+  }
+  static std::vector<Clip> make(std::uint64_t seed, int variations = 2, nn::SamplingControls sampling = {}) {
+    return continuations(*model, *prime, {.frames = 60, .variations = variations, .seed = seed, .sampling = sampling});
+  }
+  static inline test::TempDir* tmp = nullptr;
+  static inline fs::path run;
+  static inline Model* model = nullptr;
+  static inline Clip* prime = nullptr;
+};
+
+TEST_F(GenerateTest, LoadsTheRunsSkeletonRateAndNormalization) {
+  EXPECT_EQ(model->skeleton_name, "kinect25");
+  EXPECT_TRUE(model->skeleton.same_joints(kinect25_skeleton()));
+  EXPECT_FALSE(model->skeleton.rest_offsets.empty()) << "retargeted from CMU, so with rest offsets";
+  EXPECT_DOUBLE_EQ(model->fps, 30);
+  EXPECT_EQ(model->normalization.mean.size(), 75u);
+  EXPECT_TRUE(model->network.layout.config.delta);
+  EXPECT_EQ(prime->frames(), 150u) << "frames 100-400 of a 60 fps file, at 30 fps";
+}
+
+TEST_F(GenerateTest, ClipsHaveTheFramesSkeletonAndRateAsked) {
+  const std::vector<Clip> clips = make(1, 3);
+  ASSERT_EQ(clips.size(), 3u);
+  for (const Clip& c : clips) {
+    EXPECT_EQ(c.frames(), 60u);
+    EXPECT_TRUE(c.skeleton.same_joints(model->skeleton));
+    EXPECT_EQ(c.skeleton.rest_offsets, model->skeleton.rest_offsets);
+    EXPECT_DOUBLE_EQ(c.fps, 30);
+    for (float v : c.positions) ASSERT_TRUE(std::isfinite(v));
+  }
+  EXPECT_EQ(clips[0].name, "02-var1");
+  const auto with_prime = continuations(*model, *prime, {.frames = 10, .include_prime = true});
+  ASSERT_EQ(with_prime[0].frames(), prime->frames() + 10);
+  EXPECT_TRUE(std::equal(prime->positions.begin(), prime->positions.end(), with_prime[0].positions.begin()));
+}
+
+TEST_F(GenerateTest, TheSameSeedGivesTheSameDance) {
+  const auto a = make(7), b = make(7);
+  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].positions, b[k].positions) << "variation " << k + 1;
+}
+
+TEST_F(GenerateTest, SeedsAndVariationsDiffer) {
+  const auto a = make(7), b = make(8);
+  EXPECT_NE(a[0].positions, b[0].positions);
+  EXPECT_NE(a[0].positions, a[1].positions) << "variations of one seed";
+  EXPECT_NE(variation_seed(7, 0), variation_seed(7, 1));
+  EXPECT_NE(variation_seed(7, 1), variation_seed(8, 0));
+}
+
+TEST_F(GenerateTest, MostLikelyModeIgnoresTheSeed) {
+  const auto a = make(1, 2, {.most_likely = true}), b = make(99, 2, {.most_likely = true});
+  EXPECT_EQ(a[0].positions, b[0].positions);
+  EXPECT_EQ(a[0].positions, a[1].positions) << "every variation takes the same means";
+  EXPECT_NE(a[0].positions, make(1, 1)[0].positions) << "unbiased sampling does differ";
+}
+
+TEST_F(GenerateTest, FramesAfterTheFirstAllocateNothing) {
+  if (!test::allocations_counted()) GTEST_SKIP() << "allocations are not counted under AddressSanitizer";
+  Generator generator(*model, *prime, 3, 1, {});
+  generator.next();  // sizes the workspace for 3 streams
+  test::count_allocations(true);
+  for (int t = 0; t < 50; ++t) generator.next();
+  test::count_allocations(false);
+  EXPECT_EQ(test::allocations(), 0);
+  EXPECT_EQ(generator.frames_generated(), 51);
+}
+
+TEST_F(GenerateTest, ControlsNarrowTheDraws) {
+  // sigma scale 0 and temperature near 0 take the heaviest component's mean: the most likely mode.
+  const auto narrow = make(3, 1, {.temperature = 1e-6, .sigma_scale = 0});
+  EXPECT_EQ(narrow[0].positions, make(4, 1, {.most_likely = true})[0].positions);
+}
+
+// The first generated frame from the network's own reading of the prime, done by hand.
+std::vector<float> first_frame_by_hand(const Model& m, const Clip& prime) {
+  const nn::ModelLayout& L = m.network.layout;
+  const auto& mean = m.normalization.mean;
+  const auto& spread = m.normalization.std;
+  std::vector<float> x(prime.positions.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (prime.positions[i] - mean[i % 75]) / spread[i % 75];
+  nn::ModelWorkspace<float> ws;
+  nn::model_forward<float>(L, m.network.params.data(), x.data(), static_cast<int>(prime.frames()), 1, ws, nullptr);
+  std::mt19937_64 unused(0);
+  std::vector<float> draw(75), out(75);
+  nn::sample_frame(L.head, ws.z.data() + (prime.frames() - 1) * L.head.outputs(), {.most_likely = true}, unused,
+                   draw.data());
+  const float* last = x.data() + (prime.frames() - 1) * 75;
+  for (int d = 0; d < 75; ++d) out[d] = ((L.config.delta ? last[d] : 0.f) + draw[d]) * spread[d] + mean[d];
+  return out;
+}
+
+TEST_F(GenerateTest, DeltaSamplesMoveFromTheCurrentFrameAbsoluteOnesReplaceIt) {
+  const Model absolute = load_run(train_tiny_run(tmp->path, false));
+  for (const Model* m : {static_cast<const Model*>(model), &absolute}) {
+    const auto clips = continuations(*m, *prime, {.frames = 1, .sampling = {.most_likely = true}});
+    const std::vector<float> want = first_frame_by_hand(*m, *prime);
+    for (int d = 0; d < 75; ++d)
+      ASSERT_NEAR(clips[0].positions[d], want[d], 1e-4) << (m->network.layout.config.delta ? "delta" : "absolute");
+  }
+}
+
+TEST_F(GenerateTest, GeneratedPositionsExportToBvhWithTheModelsBones) {
+  const Clip clip = make(5, 1)[0];
+  const std::string text = format_bvh(clip_to_bvh(clip));
+  const Clip once = bvh_to_clip(parse_bvh(text, "gen.bvh"), {}, "gen.bvh");
+  // The model's bone lengths, whatever the sampled frames say.
+  for (auto [p, c] : clip.skeleton.bones()) {
+    const Vec3& o = clip.skeleton.rest_offsets[c];
+    const double rest = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+    const auto bp = once.skeleton.find(clip.skeleton.names[p]), bc = once.skeleton.find(clip.skeleton.names[c]);
+    for (std::size_t t = 0; t < once.frames(); ++t)
+      ASSERT_NEAR(joint_distance(once, t, static_cast<int>(*bp), static_cast<int>(*bc)), rest, 1e-4);
+  }
+  // Read back, the positions are consistent: a second pass moves no joint by 1 cm.
+  const Clip twice =
+      bvh_to_clip(parse_bvh(format_bvh(clip_to_bvh(once)), "gen2.bvh"), {}, "gen2.bvh");
+  double worst = 0, first = 0;
+  for (std::size_t j = 0; j < clip.joints(); ++j) {
+    const std::size_t i = *once.skeleton.find(clip.skeleton.names[j]);
+    for (std::size_t t = 0; t < clip.frames(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        worst = std::max(worst, static_cast<double>(std::abs(once.frame(t)[i * 3 + k] - twice.frame(t)[i * 3 + k])));
+        first = std::max(first, static_cast<double>(std::abs(clip.frame(t)[j * 3 + k] - once.frame(t)[i * 3 + k])));
+      }
+  }
+  EXPECT_LT(worst, 0.01);
+  std::cout << "generated -> BVH: max joint move " << first * 100 << " cm (bones set to the model's); again: "
+            << worst * 100 << " cm\n";
+}
+
+TEST_F(GenerateTest, RefusesShortPrimesForeignSkeletonsAndRangesOutsideTheFile) {
+  EXPECT_THROW(read_prime(*model, salsa("02.bvh"), {0, 1}, salsa_options()), InputError) << "one frame";
+  EXPECT_THROW(read_prime(*model, salsa("02.bvh"), {0, 99999}, salsa_options()), ParameterError);
+  EXPECT_THROW(read_prime(*model, salsa("02.bvh"), {500, 400}, salsa_options()), ParameterError);
+  Clip stick;
+  stick.name = "stick";
+  stick.skeleton = {{"a", "b"}, {-1, 0}, {}};
+  stick.positions.assign(10 * 2 * 3, 0.5f);
+  try {
+    conform_prime(*model, stick, {});
+    ADD_FAILURE() << "a two-joint prime on a kinect25 model";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "skeleton");
+    EXPECT_TRUE(contains(e.what(), "--joint-map")) << e.what();
+  }
+  EXPECT_THROW(continuations(*model, *prime, {.frames = 0}), ParameterError);
+  EXPECT_THROW(continuations(*model, *prime, {.sampling = {.temperature = 0}}), ParameterError);
+  EXPECT_THROW(load_run(tmp->path / "nothing-here"), InputError);
+}
+
+// ---------------------------------------------------------------- chor generate
+
+std::string read_text(const fs::path& p) { return read_file(p); }
+
+TEST_F(GenerateTest, CliWritesEveryFormatAndTheSameFilesForTheSameSeed) {
+  test::TempDir out;
+  const std::string base = "generate --model " + run.string() + " --prime " + salsa("02.bvh") +
+                           ":100-400 --fps-in 60 --frames 45 --variations 2 --format bvh,csv,npy -q ";
+  auto r = run_chor(base + "--seed 3 -o " + (out.path / "a").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "wrote 2 variation(s) x 45 frames")) << r.output;
+  EXPECT_TRUE(contains(r.output, "x real time")) << r.output;
+  for (const char* f : {"02-var1.bvh", "02-var1.csv", "02-var1.npy", "02-var1.json", "02-var2.bvh", "generate.json"})
+    EXPECT_TRUE(fs::exists(out.path / "a" / f)) << f;
+  const nlohmann::json manifest = nlohmann::json::parse(read_text(out.path / "a" / "generate.json"));
+  EXPECT_EQ(manifest["format"], "chor.generation");
+  EXPECT_EQ(manifest["seed"], 3);
+  EXPECT_EQ(manifest["prime"]["frames"], 150);
+  EXPECT_EQ(manifest["variations"].size(), 2u);
+  EXPECT_EQ(load_clip(out.path / "a" / "02-var1.json").frames(), 45u);
+  EXPECT_EQ(read_bvh(out.path / "a" / "02-var1.bvh").frames(), 45u);
+  EXPECT_EQ(read_kinect_csv(out.path / "a" / "02-var2.csv").frames(), 45u);
+  ASSERT_EQ(run_chor(base + "--seed 3 -o " + (out.path / "b").string()).exit_code, 0);
+  ASSERT_EQ(run_chor(base + "--seed 4 -o " + (out.path / "c").string()).exit_code, 0);
+  for (const char* f : {"02-var1.npy", "02-var2.bvh", "02-var2.csv"})
+    EXPECT_EQ(read_text(out.path / "a" / f), read_text(out.path / "b" / f)) << f;
+  EXPECT_NE(read_text(out.path / "a" / "02-var1.npy"), read_text(out.path / "c" / "02-var1.npy"));
+}
+
+TEST_F(GenerateTest, CliStreamsJsonLinesAtTheRate) {
+  const std::string cmd = "generate --model " + run.string() + " --prime " + salsa("02.bvh") +
+                          ":0-200 --fps-in 60 --stream -q --variations 2 --frames 12 --rate ";
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = run_chor(cmd + "60");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_GE(seconds, 11 / 60.0) << "12 frames at 60 fps take 11 frame periods";
+  std::istringstream lines(r.output);
+  std::string line;
+  ASSERT_TRUE(std::getline(lines, line));
+  const auto header = nlohmann::json::parse(line);
+  EXPECT_EQ(header["format"], "chor.stream");
+  EXPECT_EQ(header["skeleton"]["joints"].size(), 25u);
+  int frames = 0;
+  while (std::getline(lines, line)) {
+    const auto f = nlohmann::json::parse(line);
+    EXPECT_EQ(f["frame"], frames / 2);
+    EXPECT_EQ(f["variation"], frames % 2 + 1);
+    EXPECT_EQ(f["positions"].size(), 25u);
+    ++frames;
+  }
+  EXPECT_EQ(frames, 24);
+  EXPECT_EQ(run_chor(cmd + "0").exit_code, 0) << "as fast as possible";
+}
+
+TEST_F(GenerateTest, CliRefusesBadInputWithClearErrors) {
+  test::TempDir out;
+  const std::string o = " -o " + (out.path / "g").string();
+  const std::string model_flag = "generate --model " + run.string() + " --fps-in 60 --prime ";
+  struct Case {
+    std::string args;
+    int exit_code;
+    std::string message;
+  };
+  const fs::path broken = out.path / "broken";
+  fs::create_directories(broken / "checkpoints" / "best");
+  fs::copy_file(run / "config.json", broken / "config.json");
+  test::TempDir files;
+  files.file("model.safetensors", "not safetensors");
+  fs::copy_file(files.path / "model.safetensors", broken / "checkpoints" / "best" / "model.safetensors");
+  const fs::path stick = files.file("stick.bvh", "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition "
+                                                 "Zposition\n End Site\n {\n OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 3\n"
+                                                 "Frame Time: 0.033333\n0 0 0\n1 0 0\n2 0 0\n");
+  const std::vector<Case> cases = {
+      {"generate --model /no/such/run --prime " + salsa("02.bvh") + o, 1, "not a chor run folder"},
+      {"generate --model " + broken.string() + " --prime " + salsa("02.bvh") + o, 1, "model.safetensors"},
+      {model_flag + salsa("02.bvh") + ":0-1" + o, 1, "generation needs at least 2"},
+      {model_flag + salsa("02.bvh") + ":100-99999" + o, 2, "not within the file's 2102 frames"},
+      {model_flag + salsa("02.bvh") + ":300-200" + o, 2, "START < END"},
+      {model_flag + stick.string() + o, 1, "kinect25 skeleton"},
+      {model_flag + "/no/such/prime.bvh" + o, 1, "/no/such/prime.bvh"},
+      {model_flag + salsa("02.bvh") + " --frames 0" + o, 2, "--frames"},
+      {model_flag + salsa("02.bvh") + " --temperature -1" + o, 2, "--temperature"},
+      {model_flag + salsa("02.bvh") + " --format bvh,fbx" + o, 2, "'fbx' is not bvh, csv or npy"},
+      {model_flag + salsa("02.bvh"), 2, "-o/--output"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run_chor(c.args);
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.output;
+    EXPECT_TRUE(contains(r.output, c.message)) << c.args << "\n" << r.output;
+    EXPECT_FALSE(contains(r.output, "terminate")) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out.path / "g" / "generate.json")) << "nothing written for a refused generation";
+}
+
+}  // namespace
+}  // namespace chor::generate
