@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <numeric>
@@ -38,6 +39,7 @@ constexpr BenchConfig kConfigs[] = {{"S", 3, 256, 8, 32, 128}, {"M", 3, 512, 16,
 struct BenchArgs {
   std::string config = "all", mode = "all";
   int repeats = 0;  // 0: by size
+  std::vector<int> streams = {1, 16};  // generation
   bool json = false;
 };
 
@@ -99,53 +101,60 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats) {
   return report(c, "train", c.batch, c.seq, rows / t, 3 * forward_flops(L, rows) / t / 1e9);
 }
 
-// The machine's memory read bandwidth, GB/s: every core summing its part of
-// a buffer far larger than the caches, best of three. Single-stream
-// generation of a large model reads every weight once a frame, so this bounds
-// it. Measured in a child process so that its buffer stays out of this
-// process's peak memory.
-double measure_read_bandwidth(int threads) {
-  std::vector<float> buffer(std::size_t(1) << 27, 1.0f);  // 512 MB
-  const std::size_t part = buffer.size() / threads;
+// How fast this machine reads `bytes` again and again (GB/s): every core
+// summing its part of a buffer of that size, 20 passes. A
+// generation step reads every weight once, so for a buffer the size of the
+// weights this is the bound on single-stream generation, caches included.
+// Measured in a child process so that its buffer stays out of this process's
+// peak memory.
+double measure_read_bandwidth(std::size_t bytes, int threads) {
+  using Lanes = float __attribute__((vector_size(64)));  // 16 floats; four of them keep the loads in flight
+  constexpr int kPasses = 20;
+  std::vector<Lanes> buffer(std::max<std::size_t>(bytes / sizeof(Lanes), 4 * threads), Lanes{} + 1.0f);
+  const std::size_t part = buffer.size() / threads / 4 * 4;
   std::vector<double> sums(threads);
-  double best = 0;
-  for (int i = 0; i < 3; ++i) {
-    const auto t0 = Clock::now();
-    std::vector<std::thread> pool;
-    for (int k = 0; k < threads; ++k)
-      pool.emplace_back([&, k] {
-        const float* p = buffer.data() + k * part;
-        float lanes[16] = {};
-        for (std::size_t j = 0; j + 16 <= part; j += 16)
-          for (int l = 0; l < 16; ++l) lanes[l] += p[j + l];
-        sums[k] = std::accumulate(lanes, lanes + 16, 0.0);
-      });
-    for (std::thread& t : pool) t.join();
-    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-    best = std::max(best, static_cast<double>(part * threads) * sizeof(float) / t / 1e9);
-  }
-  return std::accumulate(sums.begin(), sums.end(), 0.0) > 0 ? best : 0.0;
+  std::atomic<int> ready{0};
+  std::vector<std::thread> pool;
+  Clock::time_point t0;
+  for (int k = 0; k < threads; ++k)
+    pool.emplace_back([&, k] {
+      const Lanes* p = buffer.data() + k * part;
+      if (ready.fetch_add(1) + 1 == threads) t0 = Clock::now();
+      while (ready.load() < threads) {
+      }
+      Lanes a{}, b{}, c{}, d{};
+      for (int pass = 0; pass < kPasses; ++pass)
+        for (std::size_t j = 0; j < part; j += 4) {
+          a += p[j];
+          b += p[j + 1];
+          c += p[j + 2];
+          d += p[j + 3];
+        }
+      const Lanes all = a + b + c + d;
+      for (int l = 0; l < 16; ++l) sums[k] += all[l];
+    });
+  for (std::thread& t : pool) t.join();
+  const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double total = std::accumulate(sums.begin(), sums.end(), 0.0);
+  return total > 0 ? static_cast<double>(part * threads) * sizeof(Lanes) * kPasses / t / 1e9 : 0.0;
 }
 
-double read_bandwidth_gbs() {
-  static const double measured = [] {
-    const int threads = std::max(1, std::min<int>(omp_get_max_threads(), std::thread::hardware_concurrency()));
-    int fds[2];
-    if (pipe(fds) != 0) return 0.0;
-    const pid_t child = fork();
-    if (child == 0) {
-      const double gbs = measure_read_bandwidth(threads);
-      const ssize_t written = write(fds[1], &gbs, sizeof gbs);
-      _exit(written == sizeof gbs ? 0 : 1);
-    }
-    close(fds[1]);
-    double gbs = 0;
-    if (child < 0 || read(fds[0], &gbs, sizeof gbs) != sizeof gbs) gbs = 0;
-    close(fds[0]);
-    if (child > 0) waitpid(child, nullptr, 0);
-    return gbs;
-  }();
-  return measured;
+double read_bandwidth_gbs(std::size_t bytes) {
+  const int threads = std::max(1, std::min<int>(omp_get_max_threads(), std::thread::hardware_concurrency()));
+  int fds[2];
+  if (pipe(fds) != 0) return 0.0;
+  const pid_t child = fork();
+  if (child == 0) {
+    const double gbs = measure_read_bandwidth(bytes, threads);
+    const ssize_t written = write(fds[1], &gbs, sizeof gbs);
+    _exit(written == sizeof gbs ? 0 : 1);
+  }
+  close(fds[1]);
+  double gbs = 0;
+  if (child < 0 || read(fds[0], &gbs, sizeof gbs) != sizeof gbs) gbs = 0;
+  close(fds[0]);
+  if (child > 0) waitpid(child, nullptr, 0);
+  return gbs;
 }
 
 // Autoregressive generation: each step runs the network one frame, samples
@@ -168,13 +177,15 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
   const auto t0 = Clock::now();
   for (int i = 0; i < frames; ++i) step();
   const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-  nlohmann::json r = report(c, streams == 1 ? "generate" : "generate16", streams, 1, frames * streams / t,
+  const std::string mode = streams == 1 ? "generate" : fmt::format("generate{}", streams);
+  nlohmann::json r = report(c, mode.c_str(), streams, 1, frames * streams / t,
                             forward_flops(L, static_cast<double>(frames) * streams) / t / 1e9);
-  // Each step reads every weight once: the bound memory bandwidth sets.
+  // Each step reads every weight once: the bound that reading them sets.
   const double weight_mb = static_cast<double>(L.parameters) * sizeof(float) / 1e6;
-  const double bound = read_bandwidth_gbs() * 1e3 / weight_mb * streams;
+  const double gbs = read_bandwidth_gbs(L.parameters * sizeof(float));
+  const double bound = gbs * 1e3 / weight_mb * streams;
   r["weight_mb"] = weight_mb;
-  r["read_bandwidth_gbs"] = read_bandwidth_gbs();
+  r["read_bandwidth_gbs"] = gbs;
   r["read_bound_frames_per_s"] = bound;
   r["of_read_bound"] = frames * streams / t / bound;
   return r;
@@ -217,8 +228,8 @@ void run_bench(const BenchArgs& a) {
     const int big = c.hidden >= 1024 ? 1 : c.hidden >= 512 ? 2 : 4;
     if (a.mode == "all" || a.mode == "train") print_row(bench_train(c, a.repeats ? a.repeats : 2 + 8 / big), a.json);
     if (a.mode == "all" || a.mode == "generate") {
-      print_row(bench_generate(c, 1, a.repeats ? a.repeats * 10 : 400 / big), a.json);
-      print_row(bench_generate(c, 16, a.repeats ? a.repeats * 4 : 100 / big), a.json);
+      for (int s : a.streams)
+        print_row(bench_generate(c, s, a.repeats ? a.repeats * (s == 1 ? 10 : 4) : (s == 1 ? 400 : 100) / big), a.json);
     }
   }
 }
@@ -235,6 +246,7 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"train", "generate", "gemm", "all"}));
   cmd->add_option("--repeats", a->repeats, "Timed steps (0: by model size)");
+  cmd->add_option("--streams", a->streams, "Generation streams to measure")->capture_default_str()->check(CLI::Range(1, 4096));
   cmd->add_flag("--json", a->json, "One JSON object per line");
   cmd->callback([a] { run_bench(*a); });
 }

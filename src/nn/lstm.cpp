@@ -81,7 +81,7 @@ void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T*
 
 template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh) {
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh, const T* packed_w_ih) {
   const int H = shape.hidden, G = 4 * H;
   acts.resize(steps, batch, H);
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
@@ -89,6 +89,11 @@ void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, i
   else std::fill(acts.hidden.begin(), acts.hidden.begin() + frame, T(0));
   if (c0) std::copy(c0, c0 + frame, acts.cell.begin());
   else std::fill(acts.cell.begin(), acts.cell.begin() + frame, T(0));
+  if constexpr (std::is_same_v<T, float>) {
+    // One frame at a time (generation): the kernel reads W_ih beside W_hh.
+    if (packed_w_hh && packed_w_ih && kernels::applies(H))
+      return kernels::forward_steps(w, packed_w_hh, H, acts, packed_w_ih, shape.input, x);
+  }
   // The input projections of all steps in one GEMM, bias included.
   T* gates = acts.gates.data();
   broadcast_rows(w.bias, steps * batch, G, gates);
@@ -202,7 +207,7 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
   template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                   \
   template struct LstmActivations<T>;                                                                        \
   template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*, \
-                                LstmActivations<T>&, const T*);                                                        \
+                                LstmActivations<T>&, const T*, const T*);                                                        \
   template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,   \
                                  const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                      \
                                  LstmBackwardScratch<T>&, const T*);

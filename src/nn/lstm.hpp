@@ -62,9 +62,13 @@ struct LstmBackwardScratch {
 // Forward over x [T, B, in] from the state (h0, c0) [B, H] (null: zeros).
 // packed_w_hh: W_hh as kernels::pack_recurrent lays it out, for the AVX-512
 // time loops (float only; null: the BLAS path). The same for the backward.
+// packed_w_ih (with packed_w_hh): W_ih as kernels::pack_input lays it out; the
+// kernel then computes the input products too, instead of one GEMM for all
+// steps (for generation's single steps).
 template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr);
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr,
+                  const T* packed_w_ih = nullptr);
 
 // Backward: dy [T, B, H] is the loss gradient of every output h_t, dh_last and
 // dc_last [B, H] (may be null) that of the final state. Accumulates into grads

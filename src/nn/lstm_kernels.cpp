@@ -122,36 +122,62 @@ struct RowTiles {
 // barrier costs more than the second core gives.
 int threads_for(double flops, int slices) {
   const int most = omp_get_max_threads();
-  const int by_work = flops < 1e6 ? 1 : most;
+  const int by_work = flops < 1e5 ? 1 : most;
   return std::max(1, std::min({most, by_work, slices}));
 }
 
 // ---------------------------------------------------------------- forward
 
-// R batch rows x 16 units x 4 gates: the recurrent product added to the input
-// projections in g, then the cell update, all in registers.
+// acc[r] += x[r, 0..K) times a panel [K][4 gates][16 units]. With one or two
+// rows, odd k go to a second set of accumulators: a single chain per register
+// would wait on the FMA latency at every k.
 template <int R>
-CHOR_AVX512 void forward_tile(const float* panel, int H, const float* h_prev, float* g, const LstmWeights<float>& w,
-                              const float* c_prev, float* c, float* tc, float* h, int unit) {
-  const std::size_t G = 4 * static_cast<std::size_t>(H);
-  __m512 acc[R][4];
-#pragma GCC unroll 16
-  for (int r = 0; r < R; ++r)
+CHOR_AVX512 inline void accumulate_panel(__m512 (&acc)[R][4], const float* panel, int K, const float* x,
+                                         std::size_t ldx) {
+  constexpr int kSets = R <= 2 ? 2 : 1;
+  __m512 more[R][4];
+  if constexpr (kSets == 2)
+    for (int r = 0; r < R; ++r)
+      for (int q = 0; q < 4; ++q) more[r][q] = _mm512_setzero_ps();
+  int k = 0;
+  if constexpr (kSets == 2) {
+    for (; k + 1 < K; k += 2) {
+      const float* wk = panel + static_cast<std::size_t>(k) * 64;
+#pragma GCC unroll 2
+      for (int r = 0; r < R; ++r) {
+        const __m512 a = _mm512_set1_ps(x[r * ldx + k]), b = _mm512_set1_ps(x[r * ldx + k + 1]);
 #pragma GCC unroll 4
-    for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_loadu_ps(g + r * G + q * H + unit);
-  for (int k = 0; k < H; ++k) {
+        for (int q = 0; q < 4; ++q) {
+          acc[r][q] = _mm512_fmadd_ps(a, _mm512_loadu_ps(wk + 16 * q), acc[r][q]);
+          more[r][q] = _mm512_fmadd_ps(b, _mm512_loadu_ps(wk + 64 + 16 * q), more[r][q]);
+        }
+      }
+    }
+  }
+  for (; k < K; ++k) {
     const float* wk = panel + static_cast<std::size_t>(k) * 64;
     const __m512 w0 = _mm512_loadu_ps(wk), w1 = _mm512_loadu_ps(wk + 16), w2 = _mm512_loadu_ps(wk + 32),
                  w3 = _mm512_loadu_ps(wk + 48);
 #pragma GCC unroll 16
     for (int r = 0; r < R; ++r) {
-      const __m512 hb = _mm512_set1_ps(h_prev[static_cast<std::size_t>(r) * H + k]);
-      acc[r][0] = _mm512_fmadd_ps(hb, w0, acc[r][0]);
-      acc[r][1] = _mm512_fmadd_ps(hb, w1, acc[r][1]);
-      acc[r][2] = _mm512_fmadd_ps(hb, w2, acc[r][2]);
-      acc[r][3] = _mm512_fmadd_ps(hb, w3, acc[r][3]);
+      const __m512 xb = _mm512_set1_ps(x[r * ldx + k]);
+      acc[r][0] = _mm512_fmadd_ps(xb, w0, acc[r][0]);
+      acc[r][1] = _mm512_fmadd_ps(xb, w1, acc[r][1]);
+      acc[r][2] = _mm512_fmadd_ps(xb, w2, acc[r][2]);
+      acc[r][3] = _mm512_fmadd_ps(xb, w3, acc[r][3]);
     }
   }
+  if constexpr (kSets == 2)
+    for (int r = 0; r < R; ++r)
+      for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_add_ps(acc[r][q], more[r][q]);
+}
+
+// The cell update of R rows x 16 units from the gates' pre-activations in
+// registers; writes the activations to g and the new state.
+template <int R>
+CHOR_AVX512 inline void cell_update(const __m512 (&acc)[R][4], int H, float* g, const LstmWeights<float>& w,
+                                    const float* c_prev, float* c, float* tc, float* h, int unit) {
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
   const __m512 wci = _mm512_loadu_ps(w.w_ci + unit), wcf = _mm512_loadu_ps(w.w_cf + unit),
                wco = _mm512_loadu_ps(w.w_co + unit);
 #pragma GCC unroll 16
@@ -175,10 +201,27 @@ CHOR_AVX512 void forward_tile(const float* panel, int H, const float* h_prev, fl
   }
 }
 
+// R batch rows x 16 units x 4 gates: the recurrent product added to the input
+// projections in g (or, with an input panel, the input product added to the
+// bias), then the cell update, all in registers.
+template <int R>
+CHOR_AVX512 void forward_tile(const float* panel, const float* input_panel, int input, const float* x, int H,
+                              const float* h_prev, float* g, const LstmWeights<float>& w, const float* c_prev,
+                              float* c, float* tc, float* h, int unit) {
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  __m512 acc[R][4];
+  for (int r = 0; r < R; ++r)
+    for (int q = 0; q < 4; ++q)
+      acc[r][q] = input_panel ? _mm512_loadu_ps(w.bias + q * H + unit) : _mm512_loadu_ps(g + r * G + q * H + unit);
+  if (input_panel) accumulate_panel<R>(acc, input_panel, input, x, input);
+  accumulate_panel<R>(acc, panel, H, h_prev, H);
+  cell_update<R>(acc, H, g, w, c_prev, c, tc, h, unit);
+}
+
 constexpr int kForwardRows = 6;  // 6 x 4 accumulators + 4 weights + 1 broadcast of 32 registers
 
-using ForwardTile = void (*)(const float*, int, const float*, float*, const LstmWeights<float>&, const float*, float*,
-                             float*, float*, int);
+using ForwardTile = void (*)(const float*, const float*, int, const float*, int, const float*, float*,
+                             const LstmWeights<float>&, const float*, float*, float*, float*, int);
 template <int... R>
 constexpr ForwardTile forward_tile_of(int rows, std::integer_sequence<int, R...>) {
   ForwardTile table[] = {forward_tile<R + 1>...};
@@ -205,13 +248,14 @@ void pack_recurrent(const float* w_hh, int H, float* packed) {
   float* backward = packed + packed_size(H) / 2;
 #pragma omp parallel for schedule(static)
   for (int p = 0; p < blocks; ++p) {
-    // forward: [block][k][gate][16]
-    for (int k = 0; k < H; ++k) {
-      float* out = packed + (static_cast<std::size_t>(p) * H + k) * 64;
+    // forward: [block][k][gate][16], read in 16 x 16 tiles so that both sides stay in cache lines
+    for (int k0 = 0; k0 < H; k0 += kBlock)
       for (int q = 0; q < 4; ++q)
-        for (int u = 0; u < kBlock; ++u)
-          out[q * kBlock + u] = w_hh[(static_cast<std::size_t>(q) * H + p * kBlock + u) * H + k];
-    }
+        for (int u = 0; u < kBlock; ++u) {
+          const float* row = w_hh + (static_cast<std::size_t>(q) * H + p * kBlock + u) * H + k0;
+          float* out = packed + (static_cast<std::size_t>(p) * H + k0) * 64 + q * kBlock + u;
+          for (int k = 0; k < kBlock; ++k) out[k * 64] = row[k];
+        }
     // backward: [block][n][16]
     float* out = backward + p * G * kBlock;
     for (std::size_t n = 0; n < G; ++n)
@@ -219,7 +263,22 @@ void pack_recurrent(const float* w_hh, int H, float* packed) {
   }
 }
 
-void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts) {
+std::size_t packed_input_size(int input, int H) { return static_cast<std::size_t>(4) * input * H; }
+
+void pack_input(const float* w_ih, int input, int H, float* packed) {
+  const int blocks = H / kBlock;
+#pragma omp parallel for schedule(static)
+  for (int p = 0; p < blocks; ++p)
+    for (int q = 0; q < 4; ++q)
+      for (int u = 0; u < kBlock; ++u) {
+        const float* row = w_ih + (static_cast<std::size_t>(q) * H + p * kBlock + u) * input;
+        float* out = packed + static_cast<std::size_t>(p) * input * 64 + q * kBlock + u;
+        for (int k = 0; k < input; ++k) out[k * 64] = row[k];
+      }
+}
+
+void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts,
+                   const float* packed_input, int input, const float* x) {
   const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
   const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
   const int threads = threads_for(8.0 * B * H * H, blocks);
@@ -240,11 +299,14 @@ void forward_steps(const LstmWeights<float>& w, const float* packed, int H, Lstm
         const float* panel = packed + static_cast<std::size_t>(p) * H * 64;
         const int unit = p * kBlock;
         const RowTiles tiles(B, kForwardRows);
+        const float* input_panel = packed_input ? packed_input + static_cast<std::size_t>(p) * input * 64 : nullptr;
+        const float* xt = x ? x + static_cast<std::size_t>(t) * B * input : nullptr;
         for (int i = 0; i < tiles.count; ++i) {
           const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
           const std::size_t at = static_cast<std::size_t>(r) * H;
           forward_tile_of(rows, std::make_integer_sequence<int, kForwardRows>{})(
-              panel, H, h_prev + at, g + r * G, w, c_prev + at, c + at, tc + at, h + at, unit);
+              panel, input_panel, input, xt ? xt + static_cast<std::size_t>(r) * input : nullptr, H, h_prev + at,
+              g + r * G, w, c_prev + at, c + at, tc + at, h + at, unit);
         }
       }
       barrier.wait();

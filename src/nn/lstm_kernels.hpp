@@ -25,9 +25,18 @@ bool applies(int hidden);
 std::size_t packed_size(int hidden);
 void pack_recurrent(const float* w_hh, int hidden, float* packed);
 
-// The forward time loop of lstm_forward: on entry acts.gates holds the input
-// projections and bias of every step, hidden[0] and cell[0] the initial state.
-void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts);
+// W_ih [4H, in] in the forward layout [H/16][in][4][16], for steps that take
+// their input product from the kernel too (generation, one frame at a time:
+// no GEMM call, one pass over the weights).
+std::size_t packed_input_size(int input, int hidden);
+void pack_input(const float* w_ih, int input, int hidden, float* packed);
+
+// The forward time loop of lstm_forward: on entry hidden[0] and cell[0] hold
+// the initial state and acts.gates the input projections and bias of every
+// step, or, with packed_w_ih, nothing: then the kernel adds bias and x_t W_ih
+// itself (x [T, B, input]).
+void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts,
+                   const float* packed_w_ih = nullptr, int input = 0, const float* x = nullptr);
 
 // The backward time loop of lstm_backward: from dy [T, B, H] and the state
 // gradients in dh and dc (on entry those of the final state, on exit those of

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 #include <type_traits>
 
 #include <fmt/format.h>
@@ -75,22 +76,30 @@ void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<
 
 namespace {
 
-// Each layer's W_hh in the AVX-512 loop's layout, or none where it does not apply.
+// Each layer's W_hh in the AVX-512 loop's layout, or none where it does not
+// apply; with fixed weights, W_ih too.
 template <typename T>
-const T* packed_recurrent(const ModelLayout& L, const T* params, int layer, ModelWorkspace<T>& ws) {
+std::pair<const T*, const T*> packed_weights(const ModelLayout& L, const T* params, int layer, ModelWorkspace<T>& ws) {
   if constexpr (std::is_same_v<T, float>) {
-    const int H = L.config.hidden;
-    if (!kernels::applies(H)) return nullptr;
-    std::vector<T>& packed = ws.packed_w_hh[layer];
-    const bool fresh = ws.weights_fixed && ws.packed_for == params && !packed.empty();
+    const int H = L.config.hidden, input = L.lstm[layer].input;
+    if (!kernels::applies(H)) return {nullptr, nullptr};
+    std::vector<T>& hh = ws.packed_w_hh[layer];
+    std::vector<T>& ih = ws.packed_w_ih[layer];
+    const bool fresh = ws.weights_fixed && ws.packed_for == params && !hh.empty();
     if (!fresh) {
-      packed.resize(kernels::packed_size(H));
-      kernels::pack_recurrent(L.lstm[layer].weights(const_cast<T*>(params) + L.lstm_offset(layer)).w_hh, H,
-                              packed.data());
+      const LstmWeights<T> w = L.lstm[layer].weights(const_cast<T*>(params) + L.lstm_offset(layer));
+      hh.resize(kernels::packed_size(H));
+      kernels::pack_recurrent(w.w_hh, H, hh.data());
+      if (ws.weights_fixed) {
+        ih.resize(kernels::packed_input_size(input, H));
+        kernels::pack_input(w.w_ih, input, H, ih.data());
+      } else {
+        ih.clear();
+      }
     }
-    return packed.data();
+    return {hh.data(), ih.empty() ? nullptr : ih.data()};
   }
-  return nullptr;
+  return {nullptr, nullptr};
 }
 
 }  // namespace
@@ -102,12 +111,15 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
   ws.layers.resize(layers);
   ws.scratch.resize(layers);
   ws.packed_w_hh.resize(layers);
+  ws.packed_w_ih.resize(layers);
   const bool carry = state && !state->h.empty();
   for (int l = 0; l < layers; ++l) {
     const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    const auto [hh, ih] = packed_weights(L, params, l, ws);
+    // Single steps read W_ih in the kernel; longer windows project all their inputs in one GEMM.
     lstm_forward(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
-                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l],
-                 packed_recurrent(L, params, l, ws));
+                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l], hh,
+                 steps == 1 ? ih : nullptr);
   }
   ws.packed_for = params;
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());

@@ -60,8 +60,9 @@ struct ModelWorkspace {
   std::vector<T> prediction;           // point predictions of x_{t+1}
   // W_hh of each layer packed for the AVX-512 time loop (float only). Packed
   // at every forward pass, unless the caller promises that the weights stay as
-  // they are (generation): then once per params pointer.
-  std::vector<std::vector<T>> packed_w_hh;
+  // they are (generation): then once per params pointer, and W_ih too, for
+  // single steps that read both in one pass.
+  std::vector<std::vector<T>> packed_w_hh, packed_w_ih;
   bool weights_fixed = false;
   const T* packed_for = nullptr;
 };

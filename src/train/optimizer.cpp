@@ -1,6 +1,9 @@
 #include "train/optimizer.hpp"
 
+#include <omp.h>
+
 #include <cmath>
+#include <numeric>
 
 #include <fmt/format.h>
 
@@ -28,13 +31,30 @@ void OptimizerConfig::validate() const {
   need(clip_norm >= 0 && std::isfinite(clip_norm), "--clip", "must be zero (off) or positive");
 }
 
+// The squared norm in per-thread partial sums added in thread order, so that
+// a run is reproducible for a given thread count (an OpenMP reduction adds
+// them in whatever order the threads finish).
+double squared_norm(const std::vector<float>& v) {
+  std::vector<double> partial(static_cast<std::size_t>(omp_get_max_threads()), 0.0);
+  const long n = static_cast<long>(v.size());
+#pragma omp parallel
+  {
+    const int id = omp_get_thread_num(), threads = omp_get_num_threads();
+    const long begin = n * id / threads, end = n * (id + 1) / threads;
+    double sum = 0;
+    for (long i = begin; i < end; ++i) sum += static_cast<double>(v[i]) * v[i];
+    partial[id] = sum;
+  }
+  return std::accumulate(partial.begin(), partial.end(), 0.0);
+}
+
 double clip_gradient_norm(std::vector<float>& grads, double max_norm) {
-  double sum = 0;
-  for (float g : grads) sum += static_cast<double>(g) * g;
-  const double norm = std::sqrt(sum);
+  const double norm = std::sqrt(squared_norm(grads));
   if (max_norm > 0 && norm > max_norm) {
     const float scale = static_cast<float>(max_norm / (norm + 1e-6));
-    for (float& g : grads) g *= scale;
+    const long n = static_cast<long>(grads.size());
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < n; ++i) grads[i] *= scale;
   }
   return norm;
 }
@@ -48,6 +68,7 @@ void optimizer_step(const OptimizerConfig& c, OptimizerState& s, std::vector<flo
   if (c.kind == OptimizerKind::RMSProp) {
     // v = a v + (1 - a) g^2;  p -= lr g / (sqrt(v) + eps)   (as torch.optim.RMSprop)
     const float a = static_cast<float>(c.rms_decay);
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       const float g = grads[i] + wd * params[i];
       s.second[i] = a * s.second[i] + (1 - a) * g * g;
@@ -58,6 +79,7 @@ void optimizer_step(const OptimizerConfig& c, OptimizerState& s, std::vector<flo
   const double b1 = c.beta1, b2 = c.beta2, t = static_cast<double>(s.step);
   const float step = static_cast<float>(c.lr / (1 - std::pow(b1, t)));
   const float correct2 = static_cast<float>(1 / std::sqrt(1 - std::pow(b2, t)));
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const float g = grads[i] + wd * params[i];
     s.first[i] = static_cast<float>(b1) * s.first[i] + static_cast<float>(1 - b1) * g;

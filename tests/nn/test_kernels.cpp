@@ -155,5 +155,50 @@ TEST_F(LstmKernels, ModelLossMatchesBlasPath) {
   EXPECT_GT(std::abs(halved - fast), 1e-3);
 }
 
+// Generation's path: single steps with fixed weights, where the kernel reads
+// W_ih itself, against the BLAS path over the same steps and one window.
+TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
+  ModelConfig config;
+  config.input = 7;  // not a multiple of anything
+  config.hidden = 48;
+  config.layers = 2;
+  config.mixtures = 2;
+  const ModelLayout layout = make_layout(config);
+  std::vector<float> params;
+  init_parameters(layout, 4, params);
+  std::mt19937_64 rng(6);
+  std::normal_distribution<float> n(0, 1);
+  const int steps = 5;
+  for (int batch : {1, 3}) {
+    const std::size_t frame = static_cast<std::size_t>(batch) * config.input;
+    std::vector<float> x(steps * frame);
+    for (float& v : x) v = n(rng);
+    auto run_steps = [&](bool fixed) {
+      ModelWorkspace<float> ws;
+      ws.weights_fixed = fixed;
+      RecurrentState<float> state;
+      std::vector<float> z;
+      for (int t = 0; t < steps; ++t) {
+        model_forward(layout, params.data(), x.data() + t * frame, 1, batch, ws, &state);
+        z.insert(z.end(), ws.z.begin(), ws.z.end());
+      }
+      if (fixed) {
+        EXPECT_FALSE(ws.packed_w_ih.empty() || ws.packed_w_ih[0].empty());
+      }
+      return z;
+    };
+    const std::vector<float> fast = run_steps(true);
+    kernels::set_enabled(false);
+    const std::vector<float> blas = run_steps(false);
+    ModelWorkspace<float> ws;
+    model_forward(layout, params.data(), x.data(), steps, batch, ws, static_cast<RecurrentState<float>*>(nullptr));
+    kernels::set_enabled(true);
+    const std::vector<double> reference(blas.begin(), blas.end());
+    ASSERT_EQ(fast.size(), blas.size());
+    EXPECT_LT(normwise(fast, reference), 1e-6) << "batch " << batch;
+    EXPECT_LT(normwise(ws.z, reference), 1e-6) << "batch " << batch;
+  }
+}
+
 }  // namespace
 }  // namespace chor::nn
