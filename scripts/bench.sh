@@ -14,6 +14,8 @@ trap 'rm -rf "$out"' EXIT
 chor() { env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ./build/chor "$@"; }
 
 chor bench --config "$which" --json | tee "$out/chor.jsonl"
+# The bfloat16 option (generation only), beside the same float32 reference.
+chor bench --config "$which" --mode generate --bf16 --json | tee -a "$out/chor.jsonl"
 configs=$([ "$which" = all ] && echo "S M P" || echo "$which")
 for c in $configs; do
   case $c in
@@ -33,17 +35,24 @@ done
 import json, sys
 chor = [json.loads(l) for l in open(sys.argv[1])]
 peer = [json.loads(l) for l in open(sys.argv[2])]
-print(f"\n{'config':<6} {'mode':<11} {'chor fr/s':>10} {'torch fr/s':>11} {'ratio':>6}")
+print(f"\n{'config':<6} {'mode':<16} {'chor fr/s':>10} {'torch fr/s':>11} {'ratio':>6}")
+peak = next((r["gflops"] for r in chor if r["mode"] == "gemm"), None)
 for r in chor:
     if r["mode"] == "gemm":
         continue
     c, mode = r["config"], r["mode"]
+    label = mode + (" bf16" if r.get("precision") == "bf16" else "")
     if mode == "train":
         ref = [p for p in peer if p.get("bench_config") == c and p.get("mode", "train") == "train"]
         best = max(ref, key=lambda p: p["frames_per_s"], default=None)  # the reference's faster cell
     else:
         streams = 1 if mode == "generate" else 16
         best = next((p for p in peer if p.get("bench_config") == c and p.get("streams") == streams), None)
+    extra = ""
+    if mode == "train" and peak:
+        extra = f"  {r['gflops']:.0f} GFLOP/s = {100 * r['gflops'] / peak:.0f} % of the {peak:.0f} GFLOP/s GEMM peak"
+    elif "of_read_bound" in r:
+        extra = f"  {100 * r['of_read_bound']:.0f} % of the weight-read bound ({r['read_bound_frames_per_s']:.0f} fr/s)"
     if best:
-        print(f"{c:<6} {mode:<11} {r['frames_per_s']:>10.0f} {best['frames_per_s']:>11.0f} {r['frames_per_s'] / best['frames_per_s']:>6.2f}")
+        print(f"{c:<6} {label:<16} {r['frames_per_s']:>10.0f} {best['frames_per_s']:>11.0f} {r['frames_per_s'] / best['frames_per_s']:>6.2f}{extra}")
 PY

@@ -21,6 +21,7 @@
 #include "cli/commands.hpp"
 #include "common/errors.hpp"
 #include "nn/blas.hpp"
+#include "nn/lstm_kernels.hpp"
 #include "nn/model.hpp"
 #include "train/optimizer.hpp"
 
@@ -40,6 +41,7 @@ struct BenchArgs {
   std::string config = "all", mode = "all";
   int repeats = 0;  // 0: by size
   std::vector<int> streams = {1, 16};  // generation
+  bool bf16 = false;                    // generation in bfloat16 products
   bool json = false;
 };
 
@@ -159,7 +161,7 @@ double read_bandwidth_gbs(std::size_t bytes) {
 
 // Autoregressive generation: each step runs the network one frame, samples
 // the MDN for every stream and feeds the samples back.
-nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
+nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, bool bf16) {
   const nn::ModelLayout L = nn::make_layout({.input = 75, .hidden = c.hidden, .layers = c.layers, .mixtures = c.mixtures});
   std::vector<float> params;
   nn::init_parameters(L, 1, params);
@@ -167,6 +169,7 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
   std::vector<float> x = smooth_frames(1, streams, 75, rng);
   nn::ModelWorkspace<float> ws;
   ws.weights_fixed = true;  // packed once, not at every frame
+  ws.bf16 = bf16;
   nn::RecurrentState<float> state;
   const int out = L.head.outputs();
   auto step = [&] {
@@ -188,6 +191,7 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames) {
   r["read_bandwidth_gbs"] = gbs;
   r["read_bound_frames_per_s"] = bound;
   r["of_read_bound"] = frames * streams / t / bound;
+  r["precision"] = bf16 && nn::kernels::bf16_available() ? "bf16" : "f32";
   return r;
 }
 
@@ -229,7 +233,7 @@ void run_bench(const BenchArgs& a) {
     if (a.mode == "all" || a.mode == "train") print_row(bench_train(c, a.repeats ? a.repeats : 2 + 8 / big), a.json);
     if (a.mode == "all" || a.mode == "generate") {
       for (int s : a.streams)
-        print_row(bench_generate(c, s, a.repeats ? a.repeats * (s == 1 ? 10 : 4) : (s == 1 ? 400 : 100) / big), a.json);
+        print_row(bench_generate(c, s, a.repeats ? a.repeats * (s == 1 ? 10 : 4) : (s == 1 ? 400 : 100) / big, a.bf16), a.json);
     }
   }
 }
@@ -248,6 +252,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--repeats", a->repeats, "Timed steps (0: by model size)");
   cmd->add_option("--streams", a->streams, "Generation streams to measure")->capture_default_str()->check(CLI::Range(1, 4096));
   cmd->add_flag("--json", a->json, "One JSON object per line");
+  cmd->add_flag("--bf16", a->bf16, "Generate with bfloat16 products (float32 sums), where the CPU has AVX512_BF16");
   cmd->callback([a] { run_bench(*a); });
 }
 

@@ -16,6 +16,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
+#include "nn/lstm_kernels.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/kinect_csv.hpp"
@@ -126,7 +127,10 @@ json provenance(const GenerateArgs& a, const generate::Model& model, const Prime
            {{"temperature", s.sampling.temperature},
             {"sigma_scale", s.sampling.sigma_scale},
             {"most_likely", s.sampling.most_likely}}},
-          {"include_prime", s.include_prime}};
+          {"include_prime", s.include_prime},
+          {"precision", s.bf16 && nn::kernels::bf16_available() && nn::kernels::applies(model.network.layout.config.hidden)
+                            ? "bf16"
+                            : "f32"}};
 }
 
 void print_model(const generate::Model& m) {
@@ -145,7 +149,8 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
   checked.frames = 1;  // a stream may be endless; the other settings are checked as for files
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
-  generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling);
+  generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling,
+                                a.settings.bf16);
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
@@ -226,6 +231,7 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
       ->capture_default_str();
   cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean (no randomness)");
+  cmd->add_flag("--bf16", s.bf16, "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
   cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")

@@ -128,13 +128,14 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
 }
 
 Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-                     const nn::SamplingControls& sampling)
+                     const nn::SamplingControls& sampling, bool bf16)
     : model_(model), sampling_(sampling), streams_(streams), values_(model.network.layout.config.input) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   ws_.weights_fixed = true;  // pack the recurrent weights once, not at every frame
+  ws_.bf16 = bf16;
   draw_.resize(values_);
   frame_.resize(static_cast<std::size_t>(streams) * values_);
   prime_network(prime);
@@ -151,6 +152,7 @@ void Generator::prime_network(const Clip& prime) {
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = (prime.positions[i] - mean[i % values_]) / spread[i % values_];
   nn::ModelWorkspace<float> ws;
   ws.weights_fixed = true;  // pack the recurrent weights once, not per chunk
+  ws.bf16 = ws_.bf16;
   nn::RecurrentState<float> one;
   for (int start = 0, steps = 0; start < frames - 1; start += steps) {
     steps = std::min(kPrimeChunk, frames - 1 - start);
@@ -189,7 +191,7 @@ const std::vector<float>& Generator::next() {
 
 std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings) {
   settings.validate();
-  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling);
+  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16);
   const std::size_t values = static_cast<std::size_t>(model.network.layout.config.input);
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips(settings.variations);

@@ -55,6 +55,7 @@ struct Settings {
   std::uint64_t seed = 1;
   nn::SamplingControls sampling{};  // (1, 1, off): the paper's unbiased sampling
   bool include_prime = false;     // start each clip with the prime
+  bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
   void validate() const;          // ParameterError naming the option
 };
 
@@ -69,7 +70,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 class Generator {
  public:
   Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-            const nn::SamplingControls& sampling);
+            const nn::SamplingControls& sampling, bool bf16 = false);
 
   // The next frame of every stream, [streams][joints * 3] in metres.
   const std::vector<float>& next();

@@ -79,16 +79,30 @@ void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T*
   }
 }
 
+// Sizes the activations and puts the initial state (zeros where null) first.
 template <typename T>
-void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh, const T* packed_w_ih) {
-  const int H = shape.hidden, G = 4 * H;
+void start_state(int steps, int batch, int H, const T* h0, const T* c0, LstmActivations<T>& acts) {
   acts.resize(steps, batch, H);
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
   if (h0) std::copy(h0, h0 + frame, acts.hidden.begin());
   else std::fill(acts.hidden.begin(), acts.hidden.begin() + frame, T(0));
   if (c0) std::copy(c0, c0 + frame, acts.cell.begin());
   else std::fill(acts.cell.begin(), acts.cell.begin() + frame, T(0));
+}
+
+void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<float>& w, const float* x, int steps, int batch,
+                       const float* h0, const float* c0, LstmActivations<float>& acts, const std::uint16_t* packed_w_hh,
+                       const std::uint16_t* packed_w_ih) {
+  start_state(steps, batch, shape.hidden, h0, c0, acts);
+  kernels::forward_steps_bf16(w, packed_w_hh, packed_w_ih, shape.input, shape.hidden, acts, x);
+}
+
+template <typename T>
+void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh, const T* packed_w_ih) {
+  const int H = shape.hidden, G = 4 * H;
+  const std::size_t frame = static_cast<std::size_t>(batch) * H;
+  start_state(steps, batch, H, h0, c0, acts);
   if constexpr (std::is_same_v<T, float>) {
     // One frame at a time (generation): the kernel reads W_ih beside W_hh.
     if (packed_w_hh && packed_w_ih && kernels::applies(H))

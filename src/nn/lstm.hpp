@@ -9,6 +9,7 @@
 // between the two unchanged. Sequences are time-major: [T, B, features].
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace chor::nn {
@@ -69,6 +70,12 @@ template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
                   const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr,
                   const T* packed_w_ih = nullptr);
+
+// The forward pass with both products in bfloat16 (float32 sums), from
+// weights packed by kernels::pack_bf16; needs kernels::bf16_available().
+void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<float>& w, const float* x, int steps, int batch,
+                       const float* h0, const float* c0, LstmActivations<float>& acts, const std::uint16_t* packed_w_hh,
+                       const std::uint16_t* packed_w_ih);
 
 // Backward: dy [T, B, H] is the loss gradient of every output h_t, dh_last and
 // dc_last [B, H] (may be null) that of the final state. Accumulates into grads

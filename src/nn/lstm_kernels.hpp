@@ -6,6 +6,7 @@
 // BLAS path (and double precision always takes it) when these do not apply.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 
 #include "nn/lstm.hpp"
 
@@ -44,5 +45,18 @@ void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hi
 // gradients.
 void backward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, const LstmActivations<float>& acts, const float* dy,
                     float* dh, float* dc, float* dgates, LstmWeights<float>& grads);
+
+// bfloat16 products with float32 accumulation (AVX512_BF16), weights kept in
+// float32 and rounded when packed: an inference option (generation and
+// evaluation), measured against float32 in tests/nn/test_kernels.cpp.
+bool bf16_available();
+// A [4H, K] weight (W_ih or W_hh) as [H/16][K/2][4][16][2] bf16, K padded to even.
+std::size_t packed_bf16_size(int K, int hidden);
+void pack_bf16(const float* w, int K, int hidden, std::uint16_t* packed);
+// The forward time loop with both products in the kernel, in bf16: on entry
+// hidden[0] and cell[0] hold the initial state; x is [T, B, input].
+void forward_steps_bf16(const LstmWeights<float>& w, const std::uint16_t* packed_w_hh,
+                        const std::uint16_t* packed_w_ih, int input, int hidden, LstmActivations<float>& acts,
+                        const float* x);
 
 }  // namespace chor::nn::kernels

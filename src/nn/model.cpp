@@ -102,6 +102,28 @@ std::pair<const T*, const T*> packed_weights(const ModelLayout& L, const T* para
   return {nullptr, nullptr};
 }
 
+// Whether this pass runs in bf16, packing the weights as its layout needs.
+template <typename T>
+bool pack_bf16_weights(const ModelLayout& L, const T* params, ModelWorkspace<T>& ws) {
+  if constexpr (std::is_same_v<T, float>) {
+    if (!ws.bf16 || !kernels::bf16_available() || !kernels::applies(L.config.hidden)) return false;
+    const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
+    const bool fresh = ws.weights_fixed && ws.packed_for == params && ws.bf16_w_hh.size() == L.lstm.size();
+    if (fresh) return true;
+    ws.bf16_w_hh.resize(layers);
+    ws.bf16_w_ih.resize(layers);
+    for (int l = 0; l < layers; ++l) {
+      const LstmWeights<T> w = L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l));
+      ws.bf16_w_hh[l].resize(kernels::packed_bf16_size(H, H));
+      kernels::pack_bf16(w.w_hh, H, H, ws.bf16_w_hh[l].data());
+      ws.bf16_w_ih[l].resize(kernels::packed_bf16_size(L.lstm[l].input, H));
+      kernels::pack_bf16(w.w_ih, L.lstm[l].input, H, ws.bf16_w_ih[l].data());
+    }
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 template <typename T>
@@ -113,8 +135,17 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
   ws.packed_w_hh.resize(layers);
   ws.packed_w_ih.resize(layers);
   const bool carry = state && !state->h.empty();
+  const bool bf16 = pack_bf16_weights(L, params, ws);
   for (int l = 0; l < layers; ++l) {
     const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    if constexpr (std::is_same_v<T, float>) {
+      if (bf16) {
+        lstm_forward_bf16(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
+                          carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l],
+                          ws.bf16_w_hh[l].data(), ws.bf16_w_ih[l].data());
+        continue;
+      }
+    }
     const auto [hh, ih] = packed_weights(L, params, l, ws);
     // Single steps read W_ih in the kernel; longer windows project all their inputs in one GEMM.
     lstm_forward(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,

@@ -64,6 +64,10 @@ struct ModelWorkspace {
   // single steps that read both in one pass.
   std::vector<std::vector<T>> packed_w_hh, packed_w_ih;
   bool weights_fixed = false;
+  // Forward passes with bfloat16 products (float32 sums and weights), where
+  // the CPU has AVX512_BF16: an inference option, validated against float32.
+  bool bf16 = false;
+  std::vector<std::vector<std::uint16_t>> bf16_w_hh, bf16_w_ih;
   const T* packed_for = nullptr;
 };
 

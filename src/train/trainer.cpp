@@ -267,11 +267,13 @@ ValidationSet make_validation_set(const Corpus& corpus, int seq, int max_windows
 }
 
 ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const ValidationSet& v,
-                             int batch) {
+                             int batch, bool bf16 = false) {
   ValidationMetrics m;
   m.windows = v.refs.size();
   if (v.refs.empty()) return m;
   nn::ModelWorkspace<float> ws;
+  ws.weights_fixed = true;  // for this call: packed once for all its batches
+  ws.bf16 = bf16;
   std::vector<float> x;
   const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   double loss = 0, sq = 0, values = 0;
@@ -340,13 +342,13 @@ RunMetrics baselines_on(const Sequences& train, const ValidationSet& v) {
 }  // namespace
 
 ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
-                                     const Corpus& corpus, int seq, int max_windows, int batch) {
-  return metrics_on(layout, params, make_validation_set(corpus, seq, max_windows), batch);
+                                     const Corpus& corpus, int seq, int max_windows, int batch, bool bf16) {
+  return metrics_on(layout, params, make_validation_set(corpus, seq, max_windows), batch, bf16);
 }
 
 double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
-                      int max_windows, int batch) {
-  return validation_metrics(layout, params, corpus, seq, max_windows, batch).nll;
+                      int max_windows, int batch, bool bf16) {
+  return validation_metrics(layout, params, corpus, seq, max_windows, batch, bf16).nll;
 }
 
 double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows) {

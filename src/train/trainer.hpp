@@ -69,10 +69,11 @@ struct ValidationMetrics {
   double mse = std::numeric_limits<double>::quiet_NaN();
   std::size_t windows = 0;
 };
+// bf16: the forward pass in bfloat16 products (nn::ModelWorkspace::bf16).
 ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
-                                     const Corpus& corpus, int seq, int max_windows, int batch);
+                                     const Corpus& corpus, int seq, int max_windows, int batch, bool bf16 = false);
 double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus,
-                      int seq, int max_windows, int batch);
+                      int seq, int max_windows, int batch, bool bf16 = false);
 
 // The paper's eq. (7) baseline, x_{t+1} = 2 x_t - x_{t-1} (no training): its
 // mean squared error per value on the same frames as validation_metrics.

@@ -13,6 +13,7 @@
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
 #include "motion/bvh.hpp"
+#include "nn/lstm_kernels.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/import.hpp"
 #include "motion/kinect_csv.hpp"
@@ -241,6 +242,28 @@ TEST_F(GenerateTest, CliWritesEveryFormatAndTheSameFilesForTheSameSeed) {
   for (const char* f : {"02-var1.npy", "02-var2.bvh", "02-var2.csv"})
     EXPECT_EQ(read_text(out.path / "a" / f), read_text(out.path / "b" / f)) << f;
   EXPECT_NE(read_text(out.path / "a" / "02-var1.npy"), read_text(out.path / "c" / "02-var1.npy"));
+}
+
+// --bf16 runs the bfloat16 products (recorded in the manifest) and lands near
+// the float32 dance in most-likely mode, a little off it.
+TEST_F(GenerateTest, CliBfloat16MostLikelyStaysNearFloat32) {
+  if (!nn::kernels::bf16_available()) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  test::TempDir out;
+  const std::string base = "generate --model " + run.string() + " --prime " + salsa("02.bvh") +
+                           ":100-400 --fps-in 60 --frames 10 --most-likely --format npy -q ";
+  ASSERT_EQ(run_chor(base + "-o " + (out.path / "f32").string()).exit_code, 0);
+  auto r = run_chor(base + "--bf16 -o " + (out.path / "bf16").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json manifest = nlohmann::json::parse(read_text(out.path / "bf16" / "generate.json"));
+  EXPECT_EQ(manifest["precision"], "bf16");
+  const Clip a = load_clip(out.path / "f32" / "02-var1.json"), b = load_clip(out.path / "bf16" / "02-var1.json");
+  ASSERT_EQ(a.positions.size(), b.positions.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.positions.size(); ++i)
+    worst = std::max(worst, static_cast<double>(std::abs(a.positions[i] - b.positions[i])));
+  std::printf("  bf16 vs float32, 10 most-likely frames: largest joint difference %.2f mm\n", worst * 1000);
+  EXPECT_GT(worst, 0.0);
+  EXPECT_LT(worst, 0.05);  // metres
 }
 
 TEST_F(GenerateTest, CliStreamsJsonLinesAtTheRate) {

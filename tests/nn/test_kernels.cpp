@@ -200,5 +200,33 @@ TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
   }
 }
 
+// bfloat16 products: about three significant digits a product, float32 sums,
+// so the head's outputs land within ~1 % of float32's but not on them.
+TEST_F(LstmKernels, Bfloat16ProductsStayNearFloat32) {
+  if (!kernels::bf16_available()) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  ModelConfig config;
+  config.input = 75;
+  config.hidden = 64;
+  config.layers = 2;
+  config.mixtures = 4;
+  const ModelLayout layout = make_layout(config);
+  std::vector<float> params;
+  init_parameters(layout, 8, params);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<float> n(0, 1);
+  const int steps = 6, batch = 3;
+  std::vector<float> x(static_cast<std::size_t>(steps) * batch * config.input);
+  for (float& v : x) v = n(rng);
+  ModelWorkspace<float> f32, b16;
+  b16.bf16 = true;
+  model_forward(layout, params.data(), x.data(), steps, batch, f32, static_cast<RecurrentState<float>*>(nullptr));
+  model_forward(layout, params.data(), x.data(), steps, batch, b16, static_cast<RecurrentState<float>*>(nullptr));
+  const std::vector<double> reference(f32.z.begin(), f32.z.end());
+  const double err = normwise(b16.z, reference);
+  std::printf("  bf16 head outputs: normwise %.1e from float32\n", err);
+  EXPECT_GT(err, 1e-5);  // it did round
+  EXPECT_LT(err, 1e-2);
+}
+
 }  // namespace
 }  // namespace chor::nn

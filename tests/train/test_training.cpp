@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "nn/lstm_kernels.hpp"
+
 #include "common/errors.hpp"
 #include "common/safetensors.hpp"
 #include "motion/corpus.hpp"
@@ -120,6 +122,14 @@ TEST(Training, ASmallModelLearnsRealDance) {
   // The best checkpoint holds the lowest validation NLL.
   const LoadedModel best = load_model(tmp.path / "run", "best");
   EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), last_val, 1e-3);
+  // The bfloat16 option is kept only while it stays within 1 % of float32.
+  if (nn::kernels::bf16_available()) {
+    const double bf16 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch, true);
+    std::printf("  validation NLL in bfloat16 products %.2f, float32 %.2f (%.2f %%)\n", bf16, last_val,
+                100 * std::abs(bf16 - last_val) / std::abs(last_val));
+    EXPECT_LT(std::abs(bf16 - last_val), 0.01 * std::abs(last_val));
+    EXPECT_NE(bf16, last_val) << "the bf16 path ran";
+  }
 }
 
 TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
