@@ -1,6 +1,7 @@
 // chor bench: training and generation speed of the numeric core, in the
 // reference's configurations, so that runs compare as ratios against
 // ../shared/bench/peer_pytorch.py measured on the same machine (scripts/bench.sh).
+#include <immintrin.h>
 #include <omp.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -109,36 +110,47 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats) {
 // weights this is the bound on single-stream generation, caches included.
 // Measured in a child process so that its buffer stays out of this process's
 // peak memory.
+// Sums n floats (n a multiple of 128) with eight independent AVX-512 chains,
+// so that only the memory system limits it.
+__attribute__((target("avx512f"))) float sum_avx512(const float* p, std::size_t n) {
+  __m512 acc[8];
+  for (__m512& a : acc) a = _mm512_setzero_ps();
+  for (std::size_t j = 0; j < n; j += 128)
+    for (int k = 0; k < 8; ++k) acc[k] = _mm512_add_ps(acc[k], _mm512_loadu_ps(p + j + 16 * k));
+  for (int k = 1; k < 8; ++k) acc[0] = _mm512_add_ps(acc[0], acc[k]);
+  float lanes[16];
+  _mm512_storeu_ps(lanes, acc[0]);
+  return std::accumulate(lanes, lanes + 16, 0.0f);
+}
+
+float sum_portable(const float* p, std::size_t n) {
+  float lanes[16] = {};
+  for (std::size_t j = 0; j < n; j += 16)
+    for (int l = 0; l < 16; ++l) lanes[l] += p[j + l];
+  return std::accumulate(lanes, lanes + 16, 0.0f);
+}
+
 double measure_read_bandwidth(std::size_t bytes, int threads) {
-  using Lanes = float __attribute__((vector_size(64)));  // 16 floats; four of them keep the loads in flight
   constexpr int kPasses = 20;
-  std::vector<Lanes> buffer(std::max<std::size_t>(bytes / sizeof(Lanes), 4 * threads), Lanes{} + 1.0f);
-  const std::size_t part = buffer.size() / threads / 4 * 4;
+  const std::size_t part = std::max<std::size_t>(bytes / sizeof(float) / threads / 128, 1) * 128;
+  std::vector<float> buffer(part * threads, 1.0f);
+  const bool avx512 = __builtin_cpu_supports("avx512f");
   std::vector<double> sums(threads);
   std::atomic<int> ready{0};
   std::vector<std::thread> pool;
   Clock::time_point t0;
   for (int k = 0; k < threads; ++k)
     pool.emplace_back([&, k] {
-      const Lanes* p = buffer.data() + k * part;
+      const float* p = buffer.data() + k * part;
       if (ready.fetch_add(1) + 1 == threads) t0 = Clock::now();
       while (ready.load() < threads) {
       }
-      Lanes a{}, b{}, c{}, d{};
-      for (int pass = 0; pass < kPasses; ++pass)
-        for (std::size_t j = 0; j < part; j += 4) {
-          a += p[j];
-          b += p[j + 1];
-          c += p[j + 2];
-          d += p[j + 3];
-        }
-      const Lanes all = a + b + c + d;
-      for (int l = 0; l < 16; ++l) sums[k] += all[l];
+      for (int pass = 0; pass < kPasses; ++pass) sums[k] += avx512 ? sum_avx512(p, part) : sum_portable(p, part);
     });
   for (std::thread& t : pool) t.join();
   const double t = std::chrono::duration<double>(Clock::now() - t0).count();
   const double total = std::accumulate(sums.begin(), sums.end(), 0.0);
-  return total > 0 ? static_cast<double>(part * threads) * sizeof(Lanes) * kPasses / t / 1e9 : 0.0;
+  return total > 0 ? static_cast<double>(buffer.size()) * sizeof(float) * kPasses / t / 1e9 : 0.0;
 }
 
 double read_bandwidth_gbs(std::size_t bytes) {
