@@ -79,9 +79,8 @@ void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T*
   }
 }
 
-// Sizes the activations and puts the initial state (zeros where null) first.
 template <typename T>
-void start_state(int steps, int batch, int H, const T* h0, const T* c0, LstmActivations<T>& acts) {
+void lstm_begin(int steps, int batch, int H, const T* h0, const T* c0, LstmActivations<T>& acts) {
   acts.resize(steps, batch, H);
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
   if (h0) std::copy(h0, h0 + frame, acts.hidden.begin());
@@ -93,7 +92,7 @@ void start_state(int steps, int batch, int H, const T* h0, const T* c0, LstmActi
 void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<float>& w, const float* x, int steps, int batch,
                        const float* h0, const float* c0, LstmActivations<float>& acts, const std::uint16_t* packed_w_hh,
                        const std::uint16_t* packed_w_ih) {
-  start_state(steps, batch, shape.hidden, h0, c0, acts);
+  lstm_begin(steps, batch, shape.hidden, h0, c0, acts);
   kernels::forward_steps_bf16(w, packed_w_hh, packed_w_ih, shape.input, shape.hidden, acts, x);
 }
 
@@ -102,7 +101,7 @@ void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, i
                   const T* c0, LstmActivations<T>& acts, const T* packed_w_hh, const T* packed_w_ih) {
   const int H = shape.hidden, G = 4 * H;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
-  start_state(steps, batch, H, h0, c0, acts);
+  lstm_begin(steps, batch, H, h0, c0, acts);
   if constexpr (std::is_same_v<T, float>) {
     // One frame at a time (generation): the kernel reads W_ih beside W_hh.
     if (packed_w_hh && packed_w_ih && kernels::applies(H))
@@ -220,6 +219,7 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
 #define CHOR_INSTANTIATE_LSTM(T)                                                                              \
   template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                   \
   template struct LstmActivations<T>;                                                                        \
+  template void lstm_begin<T>(int, int, int, const T*, const T*, LstmActivations<T>&);                        \
   template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*, \
                                 LstmActivations<T>&, const T*, const T*);                                                        \
   template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,   \

@@ -60,6 +60,11 @@ struct LstmBackwardScratch {
   std::vector<T> dc;      // [B, H]
 };
 
+// Sizes the activations for T steps and puts the initial state (zeros where
+// null) first: what lstm_forward does before its time loop.
+template <typename T>
+void lstm_begin(int steps, int batch, int hidden, const T* h0, const T* c0, LstmActivations<T>& acts);
+
 // Forward over x [T, B, in] from the state (h0, c0) [B, H] (null: zeros).
 // packed_w_hh: W_hh as kernels::pack_recurrent lays it out, for the AVX-512
 // time loops (float only; null: the BLAS path). The same for the backward.

@@ -280,41 +280,60 @@ void pack_input(const float* w_ih, int input, int H, float* packed) {
       }
 }
 
-void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts,
-                   const float* packed_input, int input, const float* x) {
-  const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
+namespace {
+
+// One layer's time loop, run by thread `id` of a team of `team`.
+void forward_team(const ForwardLayer& L, int id, int team, StepBarrier& barrier) {
+  LstmActivations<float>& acts = *L.acts;
+  const int H = L.hidden, T = acts.steps, B = acts.batch, blocks = H / kBlock, input = L.input;
   const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
-  const int threads = threads_for(8.0 * B * H * H, blocks);
+  const Slice mine = slice_of(blocks, id, team);
+  const RowTiles tiles(B, kForwardRows);
+  for (int t = 0; t < T; ++t) {
+    float* g = acts.gates.data() + t * B * G;
+    const float* h_prev = acts.hidden.data() + t * frame;
+    const float* c_prev = acts.cell.data() + t * frame;
+    float* c = acts.cell.data() + (t + 1) * frame;
+    float* h = acts.hidden.data() + (t + 1) * frame;
+    float* tc = acts.tanh_c.data() + t * frame;
+    const float* xt = L.packed_w_ih ? L.x + static_cast<std::size_t>(t) * B * input : nullptr;
+    for (int p = mine.begin; p < mine.end; ++p) {
+      const float* panel = L.packed_w_hh + static_cast<std::size_t>(p) * H * 64;
+      const float* input_panel = L.packed_w_ih ? L.packed_w_ih + static_cast<std::size_t>(p) * input * 64 : nullptr;
+      for (int i = 0; i < tiles.count; ++i) {
+        const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
+        const std::size_t at = static_cast<std::size_t>(r) * H;
+        forward_tile_of(rows, std::make_integer_sequence<int, kForwardRows>{})(
+            panel, input_panel, input, xt ? xt + static_cast<std::size_t>(r) * input : nullptr, H, h_prev + at,
+            g + r * G, *L.w, c_prev + at, c + at, tc + at, h + at, p * kBlock);
+      }
+    }
+    barrier.wait();
+  }
+}
+
+}  // namespace
+
+void forward_layers(const ForwardLayer* layers, int count) {
+  int threads = 1;
+  for (int l = 0; l < count; ++l) {
+    const ForwardLayer& L = layers[l];
+    const double k = L.hidden + (L.packed_w_ih ? L.input : 0);
+    threads = std::max(threads, threads_for(8.0 * L.acts->batch * L.hidden * k, L.hidden / kBlock));
+  }
   StepBarrier barrier;
 #pragma omp parallel num_threads(threads)
   {
 #pragma omp single
     barrier.set_threads(omp_get_num_threads());
-    const Slice mine = slice_of(blocks, omp_get_thread_num(), omp_get_num_threads());
-    for (int t = 0; t < T; ++t) {
-      float* g = acts.gates.data() + t * B * G;
-      const float* h_prev = acts.hidden.data() + t * frame;
-      const float* c_prev = acts.cell.data() + t * frame;
-      float* c = acts.cell.data() + (t + 1) * frame;
-      float* h = acts.hidden.data() + (t + 1) * frame;
-      float* tc = acts.tanh_c.data() + t * frame;
-      for (int p = mine.begin; p < mine.end; ++p) {
-        const float* panel = packed + static_cast<std::size_t>(p) * H * 64;
-        const int unit = p * kBlock;
-        const RowTiles tiles(B, kForwardRows);
-        const float* input_panel = packed_input ? packed_input + static_cast<std::size_t>(p) * input * 64 : nullptr;
-        const float* xt = x ? x + static_cast<std::size_t>(t) * B * input : nullptr;
-        for (int i = 0; i < tiles.count; ++i) {
-          const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
-          const std::size_t at = static_cast<std::size_t>(r) * H;
-          forward_tile_of(rows, std::make_integer_sequence<int, kForwardRows>{})(
-              panel, input_panel, input, xt ? xt + static_cast<std::size_t>(r) * input : nullptr, H, h_prev + at,
-              g + r * G, w, c_prev + at, c + at, tc + at, h + at, unit);
-        }
-      }
-      barrier.wait();
-    }
+    for (int l = 0; l < count; ++l) forward_team(layers[l], omp_get_thread_num(), omp_get_num_threads(), barrier);
   }
+}
+
+void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts,
+                   const float* packed_input, int input, const float* x) {
+  const ForwardLayer layer{&w, packed, packed_input, input, H, &acts, x};
+  forward_layers(&layer, 1);
 }
 
 // ---------------------------------------------------------------- backward

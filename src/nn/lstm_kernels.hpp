@@ -39,6 +39,19 @@ void pack_input(const float* w_ih, int input, int hidden, float* packed);
 void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts,
                    const float* packed_w_ih = nullptr, int input = 0, const float* x = nullptr);
 
+// Several layers' forward loops in one OpenMP region, one after the other
+// (layer l+1's x being layer l's outputs): a generation frame starts the
+// threads once, not once a layer. Each as forward_steps.
+struct ForwardLayer {
+  const LstmWeights<float>* w;
+  const float* packed_w_hh;
+  const float* packed_w_ih;  // null: acts.gates holds the input projections
+  int input, hidden;
+  LstmActivations<float>* acts;
+  const float* x;
+};
+void forward_layers(const ForwardLayer* layers, int count);
+
 // The backward time loop of lstm_backward: from dy [T, B, H] and the state
 // gradients in dh and dc (on entry those of the final state, on exit those of
 // the initial state), writes dgates [T, B, 4H] and accumulates the peephole

@@ -124,6 +124,33 @@ bool pack_bf16_weights(const ModelLayout& L, const T* params, ModelWorkspace<T>&
   return false;
 }
 
+// One generation step of the whole stack in one OpenMP region (every layer's
+// weights packed, W_ih included); false where that does not apply.
+template <typename T>
+bool single_step_in_one_region(const ModelLayout& L, const T* params, const T* x, int batch, ModelWorkspace<T>& ws,
+                               const RecurrentState<T>* state) {
+  if constexpr (std::is_same_v<T, float>) {
+    const int layers = static_cast<int>(L.lstm.size());
+    static thread_local std::vector<LstmWeights<float>> weights;
+    static thread_local std::vector<kernels::ForwardLayer> plan;
+    weights.resize(layers);
+    plan.resize(layers);
+    for (int l = 0; l < layers; ++l) {
+      const auto [hh, ih] = packed_weights(L, params, l, ws);
+      if (!hh || !ih) return false;
+      weights[l] = L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l));
+      const bool carry = state && !state->h.empty();
+      lstm_begin(1, batch, L.config.hidden, carry ? state->h[l].data() : nullptr,
+                 carry ? state->c[l].data() : nullptr, ws.layers[l]);
+      plan[l] = {&weights[l], hh, ih, L.lstm[l].input, L.config.hidden, &ws.layers[l],
+                 l == 0 ? x : ws.layers[l - 1].outputs()};
+    }
+    kernels::forward_layers(plan.data(), layers);
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 template <typename T>
@@ -136,7 +163,8 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
   ws.packed_w_ih.resize(layers);
   const bool carry = state && !state->h.empty();
   const bool bf16 = pack_bf16_weights(L, params, ws);
-  for (int l = 0; l < layers; ++l) {
+  const bool stepped = !bf16 && steps == 1 && ws.weights_fixed && single_step_in_one_region(L, params, x, batch, ws, state);
+  for (int l = 0; l < layers && !stepped; ++l) {
     const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
     if constexpr (std::is_same_v<T, float>) {
       if (bf16) {
