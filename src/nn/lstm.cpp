@@ -98,15 +98,10 @@ void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<float>& w, cons
 
 template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh, const T* packed_w_ih) {
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh) {
   const int H = shape.hidden, G = 4 * H;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
   lstm_begin(steps, batch, H, h0, c0, acts);
-  if constexpr (std::is_same_v<T, float>) {
-    // One frame at a time (generation): the kernel reads W_ih beside W_hh.
-    if (packed_w_hh && packed_w_ih && kernels::applies(H))
-      return kernels::forward_steps(w, packed_w_hh, H, acts, packed_w_ih, shape.input, x);
-  }
   // The input projections of all steps in one GEMM, bias included.
   T* gates = acts.gates.data();
   broadcast_rows(w.bias, steps * batch, G, gates);
@@ -221,7 +216,7 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
   template struct LstmActivations<T>;                                                                        \
   template void lstm_begin<T>(int, int, int, const T*, const T*, LstmActivations<T>&);                        \
   template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*, \
-                                LstmActivations<T>&, const T*, const T*);                                                        \
+                                LstmActivations<T>&, const T*);                                                        \
   template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,   \
                                  const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                      \
                                  LstmBackwardScratch<T>&, const T*);

@@ -68,13 +68,9 @@ void lstm_begin(int steps, int batch, int hidden, const T* h0, const T* c0, Lstm
 // Forward over x [T, B, in] from the state (h0, c0) [B, H] (null: zeros).
 // packed_w_hh: W_hh as kernels::pack_recurrent lays it out, for the AVX-512
 // time loops (float only; null: the BLAS path). The same for the backward.
-// packed_w_ih (with packed_w_hh): W_ih as kernels::pack_input lays it out; the
-// kernel then computes the input products too, instead of one GEMM for all
-// steps (for generation's single steps).
 template <typename T>
 void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
-                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr,
-                  const T* packed_w_ih = nullptr);
+                  const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr);
 
 // The forward pass with both products in bfloat16 (float32 sums), from
 // weights packed by kernels::pack_bf16; needs kernels::bf16_available().

@@ -245,20 +245,30 @@ bool applies(int hidden) { return available() && hidden % kBlock == 0; }
 
 std::size_t packed_size(int H) { return static_cast<std::size_t>(8) * H * H; }
 
+namespace {
+
+// Block p of a [4H, K] weight in the forward layout [K][4 gates][16 units],
+// copied in 16 x 16 tiles so that both sides stay in cache lines.
+void pack_forward_block(const float* w, int K, int H, int p, float* out) {
+  for (int k0 = 0; k0 < K; k0 += kBlock) {
+    const int k1 = std::min(K, k0 + kBlock);
+    for (int q = 0; q < 4; ++q)
+      for (int u = 0; u < kBlock; ++u) {
+        const float* row = w + (static_cast<std::size_t>(q) * H + p * kBlock + u) * K;
+        for (int k = k0; k < k1; ++k) out[static_cast<std::size_t>(k) * 64 + q * kBlock + u] = row[k];
+      }
+  }
+}
+
+}  // namespace
+
 void pack_recurrent(const float* w_hh, int H, float* packed) {
   const int blocks = H / kBlock;
   const std::size_t G = 4 * static_cast<std::size_t>(H);
   float* backward = packed + packed_size(H) / 2;
 #pragma omp parallel for schedule(static)
   for (int p = 0; p < blocks; ++p) {
-    // forward: [block][k][gate][16], read in 16 x 16 tiles so that both sides stay in cache lines
-    for (int k0 = 0; k0 < H; k0 += kBlock)
-      for (int q = 0; q < 4; ++q)
-        for (int u = 0; u < kBlock; ++u) {
-          const float* row = w_hh + (static_cast<std::size_t>(q) * H + p * kBlock + u) * H + k0;
-          float* out = packed + (static_cast<std::size_t>(p) * H + k0) * 64 + q * kBlock + u;
-          for (int k = 0; k < kBlock; ++k) out[k * 64] = row[k];
-        }
+    pack_forward_block(w_hh, H, H, p, packed + static_cast<std::size_t>(p) * H * 64);
     // backward: [block][n][16]
     float* out = backward + p * G * kBlock;
     for (std::size_t n = 0; n < G; ++n)
@@ -271,13 +281,7 @@ std::size_t packed_input_size(int input, int H) { return static_cast<std::size_t
 void pack_input(const float* w_ih, int input, int H, float* packed) {
   const int blocks = H / kBlock;
 #pragma omp parallel for schedule(static)
-  for (int p = 0; p < blocks; ++p)
-    for (int q = 0; q < 4; ++q)
-      for (int u = 0; u < kBlock; ++u) {
-        const float* row = w_ih + (static_cast<std::size_t>(q) * H + p * kBlock + u) * input;
-        float* out = packed + static_cast<std::size_t>(p) * input * 64 + q * kBlock + u;
-        for (int k = 0; k < input; ++k) out[k * 64] = row[k];
-      }
+  for (int p = 0; p < blocks; ++p) pack_forward_block(w_ih, input, H, p, packed + static_cast<std::size_t>(p) * input * 64);
 }
 
 namespace {
@@ -330,9 +334,8 @@ void forward_layers(const ForwardLayer* layers, int count) {
   }
 }
 
-void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts,
-                   const float* packed_input, int input, const float* x) {
-  const ForwardLayer layer{&w, packed, packed_input, input, H, &acts, x};
+void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts) {
+  const ForwardLayer layer{&w, packed, nullptr, 0, H, &acts, nullptr};
   forward_layers(&layer, 1);
 }
 

@@ -26,22 +26,21 @@ bool applies(int hidden);
 std::size_t packed_size(int hidden);
 void pack_recurrent(const float* w_hh, int hidden, float* packed);
 
-// W_ih [4H, in] in the forward layout [H/16][in][4][16], for steps that take
-// their input product from the kernel too (generation, one frame at a time:
-// no GEMM call, one pass over the weights).
+// W_ih [4H, in] in the forward layout [H/16][in][4][16], for generation's
+// single steps, which take their input product from the kernel too
+// (forward_layers: no GEMM call, one pass over the weights).
 std::size_t packed_input_size(int input, int hidden);
 void pack_input(const float* w_ih, int input, int hidden, float* packed);
 
 // The forward time loop of lstm_forward: on entry hidden[0] and cell[0] hold
 // the initial state and acts.gates the input projections and bias of every
-// step, or, with packed_w_ih, nothing: then the kernel adds bias and x_t W_ih
-// itself (x [T, B, input]).
-void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts,
-                   const float* packed_w_ih = nullptr, int input = 0, const float* x = nullptr);
+// step.
+void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts);
 
 // Several layers' forward loops in one OpenMP region, one after the other
 // (layer l+1's x being layer l's outputs): a generation frame starts the
-// threads once, not once a layer. Each as forward_steps.
+// threads once, not once a layer. Each as forward_steps, or, with
+// packed_w_ih, adding bias and x_t W_ih in the kernel (x [T, B, input]).
 struct ForwardLayer {
   const LstmWeights<float>* w;
   const float* packed_w_hh;

@@ -174,11 +174,10 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
         continue;
       }
     }
-    const auto [hh, ih] = packed_weights(L, params, l, ws);
-    // Single steps read W_ih in the kernel; longer windows project all their inputs in one GEMM.
+    // Windows project all their inputs in one GEMM (single steps took the region above).
     lstm_forward(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
-                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l], hh,
-                 steps == 1 ? ih : nullptr);
+                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l],
+                 packed_weights(L, params, l, ws).first);
   }
   ws.packed_for = params;
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());

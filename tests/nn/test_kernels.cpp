@@ -97,6 +97,30 @@ void check_case(const Case& k) {
   EXPECT_LT(err_fast, std::max(10 * err_blas, 1e-6));
 }
 
+// A two-layer model with PyTorch's initialization.
+struct SmallModel {
+  ModelLayout layout;
+  std::vector<float> params;
+};
+SmallModel small_model(int input, int hidden, int mixtures, std::uint64_t seed) {
+  ModelConfig config;
+  config.input = input;
+  config.hidden = hidden;
+  config.layers = 2;
+  config.mixtures = mixtures;
+  SmallModel m{make_layout(config), {}};
+  init_parameters(m.layout, seed, m.params);
+  return m;
+}
+
+std::vector<float> normal_values(std::size_t count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> n(0, 1);
+  std::vector<float> v(count);
+  for (float& e : v) e = n(rng);
+  return v;
+}
+
 class LstmKernels : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -122,19 +146,9 @@ TEST_F(LstmKernels, SaturatedGatesStayFinite) {
 }
 
 TEST_F(LstmKernels, ModelLossMatchesBlasPath) {
-  ModelConfig config;
-  config.input = 6;
-  config.hidden = 32;
-  config.layers = 2;
-  config.mixtures = 3;
-  const ModelLayout layout = make_layout(config);
-  std::vector<float> params;
-  init_parameters(layout, 3, params);
-  std::mt19937_64 rng(5);
-  std::normal_distribution<float> n(0, 1);
+  auto [layout, params] = small_model(6, 32, 3, 3);
   const int steps = 6, batch = 5;
-  std::vector<float> x(static_cast<std::size_t>(steps + 1) * batch * config.input);
-  for (float& v : x) v = n(rng);
+  const std::vector<float> x = normal_values(static_cast<std::size_t>(steps + 1) * batch * 6, 5);
   ModelWorkspace<float> ws;
   std::vector<float> g_fast(params.size(), 0.f), g_blas(params.size(), 0.f);
   const double fast = model_loss(layout, params.data(), x.data(), steps, batch, ws, g_fast.data());
@@ -158,21 +172,11 @@ TEST_F(LstmKernels, ModelLossMatchesBlasPath) {
 // Generation's path: single steps with fixed weights, where the kernel reads
 // W_ih itself, against the BLAS path over the same steps and one window.
 TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
-  ModelConfig config;
-  config.input = 7;  // not a multiple of anything
-  config.hidden = 48;
-  config.layers = 2;
-  config.mixtures = 2;
-  const ModelLayout layout = make_layout(config);
-  std::vector<float> params;
-  init_parameters(layout, 4, params);
-  std::mt19937_64 rng(6);
-  std::normal_distribution<float> n(0, 1);
+  const auto [layout, params] = small_model(7, 48, 2, 4);  // 7 inputs: not a multiple of anything
   const int steps = 5;
   for (int batch : {1, 3}) {
-    const std::size_t frame = static_cast<std::size_t>(batch) * config.input;
-    std::vector<float> x(steps * frame);
-    for (float& v : x) v = n(rng);
+    const std::size_t frame = static_cast<std::size_t>(batch) * 7;
+    const std::vector<float> x = normal_values(steps * frame, 6 + batch);
     auto run_steps = [&](bool fixed) {
       ModelWorkspace<float> ws;
       ws.weights_fixed = fixed;
@@ -204,19 +208,9 @@ TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
 // so the head's outputs land within ~1 % of float32's but not on them.
 TEST_F(LstmKernels, Bfloat16ProductsStayNearFloat32) {
   if (!kernels::bf16_available()) GTEST_SKIP() << "this CPU has no AVX512_BF16";
-  ModelConfig config;
-  config.input = 75;
-  config.hidden = 64;
-  config.layers = 2;
-  config.mixtures = 4;
-  const ModelLayout layout = make_layout(config);
-  std::vector<float> params;
-  init_parameters(layout, 8, params);
-  std::mt19937_64 rng(9);
-  std::normal_distribution<float> n(0, 1);
+  const auto [layout, params] = small_model(75, 64, 4, 8);
   const int steps = 6, batch = 3;
-  std::vector<float> x(static_cast<std::size_t>(steps) * batch * config.input);
-  for (float& v : x) v = n(rng);
+  const std::vector<float> x = normal_values(static_cast<std::size_t>(steps) * batch * 75, 9);
   ModelWorkspace<float> f32, b16;
   b16.bf16 = true;
   model_forward(layout, params.data(), x.data(), steps, batch, f32, static_cast<RecurrentState<float>*>(nullptr));
