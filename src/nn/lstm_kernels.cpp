@@ -18,8 +18,9 @@
 #define CHOR_AVX512 __attribute__((target("avx512f,avx512dq,fma")))
 
 // GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps(), which its own
-// -Wuninitialized then flags at every inlined min/max/scalef (GCC bug 105593).
+// -W(maybe-)uninitialized then flags at inlined min/max/scalef/reduce (GCC bug 105593).
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 namespace chor::nn::kernels {
 
@@ -134,6 +135,11 @@ int threads_for(double flops, int slices) {
 // acc[r] += x[r, 0..K) times a panel [K][4 gates][16 units]. With one or two
 // rows, odd k go to a second set of accumulators: a single chain per register
 // would wait on the FMA latency at every k.
+// With one or two rows a step streams the weights from L3 faster than the
+// hardware prefetcher fetches them: asking 6 KB ahead measured +15-30 %
+// single-stream frames/s (S and P).
+constexpr int kPrefetchAhead = 1536;  // floats
+
 template <int R>
 CHOR_AVX512 inline void accumulate_panel(__m512 (&acc)[R][4], const float* panel, int K, const float* x,
                                          std::size_t ldx) {
@@ -146,6 +152,8 @@ CHOR_AVX512 inline void accumulate_panel(__m512 (&acc)[R][4], const float* panel
   if constexpr (kSets == 2) {
     for (; k + 1 < K; k += 2) {
       const float* wk = panel + static_cast<std::size_t>(k) * 64;
+#pragma GCC unroll 8
+      for (int l = 0; l < 8; ++l) _mm_prefetch(reinterpret_cast<const char*>(wk + kPrefetchAhead + 16 * l), _MM_HINT_T0);
 #pragma GCC unroll 2
       for (int r = 0; r < R; ++r) {
         const __m512 a = _mm512_set1_ps(x[r * ldx + k]), b = _mm512_set1_ps(x[r * ldx + k + 1]);
@@ -318,7 +326,44 @@ void forward_team(const ForwardLayer& L, int id, int team, StepBarrier& barrier)
 
 }  // namespace
 
-void forward_layers(const ForwardLayer* layers, int count) {
+namespace {
+
+// Outputs [o0, o1) of a LinearProduct, four weight rows at a time (four
+// streams in flight, the next four prefetched as they go), each dotted with
+// every input row while it sits in L1.
+template <int N>
+CHOR_AVX512 void linear_block(const LinearProduct& P, int o) {
+  const int K = P.hidden;
+  const float* w = P.weight + static_cast<std::size_t>(o) * K;
+  for (int r = 0; r < P.rows; ++r) {
+    const float* x = P.x + static_cast<std::size_t>(r) * K;
+    __m512 acc[N];
+#pragma GCC unroll 4
+    for (int j = 0; j < N; ++j) acc[j] = _mm512_setzero_ps();
+    for (int k = 0; k < K; k += 16) {
+      const __m512 xv = _mm512_loadu_ps(x + k);
+#pragma GCC unroll 4
+      for (int j = 0; j < N; ++j) {
+        const float* wj = w + static_cast<std::size_t>(j) * K + k;
+        if (r == 0) _mm_prefetch(reinterpret_cast<const char*>(wj + N * K), _MM_HINT_T0);
+        acc[j] = _mm512_fmadd_ps(_mm512_loadu_ps(wj), xv, acc[j]);
+      }
+    }
+#pragma GCC unroll 4
+    for (int j = 0; j < N; ++j)
+      P.out[static_cast<std::size_t>(r) * P.outputs + o + j] = P.bias[o + j] + _mm512_reduce_add_ps(acc[j]);
+  }
+}
+
+void linear_rows(const LinearProduct& P, int o0, int o1) {
+  int o = o0;
+  for (; o + 4 <= o1; o += 4) linear_block<4>(P, o);
+  for (; o < o1; ++o) linear_block<1>(P, o);
+}
+
+}  // namespace
+
+void forward_layers(const ForwardLayer* layers, int count, const LinearProduct* then) {
   int threads = 1;
   for (int l = 0; l < count; ++l) {
     const ForwardLayer& L = layers[l];
@@ -330,7 +375,12 @@ void forward_layers(const ForwardLayer* layers, int count) {
   {
 #pragma omp single
     barrier.set_threads(omp_get_num_threads());
-    for (int l = 0; l < count; ++l) forward_team(layers[l], omp_get_thread_num(), omp_get_num_threads(), barrier);
+    const int id = omp_get_thread_num(), team = omp_get_num_threads();
+    for (int l = 0; l < count; ++l) forward_team(layers[l], id, team, barrier);
+    if (then) {
+      const Slice rows = slice_of(then->outputs, id, team);
+      linear_rows(*then, rows.begin, rows.end);
+    }
   }
 }
 
@@ -511,6 +561,9 @@ CHOR_AVX512_BF16 inline void accumulate_panel_bf16(__m512 (&acc)[R][4], const st
                                                    const std::uint32_t* x, std::size_t ldx) {
   for (int p = 0; p < pairs; ++p) {
     const std::uint16_t* wp = panel + static_cast<std::size_t>(p) * 128;
+    if constexpr (R <= 2)
+#pragma GCC unroll 4
+      for (int l = 0; l < 4; ++l) _mm_prefetch(reinterpret_cast<const char*>(wp + 2 * kPrefetchAhead + 32 * l), _MM_HINT_T0);
     __m512bh wq[4];
     for (int q = 0; q < 4; ++q) wq[q] = reinterpret_cast<__m512bh>(_mm512_loadu_si512(wp + 32 * q));
 #pragma GCC unroll 16

@@ -49,7 +49,16 @@ struct ForwardLayer {
   LstmActivations<float>* acts;
   const float* x;
 };
-void forward_layers(const ForwardLayer* layers, int count);
+// A linear layer run in the same region after the last LSTM layer:
+// out [rows, outputs] = bias + x [rows, hidden] W^T, W [outputs, hidden].
+struct LinearProduct {
+  const float* weight;
+  const float* bias;
+  int outputs, hidden, rows;
+  const float* x;
+  float* out;
+};
+void forward_layers(const ForwardLayer* layers, int count, const LinearProduct* then = nullptr);
 
 // The backward time loop of lstm_backward: from dy [T, B, H] and the state
 // gradients in dh and dc (on entry those of the final state, on exit those of

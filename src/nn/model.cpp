@@ -124,7 +124,7 @@ bool pack_bf16_weights(const ModelLayout& L, const T* params, ModelWorkspace<T>&
   return false;
 }
 
-// One generation step of the whole stack in one OpenMP region (every layer's
+// One generation step of the whole stack and the head in one OpenMP region (every layer's
 // weights packed, W_ih included); false where that does not apply.
 template <typename T>
 bool single_step_in_one_region(const ModelLayout& L, const T* params, const T* x, int batch, ModelWorkspace<T>& ws,
@@ -145,7 +145,12 @@ bool single_step_in_one_region(const ModelLayout& L, const T* params, const T* x
       plan[l] = {&weights[l], hh, ih, L.lstm[l].input, L.config.hidden, &ws.layers[l],
                  l == 0 ? x : ws.layers[l - 1].outputs()};
     }
-    kernels::forward_layers(plan.data(), layers);
+    // The head's product in the same region: one thread start a frame.
+    const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
+    ws.z.resize(static_cast<std::size_t>(batch) * L.head.outputs());
+    const kernels::LinearProduct head_product{head.weight, head.bias, L.head.outputs(), L.config.hidden, batch,
+                                              ws.layers[layers - 1].outputs(), ws.z.data()};
+    kernels::forward_layers(plan.data(), layers, &head_product);
     return true;
   }
   return false;
@@ -180,9 +185,11 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
                  packed_weights(L, params, l, ws).first);
   }
   ws.packed_for = params;
-  const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
-  ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
-  head_project(L.head, head, ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
+  if (!stepped) {
+    const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
+    ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
+    head_project(L.head, head, ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
+  }
   if (!state) return;
   state->h.resize(layers);
   state->c.resize(layers);
