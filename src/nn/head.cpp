@@ -19,11 +19,13 @@ void head_project(const HeadShape& shape, const HeadWeights<T>& w, const T* h, i
 namespace {
 
 // One frame: returns its NLL; fills dz (if not null) with scale * dNLL/dz.
-// `log_p` is scratch of m values. Computed in double whatever T is: the
-// exponentials of far-away targets would overflow float.
+// `log_p`, `alpha` and `inv_var` are scratch of m, m and m * sigma_values.
+// Computed in double whatever T is: the exponentials of far-away targets
+// would overflow float. Each sigma's exp is taken once (c times fewer with
+// the isotropic sigma).
 template <typename T>
-double frame_nll(const HeadShape& s, const T* z, const T* target, T* dz, double scale, std::vector<double>& log_p,
-                 std::vector<double>& alpha) {
+double frame_nll(const HeadShape& s, const T* z, const T* target, T* dz, double scale, double* log_p, double* alpha,
+                 double* inv_var) {
   const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
   const T* za = z;
   const T* zs = z + m;
@@ -35,15 +37,23 @@ double frame_nll(const HeadShape& s, const T* z, const T* target, T* dz, double 
   for (int k = 0; k < m; ++k) zsum += std::exp(za[k] - zmax);
   const double log_norm = zmax + std::log(zsum);
   const double half_log_2pi = 0.5 * std::log(2 * std::numbers::pi);
+  for (int j = 0; j < m * sv; ++j) inv_var[j] = std::exp(-2 * std::max<double>(zs[j], s.log_sigma_min));
   for (int k = 0; k < m; ++k) {
     alpha[k] = std::exp(za[k] - log_norm);
     double lp = za[k] - log_norm - c * half_log_2pi;
-    for (int d = 0; d < c; ++d) {
-      const double ls = std::max<double>(zs[k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
-      const double diff = static_cast<double>(target[d]) - zm[k * c + d];
-      lp -= 0.5 * diff * diff * std::exp(-2 * ls) + (sv == 1 ? 0 : ls);
+    if (sv == 1) {
+      double squares = 0;
+      for (int d = 0; d < c; ++d) {
+        const double diff = static_cast<double>(target[d]) - zm[k * c + d];
+        squares += diff * diff;
+      }
+      lp -= 0.5 * squares * inv_var[k] + c * std::max<double>(zs[k], s.log_sigma_min);
+    } else {
+      for (int d = 0; d < c; ++d) {
+        const double diff = static_cast<double>(target[d]) - zm[k * c + d];
+        lp -= 0.5 * diff * diff * inv_var[k * c + d] + std::max<double>(zs[k * c + d], s.log_sigma_min);
+      }
     }
-    if (sv == 1) lp -= c * std::max<double>(zs[k], s.log_sigma_min);
     log_p[k] = lp;
   }
   double pmax = log_p[0];
@@ -57,13 +67,12 @@ double frame_nll(const HeadShape& s, const T* z, const T* target, T* dz, double 
       dz[k] = static_cast<T>(scale * (alpha[k] - gamma));
       double dls_iso = 0;
       for (int d = 0; d < c; ++d) {
-        const double raw = zs[k * sv + (sv == 1 ? 0 : d)];
-        const double inv_var = std::exp(-2 * std::max(raw, s.log_sigma_min));
+        const int j = sv == 1 ? k : k * c + d;
         const double diff = static_cast<double>(zm[k * c + d]) - target[d];
-        dz[m + m * sv + k * c + d] = static_cast<T>(scale * gamma * diff * inv_var);
-        const double dls = gamma * (1 - diff * diff * inv_var);
+        dz[m + m * sv + k * c + d] = static_cast<T>(scale * gamma * diff * inv_var[j]);
+        const double dls = gamma * (1 - diff * diff * inv_var[j]);
         if (sv == 1) dls_iso += dls;
-        else dz[m + k * c + d] = static_cast<T>(raw > s.log_sigma_min ? scale * dls : 0);
+        else dz[m + j] = static_cast<T>(zs[j] > s.log_sigma_min ? scale * dls : 0);
       }
       if (sv == 1) dz[m + k] = static_cast<T>(zs[k] > s.log_sigma_min ? scale * dls_iso : 0);
     }
@@ -73,16 +82,25 @@ double frame_nll(const HeadShape& s, const T* z, const T* target, T* dz, double 
 
 }  // namespace
 
+// Rows split over the OpenMP threads; the per-row NLLs are summed in row
+// order afterwards, so the total does not depend on the thread count.
 template <typename T>
 double mdn_nll(const HeadShape& shape, const T* z, const T* target, int rows, T* dz, double scale) {
-  const int out = shape.outputs();
-  std::vector<double> log_p(shape.mixtures), alpha(shape.mixtures);
-  double total = 0;
-  for (int r = 0; r < rows; ++r) {
-    const std::size_t o = static_cast<std::size_t>(r) * out;
-    total += frame_nll(shape, z + o, target + static_cast<std::size_t>(r) * shape.dims, dz ? dz + o : nullptr, scale,
-                       log_p, alpha);
+  const int out = shape.outputs(), m = shape.mixtures;
+  std::vector<double> per_row(rows);
+  const bool parallel = static_cast<double>(rows) * m * shape.dims > 2e4;
+#pragma omp parallel if (parallel)
+  {
+    std::vector<double> scratch(2 * m + m * shape.sigma_values());
+#pragma omp for schedule(static)
+    for (int r = 0; r < rows; ++r) {
+      const std::size_t o = static_cast<std::size_t>(r) * out;
+      per_row[r] = frame_nll(shape, z + o, target + static_cast<std::size_t>(r) * shape.dims, dz ? dz + o : nullptr,
+                             scale, scratch.data(), scratch.data() + m, scratch.data() + 2 * m);
+    }
   }
+  double total = 0;
+  for (double v : per_row) total += v;
   return total;
 }
 
