@@ -5,6 +5,7 @@ add_library(chor_lib
   common/npy.cpp
   common/safetensors.cpp
   motion/skeleton.cpp
+  motion/bones.cpp
   motion/clip.cpp
   motion/rotation.cpp
   motion/bvh.cpp

@@ -128,6 +128,7 @@ json provenance(const GenerateArgs& a, const generate::Model& model, const Prime
             {"sigma_scale", s.sampling.sigma_scale},
             {"most_likely", s.sampling.most_likely}}},
           {"include_prime", s.include_prime},
+          {"hold_bones", s.hold_bones},
           {"precision", s.bf16 && nn::kernels::bf16_available() && nn::kernels::applies(model.network.layout.config.hidden)
                             ? "bf16"
                             : "f32"}};
@@ -150,7 +151,7 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
   generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling,
-                                a.settings.bf16);
+                                a.settings.bf16, a.settings.hold_bones);
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
@@ -233,6 +234,8 @@ void add_generate_command(CLI::App& app) {
   cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean (no randomness)");
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
+  cmd->add_flag("--hold-bones", s.hold_bones,
+                "Put every generated frame back on the prime's bone lengths before the network reads it (long generation)");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
   cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")
       ->capture_default_str();

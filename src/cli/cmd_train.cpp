@@ -155,6 +155,10 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--clip", c.optimizer.clip_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
   cmd->add_option("--weight-decay", c.optimizer.weight_decay, "L2 weight decay")->capture_default_str();
   cmd->add_flag("--tbptt", c.tbptt, "Truncated BPTT: carry the LSTM state across consecutive windows of each clip");
+  cmd->add_option("--input-noise", c.input_noise,
+                  "Denoising: noise (std, normalized units) added to the frames the network reads, so it learns to "
+                  "pull drifted frames back (long generation); 0: off")
+      ->capture_default_str();
   cmd->add_option("--val-every", c.val_every, "Steps between validations")->capture_default_str();
   cmd->add_option("--val-windows", c.val_windows, "Validation windows")->capture_default_str();
   cmd->add_option("--checkpoint-every", c.checkpoint_every, "Steps between checkpoints")->capture_default_str();

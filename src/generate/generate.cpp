@@ -128,7 +128,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
 }
 
 Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-                     const nn::SamplingControls& sampling, bool bf16)
+                     const nn::SamplingControls& sampling, bool bf16, bool hold_bones)
     : model_(model), sampling_(sampling), streams_(streams), values_(model.network.layout.config.input) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
@@ -138,6 +138,10 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
   ws_.bf16 = bf16;
   draw_.resize(values_);
   frame_.resize(static_cast<std::size_t>(streams) * values_);
+  if (hold_bones) {
+    bones_.emplace(model.skeleton, median_bone_lengths(prime));
+    repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
+  }
   prime_network(prime);
 }
 
@@ -184,6 +188,13 @@ const std::vector<float>& Generator::next() {
       x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
       out[d] = x[d] * spread[d] + mean[d];
     }
+    if (bones_) {
+      // The network reads the frame as held, so its next step starts on the skeleton.
+      float* before = held_.data() + static_cast<std::size_t>(b) * values_;
+      bones_->hold(out, before);
+      std::copy(out, out + values_, before);
+      for (int d = 0; d < values_; ++d) x[d] = (out[d] - mean[d]) / spread[d];
+    }
   }
   ++generated_;
   return frame_;
@@ -191,7 +202,8 @@ const std::vector<float>& Generator::next() {
 
 std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings) {
   settings.validate();
-  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16);
+  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
+                      settings.hold_bones);
   const std::size_t values = static_cast<std::size_t>(model.network.layout.config.input);
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips(settings.variations);

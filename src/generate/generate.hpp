@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "motion/bones.hpp"
 #include "motion/clip.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
@@ -56,6 +57,7 @@ struct Settings {
   nn::SamplingControls sampling{};  // (1, 1, off): the paper's unbiased sampling
   bool include_prime = false;     // start each clip with the prime
   bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
+  bool hold_bones = false;        // put every generated frame back on the prime's bone lengths before feeding it back
   void validate() const;          // ParameterError naming the option
 };
 
@@ -70,7 +72,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 class Generator {
  public:
   Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-            const nn::SamplingControls& sampling, bool bf16 = false);
+            const nn::SamplingControls& sampling, bool bf16 = false, bool hold_bones = false);
 
   // The next frame of every stream, [streams][joints * 3] in metres.
   const std::vector<float>& next();
@@ -90,6 +92,8 @@ class Generator {
   std::vector<float> current_;     // [streams, values] the latest frame of each stream, normalized
   std::vector<float> draw_;        // [values] one sample of the MDN
   std::vector<float> frame_;       // [streams, values] the latest frames in metres
+  std::vector<float> held_;        // [streams, values] the frames before, held to the bones
+  std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
   long generated_ = 0;
 };
 

@@ -202,18 +202,19 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
 
 template <typename T>
 double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
-                  T* grads, RecurrentState<T>* state) {
+                  T* grads, RecurrentState<T>* state, const T* input) {
   const int layers = static_cast<int>(L.lstm.size()), c = L.config.input, H = L.config.hidden;
   const int rows = steps * batch;
   auto w_of = [&](const T* base, int l) { return L.lstm[l].weights(const_cast<T*>(base) + L.lstm_offset(l)); };
-  model_forward(L, params, x, steps, batch, ws, state);
+  const T* read = input ? input : x;  // what the network reads: x[0..T-1] or its noisy copy
+  model_forward(L, params, read, steps, batch, ws, state);
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
   const T* top = ws.layers[layers - 1].outputs();
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
   if (L.config.delta) {
     // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
     ws.target.resize(static_cast<std::size_t>(rows) * c);
-    for (std::size_t i = 0; i < ws.target.size(); ++i) ws.target[i] = target[i] - x[i];
+    for (std::size_t i = 0; i < ws.target.size(); ++i) ws.target[i] = target[i] - read[i];
     target = ws.target.data();
   }
   const double scale = 1.0 / rows;
@@ -228,7 +229,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   ws.dtop.resize(static_cast<std::size_t>(rows) * H);
   head_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
   for (int l = layers - 1; l >= 0; --l) {
-    const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    const T* in = l == 0 ? read : ws.layers[l - 1].outputs();
     LstmWeights<T> g = w_of(grads, l);
     T* dx = nullptr;
     if (l > 0) {
@@ -303,8 +304,8 @@ template const std::vector<double>& point_predictions<double>(const ModelLayout&
 template void init_parameters<float>(const ModelLayout&, std::uint64_t, std::vector<float>&);
 template void init_parameters<double>(const ModelLayout&, std::uint64_t, std::vector<double>&);
 template double model_loss<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
-                                  float*, RecurrentState<float>*);
+                                  float*, RecurrentState<float>*, const float*);
 template double model_loss<double>(const ModelLayout&, const double*, const double*, int, int,
-                                   ModelWorkspace<double>&, double*, RecurrentState<double>*);
+                                   ModelWorkspace<double>&, double*, RecurrentState<double>*, const double*);
 
 }  // namespace chor::nn

@@ -82,9 +82,12 @@ struct RecurrentState {
 // outputs stay in ws.z [T*B, outputs].
 // With grads (same layout as params, accumulated +=), also the backward pass.
 // `state` (may be null) gives the initial state and receives the final one.
+// `input` (may be null) [T, B, c] is what the network reads in place of
+// x[0..T-1] (noisy frames in denoising training); the targets stay x[1..T],
+// and a delta target is the motion from the frame read.
 template <typename T>
 double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
-                  ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr);
+                  ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr, const T* input = nullptr);
 
 // Forward only: the head's outputs for x [T, B, c] in ws.z [T*B, outputs],
 // from and into `state` (null: from zeros, not kept). Generation runs it with T = 1.

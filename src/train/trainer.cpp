@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <limits>
 #include <sstream>
 
@@ -36,6 +37,7 @@ void TrainConfig::validate() const {
   need(checkpoint_every >= 1, "--checkpoint-every", "must be at least 1");
   need(log_every >= 1, "--log-every", "must be at least 1");
   need(val_windows >= 1, "--val-windows", "must be at least 1");
+  need(input_noise >= 0 && input_noise <= 10, "--input-noise", "must be between 0 and 10 (normalized units)");
 }
 
 json to_json(const TrainConfig& c) {
@@ -50,7 +52,7 @@ json to_json(const TrainConfig& c) {
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
           {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
-          {"seed", c.seed}, {"tbptt", c.tbptt}};
+          {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -82,6 +84,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.val_windows = json_field<int>(j, "val_windows", file);
   c.seed = json_field<std::uint64_t>(j, "seed", file);
   c.tbptt = j.value("tbptt", false);
+  c.input_noise = j.value("input_noise", 0.0);
   return c;
 }
 
@@ -249,9 +252,29 @@ void truncate_log(const fs::path& log, long step) {
 
 }  // namespace
 
-// ---------------------------------------------------------------- validation
+// ---------------------------------------------------------------- denoising input
 
 namespace {
+
+// The noisy copy of a batch's first T frames [T, B, c] that denoising training
+// reads: per window and value one offset ~ N(0, s^2), per frame jitter
+// ~ N(0, (s/2)^2). Drawn from (seed, step) alone, so a resumed run draws the
+// same noise without keeping any state.
+void add_input_noise(const std::vector<float>& batch, const TrainConfig& config, long step, std::vector<float>& noisy) {
+  const std::size_t B = config.batch, c = config.model.input, frame = B * c;
+  const std::size_t n = static_cast<std::size_t>(config.seq) * frame;
+  std::seed_seq seq{static_cast<std::uint32_t>(config.seed), static_cast<std::uint32_t>(config.seed >> 32),
+                    static_cast<std::uint32_t>(step), static_cast<std::uint32_t>(step >> 32), 0x6e6f6973u};
+  std::mt19937_64 rng(seq);
+  std::normal_distribution<float> offset(0.f, static_cast<float>(config.input_noise)),
+      jitter(0.f, static_cast<float>(config.input_noise / 2));
+  std::vector<float> offsets(frame);
+  for (float& o : offsets) o = offset(rng);
+  noisy.resize(n);
+  for (std::size_t i = 0; i < n; ++i) noisy[i] = batch[i] + offsets[i % frame] + jitter(rng);
+}
+
+// ---------------------------------------------------------------- validation
 
 // The held-out windows, normalized once per run rather than at every validation.
 struct ValidationSet {
@@ -414,7 +437,7 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");
 
   nn::ModelWorkspace<float> ws;
-  std::vector<float> grads(params.size()), batch;
+  std::vector<float> grads(params.size()), batch, noisy;
   std::ofstream log(run / "log.jsonl", std::ios::app);
   const auto t0 = std::chrono::steady_clock::now();
   for (long step = state.step + 1; step <= config.steps; ++step) {
@@ -426,8 +449,10 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
       sampler.sample(config.batch, batch);
     }
     std::fill(grads.begin(), grads.end(), 0.f);
+    if (config.input_noise > 0) add_input_noise(batch, config, step, noisy);
     const double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, config.batch, ws,
-                                              grads.data(), config.tbptt ? &carried : nullptr);
+                                              grads.data(), config.tbptt ? &carried : nullptr,
+                                              config.input_noise > 0 ? noisy.data() : nullptr);
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm))
       throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "

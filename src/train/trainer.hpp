@@ -38,6 +38,11 @@ struct TrainConfig {
   // Truncated BPTT: each batch lane walks its clip window after window,
   // carrying the LSTM state across (gradients stop at window edges).
   bool tbptt = false;
+  // Denoising: the network reads every window with noise added (an offset
+  // per window and value of this std, in normalized units, plus half as much
+  // per frame) and learns to predict the clean next frame, so it learns to
+  // pull drifted frames back, as generation's fed-back samples drift. 0: off.
+  double input_noise = 0;
   void validate() const;
 };
 

@@ -12,6 +12,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
+#include "motion/bones.hpp"
 #include "motion/bvh.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "motion/clip_store.hpp"
@@ -130,6 +131,35 @@ TEST_F(GenerateTest, FramesAfterTheFirstAllocateNothing) {
   test::count_allocations(false);
   EXPECT_EQ(test::allocations(), 0);
   EXPECT_EQ(generator.frames_generated(), 51);
+}
+
+// --hold-bones: every frame comes out (and is fed back) on the prime's median
+// bone lengths; without it the tiny model's bones drift.
+TEST_F(GenerateTest, HeldBonesKeepThePrimesLengthsEveryFrame) {
+  const std::vector<double> reference = median_bone_lengths(*prime);
+  auto worst_deviation = [&](const Clip& c) {
+    double worst = 0;
+    for (std::size_t f = 0; f < c.frames(); ++f) {
+      const std::vector<double> lengths = bone_lengths(c.skeleton, c.positions.data() + f * 75);
+      for (std::size_t j = 0; j < lengths.size(); ++j) worst = std::max(worst, std::abs(lengths[j] - reference[j]));
+    }
+    return worst;
+  };
+  const auto held = continuations(*model, *prime, {.frames = 200, .variations = 2, .seed = 3, .hold_bones = true});
+  const auto free = continuations(*model, *prime, {.frames = 200, .variations = 2, .seed = 3});
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(worst_deviation(held[k]), 1e-4) << "variation " << k + 1;
+    EXPECT_GT(worst_deviation(free[k]), 0.01) << "variation " << k + 1;
+    EXPECT_NE(held[k].positions, free[k].positions);
+  }
+  Generator generator(*model, *prime, 1, 1, {}, false, true);
+  generator.next();
+  if (test::allocations_counted()) {
+    test::count_allocations(true);
+    for (int t = 0; t < 20; ++t) generator.next();
+    test::count_allocations(false);
+    EXPECT_EQ(test::allocations(), 0) << "holding the bones allocates nothing per frame";
+  }
 }
 
 TEST_F(GenerateTest, ControlsNarrowTheDraws) {

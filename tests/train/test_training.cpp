@@ -67,12 +67,18 @@ double train_to_last_validation(const TrainConfig& c, const Corpus& corpus, cons
 std::vector<float> weights_of(const fs::path& run) { return load_model(run, "latest").params; }
 
 TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
-  for (const auto& [kind, tbptt] : {std::pair{OptimizerKind::RMSProp, false}, std::pair{OptimizerKind::Adam, false},
-                                    std::pair{OptimizerKind::RMSProp, true}}) {
+  struct Case {
+    OptimizerKind kind;
+    bool tbptt;
+    double noise;
+  };
+  for (const auto& [kind, tbptt, noise] : {Case{OptimizerKind::RMSProp, false, 0}, Case{OptimizerKind::Adam, false, 0},
+                                           Case{OptimizerKind::RMSProp, true, 0}, Case{OptimizerKind::RMSProp, false, 0.1}}) {
     test::TempDir tmp;
     TrainConfig c = small_config(100);
     c.optimizer.kind = kind;
     c.tbptt = tbptt;
+    c.input_noise = noise;
     train(dance_corpus(), "corpus", c, tmp.path / "once", false, [](const StepReport&) {});
     c.steps = 50;
     train(dance_corpus(), "corpus", c, tmp.path / "twice", false, [](const StepReport&) {});
@@ -85,6 +91,7 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
     const auto once = weights_of(tmp.path / "once"), twice = weights_of(tmp.path / "twice");
     ASSERT_EQ(once.size(), twice.size());
     EXPECT_TRUE(once == twice) << to_string(kind) << (tbptt ? " with truncated BPTT" : "")
+                               << (noise > 0 ? " with input noise" : "")
                                << ": 50 + resume + 50 steps differ from 100 steps";
     // The weights did move: the comparison is not of two untouched initializations.
     std::vector<float> init;
@@ -188,6 +195,40 @@ TEST(Training, AnExplodingLossStopsAndKeepsTheLastGoodCheckpoint) {
   EXPECT_EQ(m.step, 1);
 }
 
+// Denoising training: the network reads a noisy copy, the targets stay clean.
+TEST(Training, InputNoiseChangesWhatTheNetworkReadsNotTheTargets) {
+  for (bool delta : {false, true}) {
+    const nn::ModelLayout layout = nn::make_layout({.input = 75, .hidden = 16, .layers = 2, .mixtures = 3, .delta = delta});
+    std::vector<float> params;
+    nn::init_parameters(layout, 3, params);
+    const int T = 8, B = 2;
+    std::vector<float> x(static_cast<std::size_t>(T + 1) * B * 75);
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.37 * static_cast<double>(i));
+    nn::ModelWorkspace<float> ws;
+    std::vector<float> g_plain(params.size()), g_same(params.size()), g_noisy(params.size());
+    const double plain = nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, g_plain.data());
+    // Reading x itself through `input` is the plain loss, bit for bit.
+    const double same = nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, g_same.data(), nullptr, x.data());
+    EXPECT_EQ(plain, same);
+    EXPECT_TRUE(g_plain == g_same);
+    std::vector<float> noisy(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(T) * B * 75);
+    for (std::size_t i = 0; i < noisy.size(); ++i) noisy[i] += 0.1f * std::cos(1.3 * static_cast<double>(i));
+    const double with_noise =
+        nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, g_noisy.data(), nullptr, noisy.data());
+    EXPECT_NE(plain, with_noise);
+    // One step: reading noisy frame 0 against clean frame 1 is the plain
+    // loss of the window [noisy 0, x 1], for the delta target too (the
+    // motion is measured from the frame read).
+    const std::size_t frame = static_cast<std::size_t>(B) * 75;
+    std::vector<float> window(noisy.begin(), noisy.begin() + static_cast<std::ptrdiff_t>(frame));
+    window.insert(window.end(), x.begin() + static_cast<std::ptrdiff_t>(frame),
+                  x.begin() + static_cast<std::ptrdiff_t>(2 * frame));
+    EXPECT_EQ(nn::model_loss<float>(layout, params.data(), window.data(), 1, B, ws, nullptr),
+              nn::model_loss<float>(layout, params.data(), x.data(), 1, B, ws, nullptr, nullptr, noisy.data()))
+        << (delta ? "delta" : "absolute");
+  }
+}
+
 TEST(Training, BadParametersAreRefused) {
   test::TempDir tmp;
   TrainConfig c = small_config(10);
@@ -207,6 +248,9 @@ TEST(Training, BadParametersAreRefused) {
   c = small_config(10);
   c.optimizer.lr = -1;
   EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "d", false, [](const StepReport&) {}), ParameterError);
+  c = small_config(10);
+  c.input_noise = -0.1;
+  EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "e", false, [](const StepReport&) {}), ParameterError);
   EXPECT_THROW(train(dance_corpus(), "corpus", small_config(10), tmp.path / "none", true, [](const StepReport&) {}),
                InputError);
 }
