@@ -1,11 +1,38 @@
 #!/usr/bin/env bash
-# The main job: import the shared CMU dance into a corpus and print its summary.
-# (Later: train a model on it, generate continuations and render them.)
+# The main job, end to end: import the shared CMU dance, train a small model
+# (or take the one shipped in models/ with --shipped), continue a held-out
+# phrase three ways as BVH and numpy files, and evaluate the model.
+#   scripts/main-job.sh [--shipped]
+# Writes out/corpus, out/run (unless --shipped), out/generated, out/eval.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${CHOR_DATA:-../shared/data}
 out=${CHOR_OUT:-out}
+shipped=models/cmu-dance
+[ "${1:-}" = "--shipped" ] && use_shipped=1 || use_shipped=0
 mkdir -p "$out"
+
+echo "== import"
 # The salsa files' header says 120 fps; they are 60 fps (see ../shared/data/README.md).
 ./build/chor import "$data/cmu-dance/salsa" "$data/cmu-dance/indian" "$data/cmu-dance/martial" \
   --fps-in salsa=60 --fps 30 --skeleton kinect25 --val-fraction 0.1 -o "$out/corpus" --force --quiet
+
+if [ $use_shipped = 1 ]; then
+  run=$shipped
+  echo "== using the shipped model $run (no training)"
+else
+  run=$out/run
+  echo "== train (a few minutes on 2 cores; scripts/main-job.sh --shipped skips it)"
+  # The settings that made models/cmu-dance (scripts/ship-model.sh).
+  OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$run" --force \
+    --layers 3 --hidden 256 --mixtures 8 --seq 64 --batch 16 --steps 1500 --target delta \
+    --val-every 250 --checkpoint-every 500 --seed 1
+fi
+
+echo "== generate: three continuations of a held-out phrase (indian/08 is a validation clip)"
+./build/chor generate --model "$run" --prime "$data/cmu-dance/indian/08.bvh:0-1200" \
+  --frames 300 --variations 3 --seed 1 --format bvh,npy -o "$out/generated"
+
+echo "== evaluate"
+./build/chor eval --model "$run" --corpus "$out/corpus" --seed 1 -o "$out/eval.json"
+echo "wrote $out/generated (BVH + numpy) and $out/eval.json"

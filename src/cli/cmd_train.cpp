@@ -159,6 +159,10 @@ void add_train_command(CLI::App& app) {
                   "Denoising: noise (std, normalized units) added to the frames the network reads, so it learns to "
                   "pull drifted frames back (long generation); 0: off")
       ->capture_default_str();
+  cmd->add_option("--auto-condition", c.auto_condition,
+                  "Auto-conditioning: alternate N frames read from the data with N read from the network's own "
+                  "samples (long generation); 0: off")
+      ->capture_default_str();
   cmd->add_option("--val-every", c.val_every, "Steps between validations")->capture_default_str();
   cmd->add_option("--val-windows", c.val_windows, "Validation windows")->capture_default_str();
   cmd->add_option("--checkpoint-every", c.checkpoint_every, "Steps between checkpoints")->capture_default_str();

@@ -38,6 +38,8 @@ void TrainConfig::validate() const {
   need(log_every >= 1, "--log-every", "must be at least 1");
   need(val_windows >= 1, "--val-windows", "must be at least 1");
   need(input_noise >= 0 && input_noise <= 10, "--input-noise", "must be between 0 and 10 (normalized units)");
+  need(auto_condition >= 0 && auto_condition <= 1000, "--auto-condition", "must be between 0 and 1000 frames");
+  need(!(auto_condition > 0 && tbptt), "--auto-condition", "does not combine with --tbptt");
 }
 
 json to_json(const TrainConfig& c) {
@@ -52,7 +54,7 @@ json to_json(const TrainConfig& c) {
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
           {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
-          {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}};
+          {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition}};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -85,6 +87,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.seed = json_field<std::uint64_t>(j, "seed", file);
   c.tbptt = j.value("tbptt", false);
   c.input_noise = j.value("input_noise", 0.0);
+  c.auto_condition = j.value("auto_condition", 0);
   return c;
 }
 
@@ -437,7 +440,7 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");
 
   nn::ModelWorkspace<float> ws;
-  std::vector<float> grads(params.size()), batch, noisy;
+  std::vector<float> grads(params.size()), batch, noisy, conditioned;
   std::ofstream log(run / "log.jsonl", std::ios::app);
   const auto t0 = std::chrono::steady_clock::now();
   for (long step = state.step + 1; step <= config.steps; ++step) {
@@ -449,10 +452,17 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
       sampler.sample(config.batch, batch);
     }
     std::fill(grads.begin(), grads.end(), 0.f);
-    if (config.input_noise > 0) add_input_noise(batch, config, step, noisy);
+    const float* read = nullptr;  // null: the network reads the window itself
+    if (config.auto_condition > 0) {
+      auto_condition_input(layout, params, batch, config, step, ws, conditioned);
+      read = conditioned.data();
+    }
+    if (config.input_noise > 0) {
+      add_input_noise(read ? conditioned : batch, config, step, noisy);
+      read = noisy.data();
+    }
     const double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, config.batch, ws,
-                                              grads.data(), config.tbptt ? &carried : nullptr,
-                                              config.input_noise > 0 ? noisy.data() : nullptr);
+                                              grads.data(), config.tbptt ? &carried : nullptr, read);
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm))
       throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "
@@ -508,6 +518,39 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
   metrics.model = metrics_on(layout, params, val_set, config.batch);
   write_file_atomic(run / "metrics.json", to_json(metrics).dump(1) + "\n");
   return metrics;
+}
+
+// ---------------------------------------------------------------- auto-conditioning
+
+// (See trainer.hpp.) Frames t with (t / N) odd come from the network's own samples, each drawn from its
+// output at t - 1 and (delta) added to the frame it read there. N forward
+// passes, each on the frames of the pass before: after pass k the first k
+// frames of every own segment are exactly what generation would read. Frame
+// (t, b)'s draw comes from its own generator seeded by (seed, step, t, b),
+// the same in every pass, so the passes converge.
+void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
+                          const std::vector<float>& batch, const TrainConfig& config, long step,
+                          nn::ModelWorkspace<float>& ws, std::vector<float>& input) {
+  const int T = config.seq, B = config.batch, c = config.model.input, N = config.auto_condition;
+  const std::size_t frame = static_cast<std::size_t>(B) * c, outputs = layout.head.outputs();
+  input.assign(batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(T * frame));
+  std::vector<float> draw(c);
+  for (int pass = 0; pass < N && N < T; ++pass) {
+    nn::model_forward<float>(layout, params.data(), input.data(), T, B, ws, nullptr);
+    for (int t = N; t < T; ++t) {
+      if ((t / N) % 2 == 0) continue;
+      for (int b = 0; b < B; ++b) {
+        std::seed_seq seq{static_cast<std::uint32_t>(config.seed), static_cast<std::uint32_t>(step),
+                          static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b), 0x6175746fu};
+        std::mt19937_64 rng(seq);
+        nn::sample_frame(layout.head, ws.z.data() + (static_cast<std::size_t>(t - 1) * B + b) * outputs, {}, rng,
+                         draw.data());
+        const float* read = input.data() + (t - 1) * frame + static_cast<std::size_t>(b) * c;
+        float* next = input.data() + t * frame + static_cast<std::size_t>(b) * c;
+        for (int d = 0; d < c; ++d) next[d] = config.model.delta ? read[d] + draw[d] : draw[d];
+      }
+    }
+  }
 }
 
 LoadedModel load_model(const fs::path& run, const std::string& which) {

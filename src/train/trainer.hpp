@@ -43,6 +43,12 @@ struct TrainConfig {
   // per frame) and learns to predict the clean next frame, so it learns to
   // pull drifted frames back, as generation's fed-back samples drift. 0: off.
   double input_noise = 0;
+  // Auto-conditioning (acLSTM, Li et al. 2017): each window alternates N
+  // frames the network reads from the data with N frames it reads from its
+  // own samples (drawn as generation draws them, fed back; no gradient
+  // through the feedback), so it learns to continue from its own output.
+  // 0: off.
+  int auto_condition = 0;
   void validate() const;
 };
 
@@ -59,6 +65,12 @@ struct StepReport {
   std::optional<double> val_mse;  // when validated at this step
   bool best = false;
 };
+
+// The frames the network reads in a training step under auto-conditioning
+// [T, B, c], from the step's window `batch` [T+1, B, c] (config.auto_condition > 0).
+void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
+                          const std::vector<float>& batch, const TrainConfig& config, long step,
+                          nn::ModelWorkspace<float>& ws, std::vector<float>& input);
 
 class TrainingError : public std::runtime_error {
  public:

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -73,12 +74,14 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
     double noise;
   };
   for (const auto& [kind, tbptt, noise] : {Case{OptimizerKind::RMSProp, false, 0}, Case{OptimizerKind::Adam, false, 0},
-                                           Case{OptimizerKind::RMSProp, true, 0}, Case{OptimizerKind::RMSProp, false, 0.1}}) {
+                                           Case{OptimizerKind::RMSProp, true, 0}, Case{OptimizerKind::RMSProp, false, 0.1},
+                                           Case{OptimizerKind::Adam, false, -1}}) {
     test::TempDir tmp;
     TrainConfig c = small_config(100);
     c.optimizer.kind = kind;
     c.tbptt = tbptt;
-    c.input_noise = noise;
+    c.input_noise = std::max(noise, 0.0);
+    c.auto_condition = noise < 0 ? 4 : 0;  // the last case: auto-conditioning
     train(dance_corpus(), "corpus", c, tmp.path / "once", false, [](const StepReport&) {});
     c.steps = 50;
     train(dance_corpus(), "corpus", c, tmp.path / "twice", false, [](const StepReport&) {});
@@ -91,7 +94,7 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
     const auto once = weights_of(tmp.path / "once"), twice = weights_of(tmp.path / "twice");
     ASSERT_EQ(once.size(), twice.size());
     EXPECT_TRUE(once == twice) << to_string(kind) << (tbptt ? " with truncated BPTT" : "")
-                               << (noise > 0 ? " with input noise" : "")
+                               << (noise > 0 ? " with input noise" : "") << (noise < 0 ? " auto-conditioned" : "")
                                << ": 50 + resume + 50 steps differ from 100 steps";
     // The weights did move: the comparison is not of two untouched initializations.
     std::vector<float> init;
@@ -229,6 +232,55 @@ TEST(Training, InputNoiseChangesWhatTheNetworkReadsNotTheTargets) {
   }
 }
 
+// Auto-conditioning: the frames of every own segment are what generation
+// would read, the network's samples fed back one step at a time.
+TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
+  for (bool delta : {false, true}) {
+    TrainConfig c = small_config(1);
+    c.model.delta = delta;
+    c.seq = 12;
+    c.batch = 2;
+    c.auto_condition = 3;
+    const nn::ModelLayout layout = nn::make_layout(c.model);
+    std::vector<float> params;
+    nn::init_parameters(layout, 5, params);
+    std::vector<float> batch(static_cast<std::size_t>(c.seq + 1) * c.batch * 75);
+    for (std::size_t i = 0; i < batch.size(); ++i) batch[i] = std::sin(0.11 * static_cast<double>(i));
+    nn::ModelWorkspace<float> ws;
+    std::vector<float> input;
+    auto_condition_input(layout, params, batch, c, 7, ws, input);
+    const std::size_t frame = static_cast<std::size_t>(c.batch) * 75;
+    ASSERT_EQ(input.size(), c.seq * frame);
+    // Data segments [0, 3), [6, 9) are the window's frames; own segments [3, 6), [9, 12) are not.
+    for (int t : {0, 2, 6, 8})
+      EXPECT_TRUE(std::equal(input.begin() + t * frame, input.begin() + (t + 1) * frame, batch.begin() + t * frame)) << t;
+    for (int t : {3, 5, 9, 11})
+      EXPECT_FALSE(std::equal(input.begin() + t * frame, input.begin() + (t + 1) * frame, batch.begin() + t * frame)) << t;
+    // Replay frame by frame: frame t of an own segment is read[t-1] (+) the
+    // sample of the network's output after reading input[0..t-1].
+    nn::ModelWorkspace<float> step_ws;
+    nn::RecurrentState<float> state;
+    std::vector<float> draw(75);
+    double worst = 0;
+    for (int t = 0; t + 1 < c.seq; ++t) {
+      nn::model_forward<float>(layout, params.data(), input.data() + t * frame, 1, c.batch, step_ws, &state);
+      if (((t + 1) / 3) % 2 == 0) continue;
+      for (int b = 0; b < c.batch; ++b) {
+        std::seed_seq seq{static_cast<std::uint32_t>(c.seed), 7u, static_cast<std::uint32_t>(t + 1),
+                          static_cast<std::uint32_t>(b), 0x6175746fu};
+        std::mt19937_64 rng(seq);
+        nn::sample_frame(layout.head, step_ws.z.data() + b * layout.head.outputs(), {}, rng, draw.data());
+        for (int d = 0; d < 75; ++d) {
+          const float read = input[t * frame + b * 75 + d];
+          const float expected = delta ? read + draw[d] : draw[d];
+          worst = std::max(worst, static_cast<double>(std::abs(expected - input[(t + 1) * frame + b * 75 + d])));
+        }
+      }
+    }
+    EXPECT_LT(worst, 1e-3) << (delta ? "delta" : "absolute") << ": own frames are not the fed-back samples";
+  }
+}
+
 TEST(Training, BadParametersAreRefused) {
   test::TempDir tmp;
   TrainConfig c = small_config(10);
@@ -251,6 +303,10 @@ TEST(Training, BadParametersAreRefused) {
   c = small_config(10);
   c.input_noise = -0.1;
   EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "e", false, [](const StepReport&) {}), ParameterError);
+  c = small_config(10);
+  c.auto_condition = 4;
+  c.tbptt = true;
+  EXPECT_THROW(train(dance_corpus(), "corpus", c, tmp.path / "f", false, [](const StepReport&) {}), ParameterError);
   EXPECT_THROW(train(dance_corpus(), "corpus", small_config(10), tmp.path / "none", true, [](const StepReport&) {}),
                InputError);
 }
