@@ -35,6 +35,7 @@ add_executable(chor
   cli/cmd_train.cpp
   cli/cmd_bench.cpp
   cli/cmd_generate.cpp
+  cli/motion_files.cpp
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iterator>
-#include <regex>
 #include <set>
 #include <thread>
 
@@ -13,14 +12,11 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/motion_files.hpp"
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
-#include "nn/lstm_kernels.hpp"
-#include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
-#include "motion/kinect_csv.hpp"
-#include "motion/retarget.hpp"
 
 namespace chor::cli {
 
@@ -39,76 +35,8 @@ struct GenerateArgs {
   double rate = 30;
 };
 
-struct PrimeSpec {
-  fs::path file;
-  generate::FrameRange range;
-};
-
-// "FILE", "FILE:START-END" or "FILE:START-" (frames of the file, END exclusive).
-PrimeSpec parse_prime(const std::string& text) {
-  static const std::regex range(R"((.*):(\d*)-(\d*))");
-  std::smatch m;
-  if (fs::exists(text) || !std::regex_match(text, m, range)) return {text, {}};
-  PrimeSpec spec{m[1].str(), {}};
-  try {
-    if (m[2].length()) spec.range.begin = std::stoul(m[2].str());
-    if (m[3].length()) spec.range.end = std::stoul(m[3].str());
-  } catch (const std::out_of_range&) {
-    throw ParameterError(fmt::format("--prime {}: the range is out of bounds", text));
-  }
-  if (spec.range.end && *spec.range.end <= spec.range.begin)
-    throw ParameterError(fmt::format("--prime {}: the range START-END needs START < END", text));
-  return spec;
-}
-
-std::set<std::string> parse_formats(const std::string& text, const generate::Model& model) {
-  std::set<std::string> formats;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    const std::string f = text.substr(start, comma - start);
-    if (f != "bvh" && f != "csv" && f != "npy")
-      throw ParameterError(fmt::format("--format: '{}' is not bvh, csv or npy", f));
-    formats.insert(f);
-    start = comma + 1;
-  }
-  if (formats.count("csv") && !model.skeleton.same_joints(kinect25_skeleton()))
-    throw ParameterError(fmt::format("--format csv: Kinect v2 CSV needs a kinect25 model; {} is on a {}-joint skeleton",
-                                     model.run.string(), model.skeleton.size()));
-  return formats;
-}
-
 ImportOptions prime_options(const GenerateArgs& a) {
-  ImportOptions o;
-  for (const std::string& f : a.fps_in) o.fps_in.push_back(parse_fps_override(f));
-  if (!a.joint_map.empty()) o.joint_map = load_joint_map(a.joint_map);
-  o.metres_per_unit = chor::metres_per_unit(a.units);
-  return o;
-}
-
-// Every variation in each format, then generate.json (written last: a folder
-// whose generate.json names a file holds that file complete).
-json write_outputs(const std::vector<Clip>& clips, const std::set<std::string>& formats, const fs::path& dir) {
-  fs::create_directories(dir);
-  json written = json::array();
-  for (const Clip& clip : clips) {
-    json files = json::array();
-    if (formats.count("bvh")) {
-      write_bvh(clip, dir / (clip.name + ".bvh"));
-      files.push_back(clip.name + ".bvh");
-    }
-    if (formats.count("csv")) {
-      write_kinect_csv(clip, dir / (clip.name + ".csv"));
-      files.push_back(clip.name + ".csv");
-    }
-    if (formats.count("npy")) {
-      save_clip(clip, dir);
-      files.push_back(clip.name + ".json");
-      files.push_back(clip.name + ".npy");
-    }
-    written.push_back({{"name", clip.name}, {"files", files}});
-  }
-  return written;
+  return generate::import_options({{}, {}, a.fps_in, a.units, a.joint_map});
 }
 
 json provenance(const GenerateArgs& a, const generate::Model& model, const PrimeSpec& spec, const Clip& prime) {
@@ -123,14 +51,9 @@ json provenance(const GenerateArgs& a, const generate::Model& model, const Prime
           {"frames", s.frames},
           {"fps", model.fps},
           {"seed", s.seed},
-          {"sampling",
-           {{"temperature", s.sampling.temperature},
-            {"sigma_scale", s.sampling.sigma_scale},
-            {"most_likely", s.sampling.most_likely}}},
+          {"sampling", generate::sampling_to_json(s.sampling)},
           {"include_prime", s.include_prime},
-          {"precision", s.bf16 && nn::kernels::bf16_available() && nn::kernels::applies(model.network.layout.config.hidden)
-                            ? "bf16"
-                            : "f32"}};
+          {"precision", generate::precision_used(model, s.bf16)}};
 }
 
 void print_model(const generate::Model& m) {
@@ -183,7 +106,7 @@ void run_generate(const GenerateArgs& a) {
   std::set<std::string> formats;
   if (!a.stream) {  // the parameters first: a refusal should not wait for the prime
     if (a.output.empty()) throw ParameterError("-o/--output: give a folder to write to (or --stream)");
-    formats = parse_formats(a.formats, model);
+    formats = parse_formats(a.formats, model.skeleton, model.run.string());
     a.settings.validate();
   }
   const Clip prime = generate::read_prime(model, spec.file, spec.range, prime_options(a));
@@ -197,6 +120,8 @@ void run_generate(const GenerateArgs& a) {
   const std::vector<Clip> clips = generate::continuations(model, prime, a.settings);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   json manifest = provenance(a, model, spec, prime);
+  // Every variation in each format, then generate.json (written last: a folder
+  // whose generate.json names a file holds that file complete).
   manifest["variations"] = write_outputs(clips, formats, a.output);
   for (std::size_t k = 0; k < clips.size(); ++k)
     manifest["variations"][k]["sampler_seed"] = generate::variation_seed(a.settings.seed, static_cast<int>(k));

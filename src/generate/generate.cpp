@@ -8,9 +8,11 @@
 
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
+#include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/resample.hpp"
 #include "motion/retarget.hpp"
+#include "nn/lstm_kernels.hpp"
 
 namespace chor::generate {
 
@@ -108,9 +110,17 @@ Clip read_prime(const Model& model, const fs::path& file, const FrameRange& rang
   Clip clip = read_motion_file(file, options);
   const std::size_t end = range.end.value_or(clip.frames());
   if (range.begin >= end || end > clip.frames())
-    throw ParameterError(fmt::format("--prime {}: frames {}-{} are not within the file's {} frames (0-{})",
+    throw ParameterError(fmt::format("{}: frames {}-{} are not within the file's {} frames (0-{})",
                                      file.string(), range.begin, end, clip.frames(), clip.frames()));
   return conform_prime(model, slice_frames(clip, range.begin, end), options);
+}
+
+ImportOptions import_options(const PhraseSource& phrase) {
+  ImportOptions o;
+  for (const std::string& f : phrase.fps_in) o.fps_in.push_back(parse_fps_override(f));
+  if (!phrase.joint_map.empty()) o.joint_map = load_joint_map(phrase.joint_map);
+  o.metres_per_unit = chor::metres_per_unit(phrase.units);
+  return o;
 }
 
 void Settings::validate() const {
@@ -121,6 +131,17 @@ void Settings::validate() const {
     throw ParameterError(fmt::format("--temperature: {} must be positive", sampling.temperature));
   if (!(sampling.sigma_scale >= 0) || !std::isfinite(sampling.sigma_scale))
     throw ParameterError(fmt::format("--sigma-scale: {} must be 0 or more", sampling.sigma_scale));
+}
+
+json sampling_to_json(const nn::SamplingControls& sampling) {
+  return {{"temperature", sampling.temperature},
+          {"sigma_scale", sampling.sigma_scale},
+          {"most_likely", sampling.most_likely}};
+}
+
+std::string precision_used(const Model& model, bool bf16) {
+  return bf16 && nn::kernels::bf16_available() && nn::kernels::applies(model.network.layout.config.hidden) ? "bf16"
+                                                                                                            : "f32";
 }
 
 std::uint64_t variation_seed(std::uint64_t seed, int variation) {

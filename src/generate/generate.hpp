@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "motion/clip.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
@@ -46,6 +48,17 @@ struct FrameRange {
 };
 Clip read_prime(const Model& model, const std::filesystem::path& file, const FrameRange& range,
                 const ImportOptions& options);
+
+// A phrase as the user gave it (file, range, import flags): enough to read it again.
+struct PhraseSource {
+  std::filesystem::path file;
+  FrameRange range;
+  std::vector<std::string> fps_in;  // as chor import's --fps-in: N or PATTERN=N
+  std::string units = "cm";         // BVH length unit
+  std::filesystem::path joint_map;  // empty: the CMU map
+};
+// ParameterError for a bad rate or unit, InputError for an unreadable joint map.
+ImportOptions import_options(const PhraseSource& phrase);
 // The same for a clip already read.
 Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
 
@@ -58,6 +71,11 @@ struct Settings {
   bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
   void validate() const;          // ParameterError naming the option
 };
+
+// What the manifests record of a generation: the sampling controls, and the
+// precision the products ran in here ("bf16" where asked and available, else "f32").
+nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
+std::string precision_used(const Model& model, bool bf16);
 
 // The seed of variation k's sampler: the same (seed, k) always draws the same numbers.
 std::uint64_t variation_seed(std::uint64_t seed, int variation);

@@ -20,6 +20,7 @@
 #include "train/trainer.hpp"
 #include "test_util.hpp"
 #include "generate/allocation_counter.hpp"
+#include "generate/tiny_run.hpp"
 
 namespace chor::generate {
 namespace {
@@ -29,30 +30,9 @@ using test::run_chor;
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
-std::string salsa(const std::string& file) { return test::shared_data("cmu-dance/salsa/" + file).string(); }
-
-ImportOptions salsa_options() {
-  ImportOptions o;
-  o.fps_in = {parse_fps_override("60")};
-  return o;
-}
-
-// A tiny model trained briefly on one salsa take (well under a second):
-// generation needs a real run folder, not good dance.
-fs::path train_tiny_run(const fs::path& dir, bool delta) {
-  std::vector<Clip> clips = {import_clip(salsa("01.bvh"), salsa_options())};
-  const Corpus corpus = build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
-  train::TrainConfig c;
-  c.model = {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3, .delta = delta};
-  c.seq = 16;
-  c.batch = 4;
-  c.steps = 20;
-  c.val_every = 10;
-  c.val_windows = 4;
-  const fs::path run = dir / (delta ? "delta-run" : "absolute-run");
-  train::train(corpus, "corpus", c, run, false, [](const train::StepReport&) {});
-  return run;
-}
+using test::salsa;
+using test::salsa_options;
+using test::train_tiny_run;
 
 struct GenerateTest : ::testing::Test {
   static void SetUpTestSuite() {

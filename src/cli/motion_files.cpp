@@ -1,0 +1,74 @@
+#include "cli/motion_files.hpp"
+
+#include <regex>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+#include "motion/bvh.hpp"
+#include "motion/clip_store.hpp"
+#include "motion/kinect_csv.hpp"
+#include "motion/retarget.hpp"
+
+namespace chor::cli {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+PrimeSpec parse_prime(const std::string& text, const std::string& flag) {
+  static const std::regex range(R"((.*):(\d*)-(\d*))");
+  std::smatch m;
+  if (fs::exists(text) || !std::regex_match(text, m, range)) return {text, {}};
+  PrimeSpec spec{m[1].str(), {}};
+  try {
+    if (m[2].length()) spec.range.begin = std::stoul(m[2].str());
+    if (m[3].length()) spec.range.end = std::stoul(m[3].str());
+  } catch (const std::out_of_range&) {
+    throw ParameterError(fmt::format("{} {}: the range is out of bounds", flag, text));
+  }
+  if (spec.range.end && *spec.range.end <= spec.range.begin)
+    throw ParameterError(fmt::format("{} {}: the range START-END needs START < END", flag, text));
+  return spec;
+}
+
+std::set<std::string> parse_formats(const std::string& text, const Skeleton& skeleton, const std::string& owner) {
+  std::set<std::string> formats;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string f = text.substr(start, comma - start);
+    if (f != "bvh" && f != "csv" && f != "npy")
+      throw ParameterError(fmt::format("--format: '{}' is not bvh, csv or npy", f));
+    formats.insert(f);
+    start = comma + 1;
+  }
+  if (formats.count("csv") && !skeleton.same_joints(kinect25_skeleton()))
+    throw ParameterError(fmt::format("--format csv: Kinect v2 CSV needs a kinect25 model; {} is on a {}-joint skeleton",
+                                     owner, skeleton.size()));
+  return formats;
+}
+
+json write_outputs(const std::vector<Clip>& clips, const std::set<std::string>& formats, const fs::path& dir) {
+  fs::create_directories(dir);
+  json written = json::array();
+  for (const Clip& clip : clips) {
+    json files = json::array();
+    if (formats.count("bvh")) {
+      write_bvh(clip, dir / (clip.name + ".bvh"));
+      files.push_back(clip.name + ".bvh");
+    }
+    if (formats.count("csv")) {
+      write_kinect_csv(clip, dir / (clip.name + ".csv"));
+      files.push_back(clip.name + ".csv");
+    }
+    if (formats.count("npy")) {
+      save_clip(clip, dir);
+      files.push_back(clip.name + ".json");
+      files.push_back(clip.name + ".npy");
+    }
+    written.push_back({{"name", clip.name}, {"files", files}});
+  }
+  return written;
+}
+
+}  // namespace chor::cli

@@ -1,0 +1,38 @@
+// A tiny model trained briefly on one real salsa take (well under a second):
+// generation and sessions need a real run folder, not good dance.
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "motion/corpus.hpp"
+#include "motion/import.hpp"
+#include "train/trainer.hpp"
+#include "test_util.hpp"
+
+namespace chor::test {
+
+inline std::string salsa(const std::string& file) { return shared_data("cmu-dance/salsa/" + file).string(); }
+
+inline ImportOptions salsa_options() {
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  return o;
+}
+
+inline std::filesystem::path train_tiny_run(const std::filesystem::path& dir, bool delta) {
+  std::vector<Clip> clips = {import_clip(salsa("01.bvh"), salsa_options())};
+  const Corpus corpus = build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
+  train::TrainConfig c;
+  c.model = {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3, .delta = delta};
+  c.seq = 16;
+  c.batch = 4;
+  c.steps = 20;
+  c.val_every = 10;
+  c.val_windows = 4;
+  const std::filesystem::path run = dir / (delta ? "delta-run" : "absolute-run");
+  train::train(corpus, "corpus", c, run, false, [](const train::StepReport&) {});
+  return run;
+}
+
+}  // namespace chor::test
