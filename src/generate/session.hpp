@@ -1,0 +1,126 @@
+// Collaborative choreography (the paper's "use as an artist's tool"): a
+// session folder holds a piece built in turns, the artist's phrases A1, A2, ...
+// and the model's continuations B1, B2, ... (each optionally several
+// variations to choose from), with every part's provenance so that it can be
+// reproduced. Two modes:
+//   alternating:      the piece is A1 B1 A2 B2 ...; B_i continues all of it so far.
+//   reinterpretation: the artist reinterprets B_i as A_{i+1}; B_{i+1} continues
+//                     A_{i+1} alone; the export is A1 A2 ... and B1 B2 ....
+// On disk: session.json (written last, atomically) and parts/ID.json + .npy
+// (chor clips on the model's skeleton and rate). A failed step leaves the
+// previous session.json, so the session it describes, intact.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "generate/generate.hpp"
+#include "motion/clip.hpp"
+
+namespace chor::generate {
+
+enum class SessionMode { Alternating, Reinterpretation };
+SessionMode parse_session_mode(const std::string& text);  // ParameterError naming --mode
+std::string to_string(SessionMode mode);
+
+// What a model part was made with: regenerating from this gives its bytes.
+struct GenerationRecord {
+  std::string run, checkpoint;
+  long step = 0;
+  std::string parameters;              // FNV-1a 64 of the float32 parameters, hex
+  std::vector<std::string> primed_by;  // the parts whose frames, in order, were the prime
+  std::size_t prime_frames = 0;
+  Settings settings;                   // frames, variations, seed, sampling, bf16
+  int threads = 1;                     // OpenMP threads: the products' last bits depend on them
+  std::string precision, kernels;      // "f32"|"bf16", "avx512"|"blas": as they ran
+};
+
+struct Candidate {
+  std::string clip;  // relative to the session folder: parts/B1-var2.json
+  int variation = 1;
+  std::uint64_t sampler_seed = 0;
+};
+
+enum class PartKind { Human, Model };
+
+struct Part {
+  std::string id;  // "A1", "B1", "A2", ...
+  PartKind kind = PartKind::Human;
+  std::size_t frames = 0;
+  std::string clip;                       // human: its clip file
+  std::optional<PhraseSource> phrase;     // human
+  std::vector<Candidate> candidates;      // model: one per variation
+  int chosen = 1;                         // model: the variation in the piece (1-based)
+  std::optional<GenerationRecord> generation;  // model
+  Clip chosen_clip;                       // the frames in the piece
+
+  const std::string& chosen_file() const { return kind == PartKind::Human ? clip : candidates[chosen - 1].clip; }
+};
+
+struct Session {
+  std::filesystem::path dir;
+  SessionMode mode = SessionMode::Alternating;
+  std::string run, checkpoint;  // the model every B comes from
+  double fps = 30;
+  std::size_t joints = 0;
+  std::vector<Part> parts;
+
+  std::filesystem::path manifest() const { return dir / "session.json"; }
+  // The id the next part must have ("A2" after B1), and whether it is the artist's.
+  std::string next_id() const;
+  bool next_is_human() const { return parts.size() % 2 == 0; }
+};
+
+// The part ids in their only order: A1 B1 A2 B2 ...
+std::string part_id(std::size_t index);
+
+// A new session in `dir` (which must hold none) starting from the artist's
+// phrase, read onto the model's skeleton and rate.
+Session create_session(const std::filesystem::path& dir, const Model& model, SessionMode mode,
+                       const PhraseSource& first);
+
+// Reads and checks session.json and every chosen clip; InputError naming
+// session.json and the field for anything that does not hold together.
+Session load_session(const std::filesystem::path& dir);
+
+// The session's model, checked against the session's rate and skeleton.
+Model load_session_model(const Session& session);
+
+// The artist's next phrase (the session must be waiting for one).
+void add_human(Session& session, const Model& model, const PhraseSource& phrase);
+
+// The model's next part: settings.variations candidates, the first chosen.
+// Primed with the whole piece so far (alternating) or the latest A (reinterpretation).
+void continue_model(Session& session, const Model& model, const Settings& settings);
+
+// Puts variation `variation` (1-based) of model part `id` in the piece.
+void choose(Session& session, const std::string& id, int variation);
+
+// The clips an export writes, each with the parts it holds and their frames.
+struct ExportedClip {
+  Clip clip;  // "piece" (alternating), "human" and "model" (reinterpretation)
+  struct Segment {
+    std::string id;
+    std::size_t begin, end;
+  };
+  std::vector<Segment> segments;
+};
+std::vector<ExportedClip> export_piece(const Session& session);
+
+// Regenerates every model part from its provenance (and re-reads every human
+// phrase whose file is still there) and compares the bytes.
+struct ReplayResult {
+  std::string id;
+  enum Status { Matches, Differs, Unchecked } status = Matches;
+  std::string detail;
+};
+std::vector<ReplayResult> replay_session(const Session& session, const Model& model);
+
+// The JSON of a session (session.json's content).
+nlohmann::json session_to_json(const Session& session);
+
+}  // namespace chor::generate
