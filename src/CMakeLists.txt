@@ -23,6 +23,8 @@ add_library(chor_lib
   train/windows.cpp
   train/trainer.cpp
   generate/generate.cpp
+  eval/metrics.cpp
+  eval/evaluate.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS OpenMP::OpenMP_CXX)
@@ -35,6 +37,7 @@ add_executable(chor
   cli/cmd_train.cpp
   cli/cmd_bench.cpp
   cli/cmd_generate.cpp
+  cli/cmd_eval.cpp
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   chor::cli::add_train_command(app);
   chor::cli::add_bench_command(app);
   chor::cli::add_generate_command(app);
+  chor::cli::add_eval_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -19,6 +19,7 @@
 #include "motion/kinect_csv.hpp"
 #include "train/trainer.hpp"
 #include "test_util.hpp"
+#include "tiny_run.hpp"
 #include "generate/allocation_counter.hpp"
 
 namespace chor::generate {
@@ -42,16 +43,9 @@ ImportOptions salsa_options() {
 fs::path train_tiny_run(const fs::path& dir, bool delta) {
   std::vector<Clip> clips = {import_clip(salsa("01.bvh"), salsa_options())};
   const Corpus corpus = build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
-  train::TrainConfig c;
-  c.model = {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3, .delta = delta};
-  c.seq = 16;
-  c.batch = 4;
-  c.steps = 20;
-  c.val_every = 10;
-  c.val_windows = 4;
-  const fs::path run = dir / (delta ? "delta-run" : "absolute-run");
-  train::train(corpus, "corpus", c, run, false, [](const train::StepReport&) {});
-  return run;
+  nn::ModelConfig model = test::tiny_model();
+  model.delta = delta;
+  return test::train_tiny_model(corpus, dir / (delta ? "delta-run" : "absolute-run"), model);
 }
 
 struct GenerateTest : ::testing::Test {

@@ -1,0 +1,168 @@
+// chor eval: a trained run (and its baselines) on a corpus's held-out dance:
+// validation NLL, then generated minutes measured beside real dance.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/commands.hpp"
+#include "common/atomic_file.hpp"
+#include "eval/evaluate.hpp"
+
+namespace chor::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct EvalArgs {
+  std::string model, corpus, baseline, output;
+  eval::Settings settings;
+  bool quiet = false;
+};
+
+constexpr int kLabelWidth = 40, kColumnWidth = 18;
+
+std::string figure(double v, int decimals) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : "-"; }
+
+void print_heading(const std::string& label) { fmt::print("  {}\n", label); }
+
+// One table row: a label, then a figure per method.
+template <typename Get>
+void print_row(const eval::Report& r, const std::string& label, Get get) {
+  fmt::print("  {:<{}}", label, kLabelWidth);
+  for (const eval::Method& m : r.methods) fmt::print("{:>{}}", get(m), kColumnWidth);
+  fmt::print("\n");
+}
+
+void print_validation(const eval::Report& r) {
+  const eval::Method& model = r.methods.front();
+  const std::string title =
+      fmt::format("validation: {} windows of {} frames", model.validation->windows, model.validation->window_frames);
+  fmt::print("\n{:<{}}{:>12}{:>12}{:>12}\n", title, kLabelWidth, "NLL/frame", "NLL/dim", "MSE/value");
+  for (const eval::Method& m : r.methods)
+    if (m.validation)
+      fmt::print("  {:<{}}{:>12}{:>12}{:>12}\n", m.label, kLabelWidth - 2, figure(m.validation->nll_per_frame, 3),
+                 figure(m.validation->nll_per_dim, 4), figure(m.validation->mse, 4));
+}
+
+// Means of `group` consecutive windows of a series (its gaps left out).
+std::vector<double> regroup(const std::vector<double>& series, std::size_t group) {
+  std::vector<double> out;
+  for (std::size_t first = 0; first < series.size(); first += group) {
+    double sum = 0, n = 0;
+    for (std::size_t k = first; k < std::min(series.size(), first + group); ++k)
+      if (std::isfinite(series[k])) {
+        sum += series[k];
+        ++n;
+      }
+    out.push_back(n > 0 ? sum / n : NAN);
+  }
+  return out;
+}
+
+// A figure per stretch of time, one row each: the drift and freezing the paper's Figure 3 shows.
+template <typename Series>
+void print_over_time(const eval::Report& r, double window_s, int decimals, Series series) {
+  std::vector<std::vector<double>> all;
+  std::size_t windows = 0;
+  for (const eval::Method& m : r.methods) {
+    all.push_back(series(m));
+    windows = std::max(windows, all.back().size());
+  }
+  for (std::size_t k = 0; k < windows; ++k) {
+    fmt::print("  {:<{}}", fmt::format("  {:g}-{:g} s", k * window_s, (k + 1) * window_s), kLabelWidth);
+    for (const auto& s : all) fmt::print("{:>{}}", figure(k < s.size() ? s[k] : NAN, decimals), kColumnWidth);
+    fmt::print("\n");
+  }
+}
+
+void print_motion(const eval::Report& r) {
+  fmt::print("\n{:<{}}",
+             fmt::format("{} prime(s) x {} variation(s), {:g} s each", r.primes.size(), r.settings.variations,
+                         r.settings.seconds),
+             kLabelWidth + 2);
+  for (const eval::Method& m : r.methods) fmt::print("{:>{}}", m.label, kColumnWidth);
+  fmt::print("\n");
+  print_row(r, "bone deviation, mean (cm)", [](const auto& m) { return figure(m.motion.bones.mean_m * 100, 2); });
+  print_row(r, "bone deviation, mean (% of bone)",
+            [](const auto& m) { return figure(m.motion.bones.mean_percent, 1); });
+  print_row(r, "bone deviation, 95th percentile (cm)",
+            [](const auto& m) { return figure(m.motion.bones.p95_m * 100, 2); });
+  print_heading("bone deviation over time (cm):");
+  const double bone_window = r.methods.front().motion.bones.window_s;
+  print_over_time(r, bone_window, 2, [](const eval::Method& m) {
+    std::vector<double> cm = m.motion.bones.over_time_m;
+    for (double& v : cm) v *= 100;
+    return cm;
+  });
+  print_row(r, "energy, mean joint speed (m/s)", [](const auto& m) { return figure(m.motion.energy.mean_mps, 3); });
+  print_heading(fmt::format("energy over time, per {:g} s (m/s):", bone_window));
+  // The 1-s windows averaged over the stretches the bone figures use.
+  print_over_time(r, bone_window, 3, [&](const eval::Method& m) {
+    const double per = std::max(1.0, std::round(bone_window / m.motion.energy.window_s));
+    return regroup(m.motion.energy.over_time_mps, static_cast<std::size_t>(per));
+  });
+  print_row(r, "energy, stillest 1 s (m/s)", [](const auto& m) { return figure(m.motion.energy.min_window_mps, 3); });
+  print_row(r, fmt::format("frozen 1-s windows, < {:.3f} m/s (%)", r.reference.freeze_below_mps),
+            [](const auto& m) { return figure(m.motion.energy.frozen_fraction * 100, 1); });
+  print_row(r, "jerk (m/s^3)", [](const auto& m) { return figure(m.motion.jerk_mps3, 1); });
+  print_row(r, "foot skating (% of frames)", [](const auto& m) { return figure(m.motion.feet.fraction * 100, 1); });
+  print_row(r, "a foot on the floor (% of frames)",
+            [](const auto& m) { return figure(m.motion.feet.contact_fraction * 100, 1); });
+  print_row(r, "diversity across variations (m)",
+            [](const auto& m) { return m.motion.diversity ? figure(m.motion.diversity->mean_m, 3) : "-"; });
+  print_row(r, "novelty: to nearest training 1 s (m)",
+            [](const auto& m) { return m.motion.novelty ? figure(m.motion.novelty->mean_m, 3) : "-"; });
+  print_row(r, "novelty: nearest of all (m)",
+            [](const auto& m) { return m.motion.novelty ? figure(m.motion.novelty->min_m, 3) : "-"; });
+}
+
+void print_report(const eval::Report& r) {
+  fmt::print("eval   {} ({} checkpoint, step {}) on {}\n", r.model_run, r.checkpoint, r.step, r.corpus);
+  fmt::print("primes");
+  for (const eval::Prime& p : r.primes) fmt::print("  {} {}-{}", p.clip, p.begin, p.end);
+  fmt::print(" (frames at {:g} fps)\n", r.fps);
+  print_validation(r);
+  print_motion(r);
+  for (const std::string& n : r.notes) fmt::print("note: {}\n", n);
+}
+
+void run_eval(const EvalArgs& a) {
+  eval::Inputs in{a.model, a.corpus, std::nullopt};
+  if (!a.baseline.empty()) in.baseline = a.baseline;
+  const eval::Report report = eval::evaluate(in, a.settings, [&](const std::string& line) {
+    if (!a.quiet) fmt::print(stderr, "{}\n", line);
+  });
+  print_report(report);
+  if (a.output.empty()) return;
+  const fs::path out(a.output);
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  write_file_atomic(out, eval::to_json(report).dump(1) + "\n");
+  fmt::print("wrote {}\n", a.output);
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  auto a = std::make_shared<EvalArgs>();
+  eval::Settings& s = a->settings;
+  CLI::App* cmd =
+      app.add_subcommand("eval", "Measure a trained run's dance beside its baselines and real held-out dance");
+  cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
+  cmd->add_option("--corpus", a->corpus, "Corpus folder: its validation clips give the primes and the real dance")
+      ->required();
+  cmd->add_option("--baseline", a->baseline, "Run folder of the MSE-LSTM baseline (chor train --loss mse)");
+  cmd->add_option("--checkpoint", s.checkpoint, "best (lowest validation NLL) or latest")->capture_default_str();
+  cmd->add_option("--primes", s.primes, "Primes taken from the validation clips")->capture_default_str();
+  cmd->add_option("--prime-seconds", s.prime_seconds, "Length of each prime")->capture_default_str();
+  cmd->add_option("--seconds", s.seconds, "Seconds generated after each prime")->capture_default_str();
+  cmd->add_option("--variations", s.variations, "Continuations of each prime")->capture_default_str();
+  cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
+  cmd->add_option("-o,--output", a->output, "JSON file to write the report to");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress lines on stderr");
+  cmd->callback([a] { run_eval(*a); });
+}
+
+}  // namespace chor::cli

@@ -1,0 +1,239 @@
+// chor eval end to end: tiny MDN and MSE runs trained on two salsa takes,
+// measured through the library and the CLI beside constant velocity and the
+// real held-out dance; and its refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.hpp"
+#include "common/errors.hpp"
+#include "eval/evaluate.hpp"
+#include "motion/corpus.hpp"
+#include "motion/import.hpp"
+#include "test_util.hpp"
+#include "tiny_run.hpp"
+#include "train/trainer.hpp"
+
+namespace chor::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test::run_chor;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+std::string salsa(const std::string& file) { return test::shared_data("cmu-dance/salsa/" + file).string(); }
+
+Corpus salsa_corpus(SkeletonMode skeleton, double val_fraction) {
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  o.skeleton = skeleton;
+  std::vector<Clip> clips = {import_clip(salsa("01.bvh"), o), import_clip(salsa("02.bvh"), o)};
+  return build_corpus(std::move(clips), {.val_fraction = val_fraction, .mode = "chunks", .seed = 1},
+                      to_string(skeleton));
+}
+
+fs::path train_tiny_run(const Corpus& corpus, const fs::path& run, nn::HeadKind head) {
+  nn::ModelConfig model = test::tiny_model();
+  model.head = head;
+  return test::train_tiny_model(corpus, run, model);
+}
+
+const Settings kSmall{.primes = 2, .prime_seconds = 2, .seconds = 20, .variations = 2, .seed = 5};
+
+struct EvalTest : ::testing::Test {
+  static void SetUpTestSuite() {
+    tmp = new test::TempDir;
+    const Corpus corpus = salsa_corpus(SkeletonMode::Kinect25, 0.2);
+    save_corpus(corpus, tmp->path / "corpus", false);
+    save_corpus(salsa_corpus(SkeletonMode::Native, 0.2), tmp->path / "native", false);
+    save_corpus(salsa_corpus(SkeletonMode::Kinect25, 0), tmp->path / "unsplit", false);
+    train_tiny_run(corpus, tmp->path / "mdn", nn::HeadKind::Mdn);
+    train_tiny_run(corpus, tmp->path / "mse", nn::HeadKind::Mse);
+    report = new Report(evaluate({tmp->path / "mdn", tmp->path / "corpus", tmp->path / "mse"}, kSmall));
+  }
+  static void TearDownTestSuite() {
+    delete report;
+    delete tmp;
+  }
+  static fs::path path(const char* name) { return tmp->path / name; }
+  static const Method& method(const char* key) {
+    const Method* m = report->find(key);
+    if (!m) throw std::logic_error(std::string("no method ") + key);
+    return *m;
+  }
+  static inline test::TempDir* tmp = nullptr;
+  static inline Report* report = nullptr;
+};
+
+TEST_F(EvalTest, ReportsTheModelBesideItsBaselinesAndRealDance) {
+  ASSERT_EQ(report->methods.size(), 4u);
+  EXPECT_EQ(report->methods[0].key, "model");
+  EXPECT_EQ(report->methods[1].key, "mse_baseline");
+  EXPECT_EQ(report->methods[1].label, "MSE LSTM");
+  EXPECT_EQ(report->methods[2].key, "constant_velocity");
+  EXPECT_EQ(report->methods[3].key, "real");
+  // Two primes of 2 s from the two validation clips, at the start of each.
+  ASSERT_EQ(report->primes.size(), 2u);
+  EXPECT_NE(report->primes[0].clip, report->primes[1].clip);
+  EXPECT_EQ(report->primes[0].end - report->primes[0].begin, 60u);
+  const Validation& v = *method("model").validation;
+  EXPECT_TRUE(std::isfinite(v.nll_per_frame));
+  EXPECT_NEAR(v.nll_per_dim, v.nll_per_frame / 75, 1e-12);
+  EXPECT_GT(v.windows, 0u);
+  EXPECT_TRUE(std::isnan(method("mse_baseline").validation->nll_per_frame)) << "no likelihood from a regression";
+  EXPECT_TRUE(std::isfinite(method("mse_baseline").validation->mse));
+  EXPECT_TRUE(std::isfinite(method("constant_velocity").validation->mse));
+  EXPECT_FALSE(method("real").validation);
+  for (const char* key : {"model", "mse_baseline", "constant_velocity"}) {
+    EXPECT_EQ(method(key).motion.clips, 4u) << key;
+    EXPECT_NEAR(method(key).motion.seconds, 2 * 2 * 20.0, 1e-9) << key;
+    EXPECT_EQ(method(key).motion.energy.windows, 4u * 20) << key;
+  }
+  EXPECT_EQ(method("real").motion.clips, 2u);
+  EXPECT_EQ(report->reference.foot_joints,
+            (std::vector<std::string>{"AnkleLeft", "FootLeft", "AnkleRight", "FootRight"}));
+}
+
+TEST_F(EvalTest, ConstantVelocityDriftsWhileRealDanceKeepsItsBones) {
+  const BoneDeviation& cv = method("constant_velocity").motion.bones;
+  const BoneDeviation& real = method("real").motion.bones;
+  ASSERT_EQ(cv.over_time_m.size(), 2u) << "20 s in windows of 10 s";
+  EXPECT_GT(cv.over_time_m[1], 1.5 * cv.over_time_m[0]) << "the bones stretch on as the joints fly apart";
+  EXPECT_LT(real.mean_m, 0.01) << "retargeted real dance: bones within a cm";
+  EXPECT_LT(real.p95_m, 0.03);
+  EXPECT_GT(cv.mean_m, 10 * real.mean_m);
+  std::cout << "  bone deviation: constant velocity " << cv.over_time_m[0] * 100 << " -> " << cv.over_time_m[1] * 100
+            << " cm, real " << real.mean_m * 100 << " cm\n";
+  // Real dance moves, and is new against the training takes without being far from them.
+  const Energy& e = method("real").motion.energy;
+  EXPECT_GT(e.mean_mps, report->reference.freeze_below_mps * 5);
+  EXPECT_LT(e.frozen_fraction, 0.5);
+  ASSERT_TRUE(method("real").motion.novelty);
+  EXPECT_GT(method("real").motion.novelty->mean_m, 0.0);
+  EXPECT_LT(method("real").motion.novelty->mean_m, 0.5);
+}
+
+TEST_F(EvalTest, OnlyTheSampledModelsVariationsDiffer) {
+  ASSERT_TRUE(method("model").motion.diversity);
+  EXPECT_GT(method("model").motion.diversity->mean_m, 0.0);
+  EXPECT_DOUBLE_EQ(method("mse_baseline").motion.diversity->mean_m, 0.0) << "a regression is deterministic";
+  EXPECT_DOUBLE_EQ(method("constant_velocity").motion.diversity->mean_m, 0.0);
+  EXPECT_EQ(method("model").motion.diversity->pairs, 2u) << "one pair per prime";
+  EXPECT_EQ(method("real").motion.diversity->pairs, 1u) << "the two held-out clips";
+}
+
+TEST_F(EvalTest, TheSameSeedGivesTheSameReport) {
+  Settings s = kSmall;
+  s.seconds = 5;
+  const Inputs in{path("mdn"), path("corpus"), std::nullopt};
+  const json a = to_json(evaluate(in, s)), b = to_json(evaluate(in, s));
+  EXPECT_EQ(a.dump(), b.dump());
+  s.seed = 6;
+  const json c = to_json(evaluate(in, s));
+  EXPECT_NE(a["methods"]["model"]["jerk_mps3"], c["methods"]["model"]["jerk_mps3"]);
+  EXPECT_EQ(a["methods"]["real"].dump(), c["methods"]["real"].dump());
+  EXPECT_FALSE(a["methods"].contains("mse_baseline"));
+  EXPECT_TRUE(contains(a["notes"].dump(), "no --baseline given")) << a["notes"];
+}
+
+TEST_F(EvalTest, RefusesRunsAndCorporaThatDoNotFit) {
+  try {
+    evaluate({path("mdn"), path("native"), std::nullopt}, kSmall);
+    ADD_FAILURE() << "a native-skeleton corpus for a kinect25 model";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "skeleton");
+    EXPECT_EQ(e.file(), (path("native") / "corpus.json").string());
+  }
+  try {
+    evaluate({path("mdn"), path("unsplit"), std::nullopt}, kSmall);
+    ADD_FAILURE() << "a corpus without validation clips";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "clips");
+    EXPECT_TRUE(contains(e.what(), "no validation clips")) << e.what();
+  }
+  EXPECT_THROW(evaluate({path("nothing"), path("corpus"), std::nullopt}, kSmall), InputError);
+  EXPECT_THROW(evaluate({path("mdn"), path("corpus"), path("nothing")}, kSmall), InputError);
+  for (Settings bad : {Settings{.primes = 0}, Settings{.seconds = -1}, Settings{.variations = 0},
+                       Settings{.prime_seconds = 0}, Settings{.checkpoint = "newest"}})
+    EXPECT_THROW(evaluate({path("mdn"), path("corpus"), std::nullopt}, bad), ParameterError);
+  EXPECT_THROW(evaluate({path("mdn"), path("corpus"), std::nullopt}, {.primes = 500, .prime_seconds = 2}),
+               ParameterError)
+      << "more primes than the validation clips hold";
+}
+
+// ---------------------------------------------------------------- chor eval
+
+TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
+  test::TempDir out;
+  const fs::path file = out.path / "sub" / "eval.json";
+  const auto r = run_chor("eval --model " + path("mdn").string() + " --corpus " + path("corpus").string() +
+                          " --baseline " + path("mse").string() +
+                          " --primes 2 --prime-seconds 2 --seconds 20 --variations 2 --seed 5 -q -o " + file.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::cout << r.output;
+  for (const char* part :
+       {"NLL/frame", "MDN model", "MSE LSTM", "constant velocity", "real held-out", "bone deviation, mean (cm)",
+        "10-20 s", "frozen 1-s windows", "foot skating", "diversity across variations", "novelty", "wrote "})
+    EXPECT_TRUE(contains(r.output, part)) << part << "\n" << r.output;
+  const json j = json::parse(read_file(file));
+  EXPECT_EQ(j["format"], "chor.eval");
+  EXPECT_EQ(j["settings"]["primes"], 2);
+  EXPECT_EQ(j["primes"].size(), 2u);
+  EXPECT_EQ(j["reference"]["bone_lengths_m"].size(), 24u);
+  EXPECT_TRUE(j["reference"]["bone_lengths_m"]["KneeLeft-AnkleLeft"].is_number());
+  for (const char* key : {"model", "mse_baseline", "constant_velocity", "real"}) {
+    const json& m = j["methods"][key];
+    ASSERT_TRUE(m.is_object()) << key;
+    for (const char* field : {"bone_deviation", "energy", "jerk_mps3", "foot_skating", "diversity", "novelty"})
+      EXPECT_TRUE(m.contains(field)) << key << "." << field;
+    EXPECT_EQ(m["bone_deviation"]["over_time_cm"].size(), std::string(key) == "real" ? 1u : 2u)
+        << key << ": 20 s in windows of 10 s (the held-out clips are shorter)";
+  }
+  EXPECT_TRUE(j["methods"]["model"]["validation"]["nll_per_frame"].is_number());
+  EXPECT_TRUE(j["methods"]["constant_velocity"]["validation"]["nll_per_frame"].is_null());
+  EXPECT_TRUE(j["methods"]["real"]["validation"].is_null());
+  EXPECT_EQ(j["methods"]["model"]["energy"]["over_time_mps"].size(), 20u);
+  // The library's report, to the bit: the CLI only prints and writes it.
+  EXPECT_EQ(j["methods"].dump(), to_json(*report)["methods"].dump());
+}
+
+TEST_F(EvalTest, CliRefusesBadInputWithClearErrors) {
+  test::TempDir out;
+  const fs::path file = out.path / "eval.json";
+  test::TempDir files;
+  fs::create_directories(files.path / "corpus");
+  files.file("corpus/corpus.json", "{not json");
+  const std::string model = " --model " + path("mdn").string(), corpus = " --corpus " + path("corpus").string();
+  struct Case {
+    std::string args;
+    int exit_code;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"eval --model /no/such/run" + corpus, 1, "not a chor run folder"},
+      {"eval" + model + " --corpus /no/such/corpus", 1, "/no/such/corpus: no such corpus folder"},
+      {"eval" + model + " --corpus " + (files.path / "corpus").string(), 1, "corpus.json"},
+      {"eval" + model + " --corpus " + path("native").string(), 1, "skeleton: the corpus's"},
+      {"eval" + model + " --corpus " + path("unsplit").string(), 1, "no validation clips"},
+      {"eval" + model + corpus + " --baseline /no/such/baseline", 1, "/no/such/baseline"},
+      {"eval" + model + corpus + " --primes 0", 2, "--primes"},
+      {"eval" + model + corpus + " --seconds -1", 2, "--seconds"},
+      {"eval" + model + corpus + " --variations 0", 2, "--variations"},
+      {"eval" + model + corpus + " --primes 500 --prime-seconds 2", 2, "hold only"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run_chor(c.args + " -q -o " + file.string());
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.output;
+    EXPECT_TRUE(contains(r.output, c.message)) << c.args << "\n" << r.output;
+    EXPECT_FALSE(contains(r.output, "terminate")) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(file)) << "nothing written for a refused evaluation";
+}
+
+}  // namespace
+}  // namespace chor::eval
