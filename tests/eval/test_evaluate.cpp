@@ -208,6 +208,10 @@ TEST_F(EvalTest, CliRefusesBadInputWithClearErrors) {
   test::TempDir files;
   fs::create_directories(files.path / "corpus");
   files.file("corpus/corpus.json", "{not json");
+  const fs::path broken = files.path / "broken-run";  // a run whose weights are not safetensors
+  fs::create_directories(broken / "checkpoints" / "best");
+  fs::copy_file(path("mdn") / "config.json", broken / "config.json");
+  files.file("broken-run/checkpoints/best/model.safetensors", "not safetensors");
   const std::string model = " --model " + path("mdn").string(), corpus = " --corpus " + path("corpus").string();
   struct Case {
     std::string args;
@@ -216,6 +220,7 @@ TEST_F(EvalTest, CliRefusesBadInputWithClearErrors) {
   };
   const std::vector<Case> cases = {
       {"eval --model /no/such/run" + corpus, 1, "not a chor run folder"},
+      {"eval --model " + broken.string() + corpus, 1, "model.safetensors"},
       {"eval" + model + " --corpus /no/such/corpus", 1, "/no/such/corpus: no such corpus folder"},
       {"eval" + model + " --corpus " + (files.path / "corpus").string(), 1, "corpus.json"},
       {"eval" + model + " --corpus " + path("native").string(), 1, "skeleton: the corpus's"},
