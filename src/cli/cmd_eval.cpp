@@ -1,10 +1,10 @@
 // chor eval: a trained run (and its baselines) on a corpus's held-out dance:
 // validation NLL, then generated minutes measured beside real dance.
-#include <fmt/format.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+
+#include <fmt/format.h>
 
 #include "cli/commands.hpp"
 #include "common/atomic_file.hpp"

@@ -1,8 +1,8 @@
 #include "eval/evaluate.hpp"
 
-#include <fmt/format.h>
-
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include "common/errors.hpp"
 #include "generate/generate.hpp"

@@ -41,7 +41,7 @@ double distance(const float* a, const float* b) {
 
 const float* joint(const Clip& clip, std::size_t t, std::size_t j) { return clip.frame(t) + j * 3; }
 
-// Mean over joints of each joint's distance between frame t of a and frame t of b.
+// Mean over joints of each joint's distance between frame ta of a and frame tb of b.
 double mean_joint_distance(const Clip& a, std::size_t ta, const Clip& b, std::size_t tb) {
   double sum = 0;
   for (std::size_t j = 0; j < a.joints(); ++j) sum += distance(joint(a, ta, j), joint(b, tb, j));

@@ -1,11 +1,11 @@
 // chor eval end to end: tiny MDN and MSE runs trained on two salsa takes,
 // measured through the library and the CLI beside constant velocity and the
 // real held-out dance; and its refusals.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.hpp"
@@ -13,9 +13,9 @@
 #include "eval/evaluate.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
+#include "train/trainer.hpp"
 #include "test_util.hpp"
 #include "tiny_run.hpp"
-#include "train/trainer.hpp"
 
 namespace chor::eval {
 namespace {

@@ -1,8 +1,8 @@
 // The measures of movement on synthetic clips whose answers are known.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <functional>
+
+#include <gtest/gtest.h>
 
 #include "eval/evaluate.hpp"
 #include "eval/metrics.hpp"
