@@ -20,8 +20,8 @@
 #include "motion/kinect_csv.hpp"
 #include "train/trainer.hpp"
 #include "test_util.hpp"
+#include "tiny_run.hpp"
 #include "generate/allocation_counter.hpp"
-#include "generate/tiny_run.hpp"
 
 namespace chor::generate {
 namespace {

@@ -12,7 +12,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/session.hpp"
-#include "generate/tiny_run.hpp"
+#include "tiny_run.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/kinect_csv.hpp"
