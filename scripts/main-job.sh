@@ -3,7 +3,7 @@
 # (or take the one shipped in models/ with --shipped), continue a held-out
 # phrase three ways as BVH and numpy files, and evaluate the model.
 #   scripts/main-job.sh [--shipped]
-# Writes out/corpus, out/run (unless --shipped), out/generated, out/eval.json.
+# Writes out/corpus, out/run and out/mse (unless --shipped), out/generated, out/eval.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${CHOR_DATA:-../shared/data}
@@ -17,6 +17,7 @@ echo "== import"
 ./build/chor import "$data/cmu-dance/salsa" "$data/cmu-dance/indian" "$data/cmu-dance/martial" \
   --fps-in salsa=60 --fps 30 --skeleton kinect25 --val-fraction 0.1 -o "$out/corpus" --force --quiet
 
+baseline=()
 if [ $use_shipped = 1 ]; then
   run=$shipped
   echo "== using the shipped model $run (no training)"
@@ -27,6 +28,10 @@ else
   OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$run" --force \
     --layers 3 --hidden 256 --mixtures 8 --seq 64 --batch 16 --steps 1500 --target delta \
     --val-every 250 --checkpoint-every 500 --seed 1
+  echo "== train the MSE-LSTM baseline of the paper's Figure 3 (same size and steps)"
+  OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$out/mse" --force --quiet \
+    --layers 3 --hidden 256 --seq 64 --batch 16 --steps 1500 --loss mse --val-every 250 --checkpoint-every 500 --seed 1
+  baseline=(--baseline "$out/mse")
 fi
 
 echo "== generate: three continuations of a held-out phrase (indian/08 is a validation clip)"
@@ -34,5 +39,5 @@ echo "== generate: three continuations of a held-out phrase (indian/08 is a vali
   --frames 300 --variations 3 --seed 1 --format bvh,npy -o "$out/generated"
 
 echo "== evaluate"
-./build/chor eval --model "$run" --corpus "$out/corpus" --seed 1 -o "$out/eval.json"
+./build/chor eval --model "$run" --corpus "$out/corpus" "${baseline[@]}" --seed 1 -o "$out/eval.json"
 echo "wrote $out/generated (BVH + numpy) and $out/eval.json"

@@ -145,7 +145,7 @@ Generated generate_from(const generate::Model& model, const std::vector<Clip>& p
   for (std::size_t i = 0; i < primes.size(); ++i) {
     // Prime i samples with seed S + i: unrelated draws for each prime, all from one --seed.
     auto clips =
-        generate::continuations(model, primes[i], {.frames = frames, .variations = s.variations, .seed = s.seed + i});
+        generate::continuations(model, primes[i], {.frames = frames, .variations = s.variations, .seed = s.seed + i, .hold_bones = s.hold_bones});
     for (Clip& c : clips) g.clips.push_back(std::move(c));
   }
   return g;
@@ -438,7 +438,8 @@ json to_json(const Report& r) {
             {"prime_seconds", s.prime_seconds},
             {"seconds", s.seconds},
             {"variations", s.variations},
-            {"seed", s.seed}}},
+            {"seed", s.seed},
+            {"hold_bones", s.hold_bones}}},
           {"primes", primes},
           {"reference", to_json(r.reference)},
           {"methods", methods},

@@ -26,6 +26,7 @@ struct Settings {
   int variations = 3;        // continuations of each prime
   std::uint64_t seed = 1;    // of the sampling (the primes do not depend on it)
   std::string checkpoint = "best";
+  bool hold_bones = false;   // the networks (model, MSE baseline) generate with --hold-bones
   void validate() const;  // ParameterError naming the option
 };
 

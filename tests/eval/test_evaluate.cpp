@@ -118,6 +118,24 @@ TEST_F(EvalTest, ConstantVelocityDriftsWhileRealDanceKeepsItsBones) {
   EXPECT_LT(method("real").motion.novelty->mean_m, 0.5);
 }
 
+// --hold-bones: the model's frames stay on the prime's bone lengths, which
+// are the dancer's, so its deviation from the training skeleton falls to
+// real dance's level.
+TEST_F(EvalTest, HeldBonesBringTheModelsBoneDeviationToRealDances) {
+  Settings s = kSmall;
+  s.seconds = 5;
+  const Inputs in{path("mdn"), path("corpus"), std::nullopt};
+  const Report free = evaluate(in, s);
+  s.hold_bones = true;
+  const Report held = evaluate(in, s);
+  const double free_cm = free.find("model")->motion.bones.mean_m * 100,
+               held_cm = held.find("model")->motion.bones.mean_m * 100;
+  EXPECT_LT(held_cm, 1.0);
+  EXPECT_GT(free_cm, 5 * held_cm);
+  EXPECT_TRUE(to_json(held)["settings"]["hold_bones"].get<bool>());
+  std::cout << "  model bone deviation: " << free_cm << " cm free, " << held_cm << " cm held\n";
+}
+
 TEST_F(EvalTest, OnlyTheSampledModelsVariationsDiffer) {
   ASSERT_TRUE(method("model").motion.diversity);
   EXPECT_GT(method("model").motion.diversity->mean_m, 0.0);
