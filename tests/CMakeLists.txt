@@ -8,6 +8,7 @@ target_link_libraries(chor_tests PRIVATE chor_lib GTest::gtest GTest::gtest_main
 target_include_directories(chor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(chor_tests PRIVATE
   CHOR_SHARED_DATA="${CHOR_SHARED_DATA}"
+  CHOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   CHOR_BINARY="$<TARGET_FILE:chor>")
 add_dependencies(chor_tests chor)
 gtest_discover_tests(chor_tests DISCOVERY_TIMEOUT 60)

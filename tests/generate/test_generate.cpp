@@ -56,6 +56,25 @@ struct GenerateTest : ::testing::Test {
   static inline Clip* prime = nullptr;
 };
 
+// The model shipped in the repository works right after setup: it loads,
+// continues a held-out phrase, and beats the previous-frame baseline.
+TEST(ShippedModel, LoadsAndContinuesAHeldOutPhrase) {
+  const fs::path run = fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance";
+  const Model model = load_run(run);
+  EXPECT_EQ(model.skeleton_name, "kinect25");
+  EXPECT_EQ(model.network.layout.config.hidden, 256);
+  const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
+  EXPECT_EQ(prime.frames(), 300u);
+  const auto clips = continuations(model, prime, {.frames = 30, .variations = 2, .seed = 1});
+  ASSERT_EQ(clips.size(), 2u);
+  for (const Clip& c : clips)
+    for (float v : c.positions) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_NE(clips[0].positions, clips[1].positions);
+  const nlohmann::json metrics = read_json_file(run / "metrics.json");
+  EXPECT_LT(metrics["model"]["val_nll"].get<double>(), metrics["previous_frame_gaussian"]["val_nll"].get<double>());
+  EXPECT_LT(fs::file_size(run / "checkpoints" / "best" / "model.safetensors"), 20u << 20) << "at most ~20 MB";
+}
+
 TEST_F(GenerateTest, LoadsTheRunsSkeletonRateAndNormalization) {
   EXPECT_EQ(model->skeleton_name, "kinect25");
   EXPECT_TRUE(model->skeleton.same_joints(kinect25_skeleton()));
