@@ -163,6 +163,7 @@ void add_train_command(CLI::App& app) {
                   "Auto-conditioning: alternate N frames read from the data with N read from the network's own "
                   "samples (long generation); 0: off")
       ->capture_default_str();
+  cmd->add_option("--init", c.init, "Start from the best weights of this run (fine-tuning; same model and corpus)");
   cmd->add_option("--val-every", c.val_every, "Steps between validations")->capture_default_str();
   cmd->add_option("--val-windows", c.val_windows, "Validation windows")->capture_default_str();
   cmd->add_option("--checkpoint-every", c.checkpoint_every, "Steps between checkpoints")->capture_default_str();

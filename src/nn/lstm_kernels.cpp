@@ -20,7 +20,9 @@
 // GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps(), which its own
 // -W(maybe-)uninitialized then flags at inlined min/max/scalef/reduce (GCC bug 105593).
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 namespace chor::nn::kernels {
 

@@ -54,7 +54,8 @@ json to_json(const TrainConfig& c) {
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
           {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
-          {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition}};
+          {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition},
+          {"init", c.init.empty() ? json(nullptr) : json(c.init)}};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -88,6 +89,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.tbptt = j.value("tbptt", false);
   c.input_noise = j.value("input_noise", 0.0);
   c.auto_condition = j.value("auto_condition", 0);
+  if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
   return c;
 }
 
@@ -401,6 +403,31 @@ json to_json(const RunMetrics& m) {
           {"previous_frame_gaussian", {{"val_nll", num(m.previous_frame_nll)}, {"val_mse", nullptr}}}};
 }
 
+namespace {
+
+// The weights a fresh run starts from: config.init's best, or new ones.
+std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config, const Corpus& corpus) {
+  std::vector<float> params;
+  if (config.init.empty()) {
+    nn::init_parameters(layout, config.seed, params);
+    return params;
+  }
+  const LoadedModel from = load_model(config.init, "best");
+  const json ours = to_json(config).at("model"), theirs = from.config.at("train").at("model");
+  if (ours != theirs)
+    throw ParameterError(fmt::format("--init {}: its model {} is not this run's {}", config.init, theirs.dump(), ours.dump()));
+  const json& norm = from.config.at("normalization");
+  for (std::size_t i = 0; i < corpus.normalization.mean.size(); ++i)
+    if (std::abs(norm.at("mean").at(i).get<double>() - corpus.normalization.mean[i]) > 1e-6 ||
+        std::abs(norm.at("std").at(i).get<double>() - corpus.normalization.std[i]) > 1e-6)
+      throw ParameterError(fmt::format("--init {}: it was trained with another normalization (value {}): "
+                                       "fine-tune on the corpus it was trained on",
+                                       config.init, i));
+  return from.params;
+}
+
+}  // namespace
+
 RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
            bool resume, const std::function<void(const StepReport&)>& report) {
   TrainConfig config = given;
@@ -434,7 +461,7 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
     truncate_log(run / "log.jsonl", state.step);
   } else {
     fs::create_directories(run / "checkpoints");
-    nn::init_parameters(layout, config.seed, params);
+    params = initial_parameters(layout, config, corpus);
   }
   // config.json says how to rebuild the model; rewritten on resume for the new step count.
   write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");

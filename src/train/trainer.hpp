@@ -49,6 +49,10 @@ struct TrainConfig {
   // through the feedback), so it learns to continue from its own output.
   // 0: off.
   int auto_condition = 0;
+  // A run folder whose best weights start this run instead of fresh ones
+  // (fine-tuning: e.g. auto-conditioning a model trained plainly). Its model
+  // and normalization must be this run's. Empty: fresh weights.
+  std::string init;
   void validate() const;
 };
 

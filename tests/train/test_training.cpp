@@ -281,6 +281,37 @@ TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
   }
 }
 
+// Fine-tuning: --init starts from another run's best weights.
+TEST(Training, InitStartsFromAnotherRunsBestWeights) {
+  test::TempDir tmp;
+  TrainConfig c = small_config(40);
+  train(dance_corpus(), "corpus", c, tmp.path / "first", false, [](const StepReport&) {});
+  const std::vector<float> best = load_model(tmp.path / "first", "best").params;
+  TrainConfig tune = small_config(1);
+  tune.init = (tmp.path / "first").string();
+  tune.optimizer.lr = 1e-12;  // one step that moves nothing measurable: the start shows
+  train(dance_corpus(), "corpus", tune, tmp.path / "tuned", false, [](const StepReport&) {});
+  const std::vector<float> tuned = weights_of(tmp.path / "tuned");
+  ASSERT_EQ(tuned.size(), best.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < tuned.size(); ++i) worst = std::max(worst, static_cast<double>(std::abs(tuned[i] - best[i])));
+  EXPECT_LT(worst, 1e-6);
+  std::vector<float> fresh;
+  nn::init_parameters(nn::make_layout(c.model), c.seed, fresh);
+  EXPECT_FALSE(fresh == best);
+  EXPECT_EQ(load_model(tmp.path / "tuned", "latest").config["train"]["init"], tune.init);
+  // Another model size is refused, naming the option.
+  TrainConfig other = small_config(1);
+  other.model.hidden = 32;
+  other.init = tune.init;
+  try {
+    train(dance_corpus(), "corpus", other, tmp.path / "other", false, [](const StepReport&) {});
+    FAIL() << "a 2x32 run started from 2x16 weights";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("--init"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Training, BadParametersAreRefused) {
   test::TempDir tmp;
   TrainConfig c = small_config(10);
