@@ -481,7 +481,7 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
     std::fill(grads.begin(), grads.end(), 0.f);
     const float* read = nullptr;  // null: the network reads the window itself
     if (config.auto_condition > 0) {
-      auto_condition_input(layout, params, batch, config, step, ws, conditioned);
+      auto_condition_input(layout, params, batch, config, ws, conditioned);
       read = conditioned.data();
     }
     if (config.input_noise > 0) {
@@ -549,32 +549,31 @@ RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const Tra
 
 // ---------------------------------------------------------------- auto-conditioning
 
-// (See trainer.hpp.) Frames t with (t / N) odd come from the network's own samples, each drawn from its
-// output at t - 1 and (delta) added to the frame it read there. N forward
-// passes, each on the frames of the pass before: after pass k the first k
-// frames of every own segment are exactly what generation would read. Frame
-// (t, b)'s draw comes from its own generator seeded by (seed, step, t, b),
-// the same in every pass, so the passes converge.
+// (See trainer.hpp.) Frames t with (t / N) odd come from the network's own
+// prediction at t - 1 (the most likely component's mean, added to the frame
+// it read there with a delta target). N forward passes, each on the frames of
+// the pass before: after pass k the first k frames of every own segment are
+// exactly what a most-likely generation would read. Feeding back unbiased
+// samples instead blew up: the network learned wide sigmas on its own
+// segments and generation then diverged to kilometres within a minute.
 void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
-                          const std::vector<float>& batch, const TrainConfig& config, long step,
-                          nn::ModelWorkspace<float>& ws, std::vector<float>& input) {
+                          const std::vector<float>& batch, const TrainConfig& config, nn::ModelWorkspace<float>& ws,
+                          std::vector<float>& input) {
   const int T = config.seq, B = config.batch, c = config.model.input, N = config.auto_condition;
   const std::size_t frame = static_cast<std::size_t>(B) * c, outputs = layout.head.outputs();
   input.assign(batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(T * frame));
-  std::vector<float> draw(c);
+  std::vector<float> mean(c);
+  std::mt19937_64 unused;  // the most likely mean draws nothing
   for (int pass = 0; pass < N && N < T; ++pass) {
     nn::model_forward<float>(layout, params.data(), input.data(), T, B, ws, nullptr);
     for (int t = N; t < T; ++t) {
       if ((t / N) % 2 == 0) continue;
       for (int b = 0; b < B; ++b) {
-        std::seed_seq seq{static_cast<std::uint32_t>(config.seed), static_cast<std::uint32_t>(step),
-                          static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(b), 0x6175746fu};
-        std::mt19937_64 rng(seq);
-        nn::sample_frame(layout.head, ws.z.data() + (static_cast<std::size_t>(t - 1) * B + b) * outputs, {}, rng,
-                         draw.data());
+        nn::sample_frame(layout.head, ws.z.data() + (static_cast<std::size_t>(t - 1) * B + b) * outputs,
+                         {.most_likely = true}, unused, mean.data());
         const float* read = input.data() + (t - 1) * frame + static_cast<std::size_t>(b) * c;
         float* next = input.data() + t * frame + static_cast<std::size_t>(b) * c;
-        for (int d = 0; d < c; ++d) next[d] = config.model.delta ? read[d] + draw[d] : draw[d];
+        for (int d = 0; d < c; ++d) next[d] = config.model.delta ? read[d] + mean[d] : mean[d];
       }
     }
   }

@@ -45,9 +45,8 @@ struct TrainConfig {
   double input_noise = 0;
   // Auto-conditioning (acLSTM, Li et al. 2017): each window alternates N
   // frames the network reads from the data with N frames it reads from its
-  // own samples (drawn as generation draws them, fed back; no gradient
-  // through the feedback), so it learns to continue from its own output.
-  // 0: off.
+  // own predictions (the most likely mean, fed back; no gradient through the
+  // feedback), so it learns to continue from its own output. 0: off.
   int auto_condition = 0;
   // A run folder whose best weights start this run instead of fresh ones
   // (fine-tuning: e.g. auto-conditioning a model trained plainly). Its model
@@ -73,8 +72,8 @@ struct StepReport {
 // The frames the network reads in a training step under auto-conditioning
 // [T, B, c], from the step's window `batch` [T+1, B, c] (config.auto_condition > 0).
 void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
-                          const std::vector<float>& batch, const TrainConfig& config, long step,
-                          nn::ModelWorkspace<float>& ws, std::vector<float>& input);
+                          const std::vector<float>& batch, const TrainConfig& config, nn::ModelWorkspace<float>& ws,
+                          std::vector<float>& input);
 
 class TrainingError : public std::runtime_error {
  public:

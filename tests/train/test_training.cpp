@@ -232,8 +232,8 @@ TEST(Training, InputNoiseChangesWhatTheNetworkReadsNotTheTargets) {
   }
 }
 
-// Auto-conditioning: the frames of every own segment are what generation
-// would read, the network's samples fed back one step at a time.
+// Auto-conditioning: the frames of every own segment are what a most-likely
+// generation would read, the network's predictions fed back one at a time.
 TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
   for (bool delta : {false, true}) {
     TrainConfig c = small_config(1);
@@ -248,7 +248,7 @@ TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
     for (std::size_t i = 0; i < batch.size(); ++i) batch[i] = std::sin(0.11 * static_cast<double>(i));
     nn::ModelWorkspace<float> ws;
     std::vector<float> input;
-    auto_condition_input(layout, params, batch, c, 7, ws, input);
+    auto_condition_input(layout, params, batch, c, ws, input);
     const std::size_t frame = static_cast<std::size_t>(c.batch) * 75;
     ASSERT_EQ(input.size(), c.seq * frame);
     // Data segments [0, 3), [6, 9) are the window's frames; own segments [3, 6), [9, 12) are not.
@@ -257,7 +257,7 @@ TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
     for (int t : {3, 5, 9, 11})
       EXPECT_FALSE(std::equal(input.begin() + t * frame, input.begin() + (t + 1) * frame, batch.begin() + t * frame)) << t;
     // Replay frame by frame: frame t of an own segment is read[t-1] (+) the
-    // sample of the network's output after reading input[0..t-1].
+    // most likely mean of the network's output after reading input[0..t-1].
     nn::ModelWorkspace<float> step_ws;
     nn::RecurrentState<float> state;
     std::vector<float> draw(75);
@@ -266,10 +266,9 @@ TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
       nn::model_forward<float>(layout, params.data(), input.data() + t * frame, 1, c.batch, step_ws, &state);
       if (((t + 1) / 3) % 2 == 0) continue;
       for (int b = 0; b < c.batch; ++b) {
-        std::seed_seq seq{static_cast<std::uint32_t>(c.seed), 7u, static_cast<std::uint32_t>(t + 1),
-                          static_cast<std::uint32_t>(b), 0x6175746fu};
-        std::mt19937_64 rng(seq);
-        nn::sample_frame(layout.head, step_ws.z.data() + b * layout.head.outputs(), {}, rng, draw.data());
+        std::mt19937_64 rng(1);
+        nn::sample_frame(layout.head, step_ws.z.data() + b * layout.head.outputs(), {.most_likely = true}, rng,
+                         draw.data());
         for (int d = 0; d < 75; ++d) {
           const float read = input[t * frame + b * 75 + d];
           const float expected = delta ? read + draw[d] : draw[d];
@@ -277,7 +276,7 @@ TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
         }
       }
     }
-    EXPECT_LT(worst, 1e-3) << (delta ? "delta" : "absolute") << ": own frames are not the fed-back samples";
+    EXPECT_LT(worst, 1e-3) << (delta ? "delta" : "absolute") << ": own frames are not the fed-back predictions";
   }
 }
 
