@@ -34,17 +34,12 @@ class WindowSeries {
   std::vector<std::size_t> count_;
 };
 
-double distance(const float* a, const float* b) {
-  const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-  return std::sqrt(dx * dx + dy * dy + dz * dz);
-}
-
 const float* joint(const Clip& clip, std::size_t t, std::size_t j) { return clip.frame(t) + j * 3; }
 
 // Mean over joints of each joint's distance between frame ta of a and frame tb of b.
 double mean_joint_distance(const Clip& a, std::size_t ta, const Clip& b, std::size_t tb) {
   double sum = 0;
-  for (std::size_t j = 0; j < a.joints(); ++j) sum += distance(joint(a, ta, j), joint(b, tb, j));
+  for (std::size_t j = 0; j < a.joints(); ++j) sum += point_distance(joint(a, ta, j), joint(b, tb, j));
   return sum / static_cast<double>(a.joints());
 }
 

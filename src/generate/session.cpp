@@ -405,9 +405,9 @@ ReplayResult replay_phrase(const Model& model, const Part& p) {
   }
 }
 
-ReplayResult replay_generation(const Session& s, const Model& model, const Part& p, std::size_t index) {
+ReplayResult replay_generation(const Session& s, const Model& model, const std::string& fingerprint, const Part& p,
+                               std::size_t index) {
   const GenerationRecord& g = *p.generation;
-  const std::string fingerprint = parameters_fingerprint(model);
   if (g.parameters != fingerprint)
     return {p.id, ReplayResult::Differs,
             fmt::format("made by {} ({}, step {}, parameters {}); the run's {} checkpoint is now step {}, "
@@ -609,9 +609,11 @@ std::vector<ExportedClip> export_piece(const Session& s) {
 std::vector<ReplayResult> replay_session(const Session& s, const Model& model) {
   check_model(s, model);
   std::vector<ReplayResult> results;
+  const std::string fingerprint = parameters_fingerprint(model);  // hashes every weight: once a replay
   for (std::size_t i = 0; i < s.parts.size(); ++i) {
     const Part& p = s.parts[i];
-    results.push_back(p.kind == PartKind::Human ? replay_phrase(model, p) : replay_generation(s, model, p, i));
+    results.push_back(p.kind == PartKind::Human ? replay_phrase(model, p)
+                                                : replay_generation(s, model, fingerprint, p, i));
   }
   return results;
 }

@@ -6,19 +6,10 @@
 
 namespace chor {
 
-namespace {
-
-double distance(const float* a, const float* b) {
-  const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-  return std::sqrt(dx * dx + dy * dy + dz * dz);
-}
-
-}  // namespace
-
 std::vector<double> bone_lengths(const Skeleton& skeleton, const float* frame) {
   std::vector<double> out(skeleton.size(), 0.0);
   for (std::size_t j = 0; j < skeleton.size(); ++j)
-    if (skeleton.parents[j] >= 0) out[j] = distance(frame + 3 * j, frame + 3 * skeleton.parents[j]);
+    if (skeleton.parents[j] >= 0) out[j] = point_distance(frame + 3 * j, frame + 3 * skeleton.parents[j]);
   return out;
 }
 
@@ -30,7 +21,7 @@ std::vector<double> median_bone_lengths(const Clip& clip) {
     if (p < 0 || frames == 0) continue;
     for (std::size_t f = 0; f < frames; ++f) {
       const float* frame = clip.positions.data() + f * joints * 3;
-      lengths[f] = distance(frame + 3 * j, frame + 3 * p);
+      lengths[f] = point_distance(frame + 3 * j, frame + 3 * p);
     }
     std::nth_element(lengths.begin(), lengths.begin() + frames / 2, lengths.end());
     out[j] = lengths[frames / 2];

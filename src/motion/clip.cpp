@@ -29,14 +29,18 @@ BoundingBox bounding_box(const Clip& clip) {
   return box;
 }
 
-double joint_distance(const Clip& clip, std::size_t t, int a, int b) {
-  const float* f = clip.frame(t);
+double point_distance(const float* a, const float* b) {
   double sum = 0;
   for (int k = 0; k < 3; ++k) {
-    const double d = static_cast<double>(f[a * 3 + k]) - f[b * 3 + k];
+    const double d = static_cast<double>(a[k]) - b[k];
     sum += d * d;
   }
   return std::sqrt(sum);
+}
+
+double joint_distance(const Clip& clip, std::size_t t, int a, int b) {
+  const float* f = clip.frame(t);
+  return point_distance(f + a * 3, f + b * 3);
 }
 
 Clip slice_frames(const Clip& clip, std::size_t begin, std::size_t end) {

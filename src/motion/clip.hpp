@@ -44,6 +44,8 @@ BoundingBox bounding_box(const Clip& clip);
 
 // Distance between joints a and b in frame t.
 double joint_distance(const Clip& clip, std::size_t t, int a, int b);
+// The distance between two points given as x, y, z floats, in double.
+double point_distance(const float* a, const float* b);
 
 // A copy of frames [begin, end) of `clip`.
 Clip slice_frames(const Clip& clip, std::size_t begin, std::size_t end);
