@@ -6,6 +6,7 @@ add_library(chor_lib
   common/safetensors.cpp
   motion/skeleton.cpp
   motion/bones.cpp
+  motion/coordinates.cpp
   motion/clip.cpp
   motion/rotation.cpp
   motion/bvh.cpp

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
 #include "train/trainer.hpp"
@@ -16,9 +18,11 @@ namespace chor::test {
 inline nn::ModelConfig tiny_model() { return {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3}; }
 
 inline std::filesystem::path train_tiny_model(const Corpus& corpus, const std::filesystem::path& run,
-                                              const nn::ModelConfig& model = tiny_model()) {
+                                              const nn::ModelConfig& model = tiny_model(),
+                                              Coordinates coords = Coordinates::World) {
   train::TrainConfig c;
   c.model = model;
+  c.coords = coords;
   c.seq = 16;
   c.batch = 4;
   c.steps = 20;
@@ -37,12 +41,14 @@ inline ImportOptions salsa_options() {
 }
 
 // The tiny model on one real salsa take (generation and sessions).
-inline std::filesystem::path train_tiny_run(const std::filesystem::path& dir, bool delta) {
+inline std::filesystem::path train_tiny_run(const std::filesystem::path& dir, bool delta,
+                                            Coordinates coords = Coordinates::World) {
   std::vector<Clip> clips = {import_clip(salsa("01.bvh"), salsa_options())};
   const Corpus corpus = build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
   nn::ModelConfig model = tiny_model();
   model.delta = delta;
-  return train_tiny_model(corpus, dir / (delta ? "delta-run" : "absolute-run"), model);
+  return train_tiny_model(corpus, dir / fmt::format("{}-{}-run", delta ? "delta" : "absolute", to_string(coords)), model,
+                          coords);
 }
 
 }  // namespace chor::test

@@ -14,6 +14,7 @@
 #include "motion/corpus.hpp"
 #include "motion/clip_store.hpp"
 #include "train/trainer.hpp"
+#include "train/windows.hpp"
 
 namespace chor::cli {
 
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrainArgs {
-  std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn";
+  std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn", coords = "world";
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -75,7 +76,8 @@ void print_metrics(const train::RunMetrics& m, int seq, const std::string& model
 
 // The paper's eq. (7) needs no training: measure it and write its metrics.
 void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
-  const train::RunMetrics m = train::baseline_metrics(corpus, a.config.seq, a.config.val_windows);
+  const train::RunMetrics m =
+      train::baseline_metrics(train::in_coordinates(corpus, *parse_coordinates(a.coords)), a.config.seq, a.config.val_windows);
   fs::create_directories(a.run);
   nlohmann::json j = train::to_json(m);
   j["model"] = {{"name", "constant-velocity"}, {"val_nll", nullptr},
@@ -101,6 +103,7 @@ void run_train(TrainArgs& a) {
     }
     config.optimizer.kind = train::parse_optimizer(a.optimizer);
     config.model.delta = a.target == "delta";
+    config.coords = *parse_coordinates(a.coords);
     config.model.head = a.loss == "mse" ? nn::HeadKind::Mse : nn::HeadKind::Mdn;
     config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
   }
@@ -146,6 +149,11 @@ void add_train_command(CLI::App& app) {
                   "What the MDN models: absolute (the next frame, as the paper) or delta (the motion to it)")
       ->capture_default_str()
       ->check(CLI::IsMember({"absolute", "delta"}));
+  cmd->add_option("--coords", a->coords,
+                  "What a frame holds: world (joint positions, the paper's) or root-relative (the pose relative to "
+                  "the root, with the root's height and floor velocity), which cannot drift apart in long generation")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"world", "root-relative"}));
   cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; the paper: 1024)")->capture_default_str();
   cmd->add_option("--batch", c.batch, "Windows per step (the paper: 512)")->capture_default_str();
   auto* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();

@@ -8,6 +8,7 @@
 #include "generate/generate.hpp"
 #include "motion/corpus.hpp"
 #include "train/trainer.hpp"
+#include "train/windows.hpp"
 
 namespace chor::eval {
 
@@ -58,16 +59,18 @@ void check_splits(const Corpus& corpus, const std::string& file) {
     throw InputError(file, 0, "clips", "has no training clips to hold generated dance to");
 }
 
-// The validation clips with the network's own normalization: a corpus other
-// than the one it was trained on is read the way the network reads.
-Corpus held_out(const Corpus& corpus, const Normalization& normalization) {
+// The validation clips in the network's coordinates and with its own
+// normalization: a corpus other than the one it was trained on is read the
+// way the network reads.
+Corpus held_out(const Corpus& corpus, const generate::Model& m) {
   Corpus v;
   v.skeleton_name = corpus.skeleton_name;
   v.skeleton = corpus.skeleton;
   v.fps = corpus.fps;
-  v.normalization = normalization;
   for (const CorpusClip& c : corpus.clips)
     if (c.split == Split::Validation) v.clips.push_back(c);
+  v = train::in_coordinates(v, m.coords);
+  v.normalization = m.normalization;
   return v;
 }
 
@@ -79,7 +82,7 @@ train::TrainConfig training_of(const generate::Model& m) {
 Validation validate_network(const generate::Model& m, const Corpus& corpus) {
   const train::TrainConfig t = training_of(m);
   const train::ValidationMetrics v = train::validation_metrics(
-      m.network.layout, m.network.params, held_out(corpus, m.normalization), t.seq, t.val_windows, t.batch);
+      m.network.layout, m.network.params, held_out(corpus, m), t.seq, t.val_windows, t.batch);
   Validation r;
   r.nll_per_frame = v.nll;
   r.nll_per_dim = v.nll / static_cast<double>(m.network.layout.config.input);
@@ -93,7 +96,7 @@ Validation validate_network(const generate::Model& m, const Corpus& corpus) {
 Validation validate_constant_velocity(const generate::Model& m, const Corpus& corpus, const Validation& model) {
   const train::TrainConfig t = training_of(m);
   Validation r;
-  r.mse = train::constant_velocity_mse(held_out(corpus, m.normalization), t.seq, t.val_windows);
+  r.mse = train::constant_velocity_mse(held_out(corpus, m), t.seq, t.val_windows);
   r.windows = model.windows;
   r.window_frames = model.window_frames;
   return r;

@@ -74,6 +74,11 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   if (values != m.skeleton.size() * 3)
     throw InputError(file, 0, "skeleton",
                      fmt::format("has {} joints, the model reads {} values a frame", m.skeleton.size(), values));
+  const std::string coords = json_field<json>(config, "train", file).value("coordinates", "world");
+  if (!parse_coordinates(coords))
+    throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not world or root-relative", coords));
+  m.coords = *parse_coordinates(coords);
+  m.root = root_joint(m.skeleton);
   const json normalization = json_field<json>(config, "normalization", file);
   m.normalization.mean = float_list(normalization, "mean", values, file);
   m.normalization.std = float_list(normalization, "std", values, file);
@@ -158,7 +163,9 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
   ws_.weights_fixed = true;  // pack the recurrent weights once, not at every frame
   ws_.bf16 = bf16;
   draw_.resize(values_);
-  frame_.resize(static_cast<std::size_t>(streams) * values_);
+  model_frame_.resize(values_);
+  // Root-relative frames are decoded from the root before: the prime's last.
+  repeat_rows(prime.frame(prime.frames() - 1), values_, streams_, frame_);
   if (hold_bones) {
     bones_.emplace(model.skeleton, median_bone_lengths(prime));
     repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
@@ -173,8 +180,8 @@ void Generator::prime_network(const Clip& prime) {
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
   const int frames = static_cast<int>(prime.frames());
-  std::vector<float> x(prime.positions.size());
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (prime.positions[i] - mean[i % values_]) / spread[i % values_];
+  std::vector<float> x = encode_clip(model_.coords, prime);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % values_]) / spread[i % values_];
   nn::ModelWorkspace<float> ws;
   ws.weights_fixed = true;  // pack the recurrent weights once, not per chunk
   ws.bf16 = ws_.bf16;
@@ -200,6 +207,8 @@ const std::vector<float>& Generator::next() {
   const std::size_t outputs = L.head.outputs();
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
+  const std::size_t joints = static_cast<std::size_t>(values_ / 3);
+  float* f = model_frame_.data();
   for (int b = 0; b < streams_; ++b) {
     nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
     float* x = current_.data() + static_cast<std::size_t>(b) * values_;
@@ -207,14 +216,17 @@ const std::vector<float>& Generator::next() {
     for (int d = 0; d < values_; ++d) {
       // A delta model's sample is the motion from the current frame.
       x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
-      out[d] = x[d] * spread[d] + mean[d];
+      f[d] = x[d] * spread[d] + mean[d];
     }
+    std::copy(out + 3 * model_.root, out + 3 * model_.root + 3, previous_root_);
+    decode_frame(model_.coords, model_.root, joints, f, previous_root_, out);
     if (bones_) {
       // The network reads the frame as held, so its next step starts on the skeleton.
       float* before = held_.data() + static_cast<std::size_t>(b) * values_;
       bones_->hold(out, before);
       std::copy(out, out + values_, before);
-      for (int d = 0; d < values_; ++d) x[d] = (out[d] - mean[d]) / spread[d];
+      encode_frame(model_.coords, model_.root, joints, out, previous_root_, f);
+      for (int d = 0; d < values_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
   }
   ++generated_;

@@ -13,6 +13,7 @@
 
 #include "motion/bones.hpp"
 #include "motion/clip.hpp"
+#include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
 #include "nn/model.hpp"
@@ -29,7 +30,9 @@ struct Model {
   Skeleton skeleton;
   std::string skeleton_name;    // "kinect25" or "native"
   double fps = 30;
-  Normalization normalization;  // the model reads and predicts (x - mean) / std
+  Coordinates coords = Coordinates::World;  // what its frames hold (before normalization)
+  int root = 0;                 // the skeleton's root joint
+  Normalization normalization;  // the model reads and predicts (x - mean) / std of its frames
 };
 
 // Throws InputError naming the file and field when the run is unreadable.
@@ -110,6 +113,8 @@ class Generator {
   std::vector<float> current_;     // [streams, values] the latest frame of each stream, normalized
   std::vector<float> draw_;        // [values] one sample of the MDN
   std::vector<float> frame_;       // [streams, values] the latest frames in metres
+  std::vector<float> model_frame_; // [values] one frame in the model's coordinates, in metres
+  float previous_root_[3] = {};
   std::vector<float> held_;        // [streams, values] the frames before, held to the bones
   std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
   long generated_ = 0;

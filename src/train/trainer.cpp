@@ -55,7 +55,7 @@ json to_json(const TrainConfig& c) {
           {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
           {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition},
-          {"init", c.init.empty() ? json(nullptr) : json(c.init)}};
+          {"init", c.init.empty() ? json(nullptr) : json(c.init)}, {"coordinates", to_string(c.coords)}};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -90,6 +90,10 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.input_noise = j.value("input_noise", 0.0);
   c.auto_condition = j.value("auto_condition", 0);
   if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
+  const std::string coords = j.value("coordinates", "world");
+  const auto parsed = parse_coordinates(coords);
+  if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not world or root-relative", coords));
+  c.coords = *parsed;
   return c;
 }
 
@@ -413,6 +417,10 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
     return params;
   }
   const LoadedModel from = load_model(config.init, "best");
+  const std::string coords = from.config.at("train").value("coordinates", "world");
+  if (coords != to_string(config.coords))
+    throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
+                                     to_string(config.coords)));
   const json ours = to_json(config).at("model"), theirs = from.config.at("train").at("model");
   if (ours != theirs)
     throw ParameterError(fmt::format("--init {}: its model {} is not this run's {}", config.init, theirs.dump(), ours.dump()));
@@ -428,9 +436,10 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
 
 }  // namespace
 
-RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
+RunMetrics train(const Corpus& imported, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
            bool resume, const std::function<void(const StepReport&)>& report) {
   TrainConfig config = given;
+  const Corpus corpus = in_coordinates(imported, config.coords);
   const int dims = static_cast<int>(corpus.skeleton.size() * 3);
   if (config.model.input != dims)
     throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {}", config.model.input, dims));

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "nn/model.hpp"
 #include "train/optimizer.hpp"
@@ -52,6 +53,9 @@ struct TrainConfig {
   // (fine-tuning: e.g. auto-conditioning a model trained plainly). Its model
   // and normalization must be this run's. Empty: fresh weights.
   std::string init;
+  // What a frame the network reads holds (motion/coordinates.hpp):
+  // world positions (the paper's) or root-relative pose + root velocity.
+  Coordinates coords = Coordinates::World;
   void validate() const;
 };
 
@@ -116,6 +120,8 @@ nlohmann::json to_json(const RunMetrics& m);
 // mean NLL per frame on the same validation windows as validation_nll.
 double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows);
 
+// `corpus` is as imported (positions); training and validation read it in
+// config.coords (in_coordinates), and config.json records that normalization.
 // Trains from scratch (run must not hold a run yet, or replace) or resumes
 // from run/checkpoints/latest (config from run/config.json, `steps` may grow).
 // `report` is called after every step. Throws ParameterError / InputError,

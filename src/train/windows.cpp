@@ -9,6 +9,14 @@
 
 namespace chor::train {
 
+Corpus in_coordinates(const Corpus& corpus, Coordinates coords) {
+  Corpus out = corpus;
+  if (coords == Coordinates::World) return out;
+  for (CorpusClip& cc : out.clips) cc.clip.positions = encode_clip(coords, cc.clip);
+  out.normalization = compute_normalization(out);
+  return out;
+}
+
 Sequences normalized_sequences(const Corpus& corpus, Split split) {
   Sequences s;
   s.dims = static_cast<int>(corpus.skeleton.size() * 3);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 
 namespace chor::train {
@@ -18,6 +19,12 @@ struct Sequences {
   std::vector<std::vector<float>> frames;  // per clip: [frames, dims], normalized
   std::size_t length(std::size_t clip) const { return frames[clip].size() / static_cast<std::size_t>(dims); }
 };
+
+// The corpus as the network reads it: every clip's frames in `coords` (model
+// frames, which are positions only in World coordinates) and the
+// normalization of those training frames. The trainer and validation take
+// such a corpus; nothing writes one to disk.
+Corpus in_coordinates(const Corpus& corpus, Coordinates coords);
 
 // The clips of one split, (x - mean) / std per dimension.
 Sequences normalized_sequences(const Corpus& corpus, Split split);

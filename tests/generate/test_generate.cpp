@@ -172,26 +172,50 @@ std::vector<float> first_frame_by_hand(const Model& m, const Clip& prime) {
   const nn::ModelLayout& L = m.network.layout;
   const auto& mean = m.normalization.mean;
   const auto& spread = m.normalization.std;
-  std::vector<float> x(prime.positions.size());
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (prime.positions[i] - mean[i % 75]) / spread[i % 75];
+  std::vector<float> x = encode_clip(m.coords, prime);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % 75]) / spread[i % 75];
   nn::ModelWorkspace<float> ws;
   nn::model_forward<float>(L, m.network.params.data(), x.data(), static_cast<int>(prime.frames()), 1, ws, nullptr);
   std::mt19937_64 unused(0);
-  std::vector<float> draw(75), out(75);
+  std::vector<float> draw(75), feature(75), out(75);
   nn::sample_frame(L.head, ws.z.data() + (prime.frames() - 1) * L.head.outputs(), {.most_likely = true}, unused,
                    draw.data());
   const float* last = x.data() + (prime.frames() - 1) * 75;
-  for (int d = 0; d < 75; ++d) out[d] = ((L.config.delta ? last[d] : 0.f) + draw[d]) * spread[d] + mean[d];
+  for (int d = 0; d < 75; ++d) feature[d] = ((L.config.delta ? last[d] : 0.f) + draw[d]) * spread[d] + mean[d];
+  decode_frame(m.coords, m.root, 25, feature.data(), prime.frame(prime.frames() - 1) + 3 * m.root, out.data());
   return out;
 }
 
 TEST_F(GenerateTest, DeltaSamplesMoveFromTheCurrentFrameAbsoluteOnesReplaceIt) {
   const Model absolute = load_run(train_tiny_run(tmp->path, false));
-  for (const Model* m : {static_cast<const Model*>(model), &absolute}) {
+  const Model relative = load_run(train_tiny_run(tmp->path, false, Coordinates::RootRelative));
+  const Model relative_delta = load_run(train_tiny_run(tmp->path, true, Coordinates::RootRelative));
+  EXPECT_EQ(relative.coords, Coordinates::RootRelative);
+  EXPECT_EQ(model->coords, Coordinates::World);
+  for (const Model* m : {static_cast<const Model*>(model), &absolute, &relative, &relative_delta}) {
     const auto clips = continuations(*m, *prime, {.frames = 1, .sampling = {.most_likely = true}});
     const std::vector<float> want = first_frame_by_hand(*m, *prime);
     for (int d = 0; d < 75; ++d)
-      ASSERT_NEAR(clips[0].positions[d], want[d], 1e-4) << (m->network.layout.config.delta ? "delta" : "absolute");
+      ASSERT_NEAR(clips[0].positions[d], want[d], 1e-4)
+          << (m->network.layout.config.delta ? "delta " : "absolute ") << to_string(m->coords);
+  }
+}
+
+// A root-relative model's frames are decoded to positions: the dancer stays
+// where the prime left off, every joint near the root, with bones held too.
+TEST_F(GenerateTest, RootRelativeFramesComeOutAsPositionsWhereThePrimeEnds) {
+  const Model relative = load_run(train_tiny_run(tmp->path, false, Coordinates::RootRelative));
+  const float* last_root = prime->frame(prime->frames() - 1) + 3 * relative.root;
+  for (bool hold : {false, true}) {
+    const auto clips = continuations(relative, *prime, {.frames = 200, .variations = 2, .seed = 3, .hold_bones = hold});
+    for (const Clip& c : clips) {
+      const float* root = c.frame(0) + 3 * relative.root;
+      EXPECT_LT(point_distance(root, last_root), 0.5) << "the first frame starts where the prime ends";
+      for (std::size_t f = 0; f < c.frames(); ++f)
+        for (std::size_t j = 0; j < 25; ++j)
+          ASSERT_LT(point_distance(c.frame(f) + 3 * j, c.frame(f) + 3 * relative.root), 3.0)
+              << "frame " << f << " joint " << j << (hold ? " held" : "");
+    }
   }
 }
 

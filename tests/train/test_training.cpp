@@ -48,6 +48,16 @@ TrainConfig small_config(long steps) {
   return c;
 }
 
+// A model big enough to learn visibly in 200 steps.
+TrainConfig learning_config() {
+  TrainConfig c = small_config(200);
+  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8};
+  c.seq = 32;
+  c.batch = 16;
+  c.val_every = 200;
+  return c;
+}
+
 // Validation NLL of the untrained model `c` would start from.
 double initial_validation_nll(const TrainConfig& c, const Corpus& corpus) {
   std::vector<float> init;
@@ -145,15 +155,44 @@ TEST(Training, ASmallModelLearnsRealDance) {
 TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
   test::TempDir tmp;
   const Corpus& corpus = dance_corpus();
-  TrainConfig c = small_config(200);
-  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8};
-  c.seq = 32;
-  c.batch = 16;
-  c.val_every = 200;
+  TrainConfig c = learning_config();
   const double initial = initial_validation_nll(c, corpus);
   const double last_val = train_to_last_validation(c, corpus, tmp.path / "run");
   std::printf("  absolute target: validation NLL per frame initial %.1f, after 200 steps %.1f\n", initial, last_val);
   EXPECT_LT(last_val, 0.6 * initial);
+}
+
+// Root-relative frames: the network reads and is validated on the corpus in
+// those coordinates, with their own normalization (recorded in config.json).
+TEST(Training, RootRelativeCoordinatesLearnOnTheirOwnNormalization) {
+  test::TempDir tmp;
+  const Corpus& corpus = dance_corpus();
+  TrainConfig c = learning_config();
+  c.coords = Coordinates::RootRelative;
+  const Corpus relative = in_coordinates(corpus, c.coords);
+  EXPECT_NEAR(relative.clips[0].clip.positions[3 * 3 + 1],
+              corpus.clips[0].clip.positions[3 * 3 + 1] - corpus.clips[0].clip.positions[1], 1e-6)
+      << "the head's height above the root";
+  const double initial = initial_validation_nll(c, relative);
+  const double last_val = train_to_last_validation(c, corpus, tmp.path / "run");
+  std::printf("  root-relative: validation NLL per frame initial %.1f, after 200 steps %.1f, previous frame %.1f\n",
+              initial, last_val, previous_frame_gaussian_nll(relative, c.seq, c.val_windows));
+  EXPECT_LT(last_val, 0.7 * initial) << "it learns (an absolute target learns slowly: 102 to 63 in 200 steps)";
+  const LoadedModel m = load_model(tmp.path / "run");
+  EXPECT_EQ(m.config["train"]["coordinates"], "root-relative");
+  EXPECT_EQ(m.config["normalization"]["std"].get<std::vector<float>>(), relative.normalization.std);
+  EXPECT_NE(relative.normalization.std, corpus.normalization.std);
+  EXPECT_NEAR(validation_nll(m.layout, m.params, relative, c.seq, c.val_windows, c.batch), last_val, 1e-3);
+  // A world run cannot start from root-relative weights.
+  TrainConfig world = small_config(1);
+  world.model = c.model;
+  world.init = (tmp.path / "run").string();
+  try {
+    train(corpus, "corpus", world, tmp.path / "world", false, [](const StepReport&) {});
+    FAIL() << "a world run started from root-relative weights";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("coordinates"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Training, BaselinesAreMeasuredOnTheSameWindows) {
