@@ -12,6 +12,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/session.hpp"
+#include "motion/bones.hpp"
 #include "tiny_run.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
@@ -236,6 +237,24 @@ TEST_F(SessionTest, ReplayRegeneratesEveryPartBitForBit) {
   EXPECT_EQ(results[1].status, ReplayResult::Differs);
   EXPECT_TRUE(contains(results[1].detail, "B1-var2.json differs from frame 7")) << results[1].detail;
   EXPECT_EQ(results[3].status, ReplayResult::Matches);
+}
+
+// --hold-bones is part of a model part's settings: recorded, and replayed.
+TEST_F(SessionTest, HeldBonesAreRecordedAndReplayed) {
+  Session s = start(SessionMode::Alternating);
+  continue_model(s, *model, {.frames = 40, .variations = 2, .seed = 5, .hold_bones = true});
+  EXPECT_EQ(manifest()["parts"][1]["provenance"]["hold_bones"], true);
+  const std::vector<double> lengths = median_bone_lengths(load_clip(dir() / "parts/A1.json"));
+  const Clip b1 = load_clip(dir() / "parts/B1-var1.json");
+  const std::vector<double> last = bone_lengths(b1.skeleton, b1.frame(b1.frames() - 1));
+  for (std::size_t j = 0; j < lengths.size(); ++j) EXPECT_NEAR(last[j], lengths[j], 1e-4) << "joint " << j;
+  for (const ReplayResult& r : replay_session(load_session(dir()), *model))
+    EXPECT_EQ(r.status, ReplayResult::Matches) << r.id << ": " << r.detail;
+  // The same part without holding differs: replay really uses the recorded setting.
+  json j = manifest();
+  j["parts"][1]["provenance"]["hold_bones"] = false;
+  write_file_atomic(dir() / "session.json", j.dump(1));
+  EXPECT_EQ(replay_session(load_session(dir()), *model)[1].status, ReplayResult::Differs);
 }
 
 TEST_F(SessionTest, ReplayNamesOtherWeightsAndGoneSources) {
