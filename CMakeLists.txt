@@ -47,6 +47,9 @@ else()
   pkg_check_modules(BLAS REQUIRED IMPORTED_TARGET ${CHOR_BLAS})
 endif()
 
+# Stick figures and plots are drawn with Cairo (PNG and SVG surfaces).
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+
 # Where the shared recordings live; tests read them by path, never copy them.
 set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")
 

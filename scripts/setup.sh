@@ -16,6 +16,8 @@ packages=(
   nlohmann-json3-dev             # JSON sidecars, manifests, joint maps
   libfmt-dev                     # formatting of messages and tables
   python3-numpy                  # the test that Python users can load our files with numpy alone
+  libcairo2-dev                  # 2D drawing of stick figures and plots (PNG, SVG)
+  ffmpeg                         # the encoder chor render pipes its frames to (MP4, GIF), and ffprobe for its tests
 )
 
 sudo_if_needed() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
