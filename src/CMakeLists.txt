@@ -1,5 +1,7 @@
-# One library for every layer; the CLI is a thin program on top of it.
-add_library(chor_lib
+# One library for every layer; the CLI is a thin program on top of it. The
+# motion-data layer (with common) is an object library inside it, so that the
+# fuzzers, which exercise only its readers, build only it.
+add_library(chor_motion OBJECT
   common/errors.cpp
   common/atomic_file.cpp
   common/npy.cpp
@@ -17,6 +19,11 @@ add_library(chor_lib
   motion/clip_store.cpp
   motion/corpus.cpp
   motion/import.cpp
+)
+target_include_directories(chor_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chor_motion PUBLIC fmt::fmt nlohmann_json::nlohmann_json)
+
+add_library(chor_lib
   nn/lstm.cpp
   nn/lstm_kernels.cpp
   nn/head.cpp
@@ -30,7 +37,7 @@ add_library(chor_lib
   eval/evaluate.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS PkgConfig::CAIRO OpenMP::OpenMP_CXX)
+target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 
 add_executable(chor

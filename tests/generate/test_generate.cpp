@@ -75,6 +75,31 @@ TEST(ShippedModel, LoadsAndContinuesAHeldOutPhrase) {
   EXPECT_LT(fs::file_size(run / "checkpoints" / "best" / "model.safetensors"), 20u << 20) << "at most ~20 MB";
 }
 
+// The long-generation model (root-relative, auto-conditioned) keeps a standing,
+// moving dancer: a minute from a held-out phrase, checked every frame.
+TEST(ShippedModel, TheLongGenerationModelStaysUprightAndMoving) {
+  const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance-long");
+  EXPECT_EQ(model.coords, Coordinates::RootRelative);
+  const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
+  const Clip c = continuations(model, prime, {.frames = 1800, .seed = 1})[0];
+  const std::vector<double> lengths = median_bone_lengths(prime);
+  const int head = static_cast<int>(*model.skeleton.find("Head"));
+  double deviation = 0, slowest_second = 1e9;
+  for (std::size_t f = 0; f < c.frames(); ++f) {
+    ASSERT_GT(c.frame(f)[3 * head + 1] - c.frame(f)[3 * model.root + 1], 0.3) << "frame " << f << ": the head sank";
+    const std::vector<double> l = bone_lengths(c.skeleton, c.frame(f));
+    for (std::size_t j = 0; j < l.size(); ++j) deviation += std::abs(l[j] - lengths[j]) / (l.size() - 1.0);
+  }
+  for (std::size_t s = 30; s < c.frames(); s += 30) {
+    double speed = 0;
+    for (std::size_t f = s - 29; f <= s; ++f)
+      for (std::size_t j = 0; j < 25; ++j) speed += point_distance(c.frame(f) + 3 * j, c.frame(f - 1) + 3 * j) * 30 / (30.0 * 25);
+    slowest_second = std::min(slowest_second, speed);
+  }
+  EXPECT_LT(deviation / static_cast<double>(c.frames()), 0.05) << "mean bone deviation (m)";
+  EXPECT_GT(slowest_second, 0.1) << "mean joint speed of the stillest second (m/s): it never freezes";
+}
+
 TEST_F(GenerateTest, LoadsTheRunsSkeletonRateAndNormalization) {
   EXPECT_EQ(model->skeleton_name, "kinect25");
   EXPECT_TRUE(model->skeleton.same_joints(kinect25_skeleton()));
