@@ -28,6 +28,8 @@ add_library(chor_lib
   generate/session.cpp
   eval/metrics.cpp
   eval/evaluate.cpp
+  render/plot.cpp
+  render/figures.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS PkgConfig::CAIRO OpenMP::OpenMP_CXX)
@@ -44,6 +46,7 @@ add_executable(chor
   cli/motion_files.cpp
   cli/cmd_eval.cpp
   cli/summary.cpp
+  cli/cmd_plot.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)
 # build/chor: the path the README and scripts use.
