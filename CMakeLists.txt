@@ -49,6 +49,9 @@ endif()
 
 # Stick figures and plots are drawn with Cairo (PNG and SVG surfaces).
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# Cairo's text goes through fontconfig (libcairo2-dev depends on libfontconfig-dev);
+# we call it only to release its caches at exit (render/plot.cpp).
+pkg_check_modules(FONTCONFIG REQUIRED IMPORTED_TARGET fontconfig)
 
 # Where the shared recordings live; tests read them by path, never copy them.
 set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")

@@ -32,7 +32,7 @@ add_library(chor_lib
   render/figures.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS PkgConfig::CAIRO OpenMP::OpenMP_CXX)
+target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 
 add_executable(chor

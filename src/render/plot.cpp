@@ -10,6 +10,7 @@
 #include <cairo-svg.h>
 #include <cairo.h>
 #include <fmt/format.h>
+#include <fontconfig/fontconfig.h>
 
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
@@ -206,17 +207,25 @@ void stroke_style(cairo_t* cr, const Color& c, double width, bool dashed) {
   }
 }
 
-// The ticks an axis shows: nice values on a linear axis; 0 and powers of ten on a symlog one.
+}  // namespace
+
 std::vector<double> axis_ticks(const Axis& a, int target) {
   if (a.scale == Scale::Linear) return nice_ticks(a.lo, a.hi, target);
-  std::vector<double> ticks;
-  for (int sign : {-1, 1})
-    for (int e = -6; e <= 12; ++e) {
-      const double v = sign * std::pow(10.0, e);
-      if (std::abs(v) >= a.linear_width && v >= a.lo && v <= a.hi) ticks.push_back(v);
-    }
-  if (a.lo <= 0 && a.hi >= 0) ticks.push_back(0);
-  std::sort(ticks.begin(), ticks.end());
+  // Powers of ten, and 2 and 5 times them where those alone would be too few (a range within a decade or two).
+  auto candidates = [&](const std::vector<double>& mantissas) {
+    std::vector<double> out;
+    for (int sign : {-1, 1})
+      for (int e = -12; e <= 12; ++e)
+        for (double m : mantissas) {
+          const double v = sign * m * std::pow(10.0, e);
+          if (std::abs(v) >= a.linear_width && v >= a.lo && v <= a.hi) out.push_back(v);
+        }
+    if (a.lo <= 0 && a.hi >= 0) out.push_back(0);
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  std::vector<double> ticks = candidates({1});
+  if (ticks.size() < 3) return candidates({1, 2, 5});
   // Thin out to about `target`: keep every n-th decade on each side.
   const std::size_t keep = std::max<std::size_t>(1, (ticks.size() + target - 1) / target);
   if (keep > 1) {
@@ -228,6 +237,8 @@ std::vector<double> axis_ticks(const Axis& a, int target) {
   }
   return ticks;
 }
+
+namespace {
 
 std::string axis_tick_label(const Axis& a, double v, const std::vector<double>& ticks) {
   if (a.scale == Scale::Symlog) return fmt::format("{:g}", v);
@@ -370,9 +381,21 @@ void check(cairo_status_t status, const char* what) {
     throw std::runtime_error(fmt::format("cairo: {}: {}", what, cairo_status_to_string(status)));
 }
 
+// Cairo's text keeps fontconfig's configuration and cairo's font caches until
+// the process ends. Released at exit (after every surface is gone), so that a
+// leak checker (CI runs the tests and the program under LeakSanitizer) sees no leak.
+struct ReleaseFontsAtExit {
+  ~ReleaseFontsAtExit() {
+    cairo_debug_reset_static_data();
+    FcFini();
+  }
+};
+void release_fonts_at_exit() { static ReleaseFontsAtExit release; }
+
 }  // namespace
 
 std::string render(const Figure& figure, Format format) {
+  release_fonts_at_exit();
   if (figure.width < 1 || figure.height < 1 || figure.width > 20000 || figure.height > 20000)
     throw ParameterError(fmt::format("--size: {}x{} pixels is outside 1-20000 on a side", figure.width, figure.height));
   std::string bytes;

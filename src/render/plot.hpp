@@ -45,6 +45,11 @@ struct Axis {
   double inverse(double u) const;
 };
 
+// The ticks an axis shows, about `target` of them: nice_ticks on a linear
+// axis; on a symlog one 0 and powers of ten outside the linear part (every
+// n-th decade when there are many; 2 and 5 times them too when under 3).
+std::vector<double> axis_ticks(const Axis& axis, int target);
+
 // A rectangle in pixels (y grows down).
 struct Rect {
   double x = 0, y = 0, w = 0, h = 0;

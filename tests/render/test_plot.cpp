@@ -96,6 +96,12 @@ TEST(PlotTicks, NiceStepsCoverTheRange) {
   EXPECT_EQ(tick_label(-120, 20), "-120");
   EXPECT_EQ(tick_label(0.1 + 0.2, 0.1), "0.3");
   EXPECT_EQ(tick_label(0, 0.1), "0");
+
+  EXPECT_EQ(axis_ticks(Axis{"", 0, 1}, 5), nice_ticks(0, 1, 5));
+  // Symlog: 0 and powers of ten; within a decade or two, 2 and 5 times them too.
+  EXPECT_EQ(axis_ticks(Axis{"", -500, 2000, Scale::Symlog, 1}, 10),
+            (std::vector<double>{-100, -10, -1, 0, 1, 10, 100, 1000}));
+  EXPECT_EQ(axis_ticks(Axis{"", -180, -15, Scale::Symlog, 0.1}, 5), (std::vector<double>{-100, -50, -20}));
 }
 
 TEST(PlotMapping, DataToPixels) {
