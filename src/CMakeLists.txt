@@ -35,9 +35,11 @@ add_library(chor_lib
   generate/session.cpp
   eval/metrics.cpp
   eval/evaluate.cpp
+  render/plot.cpp
+  render/figures.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO OpenMP::OpenMP_CXX)
+target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 
 add_executable(chor
@@ -51,6 +53,7 @@ add_executable(chor
   cli/motion_files.cpp
   cli/cmd_eval.cpp
   cli/summary.cpp
+  cli/cmd_plot.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)
 # build/chor: the path the README and scripts use.
