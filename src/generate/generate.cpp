@@ -233,7 +233,8 @@ const std::vector<float>& Generator::next() {
   return frame_;
 }
 
-std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings) {
+std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
+                                const Progress& progress) {
   settings.validate();
   Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
                       settings.hold_bones);
@@ -255,6 +256,7 @@ std::vector<Clip> continuations(const Model& model, const Clip& prime, const Set
       const auto begin = f.begin() + static_cast<std::ptrdiff_t>(k * values);
       clips[k].positions.insert(clips[k].positions.end(), begin, begin + static_cast<std::ptrdiff_t>(values));
     }
+    if (progress) progress(t + 1, settings.frames);
   }
   return clips;
 }

@@ -4,6 +4,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <random>
 #include <string>
@@ -120,8 +121,13 @@ class Generator {
   long generated_ = 0;
 };
 
+// Told after every generated frame (frames done, frames in all); it may throw
+// to stop the generation (chor studio's jobs are cancelled so).
+using Progress = std::function<void(long done, long total)>;
+
 // K clips continuing `prime` by settings.frames frames each (named
 // NAME-1 ... NAME-K after the prime), on the model's skeleton and rate.
-std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings);
+std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
+                                const Progress& progress = {});
 
 }  // namespace chor::generate

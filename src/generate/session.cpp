@@ -525,7 +525,7 @@ void add_human(Session& s, const Model& model, const PhraseSource& phrase) {
   append_human(s, read_prime(model, phrase.file, phrase.range, import_options(phrase)), phrase);
 }
 
-void continue_model(Session& s, const Model& model, const Settings& asked) {
+void continue_model(Session& s, const Model& model, const Settings& asked, const Progress& progress) {
   Settings settings = asked;
   settings.include_prime = false;  // a part holds only its own frames
   settings.validate();
@@ -540,7 +540,7 @@ void continue_model(Session& s, const Model& model, const Settings& asked) {
   p.kind = PartKind::Model;
   p.frames = static_cast<std::size_t>(settings.frames);
   p.generation = describe_generation(s, model, settings, prime, primers);
-  std::vector<Clip> clips = continuations(model, prime, settings);
+  std::vector<Clip> clips = continuations(model, prime, settings, progress);
   for (std::size_t k = 0; k < clips.size(); ++k) {
     clips[k].name = fmt::format("{}-var{}", p.id, k + 1);
     save_clip(clips[k], s.dir / "parts");

@@ -95,7 +95,8 @@ void add_human(Session& session, const Model& model, const PhraseSource& phrase)
 
 // The model's next part: settings.variations candidates, the first chosen.
 // Primed with the whole piece so far (alternating) or the latest A (reinterpretation).
-void continue_model(Session& session, const Model& model, const Settings& settings);
+// `progress` is told of every frame (see continuations).
+void continue_model(Session& session, const Model& model, const Settings& settings, const Progress& progress = {});
 
 // Puts variation `variation` (1-based) of model part `id` in the piece.
 void choose(Session& session, const std::string& id, int variation);
