@@ -50,6 +50,12 @@ endif()
 # Stick figures and plots are drawn with Cairo (PNG and SVG surfaces).
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
+# chor studio's HTTP server. Debian 12's libcpp-httplib-dev is the compiled
+# (split) build, found by pkg-config (it ships no CMake config).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The studio's web front end; chor studio serves it from here unless --assets says otherwise.
+set(CHOR_WEB_ASSETS "${CMAKE_SOURCE_DIR}/web" CACHE PATH "Folder of chor studio's web front end")
+
 # Where the shared recordings live; tests read them by path, never copy them.
 set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")
 

@@ -18,6 +18,7 @@ packages=(
   python3-numpy                  # the test that Python users can load our files with numpy alone
   libcairo2-dev                  # 2D drawing of stick figures and plots (PNG, SVG)
   ffmpeg                         # the encoder chor render pipes its frames to (MP4, GIF), and ffprobe for its tests
+  libcpp-httplib-dev             # chor studio's local HTTP server (cpp-httplib; Debian's build, found by pkg-config)
 )
 
 sudo_if_needed() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
@@ -30,6 +31,14 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}"
   sudo_if_needed apt-get update -qq
   sudo_if_needed env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# chor studio's front end: three.js from npm into web/node_modules (the
+# studio serves it from there; nothing is fetched from a CDN at run time).
+if command -v npm >/dev/null 2>&1; then
+  npm ci --prefix web --no-audit --no-fund >/dev/null
+else
+  echo "setup: npm not found: skipping web/ (chor studio's 3D view needs three.js: install Node.js and run npm ci --prefix web)"
 fi
 
 cmake -S . -B build -G Ninja \

@@ -28,9 +28,12 @@ add_library(chor_lib
   generate/session.cpp
   eval/metrics.cpp
   eval/evaluate.cpp
+  serve/jobs.cpp
+  serve/studio.cpp
+  serve/server.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS PkgConfig::CAIRO OpenMP::OpenMP_CXX)
+target_link_libraries(chor_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::HTTPLIB OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 
 add_executable(chor
@@ -43,8 +46,11 @@ add_executable(chor
   cli/cmd_session.cpp
   cli/motion_files.cpp
   cli/cmd_eval.cpp
+  cli/cmd_studio.cpp
   cli/summary.cpp
 )
 target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)
+# chor studio's defaults: the web front end and the shipped model in the source tree.
+target_compile_definitions(chor PRIVATE CHOR_WEB_ASSETS="${CHOR_WEB_ASSETS}" CHOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # build/chor: the path the README and scripts use.
 set_target_properties(chor PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

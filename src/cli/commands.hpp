@@ -12,5 +12,6 @@ void add_bench_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 void add_session_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
+void add_studio_command(CLI::App& app);
 
 }  // namespace chor::cli
