@@ -1,0 +1,483 @@
+// chor studio's front end: plain ES modules, three.js from the studio itself.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+const $ = (id) => document.getElementById(id);
+const COLORS = [0x7fd1ff, 0xffb36b, 0x9be38a, 0xff7bb5, 0xd7c26a, 0xb59cff, 0x6be3d0, 0xff8c6b];
+
+// ------------------------------------------------------------------ the API
+
+async function api(path, options = {}) {
+  const init = { method: options.method || 'GET', headers: {} };
+  if (options.body !== undefined) {
+    init.method = options.method || 'POST';
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(options.body);
+  }
+  const response = await fetch(path, init);
+  const data = await response.json().catch(() => ({ error: `HTTP ${response.status}` }));
+  if (!response.ok) throw new Error(data.error || `HTTP ${response.status}`);
+  return data;
+}
+
+function say(text, isError = false) {
+  const m = $('message');
+  m.textContent = text;
+  m.className = isError ? 'error' : '';
+}
+
+async function attempt(what) {
+  try {
+    return await what();
+  } catch (e) {
+    say(e.message, true);
+    return undefined;
+  }
+}
+
+// Polls a background job, showing its progress, until it is finished.
+let currentJob = null;
+async function runJob(id) {
+  currentJob = id;
+  $('progress').hidden = false;
+  $('generate').disabled = $('session-continue').disabled = true;
+  try {
+    for (;;) {
+      const job = await api(`/api/jobs/${id}`);
+      $('progress-bar').value = job.total ? job.done / job.total : 0;
+      if (job.state === 'done') return job.result;
+      if (job.state === 'failed') throw new Error(job.error);
+      if (job.state === 'cancelled') throw new Error('cancelled');
+      await new Promise((r) => setTimeout(r, 150));
+    }
+  } finally {
+    currentJob = null;
+    $('progress').hidden = true;
+    $('generate').disabled = $('session-continue').disabled = false;
+  }
+}
+
+// -------------------------------------------------------------- 3D figures
+
+// A stick figure: bones as lines, joints as small spheres.
+class Figure {
+  constructor(scene, skeleton, color) {
+    this.parents = skeleton.parents;
+    const bones = this.parents.filter((p) => p >= 0).length;
+    this.lineGeometry = new THREE.BufferGeometry();
+    this.lineGeometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(bones * 6), 3));
+    this.lines = new THREE.LineSegments(this.lineGeometry, new THREE.LineBasicMaterial({ color }));
+    this.joints = new THREE.InstancedMesh(new THREE.SphereGeometry(0.025, 8, 6),
+      new THREE.MeshBasicMaterial({ color }), this.parents.length);
+    scene.add(this.lines, this.joints);
+    this.matrix = new THREE.Matrix4();
+  }
+  show(positions, frame) {
+    const n = this.parents.length, base = frame * n * 3;
+    const line = this.lineGeometry.attributes.position.array;
+    let k = 0;
+    for (let j = 0; j < n; ++j) {
+      const x = positions[base + j * 3], y = positions[base + j * 3 + 1], z = positions[base + j * 3 + 2];
+      this.matrix.makeTranslation(x, y, z);
+      this.joints.setMatrixAt(j, this.matrix);
+      const p = this.parents[j];
+      if (p < 0) continue;
+      line.set([x, y, z, positions[base + p * 3], positions[base + p * 3 + 1], positions[base + p * 3 + 2]], k);
+      k += 6;
+    }
+    this.lineGeometry.attributes.position.needsUpdate = true;
+    this.lineGeometry.computeBoundingSphere();
+    this.joints.instanceMatrix.needsUpdate = true;
+  }
+}
+
+// A canvas with a floor grid and an orbit camera, playing one clip.
+class View {
+  constructor(element) {
+    this.element = element;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    element.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0x0f1114);
+    this.scene.add(new THREE.GridHelper(10, 20, 0x444444, 0x2a2a2a));
+    this.camera = new THREE.PerspectiveCamera(45, 1, 0.05, 100);
+    this.camera.position.set(0, 1.6, 4.5);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.set(0, 0.9, 0);
+    this.figure = null;
+    this.clip = null;
+  }
+  // clip: {fps, frames, skeleton, positions}; colorAfter: frame where the colour changes (generated part).
+  load(clip, color = COLORS[0]) {
+    if (this.figure) this.scene.remove(this.figure.lines, this.figure.joints);
+    this.clip = clip;
+    this.figure = new Figure(this.scene, clip.skeleton, color);
+    const root = clip.skeleton.parents.indexOf(-1);
+    const p = clip.positions;
+    this.controls.target.set(p[root * 3], 0.9, p[root * 3 + 2]);
+    this.camera.position.set(p[root * 3], 1.6, p[root * 3 + 2] + 4.5);
+    this.show(0);
+  }
+  show(frame) {
+    if (!this.clip || this.clip.frames === 0) return;
+    this.figure.show(this.clip.positions, Math.min(frame, this.clip.frames - 1));
+  }
+  render() {
+    const w = this.element.clientWidth, h = this.element.clientHeight;
+    if (this.renderer.domElement.width !== w || this.renderer.domElement.height !== h) {
+      this.renderer.setSize(w, h, false);
+      this.camera.aspect = w / Math.max(h, 1);
+      this.camera.updateProjectionMatrix();
+    }
+    this.controls.update();
+    this.renderer.render(this.scene, this.camera);
+  }
+  dispose() {
+    this.renderer.dispose();
+    this.element.remove();
+  }
+}
+
+// ------------------------------------------------------------------ state
+
+const state = {
+  status: null,
+  source: null,        // {path, clip?, fps?}: the opened recording
+  primeRange: null,    // [begin, end) in the recording's frames
+  results: [],         // [{view, clip, variation}]
+  lastGenerate: null,  // the request of the shown results (to keep one into a new session)
+  session: null,       // the open session's view
+  playing: false,
+  time: 0,
+};
+const viewer = new View($('viewer'));
+
+function resetResults() {
+  for (const r of state.results) r.view.dispose();
+  state.results = [];
+  $('results-title').hidden = true;
+}
+
+// A clip that plays `prime` then `generated` (same skeleton and rate).
+function joined(prime, generated) {
+  const positions = new Float32Array(prime.positions.length + generated.length);
+  positions.set(prime.positions);
+  positions.set(generated, prime.positions.length);
+  const per = prime.skeleton.joints.length * 3;
+  return { fps: prime.fps, skeleton: prime.skeleton, frames: positions.length / per, positions, primeFrames: prime.frames };
+}
+
+// K results side by side, each with a keep button.
+function showResults(prime, variations, onKeep, title) {
+  resetResults();
+  $('results-title').hidden = false;
+  $('results-title').textContent = title;
+  variations.forEach((v, i) => {
+    const box = document.createElement('div');
+    box.className = 'result';
+    const element = document.createElement('div');
+    element.className = 'view';
+    const caption = document.createElement('div');
+    caption.className = 'caption';
+    caption.innerHTML = `<span style="color:#${COLORS[i % COLORS.length].toString(16)}">variation ${i + 1}</span>`;
+    const keep = document.createElement('button');
+    keep.textContent = 'Keep';
+    keep.onclick = () => onKeep(i + 1);
+    caption.appendChild(keep);
+    box.append(element, caption);
+    $('results').appendChild(box);
+    const view = new View(element);
+    const clip = joined(prime, v.positions);
+    view.load(clip, COLORS[i % COLORS.length]);
+    state.results.push({ view, clip });
+  });
+  state.time = 0;
+  state.playing = true;
+}
+
+// --------------------------------------------------------------- playback
+
+function frameCount() { return viewer.clip ? viewer.clip.frames : 0; }
+
+function setFrame(frame) {
+  if (!viewer.clip) return;
+  state.time = frame / viewer.clip.fps;
+  updateTransport();
+}
+
+function updateTransport() {
+  const clip = viewer.clip;
+  if (!clip) return;
+  const frame = Math.floor(state.time * clip.fps) % Math.max(clip.frames, 1);
+  $('scrub').max = Math.max(clip.frames - 1, 0);
+  $('scrub').value = frame;
+  $('time').textContent = `${(frame / clip.fps).toFixed(2)} s / ${(clip.frames / clip.fps).toFixed(2)} s`;
+  $('play').textContent = state.playing ? '❚❚' : '▶';
+  viewer.show(frame);
+  for (const r of state.results) r.view.show(Math.floor(state.time * r.clip.fps) % r.clip.frames);
+  drawTimeline();
+}
+
+let last = performance.now();
+function tick(now) {
+  const dt = (now - last) / 1000;
+  last = now;
+  if (state.playing) state.time += dt;
+  updateTransport();
+  viewer.render();
+  for (const r of state.results) r.view.render();
+  requestAnimationFrame(tick);
+}
+
+// ----------------------------------------------------------------- timeline
+
+function drawTimeline() {
+  const canvas = $('timeline');
+  if (canvas.width !== canvas.clientWidth) canvas.width = canvas.clientWidth;
+  const g = canvas.getContext('2d'), w = canvas.width, h = canvas.height, n = frameCount();
+  g.clearRect(0, 0, w, h);
+  if (!n) return;
+  if (viewer.clip.segments) {  // a session's piece: its parts
+    viewer.clip.segments.forEach((s, i) => {
+      g.fillStyle = s.id.startsWith('A') ? '#3d6f99' : '#9a6a3a';
+      g.fillRect((s.begin / n) * w, 0, ((s.end - s.begin) / n) * w - 1, h);
+      g.fillStyle = '#fff';
+      g.fillText(s.id, (s.begin / n) * w + 4, 14);
+    });
+  }
+  if (state.primeRange) {
+    const [a, b] = state.primeRange;
+    g.fillStyle = 'rgba(127, 209, 255, 0.45)';
+    g.fillRect((a / n) * w, 0, ((b - a) / n) * w, h);
+  }
+  const x = ((Number($('scrub').value) + 0.5) / n) * w;
+  g.fillStyle = '#ffcf70';
+  g.fillRect(x - 1, 0, 2, h);
+}
+
+function timelineFrame(event) {
+  const rect = $('timeline').getBoundingClientRect();
+  const f = Math.round(((event.clientX - rect.left) / rect.width) * frameCount());
+  return Math.max(0, Math.min(frameCount(), f));
+}
+
+let dragStart = null;
+$('timeline').addEventListener('pointerdown', (e) => {
+  if (!state.source) return;
+  dragStart = timelineFrame(e);
+  $('timeline').setPointerCapture(e.pointerId);
+});
+$('timeline').addEventListener('pointermove', (e) => {
+  if (dragStart === null) return;
+  const f = timelineFrame(e);
+  state.primeRange = [Math.min(dragStart, f), Math.max(dragStart, f)];
+  setFrame(f);
+  showPrimeLine();
+});
+$('timeline').addEventListener('pointerup', (e) => {
+  if (dragStart === null) return;
+  const f = timelineFrame(e);
+  if (Math.abs(f - dragStart) < 2) state.primeRange = null;  // a click: scrub only
+  dragStart = null;
+  showPrimeLine();
+});
+
+function showPrimeLine() {
+  const clip = viewer.clip;
+  if (!state.primeRange || !clip) {
+    $('prime-line').textContent = 'Drag on the timeline to choose the phrase that primes the model.';
+    return;
+  }
+  const [a, b] = state.primeRange;
+  $('prime-line').textContent = `Phrase: frames ${a}–${b} (${((b - a) / clip.fps).toFixed(2)} s) of ${state.source.path}`;
+}
+
+// ---------------------------------------------------------------- files
+
+async function loadFiles() {
+  const list = await api('/api/files');
+  const ul = $('files');
+  ul.innerHTML = '';
+  const filter = $('filter').value.toLowerCase();
+  for (const f of list.files) {
+    const entries = f.kind === 'corpus' ? f.clips.map((c, i) => ({ label: `${f.path} › ${c.name}`, open: { path: f.path, clip: i }, kind: 'corpus' }))
+      : [{ label: f.path, open: { path: f.path }, kind: f.kind }];
+    for (const e of entries) {
+      if (filter && !e.label.toLowerCase().includes(filter)) continue;
+      const li = document.createElement('li');
+      li.innerHTML = `<span class="kind">${e.kind}</span>`;
+      li.append(e.label);
+      li.onclick = () => openRecording(e.open, li);
+      ul.appendChild(li);
+    }
+  }
+  const sessions = $('sessions');
+  sessions.innerHTML = '';
+  for (const s of list.sessions) {
+    const li = document.createElement('li');
+    li.textContent = `${s.name} (${s.mode || '?'}, ${s.parts || 0} parts)`;
+    li.onclick = () => attempt(() => openSession(s.name));
+    sessions.appendChild(li);
+  }
+}
+
+function sourceFps(path) {
+  if ($('fps-in').value) return Number($('fps-in').value);
+  return /salsa/i.test(path) ? 60 : undefined;  // the CMU salsa headers say 120; the takes are 60 fps
+}
+
+async function openRecording(open, li) {
+  const source = { ...open };
+  const fps = open.clip === undefined ? sourceFps(open.path) : undefined;
+  if (fps) source.fps = fps;
+  const query = new URLSearchParams({ path: source.path });
+  if (source.clip !== undefined) query.set('clip', source.clip);
+  if (source.fps) query.set('fps', source.fps);
+  say('opening…');
+  const clip = await attempt(() => api(`/api/clip?${query}`));
+  if (!clip) return;
+  document.querySelectorAll('#files li').forEach((x) => x.classList.remove('open'));
+  li.classList.add('open');
+  state.source = source;
+  state.primeRange = [0, Math.min(clip.frames, Math.round(clip.fps * 3))];
+  viewer.load(clip);
+  $('viewer-title').textContent = `${source.path}${source.clip !== undefined ? ` › clip ${source.clip}` : ''} — ${clip.frames} frames at ${clip.fps} fps`;
+  setFrame(0);
+  showPrimeLine();
+  say('');
+}
+
+// ------------------------------------------------------------- generating
+
+function settings() {
+  return {
+    frames: Number($('frames').value), variations: Number($('variations').value), seed: Number($('seed').value),
+    temperature: Number($('temperature').value), sigma_scale: Number($('sigma').value), most_likely: $('most-likely').checked,
+  };
+}
+
+function primeSpec() {
+  if (!state.source || !state.primeRange) throw new Error('open a recording and drag out a phrase on the timeline first');
+  return { ...state.source, begin: state.primeRange[0], end: state.primeRange[1] };
+}
+
+$('generate').onclick = () => attempt(async () => {
+  const request = { ...settings(), prime: primeSpec() };
+  say('generating…');
+  const { job } = await api('/api/generate', { body: request });
+  const result = await runJob(job);
+  state.lastGenerate = request;
+  showResults(result.prime, result.variations, keepIntoNewSession,
+    `${result.variations.length} continuations of ${request.prime.path} (prime in the same colour, then the model)`);
+  say(`generated ${result.variations.length} × ${result.frames} frames`);
+});
+
+$('cancel').onclick = () => currentJob && attempt(() => api(`/api/jobs/${currentJob}`, { method: 'DELETE' }));
+
+// Keep from a free generation: a new session with the prime as A1, the model's
+// B1 generated with the same settings, and variation k chosen.
+async function keepIntoNewSession(k) {
+  await attempt(async () => {
+    const request = state.lastGenerate;
+    if (request.prime.clip !== undefined) throw new Error('a session starts from a file (BVH, CSV or clip), not a corpus clip');
+    const { begin, end, path, fps } = request.prime;
+    const name = $('session-name').value.trim();
+    say(`starting session ${name}…`);
+    await api('/api/sessions', { body: { name, mode: $('session-mode').value, phrase: { path, begin, end, fps } } });
+    const { frames, variations, seed, temperature, sigma_scale, most_likely } = request;
+    const { job } = await api(`/api/sessions/${name}/continue`, { body: { frames, variations, seed, temperature, sigma_scale, most_likely } });
+    await runJob(job);
+    showSession(await api(`/api/sessions/${name}/choose`, { body: { part: 'B1', variation: k } }));
+    await loadFiles();
+    say(`kept variation ${k} as B1 of session ${name}`);
+  });
+}
+
+// ---------------------------------------------------------------- sessions
+
+async function openSession(name) {
+  showSession(await api(`/api/sessions/${name}`));
+}
+
+function showSession(view) {
+  state.session = view;
+  $('session-new').hidden = true;
+  $('session-open').hidden = false;
+  $('session-title').textContent = `${view.name}: ${view.mode}, next ${view.next.id}`;
+  const ol = $('parts');
+  ol.innerHTML = '';
+  for (const p of view.parts) {
+    const li = document.createElement('li');
+    li.textContent = p.kind === 'human' ? `${p.id}: artist, ${p.frames} frames` :
+      `${p.id}: model, ${p.frames} frames, variation ${p.chosen} of ${p.candidates.length}`;
+    if (p.kind === 'model') li.className = 'chosen-model';
+    ol.appendChild(li);
+  }
+  $('session-continue').disabled = view.next.human;
+  $('session-add').disabled = !view.next.human;
+  // The piece (or, in reinterpretation, the artist's line) in the main view.
+  const out = view.outputs[0];
+  const clip = { fps: view.fps, frames: out.frames, skeleton: view.skeleton, positions: out.positions, segments: out.segments };
+  viewer.load(clip);
+  state.source = null;
+  state.primeRange = null;
+  $('viewer-title').textContent = `session ${view.name}: ${out.name}, ${out.frames} frames (${view.outputs.map((o) => o.name).join(', ')})`;
+  showPrimeLine();
+  resetResults();
+  const c = view.candidates;
+  if (c.variations.length > 1) {
+    const part = view.parts.find((p) => p.id === c.part);
+    const segment = out.segments.find((s) => s.id === c.part) || { begin: 0 };
+    const prime = { ...clip, frames: segment.begin, positions: out.positions.slice(0, segment.begin * view.skeleton.joints.length * 3) };
+    showResults(prime, c.variations, (k) => attempt(async () => showSession(await api(`/api/sessions/${view.name}/choose`, { body: { part: c.part, variation: k } }))),
+      `${c.part}: ${c.variations.length} variations (variation ${part.chosen} is in the piece)`);
+  }
+}
+
+$('session-continue').onclick = () => attempt(async () => {
+  const name = state.session.name;
+  const { job } = await api(`/api/sessions/${name}/continue`, { body: settings() });
+  showSession(await runJob(job));
+  await loadFiles();
+});
+
+$('session-add').onclick = () => attempt(async () => {
+  const phrase = primeSpec();
+  showSession(await api(`/api/sessions/${state.session.name}/add`, { body: { phrase } }));
+  await loadFiles();
+});
+
+$('export-bvh').onclick = () => {
+  const out = state.session.outputs[0].name;
+  window.location.href = `/api/export?session=${encodeURIComponent(state.session.name)}&format=bvh&output=${out}`;
+};
+
+$('session-close').onclick = () => {
+  state.session = null;
+  $('session-new').hidden = false;
+  $('session-open').hidden = true;
+  resetResults();
+};
+
+// ------------------------------------------------------------------ wiring
+
+$('play').onclick = () => { state.playing = !state.playing; };
+$('scrub').oninput = () => { state.playing = false; setFrame(Number($('scrub').value)); };
+$('filter').oninput = () => attempt(loadFiles);
+document.addEventListener('keydown', (e) => {
+  if (e.code === 'Space' && e.target.tagName !== 'INPUT') { state.playing = !state.playing; e.preventDefault(); }
+});
+
+async function start() {
+  const status = await attempt(() => api('/api/status'));
+  if (!status) return;
+  state.status = status;
+  $('model-line').textContent = status.model
+    ? `model ${status.model.run} (step ${status.model.step}, ${status.model.fps} fps)` : 'no model: viewing only';
+  $('frames').max = status.limits.max_frames;
+  $('variations').max = status.limits.max_variations;
+  $('generate').disabled = !status.model;
+  await attempt(loadFiles);
+  requestAnimationFrame(tick);
+}
+start();
