@@ -1,0 +1,209 @@
+// The studio's handlers, without sockets: every path, number and body a client
+// can send is checked; generation jobs and sessions do what the library does.
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "generate/session.hpp"
+#include "motion/bvh.hpp"
+#include "serve/jobs.hpp"
+#include "studio_fixture.hpp"
+
+namespace chor::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+using StudioPaths = StudioFixture;
+using StudioRequests = StudioFixture;
+using StudioGenerate = StudioFixture;
+using StudioSessions = StudioFixture;
+
+void expect_error(const serve::Response& r, int status, const std::string& words) {
+  EXPECT_EQ(r.status, status) << r.body;
+  const json j = r.json();
+  ASSERT_TRUE(j.is_object() && j.contains("error")) << r.body;
+  EXPECT_NE(j["error"].get<std::string>().find(words), std::string::npos) << j["error"];
+}
+
+TEST_F(StudioPaths, RefusesWhatLeadsOutsideTheDataFolders) {
+  for (const std::string bad : {"../etc/passwd", "/etc/passwd", "cmu-dance/../cmu-dance/salsa/01.bvh",
+                                "cmu-dance/./salsa/01.bvh", "cmu-dance//salsa/01.bvh", "cmu-dance\\salsa", ""})
+    expect_error(studio->handle(get("/api/clip", {{"path", bad}})), 400, "path");
+  expect_error(studio->handle(get("/api/clip", {{"path", "elsewhere/01.bvh"}})), 404, "not in a data folder");
+  expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/99.bvh"}})), 404, "does not exist");
+  // A symlink inside the folder that leads out of it.
+  fs::create_symlink("/etc", data.path / "escape");
+  expect_error(studio->handle(get("/api/clip", {{"path", label() + "/escape/hostname"}})), 400, "leads outside");
+  EXPECT_THROW(studio->resolve(label() + "/escape"), serve::HttpError);
+  EXPECT_EQ(studio->resolve("cmu-dance/salsa/01.bvh"), fs::canonical(shared_data("cmu-dance/salsa/01.bvh")));
+}
+
+TEST_F(StudioPaths, ListsRecordingsAndOpensAClip) {
+  const json files = studio->handle(get("/api/files")).json();
+  bool found = false;
+  for (const json& f : files["files"]) found |= f["path"] == "cmu-dance/salsa/01.bvh" && f["kind"] == "bvh";
+  EXPECT_TRUE(found) << files.dump().substr(0, 400);
+  const serve::Response r = studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"fps", "60"}}));
+  ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+  const json c = r.json();
+  EXPECT_EQ(c["fps"], 60);
+  const std::size_t joints = c["skeleton"]["joints"].size();
+  EXPECT_EQ(c["positions"].size(), c["frames"].get<std::size_t>() * joints * 3);
+  expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"fps", "-3"}})), 400, "fps");
+  expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"fps", "6x"}})), 400, "fps");
+}
+
+TEST_F(StudioPaths, ServesTheFrontEndAndNothingElse) {
+  serve::Response r = studio->handle(get("/"));
+  EXPECT_EQ(r.status, 200);
+  EXPECT_NE(r.body.find("chor studio"), std::string::npos);
+  EXPECT_EQ(r.content_type.rfind("text/html", 0), 0u);
+  r = studio->handle(get("/three/build/three.module.js"));
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.content_type.rfind("text/javascript", 0), 0u);
+  EXPECT_EQ(studio->handle(get("/three/package.json")).status, 404);
+  EXPECT_EQ(studio->handle(get("/node_modules/three/package.json")).status, 404);
+  EXPECT_EQ(studio->handle(get("/../index.html")).status, 400);
+  EXPECT_EQ(studio->handle(get("/missing.js")).status, 404);
+  EXPECT_EQ(studio->handle(post("/index.html", std::string())).status, 405);
+}
+
+TEST_F(StudioRequests, AnswersBadBodiesAndNumbersWithAMessage) {
+  expect_error(studio->handle(post("/api/generate", std::string("{\"frames\": 10,"))), 400, "not valid JSON");
+  expect_error(studio->handle(post("/api/generate", std::string("[1, 2]"))), 400, "JSON object");
+  expect_error(studio->handle(post("/api/generate", std::string(100 * 1024, ' '))), 413, "bytes");
+  const json prime = salsa_phrase("01.bvh", 0, 120);
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"frames", 0}})), 400, "frames");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"frames", 1000000}})), 400, "frames");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"frames", "ten"}})), 400, "frames");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"frames", 1.5}})), 400, "frames");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"variations", 99}})), 400, "variations");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"temperature", 0}})), 400, "temperature");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"seed", -1}})), 400, "seed");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"most_likely", 1}})), 400, "most_likely");
+  expect_error(studio->handle(post("/api/generate", json{{"frames", 10}})), 400, "prime");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", salsa_phrase("01.bvh", 50, 20)}})), 400, "end");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", salsa_phrase("01.bvh", 0, 99999)}})), 400,
+               "not within");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", {{"path", "/etc/passwd"}}}})), 400, "absolute");
+  expect_error(studio->handle(get("/api/jobs/abc")), 400, "id");
+  expect_error(studio->handle(get("/api/jobs/12345")), 404, "no such job");
+  expect_error(studio->handle(get("/api/nothing")), 404, "no such endpoint");
+  expect_error(studio->handle(get("/api/sessions/..")), 400, "session name");
+  expect_error(studio->handle(get("/api/sessions/none")), 404, "no such session");
+  expect_error(studio->handle(post("/api/sessions", json{{"name", "a/b"}, {"mode", "alternating"}})), 400, "session name");
+  expect_error(studio->handle(post("/api/sessions", json{{"name", "s"}, {"mode", "sideways"}})), 400, "mode");
+}
+
+TEST_F(StudioRequests, WithoutAModelViewsButDoesNotGenerate) {
+  serve::Studio viewer(config(false));
+  EXPECT_EQ(viewer.handle(get("/api/status")).json()["model"], nullptr);
+  expect_error(viewer.handle(post("/api/generate", json{{"prime", salsa_phrase("01.bvh", 0, 120)}})), 409, "without a model");
+}
+
+TEST_F(StudioGenerate, AJobReturnsKVariationsOfTheAskedLength) {
+  const serve::Response r = studio->handle(post(
+      "/api/generate", json{{"prime", salsa_phrase("01.bvh", 0, 120)}, {"frames", 12}, {"variations", 3}, {"seed", 7}}));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const json done = wait_job(r.json()["job"].get<long>());
+  ASSERT_EQ(done["state"], "done") << done.dump().substr(0, 300);
+  EXPECT_EQ(done["done"], 12);
+  const json& result = done["result"];
+  ASSERT_EQ(result["variations"].size(), 3u);
+  for (const json& v : result["variations"]) {
+    EXPECT_EQ(v["frames"], 12);
+    EXPECT_EQ(v["positions"].size(), 12u * 25 * 3);
+  }
+  EXPECT_EQ(result["prime"]["frames"], 60);  // 120 frames at 60 fps -> the model's 30
+}
+
+TEST(StudioJobs, QueueIsBoundedAndQueuedJobsCancel) {
+  std::atomic<bool> release{false};
+  serve::Jobs jobs(2, 8);
+  auto blocking = [&](const serve::JobProgress& progress) {
+    while (!release) {
+      progress(0, 1);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return json{{"ok", true}};
+  };
+  const auto first = jobs.submit("block", blocking), second = jobs.submit("block", blocking);
+  ASSERT_TRUE(first && second);
+  EXPECT_FALSE(jobs.submit("block", blocking));  // full
+  EXPECT_TRUE(jobs.cancel(*second));
+  EXPECT_EQ((*jobs.status(*second))["state"], "cancelled");
+  EXPECT_TRUE(jobs.cancel(*first));  // running: stops at its next progress report
+  for (int i = 0; i < 2000 && (*jobs.status(*first))["state"] == "running"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ((*jobs.status(*first))["state"], "cancelled");
+  const auto failing = jobs.submit("fail", [](const serve::JobProgress&) -> json { throw std::runtime_error("no"); });
+  ASSERT_TRUE(failing);
+  for (int i = 0; i < 2000 && (*jobs.status(*failing))["state"] != "failed"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ((*jobs.status(*failing))["error"], "no");
+}
+
+// A session made through the API holds the parts the library makes from the same steps.
+TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
+  serve::Response r = studio->handle(
+      post("/api/sessions", json{{"name", "duet"}, {"mode", "alternating"}, {"phrase", salsa_phrase("01.bvh", 0, 90)}}));
+  ASSERT_EQ(r.status, 201) << r.body.substr(0, 300);
+  EXPECT_EQ(r.json()["next"]["id"], "B1");
+  expect_error(studio->handle(post("/api/sessions/duet/add", json{{"phrase", salsa_phrase("02.bvh", 0, 60)}})), 400,
+               "comes next");
+  const json settings = {{"frames", 10}, {"variations", 2}, {"seed", 3}, {"temperature", 0.8}};
+  r = studio->handle(post("/api/sessions/duet/continue", settings));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const json done = wait_job(r.json()["job"].get<long>());
+  ASSERT_EQ(done["state"], "done") << done.dump().substr(0, 300);
+  EXPECT_EQ(done["result"]["candidates"]["variations"].size(), 2u);
+  r = studio->handle(post("/api/sessions/duet/choose", json{{"part", "B1"}, {"variation", 2}}));
+  ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+  expect_error(studio->handle(post("/api/sessions/duet/choose", json{{"part", "B1"}, {"variation", 3}})), 400, "3");
+  r = studio->handle(post("/api/sessions/duet/add", json{{"phrase", salsa_phrase("02.bvh", 0, 60)}}));
+  ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+  const json view = r.json();
+  ASSERT_EQ(view["parts"].size(), 3u);
+  EXPECT_EQ(view["parts"][1]["chosen"], 2);
+
+  // The same steps through the library.
+  TempDir lib;
+  const generate::Model model = generate::load_run(run);
+  auto phrase = [](const std::string& file, std::size_t end) {
+    return generate::PhraseSource{fs::canonical(shared_data("cmu-dance/salsa/" + file)), {0, end}, {"60"}, "cm", {}};
+  };
+  generate::Session s = generate::create_session(lib.path / "duet", model, generate::SessionMode::Alternating,
+                                                 phrase("01.bvh", 90));
+  generate::Settings g;
+  g.frames = 10;
+  g.variations = 2;
+  g.seed = 3;
+  g.sampling.temperature = 0.8;
+  generate::continue_model(s, model, g);
+  generate::choose(s, "B1", 2);
+  generate::add_human(s, model, phrase("02.bvh", 60));
+
+  const generate::Session api = generate::load_session(studio->sessions_folder() / "duet");
+  ASSERT_EQ(api.parts.size(), s.parts.size());
+  for (std::size_t i = 0; i < s.parts.size(); ++i) {
+    EXPECT_EQ(api.parts[i].id, s.parts[i].id);
+    EXPECT_EQ(api.parts[i].frames, s.parts[i].frames);
+    EXPECT_EQ(api.parts[i].chosen, s.parts[i].chosen);
+    EXPECT_EQ(api.parts[i].chosen_clip.positions, s.parts[i].chosen_clip.positions) << api.parts[i].id;
+  }
+  r = studio->handle(get("/api/export", {{"session", "duet"}, {"format", "bvh"}}));
+  ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+  EXPECT_EQ(r.download, "duet-piece.bvh");
+  EXPECT_EQ(r.body, format_bvh(clip_to_bvh(generate::export_piece(s).front().clip)));
+  EXPECT_TRUE(fs::exists(studio->sessions_folder() / "duet/export/duet-piece.bvh"));
+  expect_error(studio->handle(get("/api/export", {{"session", "duet"}, {"format", "mp4"}})), 501, "chor render");
+  expect_error(studio->handle(get("/api/export", {{"session", "duet"}, {"format", "exe"}})), 400, "format");
+  EXPECT_EQ(studio->handle(get("/api/sessions")).json()["sessions"][0]["parts"], 3);
+}
+
+}  // namespace
+}  // namespace chor::test
