@@ -34,6 +34,18 @@ fs::path parent_or_dot(const fs::path& path) {
   return path.parent_path().empty() ? fs::path(".") : path.parent_path();
 }
 
+// The last step of an atomic write: the complete temporary takes the name.
+void rename_into_place(const fs::path& tmp, const fs::path& path) {
+  fsync_path(tmp, O_RDONLY);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp);
+    throw InputError(path.string(), 0, "", fmt::format("cannot rename into place: {}", ec.message()));
+  }
+  fsync_path(parent_or_dot(path), O_RDONLY | O_DIRECTORY);
+}
+
 }  // namespace
 
 void write_file_atomic(const fs::path& path, std::string_view bytes) {
@@ -49,14 +61,20 @@ void write_file_atomic(const fs::path& path, std::string_view bytes) {
       throw InputError(path.string(), 0, "", "write failed (disk full?)");
     }
   }
-  fsync_path(tmp, O_RDONLY);
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw InputError(path.string(), 0, "", fmt::format("cannot rename into place: {}", ec.message()));
+  rename_into_place(tmp, path);
+}
+
+void write_via_temp(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+  fs::path tmp = temp_sibling(path);
+  tmp += path.extension();
+  try {
+    write(tmp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
   }
-  fsync_path(parent_or_dot(path), O_RDONLY | O_DIRECTORY);
+  rename_into_place(tmp, path);
 }
 
 void build_directory_atomic(const fs::path& dir, bool replace,
