@@ -37,6 +37,10 @@ add_library(chor_lib
   eval/evaluate.cpp
   render/plot.cpp
   render/figures.cpp
+  render/camera.cpp
+  render/stick_figure.cpp
+  render/scene.cpp
+  render/video.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG OpenMP::OpenMP_CXX)
