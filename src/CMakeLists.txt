@@ -56,6 +56,7 @@ add_executable(chor
   cli/cmd_session.cpp
   cli/motion_files.cpp
   cli/cmd_eval.cpp
+  cli/cmd_render.cpp
   cli/summary.cpp
   cli/cmd_plot.cpp
 )

@@ -13,5 +13,6 @@ void add_generate_command(CLI::App& app);
 void add_session_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
+void add_render_command(CLI::App& app);
 
 }  // namespace chor::cli

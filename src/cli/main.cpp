@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   chor::cli::add_session_command(app);
   chor::cli::add_eval_command(app);
   chor::cli::add_plot_command(app);
+  chor::cli::add_render_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

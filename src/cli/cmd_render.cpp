@@ -1,0 +1,158 @@
+// chor render: motion files, sessions and session exports -> a stick-figure
+// video (mp4, gif) or a PNG contact sheet of evenly spaced frames.
+#include <unistd.h>
+
+#include <cmath>
+#include <regex>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/motion_files.hpp"
+#include "common/errors.hpp"
+#include "render/camera.hpp"
+#include "render/scene.hpp"
+#include "render/stick_figure.hpp"
+#include "render/video.hpp"
+
+namespace chor::cli {
+
+namespace {
+
+// Bounds that keep a typo from asking for hours of encoding or gigabytes of image.
+constexpr int kMinSide = 16, kMaxSide = 4096, kMaxSheetSide = 16384;
+constexpr std::size_t kMaxFrames = 200000;  // about 1 h 50 min at 30 fps
+constexpr int kMaxSheetFrames = 100;
+
+struct RenderArgs {
+  std::vector<std::string> inputs;
+  std::string output, size = "640x480", trail_joints;
+  std::vector<std::string> fps_in;
+  std::string units = "cm";
+  double yaw = 30, elevation = 15, trail_seconds = 1, start = 0, end = -1;
+  bool orthographic = false, world_yaw = false, trails = false, quiet = false;
+  int sheet = 12;
+};
+
+std::pair<int, int> parse_size(const std::string& text) {
+  static const std::regex re(R"((\d{1,6})x(\d{1,6}))");
+  std::smatch m;
+  if (!std::regex_match(text, m, re)) throw ParameterError(fmt::format("--size {}: give WIDTHxHEIGHT, as 640x480", text));
+  const int w = std::stoi(m[1].str()), h = std::stoi(m[2].str());
+  if (w < kMinSide || h < kMinSide || w > kMaxSide || h > kMaxSide)
+    throw ParameterError(fmt::format("--size {}: each side must be {} to {} pixels", text, kMinSide, kMaxSide));
+  return {w, h};
+}
+
+std::vector<std::string> split_names(const std::string& text) {
+  std::vector<std::string> names;
+  for (std::size_t start = 0; start <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    if (comma > start) names.push_back(text.substr(start, comma - start));
+    start = comma + 1;
+  }
+  return names;
+}
+
+void check_settings(const RenderArgs& a) {
+  if (!std::isfinite(a.yaw)) throw ParameterError("--yaw: must be a number of degrees");
+  if (!(a.trail_seconds > 0 && a.trail_seconds <= 60)) throw ParameterError("--trail-seconds: must be above 0 and at most 60");
+  if (a.sheet < 1 || a.sheet > kMaxSheetFrames)
+    throw ParameterError(fmt::format("--sheet: must be 1 to {} frames", kMaxSheetFrames));
+  if (!(a.start >= 0) || !std::isfinite(a.start)) throw ParameterError("--start: seconds must be 0 or more");
+  if (a.end >= 0 && !(a.end > a.start)) throw ParameterError("--end: must be after --start");
+}
+
+render::Scene read_scene(const RenderArgs& a) {
+  std::vector<render::Input> inputs;
+  for (const std::string& text : a.inputs) {
+    const PrimeSpec spec = parse_prime(text, "FILES");
+    inputs.push_back({spec.file, spec.range});
+  }
+  std::vector<std::string> notes;
+  render::Scene scene = render::load_scene(inputs, generate::import_options({{}, {}, a.fps_in, a.units, {}}), notes);
+  const auto begin = static_cast<std::size_t>(std::llround(a.start * scene.fps));
+  const std::size_t end = a.end < 0 ? scene.frames() : static_cast<std::size_t>(std::llround(a.end * scene.fps));
+  if (begin > 0 || end < scene.frames()) render::cut_scene(scene, begin, std::max(end, begin + 1));
+  if (scene.frames() > kMaxFrames)
+    throw ParameterError(fmt::format("the render would be {} frames ({:.0f} s); at most {} (cut it with --start/--end)",
+                                     scene.frames(), scene.frames() / scene.fps, kMaxFrames));
+  if (a.trails || !a.trail_joints.empty()) render::set_trail_joints(scene, split_names(a.trail_joints));
+  if (!a.quiet)
+    for (const std::string& n : notes) fmt::print(stderr, "note: {}\n", n);
+  return scene;
+}
+
+void run_render(const RenderArgs& a) {
+  const render::OutputKind kind = render::output_kind(a.output);  // the parameters first: before any reading
+  const auto [width, height] = parse_size(a.size);
+  check_settings(a);
+  if (kind == render::OutputKind::Png) {
+    const render::SheetLayout l = render::sheet_layout(static_cast<std::size_t>(a.sheet), width, height);
+    if (l.columns * width > kMaxSheetSide || l.rows * height > kMaxSheetSide)
+      throw ParameterError(fmt::format("--sheet {} at --size {}: the sheet would be {}x{} pixels; at most {} a side",
+                                       a.sheet, a.size, l.columns * width, l.rows * height, kMaxSheetSide));
+  }
+  const render::Scene scene = read_scene(a);
+  // The yaw is from the first figure's front, so that a default render shows faces, not backs.
+  const double yaw = a.world_yaw ? a.yaw : a.yaw + render::facing_yaw_deg(scene.figures.front().clip);
+  const render::Camera camera(render::scene_box(scene.clips()),
+                              {width, height, yaw, a.elevation, a.orthographic, render::CameraSettings{}.margin});
+  const render::Floor floor = render::floor_under(scene);
+  render::Style style;
+  if (a.trails || !a.trail_joints.empty())
+    style.trail_frames = static_cast<std::size_t>(std::max(1L, std::lround(a.trail_seconds * scene.fps)));
+  if (!a.quiet)
+    fmt::print(stderr, "scene  {} figure(s), {} frames ({:.2f} s at {:g} fps)\n", scene.figures.size(), scene.frames(),
+               scene.frames() / scene.fps, scene.fps);
+  if (kind == render::OutputKind::Png) {
+    const std::vector<std::size_t> frames = render::sheet_frames(scene.frames(), static_cast<std::size_t>(a.sheet));
+    render::write_contact_sheet(a.output, frames, width, height, [&](cairo_t* cr, std::size_t t) {
+      render::Style cell = style;
+      cell.legend = t == frames.front();  // once a sheet is enough
+      render::draw_frame(cr, camera, scene, floor, t, cell);
+    });
+    fmt::print("wrote {} ({} frames of {}, {}x{} each)\n", a.output, frames.size(), scene.frames(), width, height);
+    return;
+  }
+  const bool progress = !a.quiet && ::isatty(2);  // a counter on a terminal, not in a log
+  render::encode_video(a.output, kind, {width, height, scene.fps, scene.frames()}, [&](cairo_t* cr, std::size_t t) {
+    render::draw_frame(cr, camera, scene, floor, t, style);
+    if (progress && (t % 30 == 0 || t + 1 == scene.frames())) fmt::print(stderr, "\rframe  {}/{}", t + 1, scene.frames());
+  });
+  if (progress) fmt::print(stderr, "\n");
+  fmt::print("wrote {} ({} frames, {:.2f} s at {:g} fps, {}x{})\n", a.output, scene.frames(), scene.frames() / scene.fps,
+             scene.fps, width, height);
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  auto a = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand("render", "Draw motion as a stick figure: an mp4 or gif video, or a PNG contact sheet");
+  cmd->add_option("FILES", a->inputs,
+                  "BVH, Kinect CSV or chor clip files (FILE[:START-END] in the file's frames), session folders or "
+                  "session export folders, drawn together in one scene")
+      ->required();
+  cmd->add_option("-o,--output", a->output, "out.mp4, out.gif or out.png (a contact sheet)")->required();
+  cmd->add_option("--size", a->size, "WIDTHxHEIGHT of a frame in pixels (mp4: even)")->capture_default_str();
+  cmd->add_option("--yaw", a->yaw,
+                  "Camera direction around the vertical, degrees from the front of the first figure (its facing "
+                  "in its first second, from its hips); positive turns the camera counterclockwise seen from above")
+      ->capture_default_str();
+  cmd->add_flag("--world-yaw", a->world_yaw, "Measure --yaw in the world instead: 0 looks from +Z, 90 from +X");
+  cmd->add_option("--elevation", a->elevation, "Camera height, degrees above the horizon")->capture_default_str();
+  cmd->add_flag("--orthographic", a->orthographic, "Orthographic instead of perspective projection");
+  cmd->add_flag("--trails", a->trails, "Draw the recent paths of the hands and feet");
+  cmd->add_option("--trail-joints", a->trail_joints, "Comma-separated joint names to draw trails of (implies --trails)");
+  cmd->add_option("--trail-seconds", a->trail_seconds, "Length of a trail")->capture_default_str();
+  cmd->add_option("--sheet", a->sheet, "Frames on a PNG contact sheet, evenly spaced")->capture_default_str();
+  cmd->add_option("--start", a->start, "Seconds into the scene to start at")->capture_default_str();
+  cmd->add_option("--end", a->end, "Seconds into the scene to end at (default: the longest input's end)");
+  cmd->add_option("--fps-in", a->fps_in, "A BVH file's frame rate (N or PATTERN=N), as chor import");
+  cmd->add_option("--units", a->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_flag("-q,--quiet", a->quiet, "No scene and note lines on stderr");
+  cmd->callback([a] { run_render(*a); });
+}
+
+}  // namespace chor::cli
