@@ -73,6 +73,13 @@ struct Added {
   std::size_t colours_used = 1;
 };
 
+// "sess" for sess, sess/ and /abs/sess/.: what the legend calls a session.
+std::string folder_name(const fs::path& dir) {
+  fs::path p = fs::absolute(dir).lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();
+  return p.filename().string();
+}
+
 std::vector<LegendEntry> part_legend(const std::string& name, const Rgb& human, const Rgb& model, bool any_model) {
   std::vector<LegendEntry> legend{{name + ": artist (A)", human}};
   if (any_model) legend.push_back({name + ": model (B)", model});
@@ -89,7 +96,7 @@ Added from_session(const fs::path& dir, std::size_t colour) {
     for (const auto& s : e.segments) parts.push_back({s.id, s.begin, s.end}), any_model |= s.id[0] == 'B';
     a.figures.push_back(part_figure(std::move(e.clip), parts, human, model));
   }
-  a.legend = part_legend(dir.filename().string(), human, model, any_model);
+  a.legend = part_legend(folder_name(dir), human, model, any_model);
   return a;
 }
 
@@ -144,7 +151,7 @@ Added from_export(const fs::path& dir, std::size_t colour) {
     for (const Segment& s : parts) any_model |= s.id[0] == 'B';
     a.figures.push_back(part_figure(std::move(clip), parts, human, model));
   }
-  a.legend = part_legend(dir.filename().string(), human, model, any_model);
+  a.legend = part_legend(folder_name(dir), human, model, any_model);
   return a;
 }
 

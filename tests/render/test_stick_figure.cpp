@@ -152,7 +152,7 @@ std::filesystem::path write_export(const test::TempDir& tmp) {
 TEST(RenderScene, HumanAndModelPartsOfASessionExportComeOutInTheirTwoColours) {
   const test::TempDir tmp;
   std::vector<std::string> notes;
-  const Scene scene = load_scene({{write_export(tmp), {}}}, {}, notes);
+  const Scene scene = load_scene({{write_export(tmp) / "", {}}}, {}, notes);  // a trailing slash, as a shell completes it
   ASSERT_EQ(scene.figures.size(), 1u);
   ASSERT_EQ(scene.legend.size(), 2u);
   EXPECT_EQ(scene.legend[0].label, "export: artist (A)");

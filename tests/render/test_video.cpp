@@ -1,7 +1,9 @@
 // Videos and contact sheets as files: what ffprobe reports of an mp4 and a gif
 // matches the clip, a sheet has the asked layout, outputs appear whole or not
 // at all, and the verb's errors exit as the CLI promises.
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 
 #include <fmt/format.h>
