@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <regex>
 
 #include <fmt/format.h>
@@ -85,6 +86,9 @@ render::Scene read_scene(const RenderArgs& a) {
 
 void run_render(const RenderArgs& a) {
   const render::OutputKind kind = render::output_kind(a.output);  // the parameters first: before any reading
+  const std::filesystem::path folder = std::filesystem::path(a.output).parent_path();
+  if (!folder.empty() && !std::filesystem::is_directory(folder))
+    throw ParameterError(fmt::format("-o {}: there is no folder {} to write to", a.output, folder.string()));
   const auto [width, height] = parse_size(a.size);
   check_settings(a);
   if (kind == render::OutputKind::Png) {

@@ -91,6 +91,9 @@ TEST(RenderCli, BadParametersExit2AndBadInputsExit1) {
   auto r = run("-o " + (tmp.path / "out.avi").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("-o"), std::string::npos) << r.output;
+  r = run("-o " + (tmp.path / "no-such-folder" / "out.mp4").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("no-such-folder"), std::string::npos) << r.output;
   for (const char* size : {"10x10", "640", "5000x480", "axb"}) {
     r = run(fmt::format("-o {} --size {}", (tmp.path / "out.png").string(), size));
     EXPECT_EQ(r.exit_code, 2) << size;
