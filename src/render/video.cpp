@@ -65,9 +65,10 @@ class FfmpegProcess {
     ::close(fds[0]);
     if (rc != 0) {
       cleanup();
-      throw EncoderError(rc == ENOENT ? fmt::format("{}: not found on PATH: mp4 and gif need the ffmpeg program "
+      throw EncoderError(rc == ENOENT ? fmt::format("{}: {}: mp4 and gif need the ffmpeg program "
                                                     "(apt-get install ffmpeg); a .png contact sheet does not",
-                                                    program)
+                                                    program, program.find('/') == std::string::npos
+                                                                 ? "not found on PATH" : "no such program")
                                       : fmt::format("{}: cannot start: {}", program, std::strerror(rc)));
     }
     // A dead ffmpeg should fail our write with EPIPE, not kill us.

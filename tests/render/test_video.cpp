@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "common/atomic_file.hpp"
+#include "common/errors.hpp"
 #include "render/video.hpp"
 #include "render_util.hpp"
 
@@ -57,6 +58,29 @@ TEST(RenderVideo, AnMp4AndAGifHaveTheClipsFramesAndRate) {
     EXPECT_EQ(probe(file), "160,120,25/1,30") << ext;
   }
   EXPECT_EQ(names_in(out), (std::vector<std::string>{"wave.gif", "wave.mp4"}));
+}
+
+TEST(RenderVideo, EncodingInProcessWritesEveryFrameOrNothing) {
+  const test::TempDir tmp;
+  const auto mp4 = tmp.path / "grey.mp4";
+  auto grey = [](cairo_t* cr, std::size_t t) {
+    cairo_set_source_rgb(cr, 0.1 * static_cast<double>(t), 0.5, 0.5);
+    cairo_paint(cr);
+  };
+  encode_video(mp4, OutputKind::Mp4, {32, 32, 10, 5}, grey);
+  EXPECT_EQ(probe(mp4), "32,32,10/1,5");
+  // A frame that cannot be drawn stops the encoder and leaves no file, not half a video.
+  const auto broken = tmp.path / "broken.gif";
+  EXPECT_THROW(encode_video(broken, OutputKind::Gif, {32, 32, 10, 5},
+                            [&](cairo_t* cr, std::size_t t) {
+                              if (t == 3) throw std::runtime_error("no frame 3");
+                              grey(cr, t);
+                            }),
+               std::runtime_error);
+  EXPECT_EQ(names_in(tmp.path), (std::vector<std::string>{"grey.mp4"}));
+  EXPECT_THROW(encode_video(tmp.path / "odd.mp4", OutputKind::Mp4, {33, 32, 10, 5}, grey), ParameterError);
+  EXPECT_THROW(encode_video(tmp.path / "x.mp4", OutputKind::Mp4, {32, 32, 10, 5, "/nonexistent/ffmpeg"}, grey),
+               EncoderError);
 }
 
 TEST(RenderVideo, AContactSheetHasTheAskedLayout) {
