@@ -15,6 +15,7 @@ namespace {
 
 constexpr double kHeadRadius = 0.09;      // metres, around the head joint
 constexpr double kMinDottedBone = 0.035;  // metres: joints nearer their parent get no dot
+constexpr double kEndedAlpha = 0.35;
 
 Vec3 joint(const Clip& clip, std::size_t frame, int j) {
   const float* p = clip.frame(frame) + static_cast<std::size_t>(j) * 3;
@@ -60,7 +61,8 @@ void draw_trails(cairo_t* cr, const Camera& cam, const Figure& fig, std::size_t 
 void draw_pose(cairo_t* cr, const Camera& cam, const Figure& fig, std::size_t t, const Style& style) {
   const std::size_t f = fig.frame_at(t);
   const Clip& clip = fig.clip;
-  set_colour(cr, fig.colours[f]);
+  // A figure whose clip has ended stays, faded, where it stopped.
+  set_colour(cr, fig.colours[f], t < clip.frames() ? 1.0 : kEndedAlpha);
   cairo_set_line_width(cr, style.bone_width(cam.width()));
   for (const auto& [parent, child] : clip.skeleton.bones()) line(cr, cam, joint(clip, f, parent), joint(clip, f, child));
   cairo_stroke(cr);

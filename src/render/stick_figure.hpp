@@ -24,7 +24,7 @@ struct Figure {
   Clip clip;
   std::vector<Rgb> colours;       // one per frame of the clip
   std::vector<int> trail_joints;  // joints whose recent path is drawn
-  // Past its last frame a figure holds its last pose.
+  // Past its last frame a figure holds its last pose (drawn faded).
   std::size_t frame_at(std::size_t t) const { return std::min(t, clip.frames() - 1); }
 };
 

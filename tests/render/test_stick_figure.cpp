@@ -94,6 +94,20 @@ TEST(RenderFigure, JointsAreInTheFigureColourAndEverythingFarFromItIsBackground)
   EXPECT_GT(figure_pixels, 60);
 }
 
+TEST(RenderFigure, AFigureWhoseClipHasEndedStaysFaded) {
+  const Rgb colour{0.1, 0.2, 0.9};
+  const Scene scene = one_figure(colour);
+  Style style;
+  style.clock = style.legend = false;
+  const std::size_t last = scene.figures[0].clip.frames() - 1;
+  const Drawn during = draw(scene, last, style), after = draw(scene, last + 20, style);
+  const Point2 p = joint_pixel(during.camera, scene.figures[0].clip, last, 0);
+  EXPECT_TRUE(near(pixel(during.surface.get(), static_cast<int>(p.x), static_cast<int>(p.y)), colour));
+  const Rgb faded = pixel(after.surface.get(), static_cast<int>(p.x), static_cast<int>(p.y));
+  EXPECT_FALSE(near(faded, colour));
+  EXPECT_FALSE(near(faded, style.background));
+}
+
 TEST(RenderFigure, TheFloorGridLiesUnderTheFeet) {
   const Scene scene = one_figure({0, 0, 0});
   const Floor floor = floor_under(scene);
