@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <regex>
 
 #include <fmt/format.h>
@@ -24,13 +25,15 @@ namespace {
 constexpr int kMinSide = 16, kMaxSide = 4096, kMaxSheetSide = 16384;
 constexpr std::size_t kMaxFrames = 200000;  // about 1 h 50 min at 30 fps
 constexpr int kMaxSheetFrames = 100;
+constexpr double kMaxSeconds = 1e6;  // --start/--end: far past any recording, well inside a frame count
 
 struct RenderArgs {
   std::vector<std::string> inputs;
   std::string output, size = "640x480", trail_joints;
   std::vector<std::string> fps_in;
   std::string units = "cm";
-  double yaw = 30, elevation = 15, trail_seconds = 1, start = 0, end = -1;
+  double yaw = 30, elevation = 15, trail_seconds = 1, start = 0;
+  std::optional<double> end;  // none: to the end of the longest input
   bool orthographic = false, world_yaw = false, trails = false, quiet = false;
   int sheet = 12;
 };
@@ -60,8 +63,10 @@ void check_settings(const RenderArgs& a) {
   if (!(a.trail_seconds > 0 && a.trail_seconds <= 60)) throw ParameterError("--trail-seconds: must be above 0 and at most 60");
   if (a.sheet < 1 || a.sheet > kMaxSheetFrames)
     throw ParameterError(fmt::format("--sheet: must be 1 to {} frames", kMaxSheetFrames));
-  if (!(a.start >= 0) || !std::isfinite(a.start)) throw ParameterError("--start: seconds must be 0 or more");
-  if (a.end >= 0 && !(a.end > a.start)) throw ParameterError("--end: must be after --start");
+  if (!(a.start >= 0 && a.start <= kMaxSeconds))
+    throw ParameterError(fmt::format("--start: seconds must be 0 to {:g}", kMaxSeconds));
+  if (a.end && !(*a.end > a.start && *a.end <= kMaxSeconds))
+    throw ParameterError(fmt::format("--end: must be after --start and at most {:g} s", kMaxSeconds));
 }
 
 render::Scene read_scene(const RenderArgs& a) {
@@ -73,7 +78,7 @@ render::Scene read_scene(const RenderArgs& a) {
   std::vector<std::string> notes;
   render::Scene scene = render::load_scene(inputs, generate::import_options({{}, {}, a.fps_in, a.units, {}}), notes);
   const auto begin = static_cast<std::size_t>(std::llround(a.start * scene.fps));
-  const std::size_t end = a.end < 0 ? scene.frames() : static_cast<std::size_t>(std::llround(a.end * scene.fps));
+  const std::size_t end = a.end ? static_cast<std::size_t>(std::llround(*a.end * scene.fps)) : scene.frames();
   if (begin > 0 || end < scene.frames()) render::cut_scene(scene, begin, std::max(end, begin + 1));
   if (scene.frames() > kMaxFrames)
     throw ParameterError(fmt::format("the render would be {} frames ({:.0f} s); at most {} (cut it with --start/--end)",

@@ -127,8 +127,13 @@ TEST(RenderCli, BadParametersExit2AndBadInputsExit1) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   r = run("-o " + (tmp.path / "out.png").string() + " --sheet 0");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  r = run("-o " + (tmp.path / "out.png").string() + " --start 5");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const char* cut : {"--start 5", "--start -1", "--start 1e300", "--start 0.5 --end 0.2"}) {
+    r = run("-o " + (tmp.path / "out.png").string() + " " + cut);
+    EXPECT_EQ(r.exit_code, 2) << cut << ": " << r.output;
+  }
+  r = run("-o " + (tmp.path / "cut.png").string() + " --start 0.2 --end 0.5");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("9 frames"), std::string::npos) << r.output;
   const auto missing = tmp.path / "nope.bvh";
   r = run_chor(fmt::format("render {} -o {}", missing.string(), (tmp.path / "out.png").string()));
   EXPECT_EQ(r.exit_code, 1);
