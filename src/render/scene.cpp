@@ -23,30 +23,30 @@ struct Segment {
   std::size_t begin = 0, end = 0;
 };
 
-Figure uniform_figure(Clip clip, const Rgb& colour) {
-  Figure f;
+StickFigure uniform_figure(Clip clip, const Color& colour) {
+  StickFigure f;
   f.colours.assign(clip.frames(), colour);
   f.clip = std::move(clip);
   return f;
 }
 
 // The artist's parts (A*) in one colour, the model's (B*) in the other.
-Figure part_figure(Clip clip, const std::vector<Segment>& parts, const Rgb& human, const Rgb& model) {
-  Figure f = uniform_figure(std::move(clip), human);
+StickFigure part_figure(Clip clip, const std::vector<Segment>& parts, const Color& human, const Color& model) {
+  StickFigure f = uniform_figure(std::move(clip), human);
   for (const Segment& s : parts)
     for (std::size_t t = s.begin; t < s.end && t < f.colours.size(); ++t) f.colours[t] = s.id[0] == 'B' ? model : human;
   return f;
 }
 
-void cut_figure(Figure& f, std::size_t begin, std::size_t end) {
+void cut_figure(StickFigure& f, std::size_t begin, std::size_t end) {
   f.clip = slice_frames(f.clip, begin, end);
-  f.colours = std::vector<Rgb>(f.colours.begin() + static_cast<long>(begin), f.colours.begin() + static_cast<long>(end));
+  f.colours = std::vector<Color>(f.colours.begin() + static_cast<long>(begin), f.colours.begin() + static_cast<long>(end));
 }
 
 // A range given as FILE:START-END, in the input's own frames.
-void apply_range(std::vector<Figure>& figures, const Input& in) {
+void apply_range(std::vector<StickFigure>& figures, const Input& in) {
   if (in.range.begin == 0 && !in.range.end) return;
-  for (Figure& f : figures) {
+  for (StickFigure& f : figures) {
     const std::size_t n = f.clip.frames();
     if (in.range.begin >= n)
       throw ParameterError(fmt::format("{}:{}-: START is past the last frame ({} frames)", in.path.string(),
@@ -56,19 +56,19 @@ void apply_range(std::vector<Figure>& figures, const Input& in) {
 }
 
 // To the scene's clock; a frame's colour is that of the nearest source frame.
-void conform_rate(Figure& f, double fps, std::vector<std::string>& notes) {
+void conform_rate(StickFigure& f, double fps, std::vector<std::string>& notes) {
   if (std::abs(f.clip.fps - fps) <= 1e-6 * fps) return;
   notes.push_back(fmt::format("{}: resampled from {:g} to {:g} fps", f.clip.name, f.clip.fps, fps));
   const double from = f.clip.fps;
   f.clip = resample(f.clip, fps);
-  std::vector<Rgb> colours;
+  std::vector<Color> colours;
   for (std::size_t t = 0; t < f.clip.frames(); ++t)
     colours.push_back(f.colours[std::min(f.colours.size() - 1, static_cast<std::size_t>(std::llround(t * from / fps)))]);
   f.colours = std::move(colours);
 }
 
 struct Added {
-  std::vector<Figure> figures;
+  std::vector<StickFigure> figures;
   std::vector<LegendEntry> legend;
   std::size_t colours_used = 1;
 };
@@ -80,7 +80,7 @@ std::string folder_name(const fs::path& dir) {
   return p.filename().string();
 }
 
-std::vector<LegendEntry> part_legend(const std::string& name, const Rgb& human, const Rgb& model, bool any_model) {
+std::vector<LegendEntry> part_legend(const std::string& name, const Color& human, const Color& model, bool any_model) {
   std::vector<LegendEntry> legend{{name + ": artist (A)", human}};
   if (any_model) legend.push_back({name + ": model (B)", model});
   return legend;
@@ -88,7 +88,7 @@ std::vector<LegendEntry> part_legend(const std::string& name, const Rgb& human, 
 
 Added from_session(const fs::path& dir, std::size_t colour) {
   const generate::Session session = generate::load_session(dir);
-  const Rgb human = palette(colour), model = palette(colour + 1);
+  const Color human = palette(colour), model = palette(colour + 1);
   Added a{{}, {}, 2};
   bool any_model = false;
   for (generate::ExportedClip& e : generate::export_piece(session)) {
@@ -139,7 +139,7 @@ Added from_export(const fs::path& dir, std::size_t colour) {
   if (!(fps > 0) || !std::isfinite(fps)) throw InputError(manifest, 0, "fps", "must be a positive number");
   const json outputs = json_field<json>(j, "outputs", manifest);
   if (!outputs.is_array() || outputs.empty()) throw InputError(manifest, 0, "outputs", "must list the exported clips");
-  const Rgb human = palette(colour), model = palette(colour + 1);
+  const Color human = palette(colour), model = palette(colour + 1);
   Added a{{}, {}, 2};
   bool any_model = false;
   for (std::size_t i = 0; i < outputs.size(); ++i) {
@@ -181,7 +181,7 @@ Scene load_scene(const std::vector<Input>& inputs, const ImportOptions& options,
     colour += a.colours_used;
     apply_range(a.figures, in);
     if (scene.figures.empty()) scene.fps = a.figures.front().clip.fps;
-    for (Figure& f : a.figures) {
+    for (StickFigure& f : a.figures) {
       if (f.clip.name.empty()) f.clip.name = in.path.filename().string();
       conform_rate(f, scene.fps, notes);
       scene.figures.push_back(std::move(f));
@@ -192,7 +192,7 @@ Scene load_scene(const std::vector<Input>& inputs, const ImportOptions& options,
 }
 
 void set_trail_joints(Scene& scene, const std::vector<std::string>& names) {
-  for (Figure& f : scene.figures) {
+  for (StickFigure& f : scene.figures) {
     if (names.empty()) {
       f.trail_joints = hand_and_foot_ends(f.clip.skeleton);
       continue;
@@ -215,7 +215,7 @@ void cut_scene(Scene& scene, std::size_t begin, std::size_t end) {
                                      n / scene.fps));
   if (end <= begin) throw ParameterError("--end: must be after --start");
   end = std::min(end, n);
-  for (Figure& f : scene.figures) {
+  for (StickFigure& f : scene.figures) {
     const std::size_t last = f.clip.frames() - 1;
     cut_figure(f, std::min(begin, last), std::min(end, f.clip.frames()));
   }

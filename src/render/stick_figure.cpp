@@ -16,13 +16,15 @@ namespace {
 constexpr double kHeadRadius = 0.09;      // metres, around the head joint
 constexpr double kMinDottedBone = 0.035;  // metres: joints nearer their parent get no dot
 constexpr double kEndedAlpha = 0.35;
+// A joint moving further in one frame jumped (where one session part meets the next): no trail across it.
+constexpr double kTrailJump = 0.3;  // metres
 
 Vec3 joint(const Clip& clip, std::size_t frame, int j) {
   const float* p = clip.frame(frame) + static_cast<std::size_t>(j) * 3;
   return {p[0], p[1], p[2]};
 }
 
-void set_colour(cairo_t* cr, const Rgb& c, double alpha = 1) { cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha); }
+void set_colour(cairo_t* cr, const Color& c, double alpha = 1) { cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha); }
 
 void line(cairo_t* cr, const Camera& cam, const Vec3& a, const Vec3& b) {
   const auto pa = cam.project(a), pb = cam.project(b);
@@ -46,19 +48,21 @@ void draw_grid(cairo_t* cr, const Camera& cam, const Floor& f, const Style& styl
 }
 
 // Each trail segment fades with its age, so the direction of travel reads at a glance.
-void draw_trails(cairo_t* cr, const Camera& cam, const Figure& fig, std::size_t t, const Style& style, double width) {
+void draw_trails(cairo_t* cr, const Camera& cam, const StickFigure& fig, std::size_t t, const Style& style, double width) {
   const std::size_t now = fig.frame_at(t);
   const std::size_t from = now >= style.trail_frames ? now - style.trail_frames : 0;
   cairo_set_line_width(cr, width);
   for (int j : fig.trail_joints)
     for (std::size_t k = from + 1; k <= now; ++k) {
+      const float* a = fig.clip.frame(k - 1) + j * 3;
+      if (point_distance(a, fig.clip.frame(k) + j * 3) > kTrailJump) continue;
       set_colour(cr, fig.colours[k], 0.65 * static_cast<double>(k - from) / static_cast<double>(now - from + 1));
       line(cr, cam, joint(fig.clip, k - 1, j), joint(fig.clip, k, j));
       cairo_stroke(cr);
     }
 }
 
-void draw_pose(cairo_t* cr, const Camera& cam, const Figure& fig, std::size_t t, const Style& style) {
+void draw_pose(cairo_t* cr, const Camera& cam, const StickFigure& fig, std::size_t t, const Style& style) {
   const std::size_t f = fig.frame_at(t);
   const Clip& clip = fig.clip;
   // A figure whose clip has ended stays, faded, where it stopped.
@@ -104,7 +108,7 @@ void draw_legend(cairo_t* cr, const Camera& cam, const Scene& scene) {
   const double s = text_size(cam);
   for (std::size_t i = 0; i < scene.legend.size(); ++i) {
     const double y = s * (1.4 + 1.3 * static_cast<double>(i));
-    set_colour(cr, scene.legend[i].colour);
+    set_colour(cr, scene.legend[i].color);
     cairo_rectangle(cr, s * 0.6, y - s * 0.75, s * 0.8, s * 0.8);
     cairo_fill(cr);
     cairo_set_source_rgb(cr, 0.25, 0.25, 0.25);
@@ -114,21 +118,15 @@ void draw_legend(cairo_t* cr, const Camera& cam, const Scene& scene) {
 
 }  // namespace
 
-Rgb palette(std::size_t index) {
-  static const Rgb colours[] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
-                                {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.09, 0.75, 0.81}};
-  return colours[index % std::size(colours)];
-}
-
 std::size_t Scene::frames() const {
   std::size_t n = 0;
-  for (const Figure& f : figures) n = std::max(n, f.clip.frames());
+  for (const StickFigure& f : figures) n = std::max(n, f.clip.frames());
   return n;
 }
 
 std::vector<const Clip*> Scene::clips() const {
   std::vector<const Clip*> out;
-  for (const Figure& f : figures) out.push_back(&f.clip);
+  for (const StickFigure& f : figures) out.push_back(&f.clip);
   return out;
 }
 
@@ -137,7 +135,7 @@ Floor floor_under(const Scene& scene) {
   Floor f;
   f.y = box.min[1];
   bool any_foot = false;
-  for (const Figure& fig : scene.figures)
+  for (const StickFigure& fig : scene.figures)
     for (int j : eval::foot_joints(fig.clip.skeleton))
       for (std::size_t t = 0; t < fig.clip.frames(); ++t) {
         const double y = fig.clip.frame(t)[j * 3 + 1];
@@ -162,8 +160,8 @@ void draw_frame(cairo_t* cr, const Camera& cam, const Scene& scene, const Floor&
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
   draw_grid(cr, cam, floor, style);
   if (style.trail_frames > 0)
-    for (const Figure& fig : scene.figures) draw_trails(cr, cam, fig, t, style, style.bone_width(cam.width()));
-  for (const Figure& fig : scene.figures) draw_pose(cr, cam, fig, t, style);
+    for (const StickFigure& fig : scene.figures) draw_trails(cr, cam, fig, t, style, style.bone_width(cam.width()));
+  for (const StickFigure& fig : scene.figures) draw_pose(cr, cam, fig, t, style);
   if (style.clock) draw_clock(cr, cam, scene, t);
   if (style.legend) draw_legend(cr, cam, scene);
   cairo_restore(cr);

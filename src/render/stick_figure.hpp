@@ -9,33 +9,21 @@
 
 #include "motion/clip.hpp"
 #include "render/camera.hpp"
+#include "render/plot.hpp"  // Color, palette (a file takes one colour, a session two), LegendEntry
 
 namespace chor::render {
 
-struct Rgb {
-  double r = 0, g = 0, b = 0;
-  bool operator==(const Rgb&) const = default;
-};
-
-// Colours handed out in input order: a file takes one, a session two (the artist's, the model's).
-Rgb palette(std::size_t index);
-
-struct Figure {
+struct StickFigure {
   Clip clip;
-  std::vector<Rgb> colours;       // one per frame of the clip
+  std::vector<Color> colours;       // one per frame of the clip
   std::vector<int> trail_joints;  // joints whose recent path is drawn
   // Past its last frame a figure holds its last pose (drawn faded).
   std::size_t frame_at(std::size_t t) const { return std::min(t, clip.frames() - 1); }
 };
 
-struct LegendEntry {
-  std::string label;
-  Rgb colour;
-};
-
 // All the figures of a render, on one clock.
 struct Scene {
-  std::vector<Figure> figures;
+  std::vector<StickFigure> figures;
   std::vector<LegendEntry> legend;
   double fps = 30;
   std::size_t frames() const;  // the longest figure's
@@ -50,7 +38,7 @@ struct Floor {
 Floor floor_under(const Scene& scene);
 
 struct Style {
-  Rgb background{0.97, 0.97, 0.95}, grid{0.80, 0.80, 0.78};
+  Color background{0.97, 0.97, 0.95}, grid{0.80, 0.80, 0.78};
   std::size_t trail_frames = 0;  // 0: no trails
   bool clock = true, legend = true;
   // Sizes in pixels scale with the image: a 640-pixel-wide frame has 3.5-pixel joints.

@@ -28,14 +28,16 @@ inline std::filesystem::path saved_clip(const std::filesystem::path& dir, double
   return dir / (name + ".json");
 }
 
-inline render::Rgb pixel(cairo_surface_t* s, int x, int y) {
+inline render::Color pixel(cairo_surface_t* s, int x, int y) {
   const unsigned char* row = cairo_image_surface_get_data(s) + static_cast<std::size_t>(y) * cairo_image_surface_get_stride(s);
   const std::uint32_t v = reinterpret_cast<const std::uint32_t*>(row)[x];
   return {((v >> 16) & 255) / 255.0, ((v >> 8) & 255) / 255.0, (v & 255) / 255.0};
 }
 
+inline bool same(const render::Color& a, const render::Color& b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
+
 // Equal to within 8-bit rounding.
-inline bool near(const render::Rgb& a, const render::Rgb& b, double tolerance = 1.5 / 255) {
+inline bool near(const render::Color& a, const render::Color& b, double tolerance = 1.5 / 255) {
   return std::abs(a.r - b.r) <= tolerance && std::abs(a.g - b.g) <= tolerance && std::abs(a.b - b.b) <= tolerance;
 }
 

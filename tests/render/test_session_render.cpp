@@ -22,12 +22,12 @@ TEST(RenderScene, ASessionFolderShowsTheArtistsAndTheModelsPartsInTheirColours) 
   std::vector<std::string> notes;
   const Scene scene = load_scene({{dir, {}}}, {}, notes);
   ASSERT_EQ(scene.figures.size(), 1u);
-  const Figure& piece = scene.figures[0];
+  const StickFigure& piece = scene.figures[0];
   ASSERT_EQ(piece.clip.frames(), 30u + 12u);  // 60 frames at 60 fps -> 30 at the model's 30, then B1
   ASSERT_EQ(scene.legend.size(), 2u);
-  for (std::size_t t = 0; t < 30; ++t) EXPECT_EQ(piece.colours[t], scene.legend[0].colour) << t;
-  for (std::size_t t = 30; t < 42; ++t) EXPECT_EQ(piece.colours[t], scene.legend[1].colour) << t;
-  EXPECT_NE(scene.legend[0].colour, scene.legend[1].colour);
+  for (std::size_t t = 0; t < 30; ++t) EXPECT_TRUE(test::same(piece.colours[t], scene.legend[0].color)) << t;
+  for (std::size_t t = 30; t < 42; ++t) EXPECT_TRUE(test::same(piece.colours[t], scene.legend[1].color)) << t;
+  EXPECT_FALSE(test::same(scene.legend[0].color, scene.legend[1].color));
   EXPECT_TRUE(notes.empty());
 }
 

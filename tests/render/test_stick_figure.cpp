@@ -47,9 +47,9 @@ Point2 joint_pixel(const Camera& cam, const Clip& clip, std::size_t t, std::size
   return *cam.project({p[0], p[1], p[2]});
 }
 
-Scene one_figure(const Rgb& colour) {
+Scene one_figure(const Color& colour) {
   Scene scene;
-  Figure f;
+  StickFigure f;
   f.clip = test::wave_hand();
   f.colours.assign(f.clip.frames(), colour);
   scene.fps = f.clip.fps;
@@ -58,7 +58,7 @@ Scene one_figure(const Rgb& colour) {
 }
 
 TEST(RenderFigure, JointsAreInTheFigureColourAndEverythingFarFromItIsBackground) {
-  const Rgb colour{0.8, 0.1, 0.3};
+  const Color colour{0.8, 0.1, 0.3};
   const Scene scene = one_figure(colour);
   Style style;
   style.clock = style.legend = false;
@@ -85,7 +85,7 @@ TEST(RenderFigure, JointsAreInTheFigureColourAndEverythingFarFromItIsBackground)
       for (const auto& [a, b] : clip.skeleton.bones())
         nearest = std::min(nearest, to_segment(x + 0.5, y + 0.5, joint_pixel(d.camera, clip, t, a),
                                                joint_pixel(d.camera, clip, t, b)));
-      const Rgb px = pixel(d.surface.get(), x, y);
+      const Color px = pixel(d.surface.get(), x, y);
       figure_pixels += near(px, colour);
       if (nearest > 4 && std::hypot(x + 0.5 - hp.x, y + 0.5 - hp.y) > head_radius + 4) {
         ASSERT_TRUE(near(px, style.background)) << "stray ink at " << x << "," << y;
@@ -95,7 +95,7 @@ TEST(RenderFigure, JointsAreInTheFigureColourAndEverythingFarFromItIsBackground)
 }
 
 TEST(RenderFigure, AFigureWhoseClipHasEndedStaysFaded) {
-  const Rgb colour{0.1, 0.2, 0.9};
+  const Color colour{0.1, 0.2, 0.9};
   const Scene scene = one_figure(colour);
   Style style;
   style.clock = style.legend = false;
@@ -103,7 +103,7 @@ TEST(RenderFigure, AFigureWhoseClipHasEndedStaysFaded) {
   const Drawn during = draw(scene, last, style), after = draw(scene, last + 20, style);
   const Point2 p = joint_pixel(during.camera, scene.figures[0].clip, last, 0);
   EXPECT_TRUE(near(pixel(during.surface.get(), static_cast<int>(p.x), static_cast<int>(p.y)), colour));
-  const Rgb faded = pixel(after.surface.get(), static_cast<int>(p.x), static_cast<int>(p.y));
+  const Color faded = pixel(after.surface.get(), static_cast<int>(p.x), static_cast<int>(p.y));
   EXPECT_FALSE(near(faded, colour));
   EXPECT_FALSE(near(faded, style.background));
 }
@@ -129,7 +129,7 @@ TEST(RenderFigure, TrailsFollowTheHandsAndFeet) {
   for (int j : ends) names.push_back(kinect25_skeleton().names[j]);
   EXPECT_EQ(names, (std::vector<std::string>{"FootLeft", "FootRight", "HandTipLeft", "HandTipRight"}));
   // A trail puts ink where the hand was half a second ago.
-  const Rgb colour{0.1, 0.2, 0.9};
+  const Color colour{0.1, 0.2, 0.9};
   Scene scene = one_figure(colour);
   set_trail_joints(scene, {"HandRight"});
   Style style;
@@ -171,11 +171,11 @@ TEST(RenderScene, HumanAndModelPartsOfASessionExportComeOutInTheirTwoColours) {
   ASSERT_EQ(scene.legend.size(), 2u);
   EXPECT_EQ(scene.legend[0].label, "export: artist (A)");
   EXPECT_EQ(scene.legend[1].label, "export: model (B)");
-  const Rgb human = scene.legend[0].colour, model = scene.legend[1].colour;
-  EXPECT_NE(human, model);
+  const Color human = scene.legend[0].color, model = scene.legend[1].color;
+  EXPECT_FALSE(test::same(human, model));
   Style style;
   style.clock = style.legend = false;
-  for (const auto& [t, colour] : {std::pair<std::size_t, Rgb>{10, human}, {45, model}}) {
+  for (const auto& [t, colour] : {std::pair<std::size_t, Color>{10, human}, {45, model}}) {
     const Drawn d = draw(scene, t, style);
     const Point2 p = joint_pixel(d.camera, scene.figures[0].clip, t, *scene.figures[0].clip.skeleton.find("SpineMid"));
     EXPECT_TRUE(near(pixel(d.surface.get(), static_cast<int>(p.x), static_cast<int>(p.y)), colour)) << "frame " << t;
@@ -192,7 +192,7 @@ TEST(RenderScene, SeveralFilesShareOneClockAndTakeTheirOwnColours) {
   EXPECT_EQ(scene.figures[0].clip.frames(), 60u);
   EXPECT_EQ(scene.figures[1].clip.frames(), resampled_frame_count(30, 15, 30));  // its frames 10-39, resampled
   ASSERT_EQ(notes.size(), 1u);
-  EXPECT_NE(scene.figures[0].colours[0], scene.figures[1].colours[0]);
+  EXPECT_FALSE(test::same(scene.figures[0].colours[0], scene.figures[1].colours[0]));
   cut_scene(scene, 50, 1000);
   EXPECT_EQ(scene.frames(), 10u);
   EXPECT_THROW(cut_scene(scene, 10, 20), ParameterError);
