@@ -40,6 +40,10 @@ add_library(chor_lib
   serve/jobs.cpp
   serve/studio.cpp
   serve/server.cpp
+  render/camera.cpp
+  render/stick_figure.cpp
+  render/scene.cpp
+  render/video.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG PkgConfig::HTTPLIB
@@ -57,6 +61,7 @@ add_executable(chor
   cli/motion_files.cpp
   cli/cmd_eval.cpp
   cli/cmd_studio.cpp
+  cli/cmd_render.cpp
   cli/summary.cpp
   cli/cmd_plot.cpp
 )
