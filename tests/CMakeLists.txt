@@ -20,3 +20,17 @@ if(CHOR_SYSTEM_PYTHON)
            COMMAND ${CHOR_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/check_corpus_numpy.py
                    $<TARGET_FILE:chor> ${CHOR_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+
+# The studio in a real browser: Debian's chromium (CI installs it) driven by
+# playwright-core, the front end's dev dependency (npm ci --prefix web).
+find_program(CHOR_CHROMIUM NAMES chromium)
+find_program(CHOR_NODE NAMES node)
+if(CHOR_CHROMIUM AND CHOR_NODE AND EXISTS ${CMAKE_SOURCE_DIR}/web/node_modules/playwright-core)
+  add_test(NAME Browser.StudioDrawsAFigureAndShowsNewVariations
+           COMMAND ${CHOR_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.mjs $<TARGET_FILE:chor>
+                   ${CMAKE_SOURCE_DIR}/models/cmu-dance ${CHOR_SHARED_DATA}/cmu-dance/indian ${CMAKE_SOURCE_DIR}/web
+                   ${CHOR_CHROMIUM})
+  set_tests_properties(Browser.StudioDrawsAFigureAndShowsNewVariations PROPERTIES TIMEOUT 300)
+else()
+  message(STATUS "chor: no chromium, node or web/node_modules/playwright-core: the browser test is left out")
+endif()

@@ -1,0 +1,122 @@
+// The studio in a real browser (Debian's chromium, driven by playwright-core):
+// load the page the binary serves, open a recording, check that the 3D view
+// draws a moving figure, generate continuations and check they appear.
+//   node studio.mjs CHOR MODEL DATA_DIR WEB_DIR CHROMIUM
+// playwright-core is a dev dependency of the front end (WEB_DIR/node_modules).
+import { spawn } from 'node:child_process';
+import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { tmpdir } from 'node:os';
+import { join, resolve } from 'node:path';
+
+const [chor, model, data, web, browser] = process.argv.slice(2);
+const { chromium } = createRequire(resolve(web, 'package.json'))('playwright-core');
+const FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+  '--disable-sync', '--no-first-run', '--enable-unsafe-swiftshader'];
+
+function fail(what) { throw new Error(what); }
+
+// chor studio on a free port; resolves with its URL once it says it listens.
+function startStudio() {
+  const server = spawn(chor, ['studio', '--model', model, '--data', work, '--data', data, '--port', '0'],
+    { stdio: ['ignore', 'pipe', 'pipe'] });
+  let output = '';
+  const url = new Promise((resolve, reject) => {
+    const look = (chunk) => {
+      output += chunk;
+      const m = output.match(/http:\/\/127\.0\.0\.1:\d+\//);
+      if (m) resolve(m[0]);
+    };
+    server.stdout.on('data', look);
+    server.stderr.on('data', look);
+    server.on('exit', (code) => reject(new Error(`chor studio exited (${code}) before listening:\n${output}`)));
+    setTimeout(() => reject(new Error(`chor studio did not start in 30 s:\n${output}`)), 30000);
+  });
+  return { server, url };
+}
+
+// Pixels of an element's screenshot, decoded by the browser itself:
+// how many differ from the background, and the raw data.
+async function pixels(page, selector) {
+  const png = await page.locator(selector).first().screenshot();
+  return page.evaluate(async (b64) => {
+    const blob = await (await fetch(`data:image/png;base64,${b64}`)).blob();
+    const image = await createImageBitmap(blob);
+    const canvas = new OffscreenCanvas(image.width, image.height);
+    const g = canvas.getContext('2d');
+    g.drawImage(image, 0, 0);
+    const d = g.getImageData(0, 0, image.width, image.height).data;
+    // The background is the most common colour; drawn pixels are far from it.
+    const counts = new Map();
+    let background = 0, best = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      const key = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+      const n = (counts.get(key) || 0) + 1;
+      counts.set(key, n);
+      if (n > best) { best = n; background = i; }
+    }
+    let drawn = 0;
+    for (let i = 0; i < d.length; i += 4)
+      if (Math.abs(d[i] - d[background]) + Math.abs(d[i + 1] - d[background + 1]) + Math.abs(d[i + 2] - d[background + 2]) > 30) ++drawn;
+    return { drawn, total: d.length / 4, data: Array.from(d) };
+  }, png.toString('base64'));
+}
+
+function changed(a, b) {
+  let n = 0;
+  for (let i = 0; i < Math.min(a.data.length, b.data.length); i += 4)
+    if (Math.abs(a.data[i] - b.data[i]) + Math.abs(a.data[i + 1] - b.data[i + 1]) + Math.abs(a.data[i + 2] - b.data[i + 2]) > 30) ++n;
+  return n;
+}
+
+const scratch = mkdtempSync(join(tmpdir(), 'chor-browser-'));
+const work = join(scratch, 'work'), profile = join(scratch, 'profile');  // a fresh user-data dir
+mkdirSync(work);
+const { server, url } = startStudio();
+let context;
+try {
+  const address = await url;
+  context = await chromium.launchPersistentContext(profile, { executablePath: browser, headless: true, args: FLAGS });
+  const page = context.pages()[0] || await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(address);
+  // Open the recording; the page starts playing it.
+  const entry = page.locator('#files li', { hasText: '08.bvh' }).first();
+  await entry.waitFor({ timeout: 30000 });
+  await entry.click();
+  await page.waitForFunction(() => !document.querySelector('#viewer-title').textContent.startsWith('Open'), null, { timeout: 30000 });
+  await page.locator('#viewer canvas').waitFor({ timeout: 30000 });
+  if ((await page.locator('#play').textContent()).includes('▶')) await page.locator('#play').click();
+  await page.waitForTimeout(300);
+  const first = await pixels(page, '#viewer canvas');
+  await page.waitForTimeout(700);
+  const second = await pixels(page, '#viewer canvas');
+  console.log(`viewer: ${first.drawn} of ${first.total} pixels drawn; ${changed(first, second)} changed in 0.7 s`);
+  if (first.drawn < 0.002 * first.total) fail('the 3D view is blank');
+  if (changed(first, second) < 50) fail('the figure does not move between frames');
+
+  // Generate two short continuations of the picked phrase.
+  await page.fill('#frames', '30');
+  await page.fill('#variations', '2');
+  await page.click('#generate');
+  await page.waitForFunction(() => document.querySelectorAll('#results .result').length === 2, null, { timeout: 60000 });
+  const shown = await page.locator('#results .result').count();
+  const caption = await page.locator('#results .result').first().textContent();
+  console.log(`results: ${shown} variations shown ("${caption.trim()}")`);
+  if (!/variation 1/.test(caption)) fail(`the first result is not labelled: ${caption}`);
+  await page.waitForTimeout(300);
+  const result = await pixels(page, '#results .result canvas');
+  console.log(`result view: ${result.drawn} of ${result.total} pixels drawn`);
+  if (result.drawn < 0.002 * result.total) fail('the continuation view is blank');
+  if (process.env.CHOR_BROWSER_SCREENSHOT) await page.screenshot({ path: process.env.CHOR_BROWSER_SCREENSHOT, fullPage: true });
+  if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
+  console.log('browser test passed');
+} catch (e) {
+  console.error(`browser test failed: ${e.message}`);
+  process.exitCode = 1;
+} finally {
+  if (context) await context.close();
+  server.kill('SIGINT');
+  rmSync(scratch, { recursive: true, force: true });
+}
