@@ -44,6 +44,7 @@ add_library(chor_lib
   render/stick_figure.cpp
   render/scene.cpp
   render/video.cpp
+  render/render.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG PkgConfig::HTTPLIB

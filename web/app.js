@@ -452,6 +452,11 @@ $('export-bvh').onclick = () => {
   window.location.href = `/api/export?session=${encodeURIComponent(state.session.name)}&format=bvh&output=${out}`;
 };
 
+$('export-mp4').onclick = () => {
+  say('rendering the piece as MP4…');
+  window.location.href = `/api/export?session=${encodeURIComponent(state.session.name)}&format=mp4`;
+};
+
 $('session-close').onclick = () => {
   state.session = null;
   $('session-new').hidden = false;

@@ -15,6 +15,7 @@
 #include "render/camera.hpp"
 #include "render/scene.hpp"
 #include "render/stick_figure.hpp"
+#include "render/render.hpp"
 #include "render/video.hpp"
 
 namespace chor::cli {
@@ -103,35 +104,21 @@ void run_render(const RenderArgs& a) {
                                        a.sheet, a.size, l.columns * width, l.rows * height, kMaxSheetSide));
   }
   const render::Scene scene = read_scene(a);
-  // The yaw is from the first figure's front, so that a default render shows faces, not backs.
-  const double yaw = a.world_yaw ? a.yaw : a.yaw + render::facing_yaw_deg(scene.figures.front().clip);
-  const render::Camera camera(render::scene_box(scene.clips()),
-                              {width, height, yaw, a.elevation, a.orthographic, render::CameraSettings{}.margin});
-  const render::Floor floor = render::floor_under(scene);
-  render::Style style;
-  if (a.trails || !a.trail_joints.empty())
-    style.trail_frames = static_cast<std::size_t>(std::max(1L, std::lround(a.trail_seconds * scene.fps)));
   if (!a.quiet)
     fmt::print(stderr, "scene  {} figure(s), {} frames ({:.2f} s at {:g} fps)\n", scene.figures.size(), scene.frames(),
                scene.frames() / scene.fps, scene.fps);
-  if (kind == render::OutputKind::Png) {
-    const std::vector<std::size_t> frames = render::sheet_frames(scene.frames(), static_cast<std::size_t>(a.sheet));
-    render::write_contact_sheet(a.output, frames, width, height, [&](cairo_t* cr, std::size_t t) {
-      render::Style cell = style;
-      cell.legend = t == frames.front();  // once a sheet is enough
-      render::draw_frame(cr, camera, scene, floor, t, cell);
-    });
-    fmt::print("wrote {} ({} frames of {}, {}x{} each)\n", a.output, frames.size(), scene.frames(), width, height);
-    return;
-  }
-  const bool progress = !a.quiet && ::isatty(2);  // a counter on a terminal, not in a log
-  render::encode_video(a.output, kind, {width, height, scene.fps, scene.frames()}, [&](cairo_t* cr, std::size_t t) {
-    render::draw_frame(cr, camera, scene, floor, t, style);
-    if (progress && (t % 30 == 0 || t + 1 == scene.frames())) fmt::print(stderr, "\rframe  {}/{}", t + 1, scene.frames());
+  const render::View view{width,        height, a.yaw, a.world_yaw, a.elevation, a.orthographic, a.trail_seconds,
+                          a.trails || !a.trail_joints.empty(), a.sheet};
+  const bool progress = !a.quiet && ::isatty(2) && kind != render::OutputKind::Png;  // a counter on a terminal only
+  const std::size_t drawn = render::render_scene(scene, a.output, view, [&](std::size_t t, std::size_t frames) {
+    if (progress && (t % 30 == 0 || t + 1 == frames)) fmt::print(stderr, "\rframe  {}/{}", t + 1, frames);
   });
   if (progress) fmt::print(stderr, "\n");
-  fmt::print("wrote {} ({} frames, {:.2f} s at {:g} fps, {}x{})\n", a.output, scene.frames(), scene.frames() / scene.fps,
-             scene.fps, width, height);
+  if (kind == render::OutputKind::Png)
+    fmt::print("wrote {} ({} frames of {}, {}x{} each)\n", a.output, drawn, scene.frames(), width, height);
+  else
+    fmt::print("wrote {} ({} frames, {:.2f} s at {:g} fps, {}x{})\n", a.output, scene.frames(),
+               scene.frames() / scene.fps, scene.fps, width, height);
 }
 
 }  // namespace

@@ -17,6 +17,8 @@
 #include "motion/clip_store.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
+#include "render/render.hpp"
+#include "render/scene.hpp"
 
 namespace chor::serve {
 
@@ -649,11 +651,8 @@ Response Studio::export_session(const Request& r) {
   const std::string name = query_string(r, "session");
   const fs::path dir = session_dir(name);
   const std::string format = r.query.count("format") ? r.query.at("format") : "bvh";
-  if (format == "mp4")
-    // TODO(issue 5, chor render): a video of the piece from the render layer
-    // (src/render/), written into dir/export/ and sent like the BVH below.
-    throw HttpError(501, "mp4: video export comes with chor render; export BVH for now");
-  if (format != "bvh") throw HttpError(400, fmt::format("format: '{}' is not bvh", format.substr(0, 20)));
+  if (format == "mp4") return export_video(name, dir);
+  if (format != "bvh") throw HttpError(400, fmt::format("format: '{}' is not bvh or mp4", format.substr(0, 20)));
   const generate::Session s = generate::load_session(dir);
   const std::vector<generate::ExportedClip> exported = generate::export_piece(s);
   const std::string output = r.query.count("output") ? r.query.at("output") : exported.front().clip.name;
@@ -665,6 +664,20 @@ Response Studio::export_session(const Request& r) {
   fs::create_directories(dir / "export");
   write_file_atomic(dir / "export" / file, bytes);
   return {200, "application/octet-stream", bytes, file};
+}
+
+// The whole session as chor render draws it (the artist's parts in one
+// colour, the model's in another), kept in dir/export/ and sent.
+Response Studio::export_video(const std::string& name, const fs::path& dir) {
+  std::vector<std::string> notes;
+  const render::Scene scene = render::load_scene({{dir, {}}}, {}, notes);
+  if (scene.frames() > limits().max_video_frames)
+    throw HttpError(400, fmt::format("session {}: {} frames is too long to render here (at most {}); use chor render",
+                                     name, scene.frames(), limits().max_video_frames));
+  const std::string file = fmt::format("{}.mp4", name);
+  fs::create_directories(dir / "export");
+  render::render_scene(scene, dir / "export" / file, {});
+  return {200, "video/mp4", read_file(dir / "export" / file), file};
 }
 
 }  // namespace chor::serve

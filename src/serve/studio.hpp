@@ -56,6 +56,7 @@ struct Limits {
   std::size_t max_clip_frames = 100000;   // the longest recording the viewer opens
   std::size_t max_listed = 5000;          // files /api/files lists
   std::size_t max_path = 1024;            // characters of a client's path
+  std::size_t max_video_frames = 9000;    // frames an MP4 export draws (5 minutes at 30 fps)
 };
 
 struct StudioConfig {
@@ -103,6 +104,7 @@ class Studio {
   Response create_session(const nlohmann::json& body);
   Response session_action(const std::string& name, const std::string& action, const Request& request);
   Response export_session(const Request& request);
+  Response export_video(const std::string& name, const std::filesystem::path& dir);
   nlohmann::json session_view(const std::string& name) const;
   std::filesystem::path session_dir(const std::string& name) const;
 

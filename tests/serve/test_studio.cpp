@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/atomic_file.hpp"
 #include "generate/session.hpp"
 #include "motion/bvh.hpp"
 #include "serve/jobs.hpp"
@@ -200,7 +201,14 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   EXPECT_EQ(r.download, "duet-piece.bvh");
   EXPECT_EQ(r.body, format_bvh(clip_to_bvh(generate::export_piece(s).front().clip)));
   EXPECT_TRUE(fs::exists(studio->sessions_folder() / "duet/export/duet-piece.bvh"));
-  expect_error(studio->handle(get("/api/export", {{"session", "duet"}, {"format", "mp4"}})), 501, "chor render");
+  // MP4: the piece as chor render draws it, kept beside the BVH.
+  r = studio->handle(get("/api/export", {{"session", "duet"}, {"format", "mp4"}}));
+  ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+  EXPECT_EQ(r.content_type, "video/mp4");
+  EXPECT_EQ(r.download, "duet.mp4");
+  ASSERT_GT(r.body.size(), 12u);
+  EXPECT_EQ(r.body.substr(4, 4), "ftyp") << "an MP4 file";
+  EXPECT_EQ(chor::read_file(studio->sessions_folder() / "duet/export/duet.mp4"), r.body);
   expect_error(studio->handle(get("/api/export", {{"session", "duet"}, {"format", "exe"}})), 400, "format");
   EXPECT_EQ(studio->handle(get("/api/sessions")).json()["sessions"][0]["parts"], 3);
 }
