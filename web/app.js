@@ -452,10 +452,13 @@ $('export-bvh').onclick = () => {
   window.location.href = `/api/export?session=${encodeURIComponent(state.session.name)}&format=bvh&output=${out}`;
 };
 
-$('export-mp4').onclick = () => {
-  say('rendering the piece as MP4…');
-  window.location.href = `/api/export?session=${encodeURIComponent(state.session.name)}&format=mp4`;
-};
+// The video is rendered as a job (with progress), then downloaded.
+$('export-mp4').onclick = () => attempt(async () => {
+  const { job } = await api(`/api/sessions/${state.session.name}/render`, { body: {} });
+  const result = await runJob(job);
+  say(`rendered ${result.file}`);
+  window.location.href = result.download;
+});
 
 $('session-close').onclick = () => {
   state.session = null;

@@ -644,7 +644,18 @@ Response Studio::session_action(const std::string& name, const std::string& acti
     if (!id) throw HttpError(503, "the studio is busy with other generations; try again when one is done");
     return json_response({{"job", *id}}, 202);
   }
-  throw HttpError(404, fmt::format("POST /api/sessions/{}/{}: no such action (continue, choose, add)", name, action));
+  if (action == "render") {
+    const render::Scene scene = video_scene(name, dir);  // refuse now what would fail in the job
+    const auto id = jobs_->submit("render", [this, name, dir, scene](const JobProgress& progress) {
+      render_video(scene, name, dir, progress);
+      return json{{"file", video_name(name)},
+                  {"download", fmt::format("/api/export?session={}&format=mp4", name)}};
+    });
+    if (!id) throw HttpError(503, "the studio is busy with other jobs; try again when one is done");
+    return json_response({{"job", *id}}, 202);
+  }
+  throw HttpError(404,
+                  fmt::format("POST /api/sessions/{}/{}: no such action (continue, choose, add, render)", name, action));
 }
 
 Response Studio::export_session(const Request& r) {
@@ -666,18 +677,37 @@ Response Studio::export_session(const Request& r) {
   return {200, "application/octet-stream", bytes, file};
 }
 
-// The whole session as chor render draws it (the artist's parts in one
-// colour, the model's in another), kept in dir/export/ and sent.
-Response Studio::export_video(const std::string& name, const fs::path& dir) {
+// ---------------------------------------------------------------- video export
+
+std::string Studio::video_name(const std::string& name) { return fmt::format("{}.mp4", name); }
+
+// The whole session as chor render draws it: the artist's parts in one
+// colour, the model's in another.
+render::Scene Studio::video_scene(const std::string& name, const fs::path& dir) const {
   std::vector<std::string> notes;
-  const render::Scene scene = render::load_scene({{dir, {}}}, {}, notes);
+  render::Scene scene = render::load_scene({{dir, {}}}, {}, notes);
   if (scene.frames() > limits().max_video_frames)
     throw HttpError(400, fmt::format("session {}: {} frames is too long to render here (at most {}); use chor render",
                                      name, scene.frames(), limits().max_video_frames));
-  const std::string file = fmt::format("{}.mp4", name);
+  return scene;
+}
+
+void Studio::render_video(const render::Scene& scene, const std::string& name, const fs::path& dir,
+                          const JobProgress& progress) const {
   fs::create_directories(dir / "export");
-  render::render_scene(scene, dir / "export" / file, {});
-  return {200, "video/mp4", read_file(dir / "export" / file), file};
+  render::render_scene(scene, dir / "export" / video_name(name), {}, [&](std::size_t t, std::size_t frames) {
+    if (progress) progress(static_cast<long>(t + 1), static_cast<long>(frames));
+  });
+}
+
+// dir/export/NAME.mp4: the one a render job made, unless the session changed
+// since (or there is none yet: then it is rendered now, on this request).
+Response Studio::export_video(const std::string& name, const fs::path& dir) {
+  const fs::path file = dir / "export" / video_name(name);
+  std::error_code ec;
+  const bool current = fs::exists(file, ec) && fs::last_write_time(file, ec) >= fs::last_write_time(dir / "session.json", ec);
+  if (!current) render_video(video_scene(name, dir), name, dir, {});
+  return {200, "video/mp4", read_file(file), video_name(name)};
 }
 
 }  // namespace chor::serve

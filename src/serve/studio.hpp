@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "generate/generate.hpp"
+#include "render/stick_figure.hpp"
 #include "serve/jobs.hpp"
 
 namespace chor::serve {
@@ -105,6 +106,10 @@ class Studio {
   Response session_action(const std::string& name, const std::string& action, const Request& request);
   Response export_session(const Request& request);
   Response export_video(const std::string& name, const std::filesystem::path& dir);
+  static std::string video_name(const std::string& name);
+  render::Scene video_scene(const std::string& name, const std::filesystem::path& dir) const;
+  void render_video(const render::Scene& scene, const std::string& name, const std::filesystem::path& dir,
+                    const JobProgress& progress) const;
   nlohmann::json session_view(const std::string& name) const;
   std::filesystem::path session_dir(const std::string& name) const;
 

@@ -1,6 +1,7 @@
 // The studio in a real browser (Debian's chromium, driven by playwright-core):
 // load the page the binary serves, open a recording, check that the 3D view
-// draws a moving figure, generate continuations and check they appear.
+// draws a moving figure, generate continuations, check they appear, and keep
+// one into a new session.
 //   node studio.mjs CHOR MODEL DATA_DIR WEB_DIR CHROMIUM
 // playwright-core is a dev dependency of the front end (WEB_DIR/node_modules).
 import { spawn } from 'node:child_process';
@@ -109,6 +110,13 @@ try {
   const result = await pixels(page, '#results .result canvas');
   console.log(`result view: ${result.drawn} of ${result.total} pixels drawn`);
   if (result.drawn < 0.002 * result.total) fail('the continuation view is blank');
+  // Keep variation 2: a new session whose parts are the phrase (A1) and the kept B1.
+  await page.locator('#results .result button', { hasText: 'Keep' }).nth(1).click();
+  await page.waitForFunction(() => !document.querySelector('#session-open').hidden
+    && document.querySelectorAll('#parts li').length === 2, null, { timeout: 60000 });
+  const parts = await page.locator('#parts').textContent();
+  console.log(`session: ${parts.replace(/\s+/g, ' ').trim()}`);
+  if (!/A1/.test(parts) || !/B1/.test(parts)) fail(`the session's parts are not A1 and B1: ${parts}`);
   if (process.env.CHOR_BROWSER_SCREENSHOT) await page.screenshot({ path: process.env.CHOR_BROWSER_SCREENSHOT, fullPage: true });
   if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
   console.log('browser test passed');

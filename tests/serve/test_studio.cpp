@@ -9,6 +9,7 @@
 #include "common/atomic_file.hpp"
 #include "generate/session.hpp"
 #include "motion/bvh.hpp"
+#include "motion/clip_store.hpp"
 #include "serve/jobs.hpp"
 #include "studio_fixture.hpp"
 
@@ -148,6 +149,34 @@ TEST(StudioJobs, QueueIsBoundedAndQueuedJobsCancel) {
   EXPECT_EQ((*jobs.status(*failing))["error"], "no");
 }
 
+// "Keep" on a free generation starts a session from the same phrase and
+// generates B1 with the same settings: the session's candidates are the
+// variations the page showed (to the 0.1 mm they were sent with).
+TEST_F(StudioSessions, KeepingAShownVariationGivesTheSameFrames) {
+  const json settings = {{"frames", 12}, {"variations", 2}, {"seed", 9}, {"temperature", 0.9}};
+  json request = settings;
+  request["prime"] = salsa_phrase("01.bvh", 0, 90);
+  serve::Response r = studio->handle(post("/api/generate", request));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const json shown = wait_job(r.json()["job"].get<long>());
+  ASSERT_EQ(shown["state"], "done") << shown.dump().substr(0, 300);
+  r = studio->handle(
+      post("/api/sessions", json{{"name", "kept"}, {"mode", "alternating"}, {"phrase", salsa_phrase("01.bvh", 0, 90)}}));
+  ASSERT_EQ(r.status, 201) << r.body.substr(0, 300);
+  r = studio->handle(post("/api/sessions/kept/continue", settings));
+  ASSERT_EQ(r.status, 202) << r.body;
+  ASSERT_EQ(wait_job(r.json()["job"].get<long>())["state"], "done");
+  const generate::Session s = generate::load_session(studio->sessions_folder() / "kept");
+  ASSERT_EQ(s.parts.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    const Clip b1 = load_clip(s.dir / s.parts[1].candidates[k].clip);
+    const json& sent = shown["result"]["variations"][k]["positions"];
+    ASSERT_EQ(sent.size(), b1.positions.size());
+    for (std::size_t i = 0; i < b1.positions.size(); ++i)
+      ASSERT_NEAR(sent[i].get<double>(), b1.positions[i], 0.5e-4 + 1e-6) << "variation " << k + 1 << " value " << i;
+  }
+}
+
 // A session made through the API holds the parts the library makes from the same steps.
 TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   serve::Response r = studio->handle(
@@ -209,6 +238,16 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   ASSERT_GT(r.body.size(), 12u);
   EXPECT_EQ(r.body.substr(4, 4), "ftyp") << "an MP4 file";
   EXPECT_EQ(chor::read_file(studio->sessions_folder() / "duet/export/duet.mp4"), r.body);
+  // The page renders it as a job, with progress up to every frame, then downloads that file.
+  fs::remove(studio->sessions_folder() / "duet/export/duet.mp4");
+  const serve::Response started = studio->handle(post("/api/sessions/duet/render", std::string("{}")));
+  ASSERT_EQ(started.status, 202) << started.body;
+  const json rendered = wait_job(started.json()["job"].get<long>());
+  ASSERT_EQ(rendered["state"], "done") << rendered.dump();
+  EXPECT_EQ(rendered["done"], rendered["total"]);
+  EXPECT_EQ(rendered["total"].get<long>(), static_cast<long>(generate::export_piece(s).front().clip.frames()));
+  EXPECT_EQ(rendered["result"]["download"], "/api/export?session=duet&format=mp4");
+  EXPECT_TRUE(fs::exists(studio->sessions_folder() / "duet/export/duet.mp4"));
   expect_error(studio->handle(get("/api/export", {{"session", "duet"}, {"format", "exe"}})), 400, "format");
   EXPECT_EQ(studio->handle(get("/api/sessions")).json()["sessions"][0]["parts"], 3);
 }
