@@ -390,9 +390,9 @@ struct ReleaseFontsAtExit {
     FcFini();
   }
 };
-void release_fonts_at_exit() { static ReleaseFontsAtExit release; }
-
 }  // namespace
+
+void release_fonts_at_exit() { static ReleaseFontsAtExit release; }
 
 std::string render(const Figure& figure, Format format) {
   release_fonts_at_exit();

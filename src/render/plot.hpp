@@ -115,4 +115,8 @@ std::string render(const Figure& figure, Format format);
 // Rendered in the format the extension names, written atomically (parent folders made).
 void write_figure(const Figure& figure, const std::filesystem::path& file);
 
+// Releases fontconfig's and cairo's font caches when the process exits, so
+// that a leak checker sees none. Call before drawing text (once is enough).
+void release_fonts_at_exit();
+
 }  // namespace chor::render

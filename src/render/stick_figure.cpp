@@ -152,6 +152,7 @@ Floor floor_under(const Scene& scene) {
 
 void draw_frame(cairo_t* cr, const Camera& cam, const Scene& scene, const Floor& floor, std::size_t t,
                 const Style& style) {
+  release_fonts_at_exit();  // the clock and legend are text
   cairo_save(cr);
   cairo_rectangle(cr, 0, 0, cam.width(), cam.height());
   cairo_clip(cr);
