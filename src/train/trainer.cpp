@@ -439,7 +439,10 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
 RunMetrics train(const Corpus& imported, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
            bool resume, const std::function<void(const StepReport&)>& report) {
   TrainConfig config = given;
-  const Corpus corpus = in_coordinates(imported, config.coords);
+  // World frames are the corpus itself: only other coordinates need a converted copy.
+  const bool world = config.coords == Coordinates::World;
+  const Corpus converted = world ? Corpus{} : in_coordinates(imported, config.coords);
+  const Corpus& corpus = world ? imported : converted;
   const int dims = static_cast<int>(corpus.skeleton.size() * 3);
   if (config.model.input != dims)
     throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {}", config.model.input, dims));
