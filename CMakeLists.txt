@@ -13,6 +13,7 @@ option(CHOR_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(CHOR_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(CHOR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(CHOR_TESTS "Build the tests" ON)
+option(CHOR_MPI "Data-parallel training under mpirun (OpenMPI); MPI is initialized only when a launcher starts chor" ON)
 
 add_compile_options(-Wall -Wextra)
 if(CHOR_WERROR)
@@ -58,6 +59,13 @@ pkg_check_modules(FONTCONFIG REQUIRED IMPORTED_TARGET fontconfig)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # The studio's web front end; chor studio serves it from here unless --assets says otherwise.
 set(CHOR_WEB_ASSETS "${CMAKE_SOURCE_DIR}/web" CACHE PATH "Folder of chor studio's web front end")
+
+# Data-parallel training across processes and machines (chor train under
+# mpirun). The C API only: the MPI-2 C++ bindings are deprecated.
+if(CHOR_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
 
 # Where the shared recordings live; tests read them by path, never copy them.
 set(CHOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared motion-capture data")

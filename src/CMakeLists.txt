@@ -31,6 +31,8 @@ add_library(chor_lib
   train/optimizer.cpp
   train/windows.cpp
   train/trainer.cpp
+  train/collective.cpp
+  train/gradient_reducer.cpp
   generate/generate.cpp
   generate/session.cpp
   eval/metrics.cpp
@@ -50,6 +52,12 @@ target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG PkgConfig::HTTPLIB
                       OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
+if(CHOR_MPI)
+  # Only this file calls MPI; collective.cpp reaches it when a launcher started chor.
+  target_sources(chor_lib PRIVATE train/mpi_collective.cpp)
+  set_source_files_properties(train/collective.cpp PROPERTIES COMPILE_DEFINITIONS CHOR_HAVE_MPI)
+  target_link_libraries(chor_lib PUBLIC MPI::MPI_CXX)
+endif()
 
 add_executable(chor
   cli/main.cpp

@@ -13,6 +13,7 @@
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
 #include "motion/clip_store.hpp"
+#include "train/collective.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
 
@@ -27,6 +28,7 @@ struct TrainArgs {
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
+  int bucket_mb = 8;  // data-parallel: gradients per sum
 };
 
 std::string duration(double seconds) {
@@ -86,16 +88,16 @@ void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
   print_metrics(m, a.config.seq, "");
 }
 
-void run_train(TrainArgs& a) {
-  const Corpus corpus = load_corpus(a.corpus);
-  if (a.loss == "constant-velocity") return run_constant_velocity(a, corpus);
+// The run's configuration: the flags for a new run (replacing an old one
+// with --force), or the run's config.json when resuming. Reads and changes
+// the run folder: rank 0 only.
+train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
   train::TrainConfig config = a.config;
   if (a.resume) {
     const fs::path cfg = fs::path(a.run) / "config.json";
     if (!fs::exists(cfg)) throw InputError(a.run, 0, "", "not a run to resume (no config.json)");
-    const long steps = config.steps;
     config = train::train_config_from_json(read_json_file(cfg).at("train"), cfg.string());
-    if (a.steps_given) config.steps = steps;  // a resumed run may be asked to go further
+    if (a.steps_given) config.steps = a.config.steps;  // a resumed run may be asked to go further
   } else {
     if (fs::exists(a.run) && !fs::is_empty(a.run)) {
       if (!a.force) throw ParameterError(fmt::format("{} already holds a run (use --resume to continue it, --force to replace it)", a.run));
@@ -108,20 +110,71 @@ void run_train(TrainArgs& a) {
     config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
   }
   config.validate();
+  return config;
+}
+
+// What tells two copies of a corpus apart: its clips' names and sizes and its normalization.
+std::uint64_t corpus_fingerprint(const Corpus& corpus) {
+  std::uint64_t h = train::fingerprint(corpus.normalization.mean.data(), corpus.normalization.mean.size() * sizeof(float));
+  h = train::fingerprint(corpus.normalization.std.data(), corpus.normalization.std.size() * sizeof(float), h);
+  for (const CorpusClip& c : corpus.clips) {
+    const std::size_t frames = c.clip.frames();
+    h = train::fingerprint(c.clip.name.data(), c.clip.name.size(), train::fingerprint(&frames, sizeof frames, h));
+  }
+  return h;
+}
+
+// Every rank reads the corpus (the same path on every node) and rank 0 the
+// run folder; rank 0's configuration is the job's.
+void run_train(TrainArgs& a, train::Collective& job) {
+  const bool lead = job.rank() == 0;
+  Corpus corpus;
+  train::TrainConfig config;
+  train::on_every_rank(job, [&] {
+    corpus = load_corpus(a.corpus);
+    if (a.loss == "constant-velocity" && job.size() > 1)
+      throw ParameterError("--loss constant-velocity trains nothing: run it without mpirun");
+    if (a.loss != "constant-velocity" && lead) config = resolve_config(a, corpus);
+  });
+  if (a.loss == "constant-velocity") return run_constant_velocity(a, corpus);
+  train::require_rank0s(job, corpus_fingerprint(corpus), [&] {
+    return InputError(a.corpus, 0, "", fmt::format("differs from rank 0's (read by {}): every node needs the same corpus "
+                                                   "at the same path",
+                                                   job.where()));
+  });
+  if (job.size() > 1) {
+    std::string text = lead ? train::to_json(config).dump() : std::string();
+    train::broadcast_string(job, text);
+    if (!lead) config = train::train_config_from_json(nlohmann::json::parse(text), "rank 0's configuration");
+  }
   const bool can_validate = std::any_of(corpus.clips.begin(), corpus.clips.end(), [&](const CorpusClip& c) {
     return c.split == Split::Validation && c.clip.frames() > static_cast<std::size_t>(config.seq);
   });
-  if (!can_validate)
+  if (!can_validate && lead)
     fmt::print(stderr, "note: no validation clip has {} frames, so nothing is validated and the best checkpoint is the "
                        "last (import with --val-fraction, or train with a shorter --seq)\n",
                config.seq + 1);
   Progress progress(a.quiet, config.log_every);
-  if (!a.quiet)
+  if (!a.quiet && lead) {
     fmt::print(stderr, "training {}x{} peephole LSTM + MDN (m {}) on {} ({} training frames), B {} T {}, {}\n",
                config.model.layers, config.model.hidden, config.model.mixtures, a.corpus, corpus.frames(Split::Train),
                config.batch, config.seq, train::to_string(config.optimizer.kind));
-  const train::RunMetrics m =
-      train::train(corpus, a.corpus, config, a.run, a.resume, [&](const train::StepReport& r) { progress(r); });
+    if (job.size() > 1)
+      fmt::print(stderr, "data-parallel: {} ranks, {} windows each of every batch of {} ({}), gradients summed in "
+                         "buckets of {} MiB\n",
+                 job.size(), train::shard_of(config.batch, 0, job.size()).count, config.batch, job.where(),
+                 a.bucket_mb);
+  }
+  train::DataParallel parallel{&job, static_cast<std::size_t>(a.bucket_mb) << 20};
+  train::RunMetrics m;
+  try {
+    m = train::train(corpus, a.corpus, config, a.run, a.resume, [&](const train::StepReport& r) { progress(r); },
+                     parallel);
+  } catch (const train::TrainingError&) {
+    if (!lead) throw train::PeerFailed(0);  // every rank stops at the same step: rank 0 says why
+    throw;
+  }
+  if (!lead) return;
   fmt::print("run {}\n", a.run);
   print_metrics(m, config.seq,
                 fmt::format("this model ({}, step {})", config.model.head == nn::HeadKind::Mdn ? "MDN" : "MSE", m.step));
@@ -177,12 +230,19 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--checkpoint-every", c.checkpoint_every, "Steps between checkpoints")->capture_default_str();
   cmd->add_option("--log-every", c.log_every, "Steps between log lines")->capture_default_str();
   cmd->add_option("--seed", c.seed, "Seed of the initial weights and the window sampling")->capture_default_str();
+  cmd->add_option("--bucket-mb", a->bucket_mb,
+                  "Under mpirun: MiB of gradients per sum over the ranks (summed while the backward pass goes on)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   cmd->add_flag("--resume", a->resume, "Continue the run in --output from its latest checkpoint");
   cmd->add_flag("--force", a->force, "Replace an existing run");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
   cmd->callback([a, steps] {
     a->steps_given = steps->count() > 0;
-    run_train(*a);
+    // Under mpirun this joins the job (MPI_Init); started alone, MPI is never touched.
+    const std::unique_ptr<train::Collective> job = train::join_job();
+    if (job->size() > 1) error_source() = fmt::format("chor ({})", job->where());
+    run_train(*a, *job);
   });
 }
 

@@ -7,6 +7,7 @@
 
 #include "cli/commands.hpp"
 #include "common/errors.hpp"
+#include "train/collective.hpp"
 #include "train/trainer.hpp"
 
 int main(int argc, char** argv) {
@@ -27,17 +28,19 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const chor::train::PeerFailed&) {
+    return 1;  // another rank of the job failed and said why
   } catch (const chor::InputError& e) {
-    fmt::print(stderr, "chor: error: {}\n", e.what());
+    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
     return 1;
   } catch (const chor::ParameterError& e) {
-    fmt::print(stderr, "chor: error: {}\n", e.what());
+    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
     return 2;
   } catch (const chor::train::TrainingError& e) {
-    fmt::print(stderr, "chor: error: {}\n", e.what());
+    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
     return 4;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "chor: error: {}\n", e.what());
+    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
     return 3;
   }
   return 0;

@@ -19,4 +19,9 @@ InputError::InputError(std::string file, std::size_t line, std::string field, co
       line_(line),
       field_(std::move(field)) {}
 
+std::string& error_source() {
+  static std::string source = "chor";
+  return source;
+}
+
 }  // namespace chor

@@ -29,4 +29,8 @@ class ParameterError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Who reports errors: "chor", or for one rank of a data-parallel job "chor
+// (rank 1 of 4 on node2)". main() prints "<source>: error: <message>".
+std::string& error_source();
+
 }  // namespace chor

@@ -228,6 +228,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   HeadWeights<T> head_grads = head_weights(L.head, grads + L.head_offset());
   ws.dtop.resize(static_cast<std::size_t>(rows) * H);
   head_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
+  if (ws.gradients_ready) ws.gradients_ready(L.head_offset());
   for (int l = layers - 1; l >= 0; --l) {
     const T* in = l == 0 ? read : ws.layers[l - 1].outputs();
     LstmWeights<T> g = w_of(grads, l);
@@ -239,6 +240,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
     // One scratch for every layer: the backward pass visits them one at a time.
     lstm_backward<T>(L.lstm[l], w_of(params, l), in, ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr,
                      nullptr, ws.scratch[0], ws.packed_w_hh[l].empty() ? nullptr : ws.packed_w_hh[l].data());
+    if (ws.gradients_ready) ws.gradients_ready(L.lstm_offset(l));
     if (dx) std::swap(ws.dtop, ws.dlayer);
   }
   return nll;

@@ -3,6 +3,7 @@
 // with named views laid out as PyTorch's reference model names them.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -69,6 +70,11 @@ struct ModelWorkspace {
   bool bf16 = false;
   std::vector<std::vector<std::uint16_t>> bf16_w_hh, bf16_w_ih;
   const T* packed_for = nullptr;
+  // Called during model_loss's backward pass each time grads[offset,
+  // parameters) is final: the head's first, then each LSTM layer's from the
+  // top. Data-parallel training starts summing those gradients over the ranks
+  // while the rest are computed (train/gradient_reducer.hpp). Empty: not called.
+  std::function<void(std::size_t offset)> gradients_ready;
 };
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.

@@ -15,6 +15,7 @@
 #include "common/json_field.hpp"
 #include "common/safetensors.hpp"
 #include "motion/clip_store.hpp"
+#include "train/gradient_reducer.hpp"
 #include "train/windows.hpp"
 
 namespace chor::train {
@@ -269,9 +270,9 @@ namespace {
 // reads: per window and value one offset ~ N(0, s^2), per frame jitter
 // ~ N(0, (s/2)^2). Drawn from (seed, step) alone, so a resumed run draws the
 // same noise without keeping any state.
-void add_input_noise(const std::vector<float>& batch, const TrainConfig& config, long step, std::vector<float>& noisy) {
+void add_input_noise(const std::vector<float>& batch, const TrainConfig& config, long step, Shard shard,
+                     std::vector<float>& noisy) {
   const std::size_t B = config.batch, c = config.model.input, frame = B * c;
-  const std::size_t n = static_cast<std::size_t>(config.seq) * frame;
   std::seed_seq seq{static_cast<std::uint32_t>(config.seed), static_cast<std::uint32_t>(config.seed >> 32),
                     static_cast<std::uint32_t>(step), static_cast<std::uint32_t>(step >> 32), 0x6e6f6973u};
   std::mt19937_64 rng(seq);
@@ -279,8 +280,17 @@ void add_input_noise(const std::vector<float>& batch, const TrainConfig& config,
       jitter(0.f, static_cast<float>(config.input_noise / 2));
   std::vector<float> offsets(frame);
   for (float& o : offsets) o = offset(rng);
-  noisy.resize(n);
-  for (std::size_t i = 0; i < n; ++i) noisy[i] = batch[i] + offsets[i % frame] + jitter(rng);
+  // The whole batch's noise is drawn, in order, and the shard's lanes keep theirs.
+  const std::size_t first = static_cast<std::size_t>(shard.first), count = static_cast<std::size_t>(shard.count);
+  noisy.resize(static_cast<std::size_t>(config.seq) * count * c);
+  for (std::size_t t = 0, i = 0; t < static_cast<std::size_t>(config.seq); ++t)
+    for (std::size_t b = 0; b < B; ++b)
+      for (std::size_t d = 0; d < c; ++d, ++i) {
+        const float j = jitter(rng);
+        if (b < first || b >= first + count) continue;
+        const std::size_t local = (t * count + b - first) * c + d;
+        noisy[local] = batch[local] + offsets[i % frame] + j;
+      }
 }
 
 // ---------------------------------------------------------------- validation
@@ -298,8 +308,9 @@ ValidationSet make_validation_set(const Corpus& corpus, int seq, int max_windows
   return v;
 }
 
+// Each rank of a job measures its share of the windows; the sums are the job's.
 ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const ValidationSet& v,
-                             int batch, bool bf16 = false) {
+                             int batch, bool bf16 = false, Collective& comm = single_process()) {
   ValidationMetrics m;
   m.windows = v.refs.size();
   if (v.refs.empty()) return m;
@@ -308,21 +319,24 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
   ws.bf16 = bf16;
   std::vector<float> x;
   const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
-  double loss = 0, sq = 0, values = 0;
-  for (std::size_t first = 0; first < v.refs.size(); first += static_cast<std::size_t>(batch)) {
-    const std::size_t count = std::min(v.refs.size() - first, static_cast<std::size_t>(batch));
+  const Shard mine = shard_of(static_cast<int>(v.refs.size()), comm.rank(), comm.size());
+  const std::size_t end = static_cast<std::size_t>(mine.first + mine.count);
+  double sums[3] = {0, 0, 0};  // NLL of the windows, squared errors, values
+  for (std::size_t first = static_cast<std::size_t>(mine.first); first < end; first += static_cast<std::size_t>(batch)) {
+    const std::size_t count = std::min(end - first, static_cast<std::size_t>(batch));
     gather_windows(v.seqs, v.refs, first, count, v.seq + 1, x);
-    loss += nn::model_loss<float>(layout, params.data(), x.data(), v.seq, static_cast<int>(count), ws, nullptr) *
-            static_cast<double>(count);
+    sums[0] += nn::model_loss<float>(layout, params.data(), x.data(), v.seq, static_cast<int>(count), ws, nullptr) *
+               static_cast<double>(count);
     const std::vector<float>& pred = nn::point_predictions(layout, x.data(), v.seq, static_cast<int>(count), ws);
     // Row t predicts x[t+1]; from t = 1 on, so that constant velocity has x[t-1].
-    for (std::size_t i = count * dims; i < pred.size(); ++i, ++values) {
+    for (std::size_t i = count * dims; i < pred.size(); ++i, ++sums[2]) {
       const double d = pred[i] - x[i + count * dims];
-      sq += d * d;
+      sums[1] += d * d;
     }
   }
-  if (layout.head.kind == nn::HeadKind::Mdn) m.nll = loss / static_cast<double>(v.refs.size());
-  m.mse = values > 0 ? sq / values : m.mse;
+  comm.sum(sums, 3);
+  if (layout.head.kind == nn::HeadKind::Mdn) m.nll = sums[0] / static_cast<double>(v.refs.size());
+  m.mse = sums[2] > 0 ? sums[1] / sums[2] : m.mse;
   return m;
 }
 
@@ -436,8 +450,92 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
 
 }  // namespace
 
+namespace {
+
+// What a run starts from: fresh weights, or its latest checkpoint. Rank 0
+// reads it (only it needs the run folder) and sends it to the others.
+struct StartingPoint {
+  std::vector<float> params;
+  OptimizerState opt;
+  RunState state;
+  nn::RecurrentState<float> carried;  // truncated BPTT: every lane of the global batch
+};
+
+StartingPoint read_starting_point(const nn::ModelLayout& layout, const TrainConfig& config, const Corpus& corpus,
+                                  const fs::path& run, bool resume) {
+  StartingPoint p;
+  const fs::path latest = run / "checkpoints" / "latest";
+  if (!resume) {
+    fs::create_directories(run / "checkpoints");
+    p.params = initial_parameters(layout, config, corpus);
+    return p;
+  }
+  if (!fs::exists(latest / "state.json"))
+    throw InputError(run.string(), 0, "", "has no checkpoint to resume from (checkpoints/latest/state.json)");
+  p.state = run_state_from_json(read_json_file(latest / "state.json"), (latest / "state.json").string());
+  p.params = params_from_file(layout, load_safetensors(latest / "model.safetensors"),
+                              (latest / "model.safetensors").string());
+  p.opt = load_optimizer(latest / "optimizer.safetensors", p.params.size());
+  p.carried = recurrent_from_file(latest / "recurrent.safetensors", config.model.layers,
+                                  static_cast<std::size_t>(config.batch) * config.model.hidden);
+  truncate_log(run / "log.jsonl", p.state.step);
+  return p;
+}
+
+void broadcast_starting_point(Collective& comm, StartingPoint& p) {
+  if (comm.size() == 1) return;
+  broadcast_floats(comm, p.params);
+  std::string state = comm.rank() == 0 ? to_json(p.state).dump() : std::string();
+  broadcast_string(comm, state);
+  if (comm.rank() != 0) p.state = run_state_from_json(json::parse(state), "rank 0's checkpoint state");
+  broadcast_floats(comm, p.opt.first);
+  broadcast_floats(comm, p.opt.second);
+  p.opt.step = static_cast<long>(broadcast_count(comm, static_cast<std::uint64_t>(p.opt.step)));
+  const std::size_t layers = broadcast_count(comm, p.carried.h.size());
+  p.carried.h.resize(layers);
+  p.carried.c.resize(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    broadcast_floats(comm, p.carried.h[l]);
+    broadcast_floats(comm, p.carried.c[l]);
+  }
+}
+
+// The shard's lanes of a recurrent state over the global batch ([B, H] a layer).
+nn::RecurrentState<float> lanes_of(const nn::RecurrentState<float>& all, Shard shard, int hidden) {
+  nn::RecurrentState<float> mine;
+  const auto from = static_cast<std::ptrdiff_t>(shard.first) * hidden, n = static_cast<std::ptrdiff_t>(shard.count) * hidden;
+  for (std::size_t l = 0; l < all.h.size(); ++l) {
+    mine.h.emplace_back(all.h[l].begin() + from, all.h[l].begin() + from + n);
+    mine.c.emplace_back(all.c[l].begin() + from, all.c[l].begin() + from + n);
+  }
+  return mine;
+}
+
+// Every lane's state on rank 0, in lane order (shards are contiguous in rank order).
+nn::RecurrentState<float> gather_lanes(Collective& comm, const nn::RecurrentState<float>& mine) {
+  if (comm.size() == 1) return mine;
+  nn::RecurrentState<float> all;
+  for (std::size_t l = 0; l < mine.h.size(); ++l) {
+    all.h.push_back(comm.gather(mine.h[l]));
+    all.c.push_back(comm.gather(mine.c[l]));
+  }
+  return all;
+}
+
+// Every rank must hold rank 0's weights and sampler after each step; checked at checkpoints.
+void check_agreement(Collective& comm, long step, const std::vector<float>& params, const std::string& rng) {
+  const std::uint64_t mine = fingerprint(rng.data(), rng.size(), fingerprint(params.data(), params.size() * sizeof(float)));
+  require_rank0s(comm, mine, [&] {
+    return TrainingError(fmt::format("step {}: {}'s weights or window sampler differ from rank 0's", step, comm.where()));
+  });
+}
+
+}  // namespace
+
 RunMetrics train(const Corpus& imported, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
-           bool resume, const std::function<void(const StepReport&)>& report) {
+                 bool resume, const std::function<void(const StepReport&)>& report, const DataParallel& parallel) {
+  Collective& comm = parallel.comm ? *parallel.comm : single_process();
+  const bool lead = comm.rank() == 0;  // writes the run folder and reports
   TrainConfig config = given;
   // World frames are the corpus itself: only other coordinates need a converted copy.
   const bool world = config.coords == Coordinates::World;
@@ -447,48 +545,53 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
   if (config.model.input != dims)
     throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {}", config.model.input, dims));
   config.validate();
+  if (config.batch < comm.size())
+    throw ParameterError(fmt::format("--batch {}: fewer windows than the job's {} ranks (each rank takes a share of "
+                                     "every batch)",
+                                     config.batch, comm.size()));
+  const Shard shard = shard_of(config.batch, comm.rank(), comm.size());
   const nn::ModelLayout layout = nn::make_layout(config.model);
   const Sequences train_seqs = normalized_sequences(corpus, Split::Train);
   if (train_seqs.frames.empty()) throw ParameterError(fmt::format("{}: the corpus has no training clips", corpus_path));
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
   const ValidationSet val_set = make_validation_set(corpus, config.seq, config.val_windows);
 
-  std::vector<float> params;
-  OptimizerState opt;
-  RunState state;
-  nn::RecurrentState<float> carried;  // truncated BPTT: the state each lane carries into its next window
-  std::vector<bool> restarted;
-  const fs::path latest = run / "checkpoints" / "latest";
+  StartingPoint start;
+  on_every_rank(comm, [&] {
+    if (!lead) return;
+    start = read_starting_point(layout, config, corpus, run, resume);
+    // config.json says how to rebuild the model; rewritten on resume for the new step count.
+    write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");
+  });
+  broadcast_starting_point(comm, start);
+  std::vector<float>& params = start.params;
+  OptimizerState& opt = start.opt;
+  RunState& state = start.state;
   if (resume) {
-    if (!fs::exists(latest / "state.json"))
-      throw InputError(run.string(), 0, "", "has no checkpoint to resume from (checkpoints/latest/state.json)");
-    state = run_state_from_json(read_json_file(latest / "state.json"), (latest / "state.json").string());
-    params = params_from_file(layout, load_safetensors(latest / "model.safetensors"),
-                              (latest / "model.safetensors").string());
-    opt = load_optimizer(latest / "optimizer.safetensors", params.size());
     sampler.set_rng_state(state.rng);
     sampler.set_lanes(state.lanes);
-    carried = recurrent_from_file(latest / "recurrent.safetensors", config.model.layers,
-                                  static_cast<std::size_t>(config.batch) * config.model.hidden);
-    truncate_log(run / "log.jsonl", state.step);
-  } else {
-    fs::create_directories(run / "checkpoints");
-    params = initial_parameters(layout, config, corpus);
   }
-  // config.json says how to rebuild the model; rewritten on resume for the new step count.
-  write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");
+  // Truncated BPTT: the state each of this rank's lanes carries into its next window.
+  nn::RecurrentState<float> carried = lanes_of(start.carried, shard, config.model.hidden);
+  start.carried = {};
+  std::vector<bool> restarted;
+  const fs::path latest = run / "checkpoints" / "latest";
 
   nn::ModelWorkspace<float> ws;
   std::vector<float> grads(params.size()), batch, noisy, conditioned;
-  std::ofstream log(run / "log.jsonl", std::ios::app);
+  GradientReducer reducer(comm, params.size(), parallel.bucket_bytes / sizeof(float),
+                          static_cast<double>(shard.count) / config.batch);
+  if (comm.size() > 1) ws.gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
+  std::ofstream log;
+  if (lead) log.open(run / "log.jsonl", std::ios::app);
   const auto t0 = std::chrono::steady_clock::now();
   for (long step = state.step + 1; step <= config.steps; ++step) {
     const auto s0 = std::chrono::steady_clock::now();
     if (config.tbptt) {
-      sampler.sample_sequential(config.batch, batch, restarted);
+      sampler.sample_sequential(config.batch, batch, restarted, shard);
       reset_lanes(carried, restarted, config.model.hidden);
     } else {
-      sampler.sample(config.batch, batch);
+      sampler.sample(config.batch, batch, shard);
     }
     std::fill(grads.begin(), grads.end(), 0.f);
     const float* read = nullptr;  // null: the network reads the window itself
@@ -497,11 +600,20 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
       read = conditioned.data();
     }
     if (config.input_noise > 0) {
-      add_input_noise(read ? conditioned : batch, config, step, noisy);
+      add_input_noise(read ? conditioned : batch, config, step, shard, noisy);
       read = noisy.data();
     }
-    const double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, config.batch, ws,
-                                              grads.data(), config.tbptt ? &carried : nullptr, read);
+    double exchange_s = 0;
+    reducer.begin(grads.data());
+    double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, shard.count, ws, grads.data(),
+                                        config.tbptt ? &carried : nullptr, read);
+    if (comm.size() > 1) {
+      const auto w0 = std::chrono::steady_clock::now();
+      reducer.finish();
+      loss *= static_cast<double>(shard.count) / config.batch;
+      comm.sum(&loss, 1);
+      exchange_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    }
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm))
       throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "
@@ -516,9 +628,10 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
     r.grad_norm = norm;
     r.frames_per_s = config.batch * config.seq / std::chrono::duration<double>(s1 - s0).count();
     r.elapsed_s = std::chrono::duration<double>(s1 - t0).count();
+    r.exchange_wait_s = exchange_s;
     state.step = step;
     if (step % config.val_every == 0 || step == config.steps) {
-      const ValidationMetrics vm = metrics_on(layout, params, val_set, config.batch);
+      const ValidationMetrics vm = metrics_on(layout, params, val_set, shard.count, false, comm);
       // The MDN is judged by its NLL, the regression baseline by its MSE.
       const double val = layout.head.kind == nn::HeadKind::Mdn ? vm.nll : vm.mse;
       if (vm.windows > 0) r.val_mse = vm.mse;
@@ -528,16 +641,25 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
           state.best_val = val;
           state.best_step = step;
           r.best = true;
-          save_best(run, layout, params, step, val);
+          on_every_rank(comm, [&] {
+            if (lead) save_best(run, layout, params, step, val);
+          });
         }
       }
     }
     if (step % config.checkpoint_every == 0 || step == config.steps) {
       state.rng = sampler.rng_state();
       state.lanes = sampler.lanes();
-      save_latest(run, layout, params, opt, state, carried);
+      check_agreement(comm, step, params, state.rng);
+      const nn::RecurrentState<float> lanes = gather_lanes(comm, carried);
+      on_every_rank(comm, [&] {
+        if (lead) save_latest(run, layout, params, opt, state, lanes);
+      });
+      comm.set_stop_note(fmt::format("The last checkpoint, step {}, is in {}: chor train --resume -o {} continues it "
+                                     "(with any number of ranks).",
+                                     step, latest.string(), run.string()));
     }
-    if (step % config.log_every == 0 || r.val_mse || step == config.steps) {
+    if (lead && (step % config.log_every == 0 || r.val_mse || step == config.steps)) {
       json line = {{"step", step},  {"loss", loss},         {"loss_per_dim", loss / dims},
                    {"grad_norm", norm}, {"frames_per_s", r.frames_per_s}, {"elapsed_s", r.elapsed_s},
                    {"lr", config.optimizer.lr}};
@@ -546,16 +668,20 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
         line["val_nll_per_dim"] = *r.val_nll / dims;
       }
       if (r.val_mse) line["val_mse"] = *r.val_mse;
+      if (comm.size() > 1) line["ranks"] = comm.size();
       log << line.dump() << "\n" << std::flush;
     }
-    report(r);
+    if (lead) report(r);
   }
-  // Without held-out windows, the last weights are the best we know.
-  if (!fs::exists(run / "checkpoints" / "best")) save_best(run, layout, params, state.step, state.best_val);
   RunMetrics metrics = baselines_on(train_seqs, val_set);
   metrics.step = state.step;
-  metrics.model = metrics_on(layout, params, val_set, config.batch);
-  write_file_atomic(run / "metrics.json", to_json(metrics).dump(1) + "\n");
+  metrics.model = metrics_on(layout, params, val_set, shard.count, false, comm);
+  on_every_rank(comm, [&] {
+    if (!lead) return;
+    // Without held-out windows, the last weights are the best we know.
+    if (!fs::exists(run / "checkpoints" / "best")) save_best(run, layout, params, state.step, state.best_val);
+    write_file_atomic(run / "metrics.json", to_json(metrics).dump(1) + "\n");
+  });
   return metrics;
 }
 
@@ -571,7 +697,8 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
 void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
                           const std::vector<float>& batch, const TrainConfig& config, nn::ModelWorkspace<float>& ws,
                           std::vector<float>& input) {
-  const int T = config.seq, B = config.batch, c = config.model.input, N = config.auto_condition;
+  const int T = config.seq, c = config.model.input, N = config.auto_condition;
+  const int B = static_cast<int>(batch.size() / (static_cast<std::size_t>(T + 1) * c));  // this rank's windows
   const std::size_t frame = static_cast<std::size_t>(B) * c, outputs = layout.head.outputs();
   input.assign(batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(T * frame));
   std::vector<float> mean(c);

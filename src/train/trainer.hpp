@@ -21,6 +21,7 @@
 #include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "nn/model.hpp"
+#include "train/collective.hpp"
 #include "train/optimizer.hpp"
 
 namespace chor::train {
@@ -71,10 +72,21 @@ struct StepReport {
   std::optional<double> val_nll;  // when validated at this step (MDN)
   std::optional<double> val_mse;  // when validated at this step
   bool best = false;
+  double exchange_wait_s = 0;  // data-parallel: waiting for the gradient sums after the backward pass
+};
+
+// How a run is spread over the ranks of a job (train/collective.hpp): each
+// rank takes its shard of every batch (windows.hpp), the gradients are summed
+// bucket by bucket during the backward pass (gradient_reducer.hpp), every rank
+// applies the same update, and rank 0 alone writes the run folder.
+struct DataParallel {
+  Collective* comm = nullptr;             // null: this process alone
+  std::size_t bucket_bytes = 8u << 20;    // gradients per sum
 };
 
 // The frames the network reads in a training step under auto-conditioning
-// [T, B, c], from the step's window `batch` [T+1, B, c] (config.auto_condition > 0).
+// [T, B, c], from the step's windows `batch` [T+1, B, c] (config.auto_condition > 0;
+// B: this rank's windows, from batch's size).
 void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
                           const std::vector<float>& batch, const TrainConfig& config, nn::ModelWorkspace<float>& ws,
                           std::vector<float>& input);
@@ -124,10 +136,13 @@ double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_window
 // config.coords (in_coordinates), and config.json records that normalization.
 // Trains from scratch (run must not hold a run yet, or replace) or resumes
 // from run/checkpoints/latest (config from run/config.json, `steps` may grow).
-// `report` is called after every step. Throws ParameterError / InputError,
+// `report` is called after every step (on rank 0 of a job). Throws ParameterError / InputError,
 // and TrainingError when the loss turns NaN (the last checkpoint stays good).
+// In a job of several ranks every rank calls it with the same arguments; an
+// error only some ranks meet is thrown there, PeerFailed on the others.
 RunMetrics train(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config,
-           const std::filesystem::path& run, bool resume, const std::function<void(const StepReport&)>& report);
+                 const std::filesystem::path& run, bool resume, const std::function<void(const StepReport&)>& report,
+                 const DataParallel& parallel = {});
 
 // The run folder's config.json and a checkpoint's parameters, for the verbs that load a model.
 struct LoadedModel {

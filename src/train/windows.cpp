@@ -70,25 +70,33 @@ WindowRef WindowSampler::random_window() {
   return {static_cast<std::size_t>(it - prefix_.begin()), pos - *it};
 }
 
-void WindowSampler::sample(int batch, std::vector<float>& out) {
-  refs_.resize(static_cast<std::size_t>(batch));
-  for (WindowRef& r : refs_) r = random_window();
-  gather_windows(seqs_, refs_, 0, refs_.size(), window_, out);
+Shard shard_of(int batch, int rank, int ranks) {
+  const auto edge = [&](int r) { return static_cast<int>(static_cast<long>(batch) * r / ranks); };
+  return {edge(rank), edge(rank + 1) - edge(rank)};
 }
 
-void WindowSampler::sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted) {
+void WindowSampler::sample(int batch, std::vector<float>& out, Shard shard) {
+  refs_.resize(static_cast<std::size_t>(batch));
+  for (WindowRef& r : refs_) r = random_window();
+  gather_windows(seqs_, refs_, static_cast<std::size_t>(shard.first), static_cast<std::size_t>(shard.count), window_,
+                 out);
+}
+
+void WindowSampler::sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted, Shard shard) {
   const std::size_t n = static_cast<std::size_t>(batch);
-  restarted.assign(n, false);
+  restarted.assign(static_cast<std::size_t>(shard.count), false);
   if (lanes_.size() != n) lanes_.clear();
   for (std::size_t b = 0; b < n; ++b) {
     if (b == lanes_.size()) lanes_.push_back({0, seqs_.length(0)});  // a lane that has no clip yet
     WindowRef& lane = lanes_[b];
     if (lane.start + window_ > seqs_.length(lane.clip)) {
       lane = random_window();
-      restarted[b] = true;
+      const int local = static_cast<int>(b) - shard.first;
+      if (local >= 0 && local < shard.count) restarted[static_cast<std::size_t>(local)] = true;
     }
   }
-  gather_windows(seqs_, lanes_, 0, n, window_, out);
+  gather_windows(seqs_, lanes_, static_cast<std::size_t>(shard.first), static_cast<std::size_t>(shard.count), window_,
+                 out);
   for (WindowRef& lane : lanes_) lane.start += window_ - 1;
 }
 

@@ -33,6 +33,14 @@ struct WindowRef {
   std::size_t clip = 0, start = 0;
 };
 
+// The windows of a global batch of B that one rank of a data-parallel job
+// takes: [first, first + count), contiguous and in rank order, so that the
+// ranks together take every window of the batch exactly once.
+struct Shard {
+  int first = 0, count = 0;
+};
+Shard shard_of(int batch, int rank, int ranks);
+
 // Copies windows [first, first + count) of `refs` into out [window, count, dims].
 void gather_windows(const Sequences& seqs, const std::vector<WindowRef>& refs, std::size_t first, std::size_t count,
                     int window, std::vector<float>& out);
@@ -42,12 +50,20 @@ void gather_windows(const Sequences& seqs, const std::vector<WindowRef>& refs, s
 class WindowSampler {
  public:
   WindowSampler(const Sequences& seqs, int window, std::uint64_t seed);
-  void sample(int batch, std::vector<float>& out);
+  // Draws the `batch` windows of a step and copies the shard's of them into
+  // out [window, shard.count, dims]: every rank draws the whole batch (the
+  // generator advances the same way whatever the shard) and keeps its part.
+  void sample(int batch, std::vector<float>& out) { sample(batch, out, {0, batch}); }
+  void sample(int batch, std::vector<float>& out, Shard shard);
   // Truncated BPTT: lane b continues its clip where its last window ended
   // (windows overlap by one frame: the last target is the next first input);
   // a lane whose clip runs out starts at a random window. restarted[b] says
-  // which lanes began afresh, so that their carried state is reset.
-  void sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted);
+  // which lanes began afresh, so that their carried state is reset. With a
+  // shard, only its lanes are copied and reported (restarted[b - first]).
+  void sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted) {
+    sample_sequential(batch, out, restarted, {0, batch});
+  }
+  void sample_sequential(int batch, std::vector<float>& out, std::vector<bool>& restarted, Shard shard);
   const std::vector<WindowRef>& lanes() const { return lanes_; }
   void set_lanes(std::vector<WindowRef> lanes);
   std::string rng_state() const;
