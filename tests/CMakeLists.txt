@@ -11,6 +11,10 @@ target_compile_definitions(chor_tests PRIVATE
   CHOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   CHOR_BINARY="$<TARGET_FILE:chor>")
 add_dependencies(chor_tests chor)
+# Whole data-parallel jobs under mpirun, on loopback.
+if(CHOR_MPI AND MPIEXEC_EXECUTABLE)
+  target_compile_definitions(chor_tests PRIVATE CHOR_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 gtest_discover_tests(chor_tests DISCOVERY_TIMEOUT 60)
 
 # Python users load corpora with numpy alone: check it with Debian's python3-numpy.

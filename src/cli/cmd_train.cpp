@@ -166,14 +166,8 @@ void run_train(TrainArgs& a, train::Collective& job) {
                  a.bucket_mb);
   }
   train::DataParallel parallel{&job, static_cast<std::size_t>(a.bucket_mb) << 20};
-  train::RunMetrics m;
-  try {
-    m = train::train(corpus, a.corpus, config, a.run, a.resume, [&](const train::StepReport& r) { progress(r); },
-                     parallel);
-  } catch (const train::TrainingError&) {
-    if (!lead) throw train::PeerFailed(0);  // every rank stops at the same step: rank 0 says why
-    throw;
-  }
+  const train::RunMetrics m = train::train(corpus, a.corpus, config, a.run, a.resume,
+                                           [&](const train::StepReport& r) { progress(r); }, parallel);
   if (!lead) return;
   fmt::print("run {}\n", a.run);
   print_metrics(m, config.seq,
@@ -241,8 +235,20 @@ void add_train_command(CLI::App& app) {
     a->steps_given = steps->count() > 0;
     // Under mpirun this joins the job (MPI_Init); started alone, MPI is never touched.
     const std::unique_ptr<train::Collective> job = train::join_job();
-    if (job->size() > 1) error_source() = fmt::format("chor ({})", job->where());
-    run_train(*a, *job);
+    if (job->size() == 1) return run_train(*a, *job);
+    error_source() = fmt::format("chor ({})", job->where());
+    try {
+      run_train(*a, *job);
+    } catch (...) {
+      const bool together = job->failure_agreed;
+      const int code = report_error(std::current_exception());
+      // Every rank stopped together: each has said its part before any exits
+      // (mpirun ends the job at the first failed exit). Otherwise the others
+      // may be waiting in a sum: end the job.
+      if (!together) job->abort("stopping the job", code);
+      job->barrier();
+      throw ExitCode{code};
+    }
   });
 }
 

@@ -1,9 +1,21 @@
 // The chor verbs. Each adds its subcommand to the app; the work is done by
 // the library, the CLI only parses flags and prints.
 #pragma once
+#include <exception>
+
 #include <CLI/CLI.hpp>
 
 namespace chor::cli {
+
+// Prints an error as "<source>: error: <message>" and gives its exit code:
+// 1 bad input, 2 bad parameters, 3 anything else, 4 training stopped (NaN).
+// Another rank's failure (train::PeerFailed) prints nothing and gives 1.
+int report_error(std::exception_ptr error);
+
+// Thrown by a verb that has already reported its error: main exits with it.
+struct ExitCode {
+  int code;
+};
 
 void add_import_command(CLI::App& app);
 void add_info_command(CLI::App& app);

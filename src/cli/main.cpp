@@ -10,6 +10,31 @@
 #include "train/collective.hpp"
 #include "train/trainer.hpp"
 
+namespace chor::cli {
+
+int report_error(std::exception_ptr error) {
+  auto print = [](const std::exception& e) { fmt::print(stderr, "{}: error: {}\n", error_source(), e.what()); };
+  try {
+    std::rethrow_exception(error);
+  } catch (const train::PeerFailed&) {
+    return 1;  // another rank of the job failed and said why
+  } catch (const InputError& e) {
+    print(e);
+    return 1;
+  } catch (const ParameterError& e) {
+    print(e);
+    return 2;
+  } catch (const train::TrainingError& e) {
+    print(e);
+    return 4;
+  } catch (const std::exception& e) {
+    print(e);
+    return 3;
+  }
+}
+
+}  // namespace chor::cli
+
 int main(int argc, char** argv) {
   CLI::App app{"chor: learns a choreographer's movement language from motion capture and generates new dance in it"};
   app.require_subcommand(1);
@@ -28,20 +53,10 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
-  } catch (const chor::train::PeerFailed&) {
-    return 1;  // another rank of the job failed and said why
-  } catch (const chor::InputError& e) {
-    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
-    return 1;
-  } catch (const chor::ParameterError& e) {
-    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
-    return 2;
-  } catch (const chor::train::TrainingError& e) {
-    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
-    return 4;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "{}: error: {}\n", chor::error_source(), e.what());
-    return 3;
+  } catch (const chor::cli::ExitCode& e) {
+    return e.code;
+  } catch (...) {
+    return chor::cli::report_error(std::current_exception());
   }
   return 0;
 }

@@ -36,6 +36,11 @@ class Collective {
   virtual std::vector<float> gather(const std::vector<float>& mine) { return mine; }
   // The lowest rank whose `failed` is true, or -1 when none is (every rank must call it).
   virtual int lowest_failing(bool failed) { return failed ? 0 : -1; }
+  // Returns when every rank has called it.
+  virtual void barrier() {}
+  // Set when on_every_rank has stopped every rank together (one failed, all
+  // know): they may then wait for each other to report before exiting.
+  bool failure_agreed = false;
   // Prints "chor: <where>: <message>" and ends every rank of the job.
   [[noreturn]] virtual void abort(const std::string& message, int code);
   // A line rank 0 prints if the launcher stops it (another rank died): where
@@ -79,6 +84,7 @@ void on_every_rank(Collective& comm, Work&& work) {
     error = std::current_exception();
   }
   const int failing = comm.lowest_failing(error != nullptr);
+  if (failing >= 0) comm.failure_agreed = true;
   if (failing == comm.rank()) std::rethrow_exception(error);
   if (failing >= 0) throw PeerFailed(failing);
 }

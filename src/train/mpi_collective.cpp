@@ -146,6 +146,8 @@ class MpiCollective final : public Collective {
     return lowest == INT_MAX ? -1 : lowest;
   }
 
+  void barrier() override { check(MPI_Barrier(comm_), "MPI_Barrier"); }
+
   [[noreturn]] void abort(const std::string& message, int code) override {
     fmt::print(stderr, "chor: {}: {}\n", where(), message);
     std::fflush(stderr);

@@ -615,10 +615,14 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
       exchange_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     }
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
-    if (!std::isfinite(loss) || !std::isfinite(norm))
+    if (!std::isfinite(loss) || !std::isfinite(norm)) {
+      // Every rank has the same sums, so every rank stops here: rank 0 says why.
+      comm.failure_agreed = true;
+      if (!lead) throw PeerFailed(0);
       throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "
                                       "checkpoint is {} (step {})",
                                       step, loss, norm, latest.string(), state.step));
+    }
     optimizer_step(config.optimizer, opt, params, grads);
     const auto s1 = std::chrono::steady_clock::now();
     StepReport r;
