@@ -7,6 +7,7 @@
 # only (OpenBLAS then uses its AVX-512 kernels); tests and CI keep them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/bench-configs.sh
 which=${1:-all}
 peer=${CHOR_PEER:-../shared/bench/peer.sh}
 out=$(mktemp -d)
@@ -18,11 +19,7 @@ chor bench --config "$which" --json | tee "$out/chor.jsonl"
 chor bench --config "$which" --mode generate --bf16 --json | tee -a "$out/chor.jsonl"
 configs=$([ "$which" = all ] && echo "S M P" || echo "$which")
 for c in $configs; do
-  case $c in
-    S) args="--layers 3 --hidden 256 --mix 8 --batch 32 --seq 128" ;;
-    M) args="--layers 3 --hidden 512 --mix 16 --batch 32 --seq 128" ;;
-    P) args="--layers 3 --hidden 1024 --mix 20 --batch 16 --seq 64" ;;
-  esac
+  args=$(reference_args "$c")
   for cell in fused peephole; do
     "$peer" --cell $cell --mode train $args --tag "$c" | sed "s/^{/{\"bench_config\": \"$c\", /" | tee -a "$out/peer.jsonl"
   done

@@ -3,6 +3,8 @@
 # sudo), then configures and builds it in ./build. Safe to run again.
 #   CHOR_WERROR=ON  scripts/setup.sh   warnings are errors (CI)
 #   CHOR_BUILD_TYPE=Debug scripts/setup.sh
+#   CHOR_DEBUG_INFO=-g1 scripts/setup.sh   line tables only (CI: a quarter faster build)
+#   CHOR_MPI=OFF scripts/setup.sh     without data-parallel training (no OpenMPI)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,6 +21,7 @@ packages=(
   libcairo2-dev                  # 2D drawing of stick figures and plots (PNG, SVG)
   ffmpeg                         # the encoder chor render pipes its frames to (MP4, GIF), and ffprobe for its tests
   libcpp-httplib-dev             # chor studio's local HTTP server (cpp-httplib; Debian's build, found by pkg-config)
+  openmpi-bin libopenmpi-dev     # data-parallel training under mpirun (OpenMPI); MPI starts only under a launcher
 )
 
 sudo_if_needed() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
@@ -43,6 +46,7 @@ fi
 
 cmake -S . -B build -G Ninja \
   -DCMAKE_BUILD_TYPE="${CHOR_BUILD_TYPE:-RelWithDebInfo}" \
-  -DCHOR_WERROR="${CHOR_WERROR:-OFF}" >/dev/null
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 ${CHOR_DEBUG_INFO:--g} -DNDEBUG" \
+  -DCHOR_WERROR="${CHOR_WERROR:-OFF}" -DCHOR_MPI="${CHOR_MPI:-ON}" >/dev/null
 cmake --build build
 echo "setup: built ./build/chor"

@@ -6,6 +6,11 @@ file(GLOB CHOR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cp
 add_executable(chor_tests ${CHOR_TEST_SOURCES})
 target_link_libraries(chor_tests PRIVATE chor_lib GTest::gtest GTest::gtest_main)
 target_include_directories(chor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(CHOR_SANITIZE)
+  # UBSan checks the library's code, which the tests run; the tests' own code
+  # gets AddressSanitizer only (a quarter less of the sanitized build's time).
+  target_compile_options(chor_tests PRIVATE -fno-sanitize=undefined)
+endif()
 target_compile_definitions(chor_tests PRIVATE
   CHOR_SHARED_DATA="${CHOR_SHARED_DATA}"
   CHOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

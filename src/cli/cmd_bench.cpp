@@ -24,7 +24,10 @@
 #include "nn/blas.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/model.hpp"
+#include "train/collective.hpp"
+#include "train/gradient_reducer.hpp"
 #include "train/optimizer.hpp"
+#include "train/windows.hpp"
 
 namespace chor::cli {
 
@@ -40,6 +43,9 @@ constexpr BenchConfig kConfigs[] = {{"S", 3, 256, 8, 32, 128}, {"M", 3, 512, 16,
 
 struct BenchArgs {
   std::string config = "all", mode = "all";
+  int batch = 0;           // training: windows per step (0: the config's)
+  int bucket_mb = 4;       // data-parallel training: MiB of gradients per sum
+  bool no_overlap = false;  // data-parallel training: sum after the backward pass, not during it
   int repeats = 0;  // 0: by size
   std::vector<int> streams = {1, 16};  // generation
   bool bf16 = false;                    // generation in bfloat16 products
@@ -82,26 +88,65 @@ nlohmann::json report(const BenchConfig& c, const char* mode, int batch, int seq
 }
 
 // Complete training steps: forward, backward, clipping and the RMSProp update.
-nlohmann::json bench_train(const BenchConfig& c, int repeats) {
+// In a job of several ranks (mpirun) each rank takes its shard of the batch
+// and the gradients are summed over the ranks as in chor train: in buckets
+// during the backward pass, or with `overlap` off all after it.
+nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective& job, const BenchArgs& a) {
   const nn::ModelLayout L = nn::make_layout({.input = 75, .hidden = c.hidden, .layers = c.layers, .mixtures = c.mixtures});
   std::vector<float> params, grads(L.parameters);
   nn::init_parameters(L, 1, params);
-  std::mt19937_64 rng(2);
-  const std::vector<float> x = smooth_frames(c.seq + 1, c.batch, 75, rng);
+  const int batch = a.batch > 0 ? a.batch : c.batch;
+  const train::Shard shard = train::shard_of(batch, job.rank(), job.size());
+  std::mt19937_64 rng(2 + static_cast<std::uint64_t>(job.rank()));
+  const std::vector<float> x = smooth_frames(c.seq + 1, shard.count, 75, rng);
   nn::ModelWorkspace<float> ws;
+  train::GradientReducer reducer(job, L.parameters, static_cast<std::size_t>(a.bucket_mb) << 18,
+                                 static_cast<double>(shard.count) / batch);
+  const bool parallel = job.size() > 1;
+  if (parallel && !a.no_overlap) ws.gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
   train::OptimizerConfig oc;
   train::OptimizerState os;
-  std::vector<double> times;
+  std::vector<double> times, waits;
   for (int i = 0; i < repeats + 2; ++i) {  // two warm-up steps size every buffer
+    job.barrier();
     const auto t0 = Clock::now();
     std::fill(grads.begin(), grads.end(), 0.f);
-    nn::model_loss<float>(L, params.data(), x.data(), c.seq, c.batch, ws, grads.data());
+    reducer.begin(grads.data());
+    double loss = nn::model_loss<float>(L, params.data(), x.data(), c.seq, shard.count, ws, grads.data());
+    const auto w0 = Clock::now();
+    if (parallel) {
+      reducer.finish();
+      job.sum(&loss, 1);
+    }
+    const double wait = std::chrono::duration<double>(Clock::now() - w0).count();
     train::clip_gradient_norm(grads, oc.clip_norm);
     train::optimizer_step(oc, os, params, grads);
-    if (i >= 2) times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    if (i >= 2) {
+      times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      waits.push_back(wait);
+    }
   }
-  const double t = median(times), rows = static_cast<double>(c.batch) * c.seq;
-  return report(c, "train", c.batch, c.seq, rows / t, 3 * forward_flops(L, rows) / t / 1e9);
+  const double t = median(times), rows = static_cast<double>(batch) * c.seq;
+  nlohmann::json r = report(c, "train", batch, c.seq, rows / t, 3 * forward_flops(L, rows) / t / 1e9);
+  if (!parallel) return r;
+  // The exchange alone: one blocking sum of the whole gradient.
+  std::vector<double> sums;
+  for (int i = 0; i < 5; ++i) {
+    job.barrier();
+    const auto s0 = Clock::now();
+    job.start_sum(grads.data(), grads.size());
+    job.wait();
+    sums.push_back(std::chrono::duration<double>(Clock::now() - s0).count());
+  }
+  r["ranks"] = job.size();
+  r["threads_per_rank"] = omp_get_max_threads();
+  r["batch_per_rank"] = shard.count;
+  r["overlap"] = !a.no_overlap;
+  r["buckets"] = reducer.buckets();
+  r["bytes_per_step"] = reducer.bytes_per_step();  // each rank's gradient into the sum (and the sum back)
+  r["exchange_wait_ms"] = median(waits) * 1e3;     // after the backward pass, until the sums are in
+  r["allreduce_ms"] = median(sums) * 1e3;          // the whole gradient summed once, nothing else running
+  return r;
 }
 
 // How fast this machine reads `bytes` again and again (GB/s): every core
@@ -236,13 +281,36 @@ void print_row(const nlohmann::json& r, bool json) {
   std::fflush(stdout);
 }
 
-void run_bench(const BenchArgs& a) {
+void run_bench(const BenchArgs& a, train::Collective& job) {
+  if (job.size() > 1) {
+    // Under mpirun: data-parallel training steps only; rank 0 reports.
+    if (a.mode != "train") throw ParameterError("--mode: under mpirun only train is measured (data-parallel steps)");
+    for (const BenchConfig& c : kConfigs) {
+      if (a.config != "all" && a.config != c.name) continue;
+      const int big = c.hidden >= 1024 ? 1 : c.hidden >= 512 ? 2 : 4;
+      const nlohmann::json r = bench_train(c, a.repeats ? a.repeats : 2 + 8 / big, job, a);
+      if (job.rank() != 0) continue;
+      if (a.json) {
+        fmt::print("{}\n", r.dump());
+      } else {
+        fmt::print("{} {}x{} train, {} ranks x {} threads, B {} ({} a rank): {:.0f} frames/s, {:.1f} MB summed a step "
+                   "in {} buckets, {:.1f} ms waiting for the sums after the backward pass (one sum alone: {:.1f} ms)\n",
+                   c.name, c.layers, c.hidden, r["ranks"].get<int>(), r["threads_per_rank"].get<int>(),
+                   r["batch"].get<int>(), r["batch_per_rank"].get<int>(), r["frames_per_s"].get<double>(),
+                   r["bytes_per_step"].get<double>() / 1e6, r["buckets"].get<int>(), r["exchange_wait_ms"].get<double>(),
+                   r["allreduce_ms"].get<double>());
+      }
+      std::fflush(stdout);
+    }
+    return;
+  }
   if (!a.json) fmt::print("  {:<10} {:<11} {:>12} {:>9} {:>9}\n", "config", "mode", "frames/s", "GFLOP/s", "peak MB");
   if (a.mode == "all" || a.mode == "gemm") print_row(bench_gemm(), a.json);
   for (const BenchConfig& c : kConfigs) {
     if (a.config != "all" && a.config != c.name) continue;
     const int big = c.hidden >= 1024 ? 1 : c.hidden >= 512 ? 2 : 4;
-    if (a.mode == "all" || a.mode == "train") print_row(bench_train(c, a.repeats ? a.repeats : 2 + 8 / big), a.json);
+    if (a.mode == "all" || a.mode == "train")
+      print_row(bench_train(c, a.repeats ? a.repeats : 2 + 8 / big, job, a), a.json);
     if (a.mode == "all" || a.mode == "generate") {
       for (int s : a.streams)
         print_row(bench_generate(c, s, a.repeats ? a.repeats * (s == 1 ? 10 : 4) : (s == 1 ? 400 : 100) / big, a.bf16), a.json);
@@ -265,7 +333,16 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--streams", a->streams, "Generation streams to measure")->capture_default_str()->check(CLI::Range(1, 4096));
   cmd->add_flag("--json", a->json, "One JSON object per line");
   cmd->add_flag("--bf16", a->bf16, "Generate with bfloat16 products (float32 sums), where the CPU has AVX512_BF16");
-  cmd->callback([a] { run_bench(*a); });
+  cmd->add_option("--batch", a->batch, "Training: windows per step (0: the config's; under mpirun, over all ranks)")
+      ->check(CLI::Range(0, 100000));
+  cmd->add_option("--bucket-mb", a->bucket_mb, "Under mpirun: MiB of gradients per sum")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
+  cmd->add_flag("--no-overlap", a->no_overlap, "Under mpirun: sum the gradients after the backward pass, not during it");
+  cmd->callback([a] {
+    const std::unique_ptr<train::Collective> job = train::join_job();  // mpirun: data-parallel steps
+    run_bench(*a, *job);
+  });
 }
 
 }  // namespace chor::cli

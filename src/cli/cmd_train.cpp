@@ -28,7 +28,7 @@ struct TrainArgs {
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
-  int bucket_mb = 8;  // data-parallel: gradients per sum
+  int bucket_mb = 4;  // data-parallel: gradients per sum
 };
 
 std::string duration(double seconds) {

@@ -37,16 +37,16 @@ extern "C" void on_stop_signal(int sig) {
   raise(sig);
 }
 
-// OpenMP threads for a rank: OMP_NUM_THREADS if set; else the cores the
-// launcher bound it to; else (not bound) this node's cores shared among its ranks.
+// OpenMP threads for a rank: OMP_NUM_THREADS if set; else this node's cores
+// shared among its ranks, and no more than the cores the launcher bound it to
+// (mpirun binds each of 2 ranks to a core, more ranks to a socket each).
 int threads_for_rank(int ranks_on_node) {
   if (std::getenv("OMP_NUM_THREADS")) return omp_get_max_threads();
   cpu_set_t set;
   CPU_ZERO(&set);
   const int online = static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN));
   const int bound = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : online;
-  if (bound < online) return std::max(1, bound);
-  return std::max(1, online / std::max(1, ranks_on_node));
+  return std::max(1, std::min(bound, online / std::max(1, ranks_on_node)));
 }
 
 class MpiCollective final : public Collective {

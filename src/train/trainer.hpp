@@ -81,7 +81,7 @@ struct StepReport {
 // applies the same update, and rank 0 alone writes the run folder.
 struct DataParallel {
   Collective* comm = nullptr;             // null: this process alone
-  std::size_t bucket_bytes = 8u << 20;    // gradients per sum
+  std::size_t bucket_bytes = 4u << 20;    // gradients per sum
 };
 
 // The frames the network reads in a training step under auto-conditioning
