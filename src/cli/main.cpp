@@ -1,6 +1,7 @@
 // chor: learn a choreographer's movement language and generate dance in it.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -49,6 +50,15 @@ int main(int argc, char** argv) {
   chor::cli::add_plot_command(app);
   chor::cli::add_studio_command(app);
   chor::cli::add_render_command(app);
+  // Only training (and its benchmark) spreads over the ranks of an mpirun
+  // job; every other verb would run N times over the same files.
+  const std::string verb = argc > 1 ? argv[1] : "";
+  if (chor::train::launched_by_launcher() && verb != "train" && verb != "bench" && verb.rfind('-', 0) != 0) {
+    fmt::print(stderr, "chor: error: chor {} runs as one process: start it without mpirun (only train and bench "
+                       "run data-parallel)\n",
+               verb);
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -448,10 +448,6 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
   return from.params;
 }
 
-}  // namespace
-
-namespace {
-
 // What a run starts from: fresh weights, or its latest checkpoint. Rank 0
 // reads it (only it needs the run folder) and sends it to the others.
 struct StartingPoint {
@@ -672,7 +668,10 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
         line["val_nll_per_dim"] = *r.val_nll / dims;
       }
       if (r.val_mse) line["val_mse"] = *r.val_mse;
-      if (comm.size() > 1) line["ranks"] = comm.size();
+      if (comm.size() > 1) {
+        line["ranks"] = comm.size();
+        line["exchange_wait_s"] = r.exchange_wait_s;
+      }
       log << line.dump() << "\n" << std::flush;
     }
     if (lead) report(r);

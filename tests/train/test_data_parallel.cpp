@@ -270,6 +270,7 @@ TEST(DataParallel, TwoRanksWithHalfTheBatchEachTrainTheSameWeightsAsOneProcess) 
   ASSERT_EQ(r.exit_code, 0) << r.output;
   expect_same_training(one, two);
   EXPECT_EQ(log_lines(two).front()["ranks"], 2);
+  EXPECT_GE(log_lines(two).front()["exchange_wait_s"].get<double>(), 0.0);
   // Rank 0 alone wrote the run, and the metrics are the job's.
   const auto m1 = read_json_file(one / "metrics.json"), m2 = read_json_file(two / "metrics.json");
   EXPECT_NEAR(m2["model"]["val_nll"].get<double>(), m1["model"]["val_nll"].get<double>(), 1e-3);
@@ -310,6 +311,12 @@ TEST(DataParallel, AnErrorEveryRankMeetsIsReportedOnce_OneOnlySomeMeetByThem) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("rank 1 of 2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(other.path.string() + ": differs from rank 0's"), std::string::npos) << r.output;
+}
+
+TEST(DataParallel, VerbsThatDoNotScaleOutRefuseMpirun) {
+  const auto r = run_shell(mpirun(2) + CHOR_BINARY + " info " + test::salsa("01.bvh"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("chor info runs as one process: start it without mpirun"), std::string::npos) << r.output;
 }
 
 // The pids of a process's children and the rank each was given.
