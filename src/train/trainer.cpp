@@ -526,6 +526,50 @@ void check_agreement(Collective& comm, long step, const std::vector<float>& para
   });
 }
 
+// What the network reads in a training step: null for the windows
+// themselves, else their auto-conditioned and/or noisy copy (in `conditioned`, `noisy`).
+const float* network_input(const nn::ModelLayout& layout, const std::vector<float>& params,
+                           const std::vector<float>& batch, const TrainConfig& config, long step, Shard shard,
+                           nn::ModelWorkspace<float>& ws, std::vector<float>& conditioned, std::vector<float>& noisy) {
+  const float* read = nullptr;
+  if (config.auto_condition > 0) {
+    auto_condition_input(layout, params, batch, config, ws, conditioned);
+    read = conditioned.data();
+  }
+  if (config.input_noise > 0) {
+    add_input_noise(read ? conditioned : batch, config, step, shard, noisy);
+    read = noisy.data();
+  }
+  return read;
+}
+
+// After the backward pass of a job's rank: waits for the gradient sums and
+// sums the rank's loss, weighted by its share, into the batch's. The wait in seconds.
+double finish_exchange(Collective& comm, GradientReducer& reducer, double share, double& loss) {
+  if (comm.size() == 1) return 0;
+  const auto w0 = std::chrono::steady_clock::now();
+  reducer.finish();
+  loss *= share;
+  comm.sum(&loss, 1);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+}
+
+json log_line(const StepReport& r, int dims, double lr, int ranks) {
+  json line = {{"step", r.step},          {"loss", r.loss},       {"loss_per_dim", r.loss / dims},
+               {"grad_norm", r.grad_norm}, {"frames_per_s", r.frames_per_s}, {"elapsed_s", r.elapsed_s},
+               {"lr", lr}};
+  if (r.val_nll) {
+    line["val_nll"] = *r.val_nll;
+    line["val_nll_per_dim"] = *r.val_nll / dims;
+  }
+  if (r.val_mse) line["val_mse"] = *r.val_mse;
+  if (ranks > 1) {
+    line["ranks"] = ranks;
+    line["exchange_wait_s"] = r.exchange_wait_s;
+  }
+  return line;
+}
+
 }  // namespace
 
 RunMetrics train(const Corpus& imported, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
@@ -590,26 +634,11 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
       sampler.sample(config.batch, batch, shard);
     }
     std::fill(grads.begin(), grads.end(), 0.f);
-    const float* read = nullptr;  // null: the network reads the window itself
-    if (config.auto_condition > 0) {
-      auto_condition_input(layout, params, batch, config, ws, conditioned);
-      read = conditioned.data();
-    }
-    if (config.input_noise > 0) {
-      add_input_noise(read ? conditioned : batch, config, step, shard, noisy);
-      read = noisy.data();
-    }
-    double exchange_s = 0;
+    const float* read = network_input(layout, params, batch, config, step, shard, ws, conditioned, noisy);
     reducer.begin(grads.data());
     double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, shard.count, ws, grads.data(),
                                         config.tbptt ? &carried : nullptr, read);
-    if (comm.size() > 1) {
-      const auto w0 = std::chrono::steady_clock::now();
-      reducer.finish();
-      loss *= static_cast<double>(shard.count) / config.batch;
-      comm.sum(&loss, 1);
-      exchange_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    }
+    const double exchange_s = finish_exchange(comm, reducer, static_cast<double>(shard.count) / config.batch, loss);
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm)) {
       // Every rank has the same sums, so every rank stops here: rank 0 says why.
@@ -659,21 +688,8 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
                                      "(with any number of ranks).",
                                      step, latest.string(), run.string()));
     }
-    if (lead && (step % config.log_every == 0 || r.val_mse || step == config.steps)) {
-      json line = {{"step", step},  {"loss", loss},         {"loss_per_dim", loss / dims},
-                   {"grad_norm", norm}, {"frames_per_s", r.frames_per_s}, {"elapsed_s", r.elapsed_s},
-                   {"lr", config.optimizer.lr}};
-      if (r.val_nll) {
-        line["val_nll"] = *r.val_nll;
-        line["val_nll_per_dim"] = *r.val_nll / dims;
-      }
-      if (r.val_mse) line["val_mse"] = *r.val_mse;
-      if (comm.size() > 1) {
-        line["ranks"] = comm.size();
-        line["exchange_wait_s"] = r.exchange_wait_s;
-      }
-      log << line.dump() << "\n" << std::flush;
-    }
+    if (lead && (step % config.log_every == 0 || r.val_mse || step == config.steps))
+      log << log_line(r, dims, config.optimizer.lr, comm.size()).dump() << "\n" << std::flush;
     if (lead) report(r);
   }
   RunMetrics metrics = baselines_on(train_seqs, val_set);
