@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   // Only training (and its benchmark) spreads over the ranks of an mpirun
   // job; every other verb would run N times over the same files.
   const std::string verb = argc > 1 ? argv[1] : "";
-  if (chor::train::launched_by_launcher() && verb != "train" && verb != "bench" && verb.rfind('-', 0) != 0) {
+  if (chor::train::launcher_job_size() > 1 && verb != "train" && verb != "bench" && verb.rfind('-', 0) != 0) {
     fmt::print(stderr, "chor: error: chor {} runs as one process: start it without mpirun (only train and bench "
                        "run data-parallel)\n",
                verb);

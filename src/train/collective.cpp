@@ -27,6 +27,12 @@ bool launched_by_launcher() {
   return false;
 }
 
+int launcher_job_size() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* n = std::getenv(v)) return std::atoi(n);
+  return 0;
+}
+
 bool built_with_mpi() {
 #ifdef CHOR_HAVE_MPI
   return true;

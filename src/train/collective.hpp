@@ -53,6 +53,8 @@ class Collective {
 std::unique_ptr<Collective> join_job();
 // Whether a launcher started this process (OpenMPI's, PMIx's or PMI's variables).
 bool launched_by_launcher();
+// The job's size as the launcher's variables say (OpenMPI's or PMI's), 0 when they do not.
+int launcher_job_size();
 bool built_with_mpi();
 // The one-process job (for callers that never scale out).
 Collective& single_process();
