@@ -271,6 +271,13 @@ TEST(DataParallel, TwoRanksWithHalfTheBatchEachTrainTheSameWeightsAsOneProcess) 
   expect_same_training(one, two);
   EXPECT_EQ(log_lines(two).front()["ranks"], 2);
   EXPECT_GE(log_lines(two).front()["exchange_wait_s"].get<double>(), 0.0);
+  // A one-process run resumed by two ranks: the same again.
+  const fs::path later = corpus.tmp.path / "later";
+  ASSERT_EQ(test::run_chor(train_args(corpus.path, later, "--batch 8 --steps 3")).exit_code, 0);
+  const auto resumed = run_shell(mpirun(2) + CHOR_BINARY +
+                                 fmt::format(" train {} -o {} --resume --steps 6 -q", corpus.path.string(), later.string()));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  expect_same_training(one, later);
   // Rank 0 alone wrote the run, and the metrics are the job's.
   const auto m1 = read_json_file(one / "metrics.json"), m2 = read_json_file(two / "metrics.json");
   EXPECT_NEAR(m2["model"]["val_nll"].get<double>(), m1["model"]["val_nll"].get<double>(), 1e-3);
