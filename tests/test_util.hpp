@@ -40,15 +40,18 @@ struct CliResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs `chor ARGS` through the shell, capturing its output.
-inline CliResult run_chor(const std::string& args) {
+// Runs a shell command, capturing its output (stdout and stderr together).
+inline CliResult run_shell(const std::string& command) {
   TempDir tmp;
   const auto out = tmp.path / "out.txt";
-  const std::string cmd = std::string(CHOR_BINARY) + " " + args + " > " + out.string() + " 2>&1";
+  const std::string cmd = command + " > " + out.string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   std::ifstream in(out);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
 }
+
+// Runs `chor ARGS` through the shell, capturing its output.
+inline CliResult run_chor(const std::string& args) { return run_shell(std::string(CHOR_BINARY) + " " + args); }
 
 }  // namespace chor::test

@@ -137,7 +137,7 @@ void run_train(TrainArgs& a, train::Collective& job) {
     if (a.loss != "constant-velocity" && lead) config = resolve_config(a, corpus);
   });
   if (a.loss == "constant-velocity") return run_constant_velocity(a, corpus);
-  train::require_rank0s(job, corpus_fingerprint(corpus), [&] {
+  train::require_rank0s(job, [&] { return corpus_fingerprint(corpus); }, [&] {
     return InputError(a.corpus, 0, "", fmt::format("differs from rank 0's (read by {}): every node needs the same corpus "
                                                    "at the same path",
                                                    job.where()));

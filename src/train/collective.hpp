@@ -93,10 +93,12 @@ void on_every_rank(Collective& comm, Work&& work) {
 
 // FNV-1a of some bytes (continuing from `h`): ranks compare what they hold by it.
 std::uint64_t fingerprint(const void* data, std::size_t bytes, std::uint64_t h = 1469598103934665603ull);
-// Throws `error()` on the ranks whose `mine` differs from rank 0's (PeerFailed on the others).
-template <typename Error>
-void require_rank0s(Collective& comm, std::uint64_t mine, Error&& error) {
+// Throws `error()` on the ranks whose fingerprint (`mine()`, computed only in
+// a job of several ranks) differs from rank 0's (PeerFailed on the others).
+template <typename Fingerprint, typename Error>
+void require_rank0s(Collective& comm, Fingerprint&& fingerprint_of_mine, Error&& error) {
   if (comm.size() == 1) return;
+  const std::uint64_t mine = fingerprint_of_mine();
   std::uint64_t zeros = mine;
   comm.broadcast(&zeros, sizeof zeros);
   on_every_rank(comm, [&] {

@@ -520,7 +520,9 @@ nn::RecurrentState<float> gather_lanes(Collective& comm, const nn::RecurrentStat
 
 // Every rank must hold rank 0's weights and sampler after each step; checked at checkpoints.
 void check_agreement(Collective& comm, long step, const std::vector<float>& params, const std::string& rng) {
-  const std::uint64_t mine = fingerprint(rng.data(), rng.size(), fingerprint(params.data(), params.size() * sizeof(float)));
+  const auto mine = [&] {
+    return fingerprint(rng.data(), rng.size(), fingerprint(params.data(), params.size() * sizeof(float)));
+  };
   require_rank0s(comm, mine, [&] {
     return TrainingError(fmt::format("step {}: {}'s weights or window sampler differ from rank 0's", step, comm.where()));
   });

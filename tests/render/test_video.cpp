@@ -143,10 +143,7 @@ TEST(RenderCli, BadParametersExit2AndBadInputsExit1) {
 
 // Runs chor with PATH replaced, to stand in for a missing or failing ffmpeg.
 test::CliResult run_with_path(const std::string& path, const std::string& args) {
-  const test::TempDir tmp;
-  const auto log = tmp.path / "log.txt";
-  const int status = std::system(fmt::format("PATH='{}' {} {} > {} 2>&1", path, CHOR_BINARY, args, log.string()).c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(log)};
+  return test::run_shell(fmt::format("PATH='{}' {} {}", path, CHOR_BINARY, args));
 }
 
 TEST(RenderCli, AMissingOrFailingFfmpegSaysSoAndLeavesNoFile) {

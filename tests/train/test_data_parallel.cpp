@@ -201,14 +201,6 @@ std::string mpirun(int ranks) {
   return fmt::format("{} -np {} --oversubscribe {} ", CHOR_MPIEXEC, ranks, geteuid() == 0 ? "--allow-run-as-root" : "");
 }
 
-test::CliResult run_shell(const std::string& cmd) {
-  test::TempDir tmp;
-  const auto out = tmp.path / "out.txt";
-  const int status = std::system((cmd + " > " + out.string() + " 2>&1").c_str());
-  std::ifstream in(out);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, std::string(std::istreambuf_iterator<char>(in), {})};
-}
-
 // Salsa takes as a corpus folder, for the chor program.
 struct CorpusFolder {
   test::TempDir tmp;
@@ -266,7 +258,7 @@ TEST(DataParallel, TwoRanksWithHalfTheBatchEachTrainTheSameWeightsAsOneProcess) 
   CorpusFolder corpus;
   const fs::path one = corpus.tmp.path / "one", two = corpus.tmp.path / "two";
   ASSERT_EQ(test::run_chor(train_args(corpus.path, one, "--batch 8 --steps 6")).exit_code, 0);
-  const auto r = run_shell(mpirun(2) + CHOR_BINARY + " " + train_args(corpus.path, two, "--batch 8 --steps 6"));
+  const auto r = test::run_shell(mpirun(2) + CHOR_BINARY + " " + train_args(corpus.path, two, "--batch 8 --steps 6"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   expect_same_training(one, two);
   EXPECT_EQ(log_lines(two).front()["ranks"], 2);
@@ -274,7 +266,7 @@ TEST(DataParallel, TwoRanksWithHalfTheBatchEachTrainTheSameWeightsAsOneProcess) 
   // A one-process run resumed by two ranks: the same again.
   const fs::path later = corpus.tmp.path / "later";
   ASSERT_EQ(test::run_chor(train_args(corpus.path, later, "--batch 8 --steps 3")).exit_code, 0);
-  const auto resumed = run_shell(mpirun(2) + CHOR_BINARY +
+  const auto resumed = test::run_shell(mpirun(2) + CHOR_BINARY +
                                  fmt::format(" train {} -o {} --resume --steps 6 -q", corpus.path.string(), later.string()));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   expect_same_training(one, later);
@@ -289,7 +281,7 @@ TEST(DataParallel, TruncatedBpttAndNoiseShardToo_AndAResumeMayChangeTheRanks) {
   // Uneven shares (7 windows over 3 ranks), lanes carrying state, noise drawn for the whole batch.
   const std::string more = "--batch 7 --tbptt --input-noise 0.1";
   ASSERT_EQ(test::run_chor(train_args(corpus.path, one, more + " --steps 6")).exit_code, 0);
-  auto r = run_shell(mpirun(3) + CHOR_BINARY + " " + train_args(corpus.path, three, more + " --steps 3"));
+  auto r = test::run_shell(mpirun(3) + CHOR_BINARY + " " + train_args(corpus.path, three, more + " --steps 3"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The checkpoint holds every lane's state, so one process continues the three ranks' run.
   r = test::run_chor(fmt::format("train {} -o {} --resume --steps 6 -q", corpus.path.string(), three.string()));
@@ -299,7 +291,7 @@ TEST(DataParallel, TruncatedBpttAndNoiseShardToo_AndAResumeMayChangeTheRanks) {
 
 TEST(DataParallel, AnErrorEveryRankMeetsIsReportedOnce_OneOnlySomeMeetByThem) {
   CorpusFolder corpus;
-  auto r = run_shell(mpirun(2) + CHOR_BINARY + " " +
+  auto r = test::run_shell(mpirun(2) + CHOR_BINARY + " " +
                      train_args(corpus.path, corpus.tmp.path / "run", "--batch 8 --lr -1"));
   EXPECT_NE(r.exit_code, 0);
   const std::string lr = "--lr";
@@ -313,7 +305,7 @@ TEST(DataParallel, AnErrorEveryRankMeetsIsReportedOnce_OneOnlySomeMeetByThem) {
   const std::string args = train_args(corpus.path, corpus.tmp.path / "run2", "--batch 8 --steps 2");
   std::string rank1 = args;
   rank1.replace(rank1.find(corpus.path.string()), corpus.path.string().size(), other.path.string());
-  r = run_shell(fmt::format("{} -np 1 --oversubscribe {} {} {} : -np 1 {} {}", CHOR_MPIEXEC,
+  r = test::run_shell(fmt::format("{} -np 1 --oversubscribe {} {} {} : -np 1 {} {}", CHOR_MPIEXEC,
                             geteuid() == 0 ? "--allow-run-as-root" : "", CHOR_BINARY, args, CHOR_BINARY, rank1));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("rank 1 of 2"), std::string::npos) << r.output;
@@ -321,7 +313,7 @@ TEST(DataParallel, AnErrorEveryRankMeetsIsReportedOnce_OneOnlySomeMeetByThem) {
 }
 
 TEST(DataParallel, VerbsThatDoNotScaleOutRefuseMpirun) {
-  const auto r = run_shell(mpirun(2) + CHOR_BINARY + " info " + test::salsa("01.bvh"));
+  const auto r = test::run_shell(mpirun(2) + CHOR_BINARY + " info " + test::salsa("01.bvh"));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("chor info runs as one process: start it without mpirun"), std::string::npos) << r.output;
 }
