@@ -8,6 +8,7 @@ add_library(chor_motion OBJECT
   common/safetensors.cpp
   motion/skeleton.cpp
   motion/bones.cpp
+  motion/pose.cpp
   motion/coordinates.cpp
   motion/clip.cpp
   motion/rotation.cpp

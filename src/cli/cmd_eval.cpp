@@ -159,6 +159,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--prime-seconds", s.prime_seconds, "Length of each prime")->capture_default_str();
   cmd->add_option("--seconds", s.seconds, "Seconds generated after each prime")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations of each prime")->capture_default_str();
+  cmd->add_flag("--rigid", s.rigid, "Generate the MDN model and the MSE LSTM as chor generate --rigid does");
   cmd->add_flag("--hold-bones", s.hold_bones, "Generate the MDN model and the MSE LSTM as chor generate --hold-bones does (constant velocity is not held)");
   cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
   cmd->add_option("-o,--output", a->output, "JSON file to write the report to");

@@ -54,6 +54,7 @@ json provenance(const GenerateArgs& a, const generate::Model& model, const Prime
           {"sampling", generate::sampling_to_json(s.sampling)},
           {"include_prime", s.include_prime},
           {"hold_bones", s.hold_bones},
+          {"rigid", s.rigid},
           {"precision", generate::precision_used(model, s.bf16)}};
 }
 
@@ -74,7 +75,7 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
   generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling,
-                                a.settings.bf16, a.settings.hold_bones);
+                                a.settings.bf16, a.settings.hold_bones, a.settings.rigid);
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
@@ -161,6 +162,9 @@ void add_generate_command(CLI::App& app) {
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
   cmd->add_flag("--hold-bones", s.hold_bones,
                 "Put every generated frame back on the prime's bone lengths before the network reads it (long generation)");
+  cmd->add_flag("--rigid", s.rigid,
+                "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "
+                "before the network reads it: neither bones nor pelvis and shoulders can stretch");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
   cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")
       ->capture_default_str();

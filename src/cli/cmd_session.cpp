@@ -233,6 +233,7 @@ void add_session_command(CLI::App& app) {
   cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean");
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products (AVX512_BF16 CPUs)");
   cmd->add_flag("--hold-bones", s.hold_bones, "Put every generated frame back on the prime's bone lengths");
+  cmd->add_flag("--rigid", s.rigid, "Put every generated frame on the prime's rigid body (as chor generate --rigid)");
   cmd->callback([c] { run_continue(*c); });
 
   auto ch = std::make_shared<ChooseArgs>();

@@ -148,7 +148,7 @@ Generated generate_from(const generate::Model& model, const std::vector<Clip>& p
   for (std::size_t i = 0; i < primes.size(); ++i) {
     // Prime i samples with seed S + i: unrelated draws for each prime, all from one --seed.
     auto clips =
-        generate::continuations(model, primes[i], {.frames = frames, .variations = s.variations, .seed = s.seed + i, .hold_bones = s.hold_bones});
+        generate::continuations(model, primes[i], {.frames = frames, .variations = s.variations, .seed = s.seed + i, .hold_bones = s.hold_bones, .rigid = s.rigid});
     for (Clip& c : clips) g.clips.push_back(std::move(c));
   }
   return g;
@@ -442,7 +442,7 @@ json to_json(const Report& r) {
             {"seconds", s.seconds},
             {"variations", s.variations},
             {"seed", s.seed},
-            {"hold_bones", s.hold_bones}}},
+            {"hold_bones", s.hold_bones}, {"rigid", s.rigid}}},
           {"primes", primes},
           {"reference", to_json(r.reference)},
           {"methods", methods},

@@ -27,6 +27,7 @@ struct Settings {
   std::uint64_t seed = 1;    // of the sampling (the primes do not depend on it)
   std::string checkpoint = "best";
   bool hold_bones = false;   // the networks (model, MSE baseline) generate with --hold-bones
+  bool rigid = false;        // ... with --rigid
   void validate() const;  // ParameterError naming the option
 };
 

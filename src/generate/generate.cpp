@@ -154,7 +154,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
 }
 
 Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-                     const nn::SamplingControls& sampling, bool bf16, bool hold_bones)
+                     const nn::SamplingControls& sampling, bool bf16, bool hold_bones, bool rigid)
     : model_(model), sampling_(sampling), streams_(streams), values_(model.network.layout.config.input) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
@@ -170,6 +170,7 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
     bones_.emplace(model.skeleton, median_bone_lengths(prime));
     repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
   }
+  if (rigid) rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime));
   prime_network(prime);
 }
 
@@ -225,6 +226,12 @@ const std::vector<float>& Generator::next() {
       float* before = held_.data() + static_cast<std::size_t>(b) * values_;
       bones_->hold(out, before);
       std::copy(out, out + values_, before);
+    }
+    if (rigid_) {
+      rigid_->solve(out);
+      rigid_->solved_frame(out);
+    }
+    if (bones_ || rigid_) {
       encode_frame(model_.coords, model_.root, joints, out, previous_root_, f);
       for (int d = 0; d < values_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
@@ -237,7 +244,7 @@ std::vector<Clip> continuations(const Model& model, const Clip& prime, const Set
                                 const Progress& progress) {
   settings.validate();
   Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
-                      settings.hold_bones);
+                      settings.hold_bones, settings.rigid);
   const std::size_t values = static_cast<std::size_t>(model.network.layout.config.input);
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips(settings.variations);

@@ -17,6 +17,7 @@
 #include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
+#include "motion/pose.hpp"
 #include "nn/model.hpp"
 #include "train/trainer.hpp"
 
@@ -75,6 +76,8 @@ struct Settings {
   bool include_prime = false;     // start each clip with the prime
   bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
   bool hold_bones = false;        // put every generated frame back on the prime's bone lengths before feeding it back
+  bool rigid = false;             // put every generated frame on the prime's rigid body (rotations solved, then
+                                  // forward kinematics) before feeding it back: bones and girdles cannot stretch
   void validate() const;          // ParameterError naming the option
 };
 
@@ -94,7 +97,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 class Generator {
  public:
   Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-            const nn::SamplingControls& sampling, bool bf16 = false, bool hold_bones = false);
+            const nn::SamplingControls& sampling, bool bf16 = false, bool hold_bones = false, bool rigid = false);
 
   // The next frame of every stream, [streams][joints * 3] in metres.
   const std::vector<float>& next();
@@ -118,6 +121,7 @@ class Generator {
   float previous_root_[3] = {};
   std::vector<float> held_;        // [streams, values] the frames before, held to the bones
   std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
+  std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths
   long generated_ = 0;
 };
 

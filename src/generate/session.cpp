@@ -111,6 +111,7 @@ json generation_to_json(const GenerationRecord& g) {
           {"sampling", sampling_to_json(s.sampling)},
           {"bf16", s.bf16},
           {"hold_bones", s.hold_bones},
+          {"rigid", s.rigid},
           {"compute", {{"threads", g.threads}, {"precision", g.precision}, {"kernels", g.kernels}}}};
 }
 
@@ -214,6 +215,7 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
   s.sampling.most_likely = r.get<bool>(sampling, path + ".sampling", "most_likely");
   s.bf16 = r.get<bool>(j, path, "bf16");
   s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
+  s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");
   try {
     s.validate();
   } catch (const ParameterError& e) {

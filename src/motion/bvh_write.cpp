@@ -10,6 +10,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "motion/bvh.hpp"
+#include "motion/pose.hpp"
 #include "motion/rotation.hpp"
 
 namespace chor {
@@ -23,111 +24,8 @@ constexpr std::array<int, 3> kJointOrder = {2, 0, 1};
 // A bone or a direction shorter than this (metres) points nowhere.
 constexpr double kMinLength = 1e-6;
 
-Vec3 minus(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 plus(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 Vec3 times(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
 double length(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
-
-Vec3 position(const float* frame, std::size_t joint) {
-  return {frame[joint * 3], frame[joint * 3 + 1], frame[joint * 3 + 2]};
-}
-
-std::vector<std::vector<int>> children_of(const Skeleton& s) {
-  std::vector<std::vector<int>> children(s.size());
-  for (std::size_t j = 0; j < s.size(); ++j)
-    if (s.parents[j] >= 0) children[s.parents[j]].push_back(static_cast<int>(j));
-  return children;
-}
-
-// Depth-first from the root, children in index order: the order a BVH file
-// lists its joints in (a skeleton read from BVH keeps its own order).
-std::vector<int> depth_first_order(const Skeleton& s, const std::vector<std::vector<int>>& children) {
-  std::vector<int> order, stack;
-  for (std::size_t j = 0; j < s.size(); ++j)
-    if (s.parents[j] < 0) stack.push_back(static_cast<int>(j));
-  while (!stack.empty()) {
-    const int j = stack.back();
-    stack.pop_back();
-    order.push_back(j);
-    for (auto c = children[j].rbegin(); c != children[j].rend(); ++c) stack.push_back(*c);
-  }
-  return order;
-}
-
-// Rest offsets in metres: the skeleton's, or (Kinect has none) the first
-// frame's bones at their mean lengths over the clip. One frame, not mean
-// directions: a joint's bones keep the angles between them that the clip has.
-std::vector<Vec3> rest_offsets_for(const Clip& clip) {
-  const Skeleton& s = clip.skeleton;
-  if (!s.rest_offsets.empty()) return s.rest_offsets;
-  std::vector<Vec3> offsets(s.size(), Vec3{0, 0, 0});
-  if (clip.frames() == 0) return offsets;
-  for (std::size_t j = 0; j < s.size(); ++j) {
-    if (s.parents[j] < 0) continue;
-    double total = 0;
-    for (std::size_t t = 0; t < clip.frames(); ++t)
-      total += length(minus(position(clip.frame(t), j), position(clip.frame(t), s.parents[j])));
-    const double mean = total / static_cast<double>(clip.frames());
-    const Vec3 first = minus(position(clip.frame(0), j), position(clip.frame(0), s.parents[j]));
-    const double l = length(first);
-    offsets[j] = l > kMinLength ? times(first, mean / l) : Vec3{0, mean, 0};
-  }
-  return offsets;
-}
-
-// World rotations and positions of a skeleton, one frame at a time, so that
-// every bone points from its (solved) parent towards the clip's joint.
-class PoseSolver {
- public:
-  PoseSolver(const Skeleton& s, std::vector<Vec3> rest)
-      : skeleton_(s), rest_(std::move(rest)), children_(children_of(s)), order_(depth_first_order(s, children_)),
-        world_(s.size()), solved_(s.size()) {}
-
-  const std::vector<int>& order() const { return order_; }
-  const std::vector<std::vector<int>>& children() const { return children_; }
-  const std::vector<Vec3>& rest() const { return rest_; }
-
-  // Parents before children, so each joint starts from where its parent's
-  // solved rotation put it: errors do not pile up down a chain.
-  void solve(const float* frame) {
-    for (int j : order_) {
-      const int p = skeleton_.parents[j];
-      const Mat3& parent_world = p < 0 ? kIdentity3 : world_[p];
-      solved_[j] = p < 0 ? position(frame, j) : plus(solved_[p], rotate(world_[p], rest_[j]));
-      world_[j] = fit(j, parent_world, frame);
-    }
-  }
-
-  Mat3 local_rotation(int j) const {
-    const int p = skeleton_.parents[j];
-    return p < 0 ? world_[j] : multiply(transpose(world_[p]), world_[j]);
-  }
-  const Vec3& solved_position(int j) const { return solved_[j]; }
-
- private:
-  // The joint's world rotation: the smallest turn from its parent's that points
-  // its one bone, or the best fit for several bones; its parent's for none.
-  Mat3 fit(int j, const Mat3& parent_world, const float* frame) {
-    pairs_.clear();
-    for (int c : children_[j]) {
-      const Vec3& a = rest_[c];
-      const Vec3 b = minus(position(frame, c), solved_[j]);
-      const double la = length(a), lb = length(b);
-      if (la > kMinLength && lb > kMinLength) pairs_.push_back({times(a, 1 / la), times(b, 1 / lb), la * la});
-    }
-    if (pairs_.empty()) return parent_world;
-    if (pairs_.size() == 1) return multiply(rotation_between(rotate(parent_world, pairs_[0].a), pairs_[0].b), parent_world);
-    return best_fit_rotation(pairs_, parent_world);
-  }
-
-  const Skeleton& skeleton_;
-  std::vector<Vec3> rest_;
-  std::vector<std::vector<int>> children_;
-  std::vector<int> order_;
-  std::vector<Mat3> world_;
-  std::vector<Vec3> solved_;
-  std::vector<VectorPair> pairs_;
-};
 
 // BVH names are single words: whitespace would split them.
 std::string bvh_name(const std::string& name) {
