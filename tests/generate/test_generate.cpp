@@ -1,10 +1,12 @@
 // Generation from a trained run: priming, sampling controls, determinism, the
 // delta target, export, and chor generate's files, stream and refusals.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -18,6 +20,7 @@
 #include "motion/clip_store.hpp"
 #include "motion/import.hpp"
 #include "motion/kinect_csv.hpp"
+#include "motion/pose.hpp"
 #include "train/trainer.hpp"
 #include "test_util.hpp"
 #include "tiny_run.hpp"
@@ -183,6 +186,54 @@ TEST_F(GenerateTest, HeldBonesKeepThePrimesLengthsEveryFrame) {
     for (int t = 0; t < 20; ++t) generator.next();
     test::count_allocations(false);
     EXPECT_EQ(test::allocations(), 0) << "holding the bones allocates nothing per frame";
+  }
+}
+
+// --rigid: every frame is the prime's rigid body posed (rotations solved,
+// then forward kinematics), so bones and the joints hung on one parent (the
+// hips from the pelvis, the shoulders and neck from the spine) keep their
+// distances: the rest shape's at the prime's bone lengths.
+TEST_F(GenerateTest, RigidFramesKeepThePrimesBodyEveryFrame) {
+  const Skeleton& s = prime->skeleton;
+  const std::vector<Vec3> rest = rest_offsets_at_clip_lengths(*prime);
+  auto distance = [](const float* f, int a, int b) {
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) d2 += (f[3 * a + k] - f[3 * b + k]) * (f[3 * a + k] - f[3 * b + k]);
+    return std::sqrt(d2);
+  };
+  // Pairs (a, b) with their rest distance: bones, and siblings under one parent.
+  std::vector<std::tuple<int, int, double>> rigid;
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    if (s.parents[j] < 0) continue;
+    rigid.emplace_back(s.parents[j], static_cast<int>(j), std::hypot(rest[j][0], rest[j][1], rest[j][2]));
+    for (std::size_t k = j + 1; k < s.size(); ++k)
+      if (s.parents[k] == s.parents[j])
+        rigid.emplace_back(static_cast<int>(j), static_cast<int>(k),
+                           std::hypot(rest[j][0] - rest[k][0], rest[j][1] - rest[k][1], rest[j][2] - rest[k][2]));
+  }
+  const int hip_l = static_cast<int>(*s.find("HipLeft")), hip_r = static_cast<int>(*s.find("HipRight"));
+  ASSERT_TRUE(std::any_of(rigid.begin(), rigid.end(), [&](const auto& p) {
+    return std::get<0>(p) == hip_l && std::get<1>(p) == hip_r;
+  })) << "the pelvis is one of the rigid pairs";
+  auto worst_stretch = [&](const Clip& c) {
+    double worst = 0;
+    for (std::size_t f = 0; f < c.frames(); ++f)
+      for (const auto& [a, b, d] : rigid) worst = std::max(worst, std::abs(distance(c.frame(f), a, b) - d));
+    return worst;
+  };
+  const auto held = continuations(*model, *prime, {.frames = 200, .variations = 2, .seed = 3, .rigid = true});
+  const auto free = continuations(*model, *prime, {.frames = 200, .variations = 2, .seed = 3});
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(worst_stretch(held[k]), 1e-4) << "variation " << k + 1;
+    EXPECT_GT(worst_stretch(free[k]), 0.01) << "variation " << k + 1;
+  }
+  Generator generator(*model, *prime, 1, 1, {}, false, false, true);
+  generator.next();
+  if (test::allocations_counted()) {
+    test::count_allocations(true);
+    for (int t = 0; t < 20; ++t) generator.next();
+    test::count_allocations(false);
+    EXPECT_EQ(test::allocations(), 0) << "the rigid projection allocates nothing per frame";
   }
 }
 
