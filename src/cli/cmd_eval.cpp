@@ -159,6 +159,12 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--prime-seconds", s.prime_seconds, "Length of each prime")->capture_default_str();
   cmd->add_option("--seconds", s.seconds, "Seconds generated after each prime")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations of each prime")->capture_default_str();
+  cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the networks' mixture weights, as chor generate")
+      ->capture_default_str();
+  cmd->add_option("--noise-frames", s.sampling.noise_frames, "Frames over which the networks' random draws are correlated, as chor generate (0: independent)")
+      ->capture_default_str();
+  cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths, as chor generate")
+      ->capture_default_str();
   cmd->add_flag("--rigid", s.rigid, "Generate the MDN model and the MSE LSTM as chor generate --rigid does");
   cmd->add_flag("--hold-bones", s.hold_bones, "Generate the MDN model and the MSE LSTM as chor generate --hold-bones does (constant velocity is not held)");
   cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();

@@ -155,6 +155,8 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();
   cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
       ->capture_default_str();
+  cmd->add_option("--noise-frames", s.sampling.noise_frames, "Frames over which the random draws are correlated: a stream keeps its mixture component and moves smoothly, each frame still drawn from the MDN (0: independent draws, the paper's)")
+      ->capture_default_str();
   cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
       ->capture_default_str();
   cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean (no randomness)");

@@ -229,6 +229,8 @@ void add_session_command(CLI::App& app) {
   cmd->add_option("--variations", s.variations, "Variations to choose from")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling")->capture_default_str();
   cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the mixture weights")->capture_default_str();
+  cmd->add_option("--noise-frames", s.sampling.noise_frames, "Frames over which the random draws are correlated (0: independent)")
+      ->capture_default_str();
   cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths")->capture_default_str();
   cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean");
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products (AVX512_BF16 CPUs)");

@@ -142,13 +142,18 @@ std::vector<Prime> pick_primes(const Corpus& corpus, const Settings& s, std::siz
   return primes;
 }
 
+generate::Settings generation_settings(const Settings& s, long frames, std::uint64_t seed) {
+  return {.frames = frames, .variations = s.variations, .seed = seed, .sampling = s.sampling,
+          .hold_bones = s.hold_bones, .rigid = s.rigid};
+}
+
 Generated generate_from(const generate::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames) {
   Generated g;
   g.variations = static_cast<std::size_t>(s.variations);
   for (std::size_t i = 0; i < primes.size(); ++i) {
     // Prime i samples with seed S + i: unrelated draws for each prime, all from one --seed.
     auto clips =
-        generate::continuations(model, primes[i], {.frames = frames, .variations = s.variations, .seed = s.seed + i, .hold_bones = s.hold_bones, .rigid = s.rigid});
+        generate::continuations(model, primes[i], generation_settings(s, frames, s.seed + i));
     for (Clip& c : clips) g.clips.push_back(std::move(c));
   }
   return g;
@@ -220,6 +225,7 @@ void Settings::validate() const {
     throw ParameterError(fmt::format("--variations: {} is not between 1 and 64", variations));
   if (checkpoint != "best" && checkpoint != "latest")
     throw ParameterError(fmt::format("--checkpoint: '{}' is not best or latest", checkpoint));
+  generation_settings(*this, 1, seed).validate();  // the sampling controls, named as chor generate names them
 }
 
 const Method* Report::find(const std::string& key) const {
@@ -442,7 +448,9 @@ json to_json(const Report& r) {
             {"seconds", s.seconds},
             {"variations", s.variations},
             {"seed", s.seed},
-            {"hold_bones", s.hold_bones}, {"rigid", s.rigid}}},
+            {"sampling", generate::sampling_to_json(s.sampling)},
+            {"hold_bones", s.hold_bones},
+            {"rigid", s.rigid}}},
           {"primes", primes},
           {"reference", to_json(r.reference)},
           {"methods", methods},

@@ -16,6 +16,7 @@
 
 #include "eval/metrics.hpp"
 #include "motion/clip.hpp"
+#include "nn/model.hpp"
 
 namespace chor::eval {
 
@@ -28,6 +29,7 @@ struct Settings {
   std::string checkpoint = "best";
   bool hold_bones = false;   // the networks (model, MSE baseline) generate with --hold-bones
   bool rigid = false;        // ... with --rigid
+  nn::SamplingControls sampling{};  // the networks' sampling (chor generate's --temperature, --sigma-scale, --most-likely)
   void validate() const;  // ParameterError naming the option
 };
 

@@ -136,12 +136,15 @@ void Settings::validate() const {
     throw ParameterError(fmt::format("--temperature: {} must be positive", sampling.temperature));
   if (!(sampling.sigma_scale >= 0) || !std::isfinite(sampling.sigma_scale))
     throw ParameterError(fmt::format("--sigma-scale: {} must be 0 or more", sampling.sigma_scale));
+  if (!(sampling.noise_frames >= 0) || !(sampling.noise_frames <= 1000))
+    throw ParameterError(fmt::format("--noise-frames: {} is not between 0 and 1000", sampling.noise_frames));
 }
 
 json sampling_to_json(const nn::SamplingControls& sampling) {
   return {{"temperature", sampling.temperature},
           {"sigma_scale", sampling.sigma_scale},
-          {"most_likely", sampling.most_likely}};
+          {"most_likely", sampling.most_likely},
+          {"noise_frames", sampling.noise_frames}};
 }
 
 std::string precision_used(const Model& model, bool bf16) {
@@ -160,6 +163,8 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
+  if (sampling.noise_frames > 0)
+    for (int k = 0; k < streams; ++k) noise_.emplace_back(values_, sampling.noise_frames, rngs_[k]);
   ws_.weights_fixed = true;  // pack the recurrent weights once, not at every frame
   ws_.bf16 = bf16;
   draw_.resize(values_);
@@ -211,7 +216,12 @@ const std::vector<float>& Generator::next() {
   const std::size_t joints = static_cast<std::size_t>(values_ / 3);
   float* f = model_frame_.data();
   for (int b = 0; b < streams_; ++b) {
-    nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
+    if (noise_.empty()) {
+      nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
+    } else {
+      noise_[b].advance(rngs_[b]);
+      nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, noise_[b], draw_.data());
+    }
     float* x = current_.data() + static_cast<std::size_t>(b) * values_;
     float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
     for (int d = 0; d < values_; ++d) {

@@ -112,6 +112,7 @@ class Generator {
   nn::SamplingControls sampling_;
   int streams_, values_;
   std::vector<std::mt19937_64> rngs_;
+  std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
   nn::ModelWorkspace<float> ws_;
   nn::RecurrentState<float> state_;
   std::vector<float> current_;     // [streams, values] the latest frame of each stream, normalized

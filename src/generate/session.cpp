@@ -213,6 +213,8 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
   s.sampling.temperature = r.get<double>(sampling, path + ".sampling", "temperature");
   s.sampling.sigma_scale = r.get<double>(sampling, path + ".sampling", "sigma_scale");
   s.sampling.most_likely = r.get<bool>(sampling, path + ".sampling", "most_likely");
+  // Sessions made before correlated noise sampled independently.
+  if (sampling.contains("noise_frames")) s.sampling.noise_frames = r.get<double>(sampling, path + ".sampling", "noise_frames");
   s.bf16 = r.get<bool>(j, path, "bf16");
   s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
   s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");

@@ -1,5 +1,6 @@
 #include "nn/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <utility>
@@ -256,40 +257,94 @@ const std::vector<T>& point_predictions(const ModelLayout& L, const T* x, int st
   return ws.prediction;
 }
 
-template <typename T>
-void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, std::mt19937_64& rng, T* out) {
-  const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
-  if (s.kind == HeadKind::Mse) {
-    std::copy(z, z + c, out);
-    return;
-  }
-  // The component: softmax of the logits at the given temperature (or the argmax).
+namespace {
+
+// The component drawn from softmax(logits / temperature) by inverse CDF at
+// u in [0, 1), or the heaviest one. Two passes over the logits instead of a
+// buffer: nothing is allocated per frame.
+template <typename T, typename Uniform>
+int pick_component(const T* z, int m, const SamplingControls& ctl, Uniform uniform) {
   int k = 0;
   for (int j = 1; j < m; ++j)
     if (z[j] > z[k]) k = j;
-  if (!ctl.most_likely) {
-    // Two passes over the logits instead of a buffer: nothing is allocated per frame.
-    const double zmax = z[k];
-    auto weight = [&](int j) { return std::exp((z[j] - zmax) / ctl.temperature); };
-    double sum = 0;
-    for (int j = 0; j < m; ++j) sum += weight(j);
-    double u = std::uniform_real_distribution<double>(0, sum)(rng);
-    for (k = 0; k < m - 1; ++k) {
-      const double w = weight(k);
-      if (u < w) break;
-      u -= w;
-    }
+  if (ctl.most_likely) return k;
+  const double zmax = z[k];
+  auto weight = [&](int j) { return std::exp((z[j] - zmax) / ctl.temperature); };
+  double sum = 0;
+  for (int j = 0; j < m; ++j) sum += weight(j);
+  double u = uniform(sum);
+  for (k = 0; k < m - 1; ++k) {
+    const double w = weight(k);
+    if (u < w) break;
+    u -= w;
   }
+  return k;
+}
+
+// Component k's mean plus its sigma (scaled) times normal(d) in every dimension d.
+template <typename T, typename Normal>
+void draw_component(const HeadShape& s, const T* z, int k, const SamplingControls& ctl, Normal normal, T* out) {
+  const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
   const T* mu = z + m + m * sv + k * c;
   if (ctl.most_likely) {
     std::copy(mu, mu + c, out);
     return;
   }
-  std::normal_distribution<double> normal(0, 1);
   for (int d = 0; d < c; ++d) {
     const double ls = std::max<double>(z[m + k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
-    out[d] = static_cast<T>(mu[d] + ctl.sigma_scale * std::exp(ls) * normal(rng));
+    out[d] = static_cast<T>(mu[d] + ctl.sigma_scale * std::exp(ls) * normal(d));
   }
+}
+
+}  // namespace
+
+template <typename T>
+void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, std::mt19937_64& rng, T* out) {
+  if (s.kind == HeadKind::Mse) {
+    std::copy(z, z + s.dims, out);
+    return;
+  }
+  const int k = pick_component(z, s.mixtures, ctl, [&](double sum) {
+    return std::uniform_real_distribution<double>(0, sum)(rng);
+  });
+  std::normal_distribution<double> normal(0, 1);
+  draw_component(s, z, k, ctl, [&](int) { return normal(rng); }, out);
+}
+
+template <typename T>
+void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, const SamplingNoise& noise, T* out) {
+  if (s.kind == HeadKind::Mse) {
+    std::copy(z, z + s.dims, out);
+    return;
+  }
+  const int k = pick_component(z, s.mixtures, ctl, [&](double sum) { return noise.component_uniform() * sum; });
+  const double* normals = noise.normals();
+  draw_component(s, z, k, ctl, [&](int d) { return normals[d]; }, out);
+}
+
+SamplingNoise::SamplingNoise(int dims, double frames, std::mt19937_64& rng)
+    : rho_(std::exp(-1 / frames)), drive_(std::sqrt(1 - rho_ * rho_)),
+      // Var of the second filter's output, for unit-variance input to the first: (1 + rho^2) / (1 - rho^2).
+      scale_(std::sqrt((1 - rho_ * rho_) / (1 + rho_ * rho_))), first_(1 + dims), second_(1 + dims), out_(1 + dims) {
+  if (!(frames > 0) || !std::isfinite(frames)) throw std::invalid_argument("SamplingNoise: frames must be positive");
+  // Start in the filters' stationary state: run them for ten time constants.
+  const int warm = static_cast<int>(std::ceil(10 * frames));
+  for (int t = 0; t < warm; ++t) advance(rng);
+}
+
+void SamplingNoise::advance(std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0, 1);
+  for (std::size_t i = 0; i < out_.size(); ++i) {
+    first_[i] = rho_ * first_[i] + drive_ * normal(rng);
+    second_[i] = rho_ * second_[i] + drive_ * first_[i];
+    out_[i] = scale_ * second_[i];
+  }
+}
+
+double SamplingNoise::component_uniform() const {
+  // The normal CDF of the component's number, kept inside (0, 1).
+  const double u = 0.5 * std::erfc(-out_[0] / std::sqrt(2.0));
+  return std::clamp(u, 1e-12, 1 - 1e-12);
 }
 
 template void model_forward<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
@@ -298,6 +353,10 @@ template void model_forward<double>(const ModelLayout&, const double*, const dou
                                     ModelWorkspace<double>&, RecurrentState<double>*);
 template void sample_frame<float>(const HeadShape&, const float*, const SamplingControls&, std::mt19937_64&, float*);
 template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, std::mt19937_64&,
+                                   double*);
+template void sample_frame<float>(const HeadShape&, const float*, const SamplingControls&, const SamplingNoise&,
+                                  float*);
+template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, const SamplingNoise&,
                                    double*);
 template const std::vector<float>& point_predictions<float>(const ModelLayout&, const float*, int, int,
                                                             ModelWorkspace<float>&);

@@ -109,9 +109,36 @@ struct SamplingControls {
   double temperature = 1.0;
   double sigma_scale = 1.0;
   bool most_likely = false;  // take the most likely component's mean
+  // 0: every frame's draws are independent (the paper's). N > 0: the random
+  // numbers behind the draws are correlated over about N frames
+  // (SamplingNoise), so a stream keeps its component and its offsets from the
+  // means change smoothly; each frame's draw still has the MDN's distribution.
+  double noise_frames = 0;
 };
 template <typename T>
 void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, std::mt19937_64& rng, T* out);
+
+// The random numbers one stream samples with when they are correlated over
+// time: for the component and each dimension, a standard normal that is
+// the output of two cascaded first-order filters of white noise (rho =
+// exp(-1/N)), scaled to unit variance. Its spectrum falls as 1/f^4, so the
+// frame-to-frame jitter of independent draws (whose third differences are
+// what made generated dance jerk at 10x real dance's) is gone while every
+// frame's draw keeps the MDN's distribution. Allocates only when constructed.
+class SamplingNoise {
+ public:
+  SamplingNoise(int dims, double frames, std::mt19937_64& rng);
+  void advance(std::mt19937_64& rng);  // the next frame's numbers
+  double component_uniform() const;    // in (0, 1): picks the mixture component
+  const double* normals() const { return out_.data() + 1; }  // [dims]
+ private:
+  double rho_, drive_, scale_;
+  std::vector<double> first_, second_, out_;  // [1 + dims]: the component's, then each dimension's
+};
+// Draws as above, with the numbers of `noise` instead of fresh ones.
+template <typename T>
+void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, const SamplingNoise& noise,
+                  T* out);
 
 // After model_loss: the point prediction of every x_{t+1} [T*B, c] (the
 // mixture's mean for the MDN), in ws.prediction.

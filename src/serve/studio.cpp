@@ -502,6 +502,7 @@ generate::Settings Studio::read_settings(const json& body) const {
   s.sampling.temperature = number_field(body, "temperature", 1, 0.01, 10);
   s.sampling.sigma_scale = number_field(body, "sigma_scale", 1, 0, 10);
   s.sampling.most_likely = bool_field(body, "most_likely", false);
+  s.sampling.noise_frames = number_field(body, "noise_frames", 0, 0, 1000);
   s.validate();
   return s;
 }

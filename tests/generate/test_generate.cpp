@@ -237,6 +237,22 @@ TEST_F(GenerateTest, RigidFramesKeepThePrimesBodyEveryFrame) {
   }
 }
 
+// --noise-frames: the same seed gives the same dance, the draws differ from
+// independent ones, and a stream allocates nothing per frame.
+TEST_F(GenerateTest, CorrelatedNoiseIsReproducibleAndAllocatesNothingPerFrame) {
+  const nn::SamplingControls smooth{.noise_frames = 12};
+  EXPECT_EQ(make(5, 2, smooth)[1].positions, make(5, 2, smooth)[1].positions);
+  EXPECT_NE(make(5, 2, smooth)[0].positions, make(5, 2)[0].positions);
+  Generator generator(*model, *prime, 2, 1, smooth);
+  generator.next();
+  if (test::allocations_counted()) {
+    test::count_allocations(true);
+    for (int t = 0; t < 20; ++t) generator.next();
+    test::count_allocations(false);
+    EXPECT_EQ(test::allocations(), 0) << "correlated noise allocates nothing per frame";
+  }
+}
+
 TEST_F(GenerateTest, ControlsNarrowTheDraws) {
   // sigma scale 0 and temperature near 0 take the heaviest component's mean: the most likely mode.
   const auto narrow = make(3, 1, {.temperature = 1e-6, .sigma_scale = 0});

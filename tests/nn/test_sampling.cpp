@@ -32,6 +32,59 @@ TEST(Sampling, UnbiasedSamplesFollowTheMixture) {
   EXPECT_NEAR(var, 1.0, 0.03);
 }
 
+// Correlated noise (noise_frames > 0): each frame's draw still follows the
+// mixture (weights and the component's Gaussian), but a stream keeps its
+// component for many frames and its offsets change smoothly, so the third
+// differences that make jerk shrink far below independent draws'.
+TEST(Sampling, CorrelatedNoiseKeepsTheMixtureAndSmoothsTheDraws) {
+  std::mt19937_64 rng(1);
+  SamplingNoise noise(2, 12, rng);
+  const int n = 200000;
+  double second = 0, sum_x = 0, sum_xx = 0, switches = 0, jerk = 0;
+  std::vector<double> out(2), before(2);
+  std::vector<double> ys;
+  std::vector<bool> in_second;
+  for (int i = 0; i < n; ++i) {
+    noise.advance(rng);
+    sample_frame(kShape, kZ.data(), {.noise_frames = 12}, noise, out.data());
+    if (i > 0 && (out[0] < 0) != (before[0] < 0)) ++switches;
+    if (out[0] < 0) {
+      ++second;
+      sum_x += out[1];
+      sum_xx += out[1] * out[1];
+    }
+    ys.push_back(out[1]);
+    in_second.push_back(out[0] < 0);
+    before = out;
+  }
+  EXPECT_NEAR(second / n, 0.75, 0.03) << "the weights still pick the components";
+  const double mean = sum_x / second, var = sum_xx / second - mean * mean;
+  EXPECT_NEAR(mean, 1.0, 0.05);
+  EXPECT_NEAR(var, 1.0, 0.1) << "within a component, the draw still has its sigma";
+  EXPECT_LT(switches / n, 0.05) << "a stream keeps its component for many frames";
+  // Third differences of the second dimension within component 2 (sigma 1):
+  // independent draws give a variance of 20.
+  double count = 0;
+  for (int i = 3; i < n; ++i) {
+    if (!(in_second[i] && in_second[i - 1] && in_second[i - 2] && in_second[i - 3])) continue;
+    const double d3 = ys[i] - 3 * ys[i - 1] + 3 * ys[i - 2] - ys[i - 3];
+    jerk += d3 * d3;
+    ++count;
+  }
+  EXPECT_LT(jerk / count, 0.05) << "independent draws: 20 (this process: about 0.005)";
+
+  std::mt19937_64 a(7), b(7);
+  SamplingNoise na(2, 12, a), nb(2, 12, b);
+  std::vector<double> x(2), y(2);
+  for (int i = 0; i < 50; ++i) {
+    na.advance(a);
+    nb.advance(b);
+    sample_frame(kShape, kZ.data(), {.noise_frames = 12}, na, x.data());
+    sample_frame(kShape, kZ.data(), {.noise_frames = 12}, nb, y.data());
+    ASSERT_EQ(x, y) << "the same seed draws the same numbers";
+  }
+}
+
 TEST(Sampling, ControlsBiasTheDraw) {
   std::mt19937_64 rng(2);
   std::vector<double> out(2);
