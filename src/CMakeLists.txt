@@ -36,6 +36,8 @@ add_library(chor_lib
   generate/generate.cpp
   generate/session.cpp
   eval/metrics.cpp
+  eval/frechet.cpp
+  eval/distribution.cpp
   eval/evaluate.cpp
   render/plot.cpp
   render/figures.cpp

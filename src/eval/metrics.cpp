@@ -85,6 +85,12 @@ std::size_t window_frames(double fps, double seconds) {
   return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(fps * seconds)));
 }
 
+double mean_value(const std::vector<double>& values) {
+  double sum = 0;
+  for (double x : values) sum += x;
+  return values.empty() ? kNaN : sum / static_cast<double>(values.size());
+}
+
 double percentile(std::vector<double> values, double q) {
   if (values.empty()) return kNaN;
   std::sort(values.begin(), values.end());
@@ -94,24 +100,46 @@ double percentile(std::vector<double> values, double q) {
   return values[below] + (pos - static_cast<double>(below)) * (values[above] - values[below]);
 }
 
-// ---------------------------------------------------------------- bone lengths
+// ---------------------------------------------------------------- bone lengths and rigid distances
 
-std::vector<double> reference_bone_lengths(const ClipSet& clips, std::size_t max_frames) {
-  const auto bones = skeleton_of(clips).bones();
-  std::vector<std::vector<double>> lengths(bones.size());
+namespace {
+
+// Per pair, its distance in each sampled frame (at most max_frames, evenly spread).
+std::vector<std::vector<double>> sampled_distances(const ClipSet& clips, const std::vector<JointPair>& pairs,
+                                                   std::size_t max_frames) {
+  std::vector<std::vector<double>> d(pairs.size());
   each_sampled_frame(clips, max_frames, [&](const Clip& c, std::size_t t) {
-    for (std::size_t b = 0; b < bones.size(); ++b)
-      lengths[b].push_back(joint_distance(c, t, bones[b].first, bones[b].second));
+    for (std::size_t p = 0; p < pairs.size(); ++p)
+      d[p].push_back(joint_distance(c, t, pairs[p].first, pairs[p].second));
   });
-  std::vector<double> median(bones.size());
-  for (std::size_t b = 0; b < bones.size(); ++b) median[b] = percentile(std::move(lengths[b]), 0.5);
+  return d;
+}
+
+double std_of(const std::vector<double>& v) {
+  const double m = mean_value(v);
+  double sq = 0;
+  for (double x : v) sq += (x - m) * (x - m);
+  return v.empty() ? kNaN : std::sqrt(sq / static_cast<double>(v.size()));
+}
+
+}  // namespace
+
+std::vector<double> reference_distances(const ClipSet& clips, const std::vector<JointPair>& pairs,
+                                        std::size_t max_frames) {
+  auto d = sampled_distances(clips, pairs, max_frames);
+  std::vector<double> median(pairs.size());
+  for (std::size_t p = 0; p < pairs.size(); ++p) median[p] = percentile(std::move(d[p]), 0.5);
   return median;
 }
 
-BoneDeviation bone_deviation(const ClipSet& clips, const std::vector<double>& reference, double window_s) {
-  const auto bones = skeleton_of(clips).bones();
-  if (reference.size() != bones.size()) throw std::invalid_argument("bone_deviation: one reference length per bone");
-  BoneDeviation r;
+std::vector<double> reference_bone_lengths(const ClipSet& clips, std::size_t max_frames) {
+  return reference_distances(clips, skeleton_of(clips).bones(), max_frames);
+}
+
+DistanceDeviation distance_deviation(const ClipSet& clips, const std::vector<JointPair>& pairs,
+                                     const std::vector<double>& reference, double window_s) {
+  if (reference.size() != pairs.size()) throw std::invalid_argument("distance_deviation: one reference per pair");
+  DistanceDeviation r;
   r.window_s = window_s;
   std::vector<double> all;
   WindowSeries series;
@@ -120,22 +148,56 @@ BoneDeviation bone_deviation(const ClipSet& clips, const std::vector<double>& re
   for (const Clip* c : clips.clips) {
     const std::size_t wf = window_frames(c->fps, window_s);
     for (std::size_t t = 0; t < c->frames(); ++t)
-      for (std::size_t b = 0; b < bones.size(); ++b) {
-        const double d = std::abs(joint_distance(*c, t, bones[b].first, bones[b].second) - reference[b]);
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        const double d = std::abs(joint_distance(*c, t, pairs[p].first, pairs[p].second) - reference[p]);
         all.push_back(d);
         series.add(t / wf, d);
-        if (reference[b] >= kMinBoneForPercent) {
-          relative += d / reference[b];
+        if (reference[p] >= kMinBoneForPercent) {
+          relative += d / reference[p];
           ++relative_count;
         }
       }
   }
-  double sum = 0;
-  for (double d : all) sum += d;
-  r.mean_m = all.empty() ? kNaN : sum / static_cast<double>(all.size());
+  r.mean_m = mean_value(all);
   r.mean_percent = relative_count ? 100 * relative / static_cast<double>(relative_count) : kNaN;
   r.p95_m = percentile(std::move(all), 0.95);
   r.over_time_m = series.means();
+  return r;
+}
+
+BoneDeviation bone_deviation(const ClipSet& clips, const std::vector<double>& reference, double window_s) {
+  return distance_deviation(clips, skeleton_of(clips).bones(), reference, window_s);
+}
+
+std::vector<JointPair> rigid_candidates(const Skeleton& s) {
+  std::vector<JointPair> pairs = s.bones();
+  auto add = [&](int a, int b) {
+    for (const JointPair& p : pairs)
+      if ((p.first == a && p.second == b) || (p.first == b && p.second == a)) return;
+    pairs.emplace_back(a, b);
+  };
+  const int n = static_cast<int>(s.size());
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      if (s.parents[a] >= 0 && s.parents[a] == s.parents[b]) add(a, b);  // siblings
+  for (int j = 0; j < n; ++j)
+    if (s.parents[j] >= 0 && s.parents[s.parents[j]] >= 0) add(s.parents[s.parents[j]], j);  // grandparent
+  return pairs;
+}
+
+RigidPairs rigid_pairs(const ClipSet& reference, double max_spread, std::size_t max_frames) {
+  const std::vector<JointPair> candidates = rigid_candidates(skeleton_of(reference));
+  auto d = sampled_distances(reference, candidates, max_frames);
+  RigidPairs r;
+  for (std::size_t p = 0; p < candidates.size(); ++p) {
+    const double spread = std_of(d[p]);
+    const double median = percentile(std::move(d[p]), 0.5);
+    // A pair of joints at one place (median 0) has no spread to judge: left out.
+    if (!(median > 0) || !(spread / median <= max_spread)) continue;
+    r.pairs.push_back(candidates[p]);
+    r.length_m.push_back(median);
+    r.spread.push_back(spread / median);
+  }
   return r;
 }
 

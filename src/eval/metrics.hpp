@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "motion/clip.hpp"
@@ -31,26 +32,67 @@ std::size_t window_frames(double fps, double seconds);
 
 // q in [0, 1] of `values` (linear between order statistics); NaN when empty.
 double percentile(std::vector<double> values, double q);
+// The mean of `values`; NaN when empty.
+double mean_value(const std::vector<double>& values);
 
-// ---------------------------------------------------------------- bone lengths
+// ---------------------------------------------------------------- bone lengths and rigid distances
 
 // Bones shorter than this (m) count in the cm figures but not in the percent
 // ones: a Kinect thumb is a few cm, and a few mm of noise is not a 50 % stretch.
 constexpr double kMinBoneForPercent = 0.01;
 
-// Per bone of skeleton.bones(): the median length over the clips' frames
-// (at most max_frames of them, evenly spread, so that a large corpus costs
-// bounded memory).
+// Two joints (a, b) whose distance is measured: a bone (parent, child) or any other pair.
+using JointPair = std::pair<int, int>;
+
+// Per pair: the median distance over the clips' frames (at most max_frames of
+// them, evenly spread, so that a large corpus costs bounded memory).
+std::vector<double> reference_distances(const ClipSet& clips, const std::vector<JointPair>& pairs,
+                                        std::size_t max_frames = 50000);
+// reference_distances over skeleton.bones().
 std::vector<double> reference_bone_lengths(const ClipSet& clips, std::size_t max_frames = 50000);
 
-struct BoneDeviation {
-  double mean_m = 0;        // mean over frames and bones of |length - reference|
-  double mean_percent = 0;  // the same relative to the reference, bones of kMinBoneForPercent or more
-  double p95_m = 0;         // 95th percentile over frames and bones
+struct DistanceDeviation {
+  double mean_m = 0;        // mean over frames and pairs of |distance - reference|
+  double mean_percent = 0;  // the same relative to the reference, pairs of kMinBoneForPercent or more
+  double p95_m = 0;         // 95th percentile over frames and pairs
   double window_s = 0;
   std::vector<double> over_time_m;  // mean_m per window of window_s (clips that reach it)
 };
+using BoneDeviation = DistanceDeviation;
+DistanceDeviation distance_deviation(const ClipSet& clips, const std::vector<JointPair>& pairs,
+                                     const std::vector<double>& reference, double window_s = 10);
+// distance_deviation over skeleton.bones().
 BoneDeviation bone_deviation(const ClipSet& clips, const std::vector<double>& reference, double window_s = 10);
+
+// Rigid-body stretch: beyond the bones, real dance keeps some other distances
+// fixed too: across the pelvis (HipLeft-HipRight, SpineBase's children) and
+// the shoulder girdle (ShoulderLeft-ShoulderRight, Neck-Shoulder). Generated
+// dance that keeps every bone but splays the hips shows only here.
+//
+// Candidates, from the tree alone: bones, siblings (two children of one
+// joint) and joint-grandparent pairs. A candidate is rigid when its distance
+// spreads little over the reference (training) frames: std / median at most
+// kRigidSpread. Measured on the CMU corpus (salsa, indian, martial retargeted
+// to Kinect25 at 30 fps, 35 training clips): of Kinect25's 53 candidates, 41
+// spread 0.15-2.2 % (the bones, HipLeft-HipRight 1.1 %, SpineMid-Hip 0.2 %,
+// ShoulderLeft-ShoulderRight 1.1 %, Neck-Shoulder 0.9 %, the hands' pairs),
+// and the other 12 5.1 % or more, all across a joint that bends: Knee-Foot
+// 5.1 %, SpineBase-Knee 5.8-6.5 %, SpineShoulder-Elbow 7.5 %, Hip-Ankle 10 %,
+// Shoulder-Wrist 25-28 %, and the bone Neck-Head, 8.4 % (Kinect's Head is
+// the eyes' midpoint, which turns about the CMU neck). 3.5 % is the middle of
+// the gap; the 5 % first proposed would sit 0.1 % under Knee-Foot.
+constexpr double kRigidSpread = 0.035;
+
+// Bones first (in skeleton.bones() order), then siblings, then grandparents; no pair twice.
+std::vector<JointPair> rigid_candidates(const Skeleton& skeleton);
+
+struct RigidPairs {
+  std::vector<JointPair> pairs;
+  std::vector<double> length_m;  // per pair: the median over the reference frames
+  std::vector<double> spread;    // per pair: std / median over the reference frames
+};
+// The candidates whose spread is at most max_spread.
+RigidPairs rigid_pairs(const ClipSet& reference, double max_spread = kRigidSpread, std::size_t max_frames = 50000);
 
 // ---------------------------------------------------------------- energy and jerk
 

@@ -6,6 +6,7 @@
 
 #include "eval/evaluate.hpp"
 #include "eval/metrics.hpp"
+#include "synthetic_clip.hpp"
 
 namespace chor::eval {
 namespace {
@@ -17,17 +18,7 @@ using Pose = std::function<std::array<Vec3, 3>(double seconds)>;
 
 constexpr double kFps = 30;
 
-Clip clip_of(const Pose& pose, double seconds) {
-  Clip c;
-  c.name = "leg";
-  c.skeleton = leg();
-  c.fps = kFps;
-  const auto frames = static_cast<std::size_t>(std::llround(seconds * kFps));
-  for (std::size_t t = 0; t < frames; ++t)
-    for (const Vec3& j : pose(static_cast<double>(t) / kFps))
-      for (double v : j) c.positions.push_back(static_cast<float>(v));
-  return c;
-}
+Clip clip_of(const Pose& pose, double seconds) { return test::sampled_clip("leg", leg(), kFps, seconds, pose); }
 
 // The leg turning about Y and walking along X: rigid, and always moving.
 std::array<Vec3, 3> turning_leg(double s, double stretch = 0) {
