@@ -78,6 +78,46 @@ void print_over_time(const eval::Report& r, double window_s, int decimals, Serie
   }
 }
 
+// Mean, percent, p95 and over-time rows of one distance deviation (bones, rigid pairs).
+template <typename Get>
+void print_deviation(const eval::Report& r, const std::string& name, const std::string& of, Get get) {
+  print_row(r, name + ", mean (cm)", [&](const auto& m) { return figure(get(m).mean_m * 100, 2); });
+  print_row(r, fmt::format("{}, mean (% of {})", name, of),
+            [&](const auto& m) { return figure(get(m).mean_percent, 1); });
+  print_row(r, name + ", 95th percentile (cm)", [&](const auto& m) { return figure(get(m).p95_m * 100, 2); });
+  print_heading(name + " over time (cm):");
+  print_over_time(r, get(r.methods.front()).window_s, 2, [&](const eval::Method& m) {
+    std::vector<double> cm = get(m).over_time_m;
+    for (double& v : cm) v *= 100;
+    return cm;
+  });
+}
+
+// FID, Div and PFC rows, "-" where a method has none; then the reference's own levels.
+void print_distribution(const eval::Report& r) {
+  const auto& ref = r.reference.distribution;
+  if (!ref) return;
+  auto row = [&](const std::string& label, int decimals, double eval::Distribution::*field) {
+    print_row(r, label, [&](const eval::Method& m) {
+      return m.motion.distribution ? figure((*m.motion.distribution).*field, decimals) : std::string("-");
+    });
+  };
+  print_row(r, fmt::format("feature windows ({:g} s, every {:g} s)", ref->options.window_s, ref->options.hop_s),
+            [](const eval::Method& m) {
+              return m.motion.distribution ? fmt::format("{}", m.motion.distribution->windows) : std::string("-");
+            });
+  row("FID_k, kinetic, to training", 2, &eval::Distribution::fid_k);
+  row("FID_g, geometric, to training", 2, &eval::Distribution::fid_g);
+  row("Div_k, kinetic diversity", 2, &eval::Distribution::div_k);
+  row("Div_g, geometric diversity", 2, &eval::Distribution::div_g);
+  row("PFC, foot contact (x 10^4, lower better)", 3, &eval::Distribution::pfc);
+  fmt::print(
+      "  training windows: {}; Div_k {}, Div_g {}, PFC {}; FID of two halves of the training clips "
+      "({} and {} windows): FID_k {}, FID_g {} (the noise floor)\n",
+      ref->windows, figure(ref->div_k, 2), figure(ref->div_g, 2), figure(ref->pfc, 3), ref->halves_windows[0],
+      ref->halves_windows[1], figure(ref->halves_fid_k, 2), figure(ref->halves_fid_g, 2));
+}
+
 void print_motion(const eval::Report& r) {
   fmt::print("\n{:<{}}",
              fmt::format("{} prime(s) x {} variation(s), {:g} s each", r.primes.size(), r.settings.variations,
@@ -85,18 +125,11 @@ void print_motion(const eval::Report& r) {
              kLabelWidth + 2);
   for (const eval::Method& m : r.methods) fmt::print("{:>{}}", m.label, kColumnWidth);
   fmt::print("\n");
-  print_row(r, "bone deviation, mean (cm)", [](const auto& m) { return figure(m.motion.bones.mean_m * 100, 2); });
-  print_row(r, "bone deviation, mean (% of bone)",
-            [](const auto& m) { return figure(m.motion.bones.mean_percent, 1); });
-  print_row(r, "bone deviation, 95th percentile (cm)",
-            [](const auto& m) { return figure(m.motion.bones.p95_m * 100, 2); });
-  print_heading("bone deviation over time (cm):");
+  print_deviation(r, "bone deviation", "bone",
+                  [](const eval::Method& m) -> const eval::DistanceDeviation& { return m.motion.bones; });
+  print_deviation(r, "rigid stretch", "distance",
+                  [](const eval::Method& m) -> const eval::DistanceDeviation& { return m.motion.stretch; });
   const double bone_window = r.methods.front().motion.bones.window_s;
-  print_over_time(r, bone_window, 2, [](const eval::Method& m) {
-    std::vector<double> cm = m.motion.bones.over_time_m;
-    for (double& v : cm) v *= 100;
-    return cm;
-  });
   print_row(r, "energy, mean joint speed (m/s)", [](const auto& m) { return figure(m.motion.energy.mean_mps, 3); });
   print_heading(fmt::format("energy over time, per {:g} s (m/s):", bone_window));
   // The 1-s windows averaged over the stretches the bone figures use.
@@ -117,6 +150,7 @@ void print_motion(const eval::Report& r) {
             [](const auto& m) { return m.motion.novelty ? figure(m.motion.novelty->mean_m, 3) : "-"; });
   print_row(r, "novelty: nearest of all (m)",
             [](const auto& m) { return m.motion.novelty ? figure(m.motion.novelty->min_m, 3) : "-"; });
+  print_distribution(r);
 }
 
 void print_report(const eval::Report& r) {

@@ -174,12 +174,27 @@ Generated real_dance(const Corpus& corpus, long frames) {
   return g;
 }
 
-Reference reference_of(const Corpus& corpus, const NoveltyIndex& index) {
+std::string pair_name(const Skeleton& s, int a, int b) { return s.names[a] + "-" + s.names[b]; }
+
+// The SMPL measures need Kinect joints; a skeleton without them gets a note, not an error.
+std::optional<DistributionReference> distribution_of(const Corpus& corpus, const std::string& file,
+                                                     std::vector<std::string>& notes) {
+  try {
+    return distribution_reference(ClipSet(corpus, Split::Train), smpl_map(corpus.skeleton, file), file);
+  } catch (const InputError& e) {
+    notes.push_back(fmt::format("FID_k, FID_g, Div_k, Div_g and PFC are left out: {}", e.what()));
+    return std::nullopt;
+  }
+}
+
+Reference reference_of(const Corpus& corpus, const NoveltyIndex& index, const std::string& file,
+                       std::vector<std::string>& notes) {
   const ClipSet training(corpus, Split::Train);
   Reference r;
-  for (auto [p, c] : corpus.skeleton.bones())
-    r.bones.push_back(corpus.skeleton.names[p] + "-" + corpus.skeleton.names[c]);
+  for (auto [p, c] : corpus.skeleton.bones()) r.bones.push_back(pair_name(corpus.skeleton, p, c));
   r.bone_lengths_m = reference_bone_lengths(training);
+  r.rigid_pairs = rigid_pairs(training);
+  for (auto [a, b] : r.rigid_pairs.pairs) r.rigid.push_back(pair_name(corpus.skeleton, a, b));
   const std::vector<int> feet = foot_joints(corpus.skeleton);
   for (int j : feet) r.foot_joints.push_back(corpus.skeleton.names[j]);
   r.feet = floor_contact(training, feet);
@@ -187,6 +202,7 @@ Reference reference_of(const Corpus& corpus, const NoveltyIndex& index) {
   r.freeze_below_mps = kFreezeFraction * r.energy_mps;
   r.novelty_windows = index.count();
   r.novelty = index.options;
+  r.distribution = distribution_of(corpus, file, notes);
   return r;
 }
 
@@ -196,11 +212,13 @@ MotionFigures measure(const Generated& g, const Reference& ref, const NoveltyInd
   m.clips = g.clips.size();
   for (const Clip& c : g.clips) m.seconds += c.seconds();
   m.bones = bone_deviation(all, ref.bone_lengths_m);
+  m.stretch = distance_deviation(all, ref.rigid_pairs.pairs, ref.rigid_pairs.length_m);
   m.energy = motion_energy(all, ref.freeze_below_mps);
   m.jerk_mps3 = mean_jerk(all);
   m.feet = foot_skating(all, ref.feet);
   m.diversity = diversity(g.by_prime());
   m.novelty = novelty(all, index);
+  if (ref.distribution) m.distribution = distribution(all, *ref.distribution);
   return m;
 }
 
@@ -272,11 +290,12 @@ Loaded load_inputs(const Inputs& in, const Settings& s) {
 // Where each method's figures are gathered, against one reference.
 class Measurer {
  public:
-  Measurer(Report& report, const Corpus& corpus, const std::function<void(const std::string&)>& progress)
+  Measurer(Report& report, const Corpus& corpus, const std::string& file,
+           const std::function<void(const std::string&)>& progress)
       : report_(report), progress_(progress) {
-    say("reference: bone lengths, floor, energy and novelty windows of the training frames");
+    say("reference: bone lengths, rigid pairs, floor, energy, novelty and feature windows of the training frames");
     index_ = novelty_index(ClipSet(corpus, Split::Train));
-    report_.reference = reference_of(corpus, index_);
+    report_.reference = reference_of(corpus, index_, file, report_.notes);
   }
   void say(const std::string& line) const {
     if (progress_) progress_(line);
@@ -321,7 +340,7 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
   std::vector<Clip> primes;
   for (const Prime& p : r.primes) primes.push_back(slice_frames(l.corpus.clips[p.index].clip, p.begin, p.end));
 
-  Measurer m(r, l.corpus, progress);
+  Measurer m(r, l.corpus, l.corpus_file, progress);
   add_network(m, "model", network_label(l.model, "MDN model", "model (MSE head)"), l.model, l.corpus, primes, s,
               frames);
   if (l.baseline) {
@@ -365,16 +384,25 @@ json to_json(const Validation& v) {
           {"window_frames", v.window_frames}};
 }
 
+json to_json(const DistanceDeviation& d) {
+  return {{"mean_cm", number(d.mean_m * 100)},
+          {"mean_percent", number(d.mean_percent)},
+          {"p95_cm", number(d.p95_m * 100)},
+          {"window_s", d.window_s},
+          {"over_time_cm", numbers(d.over_time_m, 100)}};
+}
+
+json to_json(const Distribution& d) {
+  return {{"windows", d.windows},     {"fid_k", number(d.fid_k)}, {"fid_g", number(d.fid_g)},
+          {"div_k", number(d.div_k)}, {"div_g", number(d.div_g)}, {"pfc", number(d.pfc)}};
+}
+
 json to_json(const MotionFigures& m) {
   json j = {
       {"clips", m.clips},
       {"seconds", m.seconds},
-      {"bone_deviation",
-       {{"mean_cm", number(m.bones.mean_m * 100)},
-        {"mean_percent", number(m.bones.mean_percent)},
-        {"p95_cm", number(m.bones.p95_m * 100)},
-        {"window_s", m.bones.window_s},
-        {"over_time_cm", numbers(m.bones.over_time_m, 100)}}},
+      {"bone_deviation", to_json(m.bones)},
+      {"rigid_stretch", to_json(m.stretch)},
       {"energy",
        {{"mean_mps", number(m.energy.mean_mps)},
         {"min_window_mps", number(m.energy.min_window_mps)},
@@ -386,7 +414,8 @@ json to_json(const MotionFigures& m) {
       {"jerk_mps3", number(m.jerk_mps3)},
       {"foot_skating", {{"fraction", number(m.feet.fraction)}, {"contact_fraction", number(m.feet.contact_fraction)}}},
       {"diversity", nullptr},
-      {"novelty", nullptr}};
+      {"novelty", nullptr},
+      {"distribution", m.distribution ? to_json(*m.distribution) : json(nullptr)}};
   if (m.diversity)
     j["diversity"] = {{"mean_m", number(m.diversity->mean_m)},
                       {"pairs", m.diversity->pairs},
@@ -400,13 +429,38 @@ json to_json(const MotionFigures& m) {
   return j;
 }
 
+json to_json(const DistributionReference& d) {
+  json smpl = json::object();
+  for (std::size_t s = 0; s < kSmplJoints; ++s) smpl[kSmplJointNames[s]] = smpl_source_names(s);
+  return {{"window_s", d.options.window_s},
+          {"hop_s", d.options.hop_s},
+          {"training_windows", d.windows},
+          {"min_feature_std", kMinFeatureStd},
+          {"div_k", number(d.div_k)},
+          {"div_g", number(d.div_g)},
+          {"pfc", number(d.pfc)},
+          {"halves",
+           {{"windows", {d.halves_windows[0], d.halves_windows[1]}},
+            {"fid_k", number(d.halves_fid_k)},
+            {"fid_g", number(d.halves_fid_g)}}},
+          {"smpl_from", smpl}};
+}
+
 json to_json(const Reference& r) {
   json bones = json::object();
   for (std::size_t b = 0; b < r.bones.size(); ++b) bones[r.bones[b]] = number(r.bone_lengths_m[b]);
+  json rigid = json::object(), spread = json::object();
+  for (std::size_t p = 0; p < r.rigid.size(); ++p) {
+    rigid[r.rigid[p]] = number(r.rigid_pairs.length_m[p]);
+    spread[r.rigid[p]] = number(r.rigid_pairs.spread[p]);
+  }
   json floor = json::object();
   for (std::size_t f = 0; f < r.foot_joints.size(); ++f) floor[r.foot_joints[f]] = number(r.feet.floor_m[f]);
   return {{"from", "training frames"},
           {"bone_lengths_m", bones},
+          {"rigid_pairs_m", rigid},
+          {"rigid_pair_spread", spread},
+          {"rigid_max_spread", kRigidSpread},
           {"foot_floor_m", floor},
           {"foot_contact_margin_m", r.feet.margin_m},
           {"foot_slide_mps", r.feet.slide_mps},
@@ -415,7 +469,8 @@ json to_json(const Reference& r) {
           {"novelty",
            {{"training_windows", r.novelty_windows},
             {"window_s", r.novelty.window_s},
-            {"frame_step", r.novelty.frame_step}}}};
+            {"frame_step", r.novelty.frame_step}}},
+          {"distribution", r.distribution ? to_json(*r.distribution) : json(nullptr)}};
 }
 
 }  // namespace

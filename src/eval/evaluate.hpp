@@ -2,18 +2,19 @@
 // corpus's held-out clips: its validation NLL, then a generated stretch from
 // each of a few held-out primes, measured (metrics.hpp) beside the same
 // figures for the MSE-LSTM baseline, constant-velocity extrapolation (the
-// paper's eq. 7) and the real held-out dance.
+// paper's eq. 7) and the real held-out dance; and the distribution measures
+// of the dance papers (distribution.hpp: FID_k, FID_g, Div_k, Div_g, PFC).
 #pragma once
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "eval/distribution.hpp"
 #include "eval/metrics.hpp"
 #include "motion/clip.hpp"
 
@@ -58,11 +59,13 @@ struct MotionFigures {
   std::size_t clips = 0;
   double seconds = 0;  // of motion measured, all clips together
   BoneDeviation bones;
+  DistanceDeviation stretch;  // over the reference's rigid pairs
   Energy energy;
   double jerk_mps3 = 0;
   FootSkating feet;
   std::optional<Diversity> diversity;
   std::optional<Novelty> novelty;
+  std::optional<Distribution> distribution;  // absent where the skeleton has no SMPL map, or no window fits
 };
 
 struct Method {
@@ -77,12 +80,15 @@ struct Method {
 struct Reference {
   std::vector<std::string> bones;  // "Parent-Child"
   std::vector<double> bone_lengths_m;
+  std::vector<std::string> rigid;  // "A-B", the rigid pairs (bones among them)
+  RigidPairs rigid_pairs;
   std::vector<std::string> foot_joints;
   FootContact feet;
   double energy_mps = 0;  // real dance's mean joint speed
   double freeze_below_mps = 0;
   std::size_t novelty_windows = 0;  // training windows searched
   NoveltyOptions novelty;
+  std::optional<DistributionReference> distribution;  // absent where the skeleton has no SMPL map
 };
 
 struct Report {

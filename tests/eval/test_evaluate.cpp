@@ -95,6 +95,11 @@ TEST_F(EvalTest, ReportsTheModelBesideItsBaselinesAndRealDance) {
     EXPECT_EQ(method(key).motion.energy.windows, 4u * 20) << key;
   }
   EXPECT_EQ(method("real").motion.clips, 2u);
+  ASSERT_TRUE(report->reference.distribution);
+  for (const char* key : {"model", "mse_baseline", "constant_velocity"}) {
+    ASSERT_TRUE(method(key).motion.distribution) << key;
+    EXPECT_EQ(method(key).motion.distribution->windows, 4u * 7) << key << ": 7 windows of 5 s every 2.5 s in 20 s";
+  }
   EXPECT_EQ(report->reference.foot_joints,
             (std::vector<std::string>{"AnkleLeft", "FootLeft", "AnkleRight", "FootRight"}));
 }
@@ -109,6 +114,22 @@ TEST_F(EvalTest, ConstantVelocityDriftsWhileRealDanceKeepsItsBones) {
   EXPECT_GT(cv.mean_m, 10 * real.mean_m);
   std::cout << "  bone deviation: constant velocity " << cv.over_time_m[0] * 100 << " -> " << cv.over_time_m[1] * 100
             << " cm, real " << real.mean_m * 100 << " cm\n";
+  // Retargeted real dance keeps its rigid distances to a few mm, but not to 0
+  // (the Kinect joints are landmarks on a CMU body, SpineShoulder a midpoint).
+  const DistanceDeviation& stretch = method("real").motion.stretch;
+  EXPECT_GT(stretch.mean_m, 0.0);
+  EXPECT_LT(stretch.mean_m, 0.01);
+  EXPECT_GT(method("constant_velocity").motion.stretch.mean_m, 10 * stretch.mean_m);
+  // Real held-out dance is not the training dance: FID above 0, and below constant velocity's.
+  const auto& real_d = method("real").motion.distribution;
+  const auto& cv_d = method("constant_velocity").motion.distribution;
+  ASSERT_TRUE(real_d && cv_d);
+  EXPECT_GT(real_d->fid_k, 0.0);
+  EXPECT_GT(real_d->fid_g, 0.0);
+  EXPECT_LT(real_d->fid_k, cv_d->fid_k);
+  EXPECT_GT(real_d->div_k, 0.0);
+  std::cout << "  real held-out: stretch " << stretch.mean_m * 100 << " cm, FID_k " << real_d->fid_k << ", FID_g "
+            << real_d->fid_g << ", PFC " << real_d->pfc << "; constant velocity FID_k " << cv_d->fid_k << "\n";
   // Real dance moves, and is new against the training takes without being far from them.
   const Energy& e = method("real").motion.energy;
   EXPECT_GT(e.mean_mps, report->reference.freeze_below_mps * 5);
@@ -159,6 +180,34 @@ TEST_F(EvalTest, TheSameSeedGivesTheSameReport) {
   EXPECT_TRUE(contains(a["notes"].dump(), "no --baseline given")) << a["notes"];
 }
 
+// Rigid stretch works on any skeleton; the SMPL measures need Kinect joints,
+// and a skeleton without them gets a note instead.
+TEST_F(EvalTest, ASkeletonWithoutKinectJointsLeavesTheDistributionOutWithANote) {
+  const Corpus native = load_corpus(path("native"));
+  nn::ModelConfig model = test::tiny_model();
+  model.input = static_cast<int>(native.skeleton.size() * 3);
+  train::TrainConfig c;
+  c.model = model;
+  c.seq = 16;
+  c.batch = 2;
+  c.steps = 2;  // a run folder to load, not dance
+  c.val_every = 2;
+  c.val_windows = 2;
+  train::train(native, "native", c, path("native-run"), false, [](const train::StepReport&) {});
+  const Report r = evaluate({path("native-run"), path("native"), std::nullopt},
+                            {.primes = 1, .prime_seconds = 2, .seconds = 6, .variations = 1});
+  EXPECT_FALSE(r.reference.distribution);
+  for (const Method& m : r.methods) EXPECT_FALSE(m.motion.distribution) << m.key;
+  const std::string notes = json(r.notes).dump();
+  EXPECT_TRUE(contains(notes, "FID_k, FID_g, Div_k, Div_g and PFC are left out")) << notes;
+  EXPECT_TRUE(contains(notes, "skeleton: has no SpineBase")) << notes;
+  EXPECT_GT(r.reference.rigid.size(), native.skeleton.bones().size() / 2);
+  EXPECT_TRUE(std::isfinite(r.find("real")->motion.stretch.mean_m));
+  const json j = to_json(r);
+  EXPECT_TRUE(j["reference"]["distribution"].is_null());
+  EXPECT_TRUE(j["methods"]["model"]["distribution"].is_null());
+}
+
 TEST_F(EvalTest, RefusesRunsAndCorporaThatDoNotFit) {
   try {
     evaluate({path("mdn"), path("native"), std::nullopt}, kSmall);
@@ -196,7 +245,8 @@ TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
   std::cout << r.output;
   for (const char* part :
        {"NLL/frame", "MDN model", "MSE LSTM", "constant velocity", "real held-out", "bone deviation, mean (cm)",
-        "10-20 s", "frozen 1-s windows", "foot skating", "diversity across variations", "novelty", "wrote "})
+        "10-20 s", "frozen 1-s windows", "foot skating", "diversity across variations", "novelty",
+        "rigid stretch, mean", "FID_k", "FID_g", "Div_k", "Div_g", "PFC", "two halves of the training clips", "wrote "})
     EXPECT_TRUE(contains(r.output, part)) << part << "\n" << r.output;
   const json j = json::parse(read_file(file));
   EXPECT_EQ(j["format"], "chor.eval");
@@ -204,11 +254,23 @@ TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
   EXPECT_EQ(j["primes"].size(), 2u);
   EXPECT_EQ(j["reference"]["bone_lengths_m"].size(), 24u);
   EXPECT_TRUE(j["reference"]["bone_lengths_m"]["KneeLeft-AnkleLeft"].is_number());
+  EXPECT_TRUE(j["reference"]["rigid_pairs_m"]["HipLeft-HipRight"].is_number()) << j["reference"]["rigid_pairs_m"];
+  EXPECT_TRUE(j["reference"]["rigid_pairs_m"]["ShoulderLeft-ShoulderRight"].is_number());
+  EXPECT_FALSE(j["reference"]["rigid_pairs_m"].contains("ShoulderLeft-WristLeft")) << "across a bending elbow";
+  EXPECT_GT(j["reference"]["rigid_pairs_m"].size(), 24u) << "more than the bones";
+  const json& dist = j["reference"]["distribution"];
+  EXPECT_GT(dist["training_windows"].get<int>(), 2);
+  EXPECT_TRUE(dist["halves"]["fid_k"].is_number());
+  EXPECT_EQ(dist["smpl_from"]["left_collar"], json({"SpineShoulder", "ShoulderLeft"}));
   for (const char* key : {"model", "mse_baseline", "constant_velocity", "real"}) {
     const json& m = j["methods"][key];
     ASSERT_TRUE(m.is_object()) << key;
     for (const char* field : {"bone_deviation", "energy", "jerk_mps3", "foot_skating", "diversity", "novelty"})
       EXPECT_TRUE(m.contains(field)) << key << "." << field;
+    for (const char* field : {"mean_cm", "mean_percent", "p95_cm", "over_time_cm"})
+      EXPECT_TRUE(m["rigid_stretch"].contains(field)) << key << ".rigid_stretch." << field;
+    for (const char* field : {"fid_k", "fid_g", "div_k", "div_g", "pfc"})
+      EXPECT_TRUE(m["distribution"][field].is_number()) << key << ".distribution." << field;
     EXPECT_EQ(m["bone_deviation"]["over_time_cm"].size(), std::string(key) == "real" ? 1u : 2u)
         << key << ": 20 s in windows of 10 s (the held-out clips are shorter)";
   }
