@@ -53,10 +53,14 @@
 // Sample size. With 72 kinetic dimensions, a covariance from ~100-200
 // windows (overlapping ones, which are not independent) is noisy: FID has a
 // positive bias that shrinks with more windows, and two halves of the same
-// real dance do not score 0. chor eval reports that floor (reference
-// fid_k/fid_g between two halves of the training clips); compare FIDs only
-// with the same window count, and well above the floor. The README's chor
-// eval section gives the measurement.
+// real dance do not score 0. Measured on the CMU corpus (345 training
+// windows): n windows drawn from the training windows themselves score
+// FID_k 47 +- 22 at n = 10, 26 at 20, 16 at 40, 5.6 at 80 (FID_g 20, 11,
+// 5.7, 2.6); two halves of the training clips 30 and 5.8. So under ~100
+// windows FID mostly measures the count. chor eval reports that floor
+// (reference fid_k/fid_g between two halves of the training clips) and each
+// method's window count; compare FIDs only at similar counts, and well above
+// the floor. The README's chor eval section gives the whole measurement.
 #pragma once
 #include <array>
 #include <cstddef>
