@@ -175,7 +175,7 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
     bones_.emplace(model.skeleton, median_bone_lengths(prime));
     repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
   }
-  if (rigid) rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime));
+  if (rigid) rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime), stiff_joints(prime));
   prime_network(prime);
 }
 

@@ -122,7 +122,7 @@ class Generator {
   float previous_root_[3] = {};
   std::vector<float> held_;        // [streams, values] the frames before, held to the bones
   std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
-  std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths
+  std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths, its stiff joints
   long generated_ = 0;
 };
 

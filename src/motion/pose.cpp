@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "motion/bones.hpp"
 
@@ -72,16 +73,45 @@ std::vector<Vec3> rest_offsets_at_clip_lengths(const Clip& clip) {
   return rest;
 }
 
-PoseSolver::PoseSolver(const Skeleton& s, std::vector<Vec3> rest)
-    : skeleton_(s), rest_(std::move(rest)), children_(children_of(s)), order_(depth_first_order(s, children_)),
-      world_(s.size()), solved_(s.size()) {}
+std::vector<bool> stiff_joints(const Clip& clip, double max_spread, std::size_t min_frames) {
+  const Skeleton& s = clip.skeleton;
+  std::vector<bool> stiff(s.size(), false);
+  if (clip.frames() < std::max<std::size_t>(min_frames, 2)) return stiff;
+  const std::vector<std::vector<int>> children = children_of(s);
+  std::vector<double> d(clip.frames());
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    const int p = s.parents[j];
+    if (p < 0 || children[j].empty()) continue;
+    bool straight = true;
+    for (int c : children[j]) {
+      for (std::size_t t = 0; t < clip.frames(); ++t)
+        d[t] = length(minus(position(clip.frame(t), c), position(clip.frame(t), p)));
+      double mean = 0, var = 0;
+      for (double v : d) mean += v / static_cast<double>(d.size());
+      for (double v : d) var += (v - mean) * (v - mean) / static_cast<double>(d.size());
+      std::vector<double> sorted = d;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      const double median = sorted[sorted.size() / 2];
+      straight = straight && median > kMinLength && std::sqrt(var) / median <= max_spread;
+    }
+    stiff[j] = straight;
+  }
+  return stiff;
+}
+
+PoseSolver::PoseSolver(const Skeleton& s, std::vector<Vec3> rest, std::vector<bool> stiff)
+    : skeleton_(s), rest_(std::move(rest)), stiff_(std::move(stiff)), children_(children_of(s)),
+      order_(depth_first_order(s, children_)), world_(s.size()), solved_(s.size()) {
+  if (!stiff_.empty() && stiff_.size() != s.size()) throw std::invalid_argument("PoseSolver: one stiff flag a joint");
+}
 
 void PoseSolver::solve(const float* frame) {
   for (int j : order_) {
     const int p = skeleton_.parents[j];
     const Mat3& parent_world = p < 0 ? kIdentity3 : world_[p];
     solved_[j] = p < 0 ? position(frame, j) : plus(solved_[p], rotate(world_[p], rest_[j]));
-    world_[j] = fit(j, parent_world, frame);
+    // A stiff joint turns with its parent, which was fitted to its children.
+    world_[j] = p >= 0 && !stiff_.empty() && stiff_[j] ? world_[p] : fit(j, parent_world, frame);
   }
 }
 
@@ -95,16 +125,23 @@ void PoseSolver::solved_frame(float* frame) const {
     for (int a = 0; a < 3; ++a) frame[3 * j + a] = static_cast<float>(solved_[j][a]);
 }
 
+// The rest direction from `joint` to `child` (reached through `through`, the
+// rest offset of the stiff joints between them) against where the frame has
+// the child; a stiff child brings its own children in as well.
+void PoseSolver::add_pairs(int j, int c, const Vec3& through, const float* frame) {
+  const Vec3 a = plus(through, rest_[c]);
+  const Vec3 b = minus(position(frame, c), solved_[j]);
+  const double la = length(a), lb = length(b);
+  if (la > kMinLength && lb > kMinLength) pairs_.push_back({times(a, 1 / la), times(b, 1 / lb), la * la});
+  if (!stiff_.empty() && stiff_[c])
+    for (int g : children_[c]) add_pairs(j, g, a, frame);
+}
+
 // The joint's world rotation: the smallest turn from its parent's that points
 // its one bone, or the best fit for several bones; its parent's for none.
 Mat3 PoseSolver::fit(int j, const Mat3& parent_world, const float* frame) {
   pairs_.clear();
-  for (int c : children_[j]) {
-    const Vec3& a = rest_[c];
-    const Vec3 b = minus(position(frame, c), solved_[j]);
-    const double la = length(a), lb = length(b);
-    if (la > kMinLength && lb > kMinLength) pairs_.push_back({times(a, 1 / la), times(b, 1 / lb), la * la});
-  }
+  for (int c : children_[j]) add_pairs(j, c, Vec3{0, 0, 0}, frame);
   if (pairs_.empty()) return parent_world;
   if (pairs_.size() == 1) return multiply(rotation_between(rotate(parent_world, pairs_[0].a), pairs_[0].b), parent_world);
   return best_fit_rotation(pairs_, parent_world);

@@ -28,13 +28,23 @@ std::vector<Vec3> rest_offsets_for(const Clip& clip);
 // in the skeleton's rest shape.
 std::vector<Vec3> rest_offsets_at_clip_lengths(const Clip& clip);
 
+// Joints that a clip keeps straight: a joint is stiff when the distance from
+// its parent to each of its children varies by at most `max_spread` (std /
+// median) over the clip's frames, so it does not bend (the CMU dancers' wrists,
+// hands and upper spine: 0.2-2 % against 5 % and more for a knee or elbow).
+// Needs `min_frames` frames to tell; fewer give no stiff joints.
+constexpr double kStiffSpread = 0.035;  // eval's kRigidSpread: the rigid pairs it measures
+std::vector<bool> stiff_joints(const Clip& clip, double max_spread = kStiffSpread, std::size_t min_frames = 30);
+
 // World rotations and positions of a skeleton, one frame at a time, so that
 // every bone points from its (solved) parent towards the frame's joint.
 // Solved positions are forward kinematics of the solved rotations on the
 // rest offsets: on the skeleton by construction, whatever the frame was.
+// A stiff joint keeps its rest rotation relative to its parent: its parent's
+// rotation is fitted to the stiff joint's children too (one rigid body).
 class PoseSolver {
  public:
-  PoseSolver(const Skeleton& skeleton, std::vector<Vec3> rest);
+  PoseSolver(const Skeleton& skeleton, std::vector<Vec3> rest, std::vector<bool> stiff = {});
 
   const std::vector<int>& order() const { return order_; }
   const std::vector<std::vector<int>>& children() const { return children_; }
@@ -52,9 +62,11 @@ class PoseSolver {
 
  private:
   Mat3 fit(int joint, const Mat3& parent_world, const float* frame);
+  void add_pairs(int joint, int child, const Vec3& through, const float* frame);
 
   const Skeleton& skeleton_;
   std::vector<Vec3> rest_;
+  std::vector<bool> stiff_;  // per joint (empty: none)
   std::vector<std::vector<int>> children_;
   std::vector<int> order_;
   std::vector<Mat3> world_;
