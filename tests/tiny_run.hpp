@@ -17,17 +17,23 @@ namespace chor::test {
 
 inline nn::ModelConfig tiny_model() { return {.input = 75, .hidden = 16, .layers = 2, .mixtures = 3}; }
 
-inline std::filesystem::path train_tiny_model(const Corpus& corpus, const std::filesystem::path& run,
-                                              const nn::ModelConfig& model = tiny_model(),
-                                              Coordinates coords = Coordinates::World) {
+// The tiny model's training: 20 steps of 4 windows of 16 frames.
+inline train::TrainConfig tiny_config(const nn::ModelConfig& model = tiny_model()) {
   train::TrainConfig c;
   c.model = model;
-  c.coords = coords;
   c.seq = 16;
   c.batch = 4;
   c.steps = 20;
   c.val_every = 10;
   c.val_windows = 4;
+  return c;
+}
+
+inline std::filesystem::path train_tiny_model(const Corpus& corpus, const std::filesystem::path& run,
+                                              const nn::ModelConfig& model = tiny_model(),
+                                              Coordinates coords = Coordinates::World) {
+  train::TrainConfig c = tiny_config(model);
+  c.coords = coords;
   train::train(corpus, "corpus", c, run, false, [](const train::StepReport&) {});
   return run;
 }

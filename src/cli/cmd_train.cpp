@@ -25,6 +25,7 @@ namespace {
 
 struct TrainArgs {
   std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn", coords = "world";
+  std::string augment = "none", mirror_map;
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -108,6 +109,8 @@ train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
     config.coords = *parse_coordinates(a.coords);
     config.model.head = a.loss == "mse" ? nn::HeadKind::Mse : nn::HeadKind::Mdn;
     config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
+    config.augment = parse_augment(a.augment, "--augment");
+    config.augment.mirror_map = a.mirror_map;
   }
   config.validate();
   return config;
@@ -159,6 +162,9 @@ void run_train(TrainArgs& a, train::Collective& job) {
     fmt::print(stderr, "training {}x{} peephole LSTM + MDN (m {}) on {} ({} training frames), B {} T {}, {}\n",
                config.model.layers, config.model.hidden, config.model.mixtures, a.corpus, corpus.frames(Split::Train),
                config.batch, config.seq, train::to_string(config.optimizer.kind));
+    if (config.augment.any())
+      fmt::print(stderr, "augmented: {} (copies of the training clips; validation stays real)\n",
+                 augment_words(config.augment));
     if (job.size() > 1)
       fmt::print(stderr, "data-parallel: {} ranks, {} windows each of every batch of {} ({}), gradients summed in "
                          "buckets of {} MiB\n",
@@ -218,6 +224,13 @@ void add_train_command(CLI::App& app) {
                   "Auto-conditioning: alternate N frames read from the data with N read from the network's own "
                   "samples (long generation); 0: off")
       ->capture_default_str();
+  cmd->add_option("--augment", a->augment,
+                  "Copies of the training clips, comma-separated: mirror (left-right, joints swapped), yaw (each copy "
+                  "turned about the vertical), tempo (10 % slower and faster); or none")
+      ->capture_default_str();
+  cmd->add_option("--mirror-map", a->mirror_map,
+                  "JSON {\"HandLeft\": \"HandRight\", ...} pairing the joints for --augment mirror (default: from "
+                  "their names)");
   cmd->add_option("--init", c.init, "Start from the best weights of this run (fine-tuning; same model and corpus)");
   cmd->add_option("--val-every", c.val_every, "Steps between validations")->capture_default_str();
   cmd->add_option("--val-windows", c.val_windows, "Validation windows")->capture_default_str();

@@ -41,9 +41,11 @@ void TrainConfig::validate() const {
   need(input_noise >= 0 && input_noise <= 10, "--input-noise", "must be between 0 and 10 (normalized units)");
   need(auto_condition >= 0 && auto_condition <= 1000, "--auto-condition", "must be between 0 and 1000 frames");
   need(!(auto_condition > 0 && tbptt), "--auto-condition", "does not combine with --tbptt");
+  augment.validate();
 }
 
-json to_json(const TrainConfig& c) {
+// Every setting but the augmentation's.
+static json settings_json(const TrainConfig& c) {
   const nn::ModelConfig& m = c.model;
   const OptimizerConfig& o = c.optimizer;
   return {{"model",
@@ -57,6 +59,13 @@ json to_json(const TrainConfig& c) {
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
           {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition},
           {"init", c.init.empty() ? json(nullptr) : json(c.init)}, {"coordinates", to_string(c.coords)}};
+}
+
+json to_json(const TrainConfig& c) {
+  json out = settings_json(c);
+  // Only an augmented run says so: other runs' config.json stay as they were.
+  if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
+  return out;
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -95,6 +104,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   const auto parsed = parse_coordinates(coords);
   if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not world or root-relative", coords));
   c.coords = *parsed;
+  if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
   return c;
 }
 
@@ -572,13 +582,25 @@ json log_line(const StepReport& r, int dims, double lr, int ranks) {
   return line;
 }
 
+// The corpus training reads: `recorded` with config.augment's copies of its
+// training clips (motion/augment.hpp) in `storage`, or `recorded` itself.
+// Every rank builds the same (a pure function of corpus, options and seed);
+// a mirror map missing on one node fails there and PeerFailed elsewhere.
+const Corpus& with_augmentation(const Corpus& recorded, const TrainConfig& config, Collective& comm, Corpus& storage) {
+  if (!config.augment.any()) return recorded;
+  on_every_rank(comm, [&] { storage = augment_corpus(recorded, config.augment, config.seed); });
+  return storage;
+}
+
 }  // namespace
 
-RunMetrics train(const Corpus& imported, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
+RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const TrainConfig& given, const fs::path& run,
                  bool resume, const std::function<void(const StepReport&)>& report, const DataParallel& parallel) {
   Collective& comm = parallel.comm ? *parallel.comm : single_process();
   const bool lead = comm.rank() == 0;  // writes the run folder and reports
   TrainConfig config = given;
+  Corpus augmented;  // positions, before any conversion: every coordinate system reads the copies
+  const Corpus& imported = with_augmentation(recorded, config, comm, augmented);
   // World frames are the corpus itself: only other coordinates need a converted copy.
   const bool world = config.coords == Coordinates::World;
   const Corpus converted = world ? Corpus{} : in_coordinates(imported, config.coords);

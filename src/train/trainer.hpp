@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "motion/augment.hpp"
 #include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "nn/model.hpp"
@@ -57,6 +58,9 @@ struct TrainConfig {
   // What a frame the network reads holds (motion/coordinates.hpp):
   // world positions (the paper's) or root-relative pose + root velocity.
   Coordinates coords = Coordinates::World;
+  // Copies of the training clips mirrored, turned, played faster and slower
+  // (motion/augment.hpp), drawn from `seed`; validation stays real. Off by default.
+  AugmentOptions augment;
   void validate() const;
 };
 
@@ -132,8 +136,9 @@ nlohmann::json to_json(const RunMetrics& m);
 // mean NLL per frame on the same validation windows as validation_nll.
 double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows);
 
-// `corpus` is as imported (positions); training and validation read it in
-// config.coords (in_coordinates), and config.json records that normalization.
+// `corpus` is as imported (positions); with config.augment its training clips
+// gain their copies first (augment_corpus), then training and validation read
+// it in config.coords (in_coordinates), and config.json records that normalization.
 // Trains from scratch (run must not hold a run yet, or replace) or resumes
 // from run/checkpoints/latest (config from run/config.json, `steps` may grow).
 // `report` is called after every step (on rank 0 of a job). Throws ParameterError / InputError,

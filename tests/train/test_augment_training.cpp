@@ -1,0 +1,106 @@
+// Training on an augmented corpus (TrainConfig::augment): config.json records
+// it, a resumed run rebuilds the same copies, and the CLI refuses bad words.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "common/errors.hpp"
+#include "motion/augment.hpp"
+#include "motion/clip_store.hpp"
+#include "train/trainer.hpp"
+#include "train/windows.hpp"
+#include "tiny_run.hpp"
+
+namespace chor::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+// 20 s of one salsa take, its last fifth held out.
+const Corpus& salsa_corpus() {
+  static const Corpus corpus = [] {
+    const Clip whole = import_clip(test::salsa("02.bvh"), test::salsa_options());
+    std::vector<Clip> clips = {slice_frames(whole, 0, 600)};
+    return build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
+  }();
+  return corpus;
+}
+
+// The tiny model, root-relative, on every augmentation, checkpointed every 10 steps.
+TrainConfig tiny_config(long steps) {
+  TrainConfig c = test::tiny_config();
+  c.steps = steps;
+  c.checkpoint_every = 10;
+  c.coords = Coordinates::RootRelative;
+  c.augment = parse_augment("mirror,yaw,tempo");
+  return c;
+}
+
+void quietly_train(const TrainConfig& c, const fs::path& run, bool resume) {
+  train(salsa_corpus(), "corpus", c, run, resume, [](const StepReport&) {});
+}
+
+TEST(AugmentTraining, ConfigRecordsItAndAResumedRunRebuildsTheSameCopies) {
+  test::TempDir tmp;
+  quietly_train(tiny_config(20), tmp.path / "once", false);
+  quietly_train(tiny_config(10), tmp.path / "twice", false);
+  // Resumed as chor train --resume does: the configuration from config.json.
+  const nlohmann::json config = read_json_file(tmp.path / "twice" / "config.json");
+  TrainConfig again = train_config_from_json(config.at("train"), "config.json");
+  EXPECT_EQ(config.at("train").at("augment").at("transforms"), nlohmann::json({"mirror", "yaw", "tempo"}));
+  EXPECT_EQ(augment_to_json(again.augment), augment_to_json(tiny_config(10).augment));
+  again.steps = 20;
+  quietly_train(again, tmp.path / "twice", true);
+  const std::vector<float> once = load_model(tmp.path / "once", "latest").params;
+  EXPECT_TRUE(once == load_model(tmp.path / "twice", "latest").params) << "10 + resume + 10 steps differ from 20";
+
+  // The normalization recorded is that of the augmented training frames, in the run's coordinates.
+  const Corpus expected = in_coordinates(augment_corpus(salsa_corpus(), again.augment, again.seed), again.coords);
+  EXPECT_EQ(config.at("normalization").at("mean").get<std::vector<float>>(), expected.normalization.mean);
+  const Corpus plain = in_coordinates(salsa_corpus(), again.coords);
+  EXPECT_NE(config.at("normalization").at("mean").get<std::vector<float>>(), plain.normalization.mean);
+
+  // An unknown transform in config.json is refused, naming the field.
+  nlohmann::json bad = config.at("train");
+  bad["augment"]["transforms"] = {"mirror", "flip"};
+  try {
+    train_config_from_json(bad, "config.json");
+    FAIL() << "accepted transform 'flip'";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "train.augment.transforms");
+    EXPECT_NE(std::string(e.what()).find("'flip'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(AugmentTraining, RunsWithoutAugmentationWriteNoAugmentField) {
+  test::TempDir tmp;
+  TrainConfig c = tiny_config(2);
+  c.augment = {};
+  quietly_train(c, tmp.path / "run", false);
+  EXPECT_FALSE(read_json_file(tmp.path / "run" / "config.json").at("train").contains("augment"));
+}
+
+TEST(AugmentTraining, CliTrainsWithMirrorAndRefusesUnknownWords) {
+  test::TempDir tmp;
+  save_corpus(salsa_corpus(), tmp.path / "corpus", false);
+  const std::string common = fmt::format("train {} --layers 1 --hidden 16 --mixtures 2 --seq 8 --batch 2 --steps 3 "
+                                         "--val-windows 2 -q",
+                                         (tmp.path / "corpus").string());
+  const test::CliResult ok = test::run_chor(common + " --augment mirror -o " + (tmp.path / "run").string());
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const nlohmann::json config = read_json_file(tmp.path / "run" / "config.json");
+  EXPECT_EQ(config.at("train").at("augment").at("transforms"), nlohmann::json({"mirror"}));
+
+  const test::CliResult bad = test::run_chor(common + " --augment mirror,flip -o " + (tmp.path / "bad").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--augment: 'flip'"), std::string::npos) << bad.output;
+
+  const test::CliResult no_map = test::run_chor(common + " --augment mirror --mirror-map " +
+                                                (tmp.path / "absent.json").string() + " -o " +
+                                                (tmp.path / "nomap").string());
+  EXPECT_EQ(no_map.exit_code, 1) << no_map.output;
+  EXPECT_NE(no_map.output.find("absent.json"), std::string::npos) << no_map.output;
+}
+
+}  // namespace
+}  // namespace chor::train
