@@ -22,6 +22,7 @@ inline std::filesystem::path train_tiny_model(const Corpus& corpus, const std::f
                                               Coordinates coords = Coordinates::World) {
   train::TrainConfig c;
   c.model = model;
+  c.model.input = FrameCodec(coords, corpus.skeleton, "corpus").width();  // 75 on kinect25, but 112 in rotations
   c.coords = coords;
   c.seq = 16;
   c.batch = 4;

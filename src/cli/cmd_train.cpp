@@ -78,8 +78,8 @@ void print_metrics(const train::RunMetrics& m, int seq, const std::string& model
 
 // The paper's eq. (7) needs no training: measure it and write its metrics.
 void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
-  const train::RunMetrics m =
-      train::baseline_metrics(train::in_coordinates(corpus, *parse_coordinates(a.coords)), a.config.seq, a.config.val_windows);
+  const FrameCodec codec(*parse_coordinates(a.coords), corpus.skeleton, a.corpus);
+  const train::RunMetrics m = train::baseline_metrics(train::model_frames(corpus, codec), a.config.seq, a.config.val_windows);
   fs::create_directories(a.run);
   nlohmann::json j = train::to_json(m);
   j["model"] = {{"name", "constant-velocity"}, {"val_nll", nullptr},
@@ -107,7 +107,7 @@ train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
     config.model.delta = a.target == "delta";
     config.coords = *parse_coordinates(a.coords);
     config.model.head = a.loss == "mse" ? nn::HeadKind::Mse : nn::HeadKind::Mdn;
-    config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
+    config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
   }
   config.validate();
   return config;
@@ -197,10 +197,12 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"absolute", "delta"}));
   cmd->add_option("--coords", a->coords,
-                  "What a frame holds: world (joint positions, the paper's) or root-relative (the pose relative to "
-                  "the root, with the root's height and floor velocity), which cannot drift apart in long generation")
+                  "What a frame holds: world (joint positions, the paper's), root-relative (the pose relative to "
+                  "the root, with the root's height and floor velocity), which cannot drift apart in long generation, "
+                  "or rotations (each joint's rotation and the root's motion, decoded by forward kinematics), which "
+                  "cannot stretch the body either (needs a skeleton with rest offsets: BVH)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"world", "root-relative"}));
+      ->check(CLI::IsMember({"world", "root-relative", "rotations"}));
   cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; the paper: 1024)")->capture_default_str();
   cmd->add_option("--batch", c.batch, "Windows per step (the paper: 512)")->capture_default_str();
   auto* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();

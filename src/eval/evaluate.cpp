@@ -62,16 +62,14 @@ void check_splits(const Corpus& corpus, const std::string& file) {
 // The validation clips in the network's coordinates and with its own
 // normalization: a corpus other than the one it was trained on is read the
 // way the network reads.
-Corpus held_out(const Corpus& corpus, const generate::Model& m) {
-  Corpus v;
-  v.skeleton_name = corpus.skeleton_name;
-  v.skeleton = corpus.skeleton;
-  v.fps = corpus.fps;
+train::ModelFrames held_out(const Corpus& corpus, const generate::Model& m) {
+  const FrameCodec codec(m.coords, m.skeleton, (m.run / "config.json").string());
+  train::ModelFrames frames;
+  frames.dims = codec.width();
+  frames.normalization = m.normalization;
   for (const CorpusClip& c : corpus.clips)
-    if (c.split == Split::Validation) v.clips.push_back(c);
-  v = train::in_coordinates(v, m.coords);
-  v.normalization = m.normalization;
-  return v;
+    if (c.split == Split::Validation) frames.entries.push_back(train::model_entry(c, codec));
+  return frames;
 }
 
 train::TrainConfig training_of(const generate::Model& m) {

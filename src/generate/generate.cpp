@@ -71,14 +71,14 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   m.skeleton = skeleton_from_json(skeleton, file);
   m.skeleton_name = skeleton.value("name", "native");
   const std::size_t values = static_cast<std::size_t>(m.network.layout.config.input);
-  if (values != m.skeleton.size() * 3)
+  // load_model has parsed train.coordinates (InputError naming it when unknown).
+  m.coords = *parse_coordinates(json_field<json>(config, "train", file).value("coordinates", "world"));
+  const FrameCodec codec(m.coords, m.skeleton, file);
+  if (values != static_cast<std::size_t>(codec.width()))
     throw InputError(file, 0, "skeleton",
-                     fmt::format("has {} joints, the model reads {} values a frame", m.skeleton.size(), values));
-  const std::string coords = json_field<json>(config, "train", file).value("coordinates", "world");
-  if (!parse_coordinates(coords))
-    throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not world or root-relative", coords));
-  m.coords = *parse_coordinates(coords);
-  m.root = root_joint(m.skeleton);
+                     fmt::format("has {} joints, whose {} frames hold {} values; the model reads {} a frame",
+                                 m.skeleton.size(), to_string(m.coords), codec.width(), values));
+  m.root = codec.root();
   const json normalization = json_field<json>(config, "normalization", file);
   m.normalization.mean = float_list(normalization, "mean", values, file);
   m.normalization.std = float_list(normalization, "std", values, file);
@@ -155,22 +155,31 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
 
 Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
                      const nn::SamplingControls& sampling, bool bf16, bool hold_bones, bool rigid)
-    : model_(model), sampling_(sampling), streams_(streams), values_(model.network.layout.config.input) {
+    : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()), sampling_(sampling),
+      streams_(streams), width_(model.network.layout.config.input),
+      values_(static_cast<int>(model.skeleton.size() * 3)) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   ws_.weights_fixed = true;  // pack the recurrent weights once, not at every frame
   ws_.bf16 = bf16;
-  draw_.resize(values_);
-  model_frame_.resize(values_);
-  // Root-relative frames are decoded from the root before: the prime's last.
-  repeat_rows(prime.frame(prime.frames() - 1), values_, streams_, frame_);
-  if (hold_bones) {
+  draw_.resize(width_);
+  model_frame_.resize(width_);
+  // Rotation frames are posed on the prime's body (InputError if a bone of
+  // it is too short to solve); other frames have none.
+  body_ = codec_.body_of(prime, where(prime));
+  // Frames are decoded from the stream's previous root and heading: the prime's last.
+  streams_state_.assign(streams_, codec_.last_state(prime, body_));
+  frame_.resize(static_cast<std::size_t>(streams_) * values_);
+  // Decoded rotation frames are on the prime's body already: holding them to
+  // its bone lengths, or solving them onto its rigid body, would change nothing.
+  const bool positions = model.coords != Coordinates::Rotations;
+  if (hold_bones && positions) {
     bones_.emplace(model.skeleton, median_bone_lengths(prime));
     repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
   }
-  if (rigid) rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime));
+  if (rigid && positions) rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime));
   prime_network(prime);
 }
 
@@ -181,18 +190,18 @@ void Generator::prime_network(const Clip& prime) {
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
   const int frames = static_cast<int>(prime.frames());
-  std::vector<float> x = encode_clip(model_.coords, prime);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % values_]) / spread[i % values_];
+  std::vector<float> x = codec_.encode_clip(prime);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % width_]) / spread[i % width_];
   nn::ModelWorkspace<float> ws;
   ws.weights_fixed = true;  // pack the recurrent weights once, not per chunk
   ws.bf16 = ws_.bf16;
   nn::RecurrentState<float> one;
   for (int start = 0, steps = 0; start < frames - 1; start += steps) {
     steps = std::min(kPrimeChunk, frames - 1 - start);
-    nn::model_forward<float>(L, model_.network.params.data(), x.data() + static_cast<std::size_t>(start) * values_,
+    nn::model_forward<float>(L, model_.network.params.data(), x.data() + static_cast<std::size_t>(start) * width_,
                              steps, 1, ws, &one);
   }
-  repeat_rows(x.data() + static_cast<std::size_t>(frames - 1) * values_, values_, streams_, current_);
+  repeat_rows(x.data() + static_cast<std::size_t>(frames - 1) * width_, width_, streams_, current_);
   state_.h.resize(one.h.size());
   state_.c.resize(one.c.size());
   for (std::size_t l = 0; l < one.h.size(); ++l) {
@@ -208,32 +217,33 @@ const std::vector<float>& Generator::next() {
   const std::size_t outputs = L.head.outputs();
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
-  const std::size_t joints = static_cast<std::size_t>(values_ / 3);
   float* f = model_frame_.data();
   for (int b = 0; b < streams_; ++b) {
     nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
-    float* x = current_.data() + static_cast<std::size_t>(b) * values_;
+    float* x = current_.data() + static_cast<std::size_t>(b) * width_;
     float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
-    for (int d = 0; d < values_; ++d) {
+    for (int d = 0; d < width_; ++d) {
       // A delta model's sample is the motion from the current frame.
       x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
       f[d] = x[d] * spread[d] + mean[d];
     }
-    std::copy(out + 3 * model_.root, out + 3 * model_.root + 3, previous_root_);
-    decode_frame(model_.coords, model_.root, joints, f, previous_root_, out);
+    StreamState& stream = streams_state_[b];
+    const StreamState before = stream;
+    codec_.decode(f, body_, stream, out);
     if (bones_) {
       // The network reads the frame as held, so its next step starts on the skeleton.
-      float* before = held_.data() + static_cast<std::size_t>(b) * values_;
-      bones_->hold(out, before);
-      std::copy(out, out + values_, before);
+      float* previous = held_.data() + static_cast<std::size_t>(b) * values_;
+      bones_->hold(out, previous);
+      std::copy(out, out + values_, previous);
     }
     if (rigid_) {
       rigid_->solve(out);
       rigid_->solved_frame(out);
     }
     if (bones_ || rigid_) {
-      encode_frame(model_.coords, model_.root, joints, out, previous_root_, f);
-      for (int d = 0; d < values_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
+      stream = before;
+      codec_.encode(out, stream, f);
+      for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
   }
   ++generated_;
@@ -245,7 +255,7 @@ std::vector<Clip> continuations(const Model& model, const Clip& prime, const Set
   settings.validate();
   Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
                       settings.hold_bones, settings.rigid);
-  const std::size_t values = static_cast<std::size_t>(model.network.layout.config.input);
+  const std::size_t values = model.skeleton.size() * 3;  // positions, whatever the model frame holds
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips(settings.variations);
   for (int k = 0; k < settings.variations; ++k) {

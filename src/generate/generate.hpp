@@ -77,7 +77,8 @@ struct Settings {
   bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
   bool hold_bones = false;        // put every generated frame back on the prime's bone lengths before feeding it back
   bool rigid = false;             // put every generated frame on the prime's rigid body (rotations solved, then
-                                  // forward kinematics) before feeding it back: bones and girdles cannot stretch
+                                  // forward kinematics) before feeding it back: bones and girdles cannot stretch.
+                                  // Both are no-ops for a rotations model, whose frames are on that body already.
   void validate() const;          // ParameterError naming the option
 };
 
@@ -109,16 +110,18 @@ class Generator {
   void prime_network(const Clip& prime);
 
   const Model& model_;
+  FrameCodec codec_;               // the model's frames, both ways
   nn::SamplingControls sampling_;
-  int streams_, values_;
+  int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   std::vector<std::mt19937_64> rngs_;
   nn::ModelWorkspace<float> ws_;
   nn::RecurrentState<float> state_;
-  std::vector<float> current_;     // [streams, values] the latest frame of each stream, normalized
-  std::vector<float> draw_;        // [values] one sample of the MDN
+  std::vector<float> current_;     // [streams, width] the latest model frame of each stream, normalized
+  std::vector<float> draw_;        // [width] one sample of the MDN
   std::vector<float> frame_;       // [streams, values] the latest frames in metres
-  std::vector<float> model_frame_; // [values] one frame in the model's coordinates, in metres
-  float previous_root_[3] = {};
+  std::vector<float> model_frame_; // [width] one frame in the model's coordinates, unnormalized
+  std::vector<Vec3> body_;         // rotations: the prime's rest offsets at its bone lengths, decoded on
+  std::vector<StreamState> streams_state_;  // per stream: the root and heading its next frame moves from
   std::vector<float> held_;        // [streams, values] the frames before, held to the bones
   std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
   std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths

@@ -144,14 +144,19 @@ std::size_t Corpus::clip_count(Split split) const {
 }
 
 Normalization compute_normalization(const Corpus& corpus) {
-  const std::size_t dims = corpus.skeleton.size() * 3;
+  // Statistics of the training frames only: validation stays unseen.
+  std::vector<std::span<const float>> train;
+  for (const CorpusClip& c : corpus.clips)
+    if (c.split == Split::Train) train.push_back(c.clip.positions);
+  return normalization_of(corpus.skeleton.size() * 3, train);
+}
+
+Normalization normalization_of(std::size_t dims, const std::vector<std::span<const float>>& frames) {
   std::vector<double> sum(dims, 0), sum_sq(dims, 0);
   std::size_t n = 0;
-  // Statistics of the training frames only: validation stays unseen.
-  for (const CorpusClip& c : corpus.clips) {
-    if (c.split != Split::Train) continue;
-    for (std::size_t t = 0; t < c.clip.frames(); ++t, ++n) {
-      const float* f = c.clip.frame(t);
+  for (std::span<const float> clip : frames) {
+    for (std::size_t t = 0; t + dims <= clip.size(); t += dims, ++n) {
+      const float* f = clip.data() + t;
       for (std::size_t d = 0; d < dims; ++d) {
         sum[d] += f[d];
         sum_sq[d] += static_cast<double>(f[d]) * f[d];

@@ -5,6 +5,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,10 @@ constexpr float kMinStd = 1e-3f;
 Corpus build_corpus(std::vector<Clip> clips, const SplitOptions& options, const std::string& skeleton_name);
 
 Normalization compute_normalization(const Corpus& corpus);
+// The same statistics of any frames `dims` values wide: per dimension over
+// every frame of every array, in order (what compute_normalization does with
+// the training clips).
+Normalization normalization_of(std::size_t dims, const std::vector<std::span<const float>>& frames);
 
 // Written atomically: a temporary folder renamed into place.
 void save_corpus(const Corpus& corpus, const std::filesystem::path& dir, bool replace);

@@ -62,10 +62,12 @@ std::vector<Vec3> rest_offsets_for(const Clip& clip) {
 }
 
 std::vector<Vec3> rest_offsets_at_clip_lengths(const Clip& clip) {
-  std::vector<Vec3> rest = rest_offsets_for(clip);
-  const std::vector<double> lengths = median_bone_lengths(clip);
+  return rest_offsets_at_lengths(clip.skeleton, rest_offsets_for(clip), median_bone_lengths(clip));
+}
+
+std::vector<Vec3> rest_offsets_at_lengths(const Skeleton& s, std::vector<Vec3> rest, const std::vector<double>& lengths) {
   for (std::size_t j = 0; j < rest.size(); ++j) {
-    if (clip.skeleton.parents[j] < 0) continue;
+    if (s.parents[j] < 0) continue;
     const double l = length(rest[j]);
     rest[j] = l > kMinLength ? times(rest[j], lengths[j] / l) : Vec3{0, lengths[j], 0};
   }

@@ -27,6 +27,10 @@ std::vector<Vec3> rest_offsets_for(const Clip& clip);
 // directions) scaled to the clip's median bone lengths: the clip's own body
 // in the skeleton's rest shape.
 std::vector<Vec3> rest_offsets_at_clip_lengths(const Clip& clip);
+// `rest` (a skeleton's rest offsets) with every bone scaled to `lengths` (per
+// joint, metres); a zero rest offset points up.
+std::vector<Vec3> rest_offsets_at_lengths(const Skeleton& skeleton, std::vector<Vec3> rest,
+                                          const std::vector<double>& lengths);
 
 // World rotations and positions of a skeleton, one frame at a time, so that
 // every bone points from its (solved) parent towards the frame's joint.

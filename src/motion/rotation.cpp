@@ -169,4 +169,29 @@ Mat3 best_fit_rotation(const std::vector<VectorPair>& pairs, const Mat3& prior) 
   return from_quaternion(q[0] / length, q[1] / length, q[2] / length, q[3] / length);
 }
 
+void rotation_to_6d(const Mat3& r, float* six) {
+  for (int row = 0; row < 3; ++row) {
+    six[row] = static_cast<float>(r[row * 3]);
+    six[3 + row] = static_cast<float>(r[row * 3 + 1]);
+  }
+}
+
+Mat3 rotation_from_6d(const float* six) {
+  // Below this length a column points nowhere: a sample that collapsed.
+  constexpr double kTiny = 1e-12;
+  Vec3 a = {six[0], six[1], six[2]}, b = {six[3], six[4], six[5]};
+  const double la = norm(a);
+  a = la > kTiny ? scaled(a, 1 / la) : Vec3{1, 0, 0};
+  const double along = dot(a, b);
+  b = {b[0] - along * a[0], b[1] - along * a[1], b[2] - along * a[2]};
+  double lb = norm(b);
+  if (!(lb > kTiny)) {  // collinear with the first column: any perpendicular will do
+    b = cross(a, std::abs(a[0]) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0});
+    lb = norm(b);
+  }
+  b = scaled(b, 1 / lb);
+  const Vec3 c = cross(a, b);
+  return {a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2]};
+}
+
 }  // namespace chor

@@ -1,6 +1,7 @@
-// 3x3 rotations for the BVH reader and writer: products, axis rotations,
-// Euler angles in any of the six Tait-Bryan orders, and the rotations that
-// point a skeleton's bones where given positions say.
+// 3x3 rotations for the BVH reader and writer and rotation coordinates:
+// products, axis rotations, Euler angles in any of the six Tait-Bryan orders,
+// the rotations that point a skeleton's bones where given positions say, and
+// the continuous 6D form a network reads and predicts.
 #pragma once
 #include <array>
 #include <vector>
@@ -41,5 +42,16 @@ struct VectorPair {
   double weight = 1;
 };
 Mat3 best_fit_rotation(const std::vector<VectorPair>& pairs, const Mat3& prior);
+
+// The continuous 6D form of a rotation (Zhou et al. 2019, "On the Continuity
+// of Rotation Representations in Neural Networks"): its first two columns,
+// (r00, r10, r20, r01, r11, r21). Unlike Euler angles or quaternions it has no
+// jumps a network would have to learn across.
+void rotation_to_6d(const Mat3& r, float* six);
+// Back by Gram-Schmidt: the first column normalized, the second made
+// orthogonal to it and normalized, the third their cross product. Any six
+// numbers give a rotation (det +1); a zero or collinear pair falls back to a
+// nearby axis, so a network's sample never decodes to a non-rotation.
+Mat3 rotation_from_6d(const float* six);
 
 }  // namespace chor

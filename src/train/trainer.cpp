@@ -93,7 +93,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
   const std::string coords = j.value("coordinates", "world");
   const auto parsed = parse_coordinates(coords);
-  if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not world or root-relative", coords));
+  if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not {}", coords, kCoordinateNames));
   c.coords = *parsed;
   return c;
 }
@@ -224,7 +224,8 @@ OptimizerState load_optimizer(const fs::path& file, std::size_t n) {
   return s;
 }
 
-json run_config(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config) {
+json run_config(const Corpus& corpus, const Normalization& normalization, const std::string& corpus_path,
+                const TrainConfig& config) {
   json skeleton = skeleton_to_json(corpus.skeleton);
   skeleton["name"] = corpus.skeleton_name;
   return {{"format", "chor.run"},
@@ -232,7 +233,7 @@ json run_config(const Corpus& corpus, const std::string& corpus_path, const Trai
           {"corpus", corpus_path},
           {"fps", corpus.fps},
           {"skeleton", skeleton},
-          {"normalization", {{"mean", corpus.normalization.mean}, {"std", corpus.normalization.std}}},
+          {"normalization", {{"mean", normalization.mean}, {"std", normalization.std}}},
           {"train", to_json(config)}};
 }
 
@@ -302,8 +303,8 @@ struct ValidationSet {
   int seq = 0;
 };
 
-ValidationSet make_validation_set(const Corpus& corpus, int seq, int max_windows) {
-  ValidationSet v{normalized_sequences(corpus, Split::Validation), {}, seq};
+ValidationSet make_validation_set(const ModelFrames& frames, int seq, int max_windows) {
+  ValidationSet v{normalized_sequences(frames, Split::Validation), {}, seq};
   v.refs = fixed_windows(v.seqs, seq + 1, static_cast<std::size_t>(max_windows));
   return v;
 }
@@ -388,28 +389,28 @@ RunMetrics baselines_on(const Sequences& train, const ValidationSet& v) {
 }  // namespace
 
 ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
-                                     const Corpus& corpus, int seq, int max_windows, int batch, bool bf16) {
-  return metrics_on(layout, params, make_validation_set(corpus, seq, max_windows), batch, bf16);
+                                     const ModelFrames& frames, int seq, int max_windows, int batch, bool bf16) {
+  return metrics_on(layout, params, make_validation_set(frames, seq, max_windows), batch, bf16);
 }
 
-double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus, int seq,
-                      int max_windows, int batch, bool bf16) {
-  return validation_metrics(layout, params, corpus, seq, max_windows, batch, bf16).nll;
+double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const ModelFrames& frames,
+                      int seq, int max_windows, int batch, bool bf16) {
+  return validation_metrics(layout, params, frames, seq, max_windows, batch, bf16).nll;
 }
 
-double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows) {
-  return constant_velocity_on(make_validation_set(corpus, seq, max_windows));
+double constant_velocity_mse(const ModelFrames& frames, int seq, int max_windows) {
+  return constant_velocity_on(make_validation_set(frames, seq, max_windows));
 }
 
-double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows) {
-  return previous_frame_on(motion_variance(normalized_sequences(corpus, Split::Train)),
-                           make_validation_set(corpus, seq, max_windows));
+double previous_frame_gaussian_nll(const ModelFrames& frames, int seq, int max_windows) {
+  return previous_frame_on(motion_variance(normalized_sequences(frames, Split::Train)),
+                           make_validation_set(frames, seq, max_windows));
 }
 
 // ---------------------------------------------------------------- training
 
-RunMetrics baseline_metrics(const Corpus& corpus, int seq, int max_windows) {
-  return baselines_on(normalized_sequences(corpus, Split::Train), make_validation_set(corpus, seq, max_windows));
+RunMetrics baseline_metrics(const ModelFrames& frames, int seq, int max_windows) {
+  return baselines_on(normalized_sequences(frames, Split::Train), make_validation_set(frames, seq, max_windows));
 }
 
 json to_json(const RunMetrics& m) {
@@ -424,7 +425,8 @@ json to_json(const RunMetrics& m) {
 namespace {
 
 // The weights a fresh run starts from: config.init's best, or new ones.
-std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config, const Corpus& corpus) {
+std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config,
+                                      const Normalization& normalization) {
   std::vector<float> params;
   if (config.init.empty()) {
     nn::init_parameters(layout, config.seed, params);
@@ -439,9 +441,9 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
   if (ours != theirs)
     throw ParameterError(fmt::format("--init {}: its model {} is not this run's {}", config.init, theirs.dump(), ours.dump()));
   const json& norm = from.config.at("normalization");
-  for (std::size_t i = 0; i < corpus.normalization.mean.size(); ++i)
-    if (std::abs(norm.at("mean").at(i).get<double>() - corpus.normalization.mean[i]) > 1e-6 ||
-        std::abs(norm.at("std").at(i).get<double>() - corpus.normalization.std[i]) > 1e-6)
+  for (std::size_t i = 0; i < normalization.mean.size(); ++i)
+    if (std::abs(norm.at("mean").at(i).get<double>() - normalization.mean[i]) > 1e-6 ||
+        std::abs(norm.at("std").at(i).get<double>() - normalization.std[i]) > 1e-6)
       throw ParameterError(fmt::format("--init {}: it was trained with another normalization (value {}): "
                                        "fine-tune on the corpus it was trained on",
                                        config.init, i));
@@ -457,13 +459,13 @@ struct StartingPoint {
   nn::RecurrentState<float> carried;  // truncated BPTT: every lane of the global batch
 };
 
-StartingPoint read_starting_point(const nn::ModelLayout& layout, const TrainConfig& config, const Corpus& corpus,
-                                  const fs::path& run, bool resume) {
+StartingPoint read_starting_point(const nn::ModelLayout& layout, const TrainConfig& config,
+                                  const Normalization& normalization, const fs::path& run, bool resume) {
   StartingPoint p;
   const fs::path latest = run / "checkpoints" / "latest";
   if (!resume) {
     fs::create_directories(run / "checkpoints");
-    p.params = initial_parameters(layout, config, corpus);
+    p.params = initial_parameters(layout, config, normalization);
     return p;
   }
   if (!fs::exists(latest / "state.json"))
@@ -580,12 +582,12 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
   const bool lead = comm.rank() == 0;  // writes the run folder and reports
   TrainConfig config = given;
   // World frames are the corpus itself: only other coordinates need a converted copy.
-  const bool world = config.coords == Coordinates::World;
-  const Corpus converted = world ? Corpus{} : in_coordinates(imported, config.coords);
-  const Corpus& corpus = world ? imported : converted;
-  const int dims = static_cast<int>(corpus.skeleton.size() * 3);
+  const FrameCodec codec(config.coords, imported.skeleton, corpus_path);
+  const ModelFrames frames = model_frames(imported, codec);
+  const int dims = frames.dims;
   if (config.model.input != dims)
-    throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {}", config.model.input, dims));
+    throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {} in {} coordinates",
+                                     config.model.input, dims, to_string(config.coords)));
   config.validate();
   if (config.batch < comm.size())
     throw ParameterError(fmt::format("--batch {}: fewer windows than the job's {} ranks (each rank takes a share of "
@@ -593,17 +595,17 @@ RunMetrics train(const Corpus& imported, const std::string& corpus_path, const T
                                      config.batch, comm.size()));
   const Shard shard = shard_of(config.batch, comm.rank(), comm.size());
   const nn::ModelLayout layout = nn::make_layout(config.model);
-  const Sequences train_seqs = normalized_sequences(corpus, Split::Train);
+  const Sequences train_seqs = normalized_sequences(frames, Split::Train);
   if (train_seqs.frames.empty()) throw ParameterError(fmt::format("{}: the corpus has no training clips", corpus_path));
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
-  const ValidationSet val_set = make_validation_set(corpus, config.seq, config.val_windows);
+  const ValidationSet val_set = make_validation_set(frames, config.seq, config.val_windows);
 
   StartingPoint start;
   on_every_rank(comm, [&] {
     if (!lead) return;
-    start = read_starting_point(layout, config, corpus, run, resume);
+    start = read_starting_point(layout, config, frames.normalization, run, resume);
     // config.json says how to rebuild the model; rewritten on resume for the new step count.
-    write_file_atomic(run / "config.json", run_config(corpus, corpus_path, config).dump(1) + "\n");
+    write_file_atomic(run / "config.json", run_config(imported, frames.normalization, corpus_path, config).dump(1) + "\n");
   });
   broadcast_starting_point(comm, start);
   std::vector<float>& params = start.params;

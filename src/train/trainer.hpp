@@ -23,6 +23,7 @@
 #include "nn/model.hpp"
 #include "train/collective.hpp"
 #include "train/optimizer.hpp"
+#include "train/windows.hpp"
 
 namespace chor::train {
 
@@ -54,8 +55,9 @@ struct TrainConfig {
   // (fine-tuning: e.g. auto-conditioning a model trained plainly). Its model
   // and normalization must be this run's. Empty: fresh weights.
   std::string init;
-  // What a frame the network reads holds (motion/coordinates.hpp):
-  // world positions (the paper's) or root-relative pose + root velocity.
+  // What a frame the network reads holds (motion/coordinates.hpp): world
+  // positions (the paper's), root-relative pose + root velocity, or joint
+  // rotations + root motion (decoded by forward kinematics).
   Coordinates coords = Coordinates::World;
   void validate() const;
 };
@@ -96,7 +98,7 @@ class TrainingError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// A model on the validation windows of `corpus` (seq + 1 frames each, at most
+// A model on the validation windows of `frames` (seq + 1 frames each, at most
 // max_windows): the mean NLL per frame (MDN only, else NaN), and the mean
 // squared error per value of its point prediction (the mixture's mean) of
 // frames 2..T of every window, the frames constant velocity can predict too.
@@ -106,14 +108,15 @@ struct ValidationMetrics {
   std::size_t windows = 0;
 };
 // bf16: the forward pass in bfloat16 products (nn::ModelWorkspace::bf16).
+// A Corpus passes as its own frames (ModelFrames's implicit constructor).
 ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
-                                     const Corpus& corpus, int seq, int max_windows, int batch, bool bf16 = false);
-double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const Corpus& corpus,
+                                     const ModelFrames& frames, int seq, int max_windows, int batch, bool bf16 = false);
+double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const ModelFrames& frames,
                       int seq, int max_windows, int batch, bool bf16 = false);
 
 // The paper's eq. (7) baseline, x_{t+1} = 2 x_t - x_{t-1} (no training): its
 // mean squared error per value on the same frames as validation_metrics.
-double constant_velocity_mse(const Corpus& corpus, int seq, int max_windows);
+double constant_velocity_mse(const ModelFrames& frames, int seq, int max_windows);
 
 // The model beside the baselines on the same validation windows, as written
 // to run/metrics.json at the end of training.
@@ -123,17 +126,19 @@ struct RunMetrics {
   double constant_velocity_mse = std::numeric_limits<double>::quiet_NaN();
   double previous_frame_nll = std::numeric_limits<double>::quiet_NaN();
 };
-RunMetrics baseline_metrics(const Corpus& corpus, int seq, int max_windows);
+RunMetrics baseline_metrics(const ModelFrames& frames, int seq, int max_windows);
 nlohmann::json to_json(const RunMetrics& m);
 
 
 // The MDN's other yardstick: an isotropic Gaussian centred on the
 // previous frame (x_{t+1} ~ N(x_t, s^2 I), s^2 fitted on the training frames),
 // mean NLL per frame on the same validation windows as validation_nll.
-double previous_frame_gaussian_nll(const Corpus& corpus, int seq, int max_windows);
+double previous_frame_gaussian_nll(const ModelFrames& frames, int seq, int max_windows);
 
 // `corpus` is as imported (positions); training and validation read it in
-// config.coords (in_coordinates), and config.json records that normalization.
+// config.coords (model_frames with a FrameCodec: InputError naming
+// `corpus_path` when the corpus cannot be read so, as rotations without rest
+// offsets), and config.json records that normalization.
 // Trains from scratch (run must not hold a run yet, or replace) or resumes
 // from run/checkpoints/latest (config from run/config.json, `steps` may grow).
 // `report` is called after every step (on rank 0 of a job). Throws ParameterError / InputError,

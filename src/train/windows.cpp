@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <sstream>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -9,7 +10,36 @@
 
 namespace chor::train {
 
+ModelFrames::ModelFrames(const Corpus& corpus)
+    : dims(static_cast<int>(corpus.skeleton.size() * 3)), normalization(corpus.normalization) {
+  for (const CorpusClip& cc : corpus.clips) entries.push_back({cc.clip.name, cc.split, cc.clip.positions, nullptr});
+}
+
+ModelFrames model_frames(const Corpus& corpus, const FrameCodec& codec) {
+  if (codec.coords() == Coordinates::World) return ModelFrames(corpus);
+  ModelFrames out;
+  out.dims = codec.width();
+  for (const CorpusClip& cc : corpus.clips) out.entries.push_back(model_entry(cc, codec));
+  out.normalization = training_normalization(out);
+  return out;
+}
+
+ModelFrames::Entry model_entry(const CorpusClip& cc, const FrameCodec& codec) {
+  if (codec.coords() == Coordinates::World) return {cc.clip.name, cc.split, cc.clip.positions, nullptr};
+  auto frames = std::make_shared<const std::vector<float>>(codec.encode_clip(cc.clip));
+  return {cc.clip.name, cc.split, *frames, frames};
+}
+
+Normalization training_normalization(const ModelFrames& frames) {
+  std::vector<std::span<const float>> train;
+  for (const ModelFrames::Entry& e : frames.entries)
+    if (e.split == Split::Train) train.push_back(e.frames);
+  return normalization_of(static_cast<std::size_t>(frames.dims), train);
+}
+
 Corpus in_coordinates(const Corpus& corpus, Coordinates coords) {
+  if (coords == Coordinates::Rotations)
+    throw std::logic_error("in_coordinates: rotation frames do not fit a Clip (use model_frames)");
   Corpus out = corpus;
   if (coords == Coordinates::World) return out;
   for (CorpusClip& cc : out.clips) cc.clip.positions = encode_clip(coords, cc.clip);
@@ -17,19 +47,19 @@ Corpus in_coordinates(const Corpus& corpus, Coordinates coords) {
   return out;
 }
 
-Sequences normalized_sequences(const Corpus& corpus, Split split) {
+Sequences normalized_sequences(const ModelFrames& frames, Split split) {
   Sequences s;
-  s.dims = static_cast<int>(corpus.skeleton.size() * 3);
-  const auto& mean = corpus.normalization.mean;
-  const auto& std = corpus.normalization.std;
-  for (const CorpusClip& cc : corpus.clips) {
-    if (cc.split != split) continue;
-    std::vector<float> f(cc.clip.positions.size());
+  s.dims = frames.dims;
+  const auto& mean = frames.normalization.mean;
+  const auto& std = frames.normalization.std;
+  for (const ModelFrames::Entry& e : frames.entries) {
+    if (e.split != split) continue;
+    std::vector<float> f(e.frames.size());
     for (std::size_t i = 0; i < f.size(); ++i) {
       const std::size_t d = i % static_cast<std::size_t>(s.dims);
-      f[i] = (cc.clip.positions[i] - mean[d]) / std[d];
+      f[i] = (e.frames[i] - mean[d]) / std[d];
     }
-    s.names.push_back(cc.clip.name);
+    s.names.push_back(e.name);
     s.frames.push_back(std::move(f));
   }
   return s;

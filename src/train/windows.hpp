@@ -4,7 +4,9 @@
 // predicts 1..T. Batches are time-major: [T+1, B, c].
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -20,14 +22,47 @@ struct Sequences {
   std::size_t length(std::size_t clip) const { return frames[clip].size() / static_cast<std::size_t>(dims); }
 };
 
-// The corpus as the network reads it: every clip's frames in `coords` (model
-// frames, which are positions only in World coordinates) and the
-// normalization of those training frames. The trainer and validation take
-// such a corpus; nothing writes one to disk.
+// The corpus as the network reads it: every clip's frames in the run's
+// coordinates (model frames, `dims` values each: positions only in World
+// coordinates; FrameCodec::width()) and the normalization of those training
+// frames. The trainer, validation, the baselines and chor eval take this;
+// nothing writes it to disk.
+struct ModelFrames {
+  struct Entry {
+    std::string name;
+    Split split = Split::Train;
+    std::span<const float> frames;                    // [frames, dims]
+    std::shared_ptr<const std::vector<float>> owned;  // what `frames` lies in; null: the corpus's own positions
+  };
+  int dims = 0;
+  Normalization normalization;
+  std::vector<Entry> entries;
+
+  ModelFrames() = default;
+  // The corpus's own frames as model frames, unconverted (world
+  // coordinates), with its normalization. Implicit, so that code holding a
+  // corpus already in the network's frames passes it as it is. The entries
+  // point at the corpus's positions: the corpus must outlive them.
+  ModelFrames(const Corpus& corpus);  // NOLINT(google-explicit-constructor)
+};
+
+// The corpus in `codec`'s coordinates, normalized by its own training frames
+// (kMinStd); world entries point at the corpus's positions (no copy) and keep
+// its normalization, bit for bit as before coordinates existed.
+ModelFrames model_frames(const Corpus& corpus, const FrameCodec& codec);
+// One clip's entry (world: pointing at its positions).
+ModelFrames::Entry model_entry(const CorpusClip& clip, const FrameCodec& codec);
+
+// Per-dimension mean and std of the training entries' frames (kMinStd floor).
+Normalization training_normalization(const ModelFrames& frames);
+
+// A corpus whose clips hold world or root-relative frames (both joints x 3
+// wide, so they fit a Clip) and their normalization: for tools and tests that
+// want clips. Rotation frames do not fit one (std::logic_error).
 Corpus in_coordinates(const Corpus& corpus, Coordinates coords);
 
-// The clips of one split, (x - mean) / std per dimension.
-Sequences normalized_sequences(const Corpus& corpus, Split split);
+// The entries of one split, (x - mean) / std per dimension.
+Sequences normalized_sequences(const ModelFrames& frames, Split split);
 
 struct WindowRef {
   std::size_t clip = 0, start = 0;

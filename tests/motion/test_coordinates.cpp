@@ -1,4 +1,5 @@
-// Model coordinates: world positions, or root-relative pose + root velocity.
+// Model coordinates: world positions, or root-relative pose + root velocity
+// (rotations: test_rotation_coordinates.cpp).
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -24,7 +25,7 @@ Clip walking_clip() {
 }
 
 TEST(Coordinates, NamesParseBackAndUnknownOnesDoNot) {
-  for (Coordinates c : {Coordinates::World, Coordinates::RootRelative})
+  for (Coordinates c : {Coordinates::World, Coordinates::RootRelative, Coordinates::Rotations})
     EXPECT_EQ(parse_coordinates(to_string(c)), c);
   EXPECT_FALSE(parse_coordinates("relative"));
   EXPECT_EQ(root_joint(walking_clip().skeleton), 1);
