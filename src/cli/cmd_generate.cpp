@@ -116,6 +116,9 @@ void run_generate(const GenerateArgs& a) {
     print_model(model);
     fmt::print(stderr, "prime  {} frames {}-{} -> {} frames at {:g} fps\n", spec.file.string(), spec.range.begin,
                spec.range.end ? fmt::format("{}", *spec.range.end) : "end", prime.frames(), model.fps);
+    if (model.coords == Coordinates::Rotations && (a.settings.hold_bones || a.settings.rigid))
+      fmt::print(stderr, "note: --hold-bones and --rigid change nothing for a model in rotation coordinates: its "
+                         "frames are on the prime's body already\n");
   }
   if (a.stream) return stream_frames(a, model, prime);
   const auto t0 = Clock::now();

@@ -136,6 +136,21 @@ TEST_F(EvalTest, HeldBonesBringTheModelsBoneDeviationToRealDances) {
   std::cout << "  model bone deviation: " << free_cm << " cm free, " << held_cm << " cm held\n";
 }
 
+// A rotations model is validated in its own 112-wide frames, and its dance
+// keeps its bones without --hold-bones (deviation from the corpus's lengths
+// is then only the primes' bodies against the corpus's).
+TEST_F(EvalTest, ARotationsModelIsValidatedInItsFramesAndKeepsItsBones) {
+  const Corpus corpus = load_corpus(path("corpus"));
+  test::train_tiny_model(corpus, path("rotations"), test::tiny_model(), Coordinates::Rotations);
+  Settings s = kSmall;
+  s.seconds = 3;
+  const Report r = evaluate({path("rotations"), path("corpus"), std::nullopt}, s);
+  const Validation& v = *r.find("model")->validation;
+  EXPECT_TRUE(std::isfinite(v.nll_per_frame));
+  EXPECT_NEAR(v.nll_per_dim, v.nll_per_frame / 112, 1e-12);
+  EXPECT_LT(r.find("model")->motion.bones.mean_m * 100, 1.0) << "cm, free";
+}
+
 TEST_F(EvalTest, OnlyTheSampledModelsVariationsDiffer) {
   ASSERT_TRUE(method("model").motion.diversity);
   EXPECT_GT(method("model").motion.diversity->mean_m, 0.0);
