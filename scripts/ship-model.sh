@@ -2,8 +2,12 @@
 # Reproduces the small models shipped in the repository, bit for bit on this
 # machine kind (same BLAS, 2 threads); elsewhere equal up to rounding. Each is
 # the run's config, metrics, log and best checkpoint, copied into models/NAME.
-#   scripts/ship-model.sh        models/cmu-dance: the main job's import and training
-#                                (3x256 LSTM + MDN m 8, delta target, 1,500 steps, seed 1)
+#   scripts/ship-model.sh        models/cmu-dance, the default model: root-relative coordinates,
+#                                absolute target, training clips augmented (mirrored, turned,
+#                                tempo +-10 %), 3,000 steps, then 500 steps of auto-conditioning
+#                                (N = 4, lr 3e-4) from its best weights
+#   scripts/ship-model.sh delta  models/cmu-dance-delta, the earlier default (world coordinates,
+#                                delta target, 1,500 steps): it breaks its skeleton within seconds
 #   scripts/ship-model.sh long   models/cmu-dance-long, for long generation: root-relative
 #                                coordinates, absolute target, 6,000 steps, then 1,000 steps
 #                                of auto-conditioning (N = 4, lr 3e-4) from its best weights
@@ -27,9 +31,16 @@ ship() {  # ship RUN NAME
 
 case "$which" in
   default)
-    ./build/chor train "$out/corpus" -o "$out/ship-run" --force --quiet "${model[@]}" \
-      --steps 1500 --target delta --val-every 250
+    augment=(--coords root-relative --target absolute --augment mirror,yaw,tempo)
+    ./build/chor train "$out/corpus" -o "$out/ship-base" --force --quiet "${model[@]}" "${augment[@]}" \
+      --steps 3000 --val-every 250
+    ./build/chor train "$out/corpus" -o "$out/ship-run" --force --quiet "${model[@]}" "${augment[@]}" \
+      --steps 500 --val-every 100 --init "$out/ship-base" --auto-condition 4 --lr 3e-4
     ship "$out/ship-run" cmu-dance ;;
+  delta)
+    ./build/chor train "$out/corpus" -o "$out/ship-delta" --force --quiet "${model[@]}" \
+      --steps 1500 --target delta --val-every 250
+    ship "$out/ship-delta" cmu-dance-delta ;;
   long)
     ./build/chor train "$out/corpus" -o "$out/ship-long-base" --force --quiet "${model[@]}" \
       --steps 6000 --target absolute --coords root-relative --val-every 500
@@ -37,5 +48,5 @@ case "$which" in
       --steps 1000 --target absolute --coords root-relative --val-every 250 \
       --init "$out/ship-long-base" --auto-condition 4 --lr 3e-4
     ship "$out/ship-long-run" cmu-dance-long ;;
-  *) echo "usage: scripts/ship-model.sh [default|long]" >&2; exit 2 ;;
+  *) echo "usage: scripts/ship-model.sh [default|long|delta]" >&2; exit 2 ;;
 esac

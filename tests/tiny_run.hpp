@@ -33,6 +33,7 @@ inline std::filesystem::path train_tiny_model(const Corpus& corpus, const std::f
                                               const nn::ModelConfig& model = tiny_model(),
                                               Coordinates coords = Coordinates::World) {
   train::TrainConfig c = tiny_config(model);
+  c.model.input = FrameCodec(coords, corpus.skeleton, "corpus").width();  // 75 on kinect25, but 112 in rotations
   c.coords = coords;
   train::train(corpus, "corpus", c, run, false, [](const train::StepReport&) {});
   return run;

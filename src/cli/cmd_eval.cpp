@@ -9,6 +9,7 @@
 #include "cli/commands.hpp"
 #include "common/atomic_file.hpp"
 #include "eval/evaluate.hpp"
+#include "generate/generate.hpp"
 
 namespace chor::cli {
 
@@ -182,6 +183,8 @@ void run_eval(const EvalArgs& a) {
 void add_eval_command(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   eval::Settings& s = a->settings;
+  s.rigid = generate::kDefaultRigid;
+  s.sampling.noise_frames = generate::kDefaultNoiseFrames;
   CLI::App* cmd =
       app.add_subcommand("eval", "Measure a trained run's dance beside its baselines and real held-out dance");
   cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
@@ -199,7 +202,9 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths, as chor generate")
       ->capture_default_str();
-  cmd->add_flag("--rigid", s.rigid, "Generate the MDN model and the MSE LSTM as chor generate --rigid does");
+  cmd->add_flag("--rigid,!--no-rigid", s.rigid,
+                "Generate the MDN model and the MSE LSTM on the prime's rigid body, as chor generate (default; "
+                "--no-rigid: the paper's)");
   cmd->add_flag("--hold-bones", s.hold_bones, "Generate the MDN model and the MSE LSTM as chor generate --hold-bones does (constant velocity is not held)");
   cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
   cmd->add_option("-o,--output", a->output, "JSON file to write the report to");

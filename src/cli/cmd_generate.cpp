@@ -116,6 +116,9 @@ void run_generate(const GenerateArgs& a) {
     print_model(model);
     fmt::print(stderr, "prime  {} frames {}-{} -> {} frames at {:g} fps\n", spec.file.string(), spec.range.begin,
                spec.range.end ? fmt::format("{}", *spec.range.end) : "end", prime.frames(), model.fps);
+    if (model.coords == Coordinates::Rotations && (a.settings.hold_bones || a.settings.rigid))
+      fmt::print(stderr, "note: --hold-bones and --rigid change nothing for a model in rotation coordinates: its "
+                         "frames are on the prime's body already\n");
   }
   if (a.stream) return stream_frames(a, model, prime);
   const auto t0 = Clock::now();
@@ -141,6 +144,8 @@ void run_generate(const GenerateArgs& a) {
 void add_generate_command(CLI::App& app) {
   auto a = std::make_shared<GenerateArgs>();
   generate::Settings& s = a->settings;
+  s.rigid = generate::kDefaultRigid;
+  s.sampling.noise_frames = generate::kDefaultNoiseFrames;
   CLI::App* cmd = app.add_subcommand("generate", "Continue a movement phrase with a trained model (BVH, CSV, numpy, or a stream)");
   cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
   cmd->add_option("--checkpoint", a->checkpoint, "best (lowest validation NLL) or latest")
@@ -164,9 +169,10 @@ void add_generate_command(CLI::App& app) {
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
   cmd->add_flag("--hold-bones", s.hold_bones,
                 "Put every generated frame back on the prime's bone lengths before the network reads it (long generation)");
-  cmd->add_flag("--rigid", s.rigid,
+  cmd->add_flag("--rigid,!--no-rigid", s.rigid,
                 "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "
-                "before the network reads it: neither bones nor pelvis and shoulders can stretch");
+                "before the network reads it, so neither bones nor pelvis and shoulders stretch (default; --no-rigid: "
+                "the network reads its raw samples, the paper's)");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
   cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")
       ->capture_default_str();

@@ -25,7 +25,7 @@ namespace {
 
 struct TrainArgs {
   std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn", coords = "world";
-  std::string augment = "none", mirror_map;
+  std::string augment = "none", mirror_map, preset = "chor";
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -67,6 +67,24 @@ class Progress {
   std::string last_val_ = "-";
 };
 
+// A preset is a whole recipe; options given on the command line win over it.
+// chor: what measures best on the shared CMU dance (scripts/quality.sh):
+// root-relative coordinates, absolute target, augmented training clips, a
+// 3x256 LSTM with 8 components. paper: the paper's exact setup (world
+// positions, 3x1024, 20 components, windows of 1024 frames, batches of 512).
+void apply_preset(TrainArgs& a, const CLI::App& cmd) {
+  auto unset = [&](const char* option) { return cmd.get_option(option)->count() == 0; };
+  train::TrainConfig& c = a.config;
+  const bool paper = a.preset == "paper";
+  if (!paper && a.preset != "chor") throw ParameterError(fmt::format("--preset: '{}' is not chor or paper", a.preset));
+  if (unset("--coords")) a.coords = paper ? "world" : "root-relative";
+  if (unset("--augment")) a.augment = paper ? "none" : "mirror,yaw,tempo";
+  if (unset("--hidden")) c.model.hidden = paper ? 1024 : 256;
+  if (unset("--mixtures")) c.model.mixtures = paper ? 20 : 8;
+  if (unset("--seq")) c.seq = paper ? 1024 : 64;
+  if (unset("--batch")) c.batch = paper ? 512 : 16;
+}
+
 std::string figure(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "-"; }
 
 void print_metrics(const train::RunMetrics& m, int seq, const std::string& model) {
@@ -79,8 +97,8 @@ void print_metrics(const train::RunMetrics& m, int seq, const std::string& model
 
 // The paper's eq. (7) needs no training: measure it and write its metrics.
 void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
-  const train::RunMetrics m =
-      train::baseline_metrics(train::in_coordinates(corpus, *parse_coordinates(a.coords)), a.config.seq, a.config.val_windows);
+  const FrameCodec codec(*parse_coordinates(a.coords), corpus.skeleton, a.corpus);
+  const train::RunMetrics m = train::baseline_metrics(train::model_frames(corpus, codec), a.config.seq, a.config.val_windows);
   fs::create_directories(a.run);
   nlohmann::json j = train::to_json(m);
   j["model"] = {{"name", "constant-velocity"}, {"val_nll", nullptr},
@@ -108,7 +126,7 @@ train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
     config.model.delta = a.target == "delta";
     config.coords = *parse_coordinates(a.coords);
     config.model.head = a.loss == "mse" ? nn::HeadKind::Mse : nn::HeadKind::Mdn;
-    config.model.input = static_cast<int>(corpus.skeleton.size() * 3);
+    config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
     config.augment = parse_augment(a.augment, "--augment");
     config.augment.mirror_map = a.mirror_map;
   }
@@ -188,9 +206,14 @@ void add_train_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("train", "Train the chor-rnn model (peephole LSTM + MDN) on a corpus");
   cmd->add_option("corpus", a->corpus, "Corpus folder (from chor import)")->required();
   cmd->add_option("-o,--output", a->run, "Run folder to write")->required();
+  cmd->add_option("--preset", a->preset,
+                  "A whole recipe, which the options given beside it override: chor (root-relative coordinates, "
+                  "augmented clips, 3x256, 8 components, windows of 64 x 16: what measures best) or paper (the "
+                  "paper's setup: world positions, no augmentation, 3x1024, 20 components, windows of 1024 x 512)")
+      ->capture_default_str();
   cmd->add_option("--layers", c.model.layers, "LSTM layers")->capture_default_str();
-  cmd->add_option("--hidden", c.model.hidden, "Cells per LSTM layer (the paper: 1024)")->capture_default_str();
-  cmd->add_option("--mixtures", c.model.mixtures, "MDN components")->capture_default_str();
+  cmd->add_option("--hidden", c.model.hidden, "Cells per LSTM layer (preset chor: 256; paper: 1024)");
+  cmd->add_option("--mixtures", c.model.mixtures, "MDN components (preset chor: 8; paper: 20)");
   cmd->add_flag("--diagonal-sigma", c.model.diagonal_sigma, "A sigma per component and dimension (default: one per component, as the paper)");
   cmd->add_option("--sigma-min", c.model.sigma_min, "Floor of the MDN widths, in normalized units")->capture_default_str();
   cmd->add_option("--loss", a->loss,
@@ -203,12 +226,14 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"absolute", "delta"}));
   cmd->add_option("--coords", a->coords,
-                  "What a frame holds: world (joint positions, the paper's) or root-relative (the pose relative to "
-                  "the root, with the root's height and floor velocity), which cannot drift apart in long generation")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"world", "root-relative"}));
-  cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; the paper: 1024)")->capture_default_str();
-  cmd->add_option("--batch", c.batch, "Windows per step (the paper: 512)")->capture_default_str();
+                  "What a frame holds: world (joint positions, the paper's), root-relative (the pose relative to "
+                  "the root, with the root's height and floor velocity), which cannot drift apart in long generation, "
+                  "or rotations (each joint's rotation and the root's motion, decoded by forward kinematics), which "
+                  "cannot stretch the body either (needs a skeleton with rest offsets: BVH); preset chor: "
+                  "root-relative, paper: world")
+      ->check(CLI::IsMember({"world", "root-relative", "rotations"}));
+  cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; preset chor: 64, paper: 1024)");
+  cmd->add_option("--batch", c.batch, "Windows per step (preset chor: 16, paper: 512)");
   auto* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();
   cmd->add_option("--optimizer", a->optimizer, "rmsprop (the paper's) or adam")->capture_default_str()
       ->check(CLI::IsMember({"rmsprop", "adam"}));
@@ -226,8 +251,8 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--augment", a->augment,
                   "Copies of the training clips, comma-separated: mirror (left-right, joints swapped), yaw (each copy "
-                  "turned about the vertical), tempo (10 % slower and faster); or none")
-      ->capture_default_str();
+                  "turned about the vertical), tempo (10 % slower and faster); or none (preset chor: all three, "
+                  "paper: none)");
   cmd->add_option("--mirror-map", a->mirror_map,
                   "JSON {\"HandLeft\": \"HandRight\", ...} pairing the joints for --augment mirror (default: from "
                   "their names)");
@@ -244,8 +269,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--resume", a->resume, "Continue the run in --output from its latest checkpoint");
   cmd->add_flag("--force", a->force, "Replace an existing run");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
-  cmd->callback([a, steps] {
+  cmd->callback([a, steps, cmd] {
     a->steps_given = steps->count() > 0;
+    apply_preset(*a, *cmd);
     // Under mpirun this joins the job (MPI_Init); started alone, MPI is never touched.
     const std::unique_ptr<train::Collective> job = train::join_job();
     if (job->size() == 1) return run_train(*a, *job);

@@ -68,6 +68,15 @@ ImportOptions import_options(const PhraseSource& phrase);
 // The same for a clip already read.
 Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
 
+// What the verbs sample with unless told otherwise (chor generate, session,
+// eval and the studio; the library's Settings default to the paper's plain
+// unbiased sampling): every frame put on the prime's rigid body, and draws
+// correlated over 12 frames (0.4 s). On the shipped model this brought jerk
+// from 12x real dance's to under 2x and foot skating from 3x to below real
+// dance's (README, Quality).
+constexpr bool kDefaultRigid = true;
+constexpr double kDefaultNoiseFrames = 12;
+
 struct Settings {
   long frames = 300;
   int variations = 1;
@@ -77,7 +86,8 @@ struct Settings {
   bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
   bool hold_bones = false;        // put every generated frame back on the prime's bone lengths before feeding it back
   bool rigid = false;             // put every generated frame on the prime's rigid body (rotations solved, then
-                                  // forward kinematics) before feeding it back: bones and girdles cannot stretch
+                                  // forward kinematics) before feeding it back: bones and girdles cannot stretch.
+                                  // Both are no-ops for a rotations model, whose frames are on that body already.
   void validate() const;          // ParameterError naming the option
 };
 
@@ -109,17 +119,19 @@ class Generator {
   void prime_network(const Clip& prime);
 
   const Model& model_;
+  FrameCodec codec_;               // the model's frames, both ways
   nn::SamplingControls sampling_;
-  int streams_, values_;
+  int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
   nn::ModelWorkspace<float> ws_;
   nn::RecurrentState<float> state_;
-  std::vector<float> current_;     // [streams, values] the latest frame of each stream, normalized
-  std::vector<float> draw_;        // [values] one sample of the MDN
+  std::vector<float> current_;     // [streams, width] the latest model frame of each stream, normalized
+  std::vector<float> draw_;        // [width] one sample of the MDN
   std::vector<float> frame_;       // [streams, values] the latest frames in metres
-  std::vector<float> model_frame_; // [values] one frame in the model's coordinates, in metres
-  float previous_root_[3] = {};
+  std::vector<float> model_frame_; // [width] one frame in the model's coordinates, unnormalized
+  std::vector<Vec3> body_;         // rotations: the prime's rest offsets at its bone lengths, decoded on
+  std::vector<StreamState> streams_state_;  // per stream: the root and heading its next frame moves from
   std::vector<float> held_;        // [streams, values] the frames before, held to the bones
   std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
   std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths, its stiff joints

@@ -428,10 +428,14 @@ TEST_F(SessionCliTest, AlternatingSessionEndToEnd) {
   EXPECT_EQ(listed, manifest());
   EXPECT_EQ(listed["parts"][3]["provenance"]["sampling"]["temperature"], 0.5);
 
-  // The CLI's B1 is the library's continuation with the same settings.
+  // The CLI's B1 is the library's continuation with the same settings: the
+  // verbs' defaults (rigid, correlated noise), not the library's plain ones.
   const Session s = load_session(dir());
   EXPECT_EQ(s.parts[1].chosen_clip.positions,
-            continuations(*model, s.parts[0].chosen_clip, {.frames = 30, .variations = 2, .seed = 3})[1].positions);
+            continuations(*model, s.parts[0].chosen_clip,
+                          {.frames = 30, .variations = 2, .seed = 3,
+                           .sampling = {.noise_frames = kDefaultNoiseFrames}, .rigid = kDefaultRigid})[1]
+                .positions);
 
   const fs::path out = scratch.path / "out";
   r = run_chor("session export " + d + " -o " + out.string() + " --format bvh,csv,npy");

@@ -213,6 +213,8 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   g.variations = 2;
   g.seed = 3;
   g.sampling.temperature = 0.8;
+  g.sampling.noise_frames = generate::kDefaultNoiseFrames;  // the studio samples as the verbs do by default
+  g.rigid = generate::kDefaultRigid;
   generate::continue_model(s, model, g);
   generate::choose(s, "B1", 2);
   generate::add_human(s, model, phrase("02.bvh", 60));
