@@ -40,8 +40,10 @@ add_library(chor_lib
   eval/frechet.cpp
   eval/distribution.cpp
   eval/evaluate.cpp
+  eval/quality.cpp
   render/plot.cpp
   render/figures.cpp
+  render/quality_plot.cpp
   serve/jobs.cpp
   serve/studio.cpp
   serve/server.cpp

@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct EvalArgs {
-  std::string model, corpus, baseline, output;
+  std::string model, corpus, baseline, paper, output;
   eval::Settings settings;
   bool quiet = false;
 };
@@ -153,6 +153,49 @@ void print_motion(const eval::Report& r) {
   print_distribution(r);
 }
 
+// The model's quality figures minute by minute: where a long generation drifts or freezes.
+void print_minutes(const eval::Report& r) {
+  const eval::Method& model = r.methods.front();
+  if (model.motion.minutes.empty()) return;
+  fmt::print("\n{} per minute{:>10}{:>10}{:>8}{:>10}{:>10}{:>10}{:>11}{:>11}\n", model.label, "stretch", "speed",
+             "frozen", "jerk", "skating", "novelty", "FID_k", "FID_g");
+  fmt::print("{:<{}}{:>10}{:>10}{:>8}{:>10}{:>10}{:>10}\n", "", model.label.size() + 11, "(cm)", "(m/s)", "(s)",
+             "(m/s^3)", "(%)", "(m)");
+  for (const eval::MinuteFigures& m : model.motion.minutes) {
+    const eval::QualityFigures& q = m.figures;
+    fmt::print("  minute {:<{}}{:>10}{:>10}{:>8}{:>10}{:>10}{:>10}{:>11}{:>11}\n", m.minute, model.label.size() + 2,
+               figure(q.stretch_cm, 2), figure(q.speed_mps, 3), figure(q.frozen_s, 0), figure(q.jerk_mps3, 0),
+               figure(q.skating_fraction * 100, 1), figure(q.novelty_m, 3), figure(q.fid_k, 1), figure(q.fid_g, 1));
+  }
+}
+
+// A target's figure as the table shows it: percentages for fractions.
+std::string target_figure(const std::string& measure, double v) {
+  if (measure == "skating_fraction") return std::isfinite(v) ? fmt::format("{:.1f}%", v * 100) : "-";
+  if (measure == "frozen_s") return figure(v, 0);
+  if (measure == "speed_mps" || measure == "novelty_m") return figure(v, 3);
+  if (measure == "stretch_cm") return figure(v, 2);
+  return figure(v, 1);
+}
+
+// Every target: the model's overall figure, the level it is held to, met or not, and its worst minute.
+void print_targets(const eval::Report& r) {
+  if (r.targets.empty()) return;
+  fmt::print("\ntargets ({}, every minute and overall, against real held-out dance)\n", r.methods.front().label);
+  fmt::print("  {:<34}{:>10}{:>10}  {:<34}{:<16}{}\n", "measure", "value", "real/ref", "target", "met", "worst minute");
+  for (const eval::TargetCheck& t : r.targets) {
+    const std::string met =
+        !t.measured ? "not measured" : t.met ? "yes" : fmt::format("no ({}/{} min)", t.minutes_met, t.minutes);
+    const std::string worst = t.measured && t.worst_minute
+                                  ? fmt::format("{} ({})", t.worst_minute, target_figure(t.measure, t.worst_value))
+                                  : "-";
+    fmt::print("  {:<34}{:>10}{:>10}  {:<34}{:<16}{}\n", t.label, target_figure(t.measure, t.value),
+               target_figure(t.measure, t.reference), t.rule, met, worst);
+  }
+  for (const eval::TargetCheck& t : r.targets)
+    if (!t.note.empty()) fmt::print("  {}: {}\n", t.label, t.note);
+}
+
 void print_report(const eval::Report& r) {
   fmt::print("eval   {} ({} checkpoint, step {}) on {}\n", r.model_run, r.checkpoint, r.step, r.corpus);
   fmt::print("primes");
@@ -160,12 +203,15 @@ void print_report(const eval::Report& r) {
   fmt::print(" (frames at {:g} fps)\n", r.fps);
   print_validation(r);
   print_motion(r);
+  print_minutes(r);
   for (const std::string& n : r.notes) fmt::print("note: {}\n", n);
+  print_targets(r);
 }
 
 void run_eval(const EvalArgs& a) {
-  eval::Inputs in{a.model, a.corpus, std::nullopt};
+  eval::Inputs in{a.model, a.corpus, std::nullopt, std::nullopt};
   if (!a.baseline.empty()) in.baseline = a.baseline;
+  if (!a.paper.empty()) in.paper = a.paper;
   const eval::Report report = eval::evaluate(in, a.settings, [&](const std::string& line) {
     if (!a.quiet) fmt::print(stderr, "{}\n", line);
   });
@@ -188,6 +234,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--corpus", a->corpus, "Corpus folder: its validation clips give the primes and the real dance")
       ->required();
   cmd->add_option("--baseline", a->baseline, "Run folder of the MSE-LSTM baseline (chor train --loss mse)");
+  cmd->add_option("--paper", a->paper,
+                  "Run folder of the paper's plain setup (an MDN trained in world coordinates), sampled unbiased "
+                  "(no --rigid, --hold-bones or sampling controls)");
   cmd->add_option("--checkpoint", s.checkpoint, "best (lowest validation NLL) or latest")->capture_default_str();
   cmd->add_option("--primes", s.primes, "Primes taken from the validation clips")->capture_default_str();
   cmd->add_option("--prime-seconds", s.prime_seconds, "Length of each prime")->capture_default_str();

@@ -1,6 +1,7 @@
 // chor plot: figures as PNG or SVG (the extension of -o picks): training
 // curves from runs' logs, the paper's Figure 3 (joint coordinates over time,
-// MSE model above, MDN model below) and Figure 4 (joint trajectories).
+// MSE model above, MDN model below), Figure 4 (joint trajectories) and the
+// quality benchmark of a chor eval report.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -9,10 +10,12 @@
 
 #include "cli/commands.hpp"
 #include "cli/motion_files.hpp"
+#include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
 #include "motion/import.hpp"
 #include "render/figures.hpp"
+#include "render/quality_plot.hpp"
 
 namespace chor::cli {
 
@@ -160,6 +163,21 @@ void run_trajectories(const TrajectoriesArgs& a) {
   finish(a.common, render::trajectories_figure(clip, o));
 }
 
+// ---- quality (chor eval's per-minute figures and targets) -------------------
+
+struct QualityArgs {
+  Common common;
+  std::string eval;
+};
+
+void run_quality(const QualityArgs& a) {
+  render::format_for(a.common.output);
+  if (!fs::exists(a.eval)) throw InputError(a.eval, 0, "", "no such file");
+  const nlohmann::json j = nlohmann::json::parse(read_file(a.eval), nullptr, false);
+  if (j.is_discarded()) throw InputError(a.eval, 0, "", "is not JSON (a report of chor eval -o)");
+  finish(a.common, render::quality_figure(j, a.eval));
+}
+
 void add_window(CLI::App* cmd, render::TimeWindow& w) {
   cmd->add_option("--seconds", w.seconds, "Seconds shown")->capture_default_str();
   cmd->add_option("--start", w.start, "Seconds into the clip where the figure starts")->capture_default_str();
@@ -169,7 +187,7 @@ void add_window(CLI::App* cmd, render::TimeWindow& w) {
 
 void add_plot_command(CLI::App& app) {
   CLI::App* plot = app.add_subcommand("plot", "Draw figures as PNG or SVG: training curves, joint coordinates "
-                                              "(the paper's Figure 3), joint trajectories (Figure 4)");
+                                              "(the paper's Figure 3), joint trajectories (Figure 4), quality");
   plot->require_subcommand(1);
 
   auto c = std::make_shared<CurvesArgs>();
@@ -211,6 +229,14 @@ void add_plot_command(CLI::App& app) {
   add_window(traj, t->window);
   add_common(traj, t->common, true);
   traj->callback([t] { run_trajectories(*t); });
+
+  auto q = std::make_shared<QualityArgs>();
+  CLI::App* quality = plot->add_subcommand(
+      "quality", "The quality benchmark of a chor eval report: each measure over the minutes, real dance's level "
+                 "and the target");
+  quality->add_option("eval", q->eval, "eval.json (chor eval -o)")->required();
+  add_common(quality, q->common, false);
+  quality->callback([q] { run_quality(*q); });
 }
 
 }  // namespace chor::cli

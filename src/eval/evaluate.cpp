@@ -1,6 +1,7 @@
 #include "eval/evaluate.hpp"
 
 #include <cmath>
+#include <ctime>
 
 #include <fmt/format.h>
 
@@ -211,7 +212,8 @@ Reference reference_of(const Corpus& corpus, const NoveltyIndex& index, const st
   return r;
 }
 
-MotionFigures measure(const Generated& g, const Reference& ref, const NoveltyIndex& index) {
+// per_minute: generated methods get their figures minute by minute too (real held-out dance is one figure).
+MotionFigures measure(const Generated& g, const Reference& ref, const NoveltyIndex& index, bool per_minute) {
   const ClipSet all(g.clips);
   MotionFigures m;
   m.clips = g.clips.size();
@@ -224,6 +226,9 @@ MotionFigures measure(const Generated& g, const Reference& ref, const NoveltyInd
   m.diversity = diversity(g.by_prime());
   m.novelty = novelty(all, index);
   if (ref.distribution) m.distribution = distribution(all, *ref.distribution);
+  if (per_minute)
+    m.minutes = over_minutes(all, {ref.rigid_pairs, ref.freeze_below_mps, ref.feet, index,
+                                   ref.distribution ? &*ref.distribution : nullptr});
   return m;
 }
 
@@ -244,6 +249,23 @@ void Settings::validate() const {
   if (checkpoint != "best" && checkpoint != "latest")
     throw ParameterError(fmt::format("--checkpoint: '{}' is not best or latest", checkpoint));
   generation_settings(*this, 1, seed).validate();  // the sampling controls, named as chor generate names them
+}
+
+QualityFigures quality_summary(const MotionFigures& m) {
+  QualityFigures q;
+  q.stretch_cm = m.stretch.mean_m * 100;
+  q.speed_mps = m.energy.mean_mps;
+  q.frozen_fraction = m.energy.frozen_fraction;
+  q.frozen_s = m.energy.windows ? m.energy.frozen_fraction * static_cast<double>(m.energy.windows) * m.energy.window_s
+                                : QualityFigures::kNaN;
+  q.jerk_mps3 = m.jerk_mps3;
+  q.skating_fraction = m.feet.fraction;
+  if (m.novelty) q.novelty_m = m.novelty->mean_m;
+  if (m.distribution) {
+    q.fid_k = m.distribution->fid_k;
+    q.fid_g = m.distribution->fid_g;
+  }
+  return q;
 }
 
 const Method* Report::find(const std::string& key) const {
@@ -276,19 +298,23 @@ namespace {
 // The runs and the corpus, checked to fit each other.
 struct Loaded {
   generate::Model model;
-  std::optional<generate::Model> baseline;
+  std::optional<generate::Model> baseline, paper;
   Corpus corpus;
   std::string corpus_file;
 };
 
 Loaded load_inputs(const Inputs& in, const Settings& s) {
-  Loaded l{generate::load_run(in.model, s.checkpoint), std::nullopt, {}, corpus_file(in.corpus)};
+  Loaded l{generate::load_run(in.model, s.checkpoint), std::nullopt, std::nullopt, {}, corpus_file(in.corpus)};
   l.corpus = load_corpus(in.corpus);
   check_fits(l.model, l.corpus, l.corpus_file);
   check_splits(l.corpus, l.corpus_file);
   if (in.baseline) {
     l.baseline = generate::load_run(*in.baseline, s.checkpoint);
     check_fits(*l.baseline, l.corpus, l.corpus_file);
+  }
+  if (in.paper) {
+    l.paper = generate::load_run(*in.paper, s.checkpoint);
+    check_fits(*l.paper, l.corpus, l.corpus_file);
   }
   return l;
 }
@@ -306,10 +332,11 @@ class Measurer {
   void say(const std::string& line) const {
     if (progress_) progress_(line);
   }
-  void add(std::string key, std::string label, std::string run, std::optional<Validation> v, const Generated& g) {
+  void add(std::string key, std::string label, std::string run, std::optional<Validation> v, const Generated& g,
+           bool per_minute = true) {
     say(fmt::format("measuring {}", label));
     report_.methods.push_back(
-        {std::move(key), std::move(label), std::move(run), v, measure(g, report_.reference, index_)});
+        {std::move(key), std::move(label), std::move(run), v, measure(g, report_.reference, index_, per_minute)});
   }
 
  private:
@@ -328,6 +355,51 @@ void add_network(Measurer& m, const char* key, const std::string& label, const g
   m.add(key, label, net.run.string(), v, generate_from(net, primes, s, frames));
 }
 
+// The MSE LSTM (--baseline) and the paper's plain setup (--paper), where given.
+void add_comparisons(Measurer& m, const Loaded& l, const std::vector<Clip>& primes, const Settings& s, long frames,
+                     std::vector<std::string>& notes) {
+  if (l.baseline) {
+    add_network(m, "mse_baseline", network_label(*l.baseline, "baseline (MDN head)", "MSE LSTM"), *l.baseline, l.corpus,
+                primes, s, frames);
+    if (l.baseline->network.layout.config.head != nn::HeadKind::Mse)
+      notes.push_back(fmt::format("the baseline {} has an MDN head, not the MSE one of chor train --loss mse",
+                                  l.baseline->run.string()));
+  } else {
+    notes.push_back("no --baseline given: the MSE-LSTM baseline (a run of chor train --loss mse) is skipped");
+  }
+  if (!l.paper) return;
+  // The paper samples the mixture as it is: no temperature, widths as learned, independent draws, no projection.
+  Settings plain = s;
+  plain.sampling = {};
+  plain.rigid = plain.hold_bones = false;
+  add_network(m, "paper", network_label(*l.paper, "paper's setup", "paper's setup (MSE head)"), *l.paper, l.corpus,
+              primes, plain, frames);
+  if (l.paper->coords != Coordinates::World)
+    notes.push_back(fmt::format("the paper's setup {} is not in world coordinates, as the paper's is",
+                                l.paper->run.string()));
+}
+
+MethodQuality quality_of(const Method& m) { return {m.key, m.label, quality_summary(m.motion), m.motion.minutes}; }
+
+std::vector<TargetCheck> targets_of(const Report& r) {
+  const Method* real = r.find("real");
+  if (!real) return {};
+  const MethodQuality model = quality_of(r.methods.front());
+  std::optional<MethodQuality> mse, paper;
+  if (const Method* b = r.find("mse_baseline")) mse = quality_of(*b);
+  if (const Method* p = r.find("paper")) paper = quality_of(*p);
+  return quality_targets(model, quality_summary(real->motion), mse ? &*mse : nullptr, paper ? &*paper : nullptr);
+}
+
+std::string today() {
+  const std::time_t now = std::time(nullptr);
+  std::tm local{};
+  localtime_r(&now, &local);
+  char text[16];
+  std::strftime(text, sizeof text, "%Y-%m-%d", &local);
+  return text;
+}
+
 }  // namespace
 
 Report evaluate(const Inputs& in, const Settings& s, const std::function<void(const std::string&)>& progress) {
@@ -340,6 +412,7 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
   r.step = l.model.network.step;
   r.fps = l.model.fps;
   r.settings = s;
+  r.date = today();
   const std::size_t prime_frames = std::max(generate::kMinPrimeFrames, window_frames(r.fps, s.prime_seconds));
   const long frames = static_cast<long>(window_frames(r.fps, s.seconds));
   r.primes = pick_primes(l.corpus, s, prime_frames, l.corpus_file);
@@ -349,24 +422,17 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
   Measurer m(r, l.corpus, l.corpus_file, progress);
   add_network(m, "model", network_label(l.model, "MDN model", "model (MSE head)"), l.model, l.corpus, primes, s,
               frames);
-  if (l.baseline) {
-    add_network(m, "mse_baseline", network_label(*l.baseline, "baseline (MDN head)", "MSE LSTM"), *l.baseline, l.corpus,
-                primes, s, frames);
-    if (l.baseline->network.layout.config.head != nn::HeadKind::Mse)
-      r.notes.push_back(fmt::format("the baseline {} has an MDN head, not the MSE one of chor train --loss mse",
-                                    l.baseline->run.string()));
-  } else {
-    r.notes.push_back("no --baseline given: the MSE-LSTM baseline (a run of chor train --loss mse) is skipped");
-  }
+  add_comparisons(m, l, primes, s, frames, r.notes);
   m.add("constant_velocity", "constant velocity", "",
         validate_constant_velocity(l.model, l.corpus, *r.methods.front().validation),
         constant_velocity_from(primes, s, frames));
-  m.add("real", "real held-out", "", std::nullopt, real_dance(l.corpus, frames));
+  m.add("real", "real held-out", "", std::nullopt, real_dance(l.corpus, frames), false);
   r.notes.push_back("deterministic methods (MSE LSTM, constant velocity) give identical variations: diversity 0");
   r.notes.push_back(
       fmt::format("real held-out: the corpus's {} validation clip(s), each cut to {:g} s; its diversity "
                   "is between different clips (the level of unrelated dance)",
                   l.corpus.clip_count(Split::Validation), s.seconds));
+  r.targets = targets_of(r);
   return r;
 }
 
@@ -421,7 +487,12 @@ json to_json(const MotionFigures& m) {
       {"foot_skating", {{"fraction", number(m.feet.fraction)}, {"contact_fraction", number(m.feet.contact_fraction)}}},
       {"diversity", nullptr},
       {"novelty", nullptr},
-      {"distribution", m.distribution ? to_json(*m.distribution) : json(nullptr)}};
+      {"distribution", m.distribution ? to_json(*m.distribution) : json(nullptr)},
+      {"over_minutes", nullptr}};
+  if (!m.minutes.empty()) {
+    j["over_minutes"] = json::array();
+    for (const MinuteFigures& minute : m.minutes) j["over_minutes"].push_back(to_json(minute));
+  }
   if (m.diversity)
     j["diversity"] = {{"mean_m", number(m.diversity->mean_m)},
                       {"pairs", m.diversity->pairs},
@@ -492,10 +563,13 @@ json to_json(const Report& r) {
     methods[m.key] = j;
   }
   const Settings& s = r.settings;
+  json targets = json::array();
+  for (const TargetCheck& t : r.targets) targets.push_back(to_json(t));
   return {{"format", "chor.eval"},
           {"version", 1},
           {"model", {{"run", r.model_run}, {"checkpoint", r.checkpoint}, {"step", r.step}}},
           {"corpus", r.corpus},
+          {"date", r.date},
           {"fps", r.fps},
           {"settings",
            {{"primes", s.primes},
@@ -509,6 +583,7 @@ json to_json(const Report& r) {
           {"primes", primes},
           {"reference", to_json(r.reference)},
           {"methods", methods},
+          {"targets", {{"method", "model"}, {"against", "real"}, {"minute_s", 60}, {"checks", targets}}},
           {"notes", r.notes}};
 }
 

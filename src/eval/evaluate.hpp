@@ -16,6 +16,7 @@
 
 #include "eval/distribution.hpp"
 #include "eval/metrics.hpp"
+#include "eval/quality.hpp"
 #include "motion/clip.hpp"
 #include "nn/model.hpp"
 
@@ -40,6 +41,10 @@ constexpr double kFreezeFraction = 0.05;
 struct Inputs {
   std::filesystem::path model, corpus;
   std::optional<std::filesystem::path> baseline;  // a run trained with --loss mse
+  // The paper's plain setup: an MDN run trained in world coordinates, sampled
+  // as the paper samples (unbiased: none of Settings' sampling controls,
+  // --rigid or --hold-bones apply to it).
+  std::optional<std::filesystem::path> paper = std::nullopt;
 };
 
 // A prime: frames [begin, end) of a validation clip.
@@ -69,10 +74,14 @@ struct MotionFigures {
   std::optional<Diversity> diversity;
   std::optional<Novelty> novelty;
   std::optional<Distribution> distribution;  // absent where the skeleton has no SMPL map, or no window fits
+  std::vector<MinuteFigures> minutes;        // per minute (quality.hpp); empty for real dance
 };
 
+// The quality figures (quality.hpp) of all of a method's frames, from what measure() found.
+QualityFigures quality_summary(const MotionFigures& motion);
+
 struct Method {
-  std::string key;    // "model", "mse_baseline", "constant_velocity", "real"
+  std::string key;    // "model", "mse_baseline", "paper", "constant_velocity", "real"
   std::string label;  // for people
   std::string run;    // the run folder of a trained method
   std::optional<Validation> validation;
@@ -96,12 +105,14 @@ struct Reference {
 
 struct Report {
   std::string model_run, checkpoint, corpus;
+  std::string date;  // YYYY-MM-DD, local time, when the report was made
   long step = 0;
   double fps = 30;
   Settings settings;
   std::vector<Prime> primes;
   Reference reference;
-  std::vector<Method> methods;  // model, [mse_baseline,] constant_velocity, real
+  std::vector<Method> methods;  // model, [mse_baseline,] [paper,] constant_velocity, real
+  std::vector<TargetCheck> targets;  // the model's, against real held-out dance (quality.hpp)
   std::vector<std::string> notes;
   const Method* find(const std::string& key) const;
 };

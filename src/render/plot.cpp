@@ -148,14 +148,17 @@ double legend_width(const Panel& p, const Style& s) {
 
 std::vector<Mapping> layout(const Figure& figure) {
   const Style s(figure);
-  const double top = figure.title.empty() ? 10 * s.k : 40 * s.k;
+  const double top = (figure.title.empty() ? 10 : 40) * s.k + (figure.subtitle.empty() ? 0 : s.small() * 1.6);
   const double left = 80 * s.k, right = 20 * s.k, panel_top = 30 * s.k, panel_bottom = 50 * s.k;
-  const double height = (figure.height - top - 10 * s.k) / std::max<double>(1, figure.panels.size());
+  const std::size_t columns = static_cast<std::size_t>(std::max(1, figure.columns));
+  const std::size_t rows = std::max<std::size_t>(1, (figure.panels.size() + columns - 1) / columns);
+  const double height = (figure.height - top - 10 * s.k) / static_cast<double>(rows);
+  const double width = static_cast<double>(figure.width) / static_cast<double>(columns);
   std::vector<Mapping> out;
   for (std::size_t i = 0; i < figure.panels.size(); ++i) {
     const Panel& p = figure.panels[i];
-    Rect area{left, top + height * i + panel_top, figure.width - left - right - legend_width(p, s),
-              height - panel_top - panel_bottom};
+    const double x0 = width * static_cast<double>(i % columns), y0 = top + height * static_cast<double>(i / columns);
+    Rect area{x0 + left, y0 + panel_top, width - left - right - legend_width(p, s), height - panel_top - panel_bottom};
     area.w = std::max(area.w, 10.0);
     area.h = std::max(area.h, 10.0);
     out.emplace_back(area, p.x, p.y, p.equal_aspect);
@@ -210,6 +213,14 @@ void stroke_style(cairo_t* cr, const Color& c, double width, bool dashed) {
 }  // namespace
 
 std::vector<double> axis_ticks(const Axis& a, int target) {
+  if (a.scale == Scale::Linear && a.integers) {
+    // Steps of at least 1: whole numbers only (minutes, counts).
+    const std::vector<double> nice = nice_ticks(a.lo, a.hi, target);
+    const double step = std::max(1.0, nice.size() > 1 ? nice[1] - nice[0] : 1.0);
+    std::vector<double> out;
+    for (double v = std::ceil(a.lo / step) * step; v <= a.hi; v += step) out.push_back(v);
+    return out;
+  }
   if (a.scale == Scale::Linear) return nice_ticks(a.lo, a.hi, target);
   // Powers of ten, and 2 and 5 times them where those alone would be too few (a range within a decade or two).
   auto candidates = [&](const std::vector<double>& mantissas) {
@@ -323,15 +334,34 @@ void draw_axes(cairo_t* cr, const Mapping& m, const Panel& p, const Style& s) {
   }
 }
 
+void draw_bands(cairo_t* cr, const Mapping& m, const Panel& p) {
+  const Rect& a = m.area();
+  for (const Band& b : p.bands) {
+    // Clamped to the panel: an open end (infinite) reaches its edge.
+    const double y_lo = std::clamp(m.py(std::max(b.lo, m.y().lo)), a.y, a.y + a.h);
+    const double y_hi = std::clamp(m.py(std::min(b.hi, m.y().hi)), a.y, a.y + a.h);
+    if (!(y_lo > y_hi)) continue;  // outside the axis, or NaN
+    set_color(cr, b.color, b.alpha);
+    cairo_rectangle(cr, a.x, y_hi, a.w, y_lo - y_hi);
+    cairo_fill(cr);
+  }
+}
+
 void draw_legend(cairo_t* cr, const Mapping& m, const Panel& p, const Style& s) {
   const Rect& a = m.area();
   const double x = a.x + a.w + 14 * s.k, row = s.small() * 1.6;
   double y = a.y + row / 2;
   for (const LegendEntry& e : p.legend) {
-    stroke_style(cr, e.color, 2 * s.k, e.dashed);
-    cairo_move_to(cr, x, y);
-    cairo_line_to(cr, x + 26 * s.k, y);
-    cairo_stroke(cr);
+    if (e.band) {
+      set_color(cr, e.color, 0.35);
+      cairo_rectangle(cr, x, y - 5 * s.k, 26 * s.k, 10 * s.k);
+      cairo_fill(cr);
+    } else {
+      stroke_style(cr, e.color, 2 * s.k, e.dashed);
+      cairo_move_to(cr, x, y);
+      cairo_line_to(cr, x + 26 * s.k, y);
+      cairo_stroke(cr);
+    }
     if (e.markers) {
       set_color(cr, e.color);
       cairo_arc(cr, x + 13 * s.k, y, 2.5 * s.k, 0, 2 * M_PI);
@@ -349,10 +379,16 @@ void draw(cairo_t* cr, const Figure& f) {
   cairo_paint(cr);
   set_color(cr, kInk);
   if (!f.title.empty()) text(cr, f.title, f.width / 2.0, 26 * s.k, s.title(), Align::Centre, true);
+  if (!f.subtitle.empty()) {
+    set_color(cr, kFrame);
+    text(cr, f.subtitle, f.width / 2.0, (f.title.empty() ? 10 : 40) * s.k + s.small() * 0.6, s.small(), Align::Centre);
+    set_color(cr, kInk);
+  }
   const std::vector<Mapping> maps = layout(f);
   for (std::size_t i = 0; i < f.panels.size(); ++i) {
     const Panel& p = f.panels[i];
     const Mapping& m = maps[i];
+    draw_bands(cr, m, p);
     draw_axes(cr, m, p, s);
     cairo_save(cr);
     cairo_rectangle(cr, m.area().x, m.area().y, m.area().w, m.area().h);

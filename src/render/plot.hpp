@@ -40,6 +40,7 @@ struct Axis {
   Scale scale = Scale::Linear;
   double linear_width = 1;  // symlog: linear within +-linear_width, logarithmic outside
   bool ticks = true;
+  bool integers = false;  // linear: ticks on whole numbers only (minutes, counts)
   // The value as the axis lays it out (symlog: sign(v) log10(1 + |v| / linear_width)).
   double forward(double v) const;
   double inverse(double u) const;
@@ -84,6 +85,15 @@ struct LegendEntry {
   std::string label;
   Color color;
   bool dashed = false, markers = false;
+  bool band = false;  // a filled swatch (a Band's colour) instead of a line
+};
+
+// A horizontal strip [lo, hi] of the value axis, filled under the lines (a
+// target's range); an infinite end reaches the panel's edge.
+struct Band {
+  double lo = 0, hi = 0;
+  Color color;
+  double alpha = 0.18;
 };
 
 struct Panel {
@@ -91,15 +101,18 @@ struct Panel {
   Axis x, y;
   bool equal_aspect = false;
   bool grid = true;  // light lines at the ticks
+  std::vector<Band> bands;  // under the grid and lines
   std::vector<Line> lines;
   std::vector<LegendEntry> legend;  // drawn at the right of the plot area
   std::string note;                 // a line of small text under the title
 };
 
-// Panels stacked top to bottom, one title above them all.
+// Panels in `columns` columns, filled row by row top to bottom, one title
+// (and an optional line of small text under it) above them all.
 struct Figure {
-  std::string title;
+  std::string title, subtitle;
   std::vector<Panel> panels;
+  int columns = 1;
   int width = 1200, height = 800;  // pixels (SVG: points)
 };
 

@@ -233,6 +233,58 @@ TEST_F(EvalTest, RefusesRunsAndCorporaThatDoNotFit) {
       << "more primes than the validation clips hold";
 }
 
+TEST_F(EvalTest, MeasuresEveryMinuteAndHoldsTheModelToTheTargets) {
+  for (const char* key : {"model", "mse_baseline", "constant_velocity"}) {
+    const auto& minutes = method(key).motion.minutes;
+    ASSERT_EQ(minutes.size(), 1u) << key << ": 20 s is one, partial, minute";
+    EXPECT_NEAR(minutes[0].seconds, 4 * 20.0, 1e-9) << key;
+    EXPECT_EQ(minutes[0].clips, 4u) << key;
+    EXPECT_EQ(minutes[0].windows, 4u * 7) << key;
+    // The one minute holds all the frames: its figures are the whole's.
+    const QualityFigures all = quality_summary(method(key).motion), first = minutes[0].figures;
+    EXPECT_NEAR(first.speed_mps, all.speed_mps, 1e-9 * all.speed_mps) << key;
+    EXPECT_NEAR(first.stretch_cm, all.stretch_cm, 1e-9 * all.stretch_cm) << key;
+    EXPECT_NEAR(first.jerk_mps3, all.jerk_mps3, 1e-9 * (1 + all.jerk_mps3)) << key;
+    EXPECT_NEAR(first.fid_k, all.fid_k, 1e-6 * all.fid_k) << key;
+    EXPECT_EQ(first.novelty_m, all.novelty_m) << key;
+  }
+  EXPECT_TRUE(method("real").motion.minutes.empty()) << "real held-out dance is one figure";
+  ASSERT_EQ(report->targets.size(), 10u);
+  for (const TargetCheck& t : report->targets) {
+    EXPECT_EQ(t.minutes, 1u) << t.label;
+    EXPECT_EQ(t.measured, t.against != "paper") << t.label << ": the MSE baseline ran, the paper's setup did not";
+  }
+  const TargetCheck& speed = report->targets[1];
+  EXPECT_EQ(speed.measure, "speed_mps");
+  EXPECT_DOUBLE_EQ(speed.reference, method("real").motion.energy.mean_mps);
+  EXPECT_EQ(speed.met, speed.bound.holds(speed.value) && speed.minutes_met == 1);
+}
+
+TEST_F(EvalTest, ThePapersSetupIsSampledUnbiasedBesideTheModel) {
+  Settings s{.primes = 1, .prime_seconds = 2, .seconds = 8, .variations = 1, .seed = 3};
+  s.rigid = true;
+  s.sampling.temperature = 0.5;
+  Inputs in{path("mdn"), path("corpus"), std::nullopt, path("mdn")};
+  const Report r = evaluate(in, s);
+  const Method* paper = r.find("paper");
+  ASSERT_TRUE(paper);
+  EXPECT_EQ(paper->label, "paper's setup");
+  // The same weights, sampled as the paper samples: it is not the model's dance.
+  EXPECT_NE(paper->motion.jerk_mps3, r.methods.front().motion.jerk_mps3);
+  EXPECT_LT(r.methods.front().motion.bones.mean_m, 0.1 * paper->motion.bones.mean_m)
+      << "the model generates --rigid, on the prime's bones; the paper's setup does not";
+  ASSERT_EQ(paper->motion.minutes.size(), 1u);
+  std::size_t against_paper = 0;
+  for (const TargetCheck& t : r.targets) {
+    if (t.against != "paper") continue;
+    ++against_paper;
+    EXPECT_TRUE(t.measured) << t.label;
+  }
+  EXPECT_EQ(against_paper, 2u) << "FID_k and FID_g against the paper's setup";
+  const json j = to_json(r);
+  EXPECT_TRUE(j["methods"]["paper"]["over_minutes"].is_array());
+}
+
 // ---------------------------------------------------------------- chor eval
 
 TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
@@ -278,6 +330,17 @@ TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
   EXPECT_TRUE(j["methods"]["constant_velocity"]["validation"]["nll_per_frame"].is_null());
   EXPECT_TRUE(j["methods"]["real"]["validation"].is_null());
   EXPECT_EQ(j["methods"]["model"]["energy"]["over_time_mps"].size(), 20u);
+  // The quality benchmark: each generated method minute by minute, the model's targets against real dance.
+  ASSERT_EQ(j["methods"]["model"]["over_minutes"].size(), 1u);
+  for (const char* field : {"minute", "stretch_cm", "speed_mps", "frozen_fraction", "jerk_mps3", "skating_fraction",
+                            "novelty_m", "fid_k", "fid_g"})
+    EXPECT_TRUE(j["methods"]["model"]["over_minutes"][0][field].is_number()) << field;
+  EXPECT_TRUE(j["methods"]["real"]["over_minutes"].is_null());
+  ASSERT_EQ(j["targets"]["checks"].size(), 10u);
+  EXPECT_EQ(j["targets"]["checks"][0]["measure"], "stretch_cm");
+  EXPECT_TRUE(j["targets"]["checks"][0]["met"].is_boolean());
+  EXPECT_TRUE(contains(r.output, "targets (MDN model")) << r.output;
+  EXPECT_TRUE(contains(r.output, "MDN model per minute")) << r.output;
   // The library's report, to the bit: the CLI only prints and writes it.
   EXPECT_EQ(j["methods"].dump(), to_json(*report)["methods"].dump());
 }

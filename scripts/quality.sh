@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The quality benchmark (issue 13): does the shipped model stay dance for
+# every minute of a 30-minute generation? Trains nothing. Imports the CMU
+# corpus if out/corpus is missing, runs chor eval over held-out primes with
+# variations, writes out/quality/quality.json and quality.png and prints every
+# target: the model's figure, real held-out dance's, the target, met or not
+# (overall and in every minute) and the worst minute.
+#
+#   scripts/quality.sh
+#
+# Environment (all optional):
+#   CHOR_QUALITY_MODEL     the run measured                 (models/cmu-dance-long)
+#   CHOR_QUALITY_FLAGS     its sampling flags for chor eval (--rigid --noise-frames 12)
+#   CHOR_QUALITY_BASELINE  an MSE LSTM run (chor train --loss mse): the FID targets against it
+#   CHOR_QUALITY_PAPER     an MDN run trained in world coordinates (the paper's plain setup),
+#                          sampled unbiased: the FID targets against it
+#   CHOR_QUALITY_PRIMES, CHOR_QUALITY_VARIATIONS, CHOR_QUALITY_SECONDS   (3, 2, 1800)
+#   CHOR_QUALITY_OUT       output folder                    (out/quality)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+data=${CHOR_DATA:-../shared/data}
+corpus=${CHOR_CORPUS:-out/corpus}
+model=${CHOR_QUALITY_MODEL:-models/cmu-dance-long}
+flags=${CHOR_QUALITY_FLAGS:---rigid --noise-frames 12}
+primes=${CHOR_QUALITY_PRIMES:-3}
+variations=${CHOR_QUALITY_VARIATIONS:-2}
+seconds=${CHOR_QUALITY_SECONDS:-1800}
+out=${CHOR_QUALITY_OUT:-out/quality}
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2}
+
+if [[ ! -f "$corpus/corpus.json" ]]; then
+  ./build/chor import "$data/cmu-dance/salsa" "$data/cmu-dance/indian" "$data/cmu-dance/martial" \
+    --fps-in salsa=60 --fps 30 --skeleton kinect25 --val-fraction 0.1 -o "$corpus" --force --quiet
+fi
+
+comparisons=()
+[[ -n "${CHOR_QUALITY_BASELINE:-}" ]] && comparisons+=(--baseline "$CHOR_QUALITY_BASELINE")
+[[ -n "${CHOR_QUALITY_PAPER:-}" ]] && comparisons+=(--paper "$CHOR_QUALITY_PAPER")
+
+mkdir -p "$out"
+start=$(date +%s)
+# shellcheck disable=SC2086  # the flags are words
+./build/chor eval --model "$model" --corpus "$corpus" --primes "$primes" --variations "$variations" \
+  --seconds "$seconds" $flags "${comparisons[@]}" -q -o "$out/quality.json" > "$out/eval.txt"
+./build/chor plot quality "$out/quality.json" -o "$out/quality.png" -q > /dev/null
+elapsed=$(( $(date +%s) - start ))
+
+echo "chor quality: $model, $flags; $primes prime(s) x $variations variation(s) x $seconds s ($(date +%F), ${elapsed} s)"
+# The targets table is the last section of chor eval's report.
+sed -n '/^targets (/,$p' "$out/eval.txt" | grep -v '^wrote '
+
+echo "wrote $out/quality.json, $out/quality.png (the whole report: $out/eval.txt)"
