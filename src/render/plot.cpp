@@ -214,9 +214,11 @@ void stroke_style(cairo_t* cr, const Color& c, double width, bool dashed) {
 
 std::vector<double> axis_ticks(const Axis& a, int target) {
   if (a.scale == Scale::Linear && a.integers) {
-    // Steps of at least 1: whole numbers only (minutes, counts).
-    const std::vector<double> nice = nice_ticks(a.lo, a.hi, target);
-    const double step = std::max(1.0, nice.size() > 1 ? nice[1] - nice[0] : 1.0);
+    // A 1, 2 or 5 times a power of ten step of at least 1: whole numbers only (minutes, counts).
+    const double raw = (a.hi - a.lo) / std::max(3, target);  // a narrow panel still gets three
+    const double mag = std::pow(10.0, std::floor(std::log10(std::max(raw, 1e-12))));
+    const double r = raw / mag;
+    const double step = std::max(1.0, mag * (r < 1.5 ? 1 : r < 3.5 ? 2 : r < 7.5 ? 5 : 10));
     std::vector<double> out;
     for (double v = std::ceil(a.lo / step) * step; v <= a.hi; v += step) out.push_back(v);
     return out;

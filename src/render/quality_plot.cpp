@@ -149,13 +149,18 @@ constexpr PanelSpec kPanels[] = {
 const Color kReal{0.35, 0.35, 0.35}, kTarget{0.2, 0.65, 0.3};
 
 // The value axis from 0 (every measure is a size) to the largest thing drawn;
-// logarithmic above a tenth of the model's largest when another method's
-// line dwarfs the model's (a world-coordinates run's stretch grows to metres).
-Axis value_axis(const std::string& label, double model_max, double all_max) {
+// logarithmic above the model's typical (median) figure when something drawn
+// is over 10x it: a world-coordinates run's stretch grows to metres, and one
+// minute's FID_k can jump 30-fold on a few windows of extreme accelerations.
+Axis value_axis(const std::string& label, std::vector<double> model, double all_max) {
   Axis a{label, 0, std::isfinite(all_max) && all_max > 0 ? all_max * 1.1 : 1};
-  if (model_max > 0 && all_max > 10 * model_max) {
+  std::erase_if(model, [](double v) { return !std::isfinite(v); });
+  if (model.empty()) return a;
+  std::nth_element(model.begin(), model.begin() + model.size() / 2, model.end());
+  const double typical = model[model.size() / 2];
+  if (typical > 0 && all_max > 10 * typical) {
     a.scale = Scale::Symlog;
-    a.linear_width = std::pow(10.0, std::floor(std::log10(model_max / 10)));
+    a.linear_width = std::pow(10.0, std::floor(std::log10(typical)));
     a.hi = a.inverse(a.forward(all_max) * 1.05);
   }
   return a;
@@ -167,7 +172,8 @@ Panel quality_panel(const Reader& r, const PanelSpec& spec, const std::vector<Se
   p.title = spec.title;
   p.x = {"minute", 0.5, minutes + 0.5};
   p.x.integers = true;
-  double model_max = 0, all_max = 0;
+  std::vector<double> model;
+  double all_max = 0;
   for (std::size_t i = 0; i < series.size(); ++i) {
     const Series& s = series[i];
     Line l;
@@ -180,7 +186,7 @@ Panel quality_panel(const Reader& r, const PanelSpec& spec, const std::vector<Se
       l.y.push_back(v);
       if (!std::isfinite(v)) continue;
       all_max = std::max(all_max, v);
-      if (i == 0) model_max = std::max(model_max, v);
+      if (i == 0) model.push_back(v);
     }
     p.lines.push_back(std::move(l));
     p.legend.push_back({s.label, palette(i), false, true});
@@ -212,7 +218,7 @@ Panel quality_panel(const Reader& r, const PanelSpec& spec, const std::vector<Se
     all_max = std::max(all_max, real);
   }
   p.note = fmt::format("{}", fmt::join(notes, "; "));
-  p.y = value_axis(spec.unit, model_max, all_max);
+  p.y = value_axis(spec.unit, std::move(model), all_max);
   return p;
 }
 

@@ -67,9 +67,21 @@ TEST(PlotQuality, APanelPerMeasureWithRealDanceAndTheTarget) {
   EXPECT_DOUBLE_EQ(speed.bands[0].lo, 0.7);
   EXPECT_DOUBLE_EQ(speed.bands[0].hi, 1.5);
   EXPECT_EQ(speed.note, "met");
+  for (double t : axis_ticks(stretch.x, 2)) EXPECT_EQ(t, std::round(t)) << "minutes are whole";
+  EXPECT_EQ(axis_ticks(stretch.x, 2), (std::vector<double>{1, 2, 3}));
+  EXPECT_EQ(stretch.y.scale, Scale::Linear);
   const Panel& fid_k = f.panels[4];
   EXPECT_NE(fid_k.note.find("not measured"), std::string::npos) << fid_k.note;
   EXPECT_EQ(fid_k.lines.back().y, (std::vector<double>{40, 40})) << "real dance's FID as context";
+}
+
+TEST(PlotQuality, AMinuteThatDwarfsTheRestTurnsTheAxisLogarithmic) {
+  json eval = small_eval();
+  eval["methods"]["model"]["over_minutes"][1]["fid_k"] = 5000;  // 100x the other minutes' 51-53
+  const Figure f = quality_figure(eval, "eval.json");
+  EXPECT_EQ(f.panels[4].y.scale, Scale::Symlog);
+  EXPECT_GE(f.panels[4].y.hi, 5000);
+  EXPECT_EQ(f.panels[5].y.scale, Scale::Linear) << "FID_g is untouched";
 }
 
 TEST(PlotQuality, CliWritesThePngOfTheAskedSizeAndNamesBadFields) {
