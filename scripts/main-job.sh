@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job, end to end: import the shared CMU dance, train a small model
 # (or take the one shipped in models/ with --shipped), continue a held-out
-# phrase three ways as BVH and numpy files, and evaluate the model.
+# phrase three ways as BVH and numpy files (rigid, with correlated sampling
+# noise: chor generate's defaults), and evaluate the model.
 #   scripts/main-job.sh [--shipped]
 # Writes out/corpus, out/run and out/mse (unless --shipped), out/generated, out/eval.json.
 set -euo pipefail
@@ -17,21 +18,22 @@ echo "== import"
 ./build/chor import "$data/cmu-dance/salsa" "$data/cmu-dance/indian" "$data/cmu-dance/martial" \
   --fps-in salsa=60 --fps 30 --skeleton kinect25 --val-fraction 0.1 -o "$out/corpus" --force --quiet
 
-baseline=()
 if [ $use_shipped = 1 ]; then
   run=$shipped
+  comparisons=(--baseline models/cmu-dance-mse --paper models/cmu-dance-paper)
   echo "== using the shipped model $run (no training)"
 else
   run=$out/run
   echo "== train (a few minutes on 2 cores; scripts/main-job.sh --shipped skips it)"
-  # The settings that made models/cmu-dance (scripts/ship-model.sh).
+  # chor train's default recipe (--preset chor: root-relative coordinates,
+  # augmented clips, 3x256, m 8), shorter than the shipped model's.
   OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$run" --force \
-    --layers 3 --hidden 256 --mixtures 8 --seq 64 --batch 16 --steps 1500 --target delta \
-    --val-every 250 --checkpoint-every 500 --seed 1
-  echo "== train the MSE-LSTM baseline of the paper's Figure 3 (same size and steps)"
+    --steps 1500 --val-every 250 --checkpoint-every 500 --seed 1
+  echo "== train the MSE-LSTM baseline of the paper's Figure 3 (world positions, same size and steps)"
   OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$out/mse" --force --quiet \
-    --layers 3 --hidden 256 --seq 64 --batch 16 --steps 1500 --loss mse --val-every 250 --checkpoint-every 500 --seed 1
-  baseline=(--baseline "$out/mse")
+    --preset paper --hidden 256 --seq 64 --batch 16 --steps 1500 --loss mse --val-every 250 \
+    --checkpoint-every 500 --seed 1
+  comparisons=(--baseline "$out/mse")
 fi
 
 echo "== generate: three continuations of a held-out phrase (indian/08 is a validation clip)"
@@ -39,5 +41,5 @@ echo "== generate: three continuations of a held-out phrase (indian/08 is a vali
   --frames 300 --variations 3 --seed 1 --format bvh,npy -o "$out/generated"
 
 echo "== evaluate"
-./build/chor eval --model "$run" --corpus "$out/corpus" "${baseline[@]}" --seed 1 -o "$out/eval.json"
+./build/chor eval --model "$run" --corpus "$out/corpus" "${comparisons[@]}" --seed 1 -o "$out/eval.json"
 echo "wrote $out/generated (BVH + numpy) and $out/eval.json"

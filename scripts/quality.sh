@@ -9,19 +9,23 @@
 #   scripts/quality.sh
 #
 # Environment (all optional):
-#   CHOR_QUALITY_MODEL     the run measured                 (models/cmu-dance-long)
-#   CHOR_QUALITY_FLAGS     its sampling flags for chor eval (--rigid --noise-frames 12)
+#   CHOR_QUALITY_MODEL     the run measured                 (models/cmu-dance, the default model)
+#   CHOR_QUALITY_FLAGS     its sampling flags for chor eval (none: chor eval's defaults, rigid
+#                          with correlated noise; "--no-rigid --noise-frames 0" for the paper's)
 #   CHOR_QUALITY_BASELINE  an MSE LSTM run (chor train --loss mse): the FID targets against it
+#                          (models/cmu-dance-mse; "none" leaves it out)
 #   CHOR_QUALITY_PAPER     an MDN run trained in world coordinates (the paper's plain setup),
-#                          sampled unbiased: the FID targets against it
+#                          sampled unbiased: the FID targets against it (models/cmu-dance-paper; "none")
 #   CHOR_QUALITY_PRIMES, CHOR_QUALITY_VARIATIONS, CHOR_QUALITY_SECONDS   (3, 2, 1800)
 #   CHOR_QUALITY_OUT       output folder                    (out/quality)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${CHOR_DATA:-../shared/data}
 corpus=${CHOR_CORPUS:-out/corpus}
-model=${CHOR_QUALITY_MODEL:-models/cmu-dance-long}
-flags=${CHOR_QUALITY_FLAGS:---rigid --noise-frames 12}
+model=${CHOR_QUALITY_MODEL:-models/cmu-dance}
+flags=${CHOR_QUALITY_FLAGS:-}
+baseline=${CHOR_QUALITY_BASELINE:-models/cmu-dance-mse}
+paper=${CHOR_QUALITY_PAPER:-models/cmu-dance-paper}
 primes=${CHOR_QUALITY_PRIMES:-3}
 variations=${CHOR_QUALITY_VARIATIONS:-2}
 seconds=${CHOR_QUALITY_SECONDS:-1800}
@@ -34,8 +38,8 @@ if [[ ! -f "$corpus/corpus.json" ]]; then
 fi
 
 comparisons=()
-[[ -n "${CHOR_QUALITY_BASELINE:-}" ]] && comparisons+=(--baseline "$CHOR_QUALITY_BASELINE")
-[[ -n "${CHOR_QUALITY_PAPER:-}" ]] && comparisons+=(--paper "$CHOR_QUALITY_PAPER")
+[[ "$baseline" != none ]] && comparisons+=(--baseline "$baseline")
+[[ "$paper" != none ]] && comparisons+=(--paper "$paper")
 
 mkdir -p "$out"
 start=$(date +%s)
@@ -45,7 +49,7 @@ start=$(date +%s)
 ./build/chor plot quality "$out/quality.json" -o "$out/quality.png" -q > /dev/null
 elapsed=$(( $(date +%s) - start ))
 
-echo "chor quality: $model, $flags; $primes prime(s) x $variations variation(s) x $seconds s ($(date +%F), ${elapsed} s)"
+echo "chor quality: $model, ${flags:-default sampling}; $primes prime(s) x $variations variation(s) x $seconds s ($(date +%F), ${elapsed} s)"
 # The targets table is the last section of chor eval's report.
 sed -n '/^targets (/,$p' "$out/eval.txt" | grep -v '^wrote '
 

@@ -3,14 +3,19 @@
 # machine kind (same BLAS, 2 threads); elsewhere equal up to rounding. Each is
 # the run's config, metrics, log and best checkpoint, copied into models/NAME.
 #   scripts/ship-model.sh        models/cmu-dance, the default model: root-relative coordinates,
-#                                absolute target, training clips augmented (mirrored, turned,
-#                                tempo +-10 %), 3,000 steps, then 500 steps of auto-conditioning
+#                                absolute target, 6,000 steps, then 1,000 steps of auto-conditioning
 #                                (N = 4, lr 3e-4) from its best weights
-#   scripts/ship-model.sh delta  models/cmu-dance-delta, the earlier default (world coordinates,
-#                                delta target, 1,500 steps): it breaks its skeleton within seconds
-#   scripts/ship-model.sh long   models/cmu-dance-long, for long generation: root-relative
-#                                coordinates, absolute target, 6,000 steps, then 1,000 steps
-#                                of auto-conditioning (N = 4, lr 3e-4) from its best weights
+#   scripts/ship-model.sh augmented  out/ship-aug-run only (not shipped): the same with augmented
+#                                training clips (mirror, yaw, tempo; 3,000 + 500 steps). Its validation
+#                                NLL is far better (-69.6 against -39.0), but it moves at 1.8x real
+#                                dance's speed and its feet skate in 34 % of frames (README, Quality)
+#   scripts/ship-model.sh delta  out/ship-delta only (not shipped): the earlier default (world
+#                                coordinates, delta target, 1,500 steps); it breaks its skeleton within seconds
+#   scripts/ship-model.sh mse    models/cmu-dance-mse: the paper's Figure 3 baseline, an MSE LSTM
+#                                (world coordinates, 3x256, 1,500 steps), for scripts/quality.sh
+#   scripts/ship-model.sh paper  models/cmu-dance-paper: the paper's plain setup at this machine's size
+#                                (world coordinates, absolute target, no augmentation, 3x256, m 8,
+#                                1,500 steps), for scripts/quality.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${CHOR_DATA:-../shared/data}
@@ -31,22 +36,28 @@ ship() {  # ship RUN NAME
 
 case "$which" in
   default)
-    augment=(--coords root-relative --target absolute --augment mirror,yaw,tempo)
-    ./build/chor train "$out/corpus" -o "$out/ship-base" --force --quiet "${model[@]}" "${augment[@]}" \
-      --steps 3000 --val-every 250
-    ./build/chor train "$out/corpus" -o "$out/ship-run" --force --quiet "${model[@]}" "${augment[@]}" \
-      --steps 500 --val-every 100 --init "$out/ship-base" --auto-condition 4 --lr 3e-4
+    ./build/chor train "$out/corpus" -o "$out/ship-base" --force --quiet "${model[@]}" --preset chor \
+      --steps 6000 --target absolute --coords root-relative --augment none --val-every 500
+    ./build/chor train "$out/corpus" -o "$out/ship-run" --force --quiet "${model[@]}" --preset chor \
+      --steps 1000 --target absolute --coords root-relative --augment none --val-every 250 \
+      --init "$out/ship-base" --auto-condition 4 --lr 3e-4
     ship "$out/ship-run" cmu-dance ;;
+  augmented)
+    augment=(--preset chor --target absolute --coords root-relative --augment mirror,yaw,tempo)
+    ./build/chor train "$out/corpus" -o "$out/ship-aug-base" --force --quiet "${model[@]}" "${augment[@]}" \
+      --steps 3000 --val-every 250
+    ./build/chor train "$out/corpus" -o "$out/ship-aug-run" --force --quiet "${model[@]}" "${augment[@]}" \
+      --steps 500 --val-every 100 --init "$out/ship-aug-base" --auto-condition 4 --lr 3e-4 ;;
   delta)
-    ./build/chor train "$out/corpus" -o "$out/ship-delta" --force --quiet "${model[@]}" \
-      --steps 1500 --target delta --val-every 250
-    ship "$out/ship-delta" cmu-dance-delta ;;
-  long)
-    ./build/chor train "$out/corpus" -o "$out/ship-long-base" --force --quiet "${model[@]}" \
-      --steps 6000 --target absolute --coords root-relative --val-every 500
-    ./build/chor train "$out/corpus" -o "$out/ship-long-run" --force --quiet "${model[@]}" \
-      --steps 1000 --target absolute --coords root-relative --val-every 250 \
-      --init "$out/ship-long-base" --auto-condition 4 --lr 3e-4
-    ship "$out/ship-long-run" cmu-dance-long ;;
-  *) echo "usage: scripts/ship-model.sh [default|long|delta]" >&2; exit 2 ;;
+    ./build/chor train "$out/corpus" -o "$out/ship-delta" --force --quiet "${model[@]}" --preset paper \
+      --steps 1500 --target delta --val-every 250 ;;
+  mse)
+    ./build/chor train "$out/corpus" -o "$out/ship-mse" --force --quiet "${model[@]}" --preset paper \
+      --steps 1500 --loss mse --val-every 250
+    ship "$out/ship-mse" cmu-dance-mse ;;
+  paper)
+    ./build/chor train "$out/corpus" -o "$out/ship-paper" --force --quiet "${model[@]}" --preset paper \
+      --steps 1500 --val-every 250
+    ship "$out/ship-paper" cmu-dance-paper ;;
+  *) echo "usage: scripts/ship-model.sh [default|augmented|delta|mse|paper]" >&2; exit 2 ;;
 esac

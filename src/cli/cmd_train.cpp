@@ -69,8 +69,9 @@ class Progress {
 
 // A preset is a whole recipe; options given on the command line win over it.
 // chor: what measures best on the shared CMU dance (scripts/quality.sh):
-// root-relative coordinates, absolute target, augmented training clips, a
-// 3x256 LSTM with 8 components. paper: the paper's exact setup (world
+// root-relative coordinates, absolute target, a 3x256 LSTM with 8
+// components. Augmented clips (--augment) gave a far better validation NLL
+// but faster, skating generation, so the preset leaves them out. paper: the paper's exact setup (world
 // positions, 3x1024, 20 components, windows of 1024 frames, batches of 512).
 void apply_preset(TrainArgs& a, const CLI::App& cmd) {
   auto unset = [&](const char* option) { return cmd.get_option(option)->count() == 0; };
@@ -78,7 +79,6 @@ void apply_preset(TrainArgs& a, const CLI::App& cmd) {
   const bool paper = a.preset == "paper";
   if (!paper && a.preset != "chor") throw ParameterError(fmt::format("--preset: '{}' is not chor or paper", a.preset));
   if (unset("--coords")) a.coords = paper ? "world" : "root-relative";
-  if (unset("--augment")) a.augment = paper ? "none" : "mirror,yaw,tempo";
   if (unset("--hidden")) c.model.hidden = paper ? 1024 : 256;
   if (unset("--mixtures")) c.model.mixtures = paper ? 20 : 8;
   if (unset("--seq")) c.seq = paper ? 1024 : 64;
@@ -208,8 +208,8 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("-o,--output", a->run, "Run folder to write")->required();
   cmd->add_option("--preset", a->preset,
                   "A whole recipe, which the options given beside it override: chor (root-relative coordinates, "
-                  "augmented clips, 3x256, 8 components, windows of 64 x 16: what measures best) or paper (the "
-                  "paper's setup: world positions, no augmentation, 3x1024, 20 components, windows of 1024 x 512)")
+                  "3x256, 8 components, windows of 64 x 16: what measures best) or paper (the paper's setup: world "
+                  "positions, 3x1024, 20 components, windows of 1024 x 512)")
       ->capture_default_str();
   cmd->add_option("--layers", c.model.layers, "LSTM layers")->capture_default_str();
   cmd->add_option("--hidden", c.model.hidden, "Cells per LSTM layer (preset chor: 256; paper: 1024)");
@@ -251,8 +251,8 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--augment", a->augment,
                   "Copies of the training clips, comma-separated: mirror (left-right, joints swapped), yaw (each copy "
-                  "turned about the vertical), tempo (10 % slower and faster); or none (preset chor: all three, "
-                  "paper: none)");
+                  "turned about the vertical), tempo (10 % slower and faster); or none")
+      ->capture_default_str();
   cmd->add_option("--mirror-map", a->mirror_map,
                   "JSON {\"HandLeft\": \"HandRight\", ...} pairing the joints for --augment mirror (default: from "
                   "their names)");

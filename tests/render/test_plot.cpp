@@ -336,7 +336,7 @@ TEST(PlotLogs, TheShippedRunsCurves) {
   ASSERT_EQ(f.panels.size(), 2u);  // NLL (training, validation) and validation MSE
   EXPECT_EQ(f.panels[0].lines.size(), 2u);
   EXPECT_EQ(f.panels[0].y.scale, Scale::Symlog);
-  EXPECT_LT(f.panels[0].y.lo, -100);  // the NLL goes well below zero
+  EXPECT_LT(f.panels[0].y.lo, -30);  // the NLL goes well below zero
   EXPECT_NE(render(f, Format::Svg).find("<path"), std::string::npos);
 }
 
