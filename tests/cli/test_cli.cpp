@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include "common/atomic_file.hpp"
+
+#include "motion/clip_store.hpp"
 #include "motion/corpus.hpp"
 #include "test_util.hpp"
 
@@ -202,6 +205,33 @@ TEST(Cli, TrainWritesARunAndResumes) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "step     30/30")) << r.output;
   EXPECT_FALSE(contains(r.output, "step     20/30")) << "resumed, not restarted: " << r.output;
+}
+
+// --preset sets a whole recipe (chor: what measures best; paper: the paper's
+// setup), and options given beside it win; an unknown preset is refused.
+TEST(Cli, TrainPresetsSetTheRecipeAndGivenOptionsWin) {
+  test::TempDir tmp;
+  const std::string salsa = test::shared_data("cmu-dance/salsa").string();
+  const std::string corpus = (tmp.path / "c").string();
+  ASSERT_EQ(run_chor("import " + salsa + "/01.bvh " + salsa + "/02.bvh --fps-in 60 -q -o " + corpus).exit_code, 0);
+  const std::string small = " --layers 1 --hidden 8 --seq 16 --batch 4 --steps 2 --val-every 2 -q";
+  auto config_of = [&](const std::string& name, const std::string& flags) {
+    const std::string run = (tmp.path / name).string();
+    const auto r = run_chor("train " + corpus + " -o " + run + small + flags);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return read_json_file(fs::path(run) / "config.json").at("train");
+  };
+  const auto chor = config_of("chor", "");
+  EXPECT_EQ(chor["coordinates"], "root-relative");
+  EXPECT_EQ(chor["model"]["mixtures"], 8);
+  EXPECT_EQ(chor["model"]["hidden"], 8) << "--hidden given: it wins over the preset";
+  const auto paper = config_of("paper", " --preset paper");
+  EXPECT_EQ(paper["coordinates"], "world");
+  EXPECT_EQ(paper["model"]["mixtures"], 20);
+  EXPECT_EQ(paper["seq"], 16);
+  const auto r = run_chor("train " + corpus + " -o " + (tmp.path / "bad").string() + small + " --preset fancy");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "--preset: 'fancy' is not chor or paper")) << r.output;
 }
 
 TEST(Cli, TrainRefusesBadInput) {
