@@ -9,7 +9,7 @@
 #include "cli/commands.hpp"
 #include "common/atomic_file.hpp"
 #include "eval/evaluate.hpp"
-#include "generate/generate.hpp"
+#include "cli/motion_files.hpp"
 
 namespace chor::cli {
 
@@ -229,8 +229,6 @@ void run_eval(const EvalArgs& a) {
 void add_eval_command(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   eval::Settings& s = a->settings;
-  s.rigid = generate::kDefaultRigid;
-  s.sampling.noise_frames = generate::kDefaultNoiseFrames;
   CLI::App* cmd =
       app.add_subcommand("eval", "Measure a trained run's dance beside its baselines and real held-out dance");
   cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
@@ -245,16 +243,8 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--prime-seconds", s.prime_seconds, "Length of each prime")->capture_default_str();
   cmd->add_option("--seconds", s.seconds, "Seconds generated after each prime")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations of each prime")->capture_default_str();
-  cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the networks' mixture weights, as chor generate")
-      ->capture_default_str();
-  cmd->add_option("--noise-frames", s.sampling.noise_frames, "Frames over which the networks' random draws are correlated, as chor generate (0: independent)")
-      ->capture_default_str();
-  cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths, as chor generate")
-      ->capture_default_str();
-  cmd->add_flag("--rigid,!--no-rigid", s.rigid,
-                "Generate the MDN model and the MSE LSTM on the prime's rigid body, as chor generate (default; "
-                "--no-rigid: the paper's)");
-  cmd->add_flag("--hold-bones", s.hold_bones, "Generate the MDN model and the MSE LSTM as chor generate --hold-bones does (constant velocity is not held)");
+  // The MDN model and the MSE LSTM sample as chor generate does (constant velocity is not sampled).
+  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
   cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
   cmd->add_option("-o,--output", a->output, "JSON file to write the report to");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress lines on stderr");

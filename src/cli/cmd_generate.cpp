@@ -144,8 +144,6 @@ void run_generate(const GenerateArgs& a) {
 void add_generate_command(CLI::App& app) {
   auto a = std::make_shared<GenerateArgs>();
   generate::Settings& s = a->settings;
-  s.rigid = generate::kDefaultRigid;
-  s.sampling.noise_frames = generate::kDefaultNoiseFrames;
   CLI::App* cmd = app.add_subcommand("generate", "Continue a movement phrase with a trained model (BVH, CSV, numpy, or a stream)");
   cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
   cmd->add_option("--checkpoint", a->checkpoint, "best (lowest validation NLL) or latest")
@@ -158,21 +156,9 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--frames", s.frames, "Frames to generate (with --stream, 0: until stopped)")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations to generate")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();
-  cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
-      ->capture_default_str();
-  cmd->add_option("--noise-frames", s.sampling.noise_frames, "Frames over which the random draws are correlated: a stream keeps its mixture component and moves smoothly, each frame still drawn from the MDN (0: independent draws, the paper's)")
-      ->capture_default_str();
-  cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
-      ->capture_default_str();
-  cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean (no randomness)");
+  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
-  cmd->add_flag("--hold-bones", s.hold_bones,
-                "Put every generated frame back on the prime's bone lengths before the network reads it (long generation)");
-  cmd->add_flag("--rigid,!--no-rigid", s.rigid,
-                "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "
-                "before the network reads it, so neither bones nor pelvis and shoulders stretch (default; --no-rigid: "
-                "the network reads its raw samples, the paper's)");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
   cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")
       ->capture_default_str();

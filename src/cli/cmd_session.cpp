@@ -224,21 +224,12 @@ void add_session_command(CLI::App& app) {
 
   auto c = std::make_shared<ContinueArgs>();
   generate::Settings& s = c->settings;
-  s.rigid = generate::kDefaultRigid;
-  s.sampling.noise_frames = generate::kDefaultNoiseFrames;
   cmd = add_verb(session, "continue", "The model's next part B, in one or more variations", c->dir);
   cmd->add_option("--frames", s.frames, "Frames to generate")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Variations to choose from")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling")->capture_default_str();
-  cmd->add_option("--temperature", s.sampling.temperature, "Temperature of the mixture weights")->capture_default_str();
-  cmd->add_option("--noise-frames", s.sampling.noise_frames, "Frames over which the random draws are correlated (0: independent)")
-      ->capture_default_str();
-  cmd->add_option("--sigma-scale", s.sampling.sigma_scale, "Scale of the MDN widths")->capture_default_str();
-  cmd->add_flag("--most-likely", s.sampling.most_likely, "Take the most likely component's mean");
+  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products (AVX512_BF16 CPUs)");
-  cmd->add_flag("--hold-bones", s.hold_bones, "Put every generated frame back on the prime's bone lengths");
-  cmd->add_flag("--rigid,!--no-rigid", s.rigid,
-                "Put every generated frame on the prime's rigid body, as chor generate (default; --no-rigid: the paper's)");
   cmd->callback([c] { run_continue(*c); });
 
   auto ch = std::make_shared<ChooseArgs>();

@@ -31,6 +31,26 @@ PrimeSpec parse_prime(const std::string& text, const std::string& flag) {
   return spec;
 }
 
+void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones) {
+  rigid = generate::kDefaultRigid;
+  sampling.noise_frames = generate::kDefaultNoiseFrames;
+  cmd->add_option("--temperature", sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
+      ->capture_default_str();
+  cmd->add_option("--sigma-scale", sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
+      ->capture_default_str();
+  cmd->add_option("--noise-frames", sampling.noise_frames,
+                  "Frames over which the random draws are correlated: a stream keeps its mixture component and moves "
+                  "smoothly, each frame still drawn from the MDN (0: independent draws, the paper's)")
+      ->capture_default_str();
+  cmd->add_flag("--most-likely", sampling.most_likely, "Take the most likely component's mean (no randomness)");
+  cmd->add_flag("--rigid,!--no-rigid", rigid,
+                "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "
+                "before the network reads it, so neither bones nor pelvis and shoulders stretch (default; --no-rigid: "
+                "the network reads its raw samples, the paper's)");
+  cmd->add_flag("--hold-bones", hold_bones,
+                "Put every generated frame back on the prime's bone lengths before the network reads it");
+}
+
 std::set<std::string> parse_formats(const std::string& text, const Skeleton& skeleton, const std::string& owner) {
   std::set<std::string> formats;
   std::size_t start = 0;

@@ -1,11 +1,13 @@
-// What chor generate and chor session share on the command line: a phrase
-// given as FILE[:START-END], and the motion formats clips are written in.
+// What chor generate, session and eval share on the command line: a phrase
+// given as FILE[:START-END], how the model samples, and the motion formats
+// clips are written in.
 #pragma once
 #include <filesystem>
 #include <set>
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "generate/generate.hpp"
@@ -21,6 +23,11 @@ struct PrimeSpec {
 // "FILE", "FILE:START-END" or "FILE:START-" (frames of the file, END
 // exclusive); `flag` names the option in errors.
 PrimeSpec parse_prime(const std::string& text, const std::string& flag = "--prime");
+
+// --temperature, --sigma-scale, --noise-frames, --most-likely, --rigid /
+// --no-rigid and --hold-bones, set first to the verbs' defaults
+// (generate::kDefaultRigid, kDefaultNoiseFrames).
+void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones);
 
 // "bvh,csv,npy" -> the set; csv needs a kinect25 skeleton (`owner` names
 // what is on `skeleton` in the error).

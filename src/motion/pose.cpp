@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "motion/bones.hpp"
@@ -20,6 +21,17 @@ double length(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2]
 
 Vec3 position(const float* frame, std::size_t joint) {
   return {frame[joint * 3], frame[joint * 3 + 1], frame[joint * 3 + 2]};
+}
+
+// std / median of positive lengths; infinite when the median is no length.
+double relative_spread(const std::vector<double>& d) {
+  double mean = 0, var = 0;
+  for (double v : d) mean += v / static_cast<double>(d.size());
+  for (double v : d) var += (v - mean) * (v - mean) / static_cast<double>(d.size());
+  std::vector<double> sorted = d;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  return median > kMinLength ? std::sqrt(var) / median : std::numeric_limits<double>::infinity();
 }
 
 }  // namespace
@@ -88,13 +100,7 @@ std::vector<bool> stiff_joints(const Clip& clip, double max_spread, std::size_t 
     for (int c : children[j]) {
       for (std::size_t t = 0; t < clip.frames(); ++t)
         d[t] = length(minus(position(clip.frame(t), c), position(clip.frame(t), p)));
-      double mean = 0, var = 0;
-      for (double v : d) mean += v / static_cast<double>(d.size());
-      for (double v : d) var += (v - mean) * (v - mean) / static_cast<double>(d.size());
-      std::vector<double> sorted = d;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      const double median = sorted[sorted.size() / 2];
-      straight = straight && median > kMinLength && std::sqrt(var) / median <= max_spread;
+      straight = straight && relative_spread(d) <= max_spread;
     }
     stiff[j] = straight;
   }
@@ -104,7 +110,8 @@ std::vector<bool> stiff_joints(const Clip& clip, double max_spread, std::size_t 
 PoseSolver::PoseSolver(const Skeleton& s, std::vector<Vec3> rest, std::vector<bool> stiff)
     : skeleton_(s), rest_(std::move(rest)), stiff_(std::move(stiff)), children_(children_of(s)),
       order_(depth_first_order(s, children_)), world_(s.size()), solved_(s.size()) {
-  if (!stiff_.empty() && stiff_.size() != s.size()) throw std::invalid_argument("PoseSolver: one stiff flag a joint");
+  if (stiff_.empty()) stiff_.assign(s.size(), false);
+  if (stiff_.size() != s.size()) throw std::invalid_argument("PoseSolver: one stiff flag a joint");
 }
 
 void PoseSolver::solve(const float* frame) {
@@ -113,7 +120,7 @@ void PoseSolver::solve(const float* frame) {
     const Mat3& parent_world = p < 0 ? kIdentity3 : world_[p];
     solved_[j] = p < 0 ? position(frame, j) : plus(solved_[p], rotate(world_[p], rest_[j]));
     // A stiff joint turns with its parent, which was fitted to its children.
-    world_[j] = p >= 0 && !stiff_.empty() && stiff_[j] ? world_[p] : fit(j, parent_world, frame);
+    world_[j] = p >= 0 && stiff_[j] ? world_[p] : fit(j, parent_world, frame);
   }
 }
 
@@ -135,7 +142,7 @@ void PoseSolver::add_pairs(int j, int c, const Vec3& through, const float* frame
   const Vec3 b = minus(position(frame, c), solved_[j]);
   const double la = length(a), lb = length(b);
   if (la > kMinLength && lb > kMinLength) pairs_.push_back({times(a, 1 / la), times(b, 1 / lb), la * la});
-  if (!stiff_.empty() && stiff_[c])
+  if (stiff_[c])
     for (int g : children_[c]) add_pairs(j, g, a, frame);
 }
 

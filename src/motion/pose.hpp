@@ -70,7 +70,7 @@ class PoseSolver {
 
   const Skeleton& skeleton_;
   std::vector<Vec3> rest_;
-  std::vector<bool> stiff_;  // per joint (empty: none)
+  std::vector<bool> stiff_;  // per joint
   std::vector<std::vector<int>> children_;
   std::vector<int> order_;
   std::vector<Mat3> world_;

@@ -38,6 +38,17 @@ using test::salsa;
 using test::salsa_options;
 using test::train_tiny_run;
 
+// A generator allocates nothing per frame once its first frame is made
+// (checked where allocations are counted: not under AddressSanitizer).
+void expect_no_allocations_after_the_first_frame(Generator&& generator, const char* what) {
+  generator.next();
+  if (!test::allocations_counted()) return;
+  test::count_allocations(true);
+  for (int t = 0; t < 20; ++t) generator.next();
+  test::count_allocations(false);
+  EXPECT_EQ(test::allocations(), 0) << what;
+}
+
 struct GenerateTest : ::testing::Test {
   static void SetUpTestSuite() {
     tmp = new test::TempDir;
@@ -225,14 +236,8 @@ TEST_F(GenerateTest, HeldBonesKeepThePrimesLengthsEveryFrame) {
     EXPECT_GT(worst_deviation(free[k]), 0.01) << "variation " << k + 1;
     EXPECT_NE(held[k].positions, free[k].positions);
   }
-  Generator generator(*model, *prime, 1, 1, {}, false, true);
-  generator.next();
-  if (test::allocations_counted()) {
-    test::count_allocations(true);
-    for (int t = 0; t < 20; ++t) generator.next();
-    test::count_allocations(false);
-    EXPECT_EQ(test::allocations(), 0) << "holding the bones allocates nothing per frame";
-  }
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 1, 1, {}, false, true),
+                                               "holding the bones allocates nothing per frame");
 }
 
 // --rigid: every frame is the prime's rigid body posed (rotations solved,
@@ -273,14 +278,8 @@ TEST_F(GenerateTest, RigidFramesKeepThePrimesBodyEveryFrame) {
     EXPECT_LT(worst_stretch(held[k]), 1e-4) << "variation " << k + 1;
     EXPECT_GT(worst_stretch(free[k]), 0.01) << "variation " << k + 1;
   }
-  Generator generator(*model, *prime, 1, 1, {}, false, false, true);
-  generator.next();
-  if (test::allocations_counted()) {
-    test::count_allocations(true);
-    for (int t = 0; t < 20; ++t) generator.next();
-    test::count_allocations(false);
-    EXPECT_EQ(test::allocations(), 0) << "the rigid projection allocates nothing per frame";
-  }
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 1, 1, {}, false, false, true),
+                                               "the rigid projection allocates nothing per frame");
 }
 
 // --noise-frames: the same seed gives the same dance, the draws differ from
@@ -289,14 +288,8 @@ TEST_F(GenerateTest, CorrelatedNoiseIsReproducibleAndAllocatesNothingPerFrame) {
   const nn::SamplingControls smooth{.noise_frames = 12};
   EXPECT_EQ(make(5, 2, smooth)[1].positions, make(5, 2, smooth)[1].positions);
   EXPECT_NE(make(5, 2, smooth)[0].positions, make(5, 2)[0].positions);
-  Generator generator(*model, *prime, 2, 1, smooth);
-  generator.next();
-  if (test::allocations_counted()) {
-    test::count_allocations(true);
-    for (int t = 0; t < 20; ++t) generator.next();
-    test::count_allocations(false);
-    EXPECT_EQ(test::allocations(), 0) << "correlated noise allocates nothing per frame";
-  }
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 2, 1, smooth),
+                                               "correlated noise allocates nothing per frame");
 }
 
 TEST_F(GenerateTest, ControlsNarrowTheDraws) {
