@@ -50,6 +50,20 @@ void repeat_rows(const V* row, std::size_t size, int times, std::vector<V>& out)
   for (int k = 0; k < times; ++k) std::copy(row, row + size, out.begin() + static_cast<std::ptrdiff_t>(k * size));
 }
 
+// config.json's stiff_joints as flags per joint; none when it has none.
+std::vector<bool> stiff_joints_of(const json& config, const Skeleton& skeleton, const std::string& file) {
+  const auto it = config.find("stiff_joints");
+  if (it == config.end()) return {};
+  if (!it->is_array()) throw InputError(file, 0, "stiff_joints", "must be a list of joint names");
+  std::vector<bool> stiff(skeleton.size(), false);
+  for (const json& name : *it) {
+    const auto j = name.is_string() ? skeleton.find(name.get<std::string>()) : std::nullopt;
+    if (!j) throw InputError(file, 0, "stiff_joints", fmt::format("{} is not a joint of the skeleton", name.dump()));
+    stiff[*j] = true;
+  }
+  return stiff;
+}
+
 }  // namespace
 
 Model load_run(const fs::path& run, const std::string& checkpoint) {
@@ -84,6 +98,7 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   m.normalization.std = float_list(normalization, "std", values, file);
   for (float s : m.normalization.std)
     if (!(s > 0)) throw InputError(file, 0, "normalization.std", "holds a value that is not positive");
+  m.stiff_joints = stiff_joints_of(config, m.skeleton, file);
   return m;
 }
 
@@ -184,7 +199,9 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
     bones_.emplace(model.skeleton, median_bone_lengths(prime));
     repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
   }
-  if (rigid && positions) rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime), stiff_joints(prime));
+  if (rigid && positions)
+    rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime),
+                   model.stiff_joints.empty() ? stiff_joints(prime) : model.stiff_joints);
   prime_network(prime);
 }
 

@@ -35,6 +35,9 @@ struct Model {
   Coordinates coords = Coordinates::World;  // what its frames hold (before normalization)
   int root = 0;                 // the skeleton's root joint
   Normalization normalization;  // the model reads and predicts (x - mean) / std of its frames
+  // The joints its training dance keeps straight (config.json's stiff_joints),
+  // which --rigid keeps straight; empty for runs written before it: then the prime's.
+  std::vector<bool> stiff_joints;
 };
 
 // Throws InputError naming the file and field when the run is unreadable.

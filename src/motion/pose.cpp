@@ -88,18 +88,28 @@ std::vector<Vec3> rest_offsets_at_lengths(const Skeleton& s, std::vector<Vec3> r
 }
 
 std::vector<bool> stiff_joints(const Clip& clip, double max_spread, std::size_t min_frames) {
-  const Skeleton& s = clip.skeleton;
+  return stiff_joints(std::vector<const Clip*>{&clip}, max_spread, min_frames);
+}
+
+std::vector<bool> stiff_joints(const std::vector<const Clip*>& clips, double max_spread, std::size_t min_frames) {
+  if (clips.empty()) return {};
+  const Skeleton& s = clips.front()->skeleton;
   std::vector<bool> stiff(s.size(), false);
-  if (clip.frames() < std::max<std::size_t>(min_frames, 2)) return stiff;
+  std::size_t frames = 0;
+  for (const Clip* clip : clips) frames += clip->frames();
+  if (frames < std::max<std::size_t>(min_frames, 2)) return stiff;
   const std::vector<std::vector<int>> children = children_of(s);
-  std::vector<double> d(clip.frames());
+  std::vector<double> d;
+  d.reserve(frames);
   for (std::size_t j = 0; j < s.size(); ++j) {
     const int p = s.parents[j];
     if (p < 0 || children[j].empty()) continue;
     bool straight = true;
     for (int c : children[j]) {
-      for (std::size_t t = 0; t < clip.frames(); ++t)
-        d[t] = length(minus(position(clip.frame(t), c), position(clip.frame(t), p)));
+      d.clear();
+      for (const Clip* clip : clips)
+        for (std::size_t t = 0; t < clip->frames(); ++t)
+          d.push_back(length(minus(position(clip->frame(t), c), position(clip->frame(t), p))));
       straight = straight && relative_spread(d) <= max_spread;
     }
     stiff[j] = straight;

@@ -39,6 +39,10 @@ std::vector<Vec3> rest_offsets_at_lengths(const Skeleton& skeleton, std::vector<
 // Needs `min_frames` frames to tell; fewer give no stiff joints.
 constexpr double kStiffSpread = 0.035;  // eval's kRigidSpread: the rigid pairs it measures
 std::vector<bool> stiff_joints(const Clip& clip, double max_spread = kStiffSpread, std::size_t min_frames = 30);
+// The same over several clips of one skeleton, their frames pooled: a
+// corpus's training clips tell a short prime's bent wrist from a joint that bends.
+std::vector<bool> stiff_joints(const std::vector<const Clip*>& clips, double max_spread = kStiffSpread,
+                               std::size_t min_frames = 30);
 
 // World rotations and positions of a skeleton, one frame at a time, so that
 // every bone points from its (solved) parent towards the frame's joint.

@@ -15,6 +15,7 @@
 #include "common/json_field.hpp"
 #include "common/safetensors.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/pose.hpp"
 #include "train/gradient_reducer.hpp"
 #include "train/windows.hpp"
 
@@ -234,8 +235,21 @@ OptimizerState load_optimizer(const fs::path& file, std::size_t n) {
   return s;
 }
 
-json run_config(const Corpus& corpus, const Normalization& normalization, const std::string& corpus_path,
-                const TrainConfig& config) {
+// The joints the recorded training dance keeps straight (pose.hpp), by name:
+// generation's rigid body keeps them straight whatever a short prime does.
+json stiff_joint_names(const Corpus& recorded) {
+  std::vector<const Clip*> clips;
+  for (const CorpusClip& c : recorded.clips)
+    if (c.split == Split::Train) clips.push_back(&c.clip);
+  const std::vector<bool> stiff = stiff_joints(clips);
+  json names = json::array();
+  for (std::size_t j = 0; j < stiff.size(); ++j)
+    if (stiff[j]) names.push_back(recorded.skeleton.names[j]);
+  return names;
+}
+
+json run_config(const Corpus& corpus, const Corpus& recorded, const Normalization& normalization,
+                const std::string& corpus_path, const TrainConfig& config) {
   json skeleton = skeleton_to_json(corpus.skeleton);
   skeleton["name"] = corpus.skeleton_name;
   return {{"format", "chor.run"},
@@ -244,6 +258,7 @@ json run_config(const Corpus& corpus, const Normalization& normalization, const 
           {"fps", corpus.fps},
           {"skeleton", skeleton},
           {"normalization", {{"mean", normalization.mean}, {"std", normalization.std}}},
+          {"stiff_joints", stiff_joint_names(recorded)},
           {"train", to_json(config)}};
 }
 
@@ -627,7 +642,8 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
     if (!lead) return;
     start = read_starting_point(layout, config, frames.normalization, run, resume);
     // config.json says how to rebuild the model; rewritten on resume for the new step count.
-    write_file_atomic(run / "config.json", run_config(imported, frames.normalization, corpus_path, config).dump(1) + "\n");
+    write_file_atomic(run / "config.json",
+                      run_config(imported, recorded, frames.normalization, corpus_path, config).dump(1) + "\n");
   });
   broadcast_starting_point(comm, start);
   std::vector<float>& params = start.params;

@@ -160,6 +160,29 @@ TEST(ShippedModel, TheDefaultModelsFirstMinuteIsUprightOnItsBodyAndDancing) {
   EXPECT_LT(m.jerk_mps3, 1000) << "independent draws jerk at 3,000 and more";
 }
 
+// A 3-s prime whose hand happens to flex would leave the hand free to fold
+// under --rigid; the default model's run says which joints its training dance
+// keeps straight, so the wrist-to-fingertip distance stays the rest shape's
+// every frame.
+TEST(ShippedModel, RigidKeepsTheTrainingDancesStraightJointsFromAShortPrime) {
+  const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
+  const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 360}, {});
+  ASSERT_EQ(prime.frames(), 90u);
+  const int hand = static_cast<int>(*model.skeleton.find("HandRight"));
+  ASSERT_FALSE(model.stiff_joints.empty());
+  EXPECT_TRUE(model.stiff_joints[hand]);
+  EXPECT_FALSE(stiff_joints(prime)[hand]) << "this prime alone bends the right hand";
+  const int wrist = static_cast<int>(*model.skeleton.find("WristRight"));
+  const int tip = static_cast<int>(*model.skeleton.find("HandTipRight"));
+  const std::vector<Vec3> rest = rest_offsets_at_clip_lengths(prime);
+  const Vec3 span{rest[hand][0] + rest[tip][0], rest[hand][1] + rest[tip][1], rest[hand][2] + rest[tip][2]};
+  const double straight = std::hypot(span[0], span[1], span[2]);
+  const Clip c = continuations(model, prime, {.frames = 300, .seed = 1, .sampling = {.noise_frames = 12},
+                                              .rigid = true})[0];
+  for (std::size_t f = 0; f < c.frames(); ++f)
+    ASSERT_NEAR(point_distance(c.frame(f) + 3 * wrist, c.frame(f) + 3 * tip), straight, 1e-4) << "frame " << f;
+}
+
 TEST_F(GenerateTest, LoadsTheRunsSkeletonRateAndNormalization) {
   EXPECT_EQ(model->skeleton_name, "kinect25");
   EXPECT_TRUE(model->skeleton.same_joints(kinect25_skeleton()));
@@ -280,6 +303,39 @@ TEST_F(GenerateTest, RigidFramesKeepThePrimesBodyEveryFrame) {
   }
   expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 1, 1, {}, false, false, true),
                                                "the rigid projection allocates nothing per frame");
+}
+
+// A run names the joints its training dance keeps straight (config.json's
+// stiff_joints, pose.hpp's stiff_joints over the training clips). Runs written
+// before it load with none (--rigid then asks the prime); a name the skeleton
+// lacks is refused, naming the field.
+TEST_F(GenerateTest, TheRunNamesTheJointsItsTrainingDanceKeepsStraight) {
+  std::vector<Clip> clips = {import_clip(salsa("01.bvh"), salsa_options())};
+  const Corpus corpus = build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
+  std::vector<const Clip*> training;
+  for (const CorpusClip& c : corpus.clips)
+    if (c.split == Split::Train) training.push_back(&c.clip);
+  ASSERT_EQ(training.size(), 1u);
+  const std::vector<bool> expected = stiff_joints(training);
+  EXPECT_EQ(model->stiff_joints, expected);
+  EXPECT_TRUE(model->stiff_joints[*model->skeleton.find("HandLeft")]) << "a CMU dancer's hand does not bend";
+  EXPECT_FALSE(model->stiff_joints[*model->skeleton.find("KneeLeft")]);
+
+  const fs::path old_run = tmp->path / "old-run";
+  fs::copy(run, old_run, fs::copy_options::recursive);
+  nlohmann::json config = read_json_file(run / "config.json");
+  config.erase("stiff_joints");
+  write_file_atomic(old_run / "config.json", config.dump());
+  EXPECT_TRUE(load_run(old_run).stiff_joints.empty());
+  config["stiff_joints"] = {"HandLeft", "Tail"};
+  write_file_atomic(old_run / "config.json", config.dump());
+  try {
+    load_run(old_run);
+    ADD_FAILURE() << "a stiff joint the skeleton lacks";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "stiff_joints");
+    EXPECT_TRUE(contains(e.what(), "Tail")) << e.what();
+  }
 }
 
 // --noise-frames: the same seed gives the same dance, the draws differ from
