@@ -33,6 +33,7 @@ add_library(chor_lib
   train/optimizer.cpp
   train/windows.cpp
   train/trainer.cpp
+  train/dropout.cpp
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp

@@ -47,6 +47,16 @@ inline ImportOptions salsa_options() {
   return o;
 }
 
+// 20 s of one salsa take, its last fifth held out (short training runs).
+inline const Corpus& short_salsa_corpus() {
+  static const Corpus corpus = [] {
+    const Clip whole = import_clip(salsa("02.bvh"), salsa_options());
+    std::vector<Clip> clips = {slice_frames(whole, 0, 600)};
+    return build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
+  }();
+  return corpus;
+}
+
 // The tiny model on one real salsa take (generation and sessions).
 inline std::filesystem::path train_tiny_run(const std::filesystem::path& dir, bool delta,
                                             Coordinates coords = Coordinates::World) {

@@ -249,6 +249,10 @@ void add_train_command(CLI::App& app) {
                   "Auto-conditioning: alternate N frames read from the data with N read from the network's own "
                   "samples (long generation); 0: off")
       ->capture_default_str();
+  cmd->add_option("--dropout", c.dropout,
+                  "Inverted dropout with this probability on the outputs of each LSTM layer below the top one, as "
+                  "PyTorch's nn.LSTM(dropout=p) (regularization); training only; 0: off")
+      ->capture_default_str();
   cmd->add_option("--augment", a->augment,
                   "Copies of the training clips, comma-separated: mirror (left-right, joints swapped), yaw (each copy "
                   "turned about the vertical), tempo (10 % slower and faster); or none")

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <utility>
 #include <type_traits>
 
@@ -157,21 +158,59 @@ bool single_step_in_one_region(const ModelLayout& L, const T* params, const T* x
   return false;
 }
 
-}  // namespace
+// ---------------------------------------------------------------- dropout between layers
+
+// Whether `d` masks anything; throws unless its masks fit the stack and the window.
+template <typename T>
+bool dropping(const ModelLayout& L, const LayerDropout<T>* d, int steps, int batch) {
+  if (!d || d->masks.empty()) return false;
+  const std::size_t n = static_cast<std::size_t>(steps) * batch * L.config.hidden;
+  if (d->masks.size() + 1 != L.lstm.size())
+    throw std::invalid_argument(fmt::format("dropout: {} masks for {} layers (one for each layer below the top)",
+                                            d->masks.size(), L.lstm.size()));
+  for (const std::vector<T>& m : d->masks)
+    if (m.size() != n)
+      throw std::invalid_argument(fmt::format("dropout: a mask of {} values, not T x B x H = {}", m.size(), n));
+  return true;
+}
+
+// What layer l read in the forward pass: the window, or the outputs of the layer below (times its mask).
+template <typename T>
+const T* layer_input(const T* x, int l, const ModelWorkspace<T>& ws, bool dropped) {
+  if (l == 0) return x;
+  return dropped ? ws.dropped[l - 1].data() : ws.layers[l - 1].outputs();
+}
+
+// out = h * mask, elementwise (out may be h): a layer's outputs on the way up,
+// the gradient flowing down to them on the way back.
+template <typename T>
+void mask_values(const T* h, const std::vector<T>& mask, T* out) {
+  for (std::size_t i = 0; i < mask.size(); ++i) out[i] = h[i] * mask[i];
+}
+
+// ---------------------------------------------------------------- the stack forward
 
 template <typename T>
-void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
-                   RecurrentState<T>* state) {
+void forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+             RecurrentState<T>* state, const LayerDropout<T>* dropout) {
   const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
   ws.layers.resize(layers);
   ws.scratch.resize(layers);
   ws.packed_w_hh.resize(layers);
   ws.packed_w_ih.resize(layers);
   const bool carry = state && !state->h.empty();
+  const bool dropped = dropping(L, dropout, steps, batch);
   const bool bf16 = pack_bf16_weights(L, params, ws);
-  const bool stepped = !bf16 && steps == 1 && ws.weights_fixed && single_step_in_one_region(L, params, x, batch, ws, state);
+  const bool stepped = !bf16 && !dropped && steps == 1 && ws.weights_fixed &&
+                       single_step_in_one_region(L, params, x, batch, ws, state);
+  if (dropped) ws.dropped.resize(layers - 1);
   for (int l = 0; l < layers && !stepped; ++l) {
     const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    if (dropped && l > 0) {
+      ws.dropped[l - 1].resize(dropout->masks[l - 1].size());
+      mask_values(in, dropout->masks[l - 1], ws.dropped[l - 1].data());
+      in = ws.dropped[l - 1].data();
+    }
     if constexpr (std::is_same_v<T, float>) {
       if (bf16) {
         lstm_forward_bf16(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
@@ -201,14 +240,23 @@ void model_forward(const ModelLayout& L, const T* params, const T* x, int steps,
   }
 }
 
+}  // namespace
+
+template <typename T>
+void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+                   RecurrentState<T>* state) {
+  forward<T>(L, params, x, steps, batch, ws, state, nullptr);
+}
+
 template <typename T>
 double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
-                  T* grads, RecurrentState<T>* state, const T* input) {
+                  T* grads, RecurrentState<T>* state, const T* input, const LayerDropout<T>* dropout) {
   const int layers = static_cast<int>(L.lstm.size()), c = L.config.input, H = L.config.hidden;
   const int rows = steps * batch;
   auto w_of = [&](const T* base, int l) { return L.lstm[l].weights(const_cast<T*>(base) + L.lstm_offset(l)); };
   const T* read = input ? input : x;  // what the network reads: x[0..T-1] or its noisy copy
-  model_forward(L, params, read, steps, batch, ws, state);
+  forward(L, params, read, steps, batch, ws, state, dropout);
+  const bool dropped = dropout && !dropout->masks.empty();  // and they fit: forward checked them
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
   const T* top = ws.layers[layers - 1].outputs();
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
@@ -231,7 +279,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   head_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
   if (ws.gradients_ready) ws.gradients_ready(L.head_offset());
   for (int l = layers - 1; l >= 0; --l) {
-    const T* in = l == 0 ? read : ws.layers[l - 1].outputs();
+    const T* in = layer_input(read, l, ws, dropped);
     LstmWeights<T> g = w_of(grads, l);
     T* dx = nullptr;
     if (l > 0) {
@@ -242,7 +290,10 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
     lstm_backward<T>(L.lstm[l], w_of(params, l), in, ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr,
                      nullptr, ws.scratch[0], ws.packed_w_hh[l].empty() ? nullptr : ws.packed_w_hh[l].data());
     if (ws.gradients_ready) ws.gradients_ready(L.lstm_offset(l));
-    if (dx) std::swap(ws.dtop, ws.dlayer);
+    if (!dx) continue;
+    // dx is the gradient of what layer l read: through the mask to the outputs of the layer below.
+    if (dropped) mask_values(dx, dropout->masks[l - 1], dx);
+    std::swap(ws.dtop, ws.dlayer);
   }
   return nll;
 }
@@ -365,8 +416,9 @@ template const std::vector<double>& point_predictions<double>(const ModelLayout&
 template void init_parameters<float>(const ModelLayout&, std::uint64_t, std::vector<float>&);
 template void init_parameters<double>(const ModelLayout&, std::uint64_t, std::vector<double>&);
 template double model_loss<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
-                                  float*, RecurrentState<float>*, const float*);
+                                  float*, RecurrentState<float>*, const float*, const LayerDropout<float>*);
 template double model_loss<double>(const ModelLayout&, const double*, const double*, int, int,
-                                   ModelWorkspace<double>&, double*, RecurrentState<double>*, const double*);
+                                   ModelWorkspace<double>&, double*, RecurrentState<double>*, const double*,
+                                   const LayerDropout<double>*);
 
 }  // namespace chor::nn

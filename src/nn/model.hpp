@@ -59,6 +59,8 @@ struct ModelWorkspace {
   std::vector<T> z, dz, dtop, dlayer;  // head outputs and gradients
   std::vector<T> target;               // x_{t+1} - x_t when the model predicts motion
   std::vector<T> prediction;           // point predictions of x_{t+1}
+  // With dropout: layer l's outputs times its mask, what layer l + 1 reads [layers - 1][T, B, H].
+  std::vector<std::vector<T>> dropped;
   // W_hh of each layer packed for the AVX-512 time loop (float only). Packed
   // at every forward pass, unless the caller promises that the weights stay as
   // they are (generation): then once per params pointer, and W_ih too, for
@@ -83,6 +85,18 @@ struct RecurrentState {
   std::vector<std::vector<T>> h, c;
 };
 
+// Dropout between the LSTM layers, as PyTorch's nn.LSTM(dropout=p) (training
+// only): layer l's outputs h [T, B, H] are multiplied by masks[l] before layer
+// l + 1 reads them, for every layer but the top one; a mask holds 0 or
+// 1/(1-p) (inverted dropout: inference needs no rescaling), one value per
+// element and time step. The backward pass multiplies the gradient flowing
+// down by the same mask. The state carried out (h_n) is the layer's own,
+// undropped, as PyTorch's.
+template <typename T>
+struct LayerDropout {
+  std::vector<std::vector<T>> masks;  // [layers - 1][T, B, H]; empty: no dropout
+};
+
 // The loss of x[1..T] given x[0..T-1], x time-major [T+1, B, c]: the mean NLL
 // per frame (MDN) or the mean squared error per value (regression). The head's
 // outputs stay in ws.z [T*B, outputs].
@@ -91,12 +105,17 @@ struct RecurrentState {
 // `input` (may be null) [T, B, c] is what the network reads in place of
 // x[0..T-1] (noisy frames in denoising training); the targets stay x[1..T],
 // and a delta target is the motion from the frame read.
+// `dropout` (may be null or empty: none) masks the outputs between layers in
+// the forward and the backward pass (std::invalid_argument unless every mask
+// is [T, B, H]).
 template <typename T>
 double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
-                  ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr, const T* input = nullptr);
+                  ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr, const T* input = nullptr,
+                  const LayerDropout<T>* dropout = nullptr);
 
 // Forward only: the head's outputs for x [T, B, c] in ws.z [T*B, outputs],
 // from and into `state` (null: from zeros, not kept). Generation runs it with T = 1.
+// Never with dropout: it is the inference pass.
 template <typename T>
 void model_forward(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
                    ModelWorkspace<T>& ws, RecurrentState<T>* state);

@@ -15,6 +15,7 @@
 #include "common/json_field.hpp"
 #include "common/safetensors.hpp"
 #include "motion/clip_store.hpp"
+#include "train/dropout.hpp"
 #include "train/gradient_reducer.hpp"
 #include "train/windows.hpp"
 
@@ -41,6 +42,8 @@ void TrainConfig::validate() const {
   need(input_noise >= 0 && input_noise <= 10, "--input-noise", "must be between 0 and 10 (normalized units)");
   need(auto_condition >= 0 && auto_condition <= 1000, "--auto-condition", "must be between 0 and 1000 frames");
   need(!(auto_condition > 0 && tbptt), "--auto-condition", "does not combine with --tbptt");
+  need(dropout >= 0 && dropout < 1, "--dropout", "must be a probability at least 0 and below 1");
+  need(dropout == 0 || model.layers > 1, "--dropout", "acts between LSTM layers: needs --layers 2 or more");
   augment.validate();
 }
 
@@ -58,7 +61,8 @@ static json settings_json(const TrainConfig& c) {
           {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
           {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
           {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition},
-          {"init", c.init.empty() ? json(nullptr) : json(c.init)}, {"coordinates", to_string(c.coords)}};
+          {"dropout", c.dropout}, {"init", c.init.empty() ? json(nullptr) : json(c.init)},
+          {"coordinates", to_string(c.coords)}};
 }
 
 json to_json(const TrainConfig& c) {
@@ -99,6 +103,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.tbptt = j.value("tbptt", false);
   c.input_noise = j.value("input_noise", 0.0);
   c.auto_condition = j.value("auto_condition", 0);
+  c.dropout = j.value("dropout", 0.0);
   if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
   const std::string coords = j.value("coordinates", "world");
   const auto parsed = parse_coordinates(coords);
@@ -644,6 +649,7 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   const fs::path latest = run / "checkpoints" / "latest";
 
   nn::ModelWorkspace<float> ws;
+  nn::LayerDropout<float> dropout;  // empty unless config.dropout > 0
   std::vector<float> grads(params.size()), batch, noisy, conditioned;
   GradientReducer reducer(comm, params.size(), parallel.bucket_bytes / sizeof(float),
                           static_cast<double>(shard.count) / config.batch);
@@ -660,10 +666,12 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
       sampler.sample(config.batch, batch, shard);
     }
     std::fill(grads.begin(), grads.end(), 0.f);
+    // Auto-conditioning's feedback passes are inference: they read the network undropped.
     const float* read = network_input(layout, params, batch, config, step, shard, ws, conditioned, noisy);
+    draw_dropout_masks(config, step, shard, dropout);
     reducer.begin(grads.data());
     double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, shard.count, ws, grads.data(),
-                                        config.tbptt ? &carried : nullptr, read);
+                                        config.tbptt ? &carried : nullptr, read, &dropout);
     const double exchange_s = finish_exchange(comm, reducer, static_cast<double>(shard.count) / config.batch, loss);
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm)) {

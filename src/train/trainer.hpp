@@ -52,6 +52,13 @@ struct TrainConfig {
   // own predictions (the most likely mean, fed back; no gradient through the
   // feedback), so it learns to continue from its own output. 0: off.
   int auto_condition = 0;
+  // Dropout between the LSTM layers, as PyTorch's nn.LSTM(dropout=p): each
+  // output of every layer but the top one is zeroed with this probability
+  // before the next layer reads it, the kept ones scaled by 1/(1-p), a fresh
+  // mask every step (train/dropout.hpp). Training steps only: validation and
+  // the verbs that load a model never drop anything. 0: off (bit for bit the
+  // run without it).
+  double dropout = 0;
   // A run folder whose best weights start this run instead of fresh ones
   // (fine-tuning: e.g. auto-conditioning a model trained plainly). Its model
   // and normalization must be this run's. Empty: fresh weights.

@@ -128,6 +128,43 @@ TEST(GradientCheck, WholeModel) {
   }
 }
 
+// Dropout between layers with a fixed mask (half the values dropped, the
+// others scaled by 2), from a carried state (truncated BPTT) and on a noisy
+// copy of the input: every parameter tensor of the three layers and the head.
+TEST(GradientCheck, WholeModelWithDropoutBetweenLayers) {
+  std::mt19937_64 rng(23);
+  const ModelLayout layout = make_layout({.input = 4, .hidden = 5, .layers = 3, .mixtures = 3});
+  std::vector<double> params;
+  init_parameters(layout, 5, params);
+  for (double& p : params) p *= 2;
+  const int steps = 4, batch = 2, H = 5;
+  const std::vector<double> x = random_vector(static_cast<std::size_t>(steps + 1) * batch * 4, rng);
+  const std::vector<double> read = random_vector(static_cast<std::size_t>(steps) * batch * 4, rng);
+  LayerDropout<double> dropout;
+  std::bernoulli_distribution keep(0.5);
+  for (int l = 0; l < 2; ++l) {
+    dropout.masks.emplace_back(static_cast<std::size_t>(steps) * batch * H);
+    for (double& m : dropout.masks.back()) m = keep(rng) ? 2.0 : 0.0;
+  }
+  RecurrentState<double> start;
+  for (int l = 0; l < 3; ++l) {
+    start.h.push_back(random_vector(static_cast<std::size_t>(batch) * H, rng, 0.5));
+    start.c.push_back(random_vector(static_cast<std::size_t>(batch) * H, rng, 0.5));
+  }
+  ModelWorkspace<double> ws;
+  auto loss_into = [&](double* grads) {
+    RecurrentState<double> state = start;  // model_loss hands the final state back in it
+    return model_loss<double>(layout, params.data(), x.data(), steps, batch, ws, grads, &state, read.data(), &dropout);
+  };
+  std::vector<double> grads(params.size(), 0.0);
+  const double masked = loss_into(grads.data());
+  check_gradient("model (dropout between layers)", params, grads, [&] { return loss_into(nullptr); });
+  // The masks do reach the loss.
+  RecurrentState<double> state = start;
+  EXPECT_NE(masked,
+            model_loss<double>(layout, params.data(), x.data(), steps, batch, ws, nullptr, &state, read.data()));
+}
+
 TEST(Mdn, NllIsStableForFarAwayTargetsAndNarrowWidths) {
   // Targets 1e4 sigmas away overflow a naive exp(); log-sum-exp keeps the loss finite.
   const HeadShape shape{1, 2, 2, false, std::log(1e-4)};

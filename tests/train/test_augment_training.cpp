@@ -16,15 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// 20 s of one salsa take, its last fifth held out.
-const Corpus& salsa_corpus() {
-  static const Corpus corpus = [] {
-    const Clip whole = import_clip(test::salsa("02.bvh"), test::salsa_options());
-    std::vector<Clip> clips = {slice_frames(whole, 0, 600)};
-    return build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25");
-  }();
-  return corpus;
-}
+const Corpus& salsa_corpus() { return test::short_salsa_corpus(); }
 
 // The tiny model, root-relative, on every augmentation, checkpointed every 10 steps.
 TrainConfig tiny_config(long steps) {

@@ -275,11 +275,12 @@ TEST(DataParallel, TwoRanksWithHalfTheBatchEachTrainTheSameWeightsAsOneProcess) 
   EXPECT_NEAR(m2["model"]["val_nll"].get<double>(), m1["model"]["val_nll"].get<double>(), 1e-3);
 }
 
-TEST(DataParallel, TruncatedBpttAndNoiseShardToo_AndAResumeMayChangeTheRanks) {
+TEST(DataParallel, TruncatedBpttNoiseAndDropoutShardToo_AndAResumeMayChangeTheRanks) {
   CorpusFolder corpus;
   const fs::path one = corpus.tmp.path / "one", three = corpus.tmp.path / "three";
-  // Uneven shares (7 windows over 3 ranks), lanes carrying state, noise drawn for the whole batch.
-  const std::string more = "--batch 7 --tbptt --input-noise 0.1";
+  // Uneven shares (7 windows over 3 ranks), lanes carrying state, noise drawn
+  // for the whole batch, dropout masks drawn per lane.
+  const std::string more = "--batch 7 --tbptt --input-noise 0.1 --dropout 0.2";
   ASSERT_EQ(test::run_chor(train_args(corpus.path, one, more + " --steps 6")).exit_code, 0);
   auto r = test::run_shell(mpirun(3) + CHOR_BINARY + " " + train_args(corpus.path, three, more + " --steps 3"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
