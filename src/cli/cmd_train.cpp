@@ -91,6 +91,9 @@ void print_metrics(const train::RunMetrics& m, int seq, const std::string& model
   fmt::print("\nvalidation: {} windows of {} frames           NLL/frame   MSE/value (normalized)\n", m.model.windows,
              seq + 1);
   if (!model.empty()) fmt::print("  {:<40} {:>10} {:>10}\n", model, figure(m.model.nll), figure(m.model.mse));
+  if (!model.empty() && m.model_on_training.windows > 0)
+    fmt::print("  {:<40} {:>10} {:>10}\n", "  the same on training windows", figure(m.model_on_training.nll),
+               figure(m.model_on_training.mse));
   fmt::print("  {:<40} {:>10} {:>10}\n", "constant velocity (eq. 7)", "-", figure(m.constant_velocity_mse));
   fmt::print("  {:<40} {:>10} {:>10}\n", "Gaussian on the previous frame", figure(m.previous_frame_nll), "-");
 }

@@ -333,8 +333,9 @@ struct ValidationSet {
   int seq = 0;
 };
 
-ValidationSet make_validation_set(const ModelFrames& frames, int seq, int max_windows) {
-  ValidationSet v{normalized_sequences(frames, Split::Validation), {}, seq};
+ValidationSet make_validation_set(const ModelFrames& frames, int seq, int max_windows,
+                                  Split split = Split::Validation) {
+  ValidationSet v{normalized_sequences(frames, split), {}, seq};
   v.refs = fixed_windows(v.seqs, seq + 1, static_cast<std::size_t>(max_windows));
   return v;
 }
@@ -447,7 +448,9 @@ json to_json(const RunMetrics& m) {
   auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   return {{"step", m.step},
           {"validation_windows", m.model.windows},
-          {"model", {{"val_nll", num(m.model.nll)}, {"val_mse", num(m.model.mse)}}},
+          {"model", {{"val_nll", num(m.model.nll)}, {"val_mse", num(m.model.mse)},
+                     {"train_nll", num(m.model_on_training.nll)}, {"train_mse", num(m.model_on_training.mse)}}},
+          {"training_windows", m.model_on_training.windows},
           {"constant_velocity", {{"val_nll", nullptr}, {"val_mse", num(m.constant_velocity_mse)}}},
           {"previous_frame_gaussian", {{"val_nll", num(m.previous_frame_nll)}, {"val_mse", nullptr}}}};
 }
@@ -745,6 +748,9 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   RunMetrics metrics = baselines_on(train_seqs, val_set);
   metrics.step = state.step;
   metrics.model = metrics_on(layout, params, val_set, shard.count, false, comm);
+  // The gap the model leaves between windows it learned from and held-out ones.
+  metrics.model_on_training = metrics_on(
+      layout, params, make_validation_set(frames, config.seq, config.val_windows, Split::Train), shard.count, false, comm);
   on_every_rank(comm, [&] {
     if (!lead) return;
     // Without held-out windows, the last weights are the best we know.

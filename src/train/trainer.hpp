@@ -134,6 +134,9 @@ double constant_velocity_mse(const ModelFrames& frames, int seq, int max_windows
 struct RunMetrics {
   long step = 0;
   ValidationMetrics model;
+  // The same measures on as many fixed windows of the training clips: the
+  // train/validation gap is model_on_training.nll - model.nll's sign flipped.
+  ValidationMetrics model_on_training;
   double constant_velocity_mse = std::numeric_limits<double>::quiet_NaN();
   double previous_frame_nll = std::numeric_limits<double>::quiet_NaN();
 };

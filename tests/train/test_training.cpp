@@ -218,6 +218,12 @@ TEST(Training, BaselinesAreMeasuredOnTheSameWindows) {
   EXPECT_DOUBLE_EQ(j["constant_velocity"]["val_mse"].get<double>(), mdn.constant_velocity_mse);
   EXPECT_TRUE(j["constant_velocity"]["val_nll"].is_null());
   EXPECT_DOUBLE_EQ(j["previous_frame_gaussian"]["val_nll"].get<double>(), mdn.previous_frame_nll);
+  // The train/validation gap: the same measure on as many training windows.
+  EXPECT_EQ(mdn.model_on_training.windows, mdn.model.windows);
+  EXPECT_TRUE(std::isfinite(mdn.model_on_training.nll));
+  EXPECT_NE(mdn.model_on_training.nll, mdn.model.nll);
+  EXPECT_DOUBLE_EQ(j["model"]["train_nll"].get<double>(), mdn.model_on_training.nll);
+  EXPECT_EQ(j["training_windows"].get<std::size_t>(), mdn.model_on_training.windows);
 }
 
 TEST(Training, AnExplodingLossStopsAndKeepsTheLastGoodCheckpoint) {
