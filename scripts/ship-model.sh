@@ -4,7 +4,8 @@
 # the run's config, metrics, log and best checkpoint, copied into models/NAME.
 #   scripts/ship-model.sh        models/cmu-dance, the default model: root-relative coordinates,
 #                                absolute target, 6,000 steps, then 1,000 steps of auto-conditioning
-#                                (N = 4, lr 3e-4) from its best weights
+#                                (N = 4, lr 3e-4) from its best weights. Teacher-forced NLL per frame:
+#                                -112.4 on training windows, -39.0 on held-out ones (gap 73.4)
 #   scripts/ship-model.sh augmented  out/ship-aug-run only (not shipped): the same with augmented
 #                                training clips (mirror, yaw, tempo; 3,000 + 500 steps). Its validation
 #                                NLL is far better (-69.6 against -39.0), but it moves at 1.8x real
