@@ -190,8 +190,9 @@ void mask_values(const T* h, const std::vector<T>& mask, T* out) {
 
 // ---------------------------------------------------------------- the stack forward
 
+// Whether it applied `dropout` (masks given, and checked to fit).
 template <typename T>
-void forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+bool forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
              RecurrentState<T>* state, const LayerDropout<T>* dropout) {
   const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
   ws.layers.resize(layers);
@@ -205,12 +206,11 @@ void forward(const ModelLayout& L, const T* params, const T* x, int steps, int b
                        single_step_in_one_region(L, params, x, batch, ws, state);
   if (dropped) ws.dropped.resize(layers - 1);
   for (int l = 0; l < layers && !stepped; ++l) {
-    const T* in = l == 0 ? x : ws.layers[l - 1].outputs();
     if (dropped && l > 0) {
       ws.dropped[l - 1].resize(dropout->masks[l - 1].size());
-      mask_values(in, dropout->masks[l - 1], ws.dropped[l - 1].data());
-      in = ws.dropped[l - 1].data();
+      mask_values(ws.layers[l - 1].outputs(), dropout->masks[l - 1], ws.dropped[l - 1].data());
     }
+    const T* in = layer_input(x, l, ws, dropped);
     if constexpr (std::is_same_v<T, float>) {
       if (bf16) {
         lstm_forward_bf16(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
@@ -230,7 +230,7 @@ void forward(const ModelLayout& L, const T* params, const T* x, int steps, int b
     ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
     head_project(L.head, head, ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
   }
-  if (!state) return;
+  if (!state) return dropped;
   state->h.resize(layers);
   state->c.resize(layers);
   const std::size_t n = static_cast<std::size_t>(batch) * H;
@@ -238,6 +238,7 @@ void forward(const ModelLayout& L, const T* params, const T* x, int steps, int b
     state->h[l].assign(ws.layers[l].last_hidden(), ws.layers[l].last_hidden() + n);
     state->c[l].assign(ws.layers[l].last_cell(), ws.layers[l].last_cell() + n);
   }
+  return dropped;
 }
 
 }  // namespace
@@ -255,8 +256,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   const int rows = steps * batch;
   auto w_of = [&](const T* base, int l) { return L.lstm[l].weights(const_cast<T*>(base) + L.lstm_offset(l)); };
   const T* read = input ? input : x;  // what the network reads: x[0..T-1] or its noisy copy
-  forward(L, params, read, steps, batch, ws, state, dropout);
-  const bool dropped = dropout && !dropout->masks.empty();  // and they fit: forward checked them
+  const bool dropped = forward(L, params, read, steps, batch, ws, state, dropout);
   const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
   const T* top = ws.layers[layers - 1].outputs();
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]

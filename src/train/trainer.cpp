@@ -326,22 +326,26 @@ void add_input_noise(const std::vector<float>& batch, const TrainConfig& config,
 
 // ---------------------------------------------------------------- validation
 
-// The held-out windows, normalized once per run rather than at every validation.
-struct ValidationSet {
+// Fixed windows of one split (the held-out clips for validation), normalized
+// once per run rather than at every validation.
+struct WindowSet {
   Sequences seqs;
   std::vector<WindowRef> refs;
   int seq = 0;
 };
 
-ValidationSet make_validation_set(const ModelFrames& frames, int seq, int max_windows,
-                                  Split split = Split::Validation) {
-  ValidationSet v{normalized_sequences(frames, split), {}, seq};
+WindowSet window_set(Sequences seqs, int seq, int max_windows) {
+  WindowSet v{std::move(seqs), {}, seq};
   v.refs = fixed_windows(v.seqs, seq + 1, static_cast<std::size_t>(max_windows));
   return v;
 }
 
+WindowSet validation_set(const ModelFrames& frames, int seq, int max_windows) {
+  return window_set(normalized_sequences(frames, Split::Validation), seq, max_windows);
+}
+
 // Each rank of a job measures its share of the windows; the sums are the job's.
-ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const ValidationSet& v,
+ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const WindowSet& v,
                              int batch, bool bf16 = false, Collective& comm = single_process()) {
   ValidationMetrics m;
   m.windows = v.refs.size();
@@ -372,7 +376,7 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
   return m;
 }
 
-double constant_velocity_on(const ValidationSet& v) {
+double constant_velocity_on(const WindowSet& v) {
   const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   double sq = 0, values = 0;
   for (const WindowRef& r : v.refs) {
@@ -395,7 +399,7 @@ double motion_variance(const Sequences& train) {
   return sq / n;
 }
 
-double previous_frame_on(double var, const ValidationSet& v) {
+double previous_frame_on(double var, const WindowSet& v) {
   if (v.refs.empty()) return std::numeric_limits<double>::quiet_NaN();
   const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   double total = 0, frames = 0;
@@ -410,7 +414,7 @@ double previous_frame_on(double var, const ValidationSet& v) {
   return total / frames;
 }
 
-RunMetrics baselines_on(const Sequences& train, const ValidationSet& v) {
+RunMetrics baselines_on(const Sequences& train, const WindowSet& v) {
   RunMetrics m;
   m.constant_velocity_mse = constant_velocity_on(v);
   m.previous_frame_nll = previous_frame_on(motion_variance(train), v);
@@ -421,7 +425,7 @@ RunMetrics baselines_on(const Sequences& train, const ValidationSet& v) {
 
 ValidationMetrics validation_metrics(const nn::ModelLayout& layout, const std::vector<float>& params,
                                      const ModelFrames& frames, int seq, int max_windows, int batch, bool bf16) {
-  return metrics_on(layout, params, make_validation_set(frames, seq, max_windows), batch, bf16);
+  return metrics_on(layout, params, validation_set(frames, seq, max_windows), batch, bf16);
 }
 
 double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& params, const ModelFrames& frames,
@@ -430,18 +434,18 @@ double validation_nll(const nn::ModelLayout& layout, const std::vector<float>& p
 }
 
 double constant_velocity_mse(const ModelFrames& frames, int seq, int max_windows) {
-  return constant_velocity_on(make_validation_set(frames, seq, max_windows));
+  return constant_velocity_on(validation_set(frames, seq, max_windows));
 }
 
 double previous_frame_gaussian_nll(const ModelFrames& frames, int seq, int max_windows) {
   return previous_frame_on(motion_variance(normalized_sequences(frames, Split::Train)),
-                           make_validation_set(frames, seq, max_windows));
+                           validation_set(frames, seq, max_windows));
 }
 
 // ---------------------------------------------------------------- training
 
 RunMetrics baseline_metrics(const ModelFrames& frames, int seq, int max_windows) {
-  return baselines_on(normalized_sequences(frames, Split::Train), make_validation_set(frames, seq, max_windows));
+  return baselines_on(normalized_sequences(frames, Split::Train), validation_set(frames, seq, max_windows));
 }
 
 json to_json(const RunMetrics& m) {
@@ -643,7 +647,7 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   const Sequences train_seqs = normalized_sequences(frames, Split::Train);
   if (train_seqs.frames.empty()) throw ParameterError(fmt::format("{}: the corpus has no training clips", corpus_path));
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
-  const ValidationSet val_set = make_validation_set(frames, config.seq, config.val_windows);
+  const WindowSet val_set = validation_set(frames, config.seq, config.val_windows);
 
   StartingPoint start;
   on_every_rank(comm, [&] {
@@ -748,9 +752,9 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   RunMetrics metrics = baselines_on(train_seqs, val_set);
   metrics.step = state.step;
   metrics.model = metrics_on(layout, params, val_set, shard.count, false, comm);
-  // The gap the model leaves between windows it learned from and held-out ones.
-  metrics.model_on_training = metrics_on(
-      layout, params, make_validation_set(frames, config.seq, config.val_windows, Split::Train), shard.count, false, comm);
+  // As many training windows: the train/validation gap.
+  metrics.model_on_training =
+      metrics_on(layout, params, window_set(train_seqs, config.seq, config.val_windows), shard.count, false, comm);
   on_every_rank(comm, [&] {
     if (!lead) return;
     // Without held-out windows, the last weights are the best we know.

@@ -134,8 +134,8 @@ double constant_velocity_mse(const ModelFrames& frames, int seq, int max_windows
 struct RunMetrics {
   long step = 0;
   ValidationMetrics model;
-  // The same measures on as many fixed windows of the training clips: the
-  // train/validation gap is model_on_training.nll - model.nll's sign flipped.
+  // The same measures on as many fixed windows of the training clips
+  // (the train/validation gap: model.nll - model_on_training.nll).
   ValidationMetrics model_on_training;
   double constant_velocity_mse = std::numeric_limits<double>::quiet_NaN();
   double previous_frame_nll = std::numeric_limits<double>::quiet_NaN();
