@@ -353,6 +353,8 @@ function settings() {
   return {
     frames: Number($('frames').value), variations: Number($('variations').value), seed: Number($('seed').value),
     temperature: Number($('temperature').value), sigma_scale: Number($('sigma').value), most_likely: $('most-likely').checked,
+    component_temperature: Number($('component-temperature').value),
+    sigma_schedule: $('sigma-schedule').value.trim() || null,
   };
 }
 
@@ -384,8 +386,8 @@ async function keepIntoNewSession(k) {
     const name = $('session-name').value.trim();
     say(`starting session ${name}…`);
     await api('/api/sessions', { body: { name, mode: $('session-mode').value, phrase: { path, begin, end, fps } } });
-    const { frames, variations, seed, temperature, sigma_scale, most_likely } = request;
-    const { job } = await api(`/api/sessions/${name}/continue`, { body: { frames, variations, seed, temperature, sigma_scale, most_likely } });
+    const { prime, ...sampling } = request;  // the same frames, variations, seed and sampling
+    const { job } = await api(`/api/sessions/${name}/continue`, { body: sampling });
     await runJob(job);
     showSession(await api(`/api/sessions/${name}/choose`, { body: { part: 'B1', variation: k } }));
     await loadFiles();

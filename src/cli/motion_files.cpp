@@ -42,6 +42,16 @@ void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& r
                   "Frames over which the random draws are correlated: a stream keeps its mixture component and moves "
                   "smoothly, each frame still drawn from the MDN (0: independent draws, the paper's)")
       ->capture_default_str();
+  cmd->add_option("--component-temperature", sampling.component_temperature,
+                  "Temperature of each mixture component's whole density: below 1 the confident, narrow components "
+                  "gain weight and every width shrinks by its square root; above 1 the wide ones gain")
+      ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--sigma-schedule",
+         [&sampling](const std::string& text) { sampling.sigma_schedule = generate::parse_sigma_schedule(text); },
+         "Widths that change over the generation: SECONDS:FACTOR keys on --sigma-scale, linear between them and held "
+         "beyond (for example 0:0.8,10:1,600:1.1)")
+      ->type_name("KEYS");
   cmd->add_flag("--most-likely", sampling.most_likely, "Take the most likely component's mean (no randomness)");
   cmd->add_flag("--rigid,!--no-rigid", rigid,
                 "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "

@@ -153,13 +153,67 @@ void Settings::validate() const {
     throw ParameterError(fmt::format("--sigma-scale: {} must be 0 or more", sampling.sigma_scale));
   if (!(sampling.noise_frames >= 0) || !(sampling.noise_frames <= 1000))
     throw ParameterError(fmt::format("--noise-frames: {} is not between 0 and 1000", sampling.noise_frames));
+  if (!(sampling.component_temperature >= 0.05) || !(sampling.component_temperature <= 20))
+    throw ParameterError(
+        fmt::format("--component-temperature: {} is not between 0.05 and 20", sampling.component_temperature));
+  check_sigma_schedule(sampling.sigma_schedule, "--sigma-schedule");
+}
+
+void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::string& name) {
+  if (schedule.size() > kMaxSigmaKeys)
+    throw ParameterError(fmt::format("{}: {} keys (at most {})", name, schedule.size(), kMaxSigmaKeys));
+  for (std::size_t i = 0; i < schedule.size(); ++i) {
+    const nn::SigmaKey& key = schedule[i];
+    if (!(key.seconds >= 0) || !std::isfinite(key.seconds))
+      throw ParameterError(fmt::format("{}: key {}: {} s is not a time of 0 s or more", name, i + 1, key.seconds));
+    if (i > 0 && !(key.seconds > schedule[i - 1].seconds))
+      throw ParameterError(fmt::format("{}: key {}: {} s does not come after {} s", name, i + 1, key.seconds,
+                                       schedule[i - 1].seconds));
+    if (!(key.factor >= 0) || !(key.factor <= 10))
+      throw ParameterError(fmt::format("{}: key {}: factor {} is not between 0 and 10", name, i + 1, key.factor));
+  }
+}
+
+std::vector<nn::SigmaKey> parse_sigma_schedule(const std::string& text, const std::string& name) {
+  std::vector<nn::SigmaKey> schedule;
+  if (text.empty()) return schedule;
+  for (std::size_t start = 0; start <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string key = text.substr(start, comma - start);
+    const std::size_t colon = key.find(':');
+    std::size_t used_s = 0, used_f = 0;
+    double seconds = 0, factor = 0;
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no colon");
+      seconds = std::stod(key.substr(0, colon), &used_s);
+      factor = std::stod(key.substr(colon + 1), &used_f);
+    } catch (const std::logic_error&) {
+      used_s = 0;
+    }
+    if (colon == std::string::npos || used_s != colon || used_f != key.size() - colon - 1)
+      throw ParameterError(
+          fmt::format("{}: '{}' is not SECONDS:FACTOR (for example 0:1,60:1.1)", name, key));
+    schedule.push_back({seconds, factor});
+    start = comma + 1;
+    if (schedule.size() > kMaxSigmaKeys) break;  // check_sigma_schedule says so
+  }
+  check_sigma_schedule(schedule, name);
+  return schedule;
 }
 
 json sampling_to_json(const nn::SamplingControls& sampling) {
   return {{"temperature", sampling.temperature},
           {"sigma_scale", sampling.sigma_scale},
           {"most_likely", sampling.most_likely},
-          {"noise_frames", sampling.noise_frames}};
+          {"noise_frames", sampling.noise_frames},
+          {"component_temperature", sampling.component_temperature},
+          {"sigma_schedule", sigma_schedule_to_json(sampling.sigma_schedule)}};
+}
+
+json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule) {
+  json keys = json::array();
+  for (const nn::SigmaKey& k : schedule) keys.push_back({k.seconds, k.factor});
+  return keys;
 }
 
 std::string precision_used(const Model& model, bool bf16) {
@@ -174,6 +228,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
 Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
                      const nn::SamplingControls& sampling, bool bf16, bool hold_bones, bool rigid)
     : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()), sampling_(sampling),
+      sigma_scale_(sampling.sigma_scale),
       streams_(streams), width_(model.network.layout.config.input),
       values_(static_cast<int>(model.skeleton.size() * 3)) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
@@ -240,6 +295,8 @@ const std::vector<float>& Generator::next() {
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
   float* f = model_frame_.data();
+  if (!sampling_.sigma_schedule.empty())
+    sampling_.sigma_scale = sigma_scale_ * nn::sigma_factor_at(sampling_.sigma_schedule, generated_ / model_.fps);
   for (int b = 0; b < streams_; ++b) {
     if (noise_.empty()) {
       nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());

@@ -97,6 +97,14 @@ struct Settings {
 // What the manifests record of a generation: the sampling controls, and the
 // precision the products ran in here ("bf16" where asked and available, else "f32").
 nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
+nlohmann::json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule);  // [[seconds, factor], ...]
+
+// A sigma schedule as the verbs take it, "SECONDS:FACTOR,..." (for example
+// "0:0.8,10:1,600:1.1"); ParameterError naming `name` (the flag or field) for
+// bad text or keys out of order. check_sigma_schedule checks keys read elsewhere.
+constexpr std::size_t kMaxSigmaKeys = 10000;
+std::vector<nn::SigmaKey> parse_sigma_schedule(const std::string& text, const std::string& name = "--sigma-schedule");
+void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::string& name);
 std::string precision_used(const Model& model, bool bf16);
 
 // The seed of variation k's sampler: the same (seed, k) always draws the same numbers.
@@ -123,7 +131,8 @@ class Generator {
 
   const Model& model_;
   FrameCodec codec_;               // the model's frames, both ways
-  nn::SamplingControls sampling_;
+  nn::SamplingControls sampling_;  // its sigma_scale follows the schedule, frame by frame
+  double sigma_scale_;             // the scale asked for, before the schedule
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0

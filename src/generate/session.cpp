@@ -215,6 +215,13 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
   s.sampling.most_likely = r.get<bool>(sampling, path + ".sampling", "most_likely");
   // Sessions made before correlated noise sampled independently.
   if (sampling.contains("noise_frames")) s.sampling.noise_frames = r.get<double>(sampling, path + ".sampling", "noise_frames");
+  // Sessions made before these sampled with neither.
+  if (sampling.contains("component_temperature"))
+    s.sampling.component_temperature = r.get<double>(sampling, path + ".sampling", "component_temperature");
+  if (sampling.contains("sigma_schedule"))
+    for (const auto& [seconds, factor] :
+         r.get<std::vector<std::pair<double, double>>>(sampling, path + ".sampling", "sigma_schedule"))
+      s.sampling.sigma_schedule.push_back({seconds, factor});
   s.bf16 = r.get<bool>(j, path, "bf16");
   s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
   s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");

@@ -313,14 +313,38 @@ namespace {
 // The component drawn from softmax(logits / temperature) by inverse CDF at
 // u in [0, 1), or the heaviest one. Two passes over the logits instead of a
 // buffer: nothing is allocated per frame.
+template <typename T>
+double log_sigma(const HeadShape& s, const T* z, int k, int d) {
+  const int sv = s.sigma_values();
+  return std::max<double>(z[s.mixtures + k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
+}
+
+// Component k's log weight, up to a constant: its logit over the weights'
+// temperature, then its whole density tempered (SamplingControls).
+template <typename T>
+double tempered_logit(const HeadShape& s, const T* z, int k, const SamplingControls& ctl) {
+  const double tau = ctl.component_temperature;
+  double logit = z[k] / (ctl.temperature * tau);
+  if (tau != 1) {
+    double log_volume = 0;  // sum of the component's log sigmas over every dimension
+    for (int d = 0; d < s.dims; ++d) log_volume += log_sigma(s, z, k, d);
+    logit += (1 - 1 / tau) * log_volume;
+  }
+  return logit;
+}
+
 template <typename T, typename Uniform>
-int pick_component(const T* z, int m, const SamplingControls& ctl, Uniform uniform) {
+int pick_component(const HeadShape& s, const T* z, const SamplingControls& ctl, Uniform uniform) {
+  const int m = s.mixtures;
   int k = 0;
-  for (int j = 1; j < m; ++j)
-    if (z[j] > z[k]) k = j;
-  if (ctl.most_likely) return k;
-  const double zmax = z[k];
-  auto weight = [&](int j) { return std::exp((z[j] - zmax) / ctl.temperature); };
+  if (ctl.most_likely) {
+    for (int j = 1; j < m; ++j)
+      if (z[j] > z[k]) k = j;
+    return k;
+  }
+  double top = tempered_logit(s, z, 0, ctl);
+  for (int j = 1; j < m; ++j) top = std::max(top, tempered_logit(s, z, j, ctl));
+  auto weight = [&](int j) { return std::exp(tempered_logit(s, z, j, ctl) - top); };
   double sum = 0;
   for (int j = 0; j < m; ++j) sum += weight(j);
   double u = uniform(sum);
@@ -335,16 +359,14 @@ int pick_component(const T* z, int m, const SamplingControls& ctl, Uniform unifo
 // Component k's mean plus its sigma (scaled) times normal(d) in every dimension d.
 template <typename T, typename Normal>
 void draw_component(const HeadShape& s, const T* z, int k, const SamplingControls& ctl, Normal normal, T* out) {
-  const int m = s.mixtures, c = s.dims, sv = s.sigma_values();
-  const T* mu = z + m + m * sv + k * c;
+  const int m = s.mixtures, c = s.dims;
+  const T* mu = z + m + m * s.sigma_values() + k * c;
   if (ctl.most_likely) {
     std::copy(mu, mu + c, out);
     return;
   }
-  for (int d = 0; d < c; ++d) {
-    const double ls = std::max<double>(z[m + k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
-    out[d] = static_cast<T>(mu[d] + ctl.sigma_scale * std::exp(ls) * normal(d));
-  }
+  const double scale = ctl.sigma_scale * std::sqrt(ctl.component_temperature);
+  for (int d = 0; d < c; ++d) out[d] = static_cast<T>(mu[d] + scale * std::exp(log_sigma(s, z, k, d)) * normal(d));
 }
 
 }  // namespace
@@ -355,7 +377,7 @@ void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, s
     std::copy(z, z + s.dims, out);
     return;
   }
-  const int k = pick_component(z, s.mixtures, ctl, [&](double sum) {
+  const int k = pick_component(s, z, ctl, [&](double sum) {
     return std::uniform_real_distribution<double>(0, sum)(rng);
   });
   std::normal_distribution<double> normal(0, 1);
@@ -368,9 +390,19 @@ void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, c
     std::copy(z, z + s.dims, out);
     return;
   }
-  const int k = pick_component(z, s.mixtures, ctl, [&](double sum) { return noise.component_uniform() * sum; });
+  const int k = pick_component(s, z, ctl, [&](double sum) { return noise.component_uniform() * sum; });
   const double* normals = noise.normals();
   draw_component(s, z, k, ctl, [&](int d) { return normals[d]; }, out);
+}
+
+double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds) {
+  if (schedule.empty()) return 1;
+  if (seconds <= schedule.front().seconds) return schedule.front().factor;
+  for (std::size_t i = 1; i < schedule.size(); ++i) {
+    const SigmaKey &a = schedule[i - 1], &b = schedule[i];
+    if (seconds < b.seconds) return a.factor + (b.factor - a.factor) * (seconds - a.seconds) / (b.seconds - a.seconds);
+  }
+  return schedule.back().factor;
 }
 
 SamplingNoise::SamplingNoise(int dims, double frames, std::mt19937_64& rng)

@@ -124,6 +124,13 @@ void model_forward(const ModelLayout& layout, const T* params, const T* x, int s
 // from softmax(alpha logits / temperature), then its Gaussian with sigma
 // scaled by sigma_scale (1, 1: the paper's unbiased sampling). For the
 // regression head, z itself.
+struct SigmaKey {
+  double seconds, factor;
+  bool operator==(const SigmaKey&) const = default;
+};
+// The schedule's factor at `seconds` (1 for an empty schedule).
+double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds);
+
 struct SamplingControls {
   double temperature = 1.0;
   double sigma_scale = 1.0;
@@ -133,6 +140,17 @@ struct SamplingControls {
   // (SamplingNoise), so a stream keeps its component and its offsets from the
   // means change smoothly; each frame's draw still has the MDN's distribution.
   double noise_frames = 0;
+  // Each component's density raised to 1/component_temperature and the
+  // mixture renormalized, (pi_k N_k)^(1/tau): every width scales by sqrt(tau)
+  // and component k's weight by pi_k^(1/tau - 1) times the product of its
+  // sigmas^(1 - 1/tau), so below 1 the narrow, confident components gain and
+  // every Gaussian tightens; above 1 the wide ones gain. 1: off.
+  double component_temperature = 1.0;
+  // A factor on sigma_scale that changes over the generation: keys (seconds
+  // since the prime, factor), piecewise linear, held beyond the first and
+  // last. Empty: constant. The generator applies it frame by frame
+  // (sigma_factor_at); sample_frame reads sigma_scale only.
+  std::vector<SigmaKey> sigma_schedule{};
 };
 template <typename T>
 void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, std::mt19937_64& rng, T* out);

@@ -354,6 +354,40 @@ TEST_F(GenerateTest, ControlsNarrowTheDraws) {
   EXPECT_EQ(narrow[0].positions, make(4, 1, {.most_likely = true})[0].positions);
 }
 
+// --sigma-schedule: a factor on the widths that follows its keys frame by
+// frame. A flat schedule is no schedule, factor 0 is --sigma-scale 0 (the
+// means), and a schedule that falls to 0 after a second leaves the first
+// second's frames as they were.
+TEST_F(GenerateTest, TheSigmaScheduleScalesTheWidthsFrameByFrame) {
+  using Keys = std::vector<nn::SigmaKey>;
+  const auto plain = make(3, 1)[0].positions;
+  EXPECT_EQ(make(3, 1, {.sigma_schedule = Keys{{0, 1}, {100, 1}}})[0].positions, plain);
+  EXPECT_EQ(make(3, 1, {.sigma_schedule = Keys{{0, 0}}})[0].positions, make(3, 1, {.sigma_scale = 0})[0].positions);
+  const auto falling = make(3, 1, {.sigma_schedule = Keys{{0.5, 1}, {1, 0}}})[0].positions;
+  const std::size_t second = static_cast<std::size_t>(model->fps) * 75;  // the first 30 frames
+  ASSERT_EQ(falling.size(), plain.size());
+  EXPECT_TRUE(std::equal(plain.begin(), plain.begin() + second / 2, falling.begin()))
+      << "factor 1 up to 0.5 s: the same draws";
+  EXPECT_NE(std::vector<float>(plain.begin() + second / 2, plain.begin() + second),
+            std::vector<float>(falling.begin() + second / 2, falling.begin() + second))
+      << "narrower from 0.5 s on";
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 2, 1, {.sigma_schedule = Keys{{0, 1}, {1, 0}}}),
+                                              "a schedule allocates nothing per frame");
+}
+
+TEST(SigmaSchedule, ParsesKeysAndRefusesBadOnes) {
+  EXPECT_EQ(parse_sigma_schedule("0:0.8,10:1,600:1.1"),
+            (std::vector<nn::SigmaKey>{{0, 0.8}, {10, 1}, {600, 1.1}}));
+  EXPECT_TRUE(parse_sigma_schedule("").empty());
+  for (const char* bad : {"1", "a:1", "1:b", "1:1,", "0:1,0:2", "-1:1", "0:-1", "0:11", "0:nan", "1:1x"})
+    EXPECT_THROW(parse_sigma_schedule(bad), ParameterError) << bad;
+  EXPECT_EQ(nn::sigma_factor_at({}, 5), 1);
+  const std::vector<nn::SigmaKey> keys{{10, 0.5}, {20, 1.5}};
+  EXPECT_EQ(nn::sigma_factor_at(keys, 0), 0.5) << "held before the first key";
+  EXPECT_DOUBLE_EQ(nn::sigma_factor_at(keys, 12.5), 0.75) << "linear between keys";
+  EXPECT_EQ(nn::sigma_factor_at(keys, 99), 1.5) << "held after the last";
+}
+
 // The first generated frame from the network's own reading of the prime, done by hand.
 std::vector<float> first_frame_by_hand(const Model& m, const Clip& prime) {
   const nn::ModelLayout& L = m.network.layout;
@@ -561,6 +595,9 @@ TEST_F(GenerateTest, CliRefusesBadInputWithClearErrors) {
       {model_flag + salsa("02.bvh") + " --frames 0" + o, 2, "--frames"},
       {model_flag + salsa("02.bvh") + " --temperature -1" + o, 2, "--temperature"},
       {model_flag + salsa("02.bvh") + " --format bvh,fbx" + o, 2, "'fbx' is not bvh, csv or npy"},
+      {model_flag + salsa("02.bvh") + " --sigma-schedule 0:1,60" + o, 2, "'60' is not SECONDS:FACTOR"},
+      {model_flag + salsa("02.bvh") + " --sigma-schedule 10:1,5:1" + o, 2, "key 2: 5 s does not come after 10 s"},
+      {model_flag + salsa("02.bvh") + " --component-temperature 0" + o, 2, "--component-temperature"},
       {model_flag + salsa("02.bvh"), 2, "-o/--output"},
   };
   for (const Case& c : cases) {

@@ -302,6 +302,10 @@ TEST_F(SessionTest, RefusesNonsenseManifestsNamingTheField) {
       {"parts[3].provenance.primed_by", [](json& j) { j["parts"][3]["provenance"]["primed_by"] = {"A2"}; }},
       {"parts[1].provenance.seed", [](json& j) { j["parts"][1]["provenance"]["seed"] = -1; }},
       {"parts[1].provenance", [](json& j) { j["parts"][1]["provenance"]["sampling"]["temperature"] = 0; }},
+      {"parts[1].provenance",
+       [](json& j) { j["parts"][1]["provenance"]["sampling"]["sigma_schedule"] = json::parse("[[5, 1], [1, 1]]"); }},
+      {"parts[1].provenance.sampling.sigma_schedule",
+       [](json& j) { j["parts"][1]["provenance"]["sampling"]["sigma_schedule"] = "0:1"; }},
       {"parts[0].provenance.import", [](json& j) { j["parts"][0]["provenance"].erase("import"); }},
       {"parts[0].provenance.import", [](json& j) { j["parts"][0]["provenance"]["import"]["units"] = "furlong"; }},
   };
@@ -417,7 +421,8 @@ TEST_F(SessionCliTest, AlternatingSessionEndToEnd) {
   EXPECT_TRUE(contains(r.output, "B1: 2 variation(s) x 30 frames")) << r.output;
   EXPECT_TRUE(chor_ok("session choose " + d + " B1 2"));
   EXPECT_TRUE(chor_ok("session add " + d + phrase_flags("03.bvh", "0-200")));
-  EXPECT_TRUE(chor_ok("session continue " + d + " --frames 20 --temperature 0.5"));
+  EXPECT_TRUE(chor_ok("session continue " + d +
+                      " --frames 20 --temperature 0.5 --component-temperature 0.9 --sigma-schedule 0:1,0.5:0.8"));
   r = run_chor("session list " + d);
   EXPECT_TRUE(contains(r.output, "variation 2 of 2, seed 3, primed by A1")) << r.output;
   EXPECT_TRUE(contains(r.output, "primed by A1 B1 A2")) << r.output;
@@ -427,10 +432,14 @@ TEST_F(SessionCliTest, AlternatingSessionEndToEnd) {
   const json listed = json::parse(r.output);
   EXPECT_EQ(listed, manifest());
   EXPECT_EQ(listed["parts"][3]["provenance"]["sampling"]["temperature"], 0.5);
+  EXPECT_EQ(listed["parts"][3]["provenance"]["sampling"]["component_temperature"], 0.9);
+  EXPECT_EQ(listed["parts"][3]["provenance"]["sampling"]["sigma_schedule"], json::parse("[[0, 1], [0.5, 0.8]]"));
 
   // The CLI's B1 is the library's continuation with the same settings: the
   // verbs' defaults (rigid, correlated noise), not the library's plain ones.
   const Session s = load_session(dir());
+  EXPECT_EQ(s.parts[3].generation->settings.sampling.sigma_schedule, (std::vector<nn::SigmaKey>{{0, 1}, {0.5, 0.8}}))
+      << "the schedule reads back as recorded";
   EXPECT_EQ(s.parts[1].chosen_clip.positions,
             continuations(*model, s.parts[0].chosen_clip,
                           {.frames = 30, .variations = 2, .seed = 3,

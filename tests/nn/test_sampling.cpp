@@ -104,6 +104,63 @@ TEST(Sampling, ControlsBiasTheDraw) {
   EXPECT_EQ(spread, 0.0) << "sigma scale 0 returns the component's mean";
 }
 
+// Tempering each component's density by tau = 1/2: weights go as
+// pi_k^2 sigma_k^(2 (1 - 2)) over the 2 dimensions, (1/16) e^2 against 9/16,
+// so the wide component 2 keeps 0.549 of the draws (not 0.75); every width
+// scales by sqrt(1/2), so component 2's variance is 1/2.
+TEST(Sampling, ComponentTemperatureTempersEachComponentsDensity) {
+  std::mt19937_64 rng(3);
+  const int n = 60000;
+  double second = 0, sum_x = 0, sum_xx = 0;
+  std::vector<double> out(2);
+  for (int i = 0; i < n; ++i) {
+    sample_frame(kShape, kZ.data(), {.component_temperature = 0.5}, rng, out.data());
+    if (out[0] < 0) {
+      ++second;
+      sum_x += out[1];
+      sum_xx += out[1] * out[1];
+    }
+  }
+  const double w1 = std::exp(2.0) / 16, w2 = 9.0 / 16;
+  EXPECT_NEAR(second / n, w2 / (w1 + w2), 0.01);
+  const double mean = sum_x / second, var = sum_xx / second - mean * mean;
+  EXPECT_NEAR(mean, 1.0, 0.02);
+  EXPECT_NEAR(var, 0.5, 0.02);
+  // Above 1 the wide component gains: tau = 2 gives pi_k^(1/2) sigma_k^(2 * 1/2).
+  second = 0;
+  for (int i = 0; i < n; ++i) {
+    sample_frame(kShape, kZ.data(), {.component_temperature = 2}, rng, out.data());
+    second += out[0] < 0;
+  }
+  const double v1 = 0.5 * std::exp(-1.0), v2 = std::sqrt(0.75);
+  EXPECT_NEAR(second / n, v2 / (v1 + v2), 0.01);
+  // 1 is off: the same numbers give the same draws as the default.
+  std::mt19937_64 a(4), b(4);
+  std::vector<double> x(2), y(2);
+  for (int i = 0; i < 100; ++i) {
+    sample_frame(kShape, kZ.data(), {}, a, x.data());
+    sample_frame(kShape, kZ.data(), {.component_temperature = 1}, b, y.data());
+    ASSERT_EQ(x, y);
+  }
+}
+
+// With a diagonal head, the width that reweights a component is the product
+// of its sigmas over every dimension.
+TEST(Sampling, ComponentTemperatureUsesEveryDiagonalSigma) {
+  const HeadShape diagonal{1, 2, 2, true, std::log(1e-4)};
+  // logits (0, 0); component 1 sigmas (e^-1, e^-1), component 2 (1, e^-2); means as kZ.
+  const std::vector<double> z = {0.0, 0.0, -1.0, -1.0, 0.0, -2.0, 5.0, 5.0, -5.0, 1.0};
+  std::mt19937_64 rng(5);
+  double second = 0;
+  const int n = 40000;
+  std::vector<double> out(2);
+  for (int i = 0; i < n; ++i) {
+    sample_frame(diagonal, z.data(), {.component_temperature = 0.5}, rng, out.data());
+    second += out[0] < 0;
+  }
+  EXPECT_NEAR(second / n, 0.5, 0.01) << "equal sigma products (e^-2 each): equal weights still";
+}
+
 TEST(Sampling, SameSeedSameFrames) {
   std::mt19937_64 a(9), b(9);
   std::vector<double> x(2), y(2);

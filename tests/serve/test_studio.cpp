@@ -86,6 +86,12 @@ TEST_F(StudioRequests, AnswersBadBodiesAndNumbersWithAMessage) {
   expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"variations", 99}})), 400, "variations");
   expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"temperature", 0}})), 400, "temperature");
   expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"seed", -1}})), 400, "seed");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"component_temperature", 0}})), 400,
+               "component_temperature");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"sigma_schedule", 5}})), 400,
+               "sigma_schedule");
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"sigma_schedule", "0:1,x"}})), 400,
+               "sigma_schedule: 'x' is not SECONDS:FACTOR");
   expect_error(studio->handle(post("/api/generate", json{{"prime", prime}, {"most_likely", 1}})), 400, "most_likely");
   expect_error(studio->handle(post("/api/generate", json{{"frames", 10}})), 400, "prime");
   expect_error(studio->handle(post("/api/generate", json{{"prime", salsa_phrase("01.bvh", 50, 20)}})), 400, "end");
@@ -185,7 +191,9 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   EXPECT_EQ(r.json()["next"]["id"], "B1");
   expect_error(studio->handle(post("/api/sessions/duet/add", json{{"phrase", salsa_phrase("02.bvh", 0, 60)}})), 400,
                "comes next");
-  const json settings = {{"frames", 10}, {"variations", 2}, {"seed", 3}, {"temperature", 0.8}};
+  const json settings = {{"frames", 10},        {"variations", 2},
+                         {"seed", 3},           {"temperature", 0.8},
+                         {"component_temperature", 0.9}, {"sigma_schedule", "0:1,0.2:0.5"}};
   r = studio->handle(post("/api/sessions/duet/continue", settings));
   ASSERT_EQ(r.status, 202) << r.body;
   const json done = wait_job(r.json()["job"].get<long>());
@@ -213,6 +221,8 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   g.variations = 2;
   g.seed = 3;
   g.sampling.temperature = 0.8;
+  g.sampling.component_temperature = 0.9;
+  g.sampling.sigma_schedule = {{0, 1}, {0.2, 0.5}};
   g.sampling.noise_frames = generate::kDefaultNoiseFrames;  // the studio samples as the verbs do by default
   g.rigid = generate::kDefaultRigid;
   generate::continue_model(s, model, g);
