@@ -3,6 +3,7 @@
 # fuzzers, which exercise only its readers, build only it.
 add_library(chor_motion OBJECT
   common/errors.cpp
+  common/utf8.cpp
   common/atomic_file.cpp
   common/npy.cpp
   common/safetensors.cpp

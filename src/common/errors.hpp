@@ -1,5 +1,6 @@
 // Errors that reach the user. Every message names where the problem is
-// (file, line, field) so that a bad recording can be found and fixed.
+// (file, line, field) so that a bad recording can be found and fixed, and is
+// valid UTF-8 whatever bytes the input held (valid_utf8).
 #pragma once
 #include <cstddef>
 #include <stdexcept>
@@ -26,7 +27,7 @@ class InputError : public std::runtime_error {
 // A bad parameter given by the user (a flag value, an option combination).
 class ParameterError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ParameterError(const std::string& what);
 };
 
 // Who reports errors: "chor", or for one rank of a data-parallel job "chor

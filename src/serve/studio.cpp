@@ -28,11 +28,12 @@ using nlohmann::json;
 namespace {
 
 Response json_response(const json& body, int status = 200) {
-  return {status, "application/json", body.dump(), ""};
+  // Names from the data folders need not be UTF-8: shown with U+FFFD, never a throw.
+  return {status, "application/json", body.dump(-1, ' ', false, json::error_handler_t::replace), ""};
 }
 
 Response error_response(int status, const std::string& message) {
-  return json_response({{"error", message}}, status);
+  return json_response({{"error", valid_utf8(message)}}, status);
 }
 
 // ------------------------------------------------------------------ paths

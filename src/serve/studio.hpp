@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/utf8.hpp"
 #include "generate/generate.hpp"
 #include "render/stick_figure.hpp"
 #include "serve/jobs.hpp"
@@ -27,7 +28,7 @@ namespace chor::serve {
 // An answer other than 200, with the message the client sees.
 class HttpError : public std::runtime_error {
  public:
-  HttpError(int status, const std::string& message) : std::runtime_error(message), status_(status) {}
+  HttpError(int status, const std::string& message) : std::runtime_error(valid_utf8(message)), status_(status) {}
   int status() const { return status_; }
 
  private:

@@ -2,6 +2,7 @@
 // can send is checked; generation jobs and sessions do what the library does.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -105,6 +106,28 @@ TEST_F(StudioRequests, AnswersBadBodiesAndNumbersWithAMessage) {
   expect_error(studio->handle(get("/api/sessions/none")), 404, "no such session");
   expect_error(studio->handle(post("/api/sessions", json{{"name", "a/b"}, {"mode", "alternating"}})), 400, "session name");
   expect_error(studio->handle(post("/api/sessions", json{{"name", "s"}, {"mode", "sideways"}})), 400, "mode");
+}
+
+// Bytes that are not UTF-8, or UTF-8 that is not JSON, in a body, a path or a
+// query value: 400 with a message, never 500.
+TEST_F(StudioRequests, AnswersBytesThatAreNotUtf8WithAMessage) {
+  std::string ff, c3;
+  for (int i = 0; i < 16; ++i) ff += "\xff\xfe";
+  for (int i = 0; i < 16; ++i) c3 += "\xc3\xbf\xc3\xbe";
+  for (const std::string& body : std::vector<std::string>{ff, c3, "{\"name\": \"\xff\"}", "{\"\xc3\": 1, " + ff}) {
+    for (const char* path : {"/api/generate", "/api/sessions"}) {
+      const serve::Response r = studio->handle(post(path, body));
+      EXPECT_EQ(r.status, 400) << path << ": " << r.body.substr(0, 200);
+      ASSERT_NO_THROW((void)r.json()) << r.body.substr(0, 200);
+      EXPECT_TRUE(r.json().contains("error"));
+    }
+  }
+  expect_error(studio->handle(post("/api/sessions", json::parse("{\"name\": \"\\u00ff\", \"mode\": \"x\"}"))), 400,
+               "session name");
+  expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/\xff\xfe.bvh"}})), 404, "");
+  expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"clip", "\xff"}})), 400, "clip");
+  expect_error(studio->handle(get("/api/sessions/\xff\xfe")), 400, "session name");
+  expect_error(studio->handle(get("/api/\xc3")), 404, "no such endpoint");
 }
 
 TEST_F(StudioRequests, WithoutAModelViewsButDoesNotGenerate) {
