@@ -35,6 +35,7 @@ add_library(chor_lib
   train/windows.cpp
   train/trainer.cpp
   train/dropout.cpp
+  train/job.cpp
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp

@@ -14,6 +14,7 @@
 #include "motion/corpus.hpp"
 #include "motion/clip_store.hpp"
 #include "train/collective.hpp"
+#include "train/job.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
 
@@ -137,17 +138,6 @@ train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
   return config;
 }
 
-// What tells two copies of a corpus apart: its clips' names and sizes and its normalization.
-std::uint64_t corpus_fingerprint(const Corpus& corpus) {
-  std::uint64_t h = train::fingerprint(corpus.normalization.mean.data(), corpus.normalization.mean.size() * sizeof(float));
-  h = train::fingerprint(corpus.normalization.std.data(), corpus.normalization.std.size() * sizeof(float), h);
-  for (const CorpusClip& c : corpus.clips) {
-    const std::size_t frames = c.clip.frames();
-    h = train::fingerprint(c.clip.name.data(), c.clip.name.size(), train::fingerprint(&frames, sizeof frames, h));
-  }
-  return h;
-}
-
 // Every rank reads the corpus (the same path on every node) and rank 0 the
 // run folder; rank 0's configuration is the job's.
 void run_train(TrainArgs& a, train::Collective& job) {
@@ -161,16 +151,8 @@ void run_train(TrainArgs& a, train::Collective& job) {
     if (a.loss != "constant-velocity" && lead) config = resolve_config(a, corpus);
   });
   if (a.loss == "constant-velocity") return run_constant_velocity(a, corpus);
-  train::require_rank0s(job, [&] { return corpus_fingerprint(corpus); }, [&] {
-    return InputError(a.corpus, 0, "", fmt::format("differs from rank 0's (read by {}): every node needs the same corpus "
-                                                   "at the same path",
-                                                   job.where()));
-  });
-  if (job.size() > 1) {
-    std::string text = lead ? train::to_json(config).dump() : std::string();
-    train::broadcast_string(job, text);
-    if (!lead) config = train::train_config_from_json(nlohmann::json::parse(text), "rank 0's configuration");
-  }
+  train::require_rank0s_corpus(job, corpus, a.corpus);
+  config = train::rank0s_config(job, config);
   const bool can_validate = std::any_of(corpus.clips.begin(), corpus.clips.end(), [&](const CorpusClip& c) {
     return c.split == Split::Validation && c.clip.frames() > static_cast<std::size_t>(config.seq);
   });

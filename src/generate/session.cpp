@@ -13,6 +13,8 @@
 
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "common/fnv1a.hpp"
+#include "common/json_field.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -34,10 +36,8 @@ std::string absolute_path(const fs::path& p) {
 // FNV-1a 64 of the parameters' bytes: names the weights a part was made with,
 // so that replay can tell a retrained run from a changed computation.
 std::string parameters_fingerprint(const Model& model) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  const auto* bytes = reinterpret_cast<const unsigned char*>(model.network.params.data());
-  for (std::size_t i = 0; i < model.network.params.size() * sizeof(float); ++i) h = (h ^ bytes[i]) * 0x100000001b3ull;
-  return fmt::format("{:016x}", h);
+  const auto& params = model.network.params;
+  return fmt::format("{:016x}", fnv1a(params.data(), params.size() * sizeof(float)));
 }
 
 // Which products a generation runs here: their last bits differ.
@@ -144,22 +144,7 @@ struct ManifestReader {
   T get(const json& object, const std::string& path, const char* key) const {
     const std::string field = path.empty() ? std::string(key) : path + "." + key;
     if (!object.is_object() || !object.contains(key)) fail(field, "missing");
-    const json& value = object.at(key);
-    // nlohmann would wrap -1 or 2^40 around and cut 1.5 to 1: refuse them.
-    if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-      if (!value.is_number_integer()) fail(field, fmt::format("must be an integer, not {}", value.dump()));
-      bool fits = false;
-      if (value.is_number_unsigned())
-        fits = value.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
-      else if constexpr (std::is_signed_v<T>)
-        fits = value.get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min());
-      if (!fits) fail(field, fmt::format("{} is out of range", value.dump()));
-    }
-    try {
-      return value.get<T>();
-    } catch (const json::exception& e) {
-      fail(field, fmt::format("has the wrong type ({})", e.what()));
-    }
+    return json_value<T>(object.at(key), file, field);
   }
   long positive(const json& object, const std::string& path, const char* key) const {
     const long v = get<long>(object, path, key);

@@ -50,6 +50,8 @@ void LstmActivations<T>::resize(int t, int b, int h) {
 
 // ---------------------------------------------------------------- forward
 
+namespace {
+
 // Gate nonlinearities and the cell update for one step, fused in one pass.
 // `g` holds the pre-activations on entry and the activations on exit.
 template <typename T>
@@ -78,6 +80,8 @@ void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T*
     }
   }
 }
+
+}  // namespace
 
 template <typename T>
 void lstm_begin(int steps, int batch, int H, const T* h0, const T* c0, LstmActivations<T>& acts) {
@@ -121,6 +125,8 @@ void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, i
 
 // ---------------------------------------------------------------- backward
 
+namespace {
+
 // One step's gate gradients from dh (the output's) and dc (the cell's, from
 // the step after). Writes the pre-activation gradients to dg, turns dc into
 // the gradient of c_{t-1}, and accumulates the peephole gradients.
@@ -162,7 +168,7 @@ void lstm_cell_backward(int batch, int H, const LstmWeights<T>& w, const T* g, c
 // state's on exit.
 template <typename T>
 void blas_backward_steps(const LstmWeights<T>& w, int H, const LstmActivations<T>& acts, const T* dy, T* dh, T* dc,
-                    T* dgates, LstmWeights<T>& grads) {
+                         T* dgates, LstmWeights<T>& grads) {
   const int G = 4 * H, steps = acts.steps, batch = acts.batch;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
   for (int t = steps - 1; t >= 0; --t) {
@@ -185,6 +191,8 @@ void backward_steps(const LstmWeights<T>& w, const T* packed, int H, const LstmA
     if (packed && kernels::applies(H)) return kernels::backward_steps(w, packed, H, acts, dy, dh, dc, dgates, grads);
   blas_backward_steps(w, H, acts, dy, dh, dc, dgates, grads);
 }
+
+}  // namespace
 
 template <typename T>
 void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, const LstmActivations<T>& acts,
@@ -211,14 +219,14 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
   if (dx) gemm(false, false, rows, shape.input, G, T(1), dgates, G, w.w_ih, shape.input, T(0), dx, shape.input);
 }
 
-#define CHOR_INSTANTIATE_LSTM(T)                                                                              \
-  template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                   \
-  template struct LstmActivations<T>;                                                                        \
-  template void lstm_begin<T>(int, int, int, const T*, const T*, LstmActivations<T>&);                        \
-  template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*, \
-                                LstmActivations<T>&, const T*);                                                        \
-  template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,   \
-                                 const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                      \
+#define CHOR_INSTANTIATE_LSTM(T)                                                                                    \
+  template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                          \
+  template struct LstmActivations<T>;                                                                               \
+  template void lstm_begin<T>(int, int, int, const T*, const T*, LstmActivations<T>&);                              \
+  template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*,    \
+                                LstmActivations<T>&, const T*);                                                     \
+  template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,      \
+                                 const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                         \
                                  LstmBackwardScratch<T>&, const T*);
 CHOR_INSTANTIATE_LSTM(float)
 CHOR_INSTANTIATE_LSTM(double)

@@ -124,8 +124,8 @@ struct RowTiles {
   int begin(int i) const { return static_cast<int>(static_cast<long>(rows) * i / count); }
 };
 
-// Threads for a loop whose every step does `flops`: below ~1 MFLOP a step the
-// barrier costs more than the second core gives.
+// Threads for a loop whose every step does `flops`: below 1e5 FLOP (0.1
+// MFLOP) a step the barrier costs more than the second core gives.
 int threads_for(double flops, int slices) {
   const int most = omp_get_max_threads();
   const int by_work = flops < 1e5 ? 1 : most;
@@ -297,9 +297,9 @@ void pack_input(const float* w_ih, int input, int H, float* packed) {
 namespace {
 
 // One layer's time loop, run by thread `id` of a team of `team`.
-void forward_team(const ForwardLayer& L, int id, int team, StepBarrier& barrier) {
-  LstmActivations<float>& acts = *L.acts;
-  const int H = L.hidden, T = acts.steps, B = acts.batch, blocks = H / kBlock, input = L.input;
+void forward_team(const ForwardLayer& layer, int id, int team, StepBarrier& barrier) {
+  LstmActivations<float>& acts = *layer.acts;
+  const int H = layer.hidden, T = acts.steps, B = acts.batch, blocks = H / kBlock, input = layer.input;
   const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
   const Slice mine = slice_of(blocks, id, team);
   const RowTiles tiles(B, kForwardRows);
@@ -310,16 +310,16 @@ void forward_team(const ForwardLayer& L, int id, int team, StepBarrier& barrier)
     float* c = acts.cell.data() + (t + 1) * frame;
     float* h = acts.hidden.data() + (t + 1) * frame;
     float* tc = acts.tanh_c.data() + t * frame;
-    const float* xt = L.packed_w_ih ? L.x + static_cast<std::size_t>(t) * B * input : nullptr;
+    const float* xt = layer.packed_w_ih ? layer.x + static_cast<std::size_t>(t) * B * input : nullptr;
     for (int p = mine.begin; p < mine.end; ++p) {
-      const float* panel = L.packed_w_hh + static_cast<std::size_t>(p) * H * 64;
-      const float* input_panel = L.packed_w_ih ? L.packed_w_ih + static_cast<std::size_t>(p) * input * 64 : nullptr;
+      const float* panel = layer.packed_w_hh + static_cast<std::size_t>(p) * H * 64;
+      const float* input_panel = layer.packed_w_ih ? layer.packed_w_ih + static_cast<std::size_t>(p) * input * 64 : nullptr;
       for (int i = 0; i < tiles.count; ++i) {
         const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
         const std::size_t at = static_cast<std::size_t>(r) * H;
         forward_tile_of(rows, std::make_integer_sequence<int, kForwardRows>{})(
             panel, input_panel, input, xt ? xt + static_cast<std::size_t>(r) * input : nullptr, H, h_prev + at,
-            g + r * G, *L.w, c_prev + at, c + at, tc + at, h + at, p * kBlock);
+            g + r * G, *layer.w, c_prev + at, c + at, tc + at, h + at, p * kBlock);
       }
     }
     barrier.wait();
@@ -368,9 +368,9 @@ void linear_rows(const LinearProduct& P, int o0, int o1) {
 void forward_layers(const ForwardLayer* layers, int count, const LinearProduct* then) {
   int threads = 1;
   for (int l = 0; l < count; ++l) {
-    const ForwardLayer& L = layers[l];
-    const double k = L.hidden + (L.packed_w_ih ? L.input : 0);
-    threads = std::max(threads, threads_for(8.0 * L.acts->batch * L.hidden * k, L.hidden / kBlock));
+    const ForwardLayer& layer = layers[l];
+    const double k = layer.hidden + (layer.packed_w_ih ? layer.input : 0);
+    threads = std::max(threads, threads_for(8.0 * layer.acts->batch * layer.hidden * k, layer.hidden / kBlock));
   }
   StepBarrier barrier;
 #pragma omp parallel num_threads(threads)

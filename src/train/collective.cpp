@@ -57,12 +57,6 @@ Collective& single_process() {
   return one;
 }
 
-std::uint64_t fingerprint(const void* data, std::size_t bytes, std::uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
-
 std::uint64_t broadcast_count(Collective& comm, std::uint64_t n) {
   comm.broadcast(&n, sizeof n);
   return n;

@@ -91,9 +91,8 @@ void on_every_rank(Collective& comm, Work&& work) {
   if (failing >= 0) throw PeerFailed(failing);
 }
 
-// FNV-1a of some bytes (continuing from `h`): ranks compare what they hold by it.
-std::uint64_t fingerprint(const void* data, std::size_t bytes, std::uint64_t h = 1469598103934665603ull);
-// Throws `error()` on the ranks whose fingerprint (`mine()`, computed only in
+// Throws `error()` on the ranks whose fingerprint (`mine()`, fnv1a of what they
+// hold, computed only in
 // a job of several ranks) differs from rank 0's (PeerFailed on the others).
 template <typename Fingerprint, typename Error>
 void require_rank0s(Collective& comm, Fingerprint&& fingerprint_of_mine, Error&& error) {

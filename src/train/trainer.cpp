@@ -12,6 +12,7 @@
 
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "common/fnv1a.hpp"
 #include "common/json_field.hpp"
 #include "common/safetensors.hpp"
 #include "motion/clip_store.hpp"
@@ -560,7 +561,7 @@ nn::RecurrentState<float> gather_lanes(Collective& comm, const nn::RecurrentStat
 // Every rank must hold rank 0's weights and sampler after each step; checked at checkpoints.
 void check_agreement(Collective& comm, long step, const std::vector<float>& params, const std::string& rng) {
   const auto mine = [&] {
-    return fingerprint(rng.data(), rng.size(), fingerprint(params.data(), params.size() * sizeof(float)));
+    return fnv1a(rng.data(), rng.size(), fnv1a(params.data(), params.size() * sizeof(float)));
   };
   require_rank0s(comm, mine, [&] {
     return TrainingError(fmt::format("step {}: {}'s weights or window sampler differ from rank 0's", step, comm.where()));
