@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# Runs each fuzzer for SECONDS (default 30), seeded with the shared recordings
-# (copied into a scratch folder, never into the repo). Needs build-fuzz.
+# Runs each fuzzer for SECONDS (default 60), two at a time (one per core),
+# seeded with the shared recordings (copied into a scratch folder, never into
+# the repo), and prints each one's executions. Needs build-fuzz.
 # A crash fails the script and leaves its input in build-fuzz/artifacts/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=${1:-30}
+seconds=${1:-60}
 data=${CHOR_DATA:-../shared/data}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/bvh" "$work/csv" "$work/npy" "$work/safetensors" build-fuzz/artifacts
+mkdir -p "$work/bvh" "$work/csv" "$work/npy" "$work/safetensors" "$work/studio" "$work/tmp" build-fuzz/artifacts
 cp "$data/cmu-dance/standard.bvh" "$work/bvh/"
 # Heads of real dance files: the full files are megabytes, beyond -max_len.
 for f in "$data"/cmu-dance/salsa/01.bvh "$data"/cmu-dance/indian/04.bvh; do
@@ -31,13 +32,37 @@ header += " " * (-len(header) % 8)
 data = struct.pack("<6f", 0, 1, 2, 3, 4, 5) + bytes([0, 1, 2, 3])
 open(sys.argv[1], "wb").write(struct.pack("<Q", len(header)) + header.encode() + data)
 PY
-run() {
-  local target=$1 dir=$2 max_len=$3
-  echo "fuzz: $target for ${seconds}s"
-  ./build-fuzz/fuzz/"$target" "$dir" -max_total_time="$seconds" -max_len="$max_len" -rss_limit_mb=2048 \
-    -timeout=10 -print_final_stats=0 -artifact_prefix=build-fuzz/artifacts/ 2>&1 | tail -n 3
+# Requests as fuzz_studio reads them: a method byte (0 GET, 1 POST, 2 DELETE), the path, the query, the body.
+seed_request() { printf "\\x$1%s\n%s\n%s" "$3" "$4" "$5" > "$work/studio/$2"; }
+seed_request 00 status /api/status "" ""
+seed_request 00 files /api/files "" ""
+seed_request 00 clip /api/clip "path=data/cmu-dance/salsa/01.bvh&fps=60" ""
+seed_request 00 outside /api/clip "path=sessions-root/../secret.txt" ""
+seed_request 00 index / "" ""
+seed_request 01 generate /api/generate "" \
+  '{"prime": {"path": "data/cmu-dance/salsa/01.bvh", "begin": 0, "end": 30, "fps": 60}, "frames": 2, "sigma_schedule": "0:1,1:0.5"}'
+seed_request 01 session /api/sessions "" \
+  '{"name": "s", "mode": "alternating", "phrase": {"path": "data/cmu-dance/salsa/01.bvh", "begin": 0, "end": 30, "fps": 60}}'
+seed_request 01 continue /api/sessions/s/continue "" '{"frames": 2, "variations": 1}'
+seed_request 00 export /api/export "session=s&format=bvh" ""
+seed_request 02 cancel /api/jobs/1 "" ""
+
+# Prints "TARGET: N executions in S s" (or the crash) into $work/TARGET.log.
+fuzz() {
+  local target=$1 dir=$2 max_len=$3 log="$work/$1.log"
+  if ./build-fuzz/fuzz/"$target" "$dir" -max_total_time="$seconds" -max_len="$max_len" -rss_limit_mb=2048 \
+      -timeout=10 -print_final_stats=1 -artifact_prefix=build-fuzz/artifacts/ > "$log" 2>&1; then
+    echo "fuzz: $target: $(sed -n 's/^stat::number_of_executed_units: *//p' "$log") executions in ${seconds} s"
+  else
+    echo "fuzz: $target FAILED"; tail -n 40 "$log"; return 1
+  fi
 }
-run fuzz_bvh "$work/bvh" 65536
-run fuzz_kinect_csv "$work/csv" 32768
-run fuzz_npy "$work/npy" 4096
-run fuzz_safetensors "$work/safetensors" 4096
+export CHOR_FUZZ_DATA=$(cd "$data" && pwd) CHOR_FUZZ_MODEL=$PWD/models/cmu-dance CHOR_FUZZ_ASSETS=$PWD/web
+fuzz fuzz_bvh "$work/bvh" 65536 & a=$!
+fuzz fuzz_kinect_csv "$work/csv" 32768 & b=$!
+wait $a; wait $b
+fuzz fuzz_npy "$work/npy" 4096 & a=$!
+fuzz fuzz_safetensors "$work/safetensors" 4096 & b=$!
+wait $a; wait $b
+# The studio writes its sessions and its outside file under $work.
+OMP_NUM_THREADS=1 TMPDIR="$work/tmp" fuzz fuzz_studio "$work/studio" 8192

@@ -354,7 +354,7 @@ function settings() {
     frames: Number($('frames').value), variations: Number($('variations').value), seed: Number($('seed').value),
     temperature: Number($('temperature').value), sigma_scale: Number($('sigma').value), most_likely: $('most-likely').checked,
     component_temperature: Number($('component-temperature').value),
-    sigma_schedule: $('sigma-schedule').value.trim() || null,
+    sigma_schedule: $('sigma-schedule').value.trim(),  // empty: constant widths
   };
 }
 

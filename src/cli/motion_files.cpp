@@ -33,7 +33,7 @@ PrimeSpec parse_prime(const std::string& text, const std::string& flag) {
 
 void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones) {
   rigid = generate::kDefaultRigid;
-  sampling.noise_frames = generate::kDefaultNoiseFrames;
+  sampling = generate::verb_sampling();
   cmd->add_option("--temperature", sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
       ->capture_default_str();
   cmd->add_option("--sigma-scale", sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
@@ -48,10 +48,15 @@ void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& r
       ->capture_default_str();
   cmd->add_option_function<std::string>(
          "--sigma-schedule",
-         [&sampling](const std::string& text) { sampling.sigma_schedule = generate::parse_sigma_schedule(text); },
+         [&sampling](const std::string& text) {
+           const generate::SigmaSchedule s = generate::parse_sigma_schedule(text);
+           sampling.sigma_schedule = s.keys;
+           sampling.sigma_repeat = s.repeat;
+         },
          "Widths that change over the generation: SECONDS:FACTOR keys on --sigma-scale, linear between them and held "
-         "beyond (for example 0:0.8,10:1,600:1.1)")
-      ->type_name("KEYS");
+         "beyond, or looped with a last word 'repeat' (for example 0:0.8,10:1,600:1.1; '' for constant widths)")
+      ->type_name("KEYS")
+      ->default_str("0:0.95,15:1.1,30:0.95,repeat");
   cmd->add_flag("--most-likely", sampling.most_likely, "Take the most likely component's mean (no randomness)");
   cmd->add_flag("--rigid,!--no-rigid", rigid,
                 "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "

@@ -174,12 +174,17 @@ void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::
   }
 }
 
-std::vector<nn::SigmaKey> parse_sigma_schedule(const std::string& text, const std::string& name) {
-  std::vector<nn::SigmaKey> schedule;
-  if (text.empty()) return schedule;
+SigmaSchedule parse_sigma_schedule(const std::string& text, const std::string& name) {
+  SigmaSchedule parsed;
+  std::vector<nn::SigmaKey>& schedule = parsed.keys;
+  if (text.empty()) return parsed;
   for (std::size_t start = 0; start <= text.size();) {
     const std::size_t comma = std::min(text.find(',', start), text.size());
     const std::string key = text.substr(start, comma - start);
+    if (key == "repeat" && comma == text.size() && !schedule.empty()) {
+      parsed.repeat = true;
+      break;
+    }
     const std::size_t colon = key.find(':');
     std::size_t used_s = 0, used_f = 0;
     double seconds = 0, factor = 0;
@@ -198,7 +203,14 @@ std::vector<nn::SigmaKey> parse_sigma_schedule(const std::string& text, const st
     if (schedule.size() > kMaxSigmaKeys) break;  // check_sigma_schedule says so
   }
   check_sigma_schedule(schedule, name);
-  return schedule;
+  return parsed;
+}
+
+SigmaSchedule default_sigma_schedule() { return {{{0, 0.95}, {15, 1.1}, {30, 0.95}}, true}; }
+
+nn::SamplingControls verb_sampling() {
+  const SigmaSchedule breathing = default_sigma_schedule();
+  return {.noise_frames = kDefaultNoiseFrames, .sigma_schedule = breathing.keys, .sigma_repeat = breathing.repeat};
 }
 
 json sampling_to_json(const nn::SamplingControls& sampling) {
@@ -207,7 +219,8 @@ json sampling_to_json(const nn::SamplingControls& sampling) {
           {"most_likely", sampling.most_likely},
           {"noise_frames", sampling.noise_frames},
           {"component_temperature", sampling.component_temperature},
-          {"sigma_schedule", sigma_schedule_to_json(sampling.sigma_schedule)}};
+          {"sigma_schedule", sigma_schedule_to_json(sampling.sigma_schedule)},
+          {"sigma_repeat", sampling.sigma_repeat}};
 }
 
 json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule) {
@@ -296,7 +309,8 @@ const std::vector<float>& Generator::next() {
   const auto& spread = model_.normalization.std;
   float* f = model_frame_.data();
   if (!sampling_.sigma_schedule.empty())
-    sampling_.sigma_scale = sigma_scale_ * nn::sigma_factor_at(sampling_.sigma_schedule, generated_ / model_.fps);
+    sampling_.sigma_scale =
+        sigma_scale_ * nn::sigma_factor_at(sampling_.sigma_schedule, generated_ / model_.fps, sampling_.sigma_repeat);
   for (int b = 0; b < streams_; ++b) {
     if (noise_.empty()) {
       nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());

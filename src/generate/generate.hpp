@@ -80,6 +80,25 @@ Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
 constexpr bool kDefaultRigid = true;
 constexpr double kDefaultNoiseFrames = 12;
 
+// Widths over time: "SECONDS:FACTOR,...[,repeat]" (for example
+// "0:0.8,10:1,600:1.1"; "repeat" last loops it). ParameterError naming `name`
+// (the flag or field) for bad text or keys out of order; "" is constant.
+// check_sigma_schedule checks keys read elsewhere.
+struct SigmaSchedule {
+  std::vector<nn::SigmaKey> keys;
+  bool repeat = false;
+};
+constexpr std::size_t kMaxSigmaKeys = 10000;
+SigmaSchedule parse_sigma_schedule(const std::string& text, const std::string& name = "--sigma-schedule");
+void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::string& name);
+// The verbs' widths breathe: 0.95 of the MDN's, rising to 1.1 over 15 s and
+// back, every 30 s. Wide phases keep the dance from the training windows
+// (novelty), narrow ones let the feet settle (skating): on the shipped model
+// it was the one setting that met every target in every minute (README, Quality).
+SigmaSchedule default_sigma_schedule();
+// What the verbs sample with unless told otherwise: correlated noise and the breathing widths.
+nn::SamplingControls verb_sampling();
+
 struct Settings {
   long frames = 300;
   int variations = 1;
@@ -99,12 +118,6 @@ struct Settings {
 nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
 nlohmann::json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule);  // [[seconds, factor], ...]
 
-// A sigma schedule as the verbs take it, "SECONDS:FACTOR,..." (for example
-// "0:0.8,10:1,600:1.1"); ParameterError naming `name` (the flag or field) for
-// bad text or keys out of order. check_sigma_schedule checks keys read elsewhere.
-constexpr std::size_t kMaxSigmaKeys = 10000;
-std::vector<nn::SigmaKey> parse_sigma_schedule(const std::string& text, const std::string& name = "--sigma-schedule");
-void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::string& name);
 std::string precision_used(const Model& model, bool bf16);
 
 // The seed of variation k's sampler: the same (seed, k) always draws the same numbers.

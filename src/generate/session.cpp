@@ -207,6 +207,7 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
     for (const auto& [seconds, factor] :
          r.get<std::vector<std::pair<double, double>>>(sampling, path + ".sampling", "sigma_schedule"))
       s.sampling.sigma_schedule.push_back({seconds, factor});
+  if (sampling.contains("sigma_repeat")) s.sampling.sigma_repeat = r.get<bool>(sampling, path + ".sampling", "sigma_repeat");
   s.bf16 = r.get<bool>(j, path, "bf16");
   s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
   s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");

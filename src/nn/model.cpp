@@ -395,8 +395,9 @@ void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, c
   draw_component(s, z, k, ctl, [&](int d) { return normals[d]; }, out);
 }
 
-double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds) {
+double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds, bool repeat) {
   if (schedule.empty()) return 1;
+  if (repeat && schedule.back().seconds > 0) seconds = std::fmod(seconds, schedule.back().seconds);
   if (seconds <= schedule.front().seconds) return schedule.front().factor;
   for (std::size_t i = 1; i < schedule.size(); ++i) {
     const SigmaKey &a = schedule[i - 1], &b = schedule[i];

@@ -128,8 +128,9 @@ struct SigmaKey {
   double seconds, factor;
   bool operator==(const SigmaKey&) const = default;
 };
-// The schedule's factor at `seconds` (1 for an empty schedule).
-double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds);
+// The schedule's factor at `seconds` (1 for an empty schedule). A repeating
+// schedule starts over every time its last key's time has passed.
+double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds, bool repeat = false);
 
 struct SamplingControls {
   double temperature = 1.0;
@@ -151,6 +152,7 @@ struct SamplingControls {
   // last. Empty: constant. The generator applies it frame by frame
   // (sigma_factor_at); sample_frame reads sigma_scale only.
   std::vector<SigmaKey> sigma_schedule{};
+  bool sigma_repeat = false;  // the schedule loops, its period its last key's time
 };
 template <typename T>
 void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, std::mt19937_64& rng, T* out);

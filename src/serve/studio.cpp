@@ -505,11 +505,16 @@ generate::Settings Studio::read_settings(const json& body) const {
   s.sampling.most_likely = bool_field(body, "most_likely", false);
   s.sampling.noise_frames = number_field(body, "noise_frames", generate::kDefaultNoiseFrames, 0, 1000);
   s.sampling.component_temperature = number_field(body, "component_temperature", 1, 0.05, 20);
+  const generate::SigmaSchedule breathing = generate::default_sigma_schedule();
+  s.sampling.sigma_schedule = breathing.keys;
+  s.sampling.sigma_repeat = breathing.repeat;
   if (const json* schedule = field(body, "sigma_schedule"); schedule && !schedule->is_null()) {
     if (!schedule->is_string())
       throw HttpError(400, fmt::format("sigma_schedule: {} is not a string like \"0:1,60:1.1\"",
                                        schedule->dump().substr(0, 40)));
-    s.sampling.sigma_schedule = generate::parse_sigma_schedule(schedule->get<std::string>(), "sigma_schedule");
+    const generate::SigmaSchedule asked = generate::parse_sigma_schedule(schedule->get<std::string>(), "sigma_schedule");
+    s.sampling.sigma_schedule = asked.keys;
+    s.sampling.sigma_repeat = asked.repeat;
   }
   s.rigid = bool_field(body, "rigid", generate::kDefaultRigid);
   s.validate();

@@ -149,7 +149,7 @@ TEST(ShippedModel, PlainSamplingStaysUprightAndMoving) {
 TEST(ShippedModel, TheDefaultModelsFirstMinuteIsUprightOnItsBodyAndDancing) {
   const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
-  const Settings verbs{.frames = 1800, .seed = 1, .sampling = {.noise_frames = kDefaultNoiseFrames},
+  const Settings verbs{.frames = 1800, .seed = 1, .sampling = verb_sampling(),
                        .rigid = kDefaultRigid};
   const Minute m = measure_minute(model, prime, continuations(model, prime, verbs)[0]);
   EXPECT_GT(m.lowest_head_m, 0.3) << "the head sank";
@@ -376,16 +376,24 @@ TEST_F(GenerateTest, TheSigmaScheduleScalesTheWidthsFrameByFrame) {
 }
 
 TEST(SigmaSchedule, ParsesKeysAndRefusesBadOnes) {
-  EXPECT_EQ(parse_sigma_schedule("0:0.8,10:1,600:1.1"),
+  EXPECT_EQ(parse_sigma_schedule("0:0.8,10:1,600:1.1").keys,
             (std::vector<nn::SigmaKey>{{0, 0.8}, {10, 1}, {600, 1.1}}));
-  EXPECT_TRUE(parse_sigma_schedule("").empty());
-  for (const char* bad : {"1", "a:1", "1:b", "1:1,", "0:1,0:2", "-1:1", "0:-1", "0:11", "0:nan", "1:1x"})
+  EXPECT_FALSE(parse_sigma_schedule("0:0.8,10:1").repeat);
+  EXPECT_TRUE(parse_sigma_schedule("0:0.8,10:1,repeat").repeat);
+  EXPECT_TRUE(parse_sigma_schedule("").keys.empty());
+  for (const char* bad : {"1", "a:1", "1:b", "1:1,", "0:1,0:2", "-1:1", "0:-1", "0:11", "0:nan", "1:1x", "repeat",
+                          "repeat,0:1", "0:1,repeat,5:1"})
     EXPECT_THROW(parse_sigma_schedule(bad), ParameterError) << bad;
   EXPECT_EQ(nn::sigma_factor_at({}, 5), 1);
   const std::vector<nn::SigmaKey> keys{{10, 0.5}, {20, 1.5}};
   EXPECT_EQ(nn::sigma_factor_at(keys, 0), 0.5) << "held before the first key";
   EXPECT_DOUBLE_EQ(nn::sigma_factor_at(keys, 12.5), 0.75) << "linear between keys";
   EXPECT_EQ(nn::sigma_factor_at(keys, 99), 1.5) << "held after the last";
+  EXPECT_DOUBLE_EQ(nn::sigma_factor_at(keys, 32.5, true), 0.75) << "repeating every 20 s: 32.5 s is 12.5 s";
+  const SigmaSchedule breathing = default_sigma_schedule();
+  EXPECT_TRUE(breathing.repeat);
+  EXPECT_DOUBLE_EQ(nn::sigma_factor_at(breathing.keys, 615, true), 1.1) << "the verbs' widths peak every 30 s";
+  EXPECT_DOUBLE_EQ(nn::sigma_factor_at(breathing.keys, 600, true), 0.95);
 }
 
 // The first generated frame from the network's own reading of the prime, done by hand.

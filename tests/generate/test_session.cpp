@@ -443,7 +443,7 @@ TEST_F(SessionCliTest, AlternatingSessionEndToEnd) {
   EXPECT_EQ(s.parts[1].chosen_clip.positions,
             continuations(*model, s.parts[0].chosen_clip,
                           {.frames = 30, .variations = 2, .seed = 3,
-                           .sampling = {.noise_frames = kDefaultNoiseFrames}, .rigid = kDefaultRigid})[1]
+                           .sampling = verb_sampling(), .rigid = kDefaultRigid})[1]
                 .positions);
 
   const fs::path out = scratch.path / "out";

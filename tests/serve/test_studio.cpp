@@ -243,10 +243,11 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   g.frames = 10;
   g.variations = 2;
   g.seed = 3;
+  g.sampling = generate::verb_sampling();  // the studio samples as the verbs do by default
   g.sampling.temperature = 0.8;
   g.sampling.component_temperature = 0.9;
   g.sampling.sigma_schedule = {{0, 1}, {0.2, 0.5}};
-  g.sampling.noise_frames = generate::kDefaultNoiseFrames;  // the studio samples as the verbs do by default
+  g.sampling.sigma_repeat = false;
   g.rigid = generate::kDefaultRigid;
   generate::continue_model(s, model, g);
   generate::choose(s, "B1", 2);
