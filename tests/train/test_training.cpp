@@ -408,6 +408,7 @@ TEST(Optimizer, RmsPropAndAdamStepsMatchTheirFormulas) {
 }
 
 TEST(Windows, TruncatedBpttLanesWalkTheirClips) {
+  // A 40-frame ramp: each frame holds its index, so a window's first value says where it starts.
   Sequences s;
   s.dims = 1;
   std::vector<float> ramp(40);
@@ -416,22 +417,23 @@ TEST(Windows, TruncatedBpttLanesWalkTheirClips) {
   WindowSampler sampler(s, 11, 1);
   std::vector<float> x;
   std::vector<bool> restarted;
+  // A new lane starts at a random window of 11 consecutive frames.
   sampler.sample_sequential(1, x, restarted);
   EXPECT_TRUE(restarted[0]);
-  const float first = x[0];
-  sampler.sample_sequential(1, x, restarted);
-  if (first + 20 + 11 <= 40) {
-    EXPECT_FALSE(restarted[0]);
-    EXPECT_EQ(x[0], first + 10) << "the next window starts at the last one's final frame";
-    EXPECT_EQ(x[10], first + 20);
-  }
-  // The clip runs out within four windows of ten steps: a lane restarts.
-  bool again = false;
-  for (int i = 0; i < 4; ++i) {
+  ASSERT_EQ(x.size(), 11u);
+  for (int k = 0; k < 11; ++k) EXPECT_EQ(x[k], x[0] + k);
+  // From the clip's first frame (as a resumed run's lanes are set), whatever the
+  // seed: windows at 0, 10 and 20 fit in 40 frames, each starting at the last
+  // one's final frame; the next (30-40) would need a 41st frame, so the lane restarts.
+  sampler.set_lanes({{0, 0}});
+  for (const float start : {0.f, 10.f, 20.f}) {
     sampler.sample_sequential(1, x, restarted);
-    again = again || restarted[0];
+    EXPECT_FALSE(restarted[0]) << "the window at frame " << start;
+    EXPECT_EQ(x[0], start) << "the next window starts at the last one's final frame";
+    EXPECT_EQ(x[10], start + 10);
   }
-  EXPECT_TRUE(again);
+  sampler.sample_sequential(1, x, restarted);
+  EXPECT_TRUE(restarted[0]) << "the clip ran out: the lane restarts";
 }
 
 TEST(Windows, SamplingCoversClipsInProportionAndIsReproducible) {
