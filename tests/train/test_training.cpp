@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -123,33 +124,83 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
   }
 }
 
-TEST(Training, ASmallModelLearnsRealDance) {
+// The validation NLLs a run logged, by step: every validation is logged.
+std::vector<std::pair<long, double>> logged_validations(const fs::path& run) {
+  std::vector<std::pair<long, double>> vals;
+  std::ifstream log(run / "log.jsonl");
+  std::string line;
+  while (std::getline(log, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j.contains("val_nll")) vals.emplace_back(j["step"].get<long>(), j["val_nll"].get<double>());
+  }
+  return vals;
+}
+
+// A small delta-target MDN trained 300 steps on real dance, validated every 100;
+// trained once per process (each test of it under ctest trains its own).
+struct LearnedRun {
   test::TempDir tmp;
+  fs::path run = tmp.path / "run";
+  TrainConfig config = small_config(300);
+  double last_val = 0;
+  LearnedRun() {
+    config.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8, .delta = true};
+    config.seq = 32;
+    config.batch = 16;
+    config.val_every = 100;
+    config.val_windows = 32;
+    last_val = train_to_last_validation(config, dance_corpus(), run);
+  }
+};
+const LearnedRun& small_learned_run() {
+  static const LearnedRun learned;
+  return learned;
+}
+
+TEST(Training, ASmallModelLearnsRealDance) {
   const Corpus& corpus = dance_corpus();
-  TrainConfig c = small_config(300);
-  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8, .delta = true};
-  c.seq = 32;
-  c.batch = 16;
-  c.val_every = 100;
-  c.val_windows = 32;
+  const LearnedRun& learned = small_learned_run();
+  const TrainConfig& c = learned.config;
   const double initial = initial_validation_nll(c, corpus);
   const double baseline = previous_frame_gaussian_nll(corpus, c.seq, c.val_windows);
-  const double last_val = train_to_last_validation(c, corpus, tmp.path / "run");
+  const double last_val = learned.last_val;
   std::printf("  validation NLL per frame: initial %.1f, after 300 steps %.1f; previous-frame Gaussian %.1f\n",
               initial, last_val, baseline);
   EXPECT_LT(last_val, initial - 100) << "well below its initial value";
   EXPECT_LT(last_val, baseline - 10) << "better than a Gaussian centred on the previous frame";
-  // The best checkpoint holds the lowest validation NLL.
-  const LoadedModel best = load_model(tmp.path / "run", "best");
-  EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), last_val, 1e-3);
-  // The bfloat16 option is kept only while it stays within 1 % of float32.
-  if (nn::kernels::bf16_available()) {
-    const double bf16 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch, true);
-    std::printf("  validation NLL in bfloat16 products %.2f, float32 %.2f (%.2f %%)\n", bf16, last_val,
-                100 * std::abs(bf16 - last_val) / std::abs(last_val));
-    EXPECT_LT(std::abs(bf16 - last_val), 0.01 * std::abs(last_val));
-    EXPECT_NE(bf16, last_val) << "the bf16 path ran";
-  }
+  // The best checkpoint holds the lowest of every validation NLL the run logged
+  // (steps 100, 200 and 300), whichever step reached it.
+  const auto vals = logged_validations(learned.run);
+  ASSERT_EQ(vals.size(), 3u);
+  EXPECT_EQ(vals.back().second, last_val);
+  const auto lowest = *std::min_element(vals.begin(), vals.end(),
+                                        [](const auto& a, const auto& b) { return a.second < b.second; });
+  std::printf("  validation NLL at steps 100, 200, 300: %.2f %.2f %.2f; lowest at step %ld\n", vals[0].second,
+              vals[1].second, vals[2].second, lowest.first);
+  const nlohmann::json best_state =
+      nlohmann::json::parse(std::ifstream(learned.run / "checkpoints" / "best" / "state.json"));
+  EXPECT_EQ(best_state["val_nll"].get<double>(), lowest.second);
+  EXPECT_EQ(best_state["step"].get<long>(), lowest.first);
+  const LoadedModel best = load_model(learned.run, "best");
+  EXPECT_EQ(best.step, lowest.first);
+  EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), lowest.second, 1e-3)
+      << "the best checkpoint's weights give the lowest NLL again";
+}
+
+// The bfloat16 option is kept only while it stays within 1 % of float32 on a
+// learned model. (Named *Learn*: CI's sanitized run leaves the learning tests out.)
+TEST(Training, Bfloat16ProductsKeepALearnedModelWithinOnePercentOfFloat32) {
+  if (!nn::kernels::bf16_available()) GTEST_SKIP() << "this CPU has no AVX512_BF16: the bfloat16 path cannot run";
+  const Corpus& corpus = dance_corpus();
+  const LearnedRun& learned = small_learned_run();
+  const TrainConfig& c = learned.config;
+  const LoadedModel best = load_model(learned.run, "best");
+  const double f32 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch);
+  const double bf16 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch, true);
+  std::printf("  validation NLL in bfloat16 products %.2f, float32 %.2f (%.2f %%)\n", bf16, f32,
+              100 * std::abs(bf16 - f32) / std::abs(f32));
+  EXPECT_LT(std::abs(bf16 - f32), 0.01 * std::abs(f32));
+  EXPECT_NE(bf16, f32) << "the bf16 path ran";
 }
 
 TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
