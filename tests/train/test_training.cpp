@@ -255,15 +255,35 @@ TEST(Training, BaselinesAreMeasuredOnTheSameWindows) {
   EXPECT_TRUE(std::isnan(mse.model.nll)) << "a regression model has no likelihood";
   EXPECT_GT(mse.model.mse, 0);
   EXPECT_TRUE(std::isfinite(mse.model.mse));
-  // Constant velocity has a low one-step error (the paper's point: yet it generates nothing).
+  // Constant velocity has a low one-step error on dance at 30 fps (the paper's
+  // point: yet it generates nothing). A property of the data, not of training.
+  EXPECT_GT(mse.constant_velocity_mse, 0);
   EXPECT_LT(mse.constant_velocity_mse, 0.05);
-  EXPECT_LT(mse.constant_velocity_mse, mse.model.mse) << "60 steps of a 2x16 LSTM do not beat it";
   c.model.head = nn::HeadKind::Mdn;
   const RunMetrics mdn = train(corpus, "corpus", c, tmp.path / "mdn", false, [](const StepReport&) {});
   EXPECT_TRUE(std::isfinite(mdn.model.nll));
   EXPECT_TRUE(std::isfinite(mdn.model.mse));
+  EXPECT_GT(mdn.model.windows, 0u);
   EXPECT_EQ(mdn.model.windows, mse.model.windows);
   EXPECT_DOUBLE_EQ(mdn.constant_velocity_mse, mse.constant_velocity_mse) << "the same validation windows";
+  std::printf("  validation MSE per value: regression LSTM %.4f, MDN LSTM %.4f, constant velocity %.4f (%zu windows)\n",
+              mse.model.mse, mdn.model.mse, mdn.constant_velocity_mse, mdn.model.windows);
+  // Which of them is lower depends on how long the LSTMs trained, so no order
+  // is asserted; what is, is that each measure is the one the library's
+  // validation functions give on the validation windows, for the baselines and
+  // for the final weights (the latest checkpoint) alike.
+  EXPECT_DOUBLE_EQ(constant_velocity_mse(corpus, c.seq, c.val_windows), mdn.constant_velocity_mse);
+  EXPECT_DOUBLE_EQ(previous_frame_gaussian_nll(corpus, c.seq, c.val_windows), mdn.previous_frame_nll);
+  for (const auto& [name, metrics] : {std::pair{"mse", mse}, std::pair{"mdn", mdn}}) {
+    const LoadedModel final_weights = load_model(tmp.path / name, "latest");
+    const ValidationMetrics again =
+        validation_metrics(final_weights.layout, final_weights.params, corpus, c.seq, c.val_windows, c.batch);
+    EXPECT_EQ(again.windows, metrics.model.windows) << name;
+    EXPECT_DOUBLE_EQ(again.mse, metrics.model.mse) << name;
+    if (std::isfinite(metrics.model.nll)) {
+      EXPECT_DOUBLE_EQ(again.nll, metrics.model.nll) << name;
+    }
+  }
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(tmp.path / "mdn" / "metrics.json"));
   EXPECT_DOUBLE_EQ(j["model"]["val_nll"].get<double>(), mdn.model.nll);
   EXPECT_DOUBLE_EQ(j["constant_velocity"]["val_mse"].get<double>(), mdn.constant_velocity_mse);
