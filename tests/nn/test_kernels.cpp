@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "nn/lstm.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -134,8 +135,38 @@ TEST_F(LstmKernels, MatchDoublePrecisionOnRaggedTiles) {
   check_case({3, 16, 1, 3, 1.0});   // one stream, one block
 }
 
+// Sets the OpenMP threads for a scope and restores the previous count after it.
+class ScopedOmpThreads {
+ public:
+  explicit ScopedOmpThreads(int threads) : previous_(omp_get_max_threads()) { omp_set_num_threads(threads); }
+  ~ScopedOmpThreads() { omp_set_num_threads(previous_); }
+  ScopedOmpThreads(const ScopedOmpThreads&) = delete;
+  ScopedOmpThreads& operator=(const ScopedOmpThreads&) = delete;
+
+ private:
+  int previous_;
+};
+
+// The threads a parallel region of `threads` actually gets (OMP_THREAD_LIMIT
+// or OMP_DYNAMIC may give fewer).
+int team_size(int threads) {
+  int team = 0;
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp single
+    team = omp_get_num_threads();
+  }
+  return team;
+}
+
 TEST_F(LstmKernels, MatchDoublePrecisionWithTwoThreads) {
-  check_case({75, 256, 16, 3, 1.0});  // enough work a step for both cores
+  const ScopedOmpThreads two(2);
+  ASSERT_EQ(omp_get_max_threads(), 2);
+  if (team_size(2) < 2) GTEST_SKIP() << "OpenMP gives this process one thread: the two-thread kernels cannot run";
+  // 8 B H^2 = 8.4 MFLOP a step, over the kernels' one-thread threshold of
+  // 0.1 MFLOP, and 16 blocks of units: both threads get a slice.
+  check_case({75, 256, 16, 3, 1.0});
+  EXPECT_EQ(omp_get_max_threads(), 2) << "still two threads after the kernels ran";
 }
 
 TEST_F(LstmKernels, SaturatedGatesStayFinite) {
