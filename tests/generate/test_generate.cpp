@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -540,30 +542,91 @@ TEST_F(GenerateTest, CliBfloat16MostLikelyStaysNearFloat32) {
   EXPECT_LT(worst, 0.05);  // metres
 }
 
-TEST_F(GenerateTest, CliStreamsJsonLinesAtTheRate) {
-  const std::string cmd = "generate --model " + run.string() + " --prime " + salsa("02.bvh") +
-                          ":0-200 --fps-in 60 --stream -q --variations 2 --frames 12 --rate ";
+// A line of a child's stdout and when it arrived, in seconds from the start.
+struct TimedLine {
+  std::string text;
+  double seconds;
+};
+
+// Runs `chor ARGS` and reads its stdout as it comes, noting when each line
+// arrives (the stream flushes after every frame).
+std::vector<TimedLine> read_chor_lines_as_they_come(const std::string& args, int& exit_code) {
   const auto start = std::chrono::steady_clock::now();
-  const auto r = run_chor(cmd + "60");
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_GE(seconds, 11 / 60.0) << "12 frames at 60 fps take 11 frame periods";
-  std::istringstream lines(r.output);
-  std::string line;
-  ASSERT_TRUE(std::getline(lines, line));
-  const auto header = nlohmann::json::parse(line);
-  EXPECT_EQ(header["format"], "chor.stream");
-  EXPECT_EQ(header["skeleton"]["joints"].size(), 25u);
-  int frames = 0;
-  while (std::getline(lines, line)) {
-    const auto f = nlohmann::json::parse(line);
-    EXPECT_EQ(f["frame"], frames / 2);
-    EXPECT_EQ(f["variation"], frames % 2 + 1);
-    EXPECT_EQ(f["positions"].size(), 25u);
-    ++frames;
+  FILE* pipe = popen((std::string(CHOR_BINARY) + " " + args).c_str(), "r");
+  if (!pipe) {
+    ADD_FAILURE() << "popen failed";
+    exit_code = -1;
+    return {};
   }
-  EXPECT_EQ(frames, 24);
-  EXPECT_EQ(run_chor(cmd + "0").exit_code, 0) << "as fast as possible";
+  std::vector<TimedLine> lines;
+  char* buffer = nullptr;
+  std::size_t capacity = 0;
+  for (ssize_t n; (n = getline(&buffer, &capacity, pipe)) > 0;) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    lines.push_back({std::string(buffer, static_cast<std::size_t>(n) - (buffer[n - 1] == '\n')), seconds});
+  }
+  std::free(buffer);
+  const int status = pclose(pipe);
+  exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return lines;
+}
+
+// When each frame of a stream of `variations` arrived (its first line's time),
+// checking every line's fields on the way.
+std::vector<double> frame_arrivals(const std::vector<TimedLine>& lines, int variations) {
+  std::vector<double> arrivals;
+  if (lines.empty()) return arrivals;
+  const auto header = nlohmann::json::parse(lines[0].text);
+  EXPECT_EQ(header["format"], "chor.stream");
+  EXPECT_EQ(header["variations"], variations);
+  EXPECT_EQ(header["skeleton"]["joints"].size(), 25u);
+  const double fps = header["fps"].get<double>();
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = nlohmann::json::parse(lines[i].text);
+    const int frame = static_cast<int>(i - 1) / variations;
+    EXPECT_EQ(f["frame"], frame);
+    EXPECT_EQ(f["variation"], static_cast<int>(i - 1) % variations + 1);
+    EXPECT_NEAR(f["t"].get<double>(), frame / fps, 1e-4) << "the motion's own clock";
+    EXPECT_EQ(f["positions"].size(), 25u);
+    if (f["variation"] == 1) arrivals.push_back(lines[i].seconds);
+  }
+  return arrivals;
+}
+
+// The pacing itself: frame t is due t / rate after the first, so the frames'
+// arrival times are measured, not the process's, whose model loading and
+// priming come before the first frame and are not paced. A rate unlike the
+// model's 30 fps, so that pacing by the model's rate would fail too.
+TEST_F(GenerateTest, CliStreamsJsonLinesAtTheRate) {
+  const int frames = 20, variations = 2, rate = 20;
+  const std::string cmd = fmt::format("generate --model {} --prime {}:0-200 --fps-in 60 --stream -q --variations {} "
+                                      "--frames {} --rate ",
+                                      run.string(), salsa("02.bvh"), variations, frames);
+  int exit_code = -1;
+  const std::vector<TimedLine> paced = read_chor_lines_as_they_come(cmd + std::to_string(rate), exit_code);
+  ASSERT_EQ(exit_code, 0);
+  ASSERT_EQ(paced.size(), 1u + frames * variations);
+  const std::vector<double> at = frame_arrivals(paced, variations);
+  ASSERT_EQ(at.size(), static_cast<std::size_t>(frames));
+  std::vector<double> intervals;
+  for (std::size_t t = 1; t < at.size(); ++t) intervals.push_back(at[t] - at[t - 1]);
+  std::sort(intervals.begin(), intervals.end());
+  const double median = intervals[intervals.size() / 2], span = at.back() - at[1];
+  std::printf("  --rate %d: frame intervals median %.1f ms (%.1f-%.1f), frame 1 to %d %.3f s; startup %.3f s\n", rate,
+              1000 * median, 1000 * intervals.front(), 1000 * intervals.back(), frames - 1, span, at.front());
+  // A late frame shortens the interval after it (the next is due on time), so
+  // the median interval is the period even on a loaded machine.
+  EXPECT_NEAR(median, 1.0 / rate, 0.2 / rate) << "frames come 1/rate apart";
+  // No frame comes early: from frame 1 to the last, frames - 2 periods, less
+  // frame 1's lateness (allowed: a period). From frame 1, as frame 0 may be
+  // late by the first step's one-off costs.
+  EXPECT_GE(span, (frames - 3.0) / rate);
+  // Unpaced, the same frames come as fast as they are made.
+  const std::vector<TimedLine> fast = read_chor_lines_as_they_come(cmd + "0", exit_code);
+  ASSERT_EQ(exit_code, 0) << "as fast as possible";
+  const std::vector<double> fast_at = frame_arrivals(fast, variations);
+  ASSERT_EQ(fast_at.size(), static_cast<std::size_t>(frames));
+  EXPECT_LT(fast_at.back() - fast_at[1], span / 2);
 }
 
 TEST_F(GenerateTest, CliRefusesBadInputWithClearErrors) {
