@@ -1,6 +1,7 @@
 // chor studio over real HTTP on 127.0.0.1 (an ephemeral port): what httplib
 // itself must refuse (oversize bodies), malformed requests and traversal
 // attempts get answers, and the server keeps answering afterwards.
+#include <chrono>
 #include <thread>
 
 #include <httplib.h>
@@ -26,7 +27,11 @@ struct ServeHttp : StudioFixture {
     server = std::make_unique<serve::Server>(*studio);
     port = server->bind("127.0.0.1", 0);
     thread = std::thread([this] { server->run(); });
-    for (int i = 0; i < 1000 && !server->running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    // Waits for the listener, for at most a minute (a loaded machine can delay its thread for seconds).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (!server->running() && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    ASSERT_TRUE(server->running()) << "the server did not start listening within a minute";
   }
   void TearDown() override {
     server->stop();

@@ -1,7 +1,10 @@
 // The studio's handlers, without sockets: every path, number and body a client
 // can send is checked; generation jobs and sessions do what the library does.
+#include <chrono>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -152,6 +155,18 @@ TEST_F(StudioGenerate, AJobReturnsKVariationsOfTheAskedLength) {
   EXPECT_EQ(result["prime"]["frames"], 60);  // 120 frames at 60 fps -> the model's 30
 }
 
+// Polls until `holds` does, for at most a minute: as fast as the worker thread
+// when it is fast, failing only when it is stuck (a loaded machine can delay it
+// for seconds).
+bool within_a_minute(const std::function<bool()>& holds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!holds()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
 TEST(StudioJobs, QueueIsBoundedAndQueuedJobsCancel) {
   std::atomic<bool> release{false};
   serve::Jobs jobs(2, 8);
@@ -168,13 +183,13 @@ TEST(StudioJobs, QueueIsBoundedAndQueuedJobsCancel) {
   EXPECT_TRUE(jobs.cancel(*second));
   EXPECT_EQ((*jobs.status(*second))["state"], "cancelled");
   EXPECT_TRUE(jobs.cancel(*first));  // running: stops at its next progress report
-  for (int i = 0; i < 2000 && (*jobs.status(*first))["state"] == "running"; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(within_a_minute([&] { return (*jobs.status(*first))["state"] != "running"; }))
+      << "the cancelled job is still running";
   EXPECT_EQ((*jobs.status(*first))["state"], "cancelled");
   const auto failing = jobs.submit("fail", [](const serve::JobProgress&) -> json { throw std::runtime_error("no"); });
   ASSERT_TRUE(failing);
-  for (int i = 0; i < 2000 && (*jobs.status(*failing))["state"] != "failed"; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(within_a_minute([&] { return (*jobs.status(*failing))["state"] == "failed"; }))
+      << (*jobs.status(*failing)).dump();
   EXPECT_EQ((*jobs.status(*failing))["error"], "no");
 }
 
