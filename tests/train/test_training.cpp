@@ -136,7 +136,8 @@ std::vector<std::pair<long, double>> logged_validations(const fs::path& run) {
   return vals;
 }
 
-// A small delta-target MDN trained 300 steps on real dance, validated every 100;
+// A small delta-target MDN trained 300 steps on real dance, validated every 25
+// steps (the NLL does not fall at every one: it rises at 100, 150 and 275);
 // trained once per process (each test of it under ctest trains its own).
 struct LearnedRun {
   test::TempDir tmp;
@@ -147,7 +148,7 @@ struct LearnedRun {
     config.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8, .delta = true};
     config.seq = 32;
     config.batch = 16;
-    config.val_every = 100;
+    config.val_every = 25;
     config.val_windows = 32;
     last_val = train_to_last_validation(config, dance_corpus(), run);
   }
@@ -169,14 +170,15 @@ TEST(Training, ASmallModelLearnsRealDance) {
   EXPECT_LT(last_val, initial - 100) << "well below its initial value";
   EXPECT_LT(last_val, baseline - 10) << "better than a Gaussian centred on the previous frame";
   // The best checkpoint holds the lowest of every validation NLL the run logged
-  // (steps 100, 200 and 300), whichever step reached it.
+  // (steps 25, 50, ..., 300), whichever step reached it.
   const auto vals = logged_validations(learned.run);
-  ASSERT_EQ(vals.size(), 3u);
+  ASSERT_EQ(vals.size(), 12u);
   EXPECT_EQ(vals.back().second, last_val);
   const auto lowest = *std::min_element(vals.begin(), vals.end(),
                                         [](const auto& a, const auto& b) { return a.second < b.second; });
-  std::printf("  validation NLL at steps 100, 200, 300: %.2f %.2f %.2f; lowest at step %ld\n", vals[0].second,
-              vals[1].second, vals[2].second, lowest.first);
+  std::printf("  validation NLL every 25 steps:");
+  for (const auto& [step, nll] : vals) std::printf(" %.1f", nll);
+  std::printf("; the lowest at step %ld\n", lowest.first);
   const nlohmann::json best_state =
       nlohmann::json::parse(std::ifstream(learned.run / "checkpoints" / "best" / "state.json"));
   EXPECT_EQ(best_state["val_nll"].get<double>(), lowest.second);
