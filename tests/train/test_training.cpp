@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -123,33 +124,85 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
   }
 }
 
-TEST(Training, ASmallModelLearnsRealDance) {
+// The validation NLLs a run logged, by step: every validation is logged.
+std::vector<std::pair<long, double>> logged_validations(const fs::path& run) {
+  std::vector<std::pair<long, double>> vals;
+  std::ifstream log(run / "log.jsonl");
+  std::string line;
+  while (std::getline(log, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j.contains("val_nll")) vals.emplace_back(j["step"].get<long>(), j["val_nll"].get<double>());
+  }
+  return vals;
+}
+
+// A small delta-target MDN trained 300 steps on real dance, validated every 25
+// steps (the NLL does not fall at every one: it rises at 100, 150 and 275);
+// trained once per process (each test of it under ctest trains its own).
+struct LearnedRun {
   test::TempDir tmp;
+  fs::path run = tmp.path / "run";
+  TrainConfig config = small_config(300);
+  double last_val = 0;
+  LearnedRun() {
+    config.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8, .delta = true};
+    config.seq = 32;
+    config.batch = 16;
+    config.val_every = 25;
+    config.val_windows = 32;
+    last_val = train_to_last_validation(config, dance_corpus(), run);
+  }
+};
+const LearnedRun& small_learned_run() {
+  static const LearnedRun learned;
+  return learned;
+}
+
+TEST(Training, ASmallModelLearnsRealDance) {
   const Corpus& corpus = dance_corpus();
-  TrainConfig c = small_config(300);
-  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 8, .delta = true};
-  c.seq = 32;
-  c.batch = 16;
-  c.val_every = 100;
-  c.val_windows = 32;
+  const LearnedRun& learned = small_learned_run();
+  const TrainConfig& c = learned.config;
   const double initial = initial_validation_nll(c, corpus);
   const double baseline = previous_frame_gaussian_nll(corpus, c.seq, c.val_windows);
-  const double last_val = train_to_last_validation(c, corpus, tmp.path / "run");
+  const double last_val = learned.last_val;
   std::printf("  validation NLL per frame: initial %.1f, after 300 steps %.1f; previous-frame Gaussian %.1f\n",
               initial, last_val, baseline);
   EXPECT_LT(last_val, initial - 100) << "well below its initial value";
   EXPECT_LT(last_val, baseline - 10) << "better than a Gaussian centred on the previous frame";
-  // The best checkpoint holds the lowest validation NLL.
-  const LoadedModel best = load_model(tmp.path / "run", "best");
-  EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), last_val, 1e-3);
-  // The bfloat16 option is kept only while it stays within 1 % of float32.
-  if (nn::kernels::bf16_available()) {
-    const double bf16 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch, true);
-    std::printf("  validation NLL in bfloat16 products %.2f, float32 %.2f (%.2f %%)\n", bf16, last_val,
-                100 * std::abs(bf16 - last_val) / std::abs(last_val));
-    EXPECT_LT(std::abs(bf16 - last_val), 0.01 * std::abs(last_val));
-    EXPECT_NE(bf16, last_val) << "the bf16 path ran";
-  }
+  // The best checkpoint holds the lowest of every validation NLL the run logged
+  // (steps 25, 50, ..., 300), whichever step reached it.
+  const auto vals = logged_validations(learned.run);
+  ASSERT_EQ(vals.size(), 12u);
+  EXPECT_EQ(vals.back().second, last_val);
+  const auto lowest = *std::min_element(vals.begin(), vals.end(),
+                                        [](const auto& a, const auto& b) { return a.second < b.second; });
+  std::printf("  validation NLL every 25 steps:");
+  for (const auto& [step, nll] : vals) std::printf(" %.1f", nll);
+  std::printf("; the lowest at step %ld\n", lowest.first);
+  const nlohmann::json best_state =
+      nlohmann::json::parse(std::ifstream(learned.run / "checkpoints" / "best" / "state.json"));
+  EXPECT_EQ(best_state["val_nll"].get<double>(), lowest.second);
+  EXPECT_EQ(best_state["step"].get<long>(), lowest.first);
+  const LoadedModel best = load_model(learned.run, "best");
+  EXPECT_EQ(best.step, lowest.first);
+  EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), lowest.second, 1e-3)
+      << "the best checkpoint's weights give the lowest NLL again";
+}
+
+// The bfloat16 option is kept only while it stays within 1 % of float32 on a
+// learned model. (Named *Learn*: CI's sanitized run leaves the learning tests out.)
+TEST(Training, Bfloat16ProductsKeepALearnedModelWithinOnePercentOfFloat32) {
+  if (!nn::kernels::bf16_available()) GTEST_SKIP() << "this CPU has no AVX512_BF16: the bfloat16 path cannot run";
+  const Corpus& corpus = dance_corpus();
+  const LearnedRun& learned = small_learned_run();
+  const TrainConfig& c = learned.config;
+  const LoadedModel best = load_model(learned.run, "best");
+  const double f32 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch);
+  const double bf16 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch, true);
+  std::printf("  validation NLL in bfloat16 products %.2f, float32 %.2f (%.2f %%)\n", bf16, f32,
+              100 * std::abs(bf16 - f32) / std::abs(f32));
+  EXPECT_LT(std::abs(bf16 - f32), 0.01 * std::abs(f32));
+  EXPECT_NE(bf16, f32) << "the bf16 path ran";
 }
 
 TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
@@ -204,15 +257,35 @@ TEST(Training, BaselinesAreMeasuredOnTheSameWindows) {
   EXPECT_TRUE(std::isnan(mse.model.nll)) << "a regression model has no likelihood";
   EXPECT_GT(mse.model.mse, 0);
   EXPECT_TRUE(std::isfinite(mse.model.mse));
-  // Constant velocity has a low one-step error (the paper's point: yet it generates nothing).
+  // Constant velocity has a low one-step error on dance at 30 fps (the paper's
+  // point: yet it generates nothing). A property of the data, not of training.
+  EXPECT_GT(mse.constant_velocity_mse, 0);
   EXPECT_LT(mse.constant_velocity_mse, 0.05);
-  EXPECT_LT(mse.constant_velocity_mse, mse.model.mse) << "60 steps of a 2x16 LSTM do not beat it";
   c.model.head = nn::HeadKind::Mdn;
   const RunMetrics mdn = train(corpus, "corpus", c, tmp.path / "mdn", false, [](const StepReport&) {});
   EXPECT_TRUE(std::isfinite(mdn.model.nll));
   EXPECT_TRUE(std::isfinite(mdn.model.mse));
+  EXPECT_GT(mdn.model.windows, 0u);
   EXPECT_EQ(mdn.model.windows, mse.model.windows);
   EXPECT_DOUBLE_EQ(mdn.constant_velocity_mse, mse.constant_velocity_mse) << "the same validation windows";
+  std::printf("  validation MSE per value: regression LSTM %.4f, MDN LSTM %.4f, constant velocity %.4f (%zu windows)\n",
+              mse.model.mse, mdn.model.mse, mdn.constant_velocity_mse, mdn.model.windows);
+  // Which of them is lower depends on how long the LSTMs trained, so no order
+  // is asserted; what is, is that each measure is the one the library's
+  // validation functions give on the validation windows, for the baselines and
+  // for the final weights (the latest checkpoint) alike.
+  EXPECT_DOUBLE_EQ(constant_velocity_mse(corpus, c.seq, c.val_windows), mdn.constant_velocity_mse);
+  EXPECT_DOUBLE_EQ(previous_frame_gaussian_nll(corpus, c.seq, c.val_windows), mdn.previous_frame_nll);
+  for (const auto& [name, metrics] : {std::pair{"mse", mse}, std::pair{"mdn", mdn}}) {
+    const LoadedModel final_weights = load_model(tmp.path / name, "latest");
+    const ValidationMetrics again =
+        validation_metrics(final_weights.layout, final_weights.params, corpus, c.seq, c.val_windows, c.batch);
+    EXPECT_EQ(again.windows, metrics.model.windows) << name;
+    EXPECT_DOUBLE_EQ(again.mse, metrics.model.mse) << name;
+    if (std::isfinite(metrics.model.nll)) {
+      EXPECT_DOUBLE_EQ(again.nll, metrics.model.nll) << name;
+    }
+  }
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(tmp.path / "mdn" / "metrics.json"));
   EXPECT_DOUBLE_EQ(j["model"]["val_nll"].get<double>(), mdn.model.nll);
   EXPECT_DOUBLE_EQ(j["constant_velocity"]["val_mse"].get<double>(), mdn.constant_velocity_mse);
@@ -408,6 +481,7 @@ TEST(Optimizer, RmsPropAndAdamStepsMatchTheirFormulas) {
 }
 
 TEST(Windows, TruncatedBpttLanesWalkTheirClips) {
+  // A 40-frame ramp: each frame holds its index, so a window's first value says where it starts.
   Sequences s;
   s.dims = 1;
   std::vector<float> ramp(40);
@@ -416,22 +490,23 @@ TEST(Windows, TruncatedBpttLanesWalkTheirClips) {
   WindowSampler sampler(s, 11, 1);
   std::vector<float> x;
   std::vector<bool> restarted;
+  // A new lane starts at a random window of 11 consecutive frames.
   sampler.sample_sequential(1, x, restarted);
   EXPECT_TRUE(restarted[0]);
-  const float first = x[0];
-  sampler.sample_sequential(1, x, restarted);
-  if (first + 20 + 11 <= 40) {
-    EXPECT_FALSE(restarted[0]);
-    EXPECT_EQ(x[0], first + 10) << "the next window starts at the last one's final frame";
-    EXPECT_EQ(x[10], first + 20);
-  }
-  // The clip runs out within four windows of ten steps: a lane restarts.
-  bool again = false;
-  for (int i = 0; i < 4; ++i) {
+  ASSERT_EQ(x.size(), 11u);
+  for (int k = 0; k < 11; ++k) EXPECT_EQ(x[k], x[0] + k);
+  // From the clip's first frame (as a resumed run's lanes are set), whatever the
+  // seed: windows at 0, 10 and 20 fit in 40 frames, each starting at the last
+  // one's final frame; the next (30-40) would need a 41st frame, so the lane restarts.
+  sampler.set_lanes({{0, 0}});
+  for (const float start : {0.f, 10.f, 20.f}) {
     sampler.sample_sequential(1, x, restarted);
-    again = again || restarted[0];
+    EXPECT_FALSE(restarted[0]) << "the window at frame " << start;
+    EXPECT_EQ(x[0], start) << "the next window starts at the last one's final frame";
+    EXPECT_EQ(x[10], start + 10);
   }
-  EXPECT_TRUE(again);
+  sampler.sample_sequential(1, x, restarted);
+  EXPECT_TRUE(restarted[0]) << "the clip ran out: the lane restarts";
 }
 
 TEST(Windows, SamplingCoversClipsInProportionAndIsReproducible) {
