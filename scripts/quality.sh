@@ -11,7 +11,8 @@
 # Environment (all optional):
 #   CHOR_QUALITY_MODEL     the run measured                 (models/cmu-dance, the default model)
 #   CHOR_QUALITY_FLAGS     its sampling flags for chor eval (none: chor eval's defaults, rigid
-#                          with correlated noise; "--no-rigid --noise-frames 0" for the paper's)
+#                          with correlated noise and breathing widths; "--no-rigid --noise-frames 0
+#                          --sigma-schedule ''" for the paper's)
 #   CHOR_QUALITY_BASELINE  an MSE LSTM run (chor train --loss mse): the FID targets against it
 #                          (models/cmu-dance-mse; "none" leaves it out)
 #   CHOR_QUALITY_PAPER     an MDN run trained in world coordinates (the paper's plain setup),

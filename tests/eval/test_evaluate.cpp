@@ -308,7 +308,8 @@ TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
   const auto r = run_chor("eval --model " + path("mdn").string() + " --corpus " + path("corpus").string() +
                           " --baseline " + path("mse").string() +
                           " --primes 2 --prime-seconds 2 --seconds 20 --variations 2 --seed 5 -q -o " + file.string() +
-                          " --no-rigid --noise-frames 0");  // the paper's sampling, as the library's report below
+                          // the paper's sampling, as the library's report below
+                          " --no-rigid --noise-frames 0 --sigma-schedule ''");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::cout << r.output;
   for (const char* part :
