@@ -306,6 +306,7 @@ Response Studio::handle(const Request& request) {
 Response Studio::route(const Request& r) {
   const std::string& p = r.path;
   const bool get = r.method == "GET", post = r.method == "POST";
+  if (p.empty() || p[0] != '/') throw HttpError(400, "path: must start with /");
   if (p.rfind("/api/", 0) != 0) {
     if (!get) throw HttpError(405, fmt::format("{} {}: only GET is served here", r.method, p));
     return static_file(p);

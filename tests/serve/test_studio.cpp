@@ -131,6 +131,8 @@ TEST_F(StudioRequests, AnswersBytesThatAreNotUtf8WithAMessage) {
   expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"clip", "\xff"}})), 400, "clip");
   expect_error(studio->handle(get("/api/sessions/\xff\xfe")), 400, "session name");
   expect_error(studio->handle(get("/api/\xc3")), 404, "no such endpoint");
+  expect_error(studio->handle(get("")), 400, "must start with /");  // found by fuzz_studio: was a 500
+  expect_error(studio->handle(get("api/status")), 400, "must start with /");
 }
 
 TEST_F(StudioRequests, WithoutAModelViewsButDoesNotGenerate) {
