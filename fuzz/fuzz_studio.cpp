@@ -81,7 +81,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::fprintf(stderr, "status %d: %s\n", r.status, r.body.substr(0, 300).c_str());
     std::abort();
   }
-  if (r.body.find(kSecret) != std::string::npos) {
+  // The fuzzer learns the secret from this comparison and puts it in paths, which error messages echo:
+  // only an answer to a request that did not hold it can have read the file.
+  const std::string input(reinterpret_cast<const char*>(data), size);
+  if (r.body.find(kSecret) != std::string::npos && input.find(kSecret) == std::string::npos) {
     std::fprintf(stderr, "a file outside the data folders came back\n");
     std::abort();
   }
