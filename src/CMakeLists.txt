@@ -29,6 +29,9 @@ target_link_libraries(chor_motion PUBLIC fmt::fmt nlohmann_json::nlohmann_json)
 add_library(chor_lib
   nn/lstm.cpp
   nn/lstm_kernels.cpp
+  nn/lstm_kernels_bf16.cpp
+  nn/packed_model.cpp
+  nn/sampling.cpp
   nn/head.cpp
   nn/model.cpp
   train/optimizer.cpp

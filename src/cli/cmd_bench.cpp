@@ -24,6 +24,7 @@
 #include "nn/blas.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/model.hpp"
+#include "nn/packed_model.hpp"
 #include "train/collective.hpp"
 #include "train/gradient_reducer.hpp"
 #include "train/optimizer.hpp"
@@ -103,7 +104,8 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
   train::GradientReducer reducer(job, L.parameters, static_cast<std::size_t>(a.bucket_mb) << 18,
                                  static_cast<double>(shard.count) / batch);
   const bool parallel = job.size() > 1;
-  if (parallel && !a.no_overlap) ws.gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
+  nn::GradientsReady ready;
+  if (parallel && !a.no_overlap) ready = [&](std::size_t offset) { reducer.ready_from(offset); };
   train::OptimizerConfig oc;
   train::OptimizerState os;
   std::vector<double> times, waits;
@@ -112,7 +114,8 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
     const auto t0 = Clock::now();
     std::fill(grads.begin(), grads.end(), 0.f);
     reducer.begin(grads.data());
-    double loss = nn::model_loss<float>(L, params.data(), x.data(), c.seq, shard.count, ws, grads.data());
+    double loss = nn::model_loss<float>(L, params.data(), x.data(), c.seq, shard.count, ws, grads.data(), nullptr,
+                                        nullptr, nullptr, ready);
     const auto w0 = Clock::now();
     if (parallel) {
       reducer.finish();
@@ -224,13 +227,12 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, boo
   nn::init_parameters(L, 1, params);
   std::mt19937_64 rng(3);
   std::vector<float> x = smooth_frames(1, streams, 75, rng);
+  const nn::PackedModel packed(L, params.data(), bf16 ? nn::Precision::BFloat16 : nn::Precision::Float32);
   nn::ModelWorkspace<float> ws;
-  ws.weights_fixed = true;  // packed once, not at every frame
-  ws.bf16 = bf16;
   nn::RecurrentState<float> state;
   const int out = L.head.outputs();
   auto step = [&] {
-    nn::model_forward<float>(L, params.data(), x.data(), 1, streams, ws, &state);
+    nn::model_forward(packed, x.data(), 1, streams, ws, &state);
     for (int b = 0; b < streams; ++b) nn::sample_frame(L.head, ws.z.data() + b * out, {}, rng, x.data() + b * 75);
   };
   for (int i = 0; i < 5; ++i) step();
@@ -248,7 +250,7 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, boo
   r["read_bandwidth_gbs"] = gbs;
   r["read_bound_frames_per_s"] = bound;
   r["of_read_bound"] = frames * streams / t / bound;
-  r["precision"] = bf16 && nn::kernels::bf16_available() ? "bf16" : "f32";
+  r["precision"] = nn::precision_name(packed.precision());
   return r;
 }
 

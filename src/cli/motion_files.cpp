@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "common/text.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/kinect_csv.hpp"
@@ -68,14 +69,10 @@ void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& r
 
 std::set<std::string> parse_formats(const std::string& text, const Skeleton& skeleton, const std::string& owner) {
   std::set<std::string> formats;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    const std::string f = text.substr(start, comma - start);
+  for (const std::string& f : split(text, ',')) {
     if (f != "bvh" && f != "csv" && f != "npy")
       throw ParameterError(fmt::format("--format: '{}' is not bvh, csv or npy", f));
     formats.insert(f);
-    start = comma + 1;
   }
   if (formats.count("csv") && !skeleton.same_joints(kinect25_skeleton()))
     throw ParameterError(fmt::format("--format csv: Kinect v2 CSV needs a kinect25 model; {} is on a {}-joint skeleton",

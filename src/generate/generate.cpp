@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "common/text.hpp"
 #include "common/json_field.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
@@ -178,10 +179,10 @@ SigmaSchedule parse_sigma_schedule(const std::string& text, const std::string& n
   SigmaSchedule parsed;
   std::vector<nn::SigmaKey>& schedule = parsed.keys;
   if (text.empty()) return parsed;
-  for (std::size_t start = 0; start <= text.size();) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    const std::string key = text.substr(start, comma - start);
-    if (key == "repeat" && comma == text.size() && !schedule.empty()) {
+  const std::vector<std::string> keys = split(text, ',');
+  for (std::size_t i = 0; i < keys.size() && schedule.size() <= kMaxSigmaKeys; ++i) {  // more: check_sigma_schedule says so
+    const std::string& key = keys[i];
+    if (key == "repeat" && i + 1 == keys.size() && !schedule.empty()) {
       parsed.repeat = true;
       break;
     }
@@ -199,8 +200,6 @@ SigmaSchedule parse_sigma_schedule(const std::string& text, const std::string& n
       throw ParameterError(
           fmt::format("{}: '{}' is not SECONDS:FACTOR (for example 0:1,60:1.1)", name, key));
     schedule.push_back({seconds, factor});
-    start = comma + 1;
-    if (schedule.size() > kMaxSigmaKeys) break;  // check_sigma_schedule says so
   }
   check_sigma_schedule(schedule, name);
   return parsed;
@@ -230,8 +229,7 @@ json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule) {
 }
 
 std::string precision_used(const Model& model, bool bf16) {
-  return bf16 && nn::kernels::bf16_available() && nn::kernels::applies(model.network.layout.config.hidden) ? "bf16"
-                                                                                                            : "f32";
+  return nn::precision_name(nn::precision_available(model.network.layout, precision_asked(bf16)));
 }
 
 std::uint64_t variation_seed(std::uint64_t seed, int variation) {
@@ -243,15 +241,14 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
     : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()), sampling_(sampling),
       sigma_scale_(sampling.sigma_scale),
       streams_(streams), width_(model.network.layout.config.input),
-      values_(static_cast<int>(model.skeleton.size() * 3)) {
+      values_(static_cast<int>(model.skeleton.size() * 3)),
+      packed_(model.network.layout, model.network.params.data(), precision_asked(bf16)) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
-  ws_.weights_fixed = true;  // pack the recurrent weights once, not at every frame
-  ws_.bf16 = bf16;
   draw_.resize(width_);
   model_frame_.resize(width_);
   // Rotation frames are posed on the prime's body (InputError if a bone of
@@ -276,20 +273,16 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
 // The network reads the prime but its last frame in one stream; every stream
 // then starts from that state, with the last frame to read next.
 void Generator::prime_network(const Clip& prime) {
-  const nn::ModelLayout& L = model_.network.layout;
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
   const int frames = static_cast<int>(prime.frames());
   std::vector<float> x = codec_.encode_clip(prime);
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % width_]) / spread[i % width_];
   nn::ModelWorkspace<float> ws;
-  ws.weights_fixed = true;  // pack the recurrent weights once, not per chunk
-  ws.bf16 = ws_.bf16;
   nn::RecurrentState<float> one;
   for (int start = 0, steps = 0; start < frames - 1; start += steps) {
     steps = std::min(kPrimeChunk, frames - 1 - start);
-    nn::model_forward<float>(L, model_.network.params.data(), x.data() + static_cast<std::size_t>(start) * width_,
-                             steps, 1, ws, &one);
+    nn::model_forward(packed_, x.data() + static_cast<std::size_t>(start) * width_, steps, 1, ws, &one);
   }
   repeat_rows(x.data() + static_cast<std::size_t>(frames - 1) * width_, width_, streams_, current_);
   state_.h.resize(one.h.size());
@@ -303,7 +296,7 @@ void Generator::prime_network(const Clip& prime) {
 const std::vector<float>& Generator::next() {
   const nn::ModelLayout& L = model_.network.layout;
   // Every stream reads its latest frame; the head gives the distribution of the next.
-  nn::model_forward<float>(L, model_.network.params.data(), current_.data(), 1, streams_, ws_, &state_);
+  nn::model_forward(packed_, current_.data(), 1, streams_, ws_, &state_);
   const std::size_t outputs = L.head.outputs();
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;

@@ -19,6 +19,7 @@
 #include "motion/import.hpp"
 #include "motion/pose.hpp"
 #include "nn/model.hpp"
+#include "nn/packed_model.hpp"
 #include "train/trainer.hpp"
 
 namespace chor::generate {
@@ -119,6 +120,7 @@ nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
 nlohmann::json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule);  // [[seconds, factor], ...]
 
 std::string precision_used(const Model& model, bool bf16);
+inline nn::Precision precision_asked(bool bf16) { return bf16 ? nn::Precision::BFloat16 : nn::Precision::Float32; }
 
 // The seed of variation k's sampler: the same (seed, k) always draws the same numbers.
 std::uint64_t variation_seed(std::uint64_t seed, int variation);
@@ -149,6 +151,7 @@ class Generator {
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
+  nn::PackedModel packed_;         // the model's weights packed once for every frame
   nn::ModelWorkspace<float> ws_;
   nn::RecurrentState<float> state_;
   std::vector<float> current_;     // [streams, width] the latest model frame of each stream, normalized

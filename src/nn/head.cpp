@@ -10,7 +10,7 @@
 namespace chor::nn {
 
 template <typename T>
-void head_project(const HeadShape& shape, const HeadWeights<T>& w, const T* h, int rows, T* z) {
+void head_project(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, int rows, T* z) {
   const int out = shape.outputs();
   broadcast_rows(w.bias, rows, out, z);
   gemm(false, true, rows, out, shape.hidden, T(1), h, shape.hidden, w.weight, shape.hidden, T(1), z, out);
@@ -139,7 +139,7 @@ void point_prediction(const HeadShape& s, const T* z, int rows, T* out) {
 }
 
 template <typename T>
-void head_project_backward(const HeadShape& shape, const HeadWeights<T>& w, const T* h, const T* dz, int rows,
+void head_project_backward(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, const T* dz, int rows,
                           HeadWeights<T>& grads, T* dh) {
   const int out = shape.outputs();
   gemm(true, false, out, shape.hidden, rows, T(1), dz, out, h, shape.hidden, T(1), grads.weight, shape.hidden);
@@ -148,11 +148,11 @@ void head_project_backward(const HeadShape& shape, const HeadWeights<T>& w, cons
 }
 
 #define CHOR_INSTANTIATE_HEAD(T)                                                                            \
-  template void head_project<T>(const HeadShape&, const HeadWeights<T>&, const T*, int, T*);                  \
+  template void head_project<T>(const HeadShape&, const HeadWeights<const T>&, const T*, int, T*);                  \
   template double mdn_nll<T>(const HeadShape&, const T*, const T*, int, T*, double);                        \
   template double mse_loss<T>(const HeadShape&, const T*, const T*, int, T*, double);                       \
   template void point_prediction<T>(const HeadShape&, const T*, int, T*);                                   \
-  template void head_project_backward<T>(const HeadShape&, const HeadWeights<T>&, const T*, const T*, int,    \
+  template void head_project_backward<T>(const HeadShape&, const HeadWeights<const T>&, const T*, const T*, int,    \
                                         HeadWeights<T>&, T*);
 CHOR_INSTANTIATE_HEAD(float)
 CHOR_INSTANTIATE_HEAD(double)

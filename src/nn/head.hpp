@@ -28,6 +28,7 @@ struct HeadShape {
   std::size_t parameters() const { return static_cast<std::size_t>(outputs()) * hidden + outputs(); }
 };
 
+// HeadWeights<const T> reads the parameters, HeadWeights<T> writes gradients.
 template <typename T>
 struct HeadWeights {
   T* weight;  // [outputs, hidden]
@@ -41,7 +42,7 @@ HeadWeights<T> head_weights(const HeadShape& shape, T* base) {
 
 // z [N, outputs] = h [N, hidden] W^T + b
 template <typename T>
-void head_project(const HeadShape& shape, const HeadWeights<T>& w, const T* h, int rows, T* z);
+void head_project(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, int rows, T* z);
 
 // The NLL of each target row [N, dims] given z [N, outputs], summed (not
 // averaged) into the return value; dz (if not null) gets d(sum NLL * scale)/dz.
@@ -59,7 +60,7 @@ void point_prediction(const HeadShape& shape, const T* z, int rows, T* out);
 
 // Backward of head_project: grads += dz^T h (weight), sum dz (bias); dh = dz W.
 template <typename T>
-void head_project_backward(const HeadShape& shape, const HeadWeights<T>& w, const T* h, const T* dz, int rows,
+void head_project_backward(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, const T* dz, int rows,
                           HeadWeights<T>& grads, T* dh);
 
 }  // namespace chor::nn

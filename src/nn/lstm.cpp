@@ -55,7 +55,7 @@ namespace {
 // Gate nonlinearities and the cell update for one step, fused in one pass.
 // `g` holds the pre-activations on entry and the activations on exit.
 template <typename T>
-void lstm_cell_forward(int batch, int H, const LstmWeights<T>& w, T* g, const T* c_prev, T* c, T* tc, T* h) {
+void lstm_cell_forward(int batch, int H, const LstmWeights<const T>& w, T* g, const T* c_prev, T* c, T* tc, T* h) {
   for (int b = 0; b < batch; ++b) {
     T* gi = g + static_cast<std::size_t>(b) * 4 * H;
     T* gf = gi + H;
@@ -93,15 +93,15 @@ void lstm_begin(int steps, int batch, int H, const T* h0, const T* c0, LstmActiv
   else std::fill(acts.cell.begin(), acts.cell.begin() + frame, T(0));
 }
 
-void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<float>& w, const float* x, int steps, int batch,
+void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<const float>& w, const float* x, int steps, int batch,
                        const float* h0, const float* c0, LstmActivations<float>& acts, const std::uint16_t* packed_w_hh,
-                       const std::uint16_t* packed_w_ih) {
+                       const std::uint16_t* packed_w_ih, std::vector<std::uint32_t>& pairs) {
   lstm_begin(steps, batch, shape.hidden, h0, c0, acts);
-  kernels::forward_steps_bf16(w, packed_w_hh, packed_w_ih, shape.input, shape.hidden, acts, x);
+  kernels::forward_steps_bf16(w, packed_w_hh, packed_w_ih, shape.input, shape.hidden, acts, x, pairs);
 }
 
 template <typename T>
-void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
+void lstm_forward(const LstmShape& shape, const LstmWeights<const T>& w, const T* x, int steps, int batch, const T* h0,
                   const T* c0, LstmActivations<T>& acts, const T* packed_w_hh) {
   const int H = shape.hidden, G = 4 * H;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
@@ -131,7 +131,7 @@ namespace {
 // the step after). Writes the pre-activation gradients to dg, turns dc into
 // the gradient of c_{t-1}, and accumulates the peephole gradients.
 template <typename T>
-void lstm_cell_backward(int batch, int H, const LstmWeights<T>& w, const T* g, const T* c_prev, const T* c,
+void lstm_cell_backward(int batch, int H, const LstmWeights<const T>& w, const T* g, const T* c_prev, const T* c,
                         const T* tc, const T* dh, T* dc, T* dg, LstmWeights<T>& grads) {
   for (int b = 0; b < batch; ++b) {
     const std::size_t row = static_cast<std::size_t>(b) * H;
@@ -167,7 +167,7 @@ void lstm_cell_backward(int batch, int H, const LstmWeights<T>& w, const T* g, c
 // dh_{t-1}. dh and dc hold the final state's gradients on entry, the initial
 // state's on exit.
 template <typename T>
-void blas_backward_steps(const LstmWeights<T>& w, int H, const LstmActivations<T>& acts, const T* dy, T* dh, T* dc,
+void blas_backward_steps(const LstmWeights<const T>& w, int H, const LstmActivations<T>& acts, const T* dy, T* dh, T* dc,
                          T* dgates, LstmWeights<T>& grads) {
   const int G = 4 * H, steps = acts.steps, batch = acts.batch;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
@@ -185,7 +185,7 @@ void blas_backward_steps(const LstmWeights<T>& w, int H, const LstmActivations<T
 
 // The AVX-512 loop where it applies, else the BLAS one.
 template <typename T>
-void backward_steps(const LstmWeights<T>& w, const T* packed, int H, const LstmActivations<T>& acts, const T* dy,
+void backward_steps(const LstmWeights<const T>& w, const T* packed, int H, const LstmActivations<T>& acts, const T* dy,
                     T* dh, T* dc, T* dgates, LstmWeights<T>& grads) {
   if constexpr (std::is_same_v<T, float>)
     if (packed && kernels::applies(H)) return kernels::backward_steps(w, packed, H, acts, dy, dh, dc, dgates, grads);
@@ -195,7 +195,7 @@ void backward_steps(const LstmWeights<T>& w, const T* packed, int H, const LstmA
 }  // namespace
 
 template <typename T>
-void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, const LstmActivations<T>& acts,
+void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const T* x, const LstmActivations<T>& acts,
                    const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
                    LstmBackwardScratch<T>& s, const T* packed_w_hh) {
   const int H = shape.hidden, G = 4 * H, steps = acts.steps, batch = acts.batch;
@@ -221,11 +221,12 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, 
 
 #define CHOR_INSTANTIATE_LSTM(T)                                                                                    \
   template LstmWeights<T> LstmShape::weights<T>(T*) const;                                                          \
+  template LstmWeights<const T> LstmShape::weights<const T>(const T*) const;                                        \
   template struct LstmActivations<T>;                                                                               \
   template void lstm_begin<T>(int, int, int, const T*, const T*, LstmActivations<T>&);                              \
-  template void lstm_forward<T>(const LstmShape&, const LstmWeights<T>&, const T*, int, int, const T*, const T*,    \
+  template void lstm_forward<T>(const LstmShape&, const LstmWeights<const T>&, const T*, int, int, const T*, const T*,    \
                                 LstmActivations<T>&, const T*);                                                     \
-  template void lstm_backward<T>(const LstmShape&, const LstmWeights<T>&, const T*, const LstmActivations<T>&,      \
+  template void lstm_backward<T>(const LstmShape&, const LstmWeights<const T>&, const T*, const LstmActivations<T>&,      \
                                  const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                         \
                                  LstmBackwardScratch<T>&, const T*);
 CHOR_INSTANTIATE_LSTM(float)

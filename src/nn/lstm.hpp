@@ -14,7 +14,8 @@
 
 namespace chor::nn {
 
-// Views of one layer's parameters (or of their gradients) in a flat buffer.
+// Views of one layer's parameters (or of their gradients) in a flat buffer:
+// LstmWeights<const T> reads the parameters, LstmWeights<T> writes gradients.
 template <typename T>
 struct LstmWeights {
   T* w_ih;  // [4H, in]
@@ -30,7 +31,7 @@ struct LstmShape {
   int hidden = 0;
   // Parameter count: the sizes of w_ih, w_hh, bias and three peepholes.
   std::size_t parameters() const;
-  // Views into `base`, laid out in the order above.
+  // Views into `base`, laid out in the order above (T const: a read-only view).
   template <typename T>
   LstmWeights<T> weights(T* base) const;
 };
@@ -69,20 +70,21 @@ void lstm_begin(int steps, int batch, int hidden, const T* h0, const T* c0, Lstm
 // packed_w_hh: W_hh as kernels::pack_recurrent lays it out, for the AVX-512
 // time loops (float only; null: the BLAS path). The same for the backward.
 template <typename T>
-void lstm_forward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, int steps, int batch, const T* h0,
+void lstm_forward(const LstmShape& shape, const LstmWeights<const T>& w, const T* x, int steps, int batch, const T* h0,
                   const T* c0, LstmActivations<T>& acts, const T* packed_w_hh = nullptr);
 
 // The forward pass with both products in bfloat16 (float32 sums), from
 // weights packed by kernels::pack_bf16; needs kernels::bf16_available().
-void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<float>& w, const float* x, int steps, int batch,
+// `pairs` is the pass's scratch for its inputs in bfloat16.
+void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<const float>& w, const float* x, int steps, int batch,
                        const float* h0, const float* c0, LstmActivations<float>& acts, const std::uint16_t* packed_w_hh,
-                       const std::uint16_t* packed_w_ih);
+                       const std::uint16_t* packed_w_ih, std::vector<std::uint32_t>& pairs);
 
 // Backward: dy [T, B, H] is the loss gradient of every output h_t, dh_last and
 // dc_last [B, H] (may be null) that of the final state. Accumulates into grads
 // (+=); writes dx [T, B, in] if not null, and dh0, dc0 [B, H] if not null.
 template <typename T>
-void lstm_backward(const LstmShape& shape, const LstmWeights<T>& w, const T* x, const LstmActivations<T>& acts,
+void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const T* x, const LstmActivations<T>& acts,
                    const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
                    LstmBackwardScratch<T>& scratch, const T* packed_w_hh = nullptr);
 

@@ -1,28 +1,13 @@
 #include "nn/lstm_kernels.hpp"
 
-#include <immintrin.h>
-#include <omp.h>
-
-#include <algorithm>
 #include <atomic>
 #include <cstdint>
-#include <cstring>
-#include <vector>
 #include <cstdlib>
 #include <string_view>
-#include <thread>
 #include <utility>
+#include <vector>
 
-// Only these functions use AVX-512, by attribute: the rest of the library, and
-// any inline code this file shares with it, stays baseline x86-64.
-#define CHOR_AVX512 __attribute__((target("avx512f,avx512dq,fma")))
-
-// GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps(), which its own
-// -W(maybe-)uninitialized then flags at inlined min/max/scalef/reduce (GCC bug 105593).
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+#include "nn/simd.hpp"
 
 namespace chor::nn::kernels {
 
@@ -35,112 +20,11 @@ bool enabled_by_environment() {
 }
 std::atomic<bool> enabled{enabled_by_environment()};
 
-constexpr int kBlock = 16;  // units per zmm register
-
-// ---------------------------------------------------------------- math
-// exp by Cody-Waite range reduction and Cephes' degree-6 polynomial (about
-// 1 ulp on the clamped range), then scalef by the power of two.
-CHOR_AVX512 inline __m512 exp16(__m512 x) {
-  x = _mm512_min_ps(_mm512_max_ps(x, _mm512_set1_ps(-88.0f)), _mm512_set1_ps(88.0f));
-  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
-                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  __m512 r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);
-  r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), r);
-  __m512 p = _mm512_set1_ps(1.9875691500e-4f);
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.3981999507e-3f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(8.3334519073e-3f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(4.1665795894e-2f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.6666665459e-1f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(5.0000001201e-1f));
-  p = _mm512_fmadd_ps(p, _mm512_mul_ps(r, r), _mm512_add_ps(r, _mm512_set1_ps(1.0f)));
-  return _mm512_scalef_ps(p, n);
-}
-
-CHOR_AVX512 inline __m512 sigmoid16(__m512 x) {
-  const __m512 one = _mm512_set1_ps(1.0f);
-  return _mm512_div_ps(one, _mm512_add_ps(one, exp16(_mm512_sub_ps(_mm512_setzero_ps(), x))));
-}
-
-// tanh: near 0 Cephes' odd polynomial (relative error ~1 ulp), elsewhere
-// 1 - 2 / (1 + e^{2x}), exact at both saturations.
-CHOR_AVX512 inline __m512 tanh16(__m512 x) {
-  const __m512 one = _mm512_set1_ps(1.0f);
-  const __m512 e = exp16(_mm512_add_ps(x, x));
-  const __m512 far = _mm512_sub_ps(one, _mm512_div_ps(_mm512_set1_ps(2.0f), _mm512_add_ps(one, e)));
-  const __m512 z = _mm512_mul_ps(x, x);
-  __m512 p = _mm512_set1_ps(-5.70498872745e-3f);
-  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(2.06390887954e-2f));
-  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(-5.37397155531e-2f));
-  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(1.33314422036e-1f));
-  p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(-3.33332819422e-1f));
-  const __m512 near = _mm512_fmadd_ps(_mm512_mul_ps(p, z), x, x);
-  const __mmask16 small = _mm512_cmp_ps_mask(z, _mm512_set1_ps(0.625f * 0.625f), _CMP_LT_OQ);
-  return _mm512_mask_blend_ps(small, far, near);
-}
-
-// The slice [begin, end) of `count` items that thread `id` of `threads` owns.
-struct Slice {
-  int begin, end;
-};
-Slice slice_of(int count, int id, int threads) {
-  return {static_cast<int>(static_cast<long>(count) * id / threads),
-          static_cast<int>(static_cast<long>(count) * (id + 1) / threads)};
-}
-
-// The barrier between time steps: spinning on a cache line, then yielding.
-// libgomp's barrier sleeps on a futex once its spin budget runs out (soon, on
-// a loaded machine), and every wake-up is an interrupt to the other core,
-// hundreds a training step.
-class StepBarrier {
- public:
-  // Called by one thread of the team, before a barrier between the others.
-  void set_threads(int threads) { threads_ = threads; }
-  void wait() {
-    if (threads_ == 1) return;
-    const int phase = phase_.load(std::memory_order_relaxed);
-    if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == threads_) {
-      arrived_.store(0, std::memory_order_relaxed);
-      phase_.store(phase + 1, std::memory_order_release);
-      return;
-    }
-    for (int spins = 0; phase_.load(std::memory_order_acquire) == phase; ++spins) {
-      if (spins < (1 << 14)) _mm_pause();
-      else std::this_thread::yield();
-    }
-  }
-
- private:
-  alignas(64) std::atomic<int> arrived_{0};
-  alignas(64) std::atomic<int> phase_{0};
-  int threads_ = 1;
-};
-
-// The batch in tiles of at most `most` rows whose sizes differ by at most one
-// (32 rows: 6 6 5 5 5 5, not 6 6 6 6 6 2: a tile streams the weights once
-// whatever its row count). Tile i is [begin(i), begin(i + 1)).
-struct RowTiles {
-  int rows, count;
-  RowTiles(int rows_, int most) : rows(rows_), count((rows_ + most - 1) / most) {}
-  int begin(int i) const { return static_cast<int>(static_cast<long>(rows) * i / count); }
-};
-
-// Threads for a loop whose every step does `flops`: below 1e5 FLOP (0.1
-// MFLOP) a step the barrier costs more than the second core gives.
-int threads_for(double flops, int slices) {
-  const int most = omp_get_max_threads();
-  const int by_work = flops < 1e5 ? 1 : most;
-  return std::max(1, std::min({most, by_work, slices}));
-}
-
 // ---------------------------------------------------------------- forward
 
 // acc[r] += x[r, 0..K) times a panel [K][4 gates][16 units]. With one or two
 // rows, odd k go to a second set of accumulators: a single chain per register
 // would wait on the FMA latency at every k.
-// With one or two rows a step streams the weights from L3 faster than the
-// hardware prefetcher fetches them: asking 6 KB ahead measured +15-30 %
-// single-stream frames/s (S and P).
-constexpr int kPrefetchAhead = 1536;  // floats
 
 template <int R>
 CHOR_AVX512 inline void accumulate_panel(__m512 (&acc)[R][4], const float* panel, int K, const float* x,
@@ -185,41 +69,12 @@ CHOR_AVX512 inline void accumulate_panel(__m512 (&acc)[R][4], const float* panel
       for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_add_ps(acc[r][q], more[r][q]);
 }
 
-// The cell update of R rows x 16 units from the gates' pre-activations in
-// registers; writes the activations to g and the new state.
-template <int R>
-CHOR_AVX512 inline void cell_update(const __m512 (&acc)[R][4], int H, float* g, const LstmWeights<float>& w,
-                                    const float* c_prev, float* c, float* tc, float* h, int unit) {
-  const std::size_t G = 4 * static_cast<std::size_t>(H);
-  const __m512 wci = _mm512_loadu_ps(w.w_ci + unit), wcf = _mm512_loadu_ps(w.w_cf + unit),
-               wco = _mm512_loadu_ps(w.w_co + unit);
-#pragma GCC unroll 16
-  for (int r = 0; r < R; ++r) {
-    const std::size_t row = static_cast<std::size_t>(r) * H + unit;
-    const __m512 cp = _mm512_loadu_ps(c_prev + row);
-    const __m512 i = sigmoid16(_mm512_fmadd_ps(wci, cp, acc[r][0]));
-    const __m512 f = sigmoid16(_mm512_fmadd_ps(wcf, cp, acc[r][1]));
-    const __m512 gv = tanh16(acc[r][2]);
-    const __m512 cv = _mm512_fmadd_ps(f, cp, _mm512_mul_ps(i, gv));
-    const __m512 o = sigmoid16(_mm512_fmadd_ps(wco, cv, acc[r][3]));
-    const __m512 t = tanh16(cv);
-    float* gr = g + r * G + unit;
-    _mm512_storeu_ps(gr, i);
-    _mm512_storeu_ps(gr + H, f);
-    _mm512_storeu_ps(gr + 2 * H, gv);
-    _mm512_storeu_ps(gr + 3 * H, o);
-    _mm512_storeu_ps(c + row, cv);
-    _mm512_storeu_ps(tc + row, t);
-    _mm512_storeu_ps(h + row, _mm512_mul_ps(o, t));
-  }
-}
-
 // R batch rows x 16 units x 4 gates: the recurrent product added to the input
 // projections in g (or, with an input panel, the input product added to the
 // bias), then the cell update, all in registers.
 template <int R>
 CHOR_AVX512 void forward_tile(const float* panel, const float* input_panel, int input, const float* x, int H,
-                              const float* h_prev, float* g, const LstmWeights<float>& w, const float* c_prev,
+                              const float* h_prev, float* g, const LstmWeights<const float>& w, const float* c_prev,
                               float* c, float* tc, float* h, int unit) {
   const std::size_t G = 4 * static_cast<std::size_t>(H);
   __m512 acc[R][4];
@@ -231,10 +86,9 @@ CHOR_AVX512 void forward_tile(const float* panel, const float* input_panel, int 
   cell_update<R>(acc, H, g, w, c_prev, c, tc, h, unit);
 }
 
-constexpr int kForwardRows = 6;  // 6 x 4 accumulators + 4 weights + 1 broadcast of 32 registers
 
 using ForwardTile = void (*)(const float*, const float*, int, const float*, int, const float*, float*,
-                             const LstmWeights<float>&, const float*, float*, float*, float*, int);
+                             const LstmWeights<const float>&, const float*, float*, float*, float*, int);
 template <int... R>
 constexpr ForwardTile forward_tile_of(int rows, std::integer_sequence<int, R...>) {
   ForwardTile table[] = {forward_tile<R + 1>...};
@@ -286,12 +140,12 @@ void pack_recurrent(const float* w_hh, int H, float* packed) {
   }
 }
 
-std::size_t packed_input_size(int input, int H) { return static_cast<std::size_t>(4) * input * H; }
+std::size_t packed_forward_size(int K, int H) { return static_cast<std::size_t>(4) * K * H; }
 
-void pack_input(const float* w_ih, int input, int H, float* packed) {
+void pack_forward(const float* w, int K, int H, float* packed) {
   const int blocks = H / kBlock;
 #pragma omp parallel for schedule(static)
-  for (int p = 0; p < blocks; ++p) pack_forward_block(w_ih, input, H, p, packed + static_cast<std::size_t>(p) * input * 64);
+  for (int p = 0; p < blocks; ++p) pack_forward_block(w, K, H, p, packed + static_cast<std::size_t>(p) * K * 64);
 }
 
 namespace {
@@ -386,7 +240,7 @@ void forward_layers(const ForwardLayer* layers, int count, const LinearProduct* 
   }
 }
 
-void forward_steps(const LstmWeights<float>& w, const float* packed, int H, LstmActivations<float>& acts) {
+void forward_steps(const LstmWeights<const float>& w, const float* packed, int H, LstmActivations<float>& acts) {
   const ForwardLayer layer{&w, packed, nullptr, 0, H, &acts, nullptr};
   forward_layers(&layer, 1);
 }
@@ -434,7 +288,7 @@ constexpr BackwardTile backward_tile_of(int rows, std::integer_sequence<int, R..
 
 // One step's cell backward for units [u0, u1) of every row (see lstm.cpp's
 // lstm_cell_backward for the scalar form of the same equations).
-CHOR_AVX512 void cell_backward(int B, int H, int u0, int u1, const LstmWeights<float>& w, const float* g,
+CHOR_AVX512 void cell_backward(int B, int H, int u0, int u1, const LstmWeights<const float>& w, const float* g,
                                const float* c_prev, const float* c, const float* tc, const float* dy, float* dh,
                                float* dc, float* dg, LstmWeights<float>& grads) {
   const std::size_t G = 4 * static_cast<std::size_t>(H);
@@ -495,7 +349,7 @@ void backward_dh(const float* packed_t, int B, int H, int u0, int u1, const floa
 
 }  // namespace
 
-void backward_steps(const LstmWeights<float>& w, const float* packed, int H, const LstmActivations<float>& acts,
+void backward_steps(const LstmWeights<const float>& w, const float* packed, int H, const LstmActivations<float>& acts,
                     const float* dy, float* dh, float* dc, float* dgates, LstmWeights<float>& grads) {
   const float* packed_t = packed + packed_size(H) / 2;
   const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
@@ -520,146 +374,6 @@ void backward_steps(const LstmWeights<float>& w, const float* packed, int H, con
       // dh_{t-1} = dg_t W_hh for my units, then step t-1's cells of the same units.
       backward_dh(packed_t, B, H, u0, u1, dgates + t * B * G, dh);
       if (t > 0) cell(t - 1);
-      barrier.wait();
-    }
-  }
-}
-
-// ---------------------------------------------------------------- bfloat16
-
-#define CHOR_AVX512_BF16 __attribute__((target("avx512f,avx512dq,avx512bf16,fma")))
-
-bool bf16_available() {
-  static const bool cpu = __builtin_cpu_supports("avx512bf16");
-  return cpu && available();
-}
-
-namespace {
-
-// Round to nearest even: the upper half of the float's bits, inputs finite.
-std::uint16_t to_bf16(float v) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  bits += 0x7FFF + ((bits >> 16) & 1);
-  return static_cast<std::uint16_t>(bits >> 16);
-}
-
-// Rows of x [rows, K] as bf16 pairs (k even, k + 1) in one 32-bit word each,
-// K padded to even with a zero.
-void to_bf16_pairs(const float* x, int rows, int K, std::uint32_t* out) {
-  const int pairs = (K + 1) / 2;
-  for (int r = 0; r < rows; ++r)
-    for (int p = 0; p < pairs; ++p) {
-      const float lo = x[static_cast<std::size_t>(r) * K + 2 * p];
-      const float hi = 2 * p + 1 < K ? x[static_cast<std::size_t>(r) * K + 2 * p + 1] : 0.0f;
-      out[static_cast<std::size_t>(r) * pairs + p] = to_bf16(lo) | (static_cast<std::uint32_t>(to_bf16(hi)) << 16);
-    }
-}
-
-// acc[r] += x[r] (bf16 pairs) times a panel [K/2][4 gates][16 units][2]:
-// each dpbf16 takes two k at once, products in float32.
-template <int R>
-CHOR_AVX512_BF16 inline void accumulate_panel_bf16(__m512 (&acc)[R][4], const std::uint16_t* panel, int pairs,
-                                                   const std::uint32_t* x, std::size_t ldx) {
-  for (int p = 0; p < pairs; ++p) {
-    const std::uint16_t* wp = panel + static_cast<std::size_t>(p) * 128;
-    if constexpr (R <= 2)
-#pragma GCC unroll 4
-      for (int l = 0; l < 4; ++l) _mm_prefetch(reinterpret_cast<const char*>(wp + 2 * kPrefetchAhead + 32 * l), _MM_HINT_T0);
-    __m512bh wq[4];
-    for (int q = 0; q < 4; ++q) wq[q] = reinterpret_cast<__m512bh>(_mm512_loadu_si512(wp + 32 * q));
-#pragma GCC unroll 16
-    for (int r = 0; r < R; ++r) {
-      const __m512bh xb = reinterpret_cast<__m512bh>(_mm512_set1_epi32(static_cast<int>(x[r * ldx + p])));
-#pragma GCC unroll 4
-      for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_dpbf16_ps(acc[r][q], xb, wq[q]);
-    }
-  }
-}
-
-template <int R>
-CHOR_AVX512_BF16 void forward_tile_bf16(const std::uint16_t* panel_hh, const std::uint16_t* panel_ih, int input,
-                                        const std::uint32_t* x, const std::uint32_t* h_prev, int H, float* g,
-                                        const LstmWeights<float>& w, const float* c_prev, float* c, float* tc,
-                                        float* h, int unit) {
-  __m512 acc[R][4];
-  for (int r = 0; r < R; ++r)
-    for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_loadu_ps(w.bias + q * H + unit);
-  accumulate_panel_bf16<R>(acc, panel_ih, (input + 1) / 2, x, (input + 1) / 2);
-  accumulate_panel_bf16<R>(acc, panel_hh, H / 2, h_prev, H / 2);
-  cell_update<R>(acc, H, g, w, c_prev, c, tc, h, unit);
-}
-
-using ForwardTileBf16 = void (*)(const std::uint16_t*, const std::uint16_t*, int, const std::uint32_t*,
-                                 const std::uint32_t*, int, float*, const LstmWeights<float>&, const float*, float*,
-                                 float*, float*, int);
-template <int... R>
-constexpr ForwardTileBf16 forward_tile_bf16_of(int rows, std::integer_sequence<int, R...>) {
-  ForwardTileBf16 table[] = {forward_tile_bf16<R + 1>...};
-  return table[rows - 1];
-}
-
-}  // namespace
-
-std::size_t packed_bf16_size(int K, int H) { return static_cast<std::size_t>(4) * H * 2 * ((K + 1) / 2); }
-
-void pack_bf16(const float* w, int K, int H, std::uint16_t* packed) {
-  const int blocks = H / kBlock, pairs = (K + 1) / 2;
-#pragma omp parallel for schedule(static)
-  for (int b = 0; b < blocks; ++b)
-    for (int q = 0; q < 4; ++q)
-      for (int u = 0; u < kBlock; ++u) {
-        const float* row = w + (static_cast<std::size_t>(q) * H + b * kBlock + u) * K;
-        std::uint16_t* out = packed + static_cast<std::size_t>(b) * pairs * 128 + q * 32 + u * 2;
-        for (int p = 0; p < pairs; ++p) {
-          out[p * 128] = to_bf16(row[2 * p]);
-          out[p * 128 + 1] = 2 * p + 1 < K ? to_bf16(row[2 * p + 1]) : 0;
-        }
-      }
-}
-
-void forward_steps_bf16(const LstmWeights<float>& w, const std::uint16_t* packed_hh, const std::uint16_t* packed_ih,
-                        int input, int H, LstmActivations<float>& acts, const float* x) {
-  const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
-  const int in_pairs = (input + 1) / 2, h_pairs = H / 2;
-  const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
-  const int threads = threads_for(8.0 * B * H * (H + input), blocks);
-  // The step's inputs as bf16 pairs, shared by the threads; sized once per call.
-  static thread_local std::vector<std::uint32_t> xh;
-  xh.resize(static_cast<std::size_t>(B) * (in_pairs + h_pairs));
-  std::uint32_t* xp = xh.data();
-  std::uint32_t* hp = xh.data() + static_cast<std::size_t>(B) * in_pairs;
-  StepBarrier barrier;
-#pragma omp parallel num_threads(threads)
-  {
-#pragma omp single
-    barrier.set_threads(omp_get_num_threads());
-    const int id = omp_get_thread_num(), team = omp_get_num_threads();
-    const Slice mine = slice_of(blocks, id, team);
-    for (int t = 0; t < T; ++t) {
-      if (id == 0) {
-        to_bf16_pairs(x + static_cast<std::size_t>(t) * B * input, B, input, xp);
-        to_bf16_pairs(acts.hidden.data() + t * frame, B, H, hp);
-      }
-      barrier.wait();
-      float* g = acts.gates.data() + t * B * G;
-      const float* c_prev = acts.cell.data() + t * frame;
-      float* c = acts.cell.data() + (t + 1) * frame;
-      float* h = acts.hidden.data() + (t + 1) * frame;
-      float* tc = acts.tanh_c.data() + t * frame;
-      const RowTiles tiles(B, kForwardRows);
-      for (int p = mine.begin; p < mine.end; ++p) {
-        const std::uint16_t* panel_hh = packed_hh + static_cast<std::size_t>(p) * h_pairs * 128;
-        const std::uint16_t* panel_ih = packed_ih + static_cast<std::size_t>(p) * in_pairs * 128;
-        for (int i = 0; i < tiles.count; ++i) {
-          const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
-          const std::size_t at = static_cast<std::size_t>(r) * H;
-          forward_tile_bf16_of(rows, std::make_integer_sequence<int, kForwardRows>{})(
-              panel_hh, panel_ih, input, xp + static_cast<std::size_t>(r) * in_pairs,
-              hp + static_cast<std::size_t>(r) * h_pairs, H, g + r * G, w, c_prev + at, c + at, tc + at, h + at,
-              p * kBlock);
-        }
-      }
       barrier.wait();
     }
   }

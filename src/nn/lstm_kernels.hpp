@@ -7,6 +7,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "nn/lstm.hpp"
 
@@ -26,23 +27,24 @@ bool applies(int hidden);
 std::size_t packed_size(int hidden);
 void pack_recurrent(const float* w_hh, int hidden, float* packed);
 
-// W_ih [4H, in] in the forward layout [H/16][in][4][16], for generation's
-// single steps, which take their input product from the kernel too
-// (forward_layers: no GEMM call, one pass over the weights).
-std::size_t packed_input_size(int input, int hidden);
-void pack_input(const float* w_ih, int input, int hidden, float* packed);
+// A [4H, K] weight (W_ih, or W_hh with K = H) in the forward layout
+// [H/16][K][4][16] alone: what inference reads (nn::PackedModel). Its W_ih
+// lets generation's single steps take their input product from the kernel
+// too (forward_layers: no GEMM call, one pass over the weights).
+std::size_t packed_forward_size(int K, int hidden);
+void pack_forward(const float* w, int K, int hidden, float* packed);
 
 // The forward time loop of lstm_forward: on entry hidden[0] and cell[0] hold
 // the initial state and acts.gates the input projections and bias of every
 // step.
-void forward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts);
+void forward_steps(const LstmWeights<const float>& w, const float* packed_w_hh, int hidden, LstmActivations<float>& acts);
 
 // Several layers' forward loops in one OpenMP region, one after the other
 // (layer l+1's x being layer l's outputs): a generation frame starts the
 // threads once, not once a layer. Each as forward_steps, or, with
 // packed_w_ih, adding bias and x_t W_ih in the kernel (x [T, B, input]).
 struct ForwardLayer {
-  const LstmWeights<float>* w;
+  const LstmWeights<const float>* w;
   const float* packed_w_hh;
   const float* packed_w_ih;  // null: acts.gates holds the input projections
   int input, hidden;
@@ -64,7 +66,7 @@ void forward_layers(const ForwardLayer* layers, int count, const LinearProduct* 
 // gradients in dh and dc (on entry those of the final state, on exit those of
 // the initial state), writes dgates [T, B, 4H] and accumulates the peephole
 // gradients.
-void backward_steps(const LstmWeights<float>& w, const float* packed_w_hh, int hidden, const LstmActivations<float>& acts, const float* dy,
+void backward_steps(const LstmWeights<const float>& w, const float* packed_w_hh, int hidden, const LstmActivations<float>& acts, const float* dy,
                     float* dh, float* dc, float* dgates, LstmWeights<float>& grads);
 
 // bfloat16 products with float32 accumulation (AVX512_BF16), weights kept in
@@ -75,9 +77,10 @@ bool bf16_available();
 std::size_t packed_bf16_size(int K, int hidden);
 void pack_bf16(const float* w, int K, int hidden, std::uint16_t* packed);
 // The forward time loop with both products in the kernel, in bf16: on entry
-// hidden[0] and cell[0] hold the initial state; x is [T, B, input].
-void forward_steps_bf16(const LstmWeights<float>& w, const std::uint16_t* packed_w_hh,
+// hidden[0] and cell[0] hold the initial state; x is [T, B, input]. `pairs`
+// is scratch for each step's inputs in bf16 (lstm_kernels_bf16.cpp).
+void forward_steps_bf16(const LstmWeights<const float>& w, const std::uint16_t* packed_w_hh,
                         const std::uint16_t* packed_w_ih, int input, int hidden, LstmActivations<float>& acts,
-                        const float* x);
+                        const float* x, std::vector<std::uint32_t>& pairs);
 
 }  // namespace chor::nn::kernels

@@ -11,6 +11,7 @@
 
 #include "common/errors.hpp"
 #include "nn/lstm_kernels.hpp"
+#include "nn/packed_model.hpp"
 
 namespace chor::nn {
 
@@ -78,86 +79,6 @@ void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<
 
 namespace {
 
-// Each layer's W_hh in the AVX-512 loop's layout, or none where it does not
-// apply; with fixed weights, W_ih too.
-template <typename T>
-std::pair<const T*, const T*> packed_weights(const ModelLayout& L, const T* params, int layer, ModelWorkspace<T>& ws) {
-  if constexpr (std::is_same_v<T, float>) {
-    const int H = L.config.hidden, input = L.lstm[layer].input;
-    if (!kernels::applies(H)) return {nullptr, nullptr};
-    std::vector<T>& hh = ws.packed_w_hh[layer];
-    std::vector<T>& ih = ws.packed_w_ih[layer];
-    const bool fresh = ws.weights_fixed && ws.packed_for == params && !hh.empty();
-    if (!fresh) {
-      const LstmWeights<T> w = L.lstm[layer].weights(const_cast<T*>(params) + L.lstm_offset(layer));
-      hh.resize(kernels::packed_size(H));
-      kernels::pack_recurrent(w.w_hh, H, hh.data());
-      if (ws.weights_fixed) {
-        ih.resize(kernels::packed_input_size(input, H));
-        kernels::pack_input(w.w_ih, input, H, ih.data());
-      } else {
-        ih.clear();
-      }
-    }
-    return {hh.data(), ih.empty() ? nullptr : ih.data()};
-  }
-  return {nullptr, nullptr};
-}
-
-// Whether this pass runs in bf16, packing the weights as its layout needs.
-template <typename T>
-bool pack_bf16_weights(const ModelLayout& L, const T* params, ModelWorkspace<T>& ws) {
-  if constexpr (std::is_same_v<T, float>) {
-    if (!ws.bf16 || !kernels::bf16_available() || !kernels::applies(L.config.hidden)) return false;
-    const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
-    const bool fresh = ws.weights_fixed && ws.packed_for == params && ws.bf16_w_hh.size() == L.lstm.size();
-    if (fresh) return true;
-    ws.bf16_w_hh.resize(layers);
-    ws.bf16_w_ih.resize(layers);
-    for (int l = 0; l < layers; ++l) {
-      const LstmWeights<T> w = L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l));
-      ws.bf16_w_hh[l].resize(kernels::packed_bf16_size(H, H));
-      kernels::pack_bf16(w.w_hh, H, H, ws.bf16_w_hh[l].data());
-      ws.bf16_w_ih[l].resize(kernels::packed_bf16_size(L.lstm[l].input, H));
-      kernels::pack_bf16(w.w_ih, L.lstm[l].input, H, ws.bf16_w_ih[l].data());
-    }
-    return true;
-  }
-  return false;
-}
-
-// One generation step of the whole stack and the head in one OpenMP region (every layer's
-// weights packed, W_ih included); false where that does not apply.
-template <typename T>
-bool single_step_in_one_region(const ModelLayout& L, const T* params, const T* x, int batch, ModelWorkspace<T>& ws,
-                               const RecurrentState<T>* state) {
-  if constexpr (std::is_same_v<T, float>) {
-    const int layers = static_cast<int>(L.lstm.size());
-    static thread_local std::vector<LstmWeights<float>> weights;
-    static thread_local std::vector<kernels::ForwardLayer> plan;
-    weights.resize(layers);
-    plan.resize(layers);
-    for (int l = 0; l < layers; ++l) {
-      const auto [hh, ih] = packed_weights(L, params, l, ws);
-      if (!hh || !ih) return false;
-      weights[l] = L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l));
-      const bool carry = state && !state->h.empty();
-      lstm_begin(1, batch, L.config.hidden, carry ? state->h[l].data() : nullptr,
-                 carry ? state->c[l].data() : nullptr, ws.layers[l]);
-      plan[l] = {&weights[l], hh, ih, L.lstm[l].input, L.config.hidden, &ws.layers[l],
-                 l == 0 ? x : ws.layers[l - 1].outputs()};
-    }
-    // The head's product in the same region: one thread start a frame.
-    const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
-    ws.z.resize(static_cast<std::size_t>(batch) * L.head.outputs());
-    const kernels::LinearProduct head_product{head.weight, head.bias, L.head.outputs(), L.config.hidden, batch,
-                                              ws.layers[layers - 1].outputs(), ws.z.data()};
-    kernels::forward_layers(plan.data(), layers, &head_product);
-    return true;
-  }
-  return false;
-}
-
 // ---------------------------------------------------------------- dropout between layers
 
 // Whether `d` masks anything; throws unless its masks fit the stack and the window.
@@ -188,77 +109,97 @@ void mask_values(const T* h, const std::vector<T>& mask, T* out) {
   for (std::size_t i = 0; i < mask.size(); ++i) out[i] = h[i] * mask[i];
 }
 
-// ---------------------------------------------------------------- the stack forward
+// ---------------------------------------------------------------- the stack forward, both kinds
 
-// Whether it applied `dropout` (masks given, and checked to fit).
+// Layer l's initial state from `state`, or null (zeros).
+template <typename T>
+const T* initial_h(const RecurrentState<T>* state, int l) {
+  return state && !state->h.empty() ? state->h[l].data() : nullptr;
+}
+template <typename T>
+const T* initial_c(const RecurrentState<T>* state, int l) {
+  return state && !state->c.empty() ? state->c[l].data() : nullptr;
+}
+
+// Every layer's final state into `state` (if any).
+template <typename T>
+void keep_final_state(const ModelLayout& L, int batch, const ModelWorkspace<T>& ws, RecurrentState<T>* state) {
+  if (!state) return;
+  const std::size_t layers = L.lstm.size(), n = static_cast<std::size_t>(batch) * L.config.hidden;
+  state->h.resize(layers);
+  state->c.resize(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    state->h[l].assign(ws.layers[l].last_hidden(), ws.layers[l].last_hidden() + n);
+    state->c[l].assign(ws.layers[l].last_cell(), ws.layers[l].last_cell() + n);
+  }
+}
+
+// A training pass's W_hh of layer l for the AVX-512 loops (both directions),
+// or null where they do not apply.
+template <typename T>
+const T* pack_recurrent_for_pass(const ModelLayout& L, const LstmWeights<const T>& w, int l, ModelWorkspace<T>& ws) {
+  if constexpr (std::is_same_v<T, float>) {
+    const int H = L.config.hidden;
+    if (!kernels::applies(H)) return nullptr;
+    std::vector<T>& panel = ws.recurrent_panels[l];
+    panel.resize(kernels::packed_size(H));
+    kernels::pack_recurrent(w.w_hh, H, panel.data());
+    return panel.data();
+  }
+  return nullptr;
+}
+
+// The forward pass on parameters that may change between calls. Returns
+// whether it applied `dropout` (masks given, and checked to fit).
 template <typename T>
 bool forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
              RecurrentState<T>* state, const LayerDropout<T>* dropout) {
-  const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
+  const int layers = static_cast<int>(L.lstm.size());
   ws.layers.resize(layers);
   ws.scratch.resize(layers);
-  ws.packed_w_hh.resize(layers);
-  ws.packed_w_ih.resize(layers);
-  const bool carry = state && !state->h.empty();
+  ws.recurrent_panels.resize(layers);
   const bool dropped = dropping(L, dropout, steps, batch);
-  const bool bf16 = pack_bf16_weights(L, params, ws);
-  const bool stepped = !bf16 && !dropped && steps == 1 && ws.weights_fixed &&
-                       single_step_in_one_region(L, params, x, batch, ws, state);
   if (dropped) ws.dropped.resize(layers - 1);
-  for (int l = 0; l < layers && !stepped; ++l) {
+  for (int l = 0; l < layers; ++l) {
     if (dropped && l > 0) {
       ws.dropped[l - 1].resize(dropout->masks[l - 1].size());
       mask_values(ws.layers[l - 1].outputs(), dropout->masks[l - 1], ws.dropped[l - 1].data());
     }
-    const T* in = layer_input(x, l, ws, dropped);
-    if constexpr (std::is_same_v<T, float>) {
-      if (bf16) {
-        lstm_forward_bf16(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
-                          carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l],
-                          ws.bf16_w_hh[l].data(), ws.bf16_w_ih[l].data());
-        continue;
-      }
-    }
-    // Windows project all their inputs in one GEMM (single steps took the region above).
-    lstm_forward(L.lstm[l], L.lstm[l].weights(const_cast<T*>(params) + L.lstm_offset(l)), in, steps, batch,
-                 carry ? state->h[l].data() : nullptr, carry ? state->c[l].data() : nullptr, ws.layers[l],
-                 packed_weights(L, params, l, ws).first);
+    const LstmWeights<const T> w = L.lstm[l].weights(params + L.lstm_offset(l));
+    lstm_forward(L.lstm[l], w, layer_input(x, l, ws, dropped), steps, batch, initial_h(state, l),
+                 initial_c(state, l), ws.layers[l], pack_recurrent_for_pass(L, w, l, ws));
   }
-  ws.packed_for = params;
-  if (!stepped) {
-    const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
-    ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
-    head_project(L.head, head, ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
-  }
-  if (!state) return dropped;
-  state->h.resize(layers);
-  state->c.resize(layers);
-  const std::size_t n = static_cast<std::size_t>(batch) * H;
-  for (int l = 0; l < layers; ++l) {
-    state->h[l].assign(ws.layers[l].last_hidden(), ws.layers[l].last_hidden() + n);
-    state->c[l].assign(ws.layers[l].last_cell(), ws.layers[l].last_cell() + n);
-  }
+  ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
+  head_project(L.head, head_weights(L.head, params + L.head_offset()), ws.layers[layers - 1].outputs(), steps * batch,
+               ws.z.data());
+  keep_final_state(L, batch, ws, state);
   return dropped;
 }
 
-}  // namespace
-
-template <typename T>
-void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
-                   RecurrentState<T>* state) {
-  forward<T>(L, params, x, steps, batch, ws, state, nullptr);
+// One generation step of the whole stack and the head in one OpenMP region
+// (one thread start a frame), every product read from the packed panels.
+void single_step_in_one_region(const PackedModel& P, const float* x, int batch, ModelWorkspace<float>& ws,
+                               const RecurrentState<float>* state) {
+  const ModelLayout& L = P.layout();
+  const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden;
+  ws.step_plan.resize(layers);
+  for (int l = 0; l < layers; ++l) {
+    lstm_begin(1, batch, H, initial_h(state, l), initial_c(state, l), ws.layers[l]);
+    ws.step_plan[l] = {&P.lstm(l), P.recurrent(l), P.input(l), L.lstm[l].input, H, &ws.layers[l],
+                       l == 0 ? x : ws.layers[l - 1].outputs()};
+  }
+  const kernels::LinearProduct head_product{P.head().weight, P.head().bias, L.head.outputs(), H, batch,
+                                            ws.layers[layers - 1].outputs(), ws.z.data()};
+  kernels::forward_layers(ws.step_plan.data(), layers, &head_product);
 }
 
+// The loss of x[1..T] from the head's outputs in ws.z, and with grads its
+// gradient in ws.dz; `read` is what the network read (a delta target is the
+// motion from it).
 template <typename T>
-double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
-                  T* grads, RecurrentState<T>* state, const T* input, const LayerDropout<T>* dropout) {
-  const int layers = static_cast<int>(L.lstm.size()), c = L.config.input, H = L.config.hidden;
-  const int rows = steps * batch;
-  auto w_of = [&](const T* base, int l) { return L.lstm[l].weights(const_cast<T*>(base) + L.lstm_offset(l)); };
-  const T* read = input ? input : x;  // what the network reads: x[0..T-1] or its noisy copy
-  const bool dropped = forward(L, params, read, steps, batch, ws, state, dropout);
-  const HeadWeights<T> head = head_weights(L.head, const_cast<T*>(params) + L.head_offset());
-  const T* top = ws.layers[layers - 1].outputs();
+double head_loss(const ModelLayout& L, const T* x, const T* read, int steps, int batch, ModelWorkspace<T>& ws,
+                 bool grads) {
+  const int rows = steps * batch, c = L.config.input;
   const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
   if (L.config.delta) {
     // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
@@ -269,27 +210,76 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   const double scale = 1.0 / rows;
   if (grads) ws.dz.resize(ws.z.size());
   T* dz = grads ? ws.dz.data() : nullptr;
-  const double nll = (L.head.kind == HeadKind::Mdn ? mdn_nll(L.head, ws.z.data(), target, rows, dz, scale)
-                                                   : mse_loss(L.head, ws.z.data(), target, rows, dz, scale)) *
-                     scale;
+  return (L.head.kind == HeadKind::Mdn ? mdn_nll(L.head, ws.z.data(), target, rows, dz, scale)
+                                       : mse_loss(L.head, ws.z.data(), target, rows, dz, scale)) *
+         scale;
+}
+
+}  // namespace
+
+template <typename T>
+void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+                   RecurrentState<T>* state) {
+  forward<T>(L, params, x, steps, batch, ws, state, nullptr);
+}
+
+void model_forward(const PackedModel& P, const float* x, int steps, int batch, ModelWorkspace<float>& ws,
+                   RecurrentState<float>* state) {
+  const ModelLayout& L = P.layout();
+  const int layers = static_cast<int>(L.lstm.size());
+  ws.layers.resize(layers);
+  ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
+  if (steps == 1 && P.on_kernels() && P.precision() == Precision::Float32) {
+    single_step_in_one_region(P, x, batch, ws, state);
+    return keep_final_state(L, batch, ws, state);
+  }
+  for (int l = 0; l < layers; ++l) {
+    const float* in = l == 0 ? x : ws.layers[l - 1].outputs();
+    if (P.precision() == Precision::BFloat16)
+      lstm_forward_bf16(L.lstm[l], P.lstm(l), in, steps, batch, initial_h(state, l), initial_c(state, l),
+                        ws.layers[l], P.recurrent_bf16(l), P.input_bf16(l), ws.bf16_pairs);
+    else  // windows project all their inputs in one GEMM
+      lstm_forward(L.lstm[l], P.lstm(l), in, steps, batch, initial_h(state, l), initial_c(state, l), ws.layers[l],
+                   P.recurrent(l));
+  }
+  head_project(L.head, P.head(), ws.layers[layers - 1].outputs(), steps * batch, ws.z.data());
+  keep_final_state(L, batch, ws, state);
+}
+
+double model_loss(const PackedModel& P, const float* x, int steps, int batch, ModelWorkspace<float>& ws,
+                  RecurrentState<float>* state) {
+  model_forward(P, x, steps, batch, ws, state);
+  return head_loss(P.layout(), x, x, steps, batch, ws, false);
+}
+
+template <typename T>
+double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
+                  T* grads, RecurrentState<T>* state, const T* input, const LayerDropout<T>* dropout,
+                  const GradientsReady& gradients_ready) {
+  const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden, rows = steps * batch;
+  const T* read = input ? input : x;  // what the network reads: x[0..T-1] or its noisy copy
+  const bool dropped = forward(L, params, read, steps, batch, ws, state, dropout);
+  const double nll = head_loss(L, x, read, steps, batch, ws, grads != nullptr);
   if (!grads) return nll;
   // backward: head, then the stack from the top
   HeadWeights<T> head_grads = head_weights(L.head, grads + L.head_offset());
   ws.dtop.resize(static_cast<std::size_t>(rows) * H);
-  head_project_backward(L.head, head, top, ws.dz.data(), rows, head_grads, ws.dtop.data());
-  if (ws.gradients_ready) ws.gradients_ready(L.head_offset());
+  head_project_backward(L.head, head_weights(L.head, params + L.head_offset()), ws.layers[layers - 1].outputs(),
+                        ws.dz.data(), rows, head_grads, ws.dtop.data());
+  if (gradients_ready) gradients_ready(L.head_offset());
   for (int l = layers - 1; l >= 0; --l) {
-    const T* in = layer_input(read, l, ws, dropped);
-    LstmWeights<T> g = w_of(grads, l);
+    LstmWeights<T> g = L.lstm[l].weights(grads + L.lstm_offset(l));
     T* dx = nullptr;
     if (l > 0) {
       ws.dlayer.resize(static_cast<std::size_t>(rows) * H);
       dx = ws.dlayer.data();
     }
     // One scratch for every layer: the backward pass visits them one at a time.
-    lstm_backward<T>(L.lstm[l], w_of(params, l), in, ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr,
-                     nullptr, ws.scratch[0], ws.packed_w_hh[l].empty() ? nullptr : ws.packed_w_hh[l].data());
-    if (ws.gradients_ready) ws.gradients_ready(L.lstm_offset(l));
+    const std::vector<T>& panel = ws.recurrent_panels[l];
+    lstm_backward<T>(L.lstm[l], L.lstm[l].weights(params + L.lstm_offset(l)), layer_input(read, l, ws, dropped),
+                     ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr, nullptr, ws.scratch[0],
+                     panel.empty() ? nullptr : panel.data());
+    if (gradients_ready) gradients_ready(L.lstm_offset(l));
     if (!dx) continue;
     // dx is the gradient of what layer l read: through the mask to the outputs of the layer below.
     if (dropped) mask_values(dx, dropout->masks[l - 1], dx);
@@ -308,140 +298,10 @@ const std::vector<T>& point_predictions(const ModelLayout& L, const T* x, int st
   return ws.prediction;
 }
 
-namespace {
-
-// The component drawn from softmax(logits / temperature) by inverse CDF at
-// u in [0, 1), or the heaviest one. Two passes over the logits instead of a
-// buffer: nothing is allocated per frame.
-template <typename T>
-double log_sigma(const HeadShape& s, const T* z, int k, int d) {
-  const int sv = s.sigma_values();
-  return std::max<double>(z[s.mixtures + k * sv + (sv == 1 ? 0 : d)], s.log_sigma_min);
-}
-
-// Component k's log weight, up to a constant: its logit over the weights'
-// temperature, then its whole density tempered (SamplingControls).
-template <typename T>
-double tempered_logit(const HeadShape& s, const T* z, int k, const SamplingControls& ctl) {
-  const double tau = ctl.component_temperature;
-  double logit = z[k] / (ctl.temperature * tau);
-  if (tau != 1) {
-    double log_volume = 0;  // sum of the component's log sigmas over every dimension
-    for (int d = 0; d < s.dims; ++d) log_volume += log_sigma(s, z, k, d);
-    logit += (1 - 1 / tau) * log_volume;
-  }
-  return logit;
-}
-
-template <typename T, typename Uniform>
-int pick_component(const HeadShape& s, const T* z, const SamplingControls& ctl, Uniform uniform) {
-  const int m = s.mixtures;
-  int k = 0;
-  if (ctl.most_likely) {
-    for (int j = 1; j < m; ++j)
-      if (z[j] > z[k]) k = j;
-    return k;
-  }
-  double top = tempered_logit(s, z, 0, ctl);
-  for (int j = 1; j < m; ++j) top = std::max(top, tempered_logit(s, z, j, ctl));
-  auto weight = [&](int j) { return std::exp(tempered_logit(s, z, j, ctl) - top); };
-  double sum = 0;
-  for (int j = 0; j < m; ++j) sum += weight(j);
-  double u = uniform(sum);
-  for (k = 0; k < m - 1; ++k) {
-    const double w = weight(k);
-    if (u < w) break;
-    u -= w;
-  }
-  return k;
-}
-
-// Component k's mean plus its sigma (scaled) times normal(d) in every dimension d.
-template <typename T, typename Normal>
-void draw_component(const HeadShape& s, const T* z, int k, const SamplingControls& ctl, Normal normal, T* out) {
-  const int m = s.mixtures, c = s.dims;
-  const T* mu = z + m + m * s.sigma_values() + k * c;
-  if (ctl.most_likely) {
-    std::copy(mu, mu + c, out);
-    return;
-  }
-  const double scale = ctl.sigma_scale * std::sqrt(ctl.component_temperature);
-  for (int d = 0; d < c; ++d) out[d] = static_cast<T>(mu[d] + scale * std::exp(log_sigma(s, z, k, d)) * normal(d));
-}
-
-}  // namespace
-
-template <typename T>
-void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, std::mt19937_64& rng, T* out) {
-  if (s.kind == HeadKind::Mse) {
-    std::copy(z, z + s.dims, out);
-    return;
-  }
-  const int k = pick_component(s, z, ctl, [&](double sum) {
-    return std::uniform_real_distribution<double>(0, sum)(rng);
-  });
-  std::normal_distribution<double> normal(0, 1);
-  draw_component(s, z, k, ctl, [&](int) { return normal(rng); }, out);
-}
-
-template <typename T>
-void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, const SamplingNoise& noise, T* out) {
-  if (s.kind == HeadKind::Mse) {
-    std::copy(z, z + s.dims, out);
-    return;
-  }
-  const int k = pick_component(s, z, ctl, [&](double sum) { return noise.component_uniform() * sum; });
-  const double* normals = noise.normals();
-  draw_component(s, z, k, ctl, [&](int d) { return normals[d]; }, out);
-}
-
-double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds, bool repeat) {
-  if (schedule.empty()) return 1;
-  if (repeat && schedule.back().seconds > 0) seconds = std::fmod(seconds, schedule.back().seconds);
-  if (seconds <= schedule.front().seconds) return schedule.front().factor;
-  for (std::size_t i = 1; i < schedule.size(); ++i) {
-    const SigmaKey &a = schedule[i - 1], &b = schedule[i];
-    if (seconds < b.seconds) return a.factor + (b.factor - a.factor) * (seconds - a.seconds) / (b.seconds - a.seconds);
-  }
-  return schedule.back().factor;
-}
-
-SamplingNoise::SamplingNoise(int dims, double frames, std::mt19937_64& rng)
-    : rho_(std::exp(-1 / frames)), drive_(std::sqrt(1 - rho_ * rho_)),
-      // Var of the second filter's output, for unit-variance input to the first: (1 + rho^2) / (1 - rho^2).
-      scale_(std::sqrt((1 - rho_ * rho_) / (1 + rho_ * rho_))), first_(1 + dims), second_(1 + dims), out_(1 + dims) {
-  if (!(frames > 0) || !std::isfinite(frames)) throw std::invalid_argument("SamplingNoise: frames must be positive");
-  // Start in the filters' stationary state: run them for ten time constants.
-  const int warm = static_cast<int>(std::ceil(10 * frames));
-  for (int t = 0; t < warm; ++t) advance(rng);
-}
-
-void SamplingNoise::advance(std::mt19937_64& rng) {
-  std::normal_distribution<double> normal(0, 1);
-  for (std::size_t i = 0; i < out_.size(); ++i) {
-    first_[i] = rho_ * first_[i] + drive_ * normal(rng);
-    second_[i] = rho_ * second_[i] + drive_ * first_[i];
-    out_[i] = scale_ * second_[i];
-  }
-}
-
-double SamplingNoise::component_uniform() const {
-  // The normal CDF of the component's number, kept inside (0, 1).
-  const double u = 0.5 * std::erfc(-out_[0] / std::sqrt(2.0));
-  return std::clamp(u, 1e-12, 1 - 1e-12);
-}
-
 template void model_forward<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
                                    RecurrentState<float>*);
 template void model_forward<double>(const ModelLayout&, const double*, const double*, int, int,
                                     ModelWorkspace<double>&, RecurrentState<double>*);
-template void sample_frame<float>(const HeadShape&, const float*, const SamplingControls&, std::mt19937_64&, float*);
-template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, std::mt19937_64&,
-                                   double*);
-template void sample_frame<float>(const HeadShape&, const float*, const SamplingControls&, const SamplingNoise&,
-                                  float*);
-template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, const SamplingNoise&,
-                                   double*);
 template const std::vector<float>& point_predictions<float>(const ModelLayout&, const float*, int, int,
                                                             ModelWorkspace<float>&);
 template const std::vector<double>& point_predictions<double>(const ModelLayout&, const double*, int, int,
@@ -449,9 +309,10 @@ template const std::vector<double>& point_predictions<double>(const ModelLayout&
 template void init_parameters<float>(const ModelLayout&, std::uint64_t, std::vector<float>&);
 template void init_parameters<double>(const ModelLayout&, std::uint64_t, std::vector<double>&);
 template double model_loss<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
-                                  float*, RecurrentState<float>*, const float*, const LayerDropout<float>*);
+                                  float*, RecurrentState<float>*, const float*, const LayerDropout<float>*,
+                                  const GradientsReady&);
 template double model_loss<double>(const ModelLayout&, const double*, const double*, int, int,
                                    ModelWorkspace<double>&, double*, RecurrentState<double>*, const double*,
-                                   const LayerDropout<double>*);
+                                   const LayerDropout<double>*, const GradientsReady&);
 
 }  // namespace chor::nn

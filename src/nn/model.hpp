@@ -8,8 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "nn/lstm.hpp"
 #include "nn/head.hpp"
+#include "nn/lstm.hpp"
+#include "nn/lstm_kernels.hpp"
+#include "nn/sampling.hpp"
 
 namespace chor::nn {
 
@@ -51,7 +53,9 @@ ModelLayout make_layout(const ModelConfig& config);
 template <typename T>
 void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<T>& params);
 
-// Everything one forward/backward over a [T+1, B, c] window needs, sized once.
+// The activations of one forward/backward pass over a [T+1, B, c] window and
+// the pass's scratch, sized once and reused; it caches nothing between
+// passes (inference's packed weights are a PackedModel, packed_model.hpp).
 template <typename T>
 struct ModelWorkspace {
   std::vector<LstmActivations<T>> layers;
@@ -61,22 +65,14 @@ struct ModelWorkspace {
   std::vector<T> prediction;           // point predictions of x_{t+1}
   // With dropout: layer l's outputs times its mask, what layer l + 1 reads [layers - 1][T, B, H].
   std::vector<std::vector<T>> dropped;
-  // W_hh of each layer packed for the AVX-512 time loop (float only). Packed
-  // at every forward pass, unless the caller promises that the weights stay as
-  // they are (generation): then once per params pointer, and W_ih too, for
-  // single steps that read both in one pass.
-  std::vector<std::vector<T>> packed_w_hh, packed_w_ih;
-  bool weights_fixed = false;
-  // Forward passes with bfloat16 products (float32 sums and weights), where
-  // the CPU has AVX512_BF16: an inference option, validated against float32.
-  bool bf16 = false;
-  std::vector<std::vector<std::uint16_t>> bf16_w_hh, bf16_w_ih;
-  const T* packed_for = nullptr;
-  // Called during model_loss's backward pass each time grads[offset,
-  // parameters) is final: the head's first, then each LSTM layer's from the
-  // top. Data-parallel training starts summing those gradients over the ranks
-  // while the rest are computed (train/gradient_reducer.hpp). Empty: not called.
-  std::function<void(std::size_t offset)> gradients_ready;
+  // A training pass's W_hh of each layer in the AVX-512 loops' layout
+  // (float only), packed by the pass for its forward and backward time loops:
+  // the weights change between passes.
+  std::vector<std::vector<T>> recurrent_panels;
+  // An inference pass's scratch: a single step's layers in one region, each
+  // step's inputs as bfloat16 pairs.
+  std::vector<kernels::ForwardLayer> step_plan;
+  std::vector<std::uint32_t> bf16_pairs;
 };
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.
@@ -97,6 +93,12 @@ struct LayerDropout {
   std::vector<std::vector<T>> masks;  // [layers - 1][T, B, H]; empty: no dropout
 };
 
+// Called during model_loss's backward pass each time grads[offset,
+// parameters) is final: the head's first, then each LSTM layer's from the
+// top. Data-parallel training starts summing those gradients over the ranks
+// while the rest are computed (train/gradient_reducer.hpp). Empty: not called.
+using GradientsReady = std::function<void(std::size_t offset)>;
+
 // The loss of x[1..T] given x[0..T-1], x time-major [T+1, B, c]: the mean NLL
 // per frame (MDN) or the mean squared error per value (regression). The head's
 // outputs stay in ws.z [T*B, outputs].
@@ -108,76 +110,20 @@ struct LayerDropout {
 // `dropout` (may be null or empty: none) masks the outputs between layers in
 // the forward and the backward pass (std::invalid_argument unless every mask
 // is [T, B, H]).
+// This is training's pass: it packs W_hh for the AVX-512 loops every time.
 template <typename T>
 double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
                   ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr, const T* input = nullptr,
-                  const LayerDropout<T>* dropout = nullptr);
+                  const LayerDropout<T>* dropout = nullptr, const GradientsReady& gradients_ready = {});
 
 // Forward only: the head's outputs for x [T, B, c] in ws.z [T*B, outputs],
-// from and into `state` (null: from zeros, not kept). Generation runs it with T = 1.
-// Never with dropout: it is the inference pass.
+// from and into `state` (null: from zeros, not kept). Never with dropout: it
+// is the inference pass, on weights that may change between calls (training's
+// auto-conditioning; double precision in tests). Inference on fixed weights
+// packs them once and takes model_forward(const PackedModel&, ...).
 template <typename T>
 void model_forward(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
                    ModelWorkspace<T>& ws, RecurrentState<T>* state);
-
-// Draws one frame [c] from the head's output z for one stream: a component
-// from softmax(alpha logits / temperature), then its Gaussian with sigma
-// scaled by sigma_scale (1, 1: the paper's unbiased sampling). For the
-// regression head, z itself.
-struct SigmaKey {
-  double seconds, factor;
-  bool operator==(const SigmaKey&) const = default;
-};
-// The schedule's factor at `seconds` (1 for an empty schedule). A repeating
-// schedule starts over every time its last key's time has passed.
-double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds, bool repeat = false);
-
-struct SamplingControls {
-  double temperature = 1.0;
-  double sigma_scale = 1.0;
-  bool most_likely = false;  // take the most likely component's mean
-  // 0: every frame's draws are independent (the paper's). N > 0: the random
-  // numbers behind the draws are correlated over about N frames
-  // (SamplingNoise), so a stream keeps its component and its offsets from the
-  // means change smoothly; each frame's draw still has the MDN's distribution.
-  double noise_frames = 0;
-  // Each component's density raised to 1/component_temperature and the
-  // mixture renormalized, (pi_k N_k)^(1/tau): every width scales by sqrt(tau)
-  // and component k's weight by pi_k^(1/tau - 1) times the product of its
-  // sigmas^(1 - 1/tau), so below 1 the narrow, confident components gain and
-  // every Gaussian tightens; above 1 the wide ones gain. 1: off.
-  double component_temperature = 1.0;
-  // A factor on sigma_scale that changes over the generation: keys (seconds
-  // since the prime, factor), piecewise linear, held beyond the first and
-  // last. Empty: constant. The generator applies it frame by frame
-  // (sigma_factor_at); sample_frame reads sigma_scale only.
-  std::vector<SigmaKey> sigma_schedule{};
-  bool sigma_repeat = false;  // the schedule loops, its period its last key's time
-};
-template <typename T>
-void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, std::mt19937_64& rng, T* out);
-
-// The random numbers one stream samples with when they are correlated over
-// time: for the component and each dimension, a standard normal that is
-// the output of two cascaded first-order filters of white noise (rho =
-// exp(-1/N)), scaled to unit variance. Its spectrum falls as 1/f^4, so the
-// frame-to-frame jitter of independent draws (whose third differences are
-// what made generated dance jerk at 10x real dance's) is gone while every
-// frame's draw keeps the MDN's distribution. Allocates only when constructed.
-class SamplingNoise {
- public:
-  SamplingNoise(int dims, double frames, std::mt19937_64& rng);
-  void advance(std::mt19937_64& rng);  // the next frame's numbers
-  double component_uniform() const;    // in (0, 1): picks the mixture component
-  const double* normals() const { return out_.data() + 1; }  // [dims]
- private:
-  double rho_, drive_, scale_;
-  std::vector<double> first_, second_, out_;  // [1 + dims]: the component's, then each dimension's
-};
-// Draws as above, with the numbers of `noise` instead of fresh ones.
-template <typename T>
-void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, const SamplingNoise& noise,
-                  T* out);
 
 // After model_loss: the point prediction of every x_{t+1} [T*B, c] (the
 // mixture's mean for the MDN), in ws.prediction.

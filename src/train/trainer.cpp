@@ -17,6 +17,7 @@
 #include "common/safetensors.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/pose.hpp"
+#include "nn/packed_model.hpp"
 #include "train/dropout.hpp"
 #include "train/gradient_reducer.hpp"
 #include "train/windows.hpp"
@@ -351,9 +352,9 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
   ValidationMetrics m;
   m.windows = v.refs.size();
   if (v.refs.empty()) return m;
+  // Packed once for all the call's batches.
+  const nn::PackedModel packed(layout, params.data(), bf16 ? nn::Precision::BFloat16 : nn::Precision::Float32);
   nn::ModelWorkspace<float> ws;
-  ws.weights_fixed = true;  // for this call: packed once for all its batches
-  ws.bf16 = bf16;
   std::vector<float> x;
   const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
   const Shard mine = shard_of(static_cast<int>(v.refs.size()), comm.rank(), comm.size());
@@ -362,8 +363,7 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
   for (std::size_t first = static_cast<std::size_t>(mine.first); first < end; first += static_cast<std::size_t>(batch)) {
     const std::size_t count = std::min(end - first, static_cast<std::size_t>(batch));
     gather_windows(v.seqs, v.refs, first, count, v.seq + 1, x);
-    sums[0] += nn::model_loss<float>(layout, params.data(), x.data(), v.seq, static_cast<int>(count), ws, nullptr) *
-               static_cast<double>(count);
+    sums[0] += nn::model_loss(packed, x.data(), v.seq, static_cast<int>(count), ws) * static_cast<double>(count);
     const std::vector<float>& pred = nn::point_predictions(layout, x.data(), v.seq, static_cast<int>(count), ws);
     // Row t predicts x[t+1]; from t = 1 on, so that constant velocity has x[t-1].
     for (std::size_t i = count * dims; i < pred.size(); ++i, ++sums[2]) {
@@ -677,7 +677,8 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   std::vector<float> grads(params.size()), batch, noisy, conditioned;
   GradientReducer reducer(comm, params.size(), parallel.bucket_bytes / sizeof(float),
                           static_cast<double>(shard.count) / config.batch);
-  if (comm.size() > 1) ws.gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
+  nn::GradientsReady gradients_ready;
+  if (comm.size() > 1) gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
   std::ofstream log;
   if (lead) log.open(run / "log.jsonl", std::ios::app);
   const auto t0 = std::chrono::steady_clock::now();
@@ -695,7 +696,7 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
     draw_dropout_masks(config, step, shard, dropout);
     reducer.begin(grads.data());
     double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, shard.count, ws, grads.data(),
-                                        config.tbptt ? &carried : nullptr, read, &dropout);
+                                        config.tbptt ? &carried : nullptr, read, &dropout, gradients_ready);
     const double exchange_s = finish_exchange(comm, reducer, static_cast<double>(shard.count) / config.batch, loss);
     const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
     if (!std::isfinite(loss) || !std::isfinite(norm)) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -58,7 +59,7 @@ TEST(GradientCheck, PeepholeLstmLayer) {
   const std::vector<double> rc = random_vector(static_cast<std::size_t>(batch) * H, rng);
   LstmActivations<double> acts;
   auto loss = [&] {
-    lstm_forward(shape, shape.weights(params.data()), x.data(), steps, batch, h0.data(), c0.data(), acts);
+    lstm_forward(shape, shape.weights(std::as_const(params).data()), x.data(), steps, batch, h0.data(), c0.data(), acts);
     double l = 0;
     for (std::size_t i = 0; i < r.size(); ++i) l += r[i] * acts.outputs()[i];
     for (std::size_t i = 0; i < rh.size(); ++i) l += rh[i] * acts.last_hidden()[i] + rc[i] * acts.last_cell()[i];
@@ -68,7 +69,7 @@ TEST(GradientCheck, PeepholeLstmLayer) {
   std::vector<double> grads(params.size(), 0.0), dx(x.size()), dh0(h0.size()), dc0(c0.size());
   LstmWeights<double> g = shape.weights(grads.data());
   LstmBackwardScratch<double> scratch;
-  lstm_backward(shape, shape.weights(params.data()), x.data(), acts, r.data(), rh.data(), rc.data(), g, dx.data(),
+  lstm_backward(shape, shape.weights(std::as_const(params).data()), x.data(), acts, r.data(), rh.data(), rc.data(), g, dx.data(),
                 dh0.data(), dc0.data(), scratch);
   check_gradient("lstm parameters", params, grads, loss);
   check_gradient("lstm input", x, dx, loss);
@@ -85,14 +86,14 @@ void check_mdn(bool diagonal) {
   const std::vector<double> target = random_vector(static_cast<std::size_t>(rows) * shape.dims, rng);
   std::vector<double> z(static_cast<std::size_t>(rows) * shape.outputs()), dz(z.size());
   auto loss = [&] {
-    head_project(shape, head_weights(shape, params.data()), h.data(), rows, z.data());
+    head_project(shape, head_weights(shape, std::as_const(params).data()), h.data(), rows, z.data());
     return mdn_nll(shape, z.data(), target.data(), rows, static_cast<double*>(nullptr), 1.0);
   };
   loss();
   mdn_nll(shape, z.data(), target.data(), rows, dz.data(), 1.0);
   std::vector<double> grads(params.size(), 0.0), dh(h.size());
   HeadWeights<double> g = head_weights(shape, grads.data());
-  head_project_backward(shape, head_weights(shape, params.data()), h.data(), dz.data(), rows, g, dh.data());
+  head_project_backward(shape, head_weights(shape, std::as_const(params).data()), h.data(), dz.data(), rows, g, dh.data());
   check_gradient(diagonal ? "mdn (diagonal) parameters" : "mdn parameters", params, grads, loss);
   check_gradient(diagonal ? "mdn (diagonal) input" : "mdn input", h, dh, loss);
 }

@@ -4,6 +4,7 @@
 // and two threads) and saturated gates.
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 #include "nn/lstm.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/model.hpp"
+#include "nn/packed_model.hpp"
 
 namespace chor::nn {
 namespace {
@@ -47,7 +49,7 @@ std::vector<T> run_layer(const Case& k, const std::vector<double>& params64, con
   const std::size_t frame = static_cast<std::size_t>(k.batch) * k.hidden;
   const T* h0 = state.data();
   const T* c0 = state.data() + frame;
-  const LstmWeights<T> w = shape.weights(params.data());
+  const LstmWeights<const T> w = shape.weights(std::as_const(params).data());
   std::vector<T> packed;
   if constexpr (std::is_same_v<T, float>) {
     packed.resize(kernels::packed_size(k.hidden));
@@ -200,7 +202,7 @@ TEST_F(LstmKernels, ModelLossMatchesBlasPath) {
   EXPECT_GT(std::abs(halved - fast), 1e-3);
 }
 
-// Generation's path: single steps with fixed weights, where the kernel reads
+// Generation's path: single steps on a PackedModel, where the kernel reads
 // W_ih itself, against the BLAS path over the same steps and one window.
 TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
   const auto [layout, params] = small_model(7, 48, 2, 4);  // 7 inputs: not a multiple of anything
@@ -208,23 +210,24 @@ TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
   for (int batch : {1, 3}) {
     const std::size_t frame = static_cast<std::size_t>(batch) * 7;
     const std::vector<float> x = normal_values(steps * frame, 6 + batch);
-    auto run_steps = [&](bool fixed) {
+    auto run_steps = [&](bool packed_model) {
+      const PackedModel packed(layout, params.data());
+      EXPECT_EQ(packed.on_kernels(), kernels::available());
+      EXPECT_EQ(packed.input(0) != nullptr, kernels::available()) << "W_ih is packed for the kernels";
       ModelWorkspace<float> ws;
-      ws.weights_fixed = fixed;
       RecurrentState<float> state;
       std::vector<float> z;
       for (int t = 0; t < steps; ++t) {
-        model_forward(layout, params.data(), x.data() + t * frame, 1, batch, ws, &state);
+        if (packed_model) model_forward(packed, x.data() + t * frame, 1, batch, ws, &state);
+        else model_forward(layout, params.data(), x.data() + t * frame, 1, batch, ws, &state);
         z.insert(z.end(), ws.z.begin(), ws.z.end());
-      }
-      if (fixed) {
-        EXPECT_FALSE(ws.packed_w_ih.empty() || ws.packed_w_ih[0].empty());
       }
       return z;
     };
     const std::vector<float> fast = run_steps(true);
     kernels::set_enabled(false);
     const std::vector<float> blas = run_steps(false);
+    const std::vector<float> packed_blas = run_steps(true);  // a PackedModel without the kernels reads the parameters
     ModelWorkspace<float> ws;
     model_forward(layout, params.data(), x.data(), steps, batch, ws, static_cast<RecurrentState<float>*>(nullptr));
     kernels::set_enabled(true);
@@ -232,7 +235,35 @@ TEST_F(LstmKernels, SingleStepsReadingInputWeightsMatchBlasPath) {
     ASSERT_EQ(fast.size(), blas.size());
     EXPECT_LT(normwise(fast, reference), 1e-6) << "batch " << batch;
     EXPECT_LT(normwise(ws.z, reference), 1e-6) << "batch " << batch;
+    EXPECT_TRUE(packed_blas == blas) << "batch " << batch;
   }
+}
+
+// Validation's loss on a PackedModel is the training pass's, for windows and
+// for the single steps that run every layer in one region, on the kernels and
+// off them.
+TEST_F(LstmKernels, PackedLossIsTheTrainingPassLoss) {
+  const auto [layout, params] = small_model(6, 32, 3, 3);
+  for (bool kernels_on : {true, false}) {
+    kernels::set_enabled(kernels_on);
+    const PackedModel packed(layout, params.data());
+    for (int steps : {1, 6}) {
+      const int batch = 4;
+      const std::vector<float> x = normal_values(static_cast<std::size_t>(steps + 1) * batch * 6, 11 + steps);
+      ModelWorkspace<float> a, b;
+      RecurrentState<float> sa, sb;
+      const double trained = model_loss(layout, params.data(), x.data(), steps, batch, a, static_cast<float*>(nullptr), &sa);
+      const double validated = model_loss(packed, x.data(), steps, batch, b, &sb);
+      EXPECT_NEAR(validated, trained, 1e-6 * std::abs(trained)) << steps << " steps, kernels " << kernels_on;
+      ASSERT_EQ(sa.h.size(), sb.h.size());
+      for (std::size_t l = 0; l < sa.h.size(); ++l) {
+        const std::vector<double> h(sa.h[l].begin(), sa.h[l].end()), c(sa.c[l].begin(), sa.c[l].end());
+        EXPECT_LT(normwise(sb.h[l], h), 1e-6) << "layer " << l << ", " << steps << " steps";
+        EXPECT_LT(normwise(sb.c[l], c), 1e-6) << "layer " << l << ", " << steps << " steps";
+      }
+    }
+  }
+  kernels::set_enabled(true);
 }
 
 // bfloat16 products: about three significant digits a product, float32 sums,
@@ -242,10 +273,11 @@ TEST_F(LstmKernels, Bfloat16ProductsStayNearFloat32) {
   const auto [layout, params] = small_model(75, 64, 4, 8);
   const int steps = 6, batch = 3;
   const std::vector<float> x = normal_values(static_cast<std::size_t>(steps) * batch * 75, 9);
+  const PackedModel bf16(layout, params.data(), Precision::BFloat16);
+  ASSERT_EQ(bf16.precision(), Precision::BFloat16);
   ModelWorkspace<float> f32, b16;
-  b16.bf16 = true;
   model_forward(layout, params.data(), x.data(), steps, batch, f32, static_cast<RecurrentState<float>*>(nullptr));
-  model_forward(layout, params.data(), x.data(), steps, batch, b16, static_cast<RecurrentState<float>*>(nullptr));
+  model_forward(bf16, x.data(), steps, batch, b16, nullptr);
   const std::vector<double> reference(f32.z.begin(), f32.z.end());
   const double err = normwise(b16.z, reference);
   std::printf("  bf16 head outputs: normwise %.1e from float32\n", err);

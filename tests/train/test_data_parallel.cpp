@@ -85,20 +85,20 @@ TEST(DataParallel, BucketsCoverTheGradientOnceAndStartAsTheBackwardPassFinishesT
 
   // When the hook is called, everything from its offset on is final.
   std::vector<std::size_t> offsets;
-  ws.gradients_ready = [&](std::size_t offset) {
+  const nn::GradientsReady check = [&](std::size_t offset) {
     offsets.push_back(offset);
     for (std::size_t i = offset; i < params.size(); ++i) ASSERT_EQ(grads[i], expected[i]) << "not final at " << i;
   };
-  nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, grads.data());
+  nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, grads.data(), nullptr, nullptr, nullptr, check);
 
   RecordingCollective comm;
   comm.base = grads.data();
   const std::size_t bucket = layout.parameters / 7 + 1;
   GradientReducer reducer(comm, params.size(), bucket, 0.25);
-  ws.gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
+  const nn::GradientsReady ready = [&](std::size_t offset) { reducer.ready_from(offset); };
   std::fill(grads.begin(), grads.end(), 0.f);
   reducer.begin(grads.data());
-  nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, grads.data());
+  nn::model_loss<float>(layout, params.data(), x.data(), T, B, ws, grads.data(), nullptr, nullptr, nullptr, ready);
   reducer.finish();
 
   // Head first, then the layers from the top.
