@@ -48,8 +48,15 @@ add_library(chor_lib
   render/plot.cpp
   render/figures.cpp
   render/quality_plot.cpp
+  serve/exports.cpp
+  serve/fields.cpp
+  serve/generation.cpp
   serve/jobs.cpp
+  serve/paths.cpp
+  serve/routes.cpp
+  serve/sessions.cpp
   serve/studio.cpp
+  serve/views.cpp
   serve/server.cpp
   render/camera.cpp
   render/stick_figure.cpp

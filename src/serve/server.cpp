@@ -20,6 +20,7 @@ void answer(Studio& studio, const httplib::Request& in, httplib::Response& out) 
   const Response a = studio.handle(r);
   out.status = a.status;
   if (!a.download.empty()) out.set_header("Content-Disposition", fmt::format("attachment; filename=\"{}\"", a.download));
+  if (!a.allow.empty()) out.set_header("Allow", a.allow);
   out.set_header("Cache-Control", "no-store");
   out.set_content(a.body, a.content_type);
 }

@@ -2,8 +2,14 @@
 // the data folders it may read (and write sessions into) and the background
 // jobs, and answers parsed requests with JSON (or file) responses. The HTTP
 // wiring is in server.hpp; everything a client can send is checked here:
-// paths (relative to a data folder, no "..", nothing that resolves outside),
-// numbers (ranges with upper bounds), JSON bodies (malformed: 400).
+// paths (relative to a data folder, no "..", nothing that resolves outside:
+// paths.hpp), numbers (ranges with upper bounds) and JSON bodies (malformed:
+// 400: fields.hpp), BVH length units (m, cm, mm, in, ft).
+//
+// The endpoints are one route table (studio.cpp); their handlers live by
+// concern: paths.cpp (data files, the front end), views.cpp (status, file
+// list, a clip), generation.cpp (primes, settings, the generate job),
+// sessions.cpp, exports.cpp (BVH and MP4).
 #pragma once
 #include <cstddef>
 #include <filesystem>
@@ -18,37 +24,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/utf8.hpp"
 #include "generate/generate.hpp"
 #include "render/stick_figure.hpp"
+#include "serve/http.hpp"
 #include "serve/jobs.hpp"
+#include "serve/paths.hpp"
+#include "serve/routes.hpp"
 
 namespace chor::serve {
-
-// An answer other than 200, with the message the client sees.
-class HttpError : public std::runtime_error {
- public:
-  HttpError(int status, const std::string& message) : std::runtime_error(valid_utf8(message)), status_(status) {}
-  int status() const { return status_; }
-
- private:
-  int status_;
-};
-
-struct Request {
-  std::string method = "GET";  // GET, POST, DELETE
-  std::string path = "/";      // without the query: /api/files
-  std::map<std::string, std::string> query;
-  std::string body;
-};
-
-struct Response {
-  int status = 200;
-  std::string content_type = "application/json";
-  std::string body;
-  std::string download;  // a file name: the body is sent as an attachment
-  nlohmann::json json() const { return nlohmann::json::parse(body, nullptr, false); }
-};
 
 // What one request may ask for.
 struct Limits {
@@ -75,8 +58,8 @@ class Studio {
   explicit Studio(StudioConfig config);
   ~Studio();
 
-  // Every answer, errors included ({"error": message} with 400, 404, 409, 413,
-  // 503 or 500); never throws.
+  // Every answer, errors included ({"error": message} with 400, 404, 405 (with
+  // Allow), 409, 413, 503 or 500); never throws.
   Response handle(const Request& request);
 
   // A client's path "LABEL/rel/path" to the file it names inside data folder
@@ -96,25 +79,50 @@ class Studio {
     std::string label;
     std::filesystem::path root;  // canonical
   };
-  Response route(const Request& request);
-  Response static_file(const std::string& url_path) const;
+  // A phrase a request names: a file (or a corpus's clip), its frames, its
+  // rate (as --fps-in) and its BVH length unit (the library's default: cm).
+  struct Prime {
+    std::filesystem::path file;
+    std::optional<std::size_t> corpus_clip;
+    generate::FrameRange range;
+    std::vector<std::string> fps_in;
+    std::string units;
+    generate::PhraseSource source() const { return {file, range, fps_in, units, {}}; }
+  };
+  using StudioHandler = Response (Studio::*)(const Request&, const Captures&);
+
+  Response route(const Request& request) const;
+  void add_routes();
+
+  // The route table's handlers, by the file that holds them.
+  Response static_file(const Request& request, const Captures& captures);       // paths.cpp
+  Response get_status(const Request& request, const Captures& captures);        // views.cpp
+  Response get_files(const Request& request, const Captures& captures);
+  Response get_clip(const Request& request, const Captures& captures);
+  Response post_generate(const Request& request, const Captures& captures);     // generation.cpp
+  Response get_jobs(const Request& request, const Captures& captures);          // studio.cpp
+  Response get_job(const Request& request, const Captures& captures);
+  Response cancel_job(const Request& request, const Captures& captures);
+  Response get_sessions(const Request& request, const Captures& captures);      // sessions.cpp
+  Response create_session(const Request& request, const Captures& captures);
+  Response get_session(const Request& request, const Captures& captures);
+  Response choose(const Request& request, const Captures& captures);
+  Response add_phrase(const Request& request, const Captures& captures);
+  Response continue_session(const Request& request, const Captures& captures);
+  Response render_session(const Request& request, const Captures& captures);
+  Response export_session(const Request& request, const Captures& captures);    // exports.cpp
+
   nlohmann::json status() const;
   nlohmann::json files() const;
-  nlohmann::json clip(const Request& request) const;
-  Response generate(const nlohmann::json& body);
   nlohmann::json sessions() const;
-  Response create_session(const nlohmann::json& body);
-  Response session_action(const std::string& name, const std::string& action, const Request& request);
-  Response export_session(const Request& request);
+  nlohmann::json session_view(const std::string& name) const;
+  std::filesystem::path session_dir(const std::string& name) const;
   Response export_video(const std::string& name, const std::filesystem::path& dir);
   static std::string video_name(const std::string& name);
   render::Scene video_scene(const std::string& name, const std::filesystem::path& dir) const;
   void render_video(const render::Scene& scene, const std::string& name, const std::filesystem::path& dir,
                     const JobProgress& progress) const;
-  nlohmann::json session_view(const std::string& name) const;
-  std::filesystem::path session_dir(const std::string& name) const;
 
-  struct Prime;
   Prime read_prime_spec(const nlohmann::json& spec, bool file_only) const;
   Clip read_prime_clip(const Prime& prime) const;
   const generate::Model& need_model() const;
@@ -130,12 +138,9 @@ class Studio {
   std::optional<generate::Model> model_;
   std::mutex busy_mutex_;
   std::set<std::string> busy_sessions_;
+  RouteTable api_routes_;    // paths under /api/
+  RouteTable asset_routes_;  // every other path: the front end
   std::unique_ptr<Jobs> jobs_;  // last: its worker stops before the rest goes
 };
-
-// Splits "a/b/c" into checked components: HttpError 400 naming `what` for an
-// empty or over-long path, an absolute one, "." or ".." components, empty
-// components, backslashes or control characters.
-std::vector<std::string> checked_relative_path(const std::string& text, const std::string& what, std::size_t max_length);
 
 }  // namespace chor::serve

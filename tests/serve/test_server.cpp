@@ -1,48 +1,19 @@
 // chor studio over real HTTP on 127.0.0.1 (an ephemeral port): what httplib
 // itself must refuse (oversize bodies), malformed requests and traversal
 // attempts get answers, and the server keeps answering afterwards.
-#include <chrono>
-#include <thread>
+#include <string>
 
 #include <httplib.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "serve/server.hpp"
-#include "studio_fixture.hpp"
+#include "server_fixture.hpp"
 
 namespace chor::test {
 namespace {
 
 using nlohmann::json;
-
-struct ServeHttp : StudioFixture {
-  std::unique_ptr<serve::Server> server;
-  std::thread thread;
-  int port = 0;
-
-  void SetUp() override {
-    StudioFixture::SetUp();
-    server = std::make_unique<serve::Server>(*studio);
-    port = server->bind("127.0.0.1", 0);
-    thread = std::thread([this] { server->run(); });
-    // Waits for the listener, for at most a minute (a loaded machine can delay its thread for seconds).
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (!server->running() && std::chrono::steady_clock::now() < deadline)
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    ASSERT_TRUE(server->running()) << "the server did not start listening within a minute";
-  }
-  void TearDown() override {
-    server->stop();
-    thread.join();
-  }
-  httplib::Client client() const {
-    httplib::Client c("127.0.0.1", port);
-    c.set_read_timeout(30, 0);
-    return c;
-  }
-};
 
 TEST_F(ServeHttp, AnswersBadRequestsAndKeepsServing) {
   httplib::Client c = client();
@@ -75,6 +46,36 @@ TEST_F(ServeHttp, AnswersBadRequestsAndKeepsServing) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
   EXPECT_TRUE(json::parse(r->body)["model"].is_object());
+}
+
+// The server decodes %2e%2e before the studio sees the path: still refused.
+// A known path with another method is a 405 that says which methods it takes.
+TEST_F(ServeHttp, RefusesEncodedTraversalAndSaysWhichMethodsAPathTakes) {
+  httplib::Client c = client();
+  for (const char* path : {"/%2e%2e/%2e%2e/etc/passwd", "/three/build/%2e%2e/%2e%2e/%2e%2e/etc/passwd",
+                           "/api/sessions/%2e%2e", "/api/clip?path=cmu-dance%2F%2e%2e%2F%2e%2e%2Fetc%2Fpasswd"}) {
+    const auto r = c.Get(path);
+    ASSERT_TRUE(r) << path;
+    EXPECT_EQ(r->status, 400) << path << ": " << r->body;
+    EXPECT_EQ(r->body.find("root:"), std::string::npos) << path;
+  }
+  auto r = c.Get("/api/sessions/%2E%2E%2F%2E%2E");  // decoded: /api/sessions/../.., which no route takes
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404) << r->body;
+  struct Refused {
+    std::string method, path, allow;
+  };
+  for (const Refused& x : {Refused{"DELETE", "/api/sessions", "GET, POST"}, Refused{"GET", "/api/sessions/duet/choose", "POST"},
+                           Refused{"POST", "/index.html", "GET"}}) {
+    r = x.method == "GET" ? c.Get(x.path) : x.method == "POST" ? c.Post(x.path, "", "text/plain") : c.Delete(x.path);
+    ASSERT_TRUE(r) << x.method << " " << x.path;
+    EXPECT_EQ(r->status, 405) << x.method << " " << x.path;
+    EXPECT_EQ(r->get_header_value("Allow"), x.allow) << x.method << " " << x.path;
+  }
+  r = c.Get("/api/nothing");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+  EXPECT_FALSE(r->has_header("Allow"));
 }
 
 }  // namespace

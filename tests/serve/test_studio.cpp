@@ -3,6 +3,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,6 +62,37 @@ TEST_F(StudioPaths, ListsRecordingsAndOpensAClip) {
   EXPECT_EQ(c["positions"].size(), c["frames"].get<std::size_t>() * joints * 3);
   expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"fps", "-3"}})), 400, "fps");
   expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"fps", "6x"}})), 400, "fps");
+}
+
+// A BVH's length unit is the request's (units=), else the library's default
+// (centimetres, as CMU's files); what comes back is always metres.
+TEST_F(StudioPaths, ReadsABvhInTheUnitsAskedAndAnswersInMetres) {
+  auto positions = [&](const std::string& units) {
+    std::map<std::string, std::string> query = {{"path", "cmu-dance/salsa/01.bvh"}, {"fps", "60"}};
+    if (!units.empty()) query["units"] = units;
+    const serve::Response r = studio->handle(get("/api/clip", query));
+    EXPECT_EQ(r.status, 200) << r.body.substr(0, 300);
+    EXPECT_EQ(r.json()["units"], "m");
+    return r.json()["positions"];
+  };
+  const json cm = positions(""), m = positions("m"), mm = positions("mm");
+  ASSERT_EQ(cm, positions("cm"));
+  ASSERT_EQ(m.size(), cm.size());
+  ASSERT_EQ(mm.size(), cm.size());
+  for (std::size_t i = 0; i < cm.size(); i += 97) {
+    ASSERT_NEAR(m[i].get<double>(), 100 * cm[i].get<double>(), 0.01) << i;
+    ASSERT_NEAR(mm[i].get<double>(), cm[i].get<double>() / 10, 1e-4) << i;
+  }
+  for (const std::string bad : {"furlong", "CM", ""})
+    expect_error(studio->handle(get("/api/clip", {{"path", "cmu-dance/salsa/01.bvh"}, {"units", bad}})), 400,
+                 "units: '" + bad + "' is not a length unit");
+  json prime = salsa_phrase("01.bvh", 0, 120);
+  prime["units"] = "parsec";
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}})), 400, "units");
+  prime["units"] = 5;
+  expect_error(studio->handle(post("/api/generate", json{{"prime", prime}})), 400, "units: 5 is not a string");
+  expect_error(studio->handle(post("/api/sessions", json{{"name", "s"}, {"mode", "alternating"}, {"phrase", prime}})),
+               400, "units");
 }
 
 TEST_F(StudioPaths, ServesTheFrontEndAndNothingElse) {
@@ -283,6 +315,11 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   EXPECT_EQ(r.download, "duet-piece.bvh");
   EXPECT_EQ(r.body, format_bvh(clip_to_bvh(generate::export_piece(s).front().clip)));
   EXPECT_TRUE(fs::exists(studio->sessions_folder() / "duet/export/duet-piece.bvh"));
+  // In the unit asked (the default is the artist's phrase's: cm).
+  r = studio->handle(get("/api/export", {{"session", "duet"}, {"units", "m"}}));
+  ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+  EXPECT_EQ(r.body, format_bvh(clip_to_bvh(generate::export_piece(s).front().clip, {.metres_per_unit = 1})));
+  expect_error(studio->handle(get("/api/export", {{"session", "duet"}, {"units", "yd"}})), 400, "units");
   // MP4: the piece as chor render draws it, kept beside the BVH.
   r = studio->handle(get("/api/export", {{"session", "duet"}, {"format", "mp4"}}));
   ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);

@@ -1,0 +1,107 @@
+// Generation from a request: the phrase it primes with (a file or a corpus's
+// clip, its frames, rate and BVH length unit), the sampling settings (the
+// verbs' defaults), and the generate job. Sessions read their phrases and
+// settings here too.
+#include <fmt/format.h>
+
+#include "motion/clip.hpp"
+#include "serve/fields.hpp"
+#include "serve/studio.hpp"
+#include "serve/views.hpp"
+
+namespace chor::serve {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// {path, [clip], [begin], [end], [fps], [units]}; a session's phrase is a file only.
+Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only) const {
+  if (!spec.is_object()) throw HttpError(400, "prime: must be an object {path, begin, end}");
+  Prime p;
+  p.file = resolve(string_field(spec, "path"));
+  if (fs::is_directory(p.file)) p.file /= "corpus.json";
+  if (field(spec, "clip") || p.file.filename() == "corpus.json") {
+    if (file_only) throw HttpError(400, "prime: a session's phrase must be a file (BVH, CSV or clip), not a corpus's clip");
+    p.corpus_clip = static_cast<std::size_t>(int_field(spec, "clip", 0, 0, 1000000));
+  }
+  const long max = static_cast<long>(config_.limits.max_clip_frames);
+  p.range.begin = static_cast<std::size_t>(int_field(spec, "begin", 0, 0, max));
+  if (field(spec, "end")) p.range.end = static_cast<std::size_t>(int_field(spec, "end", {}, 1, max));
+  if (p.range.end && *p.range.end <= p.range.begin)
+    throw HttpError(400, fmt::format("prime: end {} must be after begin {}", *p.range.end, p.range.begin));
+  if (field(spec, "fps")) p.fps_in.push_back(fmt::format("{}", int_field(spec, "fps", {}, 1, 1000)));
+  p.units = units_field(spec, generate::PhraseSource{}.units);  // the library's default BVH unit unless asked
+  return p;
+}
+
+Clip Studio::read_prime_clip(const Prime& p) const {
+  const generate::Model& model = need_model();
+  const ImportOptions options = generate::import_options(p.source());
+  if (!p.corpus_clip) return generate::read_prime(model, p.file, p.range, options);
+  const Clip clip = read_viewed(p.file, p.corpus_clip, options, config_.limits.max_clip_frames);
+  const std::size_t end = p.range.end.value_or(clip.frames());
+  if (p.range.begin >= end || end > clip.frames())
+    throw HttpError(400, fmt::format("prime: frames {}-{} are not within the clip's {} frames", p.range.begin, end,
+                                     clip.frames()));
+  return generate::conform_prime(model, slice_frames(clip, p.range.begin, end), options);
+}
+
+const generate::Model& Studio::need_model() const {
+  if (!model_) throw HttpError(409, "the studio was started without a model (chor studio --model RUN)");
+  return *model_;
+}
+
+generate::Settings Studio::read_settings(const json& body) const {
+  const Limits& l = config_.limits;
+  generate::Settings s;
+  s.frames = int_field(body, "frames", 150, 1, l.max_frames);
+  s.variations = static_cast<int>(int_field(body, "variations", 3, 1, l.max_variations));
+  s.seed = static_cast<std::uint64_t>(int_field(body, "seed", 1, 0, 1L << 53));
+  s.sampling.temperature = number_field(body, "temperature", 1, 0.01, 10);
+  s.sampling.sigma_scale = number_field(body, "sigma_scale", 1, 0, 10);
+  s.sampling.most_likely = bool_field(body, "most_likely", false);
+  s.sampling.noise_frames = number_field(body, "noise_frames", generate::kDefaultNoiseFrames, 0, 1000);
+  s.sampling.component_temperature = number_field(body, "component_temperature", 1, 0.05, 20);
+  const generate::SigmaSchedule breathing = generate::default_sigma_schedule();
+  s.sampling.sigma_schedule = breathing.keys;
+  s.sampling.sigma_repeat = breathing.repeat;
+  if (const json* schedule = field(body, "sigma_schedule"); schedule && !schedule->is_null()) {
+    if (!schedule->is_string())
+      throw HttpError(400, fmt::format("sigma_schedule: {} is not a string like \"0:1,60:1.1\"",
+                                       schedule->dump().substr(0, 40)));
+    const generate::SigmaSchedule asked = generate::parse_sigma_schedule(schedule->get<std::string>(), "sigma_schedule");
+    s.sampling.sigma_schedule = asked.keys;
+    s.sampling.sigma_repeat = asked.repeat;
+  }
+  s.rigid = bool_field(body, "rigid", generate::kDefaultRigid);
+  s.validate();
+  return s;
+}
+
+Response Studio::post_generate(const Request& r, const Captures&) {
+  const json body = parse_body(r.body);
+  need_model();
+  const generate::Settings settings = read_settings(body);
+  const json* spec = field(body, "prime");
+  if (!spec) throw HttpError(400, "prime: missing ({path, begin, end})");
+  const Prime prime = read_prime_spec(*spec, false);
+  Clip prime_clip = read_prime_clip(prime);  // here, so that a bad prime is a 400 now, not a failed job
+  const auto id = jobs_->submit("generate", [this, settings, prime = std::move(prime_clip)](const JobProgress& progress) {
+    const std::vector<Clip> clips = generate::continuations(*model_, prime, settings, progress);
+    json variations = json::array();
+    for (std::size_t k = 0; k < clips.size(); ++k) {
+      json v = clip_view(clips[k]);
+      v["sampler_seed"] = generate::variation_seed(settings.seed, static_cast<int>(k));
+      variations.push_back(std::move(v));
+    }
+    return json{{"prime", clip_view(prime)},
+                {"variations", variations},
+                {"frames", settings.frames},
+                {"seed", settings.seed},
+                {"sampling", generate::sampling_to_json(settings.sampling)}};
+  });
+  if (!id) throw HttpError(503, "the studio is busy with other generations; try again when one is done");
+  return json_response({{"job", *id}}, 202);
+}
+
+}  // namespace chor::serve
