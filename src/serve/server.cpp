@@ -33,6 +33,11 @@ Server::Server(Studio& studio) : studio_(studio), http_(std::make_unique<httplib
   http_->Post(".*", handler);
   http_->Delete(".*", handler);
   http_->set_payload_max_length(studio.limits().max_body);
+  // A response goes out as headers, then body: under Nagle the body waits for
+  // the client's delayed ACK of the headers, about 45 ms a request on a
+  // kept-alive connection (test_soak.cpp's 10,000 requests: minutes; with
+  // TCP_NODELAY on both ends, 3 s).
+  http_->set_tcp_nodelay(true);
   http_->set_read_timeout(10, 0);
   http_->set_write_timeout(30, 0);
   // What httplib answers itself (413 for an oversize body, 400 for a request
