@@ -33,6 +33,14 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 constexpr long kRequests = 10000;
+// 200 MiB over the resident size before the soak (here it peaks about 90 MiB
+// over). Under AddressSanitizer freed memory waits in its quarantine (256 MiB
+// by default) before it is reused, so that build's bound adds it.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr long kMemoryBoundKib = (200 + 256) * 1024;
+#else
+constexpr long kMemoryBoundKib = 200 * 1024;
+#endif
 
 // A field of /proc/self/status in KiB (VmRSS: now, VmHWM: the peak).
 long status_kib(const std::string& key) {
@@ -253,8 +261,8 @@ TEST_F(StudioSoak, TenThousandMixedRequestsAllAnsweredInBoundedMemory) {
       "peak {} MiB\n",
       tally.sent.load(), seconds, tally.finished.load(), tally.cancelled.load(), rss_before / 1024, rss_after / 1024,
       peak / 1024);
-  EXPECT_LT(peak - rss_before, 200 * 1024) << "the peak grew by more than 200 MiB";
-  EXPECT_LT(rss_after - rss_before, 200 * 1024) << "the resident size grew by more than 200 MiB";
+  EXPECT_LT(peak - rss_before, kMemoryBoundKib) << "the peak grew by more than " << kMemoryBoundKib / 1024 << " MiB";
+  EXPECT_LT(rss_after - rss_before, kMemoryBoundKib) << "the resident size grew by more than the bound";
 
   // Every session folder whole: the library reads it back, no temporary beside or inside it.
   int folders = 0;
