@@ -22,6 +22,7 @@ packages=(
   ffmpeg                         # the encoder chor render pipes its frames to (MP4, GIF), and ffprobe for its tests
   libcpp-httplib-dev             # chor studio's local HTTP server (cpp-httplib; Debian's build, found by pkg-config)
   openmpi-bin libopenmpi-dev     # data-parallel training under mpirun (OpenMPI); MPI starts only under a launcher
+  universal-ctags                # the size-limits test measures functions with it (scripts/check_sizes.sh)
 )
 
 sudo_if_needed() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }

@@ -22,6 +22,11 @@ if(CHOR_MPI AND MPIEXEC_EXECUTABLE)
 endif()
 gtest_discover_tests(chor_tests DISCOVERY_TIMEOUT 60)
 
+# The house's size limits: no function in src/ over 80 lines, no file over 600
+# (universal-ctags measures the functions; scripts/setup.sh installs it).
+add_test(NAME Sizes.NoFunctionOver80LinesNoSourceFileOver600
+         COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_sizes.sh ${CMAKE_SOURCE_DIR}/src)
+
 # Python users load corpora with numpy alone: check it with Debian's python3-numpy.
 find_program(CHOR_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(CHOR_SYSTEM_PYTHON)

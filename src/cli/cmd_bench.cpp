@@ -219,6 +219,8 @@ double read_bandwidth_gbs(std::size_t bytes) {
   return gbs;
 }
 
+constexpr int kGenerationRuns = 5;
+
 // Autoregressive generation: each step runs the network one frame, samples
 // the MDN for every stream and feeds the samples back.
 nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, bool bf16) {
@@ -236,9 +238,15 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, boo
     for (int b = 0; b < streams; ++b) nn::sample_frame(L.head, ws.z.data() + b * out, {}, rng, x.data() + b * 75);
   };
   for (int i = 0; i < 5; ++i) step();
-  const auto t0 = Clock::now();
-  for (int i = 0; i < frames; ++i) step();
-  const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+  // The median of timed runs of `frames` frames each, as the reference times
+  // its generation: one run alone moves with every hiccup of a shared machine.
+  std::vector<double> runs;
+  for (int run = 0; run < kGenerationRuns; ++run) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < frames; ++i) step();
+    runs.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  const double t = median(runs);
   const std::string mode = streams == 1 ? "generate" : fmt::format("generate{}", streams);
   nlohmann::json r = report(c, mode.c_str(), streams, 1, frames * streams / t,
                             forward_flops(L, static_cast<double>(frames) * streams) / t / 1e9);
@@ -250,6 +258,8 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, boo
   r["read_bandwidth_gbs"] = gbs;
   r["read_bound_frames_per_s"] = bound;
   r["of_read_bound"] = frames * streams / t / bound;
+  r["timed_runs"] = kGenerationRuns;
+  r["frames_per_run"] = frames;
   r["precision"] = nn::precision_name(packed.precision());
   return r;
 }
