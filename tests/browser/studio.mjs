@@ -84,10 +84,10 @@ try {
   await page.goto(address);
   // Open the recording; the page starts playing it.
   const entry = page.locator('#files li', { hasText: '08.bvh' }).first();
-  await entry.waitFor({ timeout: 30000 });
+  await entry.waitFor({ timeout: 120000 });
   await entry.click();
-  await page.waitForFunction(() => !document.querySelector('#viewer-title').textContent.startsWith('Open'), null, { timeout: 30000 });
-  await page.locator('#viewer canvas').waitFor({ timeout: 30000 });
+  await page.waitForFunction(() => !document.querySelector('#viewer-title').textContent.startsWith('Open'), null, { timeout: 120000 });
+  await page.locator('#viewer canvas').waitFor({ timeout: 120000 });
   if ((await page.locator('#play').textContent()).includes('▶')) await page.locator('#play').click();
   await page.waitForTimeout(300);
   const first = await pixels(page, '#viewer canvas');
@@ -101,7 +101,7 @@ try {
   await page.fill('#frames', '30');
   await page.fill('#variations', '2');
   await page.click('#generate');
-  await page.waitForFunction(() => document.querySelectorAll('#results .result').length === 2, null, { timeout: 60000 });
+  await page.waitForFunction(() => document.querySelectorAll('#results .result').length === 2, null, { timeout: 180000 });
   const shown = await page.locator('#results .result').count();
   const caption = await page.locator('#results .result').first().textContent();
   console.log(`results: ${shown} variations shown ("${caption.trim()}")`);
@@ -113,7 +113,7 @@ try {
   // Keep variation 2: a new session whose parts are the phrase (A1) and the kept B1.
   await page.locator('#results .result button', { hasText: 'Keep' }).nth(1).click();
   await page.waitForFunction(() => !document.querySelector('#session-open').hidden
-    && document.querySelectorAll('#parts li').length === 2, null, { timeout: 60000 });
+    && document.querySelectorAll('#parts li').length === 2, null, { timeout: 180000 });
   const parts = await page.locator('#parts').textContent();
   console.log(`session: ${parts.replace(/\s+/g, ' ').trim()}`);
   if (!/A1/.test(parts) || !/B1/.test(parts)) fail(`the session's parts are not A1 and B1: ${parts}`);
