@@ -36,6 +36,11 @@ add_library(chor_lib
   nn/model.cpp
   train/optimizer.cpp
   train/windows.cpp
+  train/train_config.cpp
+  train/run_folder.cpp
+  train/validation.cpp
+  train/starting_point.cpp
+  train/training_input.cpp
   train/trainer.cpp
   train/dropout.cpp
   train/job.cpp

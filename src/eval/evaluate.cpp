@@ -8,7 +8,8 @@
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
 #include "motion/corpus.hpp"
-#include "train/trainer.hpp"
+#include "train/train_config.hpp"
+#include "train/validation.hpp"
 #include "train/windows.hpp"
 
 namespace chor::eval {

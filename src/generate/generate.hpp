@@ -20,7 +20,7 @@
 #include "motion/pose.hpp"
 #include "nn/model.hpp"
 #include "nn/packed_model.hpp"
-#include "train/trainer.hpp"
+#include "train/run_folder.hpp"
 
 namespace chor::generate {
 

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <random>
 
-#include "train/trainer.hpp"
+#include "train/train_config.hpp"
 
 namespace chor::train {
 

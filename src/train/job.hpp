@@ -7,7 +7,7 @@
 
 #include "motion/corpus.hpp"
 #include "train/collective.hpp"
-#include "train/trainer.hpp"
+#include "train/train_config.hpp"
 
 namespace chor::train {
 

@@ -7,6 +7,7 @@
 #include "common/errors.hpp"
 #include "motion/augment.hpp"
 #include "motion/clip_store.hpp"
+#include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
 #include "tiny_run.hpp"

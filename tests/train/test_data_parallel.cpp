@@ -24,6 +24,7 @@
 #include "motion/import.hpp"
 #include "train/collective.hpp"
 #include "train/gradient_reducer.hpp"
+#include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
 #include "test_util.hpp"

@@ -10,6 +10,7 @@
 #include "common/errors.hpp"
 #include "motion/clip_store.hpp"
 #include "train/dropout.hpp"
+#include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "tiny_run.hpp"
 

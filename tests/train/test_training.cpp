@@ -13,7 +13,9 @@
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
 #include "train/optimizer.hpp"
+#include "train/run_folder.hpp"
 #include "train/trainer.hpp"
+#include "train/training_input.hpp"
 #include "train/windows.hpp"
 #include "test_util.hpp"
 

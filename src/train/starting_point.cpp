@@ -1,0 +1,110 @@
+#include "train/starting_point.hpp"
+
+#include <cmath>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "common/atomic_file.hpp"
+#include "common/errors.hpp"
+#include "motion/clip_store.hpp"
+
+namespace chor::train {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// The weights a fresh run starts from: config.init's best, or new ones.
+std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config,
+                                      const Normalization& normalization) {
+  std::vector<float> params;
+  if (config.init.empty()) {
+    nn::init_parameters(layout, config.seed, params);
+    return params;
+  }
+  const LoadedModel from = load_model(config.init, "best");
+  const std::string coords = from.config.at("train").value("coordinates", "world");
+  if (coords != to_string(config.coords))
+    throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
+                                     to_string(config.coords)));
+  const json ours = to_json(config).at("model"), theirs = from.config.at("train").at("model");
+  if (ours != theirs)
+    throw ParameterError(fmt::format("--init {}: its model {} is not this run's {}", config.init, theirs.dump(), ours.dump()));
+  const json& norm = from.config.at("normalization");
+  for (std::size_t i = 0; i < normalization.mean.size(); ++i)
+    if (std::abs(norm.at("mean").at(i).get<double>() - normalization.mean[i]) > 1e-6 ||
+        std::abs(norm.at("std").at(i).get<double>() - normalization.std[i]) > 1e-6)
+      throw ParameterError(fmt::format("--init {}: it was trained with another normalization (value {}): "
+                                       "fine-tune on the corpus it was trained on",
+                                       config.init, i));
+  return from.params;
+}
+
+StartingPoint read_starting_point(const nn::ModelLayout& layout, const TrainConfig& config,
+                                  const Normalization& normalization, const fs::path& run, bool resume) {
+  StartingPoint p;
+  const fs::path latest = run / "checkpoints" / "latest";
+  if (!resume) {
+    fs::create_directories(run / "checkpoints");
+    p.params = initial_parameters(layout, config, normalization);
+    return p;
+  }
+  if (!fs::exists(latest / "state.json"))
+    throw InputError(run.string(), 0, "", "has no checkpoint to resume from (checkpoints/latest/state.json)");
+  p.state = run_state_from_json(read_json_file(latest / "state.json"), (latest / "state.json").string());
+  p.params = params_from_file(layout, load_safetensors(latest / "model.safetensors"),
+                              (latest / "model.safetensors").string());
+  p.opt = load_optimizer(latest / "optimizer.safetensors", p.params.size());
+  p.carried = recurrent_from_file(latest / "recurrent.safetensors", config.model.layers,
+                                  static_cast<std::size_t>(config.batch) * config.model.hidden);
+  truncate_log(run / "log.jsonl", p.state.step);
+  return p;
+}
+
+void broadcast_starting_point(Collective& comm, StartingPoint& p) {
+  if (comm.size() == 1) return;
+  broadcast_floats(comm, p.params);
+  std::string state = comm.rank() == 0 ? to_json(p.state).dump() : std::string();
+  broadcast_string(comm, state);
+  if (comm.rank() != 0) p.state = run_state_from_json(json::parse(state), "rank 0's checkpoint state");
+  broadcast_floats(comm, p.opt.first);
+  broadcast_floats(comm, p.opt.second);
+  p.opt.step = static_cast<long>(broadcast_count(comm, static_cast<std::uint64_t>(p.opt.step)));
+  const std::size_t layers = broadcast_count(comm, p.carried.h.size());
+  p.carried.h.resize(layers);
+  p.carried.c.resize(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    broadcast_floats(comm, p.carried.h[l]);
+    broadcast_floats(comm, p.carried.c[l]);
+  }
+}
+
+}  // namespace
+
+StartingPoint start_run(Collective& comm, const nn::ModelLayout& layout, const TrainConfig& config,
+                        const Normalization& normalization, const fs::path& run, bool resume,
+                        const std::function<json()>& config_json) {
+  StartingPoint start;
+  on_every_rank(comm, [&] {
+    if (comm.rank() != 0) return;
+    start = read_starting_point(layout, config, normalization, run, resume);
+    // config.json says how to rebuild the model; rewritten on resume for the new step count.
+    write_file_atomic(run / "config.json", config_json().dump(1) + "\n");
+  });
+  broadcast_starting_point(comm, start);
+  return start;
+}
+
+nn::RecurrentState<float> lanes_of(const nn::RecurrentState<float>& all, Shard shard, int hidden) {
+  nn::RecurrentState<float> mine;
+  const auto from = static_cast<std::ptrdiff_t>(shard.first) * hidden, n = static_cast<std::ptrdiff_t>(shard.count) * hidden;
+  for (std::size_t l = 0; l < all.h.size(); ++l) {
+    mine.h.emplace_back(all.h[l].begin() + from, all.h[l].begin() + from + n);
+    mine.c.emplace_back(all.c[l].begin() + from, all.c[l].begin() + from + n);
+  }
+  return mine;
+}
+
+}  // namespace chor::train

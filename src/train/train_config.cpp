@@ -1,0 +1,99 @@
+#include "train/train_config.hpp"
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+#include "common/json_field.hpp"
+
+namespace chor::train {
+
+using nlohmann::json;
+
+void TrainConfig::validate() const {
+  model.validate();
+  optimizer.validate();
+  auto need = [](bool ok, const char* field, const std::string& what) {
+    if (!ok) throw ParameterError(fmt::format("{}: {}", field, what));
+  };
+  need(seq >= 1 && seq <= 100000, "--seq", "must be between 1 and 100000 frames");
+  need(batch >= 1 && batch <= 100000, "--batch", "must be between 1 and 100000 windows");
+  need(steps >= 1, "--steps", "must be at least 1");
+  need(val_every >= 1, "--val-every", "must be at least 1");
+  need(checkpoint_every >= 1, "--checkpoint-every", "must be at least 1");
+  need(log_every >= 1, "--log-every", "must be at least 1");
+  need(val_windows >= 1, "--val-windows", "must be at least 1");
+  need(input_noise >= 0 && input_noise <= 10, "--input-noise", "must be between 0 and 10 (normalized units)");
+  need(auto_condition >= 0 && auto_condition <= 1000, "--auto-condition", "must be between 0 and 1000 frames");
+  need(!(auto_condition > 0 && tbptt), "--auto-condition", "does not combine with --tbptt");
+  need(dropout >= 0 && dropout < 1, "--dropout", "must be a probability at least 0 and below 1");
+  need(dropout == 0 || model.layers > 1, "--dropout", "acts between LSTM layers: needs --layers 2 or more");
+  augment.validate();
+}
+
+// Every setting but the augmentation's.
+static json settings_json(const TrainConfig& c) {
+  const nn::ModelConfig& m = c.model;
+  const OptimizerConfig& o = c.optimizer;
+  return {{"model",
+           {{"input", m.input}, {"hidden", m.hidden}, {"layers", m.layers}, {"mixtures", m.mixtures},
+            {"diagonal_sigma", m.diagonal_sigma}, {"sigma_min", m.sigma_min}, {"cell", "peephole"},
+            {"target", m.delta ? "delta" : "absolute"}, {"loss", m.head == nn::HeadKind::Mdn ? "mdn" : "mse"}}},
+          {"optimizer",
+           {{"kind", to_string(o.kind)}, {"lr", o.lr}, {"rms_decay", o.rms_decay}, {"beta1", o.beta1},
+            {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
+          {"seq", c.seq}, {"batch", c.batch}, {"steps", c.steps}, {"val_every", c.val_every},
+          {"checkpoint_every", c.checkpoint_every}, {"log_every", c.log_every}, {"val_windows", c.val_windows},
+          {"seed", c.seed}, {"tbptt", c.tbptt}, {"input_noise", c.input_noise}, {"auto_condition", c.auto_condition},
+          {"dropout", c.dropout}, {"init", c.init.empty() ? json(nullptr) : json(c.init)},
+          {"coordinates", to_string(c.coords)}};
+}
+
+json to_json(const TrainConfig& c) {
+  json out = settings_json(c);
+  // Only an augmented run says so: other runs' config.json stay as they were.
+  if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
+  return out;
+}
+
+TrainConfig train_config_from_json(const json& j, const std::string& file) {
+  TrainConfig c;
+  const json m = json_field<json>(j, "model", file), o = json_field<json>(j, "optimizer", file);
+  c.model = {json_field<int>(m, "input", file), json_field<int>(m, "hidden", file), json_field<int>(m, "layers", file),
+             json_field<int>(m, "mixtures", file), json_field<bool>(m, "diagonal_sigma", file),
+             json_field<double>(m, "sigma_min", file)};
+  const std::string target = m.value("target", "absolute");
+  if (target != "absolute" && target != "delta") throw InputError(file, 0, "target", "must be absolute or delta");
+  c.model.delta = target == "delta";
+  const std::string loss = m.value("loss", "mdn");
+  if (loss != "mdn" && loss != "mse") throw InputError(file, 0, "loss", "must be mdn or mse");
+  c.model.head = loss == "mdn" ? nn::HeadKind::Mdn : nn::HeadKind::Mse;
+  c.optimizer.kind = parse_optimizer(json_field<std::string>(o, "kind", file));
+  c.optimizer.lr = json_field<double>(o, "lr", file);
+  c.optimizer.rms_decay = json_field<double>(o, "rms_decay", file);
+  c.optimizer.beta1 = json_field<double>(o, "beta1", file);
+  c.optimizer.beta2 = json_field<double>(o, "beta2", file);
+  c.optimizer.eps = json_field<double>(o, "eps", file);
+  c.optimizer.weight_decay = json_field<double>(o, "weight_decay", file);
+  c.optimizer.clip_norm = json_field<double>(o, "clip_norm", file);
+  c.seq = json_field<int>(j, "seq", file);
+  c.batch = json_field<int>(j, "batch", file);
+  c.steps = json_field<long>(j, "steps", file);
+  c.val_every = json_field<int>(j, "val_every", file);
+  c.checkpoint_every = json_field<int>(j, "checkpoint_every", file);
+  c.log_every = json_field<int>(j, "log_every", file);
+  c.val_windows = json_field<int>(j, "val_windows", file);
+  c.seed = json_field<std::uint64_t>(j, "seed", file);
+  c.tbptt = j.value("tbptt", false);
+  c.input_noise = j.value("input_noise", 0.0);
+  c.auto_condition = j.value("auto_condition", 0);
+  c.dropout = j.value("dropout", 0.0);
+  if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
+  const std::string coords = j.value("coordinates", "world");
+  const auto parsed = parse_coordinates(coords);
+  if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not {}", coords, kCoordinateNames));
+  c.coords = *parsed;
+  if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
+  return c;
+}
+
+}  // namespace chor::train
