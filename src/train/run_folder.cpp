@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -71,7 +72,13 @@ LoadedModel load_model(const fs::path& run, const std::string& which) {
   const TrainConfig tc = train_config_from_json(json_field<json>(m.config, "train", cfg.string()), cfg.string());
   m.layout = nn::make_layout(tc.model);
   fs::path weights = run / "checkpoints" / which / "model.safetensors";
-  if (!fs::exists(weights)) weights = run / "checkpoints" / "latest" / "model.safetensors";
+  // A run stopped (or still training) before its first validation has no best
+  // yet. Its latest weights serve, but whoever asked for best must hear it.
+  if (!fs::exists(weights) && which == "best" && fs::exists(run / "checkpoints" / "latest" / "model.safetensors")) {
+    weights = run / "checkpoints" / "latest" / "model.safetensors";
+    fmt::print(stderr, "chor: note: {} has no checkpoints/best yet (written at its first validation and at the end of "
+                       "training): loading checkpoints/latest\n", run.string());
+  }
   const SafeTensorsFile f = load_safetensors(weights);
   m.params = params_from_file(m.layout, f, weights.string());
   const auto it = f.metadata.find("step");

@@ -33,6 +33,9 @@ struct LoadedModel {
   nlohmann::json config;  // config.json as written
   long step = 0;
 };
+// `which` is "best" or "latest". A run without checkpoints/best (stopped
+// before its first validation and its end, which write one) gives its latest
+// weights for "best", and says so on stderr.
 LoadedModel load_model(const std::filesystem::path& run, const std::string& which = "best");
 
 // ---------------------------------------------------------------- config.json
