@@ -48,6 +48,7 @@ add_library(chor_lib
   train/gradient_reducer.cpp
   generate/generate.cpp
   generate/session.cpp
+  generate/session_manifest.cpp
   eval/metrics.cpp
   eval/frechet.cpp
   eval/distribution.cpp

@@ -78,6 +78,10 @@ struct Session {
 // The part ids in their only order: A1 B1 A2 B2 ...
 std::string part_id(std::size_t index);
 
+// The parts a model part at `index` is primed with: the whole piece so far
+// (alternating), or the artist's latest phrase alone (reinterpretation).
+std::vector<std::size_t> primer_indices(SessionMode mode, std::size_t index);
+
 // A new session in `dir` (which must hold none) starting from the artist's
 // phrase, read onto the model's skeleton and rate.
 Session create_session(const std::filesystem::path& dir, const Model& model, SessionMode mode,
@@ -121,7 +125,7 @@ struct ReplayResult {
 };
 std::vector<ReplayResult> replay_session(const Session& session, const Model& model);
 
-// The JSON of a session (session.json's content).
+// The JSON of a session (session.json's content; session_manifest.cpp, as load_session).
 nlohmann::json session_to_json(const Session& session);
 
 }  // namespace chor::generate

@@ -1,0 +1,291 @@
+// session.json: a Session to JSON and back. Reading checks everything a hand
+// edit could break, naming the field by its path (parts[2].chosen).
+#include "generate/session.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "common/errors.hpp"
+#include "common/json_field.hpp"
+#include "motion/bvh.hpp"
+#include "motion/clip_store.hpp"
+
+namespace chor::generate {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kFormat = "chor.session";
+constexpr int kVersion = 1;
+
+// ------------------------------------------------------------------ JSON out
+
+json range_to_json(const FrameRange& r) { return {r.begin, r.end ? json(*r.end) : json(nullptr)}; }
+
+json phrase_to_json(const PhraseSource& p) {
+  return {{"path", p.file.string()},
+          {"range", range_to_json(p.range)},
+          {"import",
+           {{"fps_in", p.fps_in},
+            {"units", p.units},
+            {"joint_map", p.joint_map.empty() ? json(nullptr) : json(p.joint_map.string())}}}};
+}
+
+json generation_to_json(const GenerationRecord& g) {
+  const Settings& s = g.settings;
+  return {{"model", {{"run", g.run}, {"checkpoint", g.checkpoint}, {"step", g.step}, {"parameters", g.parameters}}},
+          {"primed_by", g.primed_by},
+          {"prime_frames", g.prime_frames},
+          {"frames", s.frames},
+          {"variations", s.variations},
+          {"seed", s.seed},
+          {"sampling", sampling_to_json(s.sampling)},
+          {"bf16", s.bf16},
+          {"hold_bones", s.hold_bones},
+          {"rigid", s.rigid},
+          {"compute", {{"threads", g.threads}, {"precision", g.precision}, {"kernels", g.kernels}}}};
+}
+
+json part_to_json(const Part& p) {
+  json j = {{"id", p.id}, {"kind", p.kind == PartKind::Human ? "human" : "model"}, {"frames", p.frames}};
+  if (p.kind == PartKind::Human) {
+    j["clip"] = p.clip;
+    j["provenance"] = phrase_to_json(*p.phrase);
+    return j;
+  }
+  json candidates = json::array();
+  for (const Candidate& c : p.candidates)
+    candidates.push_back({{"clip", c.clip}, {"variation", c.variation}, {"sampler_seed", c.sampler_seed}});
+  j["candidates"] = candidates;
+  j["chosen"] = p.chosen;
+  j["provenance"] = generation_to_json(*p.generation);
+  return j;
+}
+
+// ------------------------------------------------------------------- JSON in
+
+// Reads session.json's fields, naming each by its path (parts[2].chosen) in errors.
+struct ManifestReader {
+  std::string file;
+
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw InputError(file, 0, field, what);
+  }
+  template <typename T>
+  T get(const json& object, const std::string& path, const char* key) const {
+    const std::string field = path.empty() ? std::string(key) : path + "." + key;
+    if (!object.is_object() || !object.contains(key)) fail(field, "missing");
+    return json_value<T>(object.at(key), file, field);
+  }
+  long positive(const json& object, const std::string& path, const char* key) const {
+    const long v = get<long>(object, path, key);
+    if (v < 1) fail(path + "." + key, fmt::format("{} is not a positive count", v));
+    return v;
+  }
+};
+
+FrameRange read_range(const ManifestReader& r, const json& j, const std::string& field) {
+  if (!j.is_array() || j.size() != 2 || !j[0].is_number_unsigned() || !(j[1].is_null() || j[1].is_number_unsigned()))
+    r.fail(field, "must be [START, END] or [START, null] (frames of the file)");
+  FrameRange range{j[0].get<std::size_t>(), {}};
+  if (!j[1].is_null()) range.end = j[1].get<std::size_t>();
+  if (range.end && *range.end <= range.begin) r.fail(field, "needs START < END");
+  return range;
+}
+
+PhraseSource read_phrase(const ManifestReader& r, const json& j, const std::string& path) {
+  PhraseSource p;
+  p.file = r.get<std::string>(j, path, "path");
+  p.range = read_range(r, r.get<json>(j, path, "range"), path + ".range");
+  const json import = r.get<json>(j, path, "import");
+  const std::string at = path + ".import";
+  p.fps_in = r.get<std::vector<std::string>>(import, at, "fps_in");
+  p.units = r.get<std::string>(import, at, "units");
+  if (import.contains("joint_map") && !import["joint_map"].is_null())
+    p.joint_map = r.get<std::string>(import, at, "joint_map");
+  try {  // the options must still mean something (the joint map is read only to replay)
+    for (const std::string& f : p.fps_in) parse_fps_override(f);
+    metres_per_unit(p.units);
+  } catch (const ParameterError& e) {
+    r.fail(at, e.what());
+  }
+  return p;
+}
+
+GenerationRecord read_generation(const ManifestReader& r, const json& j, const std::string& path) {
+  GenerationRecord g;
+  const json model = r.get<json>(j, path, "model");
+  g.run = r.get<std::string>(model, path + ".model", "run");
+  g.checkpoint = r.get<std::string>(model, path + ".model", "checkpoint");
+  g.step = r.get<long>(model, path + ".model", "step");
+  g.parameters = r.get<std::string>(model, path + ".model", "parameters");
+  g.primed_by = r.get<std::vector<std::string>>(j, path, "primed_by");
+  g.prime_frames = r.get<std::size_t>(j, path, "prime_frames");
+  Settings& s = g.settings;
+  s.frames = r.positive(j, path, "frames");
+  s.variations = static_cast<int>(r.positive(j, path, "variations"));
+  s.seed = r.get<std::uint64_t>(j, path, "seed");
+  const json sampling = r.get<json>(j, path, "sampling");
+  s.sampling.temperature = r.get<double>(sampling, path + ".sampling", "temperature");
+  s.sampling.sigma_scale = r.get<double>(sampling, path + ".sampling", "sigma_scale");
+  s.sampling.most_likely = r.get<bool>(sampling, path + ".sampling", "most_likely");
+  // Sessions made before correlated noise sampled independently.
+  if (sampling.contains("noise_frames")) s.sampling.noise_frames = r.get<double>(sampling, path + ".sampling", "noise_frames");
+  // Sessions made before these sampled with neither.
+  if (sampling.contains("component_temperature"))
+    s.sampling.component_temperature = r.get<double>(sampling, path + ".sampling", "component_temperature");
+  if (sampling.contains("sigma_schedule"))
+    for (const auto& [seconds, factor] :
+         r.get<std::vector<std::pair<double, double>>>(sampling, path + ".sampling", "sigma_schedule"))
+      s.sampling.sigma_schedule.push_back({seconds, factor});
+  if (sampling.contains("sigma_repeat")) s.sampling.sigma_repeat = r.get<bool>(sampling, path + ".sampling", "sigma_repeat");
+  s.bf16 = r.get<bool>(j, path, "bf16");
+  s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
+  s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");
+  try {
+    s.validate();
+  } catch (const ParameterError& e) {
+    r.fail(path, e.what());
+  }
+  const json compute = r.get<json>(j, path, "compute");
+  g.threads = static_cast<int>(r.positive(compute, path + ".compute", "threads"));
+  g.precision = r.get<std::string>(compute, path + ".compute", "precision");
+  g.kernels = r.get<std::string>(compute, path + ".compute", "kernels");
+  return g;
+}
+
+// A part's clip file: under parts/ of the session (a hand edit must not reach elsewhere), and there.
+std::string read_clip_path(const ManifestReader& r, const Session& s, const json& j, const std::string& path) {
+  const std::string rel = r.get<std::string>(j, path, "clip");
+  const fs::path p(rel);
+  const bool inside = p.is_relative() && p.begin() != p.end() && *p.begin() == "parts" &&
+                      std::none_of(p.begin(), p.end(), [](const fs::path& e) { return e == ".."; });
+  if (!inside || p.extension() != ".json")
+    r.fail(path + ".clip", fmt::format("'{}' is not a parts/NAME.json clip", rel));
+  if (!fs::exists(s.dir / p)) r.fail(path + ".clip", fmt::format("{} is missing", (s.dir / p).string()));
+  return rel;
+}
+
+std::vector<Candidate> read_candidates(const ManifestReader& r, const Session& s, const json& j,
+                                       const std::string& path) {
+  const json list = r.get<json>(j, path, "candidates");
+  if (!list.is_array() || list.empty()) r.fail(path + ".candidates", "must list at least one variation");
+  std::vector<Candidate> out;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const std::string at = fmt::format("{}.candidates[{}]", path, k);
+    Candidate c{read_clip_path(r, s, list[k], at), r.get<int>(list[k], at, "variation"),
+                r.get<std::uint64_t>(list[k], at, "sampler_seed")};
+    if (c.variation != static_cast<int>(k) + 1)
+      r.fail(at + ".variation", fmt::format("is {}; the variations go 1, 2, ... in order", c.variation));
+    out.push_back(c);
+  }
+  return out;
+}
+
+// The chosen clip, which must be on the session's skeleton and rate with the frames the manifest says.
+Clip load_part_clip(const ManifestReader& r, const Session& s, const Part& p, const std::string& path) {
+  Clip clip = load_clip(s.dir / p.chosen_file());
+  const std::string field = path + (p.kind == PartKind::Human ? ".clip" : fmt::format(".candidates[{}]", p.chosen - 1));
+  if (clip.joints() != s.joints || clip.fps != s.fps)
+    r.fail(field, fmt::format("{} has {} joints at {:g} fps; the session's model has {} at {:g}", p.chosen_file(),
+                              clip.joints(), clip.fps, s.joints, s.fps));
+  if (!s.parts.empty() && !clip.skeleton.same_joints(s.parts.front().chosen_clip.skeleton))
+    r.fail(field, fmt::format("{} is not on the skeleton of {}", p.chosen_file(), s.parts.front().chosen_file()));
+  if (clip.frames() != p.frames)
+    r.fail(path + ".frames", fmt::format("says {}, but {} holds {} frames", p.frames, p.chosen_file(), clip.frames()));
+  if (p.kind == PartKind::Human && clip.frames() < kMinPrimeFrames)
+    r.fail(path + ".frames", fmt::format("an artist's phrase needs at least {} frames", kMinPrimeFrames));
+  return clip;
+}
+
+// A model part's primers must be those its mode prescribes, as chosen now.
+void check_primers(const ManifestReader& r, const Session& s, const Part& p, const std::string& path) {
+  std::vector<std::string> want;
+  for (std::size_t i : primer_indices(s.mode, s.parts.size())) want.push_back(s.parts[i].id);
+  if (p.generation->primed_by != want)
+    r.fail(path + ".provenance.primed_by", fmt::format("is [{}]; in {} mode {} continues [{}]",
+                                                       fmt::join(p.generation->primed_by, ", "), to_string(s.mode),
+                                                       p.id, fmt::join(want, ", ")));
+  if (p.generation->settings.variations != static_cast<int>(p.candidates.size()))
+    r.fail(path + ".provenance.variations", fmt::format("is {}, but the part lists {} candidate(s)",
+                                                        p.generation->settings.variations, p.candidates.size()));
+  if (p.generation->settings.frames != static_cast<long>(p.frames))
+    r.fail(path + ".provenance.frames",
+           fmt::format("is {}, the part's frames {}", p.generation->settings.frames, p.frames));
+}
+
+Part read_part(const ManifestReader& r, const Session& s, const json& j, std::size_t index) {
+  const std::string path = fmt::format("parts[{}]", index);
+  Part p;
+  p.id = r.get<std::string>(j, path, "id");
+  if (p.id != part_id(index))
+    r.fail(path + ".id", fmt::format("'{}' where {} must come (parts go A1 B1 A2 B2 ...)", p.id, part_id(index)));
+  const std::string kind = r.get<std::string>(j, path, "kind");
+  const std::string want = index % 2 == 0 ? "human" : "model";
+  if (kind != want)
+    r.fail(path + ".kind", fmt::format("'{}' where {} must be {} ('human': the artist's A, 'model': the model's B)",
+                                       kind, p.id, want));
+  p.kind = index % 2 == 0 ? PartKind::Human : PartKind::Model;
+  p.frames = static_cast<std::size_t>(r.positive(j, path, "frames"));
+  const json provenance = r.get<json>(j, path, "provenance");
+  if (p.kind == PartKind::Human) {
+    p.clip = read_clip_path(r, s, j, path);
+    p.phrase = read_phrase(r, provenance, path + ".provenance");
+  } else {
+    p.candidates = read_candidates(r, s, j, path);
+    p.chosen = r.get<int>(j, path, "chosen");
+    if (p.chosen < 1 || p.chosen > static_cast<int>(p.candidates.size()))
+      r.fail(path + ".chosen",
+             fmt::format("{} is not between 1 and {} (the variations)", p.chosen, p.candidates.size()));
+    p.generation = read_generation(r, provenance, path + ".provenance");
+    check_primers(r, s, p, path);
+  }
+  p.chosen_clip = load_part_clip(r, s, p, path);
+  return p;
+}
+
+}  // namespace
+
+json session_to_json(const Session& s) {
+  json parts = json::array();
+  for (const Part& p : s.parts) parts.push_back(part_to_json(p));
+  return {{"format", kFormat}, {"version", kVersion},       {"mode", to_string(s.mode)},
+          {"model", {{"run", s.run}, {"checkpoint", s.checkpoint}}},
+          {"fps", s.fps},      {"joints", s.joints},        {"parts", parts}};
+}
+
+Session load_session(const fs::path& dir) {
+  const fs::path file = dir / "session.json";
+  const ManifestReader r{file.string()};
+  if (!fs::exists(file)) r.fail("", "no session here (chor session new starts one)");
+  const json j = read_json_file(file);
+  if (!j.is_object()) r.fail("", "is not a JSON object");
+  if (r.get<std::string>(j, "", "format") != kFormat) r.fail("format", fmt::format("is not '{}'", kFormat));
+  if (const int v = r.get<int>(j, "", "version"); v != kVersion)
+    r.fail("version", fmt::format("{} is not {} (the version this chor reads)", v, kVersion));
+  Session s;
+  s.dir = dir;
+  try {
+    s.mode = parse_session_mode(r.get<std::string>(j, "", "mode"));
+  } catch (const ParameterError&) {
+    r.fail("mode", fmt::format("'{}' is not alternating or reinterpretation", j["mode"].get<std::string>()));
+  }
+  const json model = r.get<json>(j, "", "model");
+  s.run = r.get<std::string>(model, "model", "run");
+  s.checkpoint = r.get<std::string>(model, "model", "checkpoint");
+  if (s.checkpoint != "best" && s.checkpoint != "latest") r.fail("model.checkpoint", "is not best or latest");
+  s.fps = r.get<double>(j, "", "fps");
+  if (!(s.fps > 0) || !std::isfinite(s.fps)) r.fail("fps", "must be a positive number");
+  s.joints = static_cast<std::size_t>(r.positive(j, "", "joints"));
+  const json parts = r.get<json>(j, "", "parts");
+  if (!parts.is_array() || parts.empty()) r.fail("parts", "must list the parts, A1 first");
+  for (std::size_t i = 0; i < parts.size(); ++i) s.parts.push_back(read_part(r, s, parts[i], i));
+  return s;
+}
+
+}  // namespace chor::generate
