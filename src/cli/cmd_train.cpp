@@ -183,49 +183,50 @@ void run_train(TrainArgs& a, train::Collective& job) {
                 fmt::format("this model ({}, step {})", config.model.head == nn::HeadKind::Mdn ? "MDN" : "MSE", m.step));
 }
 
-}  // namespace
-
-void add_train_command(CLI::App& app) {
-  auto a = std::make_shared<TrainArgs>();
-  train::TrainConfig& c = a->config;
-  CLI::App* cmd = app.add_subcommand("train", "Train the chor-rnn model (peephole LSTM + MDN) on a corpus");
-  cmd->add_option("corpus", a->corpus, "Corpus folder (from chor import)")->required();
-  cmd->add_option("-o,--output", a->run, "Run folder to write")->required();
-  cmd->add_option("--preset", a->preset,
-                  "A whole recipe, which the options given beside it override: chor (root-relative coordinates, "
-                  "3x256, 8 components, windows of 64 x 16: what measures best) or paper (the paper's setup: world "
-                  "positions, 3x1024, 20 components, windows of 1024 x 512)")
-      ->capture_default_str();
+// The network and what it models.
+void add_model_options(CLI::App* cmd, TrainArgs& a) {
+  train::TrainConfig& c = a.config;
   cmd->add_option("--layers", c.model.layers, "LSTM layers")->capture_default_str();
   cmd->add_option("--hidden", c.model.hidden, "Cells per LSTM layer (preset chor: 256; paper: 1024)");
   cmd->add_option("--mixtures", c.model.mixtures, "MDN components (preset chor: 8; paper: 20)");
   cmd->add_flag("--diagonal-sigma", c.model.diagonal_sigma, "A sigma per component and dimension (default: one per component, as the paper)");
   cmd->add_option("--sigma-min", c.model.sigma_min, "Floor of the MDN widths, in normalized units")->capture_default_str();
-  cmd->add_option("--loss", a->loss,
+  cmd->add_option("--loss", a.loss,
                   "mdn (the paper's model), mse (a plain regression LSTM, Figure 3's baseline) or constant-velocity "
                   "(eq. 7, no training: only measured)")
       ->capture_default_str()
       ->check(CLI::IsMember({"mdn", "mse", "constant-velocity"}));
-  cmd->add_option("--target", a->target,
+  cmd->add_option("--target", a.target,
                   "What the MDN models: absolute (the next frame, as the paper) or delta (the motion to it)")
       ->capture_default_str()
       ->check(CLI::IsMember({"absolute", "delta"}));
-  cmd->add_option("--coords", a->coords,
+  cmd->add_option("--coords", a.coords,
                   "What a frame holds: world (joint positions, the paper's), root-relative (the pose relative to "
                   "the root, with the root's height and floor velocity), which cannot drift apart in long generation, "
                   "or rotations (each joint's rotation and the root's motion, decoded by forward kinematics), which "
                   "cannot stretch the body either (needs a skeleton with rest offsets: BVH); preset chor: "
                   "root-relative, paper: world")
       ->check(CLI::IsMember({"world", "root-relative", "rotations"}));
+}
+
+// Windows, steps and the optimizer; returns --steps (a resumed run may be given more).
+CLI::Option* add_optimization_options(CLI::App* cmd, TrainArgs& a) {
+  train::TrainConfig& c = a.config;
   cmd->add_option("--seq", c.seq, "Frames per training window (BPTT length; preset chor: 64, paper: 1024)");
   cmd->add_option("--batch", c.batch, "Windows per step (preset chor: 16, paper: 512)");
-  auto* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();
-  cmd->add_option("--optimizer", a->optimizer, "rmsprop (the paper's) or adam")->capture_default_str()
+  CLI::Option* steps = cmd->add_option("--steps", c.steps, "Training steps in all")->capture_default_str();
+  cmd->add_option("--optimizer", a.optimizer, "rmsprop (the paper's) or adam")->capture_default_str()
       ->check(CLI::IsMember({"rmsprop", "adam"}));
   cmd->add_option("--lr", c.optimizer.lr, "Learning rate")->capture_default_str();
   cmd->add_option("--clip", c.optimizer.clip_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
   cmd->add_option("--weight-decay", c.optimizer.weight_decay, "L2 weight decay")->capture_default_str();
   cmd->add_flag("--tbptt", c.tbptt, "Truncated BPTT: carry the LSTM state across consecutive windows of each clip");
+  return steps;
+}
+
+// What makes a model hold up in long generation, and fine-tuning.
+void add_long_generation_options(CLI::App* cmd, TrainArgs& a) {
+  train::TrainConfig& c = a.config;
   cmd->add_option("--input-noise", c.input_noise,
                   "Denoising: noise (std, normalized units) added to the frames the network reads, so it learns to "
                   "pull drifted frames back (long generation); 0: off")
@@ -238,23 +239,46 @@ void add_train_command(CLI::App& app) {
                   "Inverted dropout with this probability on the outputs of each LSTM layer below the top one, as "
                   "PyTorch's nn.LSTM(dropout=p) (regularization); training only; 0: off")
       ->capture_default_str();
-  cmd->add_option("--augment", a->augment,
+  cmd->add_option("--augment", a.augment,
                   "Copies of the training clips, comma-separated: mirror (left-right, joints swapped), yaw (each copy "
                   "turned about the vertical), tempo (10 % slower and faster); or none")
       ->capture_default_str();
-  cmd->add_option("--mirror-map", a->mirror_map,
+  cmd->add_option("--mirror-map", a.mirror_map,
                   "JSON {\"HandLeft\": \"HandRight\", ...} pairing the joints for --augment mirror (default: from "
                   "their names)");
   cmd->add_option("--init", c.init, "Start from the best weights of this run (fine-tuning; same model and corpus)");
+}
+
+// How often to validate, checkpoint and log; the seed; the data-parallel buckets.
+void add_schedule_options(CLI::App* cmd, TrainArgs& a) {
+  train::TrainConfig& c = a.config;
   cmd->add_option("--val-every", c.val_every, "Steps between validations")->capture_default_str();
   cmd->add_option("--val-windows", c.val_windows, "Validation windows")->capture_default_str();
   cmd->add_option("--checkpoint-every", c.checkpoint_every, "Steps between checkpoints")->capture_default_str();
   cmd->add_option("--log-every", c.log_every, "Steps between log lines")->capture_default_str();
   cmd->add_option("--seed", c.seed, "Seed of the initial weights and the window sampling")->capture_default_str();
-  cmd->add_option("--bucket-mb", a->bucket_mb,
+  cmd->add_option("--bucket-mb", a.bucket_mb,
                   "Under mpirun: MiB of gradients per sum over the ranks (summed while the backward pass goes on)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("train", "Train the chor-rnn model (peephole LSTM + MDN) on a corpus");
+  auto a = std::make_shared<TrainArgs>();  // the callback's: it outlives this function
+  cmd->add_option("corpus", a->corpus, "Corpus folder (from chor import)")->required();
+  cmd->add_option("-o,--output", a->run, "Run folder to write")->required();
+  cmd->add_option("--preset", a->preset,
+                  "A whole recipe, which the options given beside it override: chor (root-relative coordinates, "
+                  "3x256, 8 components, windows of 64 x 16: what measures best) or paper (the paper's setup: world "
+                  "positions, 3x1024, 20 components, windows of 1024 x 512)")
+      ->capture_default_str();
+  add_model_options(cmd, *a);
+  CLI::Option* steps = add_optimization_options(cmd, *a);
+  add_long_generation_options(cmd, *a);
+  add_schedule_options(cmd, *a);
   cmd->add_flag("--resume", a->resume, "Continue the run in --output from its latest checkpoint");
   cmd->add_flag("--force", a->force, "Replace an existing run");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
