@@ -24,8 +24,8 @@ std::atomic<bool> enabled{enabled_by_environment()};
 
 // acc[r] += x[r, 0..K) times a panel [K][4 gates][16 units]. With one or two
 // rows, odd k go to a second set of accumulators: a single chain per register
-// would wait on the FMA latency at every k.
-
+// would wait on the FMA latency at every k. The panels are prefetched
+// kPrefetchAhead floats ahead (simd.hpp).
 template <int R>
 CHOR_AVX512 inline void accumulate_panel(__m512 (&acc)[R][4], const float* panel, int K, const float* x,
                                          std::size_t ldx) {
@@ -85,7 +85,6 @@ CHOR_AVX512 void forward_tile(const float* panel, const float* input_panel, int 
   accumulate_panel<R>(acc, panel, H, h_prev, H);
   cell_update<R>(acc, H, g, w, c_prev, c, tc, h, unit);
 }
-
 
 using ForwardTile = void (*)(const float*, const float*, int, const float*, int, const float*, float*,
                              const LstmWeights<const float>&, const float*, float*, float*, float*, int);
