@@ -9,7 +9,24 @@
 
 #include <gtest/gtest.h>
 
+#include "common/errors.hpp"
+
 namespace chor::test {
+
+// Runs `f`, which must throw an InputError naming `file` and `field`; returns
+// its message for further checks ("" and a failure when it did not throw).
+template <typename F>
+std::string expect_input_error(F&& f, const std::string& file, const std::string& field) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), file);
+    EXPECT_EQ(e.field(), field);
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError naming " << file << " and " << field;
+  return "";
+}
 
 inline std::filesystem::path shared_data(const std::string& rel) {
   std::filesystem::path p = std::filesystem::path(CHOR_SHARED_DATA) / rel;

@@ -21,7 +21,7 @@ WindowSet validation_set(const ModelFrames& frames, int seq, int max_windows) {
 
 // Each rank of a job measures its share of the windows; the sums are the job's.
 ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const WindowSet& v,
-                             int batch, bool bf16 = false, Collective& comm = single_process()) {
+                             int batch, bool bf16, Collective& comm) {
   ValidationMetrics m;
   m.windows = v.refs.size();
   if (v.refs.empty()) return m;

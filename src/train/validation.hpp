@@ -66,10 +66,9 @@ WindowSet window_set(Sequences seqs, int seq, int max_windows);
 WindowSet validation_set(const ModelFrames& frames, int seq, int max_windows);
 
 // Each rank of a job measures its share of the windows; the sums are the job's.
-// (The definition gives bf16 and comm their defaults, false and this process
-// alone, for validation.cpp's own callers.)
+// bf16: the forward passes in bfloat16 products (nn::Precision::BFloat16).
 ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<float>& params, const WindowSet& v,
-                             int batch, bool bf16, Collective& comm);
+                             int batch, bool bf16 = false, Collective& comm = single_process());
 // The baselines on `v`, the previous frame's Gaussian fitted on `train`.
 RunMetrics baselines_on(const Sequences& train, const WindowSet& v);
 

@@ -2,6 +2,7 @@
 
 #include "common/errors.hpp"
 #include "common/npy.hpp"
+#include "test_util.hpp"
 
 namespace chor {
 
@@ -26,13 +27,7 @@ TEST(Npy, RejectsWrongDtypeAndTruncatedData) {
   std::string bytes = encode_npy({2}, values.data());
   EXPECT_THROW(decode_npy_u8(bytes, "x.npy"), InputError);
   bytes.pop_back();
-  try {
-    decode_npy_f32(bytes, "x.npy");
-    FAIL() << "truncated data accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "x.npy");
-    EXPECT_EQ(e.field(), "data");
-  }
+  test::expect_input_error([&] { decode_npy_f32(bytes, "x.npy"); }, "x.npy", "data");  // truncated data
   EXPECT_THROW(decode_npy_f32("not numpy at all", "y.npy"), InputError);
 }
 

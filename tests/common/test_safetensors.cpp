@@ -247,13 +247,7 @@ TEST(SafeTensors, RejectsMetadataThatIsNotStrings) {
 TEST(SafeTensors, ValuesCheckDtypeAndSize) {
   const double x[2] = {1., 2.};
   const SafeTensor t = make_f64("w", {2}, x);
-  try {
-    as_f32(t, "m.safetensors");
-    FAIL() << "F64 read as F32";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "m.safetensors");
-    EXPECT_EQ(e.field(), "w");
-  }
+  test::expect_input_error([&] { as_f32(t, "m.safetensors"); }, "m.safetensors", "w");  // F64 is not F32
   EXPECT_THROW(as_f64(SafeTensor{"u", "U8", {8}, std::string(8, '\0')}, "m"), InputError);
   EXPECT_THROW(as_f64(SafeTensor{"short", "F64", {2}, std::string(8, '\0')}, "m"), InputError);
 }

@@ -13,6 +13,7 @@
 #include "eval/frechet.hpp"
 #include "eval/metrics.hpp"
 #include "synthetic_clip.hpp"
+#include "test_util.hpp"
 
 namespace chor::eval {
 namespace {
@@ -308,16 +309,10 @@ TEST(EvalDistribution, FootContactIsZeroForPlantedFeetAndGrowsWhenTheySkate) {
 
 TEST(EvalDistribution, TheSmplMapNamesTheJointsASkeletonLacks) {
   const Skeleton leg{{"SpineBase", "HipLeft", "KneeLeft"}, {-1, 0, 1}, {}};
-  try {
-    smpl_map(leg, "corpus.json");
-    ADD_FAILURE() << "a leg has no SMPL map";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "corpus.json");
-    EXPECT_EQ(e.field(), "skeleton");
-    EXPECT_NE(std::string(e.what()).find("SpineMid"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("HandRight"), std::string::npos) << e.what();
-    EXPECT_EQ(std::string(e.what()).find("KneeLeft,"), std::string::npos) << "present joints are not named";
-  }
+  const std::string what = test::expect_input_error([&] { smpl_map(leg, "corpus.json"); }, "corpus.json", "skeleton");
+  EXPECT_NE(what.find("SpineMid"), std::string::npos) << what;
+  EXPECT_NE(what.find("HandRight"), std::string::npos) << what;
+  EXPECT_EQ(what.find("KneeLeft,"), std::string::npos) << "present joints are not named";
   // Collars are midpoints of two Kinect joints.
   const SmplMap m = smpl_map(kinect25_skeleton(), "test");
   EXPECT_EQ(m.sources[13][0], 20);  // SpineShoulder
