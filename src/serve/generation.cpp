@@ -54,17 +54,15 @@ const generate::Model& Studio::need_model() const {
 generate::Settings Studio::read_settings(const json& body) const {
   const Limits& l = config_.limits;
   generate::Settings s;
+  s.sampling = generate::verb_sampling();  // the verbs' defaults: correlated draws, breathing widths
   s.frames = int_field(body, "frames", 150, 1, l.max_frames);
   s.variations = static_cast<int>(int_field(body, "variations", 3, 1, l.max_variations));
   s.seed = static_cast<std::uint64_t>(int_field(body, "seed", 1, 0, 1L << 53));
   s.sampling.temperature = number_field(body, "temperature", 1, 0.01, 10);
   s.sampling.sigma_scale = number_field(body, "sigma_scale", 1, 0, 10);
   s.sampling.most_likely = bool_field(body, "most_likely", false);
-  s.sampling.noise_frames = number_field(body, "noise_frames", generate::kDefaultNoiseFrames, 0, 1000);
+  s.sampling.noise_frames = number_field(body, "noise_frames", s.sampling.noise_frames, 0, 1000);
   s.sampling.component_temperature = number_field(body, "component_temperature", 1, 0.05, 20);
-  const generate::SigmaSchedule breathing = generate::default_sigma_schedule();
-  s.sampling.sigma_schedule = breathing.keys;
-  s.sampling.sigma_repeat = breathing.repeat;
   if (const json* schedule = field(body, "sigma_schedule"); schedule && !schedule->is_null()) {
     if (!schedule->is_string())
       throw HttpError(400, fmt::format("sigma_schedule: {} is not a string like \"0:1,60:1.1\"",
