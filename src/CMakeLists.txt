@@ -17,6 +17,7 @@ add_library(chor_motion OBJECT
   motion/bvh_write.cpp
   motion/kinect_csv.cpp
   motion/retarget.cpp
+  motion/joint_conventions.cpp
   motion/resample.cpp
   motion/clip_store.cpp
   motion/corpus.cpp

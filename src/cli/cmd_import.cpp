@@ -1,6 +1,8 @@
 // chor import: recordings -> clips on one skeleton and rate -> a corpus on disk.
 #include <cstdio>
 #include <filesystem>
+#include <set>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -30,6 +32,7 @@ struct ImportArgs {
   std::uint64_t seed = 1;
   bool force = false;
   bool quiet = false;
+  bool show_map = false;
 };
 
 // A clip's name in the corpus: the input folder's name and the path below it,
@@ -57,14 +60,27 @@ ImportOptions to_options(const ImportArgs& a) {
   return o;
 }
 
+// Each distinct map once: its convention and synthesised joints, and with
+// --show-map every joint's sources and the rule that chose them.
+void report_map(const MapChoice& map, const ImportArgs& a, std::set<std::string>& shown) {
+  if (map.map.targets.empty()) return;  // the file was on Kinect25 already
+  const std::string text = describe(map);
+  if (!shown.insert(text).second) return;
+  if (a.show_map) fmt::print("{}", text);
+  else if (!a.quiet) fmt::print(stderr, "{}\n", text.substr(0, text.find('\n')));
+}
+
 void run_import(const ImportArgs& a) {
   const ImportOptions options = to_options(a);
   std::vector<fs::path> inputs(a.inputs.begin(), a.inputs.end());
   const std::vector<fs::path> files = collect_motion_files(inputs);
   if (files.empty()) throw ParameterError("no motion files (.bvh, .csv, chor clip .json) found in the inputs");
   std::vector<Clip> clips;
+  std::set<std::string> maps_shown;
   for (const fs::path& f : files) {
-    Clip c = import_clip(f, options);
+    MapChoice map;
+    Clip c = import_clip(f, options, &map);
+    report_map(map, a, maps_shown);
     c.name = clip_name(f, a.inputs);
     if (!a.quiet)
       fmt::print(stderr, "  {:<40} {:>6} frames at {:g} fps (from {:g} fps)\n", c.name, c.frames(), c.fps,
@@ -95,7 +111,9 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--skeleton", args->skeleton, "kinect25 (the paper's 25 joints) or native")
       ->capture_default_str()
       ->check(CLI::IsMember({"kinect25", "native"}));
-  cmd->add_option("--joint-map", args->joint_map, "JSON map {\"KinectJoint\": \"sourceJoint\" | [..]} for BVH skeletons")
+  cmd->add_option("--joint-map", args->joint_map,
+                  "JSON map {\"KinectJoint\": \"sourceJoint\" | [..]} for BVH skeletons "
+                  "(default: the naming convention the joints fit)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--units", args->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--val-fraction", args->val_fraction, "Share of frames held out for validation")->capture_default_str();
@@ -105,6 +123,8 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Seed of the validation choice")->capture_default_str();
   cmd->add_flag("--force", args->force, "Replace an existing corpus");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only the summary");
+  cmd->add_flag("--show-map", args->show_map,
+                "Print the map onto Kinect25 chosen for each skeleton: every joint's sources and the rule that chose them");
   cmd->callback([args] { run_import(*args); });
 }
 

@@ -110,8 +110,9 @@ Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options) 
       throw InputError(file, 0, "skeleton",
                        fmt::format("the prime's {} joints are not the model's {} ({} skeleton of {})", clip.joints(),
                                    model.skeleton.size(), model.skeleton_name, model.run.string()));
+    const MapChoice map = kinect25_map_of(clip, options);  // its errors name the file and say what to give
     try {
-      clip = retarget(clip, kinect25_skeleton(), options.joint_map ? *options.joint_map : cmu_to_kinect25_map());
+      clip = retarget(clip, kinect25_skeleton(), map.map);
     } catch (const InputError& e) {
       throw InputError(file, 0, "skeleton",
                        fmt::format("cannot be put on the model's kinect25 skeleton ({}); give --joint-map FILE.json",

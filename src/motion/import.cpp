@@ -91,10 +91,18 @@ Clip read_motion_file(const fs::path& file, const ImportOptions& options) {
   return clip;
 }
 
-Clip import_clip(const fs::path& file, const ImportOptions& options) {
+MapChoice kinect25_map_of(const Clip& clip, const ImportOptions& options) {
+  if (options.joint_map) return {*options.joint_map, static_cast<int>(options.joint_map->targets.size()), {}};
+  return kinect25_map_for(clip.skeleton, clip.source.path.empty() ? clip.name : clip.source.path);
+}
+
+Clip import_clip(const fs::path& file, const ImportOptions& options, MapChoice* chosen) {
   Clip clip = read_motion_file(file, options);
-  if (options.skeleton == SkeletonMode::Kinect25 && !clip.skeleton.same_joints(kinect25_skeleton()))
-    clip = retarget(clip, kinect25_skeleton(), options.joint_map ? *options.joint_map : cmu_to_kinect25_map());
+  if (options.skeleton == SkeletonMode::Kinect25 && !clip.skeleton.same_joints(kinect25_skeleton())) {
+    MapChoice map = kinect25_map_of(clip, options);
+    clip = retarget(clip, kinect25_skeleton(), map.map);
+    if (chosen) *chosen = std::move(map);
+  }
   if (options.fps > 0) clip = resample(clip, options.fps);
   return clip;
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "motion/clip.hpp"
+#include "motion/joint_conventions.hpp"
 #include "motion/retarget.hpp"
 
 namespace chor {
@@ -26,7 +27,7 @@ struct ImportOptions {
   std::vector<FpsOverride> fps_in;     // the last one that matches wins
   double fps = 30;                     // target rate; 0 keeps each file's rate
   SkeletonMode skeleton = SkeletonMode::Kinect25;
-  std::optional<JointMap> joint_map;   // for BVH to Kinect25; default: the CMU map
+  std::optional<JointMap> joint_map;   // for BVH to Kinect25; default: the naming convention the joints fit
   double metres_per_unit = 0.01;       // BVH length unit
 };
 
@@ -40,7 +41,12 @@ double fps_override_for(const std::filesystem::path& file, const ImportOptions& 
 // Reads one file without changing skeleton or rate.
 Clip read_motion_file(const std::filesystem::path& file, const ImportOptions& options = {});
 
-// Reads one file and brings it to the options' skeleton and rate.
-Clip import_clip(const std::filesystem::path& file, const ImportOptions& options);
+// The map that puts `clip` on Kinect25: the options' map file, else the
+// naming convention its joints fit (InputError naming the file if none does).
+MapChoice kinect25_map_of(const Clip& clip, const ImportOptions& options);
+
+// Reads one file and brings it to the options' skeleton and rate; `chosen`,
+// if given, receives the map that put it on Kinect25 (left alone if none did).
+Clip import_clip(const std::filesystem::path& file, const ImportOptions& options, MapChoice* chosen = nullptr);
 
 }  // namespace chor

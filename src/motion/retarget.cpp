@@ -12,11 +12,26 @@ namespace chor {
 
 namespace {
 
-// For each target joint, the indices of its source joints.
-std::vector<std::vector<std::size_t>> resolve(const Clip& source, const Skeleton& target, const JointMap& map) {
-  std::vector<std::vector<std::size_t>> sources(target.size());
+// A target joint as a weighted sum of source joints.
+struct Blend {
+  std::vector<std::size_t> joints;
+  std::vector<double> weights;
+};
+
+std::vector<double> weights_of(const MappedJoint& m, const std::string& map_name) {
+  if (m.weights.empty()) return std::vector<double>(m.sources.size(), 1.0 / static_cast<double>(m.sources.size()));
+  if (m.weights.size() != m.sources.size())
+    throw InputError(map_name, 0, m.target, "needs one weight per source joint");
+  return m.weights;
+}
+
+// For each target joint, the source joints and weights it blends.
+std::vector<Blend> resolve(const Clip& source, const Skeleton& target, const JointMap& map) {
+  std::vector<Blend> sources(target.size());
   std::vector<bool> mapped(target.size(), false);
-  for (const auto& [target_name, source_names] : map.targets) {
+  for (const MappedJoint& m : map.targets) {
+    const std::string& target_name = m.target;
+    const std::vector<std::string>& source_names = m.sources;
     const auto t = target.find(target_name);
     if (!t) throw InputError(map.name, 0, target_name, "is not a joint of the target skeleton");
     if (source_names.empty()) throw InputError(map.name, 0, target_name, "maps to no source joint");
@@ -27,8 +42,9 @@ std::vector<std::vector<std::size_t>> resolve(const Clip& source, const Skeleton
                          fmt::format("joint map '{}' needs this joint (for {}), the file's skeleton has none; "
                                      "give --joint-map FILE.json or --skeleton native",
                                      map.name, target_name));
-      sources[*t].push_back(*j);
+      sources[*t].joints.push_back(*j);
     }
+    sources[*t].weights = weights_of(m, map.name);
     mapped[*t] = true;
   }
   for (std::size_t t = 0; t < target.size(); ++t)
@@ -56,12 +72,12 @@ std::vector<Vec3> rest_world_positions(const Skeleton& s) {
 }
 
 std::vector<Vec3> retarget_rest_offsets(const Skeleton& source, const Skeleton& target,
-                                        const std::vector<std::vector<std::size_t>>& sources) {
+                                        const std::vector<Blend>& sources) {
   const std::vector<Vec3> src_world = rest_world_positions(source);
   std::vector<Vec3> world(target.size(), Vec3{0, 0, 0});
   for (std::size_t t = 0; t < target.size(); ++t) {
-    for (std::size_t j : sources[t])
-      for (int k = 0; k < 3; ++k) world[t][k] += src_world[j][k] / static_cast<double>(sources[t].size());
+    for (std::size_t i = 0; i < sources[t].joints.size(); ++i)
+      for (int k = 0; k < 3; ++k) world[t][k] += src_world[sources[t].joints[i]][k] * sources[t].weights[i];
   }
   std::vector<Vec3> offsets(target.size());
   for (std::size_t t = 0; t < target.size(); ++t) {
@@ -73,41 +89,6 @@ std::vector<Vec3> retarget_rest_offsets(const Skeleton& source, const Skeleton& 
 }
 
 }  // namespace
-
-const JointMap& cmu_to_kinect25_map() {
-  // Kinect places its joints at the body's landmarks; the CMU joints nearest to
-  // each. Head: Kinect's is the head's centre, near the eyes' midpoint;
-  // SpineShoulder: between the collar bones; HandLeft: the palm, at the
-  // middle finger's base; FootLeft: the toes (the foot's End Site).
-  static const JointMap map{
-      "cmu",
-      {{"SpineBase", {"hip"}},
-       {"SpineMid", {"abdomen"}},
-       {"Neck", {"neck"}},
-       {"Head", {"leftEye", "rightEye"}},
-       {"ShoulderLeft", {"lShldr"}},
-       {"ElbowLeft", {"lForeArm"}},
-       {"WristLeft", {"lHand"}},
-       {"HandLeft", {"lMid1"}},
-       {"ShoulderRight", {"rShldr"}},
-       {"ElbowRight", {"rForeArm"}},
-       {"WristRight", {"rHand"}},
-       {"HandRight", {"rMid1"}},
-       {"HipLeft", {"lThigh"}},
-       {"KneeLeft", {"lShin"}},
-       {"AnkleLeft", {"lFoot"}},
-       {"FootLeft", {"lFoot_End"}},
-       {"HipRight", {"rThigh"}},
-       {"KneeRight", {"rShin"}},
-       {"AnkleRight", {"rFoot"}},
-       {"FootRight", {"rFoot_End"}},
-       {"SpineShoulder", {"lCollar", "rCollar"}},
-       {"HandTipLeft", {"lMid2_End"}},
-       {"ThumbLeft", {"lThumb2_End"}},
-       {"HandTipRight", {"rMid2_End"}},
-       {"ThumbRight", {"rThumb2_End"}}}};
-  return map;
-}
 
 JointMap parse_joint_map(const std::string& json_text, const std::string& name) {
   nlohmann::json j;
@@ -130,7 +111,7 @@ JointMap parse_joint_map(const std::string& json_text, const std::string& name) 
     } else {
       throw InputError(name, 0, target, "must be a joint name or a list of joint names");
     }
-    map.targets.emplace_back(target, std::move(sources));
+    map.targets.push_back({target, std::move(sources), {}, "from the map file"});
   }
   return map;
 }
@@ -155,14 +136,14 @@ Clip retarget(const Clip& source, const Skeleton& target, const JointMap& map) {
     const float* in = source.frame(f);
     float* o = out.frame(f);
     for (std::size_t t = 0; t < tj; ++t) {
-      const double w = 1.0 / static_cast<double>(sources[t].size());
+      const Blend& b = sources[t];
       for (int k = 0; k < 3; ++k) {
         double sum = 0;
-        for (std::size_t j : sources[t]) sum += in[j * 3 + k];
-        o[t * 3 + k] = static_cast<float>(sum * w);
+        for (std::size_t i = 0; i < b.joints.size(); ++i) sum += in[b.joints[i] * 3 + k] * b.weights[i];
+        o[t * 3 + k] = static_cast<float>(sum);
       }
       if (!out.confidence.empty())
-        for (std::size_t j : sources[t])
+        for (std::size_t j : b.joints)
           out.confidence[f * tj + t] = std::min(out.confidence[f * tj + t], source.confidence[f * sj + j]);
     }
   }

@@ -1,6 +1,7 @@
 // Retargeting a recorded skeleton onto another joint set by a joint-name map:
-// each target joint is the mean position of one or more source joints. This
-// is how a BVH skeleton becomes the canonical Kinect v2 25-joint frame.
+// each target joint is the mean (or a weighted sum) of source joints. This is
+// how a BVH skeleton becomes the canonical Kinect v2 25-joint frame; the map
+// comes from a file or from the naming conventions (joint_conventions.hpp).
 #pragma once
 #include <filesystem>
 #include <string>
@@ -10,14 +11,20 @@
 
 namespace chor {
 
-struct JointMap {
-  std::string name;  // "cmu" or the JSON file it came from, for errors
-  // For each target joint (by name): the source joints whose mean it is.
-  std::vector<std::pair<std::string, std::vector<std::string>>> targets;
+// One target joint: the mean of its source joints, or with weights (summing
+// to 1) their weighted sum, which places a joint the source lacks, such as a
+// hand tip along the forearm beyond the wrist.
+struct MappedJoint {
+  std::string target;
+  std::vector<std::string> sources;
+  std::vector<double> weights;  // empty: the mean
+  std::string rule;             // how it was chosen, for chor import --show-map
 };
 
-// The built-in map from the CMU naming of ../shared/data/cmu-dance to Kinect25.
-const JointMap& cmu_to_kinect25_map();
+struct JointMap {
+  std::string name;  // "cmu", a naming convention, or the JSON file it came from, for errors
+  std::vector<MappedJoint> targets;
+};
 
 // A map from a JSON object {"TargetJoint": "sourceJoint" | ["a", "b", ...], ...}.
 JointMap load_joint_map(const std::filesystem::path& path);

@@ -5,6 +5,7 @@
 #include "common/errors.hpp"
 #include "motion/bvh.hpp"
 #include "motion/import.hpp"
+#include "motion/joint_conventions.hpp"
 #include "motion/retarget.hpp"
 #include "test_util.hpp"
 
@@ -17,6 +18,11 @@ std::size_t joint(const Skeleton& s, const char* name) {
   return j.value_or(0);
 }
 
+const JointMap& cmu_map() {
+  static const JointMap map = kinect25_map_for(read_bvh(test::shared_data("cmu-dance/standard.bvh")).skeleton, "cmu").map;
+  return map;
+}
+
 double mean_distance(const Clip& c, const char* a, const char* b) {
   const int ja = static_cast<int>(joint(c.skeleton, a)), jb = static_cast<int>(joint(c.skeleton, b));
   double sum = 0;
@@ -26,7 +32,7 @@ double mean_distance(const Clip& c, const char* a, const char* b) {
 
 TEST(Retarget, CmuSkeletonOnKinect25HasHumanProportions) {
   const Clip cmu = read_bvh(test::shared_data("cmu-dance/standard.bvh"));
-  const Clip k = retarget(cmu, kinect25_skeleton(), cmu_to_kinect25_map());
+  const Clip k = retarget(cmu, kinect25_skeleton(), cmu_map());
   ASSERT_EQ(k.joints(), 25u);
   ASSERT_EQ(k.frames(), cmu.frames());
   // Standing height: from the feet to the head, in metres after unit conversion.
@@ -39,7 +45,7 @@ TEST(Retarget, CmuSkeletonOnKinect25HasHumanProportions) {
 
 TEST(Retarget, LeftAndRightLimbsAreEqualOverARealDance) {
   Clip dance = read_bvh(test::shared_data("cmu-dance/salsa/01.bvh"), {.fps_override = 60});
-  const Clip k = retarget(dance, kinect25_skeleton(), cmu_to_kinect25_map());
+  const Clip k = retarget(dance, kinect25_skeleton(), cmu_map());
   const std::vector<std::pair<const char*, const char*>> limbs = {
       {"Shoulder", "Elbow"}, {"Elbow", "Wrist"}, {"Wrist", "Hand"}, {"Hip", "Knee"}, {"Knee", "Ankle"},
       {"Ankle", "Foot"}};
@@ -56,7 +62,7 @@ TEST(Retarget, LeftAndRightLimbsAreEqualOverARealDance) {
 
 TEST(Retarget, TargetJointIsTheMeanOfItsSources) {
   const Clip cmu = read_bvh(test::shared_data("cmu-dance/standard.bvh"));
-  const Clip k = retarget(cmu, kinect25_skeleton(), cmu_to_kinect25_map());
+  const Clip k = retarget(cmu, kinect25_skeleton(), cmu_map());
   const std::size_t l = joint(cmu.skeleton, "lCollar"), r = joint(cmu.skeleton, "rCollar");
   const std::size_t s = joint(k.skeleton, "SpineShoulder");
   for (int axis = 0; axis < 3; ++axis)
