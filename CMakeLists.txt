@@ -57,6 +57,9 @@ pkg_check_modules(FONTCONFIG REQUIRED IMPORTED_TARGET fontconfig)
 # chor studio's HTTP server. Debian 12's libcpp-httplib-dev is the compiled
 # (split) build, found by pkg-config (it ships no CMake config).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# Generated frames as OpenSound Control over UDP (chor generate --stream --osc,
+# chor session continue --osc, the studio's osc field): Debian's liblo.
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 # The studio's web front end; chor studio serves it from here unless --assets says otherwise.
 set(CHOR_WEB_ASSETS "${CMAKE_SOURCE_DIR}/web" CACHE PATH "Folder of chor studio's web front end")
 

@@ -23,6 +23,8 @@ packages=(
   libcpp-httplib-dev             # chor studio's local HTTP server (cpp-httplib; Debian's build, found by pkg-config)
   openmpi-bin libopenmpi-dev     # data-parallel training under mpirun (OpenMPI); MPI starts only under a launcher
   universal-ctags                # the size-limits test measures functions with it (scripts/check_sizes.sh)
+  liblo-dev                      # OSC over UDP for live patches (generate --stream --osc, session, studio)
+  liblo-tools                    # oscdump: the real OSC receiver the OSC tests listen with
 )
 
 sudo_if_needed() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }

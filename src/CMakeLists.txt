@@ -49,6 +49,7 @@ add_library(chor_lib
   generate/generate.cpp
   generate/session.cpp
   generate/session_manifest.cpp
+  generate/osc_sender.cpp
   eval/metrics.cpp
   eval/frechet.cpp
   eval/distribution.cpp
@@ -74,7 +75,7 @@ add_library(chor_lib
   render/render.cpp
 )
 target_include_directories(chor_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG PkgConfig::HTTPLIB
+target_link_libraries(chor_lib PUBLIC chor_motion PkgConfig::BLAS PkgConfig::CAIRO PkgConfig::FONTCONFIG PkgConfig::HTTPLIB PkgConfig::LIBLO
                       OpenMP::OpenMP_CXX)
 set_target_properties(chor_lib PROPERTIES OUTPUT_NAME chor)
 if(CHOR_MPI)
