@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iterator>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -16,6 +17,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
+#include "generate/osc_sender.hpp"
 #include "motion/clip_store.hpp"
 
 namespace chor::cli {
@@ -29,7 +31,7 @@ namespace {
 struct GenerateArgs {
   std::string model, checkpoint = "best", prime, output, formats = "bvh,npy";
   std::vector<std::string> fps_in;
-  std::string units = "cm", joint_map;
+  std::string units = "cm", joint_map, osc;
   generate::Settings settings;
   bool stream = false, quiet = false;
   double rate = 30;
@@ -66,8 +68,10 @@ void print_model(const generate::Model& m) {
              m.skeleton_name, m.fps);
 }
 
-// One JSON object per line: a header, then every frame of every variation.
-void stream_frames(const GenerateArgs& a, const generate::Model& model, const Clip& prime) {
+// One JSON object per line: a header, then every frame of every variation;
+// with --osc, each frame also goes out as OSC bundles (osc_sender.hpp).
+void stream_frames(const GenerateArgs& a, const generate::Model& model, const Clip& prime,
+                   generate::OscSender* osc) {
   if (a.settings.frames < 0) throw ParameterError("--frames: must be 0 (stream until stopped) or more");
   if (!(a.rate >= 0)) throw ParameterError("--rate: frames per second must be 0 (as fast as possible) or more");
   generate::Settings checked = a.settings;
@@ -96,6 +100,7 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
         fmt::format_to(std::back_inserter(line), "{}[{:.5f},{:.5f},{:.5f}]", j ? "," : "", p[j * 3], p[j * 3 + 1],
                        p[j * 3 + 2]);
       line.append(std::string_view("]}\n"));
+      if (osc) osc->send_frame(t, static_cast<double>(t) / model.fps, k + 1, model.skeleton, p);
       if (std::fwrite(line.data(), 1, line.size(), stdout) != line.size()) return;
     }
     if (std::fflush(stdout) != 0) return;
@@ -103,6 +108,10 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
 }
 
 void run_generate(const GenerateArgs& a) {
+  if (!a.osc.empty() && !a.stream) throw ParameterError("--osc: sends a stream: give --stream too");
+  // Checked (and resolved) first: a mistyped target should not wait for the model.
+  std::unique_ptr<generate::OscSender> osc;
+  if (!a.osc.empty()) osc = std::make_unique<generate::OscSender>(a.osc, "--osc");
   const generate::Model model = generate::load_run(a.model, a.checkpoint);
   const PrimeSpec spec = parse_prime(a.prime);
   std::set<std::string> formats;
@@ -120,7 +129,7 @@ void run_generate(const GenerateArgs& a) {
       fmt::print(stderr, "note: --hold-bones and --rigid change nothing for a model in rotation coordinates: its "
                          "frames are on the prime's body already\n");
   }
-  if (a.stream) return stream_frames(a, model, prime);
+  if (a.stream) return stream_frames(a, model, prime, osc.get());
   const auto t0 = Clock::now();
   const std::vector<Clip> clips = generate::continuations(model, prime, a.settings);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -164,6 +173,9 @@ void add_generate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--stream", a->stream, "Print frames as JSON lines on stdout instead of writing files");
   cmd->add_option("--rate", a->rate, "With --stream: frames per second (0: as fast as possible)")->capture_default_str();
+  cmd->add_option("--osc", a->osc,
+                  "With --stream: also send every frame as OSC over UDP to HOST:PORT (/chor/vK/frame, "
+                  "/chor/vK/joint/NAME)");
   cmd->add_option("--fps-in", a->fps_in, "The prime file's frame rate (N or PATTERN=N), as chor import");
   cmd->add_option("--units", a->units, "The prime's BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--joint-map", a->joint_map, "JSON map onto Kinect25 for a BVH prime, as chor import")

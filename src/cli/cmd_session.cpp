@@ -14,7 +14,9 @@
 #include "cli/motion_files.hpp"
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "generate/osc_sender.hpp"
 #include "generate/session.hpp"
+#include "motion/clip_store.hpp"
 
 namespace chor::cli {
 
@@ -99,12 +101,23 @@ void run_new(const NewArgs& a) {
 }
 
 struct ContinueArgs {
-  std::string dir;
+  std::string dir, osc;
   generate::Settings settings;
 };
 
+// The new part's variations over OSC, played at the session's rate once they are saved.
+void play_part(generate::OscSender& osc, const Session& s, const Part& p) {
+  std::vector<Clip> clips;
+  for (const generate::Candidate& c : p.candidates) clips.push_back(load_clip(s.dir / c.clip));
+  fmt::print(stderr, "playing {} ({} variation(s), {:.1f} s) over OSC to {}\n", p.id, clips.size(), p.frames / s.fps,
+             osc.target());
+  generate::play_over_osc(osc, clips, s.fps);
+}
+
 void run_continue(const ContinueArgs& a) {
   a.settings.validate();  // a refusal should not wait for the model
+  std::unique_ptr<generate::OscSender> osc;
+  if (!a.osc.empty()) osc = std::make_unique<generate::OscSender>(a.osc, "--osc");
   Session s = generate::load_session(a.dir);
   const generate::Model model = generate::load_session_model(s);
   generate::continue_model(s, model, a.settings);
@@ -115,6 +128,7 @@ void run_continue(const ContinueArgs& a) {
   if (p.candidates.size() > 1)
     fmt::print("another: chor session choose {} {} K (1 to {})\n", s.dir.string(), p.id, p.candidates.size());
   print_next(s);
+  if (osc) play_part(*osc, s, p);
 }
 
 struct ChooseArgs {
@@ -230,6 +244,9 @@ void add_session_command(CLI::App& app) {
   cmd->add_option("--seed", s.seed, "Seed of the sampling")->capture_default_str();
   add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products (AVX512_BF16 CPUs)");
+  cmd->add_option("--osc", c->osc,
+                  "Then play the part's variations as OSC over UDP to HOST:PORT, at the session's rate "
+                  "(/chor/vK/frame, /chor/vK/joint/NAME)");
   cmd->callback([c] { run_continue(*c); });
 
   auto ch = std::make_shared<ChooseArgs>();
