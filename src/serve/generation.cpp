@@ -4,6 +4,7 @@
 // settings here too.
 #include <fmt/format.h>
 
+#include "generate/osc_sender.hpp"
 #include "motion/clip.hpp"
 #include "serve/fields.hpp"
 #include "serve/studio.hpp"
@@ -51,6 +52,22 @@ const generate::Model& Studio::need_model() const {
   return *model_;
 }
 
+// A bad target is a 400 naming the field (OscSender's ParameterError), before any job starts.
+Studio::OscPlayback Studio::read_osc(const json& body) {
+  if (!field(body, "osc")) return {};
+  return {std::make_shared<generate::OscSender>(string_field(body, "osc"), "osc")};
+}
+
+JobProgress Studio::OscPlayback::generating(const JobProgress& progress) const {
+  if (!sender) return progress;
+  return [progress](long done, long total) { progress(done, 2 * total); };
+}
+
+void Studio::OscPlayback::play(const Clip& clip, double fps, const JobProgress& progress) const {
+  if (!sender) return;
+  generate::play_over_osc(*sender, {clip}, fps, [&](long done, long total) { progress(total + done, 2 * total); });
+}
+
 generate::Settings Studio::read_settings(const json& body) const {
   const Limits& l = config_.limits;
   generate::Settings s;
@@ -80,12 +97,14 @@ Response Studio::post_generate(const Request& r, const Captures&) {
   const json body = parse_body(r.body);
   need_model();
   const generate::Settings settings = read_settings(body);
+  const OscPlayback osc = read_osc(body);
   const json* spec = field(body, "prime");
   if (!spec) throw HttpError(400, "prime: missing ({path, begin, end})");
   const Prime prime = read_prime_spec(*spec, false);
   Clip prime_clip = read_prime_clip(prime);  // here, so that a bad prime is a 400 now, not a failed job
-  const auto id = jobs_->submit("generate", [this, settings, prime = std::move(prime_clip)](const JobProgress& progress) {
-    const std::vector<Clip> clips = generate::continuations(*model_, prime, settings, progress);
+  const auto id = jobs_->submit("generate", [this, settings, osc, prime = std::move(prime_clip)](const JobProgress& progress) {
+    const std::vector<Clip> clips = generate::continuations(*model_, prime, settings, osc.generating(progress));
+    osc.play(clips.front(), model_->fps, progress);
     json variations = json::array();
     for (std::size_t k = 0; k < clips.size(); ++k) {
       json v = clip_view(clips[k]);

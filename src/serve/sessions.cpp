@@ -162,7 +162,8 @@ Response Studio::add_phrase(const Request& r, const Captures& c) {
 Response Studio::continue_session(const Request& r, const Captures& c) {
   const std::string& name = c.at("name");
   const fs::path dir = session_dir(name);
-  const generate::Settings settings = read_settings(parse_body(r.body));
+  const json body = parse_body(r.body);
+  const generate::Settings settings = read_settings(body);
   need_model();
   auto lock = lock_session(name);
   {
@@ -171,10 +172,14 @@ Response Studio::continue_session(const Request& r, const Captures& c) {
       throw HttpError(409, fmt::format("session {}: the artist's {} comes next (add a phrase), not the model's", name,
                                        s.next_id()));
   }
-  return submitted(jobs_->submit("continue", [this, name, dir, settings, lock](const JobProgress& progress) {
+  const OscPlayback osc = read_osc(body);  // last: it resolves the host, which a refused request need not
+  return submitted(jobs_->submit("continue", [this, name, dir, settings, osc, lock](const JobProgress& progress) mutable {
     generate::Session s = generate::load_session(dir);
-    generate::continue_model(s, *model_, settings, progress);
-    return session_view(name);
+    generate::continue_model(s, *model_, settings, osc.generating(progress));
+    json view = session_view(name);
+    lock.reset();  // saved: the session may change while the new part plays
+    osc.play(s.parts.back().chosen_clip, s.fps, progress);
+    return view;
   }));
 }
 

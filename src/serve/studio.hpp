@@ -31,6 +31,10 @@
 #include "serve/paths.hpp"
 #include "serve/routes.hpp"
 
+namespace chor::generate {
+class OscSender;
+}
+
 namespace chor::serve {
 
 // What one request may ask for.
@@ -89,6 +93,16 @@ class Studio {
     std::string units;
     generate::PhraseSource source() const { return {file, range, fps_in, units, {}}; }
   };
+  // A job's optional OSC output (the request's "osc": HOST:PORT): once generated,
+  // the first variation plays at the model's rate; the job runs, and can be
+  // cancelled, until it has played. Generation is the first half of its
+  // progress, the playback the second.
+  struct OscPlayback {
+    std::shared_ptr<generate::OscSender> sender;  // none: no playback
+    JobProgress generating(const JobProgress& progress) const;
+    void play(const Clip& clip, double fps, const JobProgress& progress) const;
+  };
+  static OscPlayback read_osc(const nlohmann::json& body);
   using StudioHandler = Response (Studio::*)(const Request&, const Captures&);
 
   Response route(const Request& request) const;
