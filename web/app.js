@@ -91,6 +91,31 @@ class Figure {
   }
 }
 
+// The sphere around every joint of every frame (at least 0.5 m across).
+function clipBounds(clip) {
+  const p = clip.positions, min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < p.length; i += 3)
+    for (let k = 0; k < 3; ++k) {
+      min[k] = Math.min(min[k], p[i + k]);
+      max[k] = Math.max(max[k], p[i + k]);
+    }
+  if (!(min[0] <= max[0])) return null;
+  const centre = new THREE.Vector3((min[0] + max[0]) / 2, (min[1] + max[1]) / 2, (min[2] + max[2]) / 2);
+  const radius = Math.max(0.25, 0.5 * Math.hypot(max[0] - min[0], max[1] - min[1], max[2] - min[2]));
+  // body: the farthest any joint gets from its frame's root (what a following camera must hold).
+  const n = clip.skeleton.parents.length, root = clip.skeleton.parents.indexOf(-1);
+  let body = 0.25;
+  for (let f = 0; f < clip.frames; ++f)
+    for (let j = 0; j < n; ++j) {
+      const a = (f * n + j) * 3, r = (f * n + root) * 3;
+      body = Math.max(body, Math.hypot(p[a] - p[r], p[a + 1] - p[r + 1], p[a + 2] - p[r + 2]));
+    }
+  return { centre, radius, body };
+}
+
+// A frame rate as people write it: 120 fps, 29.97 fps (files store 120.0000480000192).
+function fpsText(fps) { return `${Number(Number(fps).toFixed(2))} fps`; }
+
 // A canvas with a floor grid and an orbit camera, playing one clip.
 class View {
   constructor(element) {
@@ -112,15 +137,60 @@ class View {
     if (this.figure) this.scene.remove(this.figure.lines, this.figure.joints);
     this.clip = clip;
     this.figure = new Figure(this.scene, clip.skeleton, color);
-    const root = clip.skeleton.parents.indexOf(-1);
-    const p = clip.positions;
-    this.controls.target.set(p[root * 3], 0.9, p[root * 3 + 2]);
-    this.camera.position.set(p[root * 3], 1.6, p[root * 3 + 2] + 4.5);
+    this.bounds = clipBounds(clip);
+    this.following = false;
+    this.fit();
     this.show(0);
+  }
+  // Camera back along a slightly raised line until the sphere around every
+  // joint of every frame fits the narrower of the two fields of view.
+  fit() {
+    if (!this.bounds) return;
+    const { centre, radius } = this.bounds;
+    const vertical = THREE.MathUtils.degToRad(this.camera.fov);
+    const horizontal = 2 * Math.atan(Math.tan(vertical / 2) * this.camera.aspect);
+    const distance = (radius * 1.08) / Math.sin(Math.min(vertical, horizontal) / 2);
+    const direction = new THREE.Vector3(0, 0.3, 1).normalize();
+    this.controls.target.copy(centre);
+    this.camera.position.copy(centre).addScaledVector(direction, distance);
+    this.camera.near = Math.max(0.01, distance - 2 * radius) / 10;
+    this.camera.far = distance + 20;
+    this.camera.updateProjectionMatrix();
+  }
+  // Every joint of every frame of the clip, in normalized device coordinates (-1..1), for the browser test.
+  projectedExtent() {
+    const p = this.clip.positions, v = new THREE.Vector3();
+    let x = 0, y = 0;
+    for (let i = 0; i < p.length; i += 3) {
+      v.set(p[i], p[i + 1], p[i + 2]).project(this.camera);
+      x = Math.max(x, Math.abs(v.x));
+      y = Math.max(y, Math.abs(v.y));
+    }
+    return { x, y };
   }
   show(frame) {
     if (!this.clip || this.clip.frames === 0) return;
-    this.figure.show(this.clip.positions, Math.min(frame, this.clip.frames - 1));
+    frame = Math.min(frame, this.clip.frames - 1);
+    this.figure.show(this.clip.positions, frame);
+    if ($('follow').checked) this.follow(frame);
+  }
+  // Keep the camera's offset from the root (its floor position, eased over
+  // about half a second at 60 fps), seen from the body's size, not the journey's.
+  follow(frame) {
+    const n = this.clip.skeleton.parents.length, root = this.clip.skeleton.parents.indexOf(-1);
+    const p = this.clip.positions, at = (frame * n + root) * 3;
+    const goal = new THREE.Vector3(p[at], this.controls.target.y, p[at + 2]);
+    if (!this.following) {  // start at the root, at the body's distance
+      this.following = true;
+      const whole = this.bounds;
+      this.bounds = { ...whole, centre: new THREE.Vector3(goal.x, whole.centre.y, goal.z), radius: Math.min(whole.radius, whole.body) };
+      this.fit();
+      this.bounds = whole;
+      return;
+    }
+    const delta = goal.sub(this.controls.target).multiplyScalar(0.05);
+    this.controls.target.add(delta);
+    this.camera.position.add(delta);
   }
   render() {
     const w = this.element.clientWidth, h = this.element.clientHeight;
@@ -128,6 +198,8 @@ class View {
       this.renderer.setSize(w, h, false);
       this.camera.aspect = w / Math.max(h, 1);
       this.camera.updateProjectionMatrix();
+      this.following = false;
+      this.fit();
     }
     this.controls.update();
     this.renderer.render(this.scene, this.camera);
@@ -341,7 +413,7 @@ async function openRecording(open, li) {
   state.source = source;
   state.primeRange = [0, Math.min(clip.frames, Math.round(clip.fps * 3))];
   viewer.load(clip);
-  $('viewer-title').textContent = `${source.path}${source.clip !== undefined ? ` › clip ${source.clip}` : ''} — ${clip.frames} frames at ${clip.fps} fps`;
+  $('viewer-title').textContent = `${source.path}${source.clip !== undefined ? ` › clip ${source.clip}` : ''} — ${clip.frames} frames at ${fpsText(clip.fps)}`;
   setFrame(0);
   showPrimeLine();
   say('');
@@ -355,6 +427,8 @@ function settings() {
     temperature: Number($('temperature').value), sigma_scale: Number($('sigma').value), most_likely: $('most-likely').checked,
     component_temperature: Number($('component-temperature').value),
     sigma_schedule: $('sigma-schedule').value.trim(),  // empty: constant widths
+    // Send OSC: the studio plays the first variation to HOST:PORT at the model's rate.
+    ...($('osc-on').checked ? { osc: $('osc-target').value.trim() } : {}),
   };
 }
 
@@ -472,6 +546,13 @@ $('session-close').onclick = () => {
 // ------------------------------------------------------------------ wiring
 
 $('play').onclick = () => { state.playing = !state.playing; };
+// Turning follow off frames the whole motion again.
+$('follow').onchange = () => {
+  for (const v of [viewer, ...state.results.map((r) => r.view)]) {
+    v.following = false;
+    v.fit();
+  }
+};
 $('scrub').oninput = () => { state.playing = false; setFrame(Number($('scrub').value)); };
 $('filter').oninput = () => attempt(loadFiles);
 document.addEventListener('keydown', (e) => {
@@ -483,7 +564,7 @@ async function start() {
   if (!status) return;
   state.status = status;
   $('model-line').textContent = status.model
-    ? `model ${status.model.run} (step ${status.model.step}, ${status.model.fps} fps)` : 'no model: viewing only';
+    ? `model ${status.model.run} (step ${status.model.step}, ${fpsText(status.model.fps)})` : 'no model: viewing only';
   $('frames').max = status.limits.max_frames;
   $('variations').max = status.limits.max_variations;
   $('generate').disabled = !status.model;
@@ -491,3 +572,6 @@ async function start() {
   requestAnimationFrame(tick);
 }
 start();
+
+// For the browser test: how far each result's figure reaches towards its canvas's edges, over all its frames.
+window.chorStudio = { resultExtents: () => state.results.map((r) => r.view.projectedExtent()) };

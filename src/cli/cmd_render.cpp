@@ -37,6 +37,8 @@ struct RenderArgs {
   std::optional<double> end;  // none: to the end of the longest input
   bool orthographic = false, world_yaw = false, trails = false, quiet = false;
   int sheet = 12;
+  std::string camera = "auto";
+  bool follow = false;
 };
 
 std::pair<int, int> parse_size(const std::string& text) {
@@ -107,8 +109,16 @@ void run_render(const RenderArgs& a) {
   if (!a.quiet)
     fmt::print(stderr, "scene  {} figure(s), {} frames ({:.2f} s at {:g} fps)\n", scene.figures.size(), scene.frames(),
                scene.frames() / scene.fps, scene.fps);
-  const render::View view{width,        height, a.yaw, a.world_yaw, a.elevation, a.orthographic, a.trail_seconds,
-                          a.trails || !a.trail_joints.empty(), a.sheet};
+  const render::View view{width,
+                          height,
+                          a.yaw,
+                          a.world_yaw,
+                          a.elevation,
+                          a.orthographic,
+                          a.trail_seconds,
+                          a.trails || !a.trail_joints.empty(),
+                          a.sheet,
+                          a.follow ? render::CameraMode::Follow : render::parse_camera_mode(a.camera)};
   const bool progress = !a.quiet && ::isatty(2) && kind != render::OutputKind::Png;  // a counter on a terminal only
   const std::size_t drawn = render::render_scene(scene, a.output, view, [&](std::size_t t, std::size_t frames) {
     if (progress && (t % 30 == 0 || t + 1 == frames)) fmt::print(stderr, "\rframe  {}/{}", t + 1, frames);
@@ -139,6 +149,12 @@ void add_render_command(CLI::App& app) {
   cmd->add_flag("--world-yaw", a->world_yaw, "Measure --yaw in the world instead: 0 looks from +Z, 90 from +X");
   cmd->add_option("--elevation", a->elevation, "Camera height, degrees above the horizon")->capture_default_str();
   cmd->add_flag("--orthographic", a->orthographic, "Orthographic instead of perspective projection");
+  cmd->add_option("--camera", a->camera,
+                  "fit: one camera fitted to the whole motion; follow: a camera that follows the figures' roots "
+                  "(smoothed over a second) at a fixed distance; auto: follow only figures that travel far")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "fit", "follow"}));
+  cmd->add_flag("--follow", a->follow, "Same as --camera follow");
   cmd->add_flag("--trails", a->trails, "Draw the recent paths of the hands and feet");
   cmd->add_option("--trail-joints", a->trail_joints, "Comma-separated joint names to draw trails of (implies --trails)");
   cmd->add_option("--trail-seconds", a->trail_seconds, "Length of a trail")->capture_default_str();

@@ -6,6 +6,8 @@
 #include <numbers>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "common/errors.hpp"
 
 namespace chor::render {
@@ -47,7 +49,83 @@ std::optional<std::pair<std::size_t, std::size_t>> hip_pair(const Skeleton& skel
   return std::nullopt;
 }
 
+// The mean of the figures' roots in frame t (a figure past its end holds its last frame).
+Vec3 roots_at(const std::vector<const Clip*>& clips, std::size_t t) {
+  Vec3 sum{0, 0, 0};
+  int n = 0;
+  for (const Clip* c : clips) {
+    if (c->frames() == 0) continue;
+    const auto root = std::find(c->skeleton.parents.begin(), c->skeleton.parents.end(), -1) - c->skeleton.parents.begin();
+    const float* f = c->frame(std::min(t, c->frames() - 1));
+    for (int k = 0; k < 3; ++k) sum[k] += f[root * 3 + k];
+    ++n;
+  }
+  return n ? Vec3{sum[0] / n, sum[1] / n, sum[2] / n} : sum;
+}
+
+// The roots' path, averaged over a centred window of `window` frames that
+// narrows near the ends, so that the camera neither lags nor leads there.
+std::vector<Vec3> smoothed_path(const std::vector<const Clip*>& clips, std::size_t frames, std::size_t window) {
+  std::vector<Vec3> raw(frames), out(frames);
+  for (std::size_t t = 0; t < frames; ++t) raw[t] = roots_at(clips, t);
+  const std::size_t half = window / 2;
+  for (std::size_t t = 0; t < frames; ++t) {
+    const std::size_t h = std::min({half, t, frames - 1 - t}), a = t - h, b = t + h + 1;
+    Vec3 sum{0, 0, 0};
+    for (std::size_t u = a; u < b; ++u)
+      for (int k = 0; k < 3; ++k) sum[k] += raw[u][k];
+    for (int k = 0; k < 3; ++k) out[t][k] = sum[k] / static_cast<double>(b - a);
+  }
+  return out;
+}
+
+// The box, relative to the path, that holds every joint of every frame.
+BoundingBox box_around_path(const std::vector<const Clip*>& clips, const std::vector<Vec3>& path) {
+  BoundingBox box{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
+  for (const Clip* c : clips)
+    for (std::size_t t = 0; t < c->frames() && t < path.size(); ++t)
+      for (std::size_t j = 0; j < c->joints(); ++j)
+        for (int k = 0; k < 3; ++k) {
+          const double v = c->frame(t)[j * 3 + k] - path[t][k];
+          box.min[k] = std::min(box.min[k], v), box.max[k] = std::max(box.max[k], v);
+        }
+  return box;
+}
+
+double radius_of(const BoundingBox& b) { return std::sqrt(dot(sub(b.max, b.min), sub(b.max, b.min))) / 2; }
+
+// Auto follows when the whole motion's box is this many times the followed box.
+constexpr double kFollowWhenTravelling = 2.5;
+
 }  // namespace
+
+CameraMode parse_camera_mode(const std::string& text) {
+  if (text == "auto") return CameraMode::Auto;
+  if (text == "fit") return CameraMode::Fit;
+  if (text == "follow") return CameraMode::Follow;
+  throw ParameterError(fmt::format("--camera: '{}' is not auto, fit or follow", text));
+}
+
+std::vector<Camera> camera_track(const std::vector<const Clip*>& clips, double fps, const CameraSettings& settings,
+                                 CameraMode mode, double smoothing_seconds) {
+  const BoundingBox whole = scene_box(clips);
+  std::size_t frames = 0;
+  for (const Clip* c : clips) frames = std::max(frames, c->frames());
+  if (mode == CameraMode::Fit || frames == 0) return {Camera(whole, settings)};
+  const auto window = static_cast<std::size_t>(std::max(1.0, std::round(smoothing_seconds * fps)));
+  const std::vector<Vec3> path = smoothed_path(clips, frames, window);
+  const BoundingBox around = box_around_path(clips, path);
+  if (mode == CameraMode::Auto && radius_of(whole) < kFollowWhenTravelling * radius_of(around))
+    return {Camera(whole, settings)};
+  std::vector<Camera> track;
+  track.reserve(frames);
+  for (std::size_t t = 0; t < frames; ++t) {
+    BoundingBox box = around;
+    for (int k = 0; k < 3; ++k) box.min[k] += path[t][k], box.max[k] += path[t][k];
+    track.emplace_back(box, settings);
+  }
+  return track;
+}
 
 double facing_yaw_deg(const Clip& clip) {
   const auto hips = hip_pair(clip.skeleton);

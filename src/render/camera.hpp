@@ -4,6 +4,7 @@
 // the right, y down.
 #pragma once
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "motion/clip.hpp"
@@ -54,5 +55,17 @@ double facing_yaw_deg(const Clip& clip);
 
 // The box around every joint of every frame of `clips`.
 BoundingBox scene_box(const std::vector<const Clip*>& clips);
+
+// How the camera moves over a render: fitted once to the whole motion, or
+// following the figures' roots at a fixed distance; auto follows only when
+// the figures travel so far that the fitted camera would show them small.
+enum class CameraMode { Auto, Fit, Follow };
+CameraMode parse_camera_mode(const std::string& text);
+
+// One camera a frame (one in all when fitted). A following camera is fitted
+// to a box of fixed size around the roots' mean, smoothed over
+// `smoothing_seconds`, that holds every joint of every frame.
+std::vector<Camera> camera_track(const std::vector<const Clip*>& clips, double fps, const CameraSettings& settings,
+                                 CameraMode mode, double smoothing_seconds = 1.0);
 
 }  // namespace chor::render

@@ -1,4 +1,4 @@
-// A whole render of a scene: one camera fitted to all of it, the floor under
+// A whole render of a scene: one camera fitted to all of it (or one following the figures), the floor under
 // it, and every frame drawn into a video (mp4, gif) or a contact sheet (png).
 // chor render and the studio's MP4 export both come here.
 #pragma once
@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 
+#include "render/camera.hpp"
 #include "render/stick_figure.hpp"
 
 namespace chor::render {
@@ -19,6 +20,7 @@ struct View {
   double trail_seconds = 1;  // with trail joints set on the figures
   bool trails = false;
   int sheet = 12;  // frames on a PNG contact sheet
+  CameraMode camera = CameraMode::Auto;
 };
 
 // Writes `out` (its extension picks mp4, gif or png) and returns the frames

@@ -59,8 +59,22 @@ async function pixels(page, selector) {
     let drawn = 0;
     for (let i = 0; i < d.length; i += 4)
       if (Math.abs(d[i] - d[background]) + Math.abs(d[i + 1] - d[background + 1]) + Math.abs(d[i + 2] - d[background + 2]) > 30) ++drawn;
-    return { drawn, total: d.length / 4, data: Array.from(d) };
+    return { drawn, total: d.length / 4, width: image.width, height: image.height, data: Array.from(d) };
   }, png.toString('base64'));
+}
+
+// Figure pixels (saturated colours: the grid and background are grey) in the
+// outermost rows and columns of a screenshot: a figure cut by the edge.
+function figureOnBorder(shot) {
+  let n = 0;
+  const { width: w, height: h, data: d } = shot;
+  for (let y = 0; y < h; ++y)
+    for (let x = 0; x < w; ++x) {
+      if (y > 1 && y < h - 2 && x > 1 && x < w - 2) continue;
+      const i = 4 * (y * w + x);
+      if (Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 60) ++n;
+    }
+  return n;
 }
 
 function changed(a, b) {
@@ -88,6 +102,9 @@ try {
   await entry.click();
   await page.waitForFunction(() => !document.querySelector('#viewer-title').textContent.startsWith('Open'), null, { timeout: 120000 });
   await page.locator('#viewer canvas').waitFor({ timeout: 120000 });
+  const title = await page.locator('#viewer-title').textContent();
+  console.log(`viewer title: ${title}`);
+  if (!/ at \d+(\.\d{1,2})? fps$/.test(title)) fail(`the frame rate is not shown rounded: ${title}`);
   if ((await page.locator('#play').textContent()).includes('▶')) await page.locator('#play').click();
   await page.waitForTimeout(300);
   const first = await pixels(page, '#viewer canvas');
@@ -110,6 +127,21 @@ try {
   const result = await pixels(page, '#results .result canvas');
   console.log(`result view: ${result.drawn} of ${result.total} pixels drawn`);
   if (result.drawn < 0.002 * result.total) fail('the continuation view is blank');
+  // Every result's figure, in every frame, inside its canvas; none cut by an edge now.
+  const extents = await page.evaluate(() => window.chorStudio.resultExtents());
+  console.log(`result extents (1 = the canvas edge): ${extents.map((e) => `${e.x.toFixed(2)} x ${e.y.toFixed(2)}`).join(', ')}`);
+  if (extents.length !== 2 || extents.some((e) => !(e.x < 0.98 && e.y < 0.98))) fail('a result figure leaves its canvas');
+  for (let i = 0; i < 2; ++i) {
+    const border = figureOnBorder(await pixels(page, `#results .result:nth-child(${i + 1}) canvas`));
+    if (border > 0) fail(`result ${i + 1}: ${border} figure pixels on the canvas's border rows`);
+  }
+  // Follow the dancer: the views stay drawn, the figure still on them.
+  await page.check('#follow');
+  await page.waitForTimeout(500);
+  const followed = await pixels(page, '#viewer canvas');
+  console.log(`following: ${followed.drawn} of ${followed.total} pixels drawn`);
+  if (followed.drawn < 0.002 * followed.total) fail('the view is blank while following the dancer');
+  await page.uncheck('#follow');
   // Keep variation 2: a new session whose parts are the phrase (A1) and the kept B1.
   await page.locator('#results .result button', { hasText: 'Keep' }).nth(1).click();
   await page.waitForFunction(() => !document.querySelector('#session-open').hidden

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/errors.hpp"
 #include "render/camera.hpp"
 #include "render_util.hpp"
 
@@ -70,6 +71,59 @@ TEST(RenderCamera, TheFacingYawLooksAtTheFigureFromTheFront) {
   Clip no_hips = turned;
   no_hips.skeleton.names[*turned.skeleton.find("HipLeft")] = "Other";
   EXPECT_EQ(facing_yaw_deg(no_hips), 0);
+}
+
+// The waving figure carried 30 m along X over ten seconds.
+Clip travelling(double metres) {
+  Clip clip = test::wave_hand();
+  for (std::size_t t = 0; t < clip.frames(); ++t)
+    for (std::size_t j = 0; j < clip.joints(); ++j)
+      clip.positions[(t * clip.joints() + j) * 3] += static_cast<float>(metres * t / clip.frames());
+  return clip;
+}
+
+double figure_height_px(const Camera& cam, const Clip& clip, std::size_t t) {
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t j = 0; j < clip.joints(); ++j) {
+    const float* p = clip.frame(t) + j * 3;
+    const double y = cam.project({p[0], p[1], p[2]})->y;
+    lo = std::min(lo, y), hi = std::max(hi, y);
+  }
+  return hi - lo;
+}
+
+TEST(RenderCamera, AFollowingCameraKeepsATravellingDancerLargeAndInside) {
+  const Clip clip = travelling(30);
+  const CameraSettings s{640, 480, 0, 15, false, 0.06};
+  const std::vector<Camera> fitted = camera_track({&clip}, clip.fps, s, CameraMode::Fit);
+  const std::vector<Camera> follow = camera_track({&clip}, clip.fps, s, CameraMode::Follow);
+  ASSERT_EQ(fitted.size(), 1u);
+  ASSERT_EQ(follow.size(), clip.frames());
+  const std::size_t mid = clip.frames() / 2;
+  const double small = figure_height_px(fitted[0], clip, mid), large = figure_height_px(follow[mid], clip, mid);
+  EXPECT_LT(small, 60) << "the whole-motion fit shows a 30 m journey: the dancer is small";
+  EXPECT_GT(large, 4 * small);
+  for (std::size_t t = 0; t < clip.frames(); ++t)
+    for (std::size_t j = 0; j < clip.joints(); ++j) {
+      const float* p = clip.frame(t) + j * 3;
+      const auto q = follow[t].project({p[0], p[1], p[2]});
+      ASSERT_TRUE(q);
+      ASSERT_TRUE(q->x >= 0 && q->x <= 640 && q->y >= 0 && q->y <= 480) << "frame " << t << " joint " << j;
+    }
+  // The dancer stays put on screen while travelling: the root's pixel moves little from frame to frame.
+  for (std::size_t t = 1; t < clip.frames(); ++t) {
+    const float *r = clip.frame(t), *before = clip.frame(t - 1);
+    EXPECT_NEAR(follow[t].project({r[0], r[1], r[2]})->x,
+                follow[t - 1].project({before[0], before[1], before[2]})->x, 8);
+  }
+}
+
+TEST(RenderCamera, AutoFollowsOnlyADancerWhoTravels) {
+  const Clip still = test::wave_hand(), far = travelling(30);
+  const CameraSettings s{640, 480, 0, 15, false, 0.06};
+  EXPECT_EQ(camera_track({&still}, still.fps, s, CameraMode::Auto).size(), 1u);
+  EXPECT_EQ(camera_track({&far}, far.fps, s, CameraMode::Auto).size(), far.frames());
+  EXPECT_THROW(parse_camera_mode("orbit"), ParameterError);
 }
 
 }  // namespace
