@@ -96,12 +96,12 @@ struct BvhWriter {
     for (const auto& [k, kx, ky, kz] : kids) joint(k, kx, ky, kz, depth + 1, false);
     text += pad + "}\n";
   }
-  // Two frames: the rest pose, then the root moved and every joint turned.
-  std::string write() {
+  // The rest pose, then frames with the root moved and every joint turned.
+  std::string write(int frames = 2) {
     joint("hips", 0, 95, 0, 0, true);
-    std::string motion = "MOTION\nFrames: 2\nFrame Time: 0.0333333\n";
-    for (int f = 0; f < 2; ++f) {
-      for (int c = 0; c < channels; ++c) motion += fmt::format("{} ", f == 0 ? 0.0 : 3.0 + (c * 7) % 11);
+    std::string motion = fmt::format("MOTION\nFrames: {}\nFrame Time: 0.0333333\n", frames);
+    for (int f = 0; f < frames; ++f) {
+      for (int c = 0; c < channels; ++c) motion += fmt::format("{} ", f == 0 ? 0.0 : 3.0 + (c * 7 + f) % 11);
       motion += "\n";
     }
     return "HIERARCHY\n" + text + motion;
@@ -388,6 +388,22 @@ TEST(JointConventions, ShowMapPrintsEveryJointAndItsRule) {
   EXPECT_NE(r.output.find("(hips-upperarm_l: lowerarml)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("(synthesised: between the shoulders)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("HandTipLeft    <- "), std::string::npos) << r.output;
+}
+
+TEST(JointConventions, AMixamoPrimeContinuesWithTheShippedModel) {
+  const test::TempDir dir;
+  const Rig rig = with_sides({{"hips", "mixamorig:Hips"}, {"spine", "mixamorig:Spine"}, {"neck", "mixamorig:Neck"},
+                              {"head", "mixamorig:Head"}},
+                             {{"upperarm", "mixamorig:*Arm"}, {"forearm", "mixamorig:*ForeArm"},
+                              {"hand", "mixamorig:*Hand"}, {"thigh", "mixamorig:*UpLeg"}, {"shin", "mixamorig:*Leg"},
+                              {"foot", "mixamorig:*Foot"}, {"toe", "mixamorig:*ToeBase"}},
+                             "Left", "Right");
+  BvhWriter w(rig);
+  const auto prime = dir.file("mixamo.bvh", w.write(12));
+  const test::CliResult r = test::run_chor(fmt::format("generate --model {}/models/cmu-dance --prime {} --frames 10 -o {}",
+                                                       CHOR_SOURCE_DIR, prime.string(), (dir.path / "out").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir.path / "out" / "generate.json")) << r.output;
 }
 
 TEST(JointConventions, NoConventionListsWhatItCouldNotPlace) {
