@@ -48,7 +48,7 @@ Model load_run(const std::filesystem::path& run, const std::string& checkpoint =
 constexpr std::size_t kMinPrimeFrames = 2;
 
 // A recording brought to the model's skeleton and rate, as chor import does
-// (retargeted onto Kinect25 by `options.joint_map` or the CMU map, resampled).
+// (retargeted onto Kinect25 by `options.joint_map` or the naming convention its joints fit, resampled).
 // `range` [begin, end) is in the file's own frames. Throws InputError for a
 // skeleton the model cannot read or a phrase under kMinPrimeFrames, and
 // ParameterError for a range outside the file.
@@ -65,7 +65,7 @@ struct PhraseSource {
   FrameRange range;
   std::vector<std::string> fps_in;  // as chor import's --fps-in: N or PATTERN=N
   std::string units = "cm";         // BVH length unit
-  std::filesystem::path joint_map;  // empty: the CMU map
+  std::filesystem::path joint_map;  // empty: the naming convention the joints fit
 };
 // ParameterError for a bad rate or unit, InputError for an unreadable joint map.
 ImportOptions import_options(const PhraseSource& phrase);
