@@ -52,6 +52,7 @@ add_library(chor_lib
   generate/session_manifest.cpp
   generate/osc_sender.cpp
   eval/metrics.cpp
+  eval/couple.cpp
   eval/frechet.cpp
   eval/distribution.cpp
   eval/evaluate.cpp
