@@ -46,8 +46,9 @@ std::vector<std::size_t> limb_joints(const Skeleton& s) {
 
 // A limb joint of `limbs`' owner inside `torso`'s torso capsule in frame t.
 bool limb_in_torso(const Clip& limbs, const Clip& torso, std::size_t t, const std::vector<std::size_t>& joints) {
-  const P3 base = at(torso, t, joint(torso.skeleton, "SpineBase")),
-           top = at(torso, t, joint(torso.skeleton, "SpineShoulder"));
+  static const std::size_t spine_base = joint(kinect25_skeleton(), "SpineBase"),
+                           spine_top = joint(kinect25_skeleton(), "SpineShoulder");
+  const P3 base = at(torso, t, spine_base), top = at(torso, t, spine_top);
   return std::any_of(joints.begin(), joints.end(),
                      [&](std::size_t j) { return to_segment(at(limbs, t, j), base, top) < kTorsoRadius; });
 }
@@ -55,7 +56,8 @@ bool limb_in_torso(const Clip& limbs, const Clip& torso, std::size_t t, const st
 double closest_joint(const Clip& a, const Clip& b, std::size_t t) {
   double best = std::numeric_limits<double>::max();
   for (std::size_t i = 0; i < a.joints(); ++i)
-    for (std::size_t j = 0; j < b.joints(); ++j) best = std::min(best, distance(at(a, t, i), at(b, t, j)));
+    for (std::size_t j = 0; j < b.joints(); ++j)
+      best = std::min(best, point_distance(a.frame(t) + i * 3, b.frame(t) + j * 3));
   return best;
 }
 

@@ -384,11 +384,11 @@ JointMap to_joint_map(const Match& m, const Skeleton& source) {
 std::string normalized_joint_name(const std::string& name) {
   std::string_view n = name;
   if (const auto cut = n.find_last_of(":|"); cut != std::string_view::npos) n.remove_prefix(cut + 1);
+  if (n.starts_with("DEF-")) n.remove_prefix(4);  // Rigify's deform bones
   std::string out;
   for (char ch : n)
     if (ch != '_' && ch != '.' && ch != '-' && ch != ' ')
       out += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  if (out.starts_with("def") && name.find("DEF-") != std::string::npos) out.erase(0, 3);
   return out;
 }
 

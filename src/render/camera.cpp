@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "motion/coordinates.hpp"
 
 namespace chor::render {
 
@@ -55,7 +56,7 @@ Vec3 roots_at(const std::vector<const Clip*>& clips, std::size_t t) {
   int n = 0;
   for (const Clip* c : clips) {
     if (c->frames() == 0) continue;
-    const auto root = std::find(c->skeleton.parents.begin(), c->skeleton.parents.end(), -1) - c->skeleton.parents.begin();
+    const int root = root_joint(c->skeleton);
     const float* f = c->frame(std::min(t, c->frames() - 1));
     for (int k = 0; k < 3; ++k) sum[k] += f[root * 3 + k];
     ++n;
