@@ -18,6 +18,7 @@ add_library(chor_motion OBJECT
   motion/kinect_csv.cpp
   motion/retarget.cpp
   motion/joint_conventions.cpp
+  motion/couple_clip.cpp
   motion/resample.cpp
   motion/clip_store.cpp
   motion/corpus.cpp

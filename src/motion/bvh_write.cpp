@@ -85,6 +85,10 @@ void build_hierarchy(const Clip& clip, const PoseSolver& solver, double units_pe
 
 BvhFile clip_to_bvh(const Clip& clip, const BvhWriteOptions& options) {
   clip.validate();
+  if (clip.skeleton.dancers() != 1)
+    throw ParameterError(fmt::format("clip {} holds a couple: a BVH file here is one dancer's body; write each dancer "
+                                     "on its own (motion/couple_clip.hpp: dancer_of)",
+                                     clip.name));
   if (!(options.metres_per_unit > 0)) throw ParameterError("BVH units: metres per unit must be positive");
   if (!(clip.fps > 0)) throw ParameterError(fmt::format("clip {}: fps must be positive to write BVH", clip.name));
   const double units_per_metre = 1 / options.metres_per_unit;

@@ -112,6 +112,8 @@ FrameCodec::FrameCodec(Coordinates coords, const Skeleton& skeleton, const std::
   } catch (const std::logic_error& e) {
     throw InputError(where, 0, "skeleton.parents", fmt::format("rotation coordinates need a tree: {}", e.what()));
   }
+  if (skeleton_.dancers() != 1)
+    throw InputError(where, 0, "skeleton.parents", "rotation coordinates are one dancer's: this skeleton is a couple");
   if (skeleton_.rest_offsets.empty())
     throw InputError(where, 0, "skeleton.rest_offsets",
                      "none: rotation coordinates turn every joint from its rest direction (import BVH, which has "

@@ -1,5 +1,6 @@
 #include "motion/skeleton.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace chor {
@@ -8,6 +9,10 @@ std::optional<std::size_t> Skeleton::find(std::string_view name) const {
   for (std::size_t j = 0; j < names.size(); ++j)
     if (names[j] == name) return j;
   return std::nullopt;
+}
+
+std::size_t Skeleton::dancers() const {
+  return static_cast<std::size_t>(std::count(parents.begin(), parents.end(), -1));
 }
 
 std::vector<std::pair<int, int>> Skeleton::bones() const {
@@ -27,14 +32,15 @@ void Skeleton::validate() const {
     if (parents[j] == -1) ++roots;
     else if (parents[j] < 0 || parents[j] >= static_cast<int>(size()) || parents[j] == static_cast<int>(j))
       throw std::logic_error("skeleton: parent index out of range");
-    // Walking up from any joint must reach the root within size() steps.
+    // Walking up from any joint must reach a root within size() steps.
     int up = static_cast<int>(j);
     for (std::size_t steps = 0; up != -1; ++steps) {
       if (steps > size()) throw std::logic_error("skeleton: parents form a cycle");
       up = parents[up];
     }
   }
-  if (roots != 1) throw std::logic_error("skeleton: needs exactly one root");
+  if (roots < 1) throw std::logic_error("skeleton: has no root");
+  if (roots > 2) throw std::logic_error("skeleton: more than two roots (one a dancer, a couple at most)");
 }
 
 const Skeleton& kinect25_skeleton() {

@@ -1,5 +1,6 @@
-// A skeleton: named joints in a tree with one root. BVH skeletons list parents
-// before children; Kinect's SDK order does not, so code must not assume it.
+// A skeleton: named joints in a tree with one root, or two trees for a couple
+// (motion/couple_clip.hpp). BVH skeletons list parents before children;
+// Kinect's SDK order does not, so code must not assume it.
 #pragma once
 #include <array>
 #include <optional>
@@ -20,7 +21,10 @@ struct Skeleton {
   std::optional<std::size_t> find(std::string_view name) const;
   // Pairs (parent, child) for every joint that has a parent: the bones to draw or measure.
   std::vector<std::pair<int, int>> bones() const;
-  // Throws std::logic_error unless names, parents and offsets agree in size and the parents form one tree.
+  // Trees in it: 1, or 2 for a couple.
+  std::size_t dancers() const;
+  // Throws std::logic_error unless names, parents and offsets agree in size
+  // and the parents form one tree, or two (a couple).
   void validate() const;
   bool same_joints(const Skeleton& other) const { return names == other.names && parents == other.parents; }
 };
