@@ -38,6 +38,7 @@ add_library(chor_lib
   nn/model.cpp
   train/optimizer.cpp
   train/windows.cpp
+  train/partner_frames.cpp
   train/train_config.cpp
   train/run_folder.cpp
   train/validation.cpp

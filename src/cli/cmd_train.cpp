@@ -12,6 +12,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
+#include "motion/couple_clip.hpp"
 #include "motion/clip_store.hpp"
 #include "train/collective.hpp"
 #include "train/job.hpp"
@@ -27,6 +28,7 @@ namespace {
 struct TrainArgs {
   std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn", coords = "world";
   std::string augment = "none", mirror_map, preset = "chor";
+  std::string leader = "a", leader_input = "observed";  // a partner model's roles (--partner)
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -111,6 +113,24 @@ void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
   print_metrics(m, a.config.seq, "");
 }
 
+// What a frame the network reads holds: the corpus's clips in the run's
+// coordinates, or with --partner the follower's frames (on one dancer's body)
+// and its leader's joints beside them.
+void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConfig& config) {
+  config.leader = a.leader == "b" ? 1 : 0;
+  config.leader_zeroed = a.leader_input == "zeroed";
+  if (!config.partner) {
+    config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
+    return;
+  }
+  if (!is_couple(corpus.skeleton))
+    throw InputError(a.corpus, 0, "skeleton",
+                     "--partner trains on a corpus of couples (chor import --couples); this one has one dancer");
+  const Skeleton body = body_of_couple(corpus.skeleton);
+  config.model.input = FrameCodec(config.coords, body, a.corpus).width();
+  config.model.condition = static_cast<int>(body.size() * 3);
+}
+
 // The run's configuration: the flags for a new run (replacing an old one
 // with --force), or the run's config.json when resuming. Reads and changes
 // the run folder: rank 0 only.
@@ -130,7 +150,7 @@ train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
     config.model.delta = a.target == "delta";
     config.coords = *parse_coordinates(a.coords);
     config.model.head = a.loss == "mse" ? nn::HeadKind::Mse : nn::HeadKind::Mdn;
-    config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
+    set_frame_widths(a, corpus, config);
     config.augment = parse_augment(a.augment, "--augment");
     config.augment.mirror_map = a.mirror_map;
   }
@@ -249,6 +269,20 @@ void add_long_generation_options(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--init", c.init, "Start from the best weights of this run (fine-tuning; same model and corpus)");
 }
 
+// A partner model (issue 16): a couple corpus's follower beside its leader.
+void add_partner_options(CLI::App* cmd, TrainArgs& a) {
+  cmd->add_flag("--partner", a.config.partner,
+                "A partner model on a corpus of couples (chor import --couples): it dances the follower, reading "
+                "the leader's frames, which it never generates");
+  cmd->add_option("--leader", a.leader, "With --partner: the dancer who leads, a or b (the couple's first or second)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"a", "b"}));
+  cmd->add_option("--leader-input", a.leader_input,
+                  "With --partner: observed, or zeroed (baseline 1: the model never hears the leader)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"observed", "zeroed"}));
+}
+
 // How often to validate, checkpoint and log; the seed; the data-parallel buckets.
 void add_schedule_options(CLI::App* cmd, TrainArgs& a) {
   train::TrainConfig& c = a.config;
@@ -278,6 +312,7 @@ void add_train_command(CLI::App& app) {
   add_model_options(cmd, *a);
   CLI::Option* steps = add_optimization_options(cmd, *a);
   add_long_generation_options(cmd, *a);
+  add_partner_options(cmd, *a);
   add_schedule_options(cmd, *a);
   cmd->add_flag("--resume", a->resume, "Continue the run in --output from its latest checkpoint");
   cmd->add_flag("--force", a->force, "Replace an existing run");

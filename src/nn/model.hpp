@@ -26,6 +26,8 @@ struct ModelConfig {
   // models the motion x_{t+1} - x_t; the paper's model predicts x_{t+1} itself.
   bool delta = false;
   HeadKind head = HeadKind::Mdn;  // Mse: the plain regression LSTM, the paper's Figure 3 baseline
+  int condition = 0;  // values a frame read beside the `input` predicted: observed, never predicted
+  int read_width() const { return input + condition; }
   void validate() const;    // throws ParameterError naming the field
 };
 

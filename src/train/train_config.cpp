@@ -28,6 +28,8 @@ void TrainConfig::validate() const {
   need(dropout >= 0 && dropout < 1, "--dropout", "must be a probability at least 0 and below 1");
   need(dropout == 0 || model.layers > 1, "--dropout", "acts between LSTM layers: needs --layers 2 or more");
   augment.validate();
+  need(leader == 0 || leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
+  need(partner || (leader == 0 && !leader_zeroed), "--leader", "is a partner model's setting (--partner)");
 }
 
 // Every setting but the augmentation's.
@@ -52,7 +54,21 @@ json to_json(const TrainConfig& c) {
   json out = settings_json(c);
   // Only an augmented run says so: other runs' config.json stay as they were.
   if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
+  // Only a partner run says so, likewise.
+  if (c.partner)
+    out["partner"] = {{"leader", c.leader == 0 ? "a" : "b"}, {"leader_input", c.leader_zeroed ? "zeroed" : "observed"}};
   return out;
+}
+
+static void partner_from_json(const json& p, const std::string& file, TrainConfig& c) {
+  c.partner = true;
+  const std::string leader = json_field<std::string>(p, "leader", file);
+  const std::string input = json_field<std::string>(p, "leader_input", file);
+  if (leader != "a" && leader != "b") throw InputError(file, 0, "train.partner.leader", "must be a or b");
+  if (input != "observed" && input != "zeroed")
+    throw InputError(file, 0, "train.partner.leader_input", "must be observed or zeroed");
+  c.leader = leader == "a" ? 0 : 1;
+  c.leader_zeroed = input == "zeroed";
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -93,6 +109,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not {}", coords, kCoordinateNames));
   c.coords = *parsed;
   if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
+  if (j.contains("partner")) partner_from_json(json_field<json>(j, "partner", file), file, c);
   return c;
 }
 

@@ -56,6 +56,11 @@ struct TrainConfig {
   // Copies of the training clips mirrored, turned, played faster and slower
   // (motion/augment.hpp), drawn from `seed`; validation stays real. Off by default.
   AugmentOptions augment;
+  // A partner model (issue 16, train/partner_frames.hpp): trained on a couple
+  // corpus, it dances the follower beside an observed leader. Off: a solo model.
+  bool partner = false;
+  int leader = 0;              // the dancer who leads: 0 (A) or 1 (B)
+  bool leader_zeroed = false;  // baseline 1: the leader's values are zero, the model never hears it
   void validate() const;
 };
 

@@ -13,6 +13,7 @@
 #include "common/fnv1a.hpp"
 #include "train/dropout.hpp"
 #include "train/gradient_reducer.hpp"
+#include "train/partner_frames.hpp"
 #include "train/run_folder.hpp"
 #include "train/starting_point.hpp"
 #include "train/training_input.hpp"
@@ -38,15 +39,25 @@ const Corpus& with_augmentation(const Corpus& recorded, const TrainConfig& confi
 }
 
 // ParameterError unless `config` fits frames of `dims` values and a job of `ranks`.
-void check_config(const TrainConfig& config, int dims, int ranks) {
-  if (config.model.input != dims)
-    throw ParameterError(fmt::format("the model reads {} values a frame, the corpus has {} in {} coordinates",
-                                     config.model.input, dims, to_string(config.coords)));
+void check_config(const TrainConfig& config, const ModelFrames& frames, int ranks) {
+  if (config.model.read_width() != frames.dims || config.model.condition != frames.condition)
+    throw ParameterError(fmt::format("the model reads {} values a frame ({} observed), the corpus has {} ({}) in {} "
+                                     "coordinates",
+                                     config.model.read_width(), config.model.condition, frames.dims, frames.condition,
+                                     to_string(config.coords)));
   config.validate();
   if (config.batch < ranks)
     throw ParameterError(fmt::format("--batch {}: fewer windows than the job's {} ranks (each rank takes a share of "
                                      "every batch)",
                                      config.batch, ranks));
+}
+
+// What the network reads of the corpus: its clips in the run's coordinates,
+// or, for a partner model, each couple's follower beside its leader. World
+// frames are the corpus itself: only other coordinates need a converted copy.
+ModelFrames run_frames(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config) {
+  if (!config.partner) return model_frames(corpus, FrameCodec(config.coords, corpus.skeleton, corpus_path));
+  return partner_frames(corpus, config.coords, {config.leader, config.leader_zeroed}, corpus_path);
 }
 
 Sequences training_sequences(const ModelFrames& frames, const std::string& corpus_path) {
@@ -297,15 +308,16 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   Collective& comm = parallel.comm ? *parallel.comm : single_process();
   Corpus augmented;  // positions, before any conversion: every coordinate system reads the copies
   const Corpus& imported = with_augmentation(recorded, config, comm, augmented);
-  // World frames are the corpus itself: only other coordinates need a converted copy.
-  const FrameCodec codec(config.coords, imported.skeleton, corpus_path);
-  const ModelFrames frames = model_frames(imported, codec);
-  check_config(config, frames.dims, comm.size());
+  const ModelFrames frames = run_frames(imported, corpus_path, config);
+  check_config(config, frames, comm.size());
   const nn::ModelLayout layout = nn::make_layout(config.model);
   const Sequences train_seqs = training_sequences(frames, corpus_path);
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
   const WindowSet val_set = validation_set(frames, config.seq, config.val_windows);
   StartingPoint start = start_run(comm, layout, config, frames.normalization, run, resume, [&] {
+    // A partner run's skeleton and stiff joints are one dancer's.
+    if (config.partner)
+      return run_config(dancers_corpus(imported), dancers_corpus(recorded), frames.normalization, corpus_path, config);
     return run_config(imported, recorded, frames.normalization, corpus_path, config);
   });
   TrainingLoop loop(comm, config, run, layout, sampler, val_set, std::move(start), resume, parallel.bucket_bytes);

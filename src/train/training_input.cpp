@@ -17,9 +17,11 @@ namespace chor::train {
 void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
                           const std::vector<float>& batch, const TrainConfig& config, nn::ModelWorkspace<float>& ws,
                           std::vector<float>& input) {
-  const int T = config.seq, c = config.model.input, N = config.auto_condition;
-  const int B = static_cast<int>(batch.size() / (static_cast<std::size_t>(T + 1) * c));  // this rank's windows
-  const std::size_t frame = static_cast<std::size_t>(B) * c, outputs = layout.head.outputs();
+  // A frame is `width` values; the network predicts and feeds back the first
+  // c of them (a partner's own frame: its leader's values stay the recording's).
+  const int T = config.seq, c = config.model.input, width = config.model.read_width(), N = config.auto_condition;
+  const int B = static_cast<int>(batch.size() / (static_cast<std::size_t>(T + 1) * width));  // this rank's windows
+  const std::size_t frame = static_cast<std::size_t>(B) * width, outputs = layout.head.outputs();
   input.assign(batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(T * frame));
   std::vector<float> mean(c);
   std::mt19937_64 unused;  // the most likely mean draws nothing
@@ -30,8 +32,8 @@ void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float
       for (int b = 0; b < B; ++b) {
         nn::sample_frame(layout.head, ws.z.data() + (static_cast<std::size_t>(t - 1) * B + b) * outputs,
                          {.most_likely = true}, unused, mean.data());
-        const float* read = input.data() + (t - 1) * frame + static_cast<std::size_t>(b) * c;
-        float* next = input.data() + t * frame + static_cast<std::size_t>(b) * c;
+        const float* read = input.data() + (t - 1) * frame + static_cast<std::size_t>(b) * width;
+        float* next = input.data() + t * frame + static_cast<std::size_t>(b) * width;
         for (int d = 0; d < c; ++d) next[d] = config.model.delta ? read[d] + mean[d] : mean[d];
       }
     }
@@ -48,7 +50,9 @@ namespace {
 // same noise without keeping any state.
 void add_input_noise(const std::vector<float>& batch, const TrainConfig& config, long step, Shard shard,
                      std::vector<float>& noisy) {
-  const std::size_t B = config.batch, c = config.model.input, frame = B * c;
+  // Noise on what the network predicts and reads back, not on a partner's
+  // leader: generation reads the leader as recorded.
+  const std::size_t B = config.batch, width = config.model.read_width(), c = config.model.input, frame = B * c;
   std::seed_seq seq{static_cast<std::uint32_t>(config.seed), static_cast<std::uint32_t>(config.seed >> 32),
                     static_cast<std::uint32_t>(step), static_cast<std::uint32_t>(step >> 32), 0x6e6f6973u};
   std::mt19937_64 rng(seq);
@@ -58,13 +62,13 @@ void add_input_noise(const std::vector<float>& batch, const TrainConfig& config,
   for (float& o : offsets) o = offset(rng);
   // The whole batch's noise is drawn, in order, and the shard's lanes keep theirs.
   const std::size_t first = static_cast<std::size_t>(shard.first), count = static_cast<std::size_t>(shard.count);
-  noisy.resize(static_cast<std::size_t>(config.seq) * count * c);
+  noisy.assign(batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(config.seq * count * width));
   for (std::size_t t = 0, i = 0; t < static_cast<std::size_t>(config.seq); ++t)
     for (std::size_t b = 0; b < B; ++b)
       for (std::size_t d = 0; d < c; ++d, ++i) {
         const float j = jitter(rng);
         if (b < first || b >= first + count) continue;
-        const std::size_t local = (t * count + b - first) * c + d;
+        const std::size_t local = (t * count + b - first) * width + d;
         noisy[local] = batch[local] + offsets[i % frame] + j;
       }
 }

@@ -29,7 +29,7 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
   const nn::PackedModel packed(layout, params.data(), bf16 ? nn::Precision::BFloat16 : nn::Precision::Float32);
   nn::ModelWorkspace<float> ws;
   std::vector<float> x;
-  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
+  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims), predicted = static_cast<std::size_t>(v.seqs.predicted());
   const Shard mine = shard_of(static_cast<int>(v.refs.size()), comm.rank(), comm.size());
   const std::size_t end = static_cast<std::size_t>(mine.first + mine.count);
   double sums[3] = {0, 0, 0};  // NLL of the windows, squared errors, values
@@ -38,11 +38,13 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
     gather_windows(v.seqs, v.refs, first, count, v.seq + 1, x);
     sums[0] += nn::model_loss(packed, x.data(), v.seq, static_cast<int>(count), ws) * static_cast<double>(count);
     const std::vector<float>& pred = nn::point_predictions(layout, x.data(), v.seq, static_cast<int>(count), ws);
-    // Row t predicts x[t+1]; from t = 1 on, so that constant velocity has x[t-1].
-    for (std::size_t i = count * dims; i < pred.size(); ++i, ++sums[2]) {
-      const double d = pred[i] - x[i + count * dims];
-      sums[1] += d * d;
-    }
+    // Row t predicts the first `predicted` values of x[t+1]; from t = 1 on,
+    // so that constant velocity has x[t-1].
+    for (std::size_t row = count; row < pred.size() / predicted; ++row)
+      for (std::size_t k = 0; k < predicted; ++k, ++sums[2]) {
+        const double d = pred[row * predicted + k] - x[(row + count) * dims + k];
+        sums[1] += d * d;
+      }
   }
   comm.sum(sums, 3);
   if (layout.head.kind == nn::HeadKind::Mdn) m.nll = sums[0] / static_cast<double>(v.refs.size());
@@ -54,13 +56,14 @@ ValidationMetrics metrics_on(const nn::ModelLayout& layout, const std::vector<fl
 
 namespace {
 
+// The baselines predict what the model predicts: a partner's own values, not its leader's.
 double constant_velocity_on(const WindowSet& v) {
-  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
+  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims), predicted = static_cast<std::size_t>(v.seqs.predicted());
   double sq = 0, values = 0;
   for (const WindowRef& r : v.refs) {
     const float* f = v.seqs.frames[r.clip].data() + r.start * dims;
     for (int t = 1; t < v.seq; ++t)
-      for (std::size_t k = 0; k < dims; ++k, ++values) {
+      for (std::size_t k = 0; k < predicted; ++k, ++values) {
         const double d = 2.0 * f[t * dims + k] - f[(t - 1) * dims + k] - f[(t + 1) * dims + k];
         sq += d * d;
       }
@@ -70,23 +73,27 @@ double constant_velocity_on(const WindowSet& v) {
 
 // Per-dimension variance of the frame-to-frame motion of the training clips.
 double motion_variance(const Sequences& train) {
-  const std::size_t dims = static_cast<std::size_t>(train.dims);
+  const std::size_t dims = static_cast<std::size_t>(train.dims), predicted = static_cast<std::size_t>(train.predicted());
   double sq = 0, n = 0;
   for (const auto& f : train.frames)
-    for (std::size_t i = dims; i < f.size(); ++i, ++n) sq += (f[i] - f[i - dims]) * static_cast<double>(f[i] - f[i - dims]);
+    for (std::size_t i = dims; i < f.size(); ++i) {
+      if (i % dims >= predicted) continue;
+      sq += (f[i] - f[i - dims]) * static_cast<double>(f[i] - f[i - dims]);
+      ++n;
+    }
   return sq / n;
 }
 
 double previous_frame_on(double var, const WindowSet& v) {
   if (v.refs.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims);
+  const std::size_t dims = static_cast<std::size_t>(v.seqs.dims), predicted = static_cast<std::size_t>(v.seqs.predicted());
   double total = 0, frames = 0;
   for (const WindowRef& r : v.refs) {
     const float* f = v.seqs.frames[r.clip].data() + r.start * dims;
     for (int t = 1; t <= v.seq; ++t, ++frames) {
       double d2 = 0;
-      for (std::size_t k = 0; k < dims; ++k) d2 += std::pow(f[t * dims + k] - f[(t - 1) * dims + k], 2);
-      total += 0.5 * static_cast<double>(dims) * std::log(2 * M_PI * var) + d2 / (2 * var);
+      for (std::size_t k = 0; k < predicted; ++k) d2 += std::pow(f[t * dims + k] - f[(t - 1) * dims + k], 2);
+      total += 0.5 * static_cast<double>(predicted) * std::log(2 * M_PI * var) + d2 / (2 * var);
     }
   }
   return total / frames;

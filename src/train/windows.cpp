@@ -50,6 +50,7 @@ Corpus in_coordinates(const Corpus& corpus, Coordinates coords) {
 Sequences normalized_sequences(const ModelFrames& frames, Split split) {
   Sequences s;
   s.dims = frames.dims;
+  s.condition = frames.condition;
   const auto& mean = frames.normalization.mean;
   const auto& std = frames.normalization.std;
   for (const ModelFrames::Entry& e : frames.entries) {

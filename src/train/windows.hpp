@@ -17,6 +17,8 @@ namespace chor::train {
 
 struct Sequences {
   int dims = 0;
+  int condition = 0;  // the last values of each frame, read and never predicted (a partner's leader)
+  int predicted() const { return dims - condition; }
   std::vector<std::string> names;
   std::vector<std::vector<float>> frames;  // per clip: [frames, dims], normalized
   std::size_t length(std::size_t clip) const { return frames[clip].size() / static_cast<std::size_t>(dims); }
@@ -35,6 +37,9 @@ struct ModelFrames {
     std::shared_ptr<const std::vector<float>> owned;  // what `frames` lies in; null: the corpus's own positions
   };
   int dims = 0;
+  // The last `condition` values of each frame are read and never predicted
+  // (a partner model's leader, train/partner_frames.hpp); 0 for a solo model.
+  int condition = 0;
   Normalization normalization;
   std::vector<Entry> entries;
 

@@ -1,0 +1,49 @@
+// A partner model's frames (issue 16): what the follower of a couple reads at
+// each frame. Its own frame in the run's coordinates, which the MDN predicts,
+// then its leader's next frame as the follower sees it, which the network
+// reads and never predicts (nn::ModelConfig::condition). Row t holds
+// [follower frame t | leader frame t+1 relative to the follower's root at t],
+// so the row that predicts the follower's frame t+1 has read the leader's
+// frame t+1: the partner answers the leader's current frame, one frame of
+// latency live, and a couple clip of n frames gives n - 1 rows.
+#pragma once
+#include <cstddef>
+#include <string>
+
+#include "motion/corpus.hpp"
+#include "motion/coordinates.hpp"
+#include "train/windows.hpp"
+
+namespace chor::train {
+
+// What the follower reads of its leader: `leader`'s joints [joints * 3] minus
+// the follower's root on the floor (X and Z; heights stay as they are), in
+// world axes, so that turning the couple turns these too.
+void leader_as_seen(const float* leader, std::size_t joints, const float* follower_root, float* out);
+
+// Who leads and whether the follower may see it.
+struct PartnerRoles {
+  int leader = 0;             // dancer 0 (A) leads, dancer 1 (B) follows; 1: the other way round
+  bool leader_zeroed = false;  // baseline 1: the leader's values are all zero, so the model dances alone
+};
+
+// One couple clip's rows [frames - 1, codec.width() + 3 * joints] in raw
+// units (not normalized): the follower encoded by `codec` (a codec of the
+// couple's body, motion/couple_clip.hpp's body_of_couple), then
+// leader_as_seen. InputError naming `where` for a clip of under 2 frames.
+std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, PartnerRoles roles,
+                                const std::string& where);
+
+// A couple corpus (every clip two dancers) as a partner model's frames, the
+// follower in `coords` on the couple's body: dims = the codec's width + 3 *
+// joints, condition = 3 * joints, normalized by the training rows.
+// InputError naming `corpus_path` unless it is a couple corpus.
+ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
+                           const std::string& corpus_path);
+
+// The dancers of a couple corpus as a corpus of one-body clips, each couple's
+// two in its split, on the body's skeleton (its name without "-couple"): what
+// a partner run's skeleton and stiff joints come from.
+Corpus dancers_corpus(const Corpus& couples);
+
+}  // namespace chor::train

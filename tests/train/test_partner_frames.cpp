@@ -1,0 +1,99 @@
+// A partner model's frames (train/partner_frames.hpp): the follower's own
+// frames beside its leader's next frame as it sees it, on real salsa couples.
+#include <gtest/gtest.h>
+
+#include "common/errors.hpp"
+#include "motion/couple_clip.hpp"
+#include "motion/import.hpp"
+#include "train/partner_frames.hpp"
+#include "test_util.hpp"
+
+namespace chor::train {
+namespace {
+
+Clip salsa_dancer(const std::string& file, std::size_t begin, std::size_t end) {
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  return slice_frames(import_clip(test::shared_data("cmu-dance/salsa/" + file), o), begin, end);
+}
+
+// Two real takes as couple clips: 01+16 for training, 02+17 held out.
+const Corpus& couple_corpus() {
+  static const Corpus corpus = [] {
+    std::vector<Clip> clips;
+    clips.push_back(join_dancers(salsa_dancer("01.bvh", 0, 400), salsa_dancer("16.bvh", 0, 400), "salsa/01+16"));
+    clips.push_back(join_dancers(salsa_dancer("02.bvh", 0, 300), salsa_dancer("17.bvh", 0, 300), "salsa/02+17"));
+    return build_corpus(std::move(clips), {.val_fraction = 0.4, .mode = "clips", .seed = 1}, "kinect25-couple");
+  }();
+  return corpus;
+}
+
+TEST(PartnerFrames, RowsAreTheFollowerBesideItsLeadersNextFrame) {
+  const Clip& couple = couple_corpus().clips[0].clip;
+  const FrameCodec codec(Coordinates::RootRelative, kinect25_skeleton());
+  const std::vector<float> rows = partner_rows(couple, codec, {}, "corpus");
+  const std::size_t c = 75, k = 75, n = couple.frames();
+  ASSERT_EQ(rows.size(), (n - 1) * (c + k));
+  const Clip leader = dancer_of(couple, 0), follower = dancer_of(couple, 1);
+  const std::vector<float> own = codec.encode_clip(follower);
+  for (std::size_t t : {std::size_t{0}, std::size_t{57}, n - 2}) {
+    const float* row = rows.data() + t * (c + k);
+    for (std::size_t d = 0; d < c; ++d) EXPECT_EQ(row[d], own[t * c + d]);
+    // The leader's hand at t+1, from the follower's root at t on the floor.
+    const std::size_t hand = 7;
+    EXPECT_FLOAT_EQ(row[c + 3 * hand + 0], leader.frame(t + 1)[3 * hand + 0] - follower.frame(t)[0]);
+    EXPECT_FLOAT_EQ(row[c + 3 * hand + 1], leader.frame(t + 1)[3 * hand + 1]);
+    EXPECT_FLOAT_EQ(row[c + 3 * hand + 2], leader.frame(t + 1)[3 * hand + 2] - follower.frame(t)[2]);
+  }
+  // The other way round, B leads: A's frames come first.
+  const std::vector<float> swapped = partner_rows(couple, codec, {.leader = 1}, "corpus");
+  const std::vector<float> own_a = codec.encode_clip(leader);
+  for (std::size_t d = 0; d < c; ++d) EXPECT_EQ(swapped[d], own_a[d]);
+}
+
+TEST(PartnerFrames, AZeroedLeaderIsSilent) {
+  const Clip& couple = couple_corpus().clips[0].clip;
+  const FrameCodec codec(Coordinates::RootRelative, kinect25_skeleton());
+  const std::vector<float> rows = partner_rows(couple, codec, {.leader_zeroed = true}, "corpus");
+  for (std::size_t t = 0; t + 1 < couple.frames(); ++t)
+    for (std::size_t d = 75; d < 150; ++d) ASSERT_EQ(rows[t * 150 + d], 0.f);
+}
+
+TEST(PartnerFrames, ACorpusOfCouplesBecomesRowsWithItsSplitsAndTheirNormalization) {
+  const ModelFrames frames = partner_frames(couple_corpus(), Coordinates::RootRelative, {}, "corpus");
+  EXPECT_EQ(frames.dims, 150);
+  EXPECT_EQ(frames.condition, 75);
+  ASSERT_EQ(frames.entries.size(), 2u);
+  std::size_t validation = 0;
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(frames.entries[i].split, couple_corpus().clips[i].split);
+    EXPECT_EQ(frames.entries[i].frames.size(), (couple_corpus().clips[i].clip.frames() - 1) * 150);
+    validation += frames.entries[i].split == Split::Validation;
+  }
+  EXPECT_EQ(validation, 1u);  // one whole take held out
+  ASSERT_EQ(frames.normalization.mean.size(), 150u);
+  // The leader's heights are in metres above the floor: their mean is the hips' height or so.
+  EXPECT_GT(frames.normalization.mean[75 + 1], 0.5f);
+  EXPECT_LT(frames.normalization.mean[75 + 1], 1.3f);
+  const Sequences seqs = normalized_sequences(frames, Split::Train);
+  EXPECT_EQ(seqs.predicted(), 75);
+}
+
+TEST(PartnerFrames, ASoloCorpusIsRefused) {
+  Corpus solo = couple_corpus();
+  solo.skeleton = kinect25_skeleton();
+  test::expect_input_error([&] { partner_frames(solo, Coordinates::RootRelative, {}, "solo-corpus"); }, "solo-corpus",
+                           "skeleton");
+}
+
+TEST(PartnerFrames, TheDancersOfACorpusAreItsClipsTwiceOnOneBody) {
+  const Corpus dancers = dancers_corpus(couple_corpus());
+  EXPECT_EQ(dancers.skeleton_name, "kinect25");
+  EXPECT_TRUE(dancers.skeleton.same_joints(kinect25_skeleton()));
+  ASSERT_EQ(dancers.clips.size(), 4u);
+  EXPECT_EQ(dancers.clips[1].clip.name, couple_corpus().clips[0].clip.name + "/B");
+  EXPECT_EQ(dancers.clips[3].split, couple_corpus().clips[1].split);
+}
+
+}  // namespace
+}  // namespace chor::train
