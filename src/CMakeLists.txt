@@ -50,6 +50,7 @@ add_library(chor_lib
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp
+  generate/partner.cpp
   generate/session.cpp
   generate/session_manifest.cpp
   generate/osc_sender.cpp

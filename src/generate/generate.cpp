@@ -14,6 +14,8 @@
 #include "motion/resample.hpp"
 #include "motion/retarget.hpp"
 #include "nn/lstm_kernels.hpp"
+#include "train/partner_frames.hpp"
+#include "train/train_config.hpp"
 
 namespace chor::generate {
 
@@ -65,6 +67,18 @@ std::vector<bool> stiff_joints_of(const json& config, const Skeleton& skeleton, 
   return stiff;
 }
 
+// A partner model reads its leader's joints beside its own frame (train/partner_frames.hpp).
+void partner_of_config(const json& config, const std::string& file, Model& m) {
+  const train::TrainConfig train = train::train_config_from_json(json_field<json>(config, "train", file), file);
+  m.partner = train.partner;
+  m.leader_zeroed = train.leader_zeroed;
+  const int condition = m.network.layout.config.condition;
+  if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
+    throw InputError(file, 0, "train.model.condition",
+                     fmt::format("a {} model reading {} values of a leader: a partner reads every joint of it",
+                                 m.partner ? "partner" : "solo", condition));
+}
+
 }  // namespace
 
 Model load_run(const fs::path& run, const std::string& checkpoint) {
@@ -86,6 +100,7 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   m.skeleton = skeleton_from_json(skeleton, file);
   m.skeleton_name = skeleton.value("name", "native");
   const std::size_t values = static_cast<std::size_t>(m.network.layout.config.input);
+  const std::size_t reads = static_cast<std::size_t>(m.network.layout.config.read_width());
   // load_model has parsed train.coordinates (InputError naming it when unknown).
   m.coords = *parse_coordinates(json_field<json>(config, "train", file).value("coordinates", "world"));
   const FrameCodec codec(m.coords, m.skeleton, file);
@@ -95,11 +110,12 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
                                  m.skeleton.size(), to_string(m.coords), codec.width(), values));
   m.root = codec.root();
   const json normalization = json_field<json>(config, "normalization", file);
-  m.normalization.mean = float_list(normalization, "mean", values, file);
-  m.normalization.std = float_list(normalization, "std", values, file);
+  m.normalization.mean = float_list(normalization, "mean", reads, file);
+  m.normalization.std = float_list(normalization, "std", reads, file);
   for (float s : m.normalization.std)
     if (!(s > 0)) throw InputError(file, 0, "normalization.std", "holds a value that is not positive");
   m.stiff_joints = stiff_joints_of(config, m.skeleton, file);
+  partner_of_config(config, file, m);
   return m;
 }
 
@@ -238,20 +254,25 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
 }
 
 Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-                     const nn::SamplingControls& sampling, bool bf16, bool hold_bones, bool rigid)
+                     const nn::SamplingControls& sampling, bool bf16, bool hold_bones, bool rigid, const Clip* leader)
     : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()), sampling_(sampling),
       sigma_scale_(sampling.sigma_scale),
       streams_(streams), width_(model.network.layout.config.input),
-      values_(static_cast<int>(model.skeleton.size() * 3)),
+      values_(static_cast<int>(model.skeleton.size() * 3)), read_(model.network.layout.config.read_width()),
+      leader_(leader), prime_frames_(prime.frames()),
       packed_(model.network.layout, model.network.params.data(), precision_asked(bf16)) {
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
+  if (model.partner != (leader != nullptr))
+    throw std::invalid_argument("Generator: a partner model needs a leader, a solo model takes none");
+  if (leader && (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames()))
+    throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
   draw_.resize(width_);
-  model_frame_.resize(width_);
+  model_frame_.resize(read_);  // a partner's leader after its own values
   // Rotation frames are posed on the prime's body (InputError if a bone of
   // it is too short to solve); other frames have none.
   body_ = codec_.body_of(prime, where(prime));
@@ -277,15 +298,21 @@ void Generator::prime_network(const Clip& prime) {
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
   const int frames = static_cast<int>(prime.frames());
-  std::vector<float> x = codec_.encode_clip(prime);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % width_]) / spread[i % width_];
+  const std::vector<float> own = codec_.encode_clip(prime);
+  std::vector<float> x(static_cast<std::size_t>(frames) * read_);
+  for (int t = 0; t < frames; ++t) {
+    float* row = x.data() + static_cast<std::size_t>(t) * read_;
+    std::copy_n(own.data() + static_cast<std::size_t>(t) * width_, width_, row);
+    if (leader_) read_leader(static_cast<std::size_t>(t) + 1, prime.frame(t), row);
+  }
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % read_]) / spread[i % read_];
   nn::ModelWorkspace<float> ws;
   nn::RecurrentState<float> one;
   for (int start = 0, steps = 0; start < frames - 1; start += steps) {
     steps = std::min(kPrimeChunk, frames - 1 - start);
-    nn::model_forward(packed_, x.data() + static_cast<std::size_t>(start) * width_, steps, 1, ws, &one);
+    nn::model_forward(packed_, x.data() + static_cast<std::size_t>(start) * read_, steps, 1, ws, &one);
   }
-  repeat_rows(x.data() + static_cast<std::size_t>(frames - 1) * width_, width_, streams_, current_);
+  repeat_rows(x.data() + static_cast<std::size_t>(frames - 1) * read_, read_, streams_, current_);
   state_.h.resize(one.h.size());
   state_.c.resize(one.c.size());
   for (std::size_t l = 0; l < one.h.size(); ++l) {
@@ -294,7 +321,21 @@ void Generator::prime_network(const Clip& prime) {
   }
 }
 
+// Unnormalized: the caller normalizes the whole row.
+void Generator::read_leader(std::size_t t, const float* follower, float* row) const {
+  float* seen = row + width_;
+  if (model_.leader_zeroed) std::fill(seen, row + read_, 0.f);
+  else train::leader_as_seen(leader_->frame(t), model_.skeleton.size(), follower + 3 * model_.root, seen);
+}
+
+long Generator::frames_left() const {
+  if (!leader_) return -1;
+  return static_cast<long>(leader_->frames() - prime_frames_) - generated_;
+}
+
 const std::vector<float>& Generator::next() {
+  if (leader_ && frames_left() <= 0)
+    throw std::logic_error("Generator: the partner has danced to the leader's last frame");
   const nn::ModelLayout& L = model_.network.layout;
   // Every stream reads its latest frame; the head gives the distribution of the next.
   nn::model_forward(packed_, current_.data(), 1, streams_, ws_, &state_);
@@ -312,7 +353,7 @@ const std::vector<float>& Generator::next() {
       noise_[b].advance(rngs_[b]);
       nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, noise_[b], draw_.data());
     }
-    float* x = current_.data() + static_cast<std::size_t>(b) * width_;
+    float* x = current_.data() + static_cast<std::size_t>(b) * read_;
     float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
     for (int d = 0; d < width_; ++d) {
       // A delta model's sample is the motion from the current frame.
@@ -337,36 +378,57 @@ const std::vector<float>& Generator::next() {
       codec_.encode(out, stream, f);
       for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
+    // The leader's next frame, from where this frame put the follower (none after the leader's last).
+    const std::size_t t = prime_frames_ + static_cast<std::size_t>(generated_) + 1;
+    if (leader_ && t < leader_->frames()) {
+      read_leader(t, out, f);
+      for (int d = width_; d < read_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
+    }
   }
   ++generated_;
   return frame_;
 }
 
-std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
-                                const Progress& progress) {
-  settings.validate();
-  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
-                      settings.hold_bones, settings.rigid);
-  const std::size_t values = model.skeleton.size() * 3;  // positions, whatever the model frame holds
-  const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
-  std::vector<Clip> clips(settings.variations);
-  for (int k = 0; k < settings.variations; ++k) {
+std::vector<Clip> generated_clips(const Model& model, const std::string& name, int variations, const Clip* start,
+                                  std::size_t frames) {
+  std::vector<Clip> clips(variations);
+  for (int k = 0; k < variations; ++k) {
     Clip& c = clips[k];
-    c.name = fmt::format("{}-var{}", prime.name, k + 1);
+    c.name = fmt::format("{}{}", name, k + 1);
     c.skeleton = model.skeleton;
     c.fps = model.fps;
     c.source = {model.run.string(), "generated", model.fps, 0};
-    c.positions.reserve(frames * values);
-    if (settings.include_prime) c.positions = prime.positions;
+    c.positions.reserve(frames * model.skeleton.size() * 3);
+    if (start) c.positions = start->positions;
   }
-  for (long t = 0; t < settings.frames; ++t) {
+  return clips;
+}
+
+void generate_into(Generator& generator, long frames, std::vector<Clip>& clips, const Progress& progress) {
+  for (long t = 0; t < frames; ++t) {
     const std::vector<float>& f = generator.next();
-    for (int k = 0; k < settings.variations; ++k) {
+    for (std::size_t k = 0; k < clips.size(); ++k) {
+      const std::size_t values = clips[k].joints() * 3;
       const auto begin = f.begin() + static_cast<std::ptrdiff_t>(k * values);
       clips[k].positions.insert(clips[k].positions.end(), begin, begin + static_cast<std::ptrdiff_t>(values));
     }
-    if (progress) progress(t + 1, settings.frames);
+    if (progress) progress(t + 1, frames);
   }
+}
+
+std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
+                                const Progress& progress) {
+  settings.validate();
+  if (model.partner)
+    throw ParameterError(fmt::format("{} is a partner model: it dances with a leader (--partner-of FILE), it does not "
+                                     "continue a phrase (--prime)",
+                                     model.run.string()));
+  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
+                      settings.hold_bones, settings.rigid);
+  const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
+  std::vector<Clip> clips = generated_clips(model, prime.name + "-var", settings.variations,
+                                            settings.include_prime ? &prime : nullptr, frames);
+  generate_into(generator, settings.frames, clips, progress);
   return clips;
 }
 

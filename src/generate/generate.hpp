@@ -39,6 +39,10 @@ struct Model {
   // The joints its training dance keeps straight (config.json's stiff_joints),
   // which --rigid keeps straight; empty for runs written before it: then the prime's.
   std::vector<bool> stiff_joints;
+  // A partner model (config.json "kind": "partner", train/partner_frames.hpp)
+  // dances beside a leader it reads and never generates; leader_zeroed: baseline 1's, which reads zeros.
+  bool partner = false;
+  bool leader_zeroed = false;
 };
 
 // Throws InputError naming the file and field when the run is unreadable.
@@ -130,31 +134,46 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 // the K streams in one forward pass over their latest frames, samples the MDN
 // for each and feeds the samples back. Nothing is allocated per frame after
 // the first.
+//
+// A partner model's generator (Model::partner) also reads `leader`, on the
+// model's skeleton and rate in the prime's world frame, its frame t at the
+// time of the prime's frame t (the prime is the follower's first frames): it
+// dances the follower up to the leader's last frame, frames_left() more.
+// std::invalid_argument for a partner model without a leader, a solo model
+// with one, or a leader not longer than the prime.
 class Generator {
  public:
   Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-            const nn::SamplingControls& sampling, bool bf16 = false, bool hold_bones = false, bool rigid = false);
+            const nn::SamplingControls& sampling, bool bf16 = false, bool hold_bones = false, bool rigid = false,
+            const Clip* leader = nullptr);
 
   // The next frame of every stream, [streams][joints * 3] in metres.
   const std::vector<float>& next();
 
   int streams() const { return streams_; }
   long frames_generated() const { return generated_; }
+  // Frames a partner can still dance (the leader's frames after them); -1: no limit (a solo model).
+  long frames_left() const;
 
  private:
   void prime_network(const Clip& prime);
+  // A partner's frame reads the leader's frame `t` as the follower at `follower` (positions) sees it.
+  void read_leader(std::size_t t, const float* follower, float* row) const;
 
   const Model& model_;
   FrameCodec codec_;               // the model's frames, both ways
   nn::SamplingControls sampling_;  // its sigma_scale follows the schedule, frame by frame
   double sigma_scale_;             // the scale asked for, before the schedule
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
+  int read_;                       // values the network reads a frame: width_, and a partner's leader after them
+  const Clip* leader_ = nullptr;   // a partner model's leader
+  std::size_t prime_frames_ = 0;
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
   nn::PackedModel packed_;         // the model's weights packed once for every frame
   nn::ModelWorkspace<float> ws_;
   nn::RecurrentState<float> state_;
-  std::vector<float> current_;     // [streams, width] the latest model frame of each stream, normalized
+  std::vector<float> current_;     // [streams, read] the latest model frame of each stream, normalized
   std::vector<float> draw_;        // [width] one sample of the MDN
   std::vector<float> frame_;       // [streams, values] the latest frames in metres
   std::vector<float> model_frame_; // [width] one frame in the model's coordinates, unnormalized
@@ -170,8 +189,16 @@ class Generator {
 // to stop the generation (chor studio's jobs are cancelled so).
 using Progress = std::function<void(long done, long total)>;
 
+// K empty clips of the model's, named NAME1 ... NAMEK, each starting with
+// `start`'s frames if given, with room for `frames` frames.
+std::vector<Clip> generated_clips(const Model& model, const std::string& name, int variations, const Clip* start,
+                                  std::size_t frames);
+// `frames` more frames of the generator's streams, stream k's onto clips[k].
+void generate_into(Generator& generator, long frames, std::vector<Clip>& clips, const Progress& progress);
+
 // K clips continuing `prime` by settings.frames frames each (named
-// NAME-1 ... NAME-K after the prime), on the model's skeleton and rate.
+// NAME-var1 ... NAME-varK after the prime), on the model's skeleton and rate.
+// ParameterError for a partner model, which dances with a leader (partner.hpp).
 std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
                                 const Progress& progress = {});
 

@@ -1,0 +1,64 @@
+#include "generate/partner.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+
+namespace chor::generate {
+
+namespace {
+
+// The leader's forward on the floor in its first frame: its left (hip to hip) turned a quarter to the right,
+// for a body whose left is +X when it faces +Z.
+std::array<double, 2> forward_of(const Clip& leader) {
+  const auto left = leader.skeleton.find("HipLeft"), right = leader.skeleton.find("HipRight");
+  if (!left || !right)
+    throw InputError(leader.source.path.empty() ? leader.name : leader.source.path, 0, "skeleton",
+                     "a partner faces its leader: the leader needs joints HipLeft and HipRight");
+  const float* l = leader.frame(0) + 3 * *left;
+  const float* r = leader.frame(0) + 3 * *right;
+  const double x = l[0] - r[0], z = l[2] - r[2], n = std::hypot(x, z);
+  if (!(n > 1e-6)) return {0, 1};
+  return {-z / n, x / n};
+}
+
+}  // namespace
+
+Clip facing_start(const Clip& leader, std::size_t frames, double distance) {
+  Clip start = slice_frames(leader, 0, std::min(frames, leader.frames()));
+  start.name = leader.name + "-partner";
+  const int root = root_joint(leader.skeleton);
+  const auto forward = forward_of(leader);
+  const double cx = leader.frame(0)[3 * root] + forward[0] * distance / 2;
+  const double cz = leader.frame(0)[3 * root + 2] + forward[1] * distance / 2;
+  // Half a turn about the vertical through (cx, cz): x -> 2 cx - x, z -> 2 cz - z.
+  for (std::size_t i = 0; i < start.positions.size(); i += 3) {
+    start.positions[i] = static_cast<float>(2 * cx - start.positions[i]);
+    start.positions[i + 2] = static_cast<float>(2 * cz - start.positions[i + 2]);
+  }
+  return start;
+}
+
+std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& start, const Settings& settings,
+                           const Progress& progress) {
+  if (!model.partner)
+    throw ParameterError(fmt::format("{} is a solo model: it continues a phrase (--prime), it does not dance with a "
+                                     "leader (train one with chor train --partner on a corpus of couples)",
+                                     model.run.string()));
+  if (start.frames() >= leader.frames())
+    throw ParameterError(fmt::format("the leader's {} frames leave nothing to dance after the partner's start of {}",
+                                     leader.frames(), start.frames()));
+  Settings checked = settings;
+  checked.frames = static_cast<long>(leader.frames() - start.frames());
+  checked.validate();
+  Generator generator(model, start, settings.variations, settings.seed, settings.sampling, settings.bf16,
+                      settings.hold_bones, settings.rigid, &leader);
+  std::vector<Clip> clips =
+      generated_clips(model, leader.name + "-partner", settings.variations, &start, leader.frames());
+  generate_into(generator, checked.frames, clips, progress);
+  return clips;
+}
+
+}  // namespace chor::generate

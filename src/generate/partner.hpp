@@ -1,0 +1,33 @@
+// Dancing with a leader (issue 16): a partner model's generation. The leader
+// is a recording, observed and never generated; each variation is a
+// follower for the leader's whole length, in the leader's world frame.
+#pragma once
+#include <cstddef>
+#include <vector>
+
+#include "generate/generate.hpp"
+
+namespace chor::generate {
+
+// How far apart a partner starts when only the leader is given: about the
+// salsa couples' median distance between their roots (eval/couple.hpp).
+constexpr double kPartnerStartDistance = 1.0;
+// And how long its start is: the network reads this much before it dances.
+constexpr double kPartnerStartSeconds = 1.0;
+
+// A start for a partner when only its leader is given: the leader's first
+// `frames` frames turned half round about the vertical line `distance` / 2
+// in front of the leader's first root (forward from its hips), so the
+// partner faces the leader `distance` away and moves as it does.
+// InputError naming the leader for a skeleton without HipLeft and HipRight.
+Clip facing_start(const Clip& leader, std::size_t frames, double distance = kPartnerStartDistance);
+
+// K partners for `leader` (on the model's skeleton and rate): each starts
+// with `start` (the follower's first frames, at the leader's first frames'
+// times) and is danced on to the leader's last frame, so each is as long as
+// the leader. settings.frames and include_prime are not read.
+// ParameterError for a solo model, or a start not shorter than the leader.
+std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& start, const Settings& settings,
+                           const Progress& progress = {});
+
+}  // namespace chor::generate
