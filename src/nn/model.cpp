@@ -15,16 +15,24 @@
 
 namespace chor::nn {
 
+namespace {
+constexpr int kMaxCondition = 100000;
+}  // namespace
+
 void ModelConfig::validate() const {
   auto need = [](bool ok, const char* field, const std::string& what) {
     if (!ok) throw ParameterError(fmt::format("{}: {}", field, what));
   };
   need(input > 0, "input", "a frame needs at least one value");
+  need(condition >= 0 && condition <= kMaxCondition, "condition",
+       fmt::format("must be between 0 and {} values a frame", kMaxCondition));
   need(layers > 0, "layers", "the model needs at least one LSTM layer");
   need(hidden > 0, "hidden", "an LSTM layer needs at least one cell");
   need(mixtures > 0, "mixtures", "the MDN needs at least one component");
   need(sigma_min > 0 && std::isfinite(sigma_min), "sigma_min", "must be positive");
   need(static_cast<double>(hidden) * hidden * layers < 2e9, "hidden", "model too large");
+  need(4.0 * hidden * (static_cast<double>(input) + condition) < 2e9, condition > 0 ? "condition" : "input",
+       "layer 0's W_ih [4 hidden, input + condition] too large");
 }
 
 ModelLayout make_layout(const ModelConfig& config) {
@@ -40,7 +48,7 @@ ModelLayout make_layout(const ModelConfig& config) {
   };
   const std::size_t H = config.hidden;
   for (int l = 0; l < config.layers; ++l) {
-    const LstmShape s{l == 0 ? config.input : config.hidden, config.hidden};
+    const LstmShape s{l == 0 ? config.read_width() : config.hidden, config.hidden};
     L.lstm.push_back(s);
     const std::string p = fmt::format("rnn.layers.{}.", l);
     // The order LstmShape::weights lays them out in.
@@ -51,6 +59,7 @@ ModelLayout make_layout(const ModelConfig& config) {
     add(p + "w_cf", {H});
     add(p + "w_co", {H});
   }
+  // The head predicts the frame's own values only: never the condition.
   L.head = HeadShape{config.hidden, config.input, config.mixtures, config.diagonal_sigma, std::log(config.sigma_min),
                      config.head};
   add("head.lin.weight", {static_cast<std::size_t>(L.head.outputs()), H});
@@ -193,20 +202,33 @@ void single_step_in_one_region(const PackedModel& P, const float* x, int batch, 
   kernels::forward_layers(ws.step_plan.data(), layers, &head_product);
 }
 
+// The targets [rows, c]: the first c values of each frame of x[1..T] (frames
+// w wide), minus those of the frame read with a delta target. x[1..T] itself
+// where that is all it holds (an absolute target, no condition), else
+// gathered into ws.target.
+template <typename T>
+const T* targets(const ModelLayout& L, const T* x, const T* read, int rows, int batch, ModelWorkspace<T>& ws) {
+  const std::size_t c = L.config.input, w = L.config.read_width();
+  const T* next = x + static_cast<std::size_t>(batch) * w;  // x[1..T]
+  if (w == c && !L.config.delta) return next;
+  ws.target.resize(static_cast<std::size_t>(rows) * c);
+  for (std::size_t r = 0; r < static_cast<std::size_t>(rows); ++r)
+    for (std::size_t d = 0; d < c; ++d) {
+      const std::size_t i = r * w + d;
+      // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
+      ws.target[r * c + d] = L.config.delta ? next[i] - read[i] : next[i];
+    }
+  return ws.target.data();
+}
+
 // The loss of x[1..T] from the head's outputs in ws.z, and with grads its
 // gradient in ws.dz; `read` is what the network read (a delta target is the
 // motion from it).
 template <typename T>
 double head_loss(const ModelLayout& L, const T* x, const T* read, int steps, int batch, ModelWorkspace<T>& ws,
                  bool grads) {
-  const int rows = steps * batch, c = L.config.input;
-  const T* target = x + static_cast<std::size_t>(batch) * c;  // x[1..T]
-  if (L.config.delta) {
-    // N(x_{t+1} | x_t + mu, sigma) = N(x_{t+1} - x_t | mu, sigma): the same loss on the motion.
-    ws.target.resize(static_cast<std::size_t>(rows) * c);
-    for (std::size_t i = 0; i < ws.target.size(); ++i) ws.target[i] = target[i] - read[i];
-    target = ws.target.data();
-  }
+  const int rows = steps * batch;
+  const T* target = targets(L, x, read, rows, batch, ws);
   const double scale = 1.0 / rows;
   if (grads) ws.dz.resize(ws.z.size());
   T* dz = grads ? ws.dz.data() : nullptr;
@@ -290,11 +312,12 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
 
 template <typename T>
 const std::vector<T>& point_predictions(const ModelLayout& L, const T* x, int steps, int batch, ModelWorkspace<T>& ws) {
-  const std::size_t n = static_cast<std::size_t>(steps) * batch * L.config.input;
-  ws.prediction.resize(n);
+  const std::size_t rows = static_cast<std::size_t>(steps) * batch, c = L.config.input, w = L.config.read_width();
+  ws.prediction.resize(rows * c);
   point_prediction(L.head, ws.z.data(), steps * batch, ws.prediction.data());
-  if (L.config.delta)
-    for (std::size_t i = 0; i < n; ++i) ws.prediction[i] += x[i];
+  if (L.config.delta)  // offsets from the own values of the frame read
+    for (std::size_t r = 0; r < rows; ++r)
+      for (std::size_t d = 0; d < c; ++d) ws.prediction[r * c + d] += x[r * w + d];
   return ws.prediction;
 }
 

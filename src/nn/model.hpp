@@ -16,7 +16,7 @@
 namespace chor::nn {
 
 struct ModelConfig {
-  int input = 75;      // c: values a frame
+  int input = 75;      // c: values a frame the network predicts (the first c of each frame it reads)
   int hidden = 1024;   // cells per LSTM layer
   int layers = 3;
   int mixtures = 20;   // m
@@ -26,6 +26,16 @@ struct ModelConfig {
   // models the motion x_{t+1} - x_t; the paper's model predicts x_{t+1} itself.
   bool delta = false;
   HeadKind head = HeadKind::Mdn;  // Mse: the plain regression LSTM, the paper's Figure 3 baseline
+  // Values a frame the network reads beside the frame it predicts, observed
+  // and never predicted (issue 16's partner model: the leader's frame beside
+  // the follower's own). A frame read is [own (input values) | condition
+  // (condition values)]; layer 0 reads all of it, the head predicts the
+  // first `input`. 0: the plain model. Last, so that positional initializers
+  // of the fields above keep their meaning.
+  int condition = 0;
+
+  // Values a frame the network reads: layer 0's input width.
+  int read_width() const { return input + condition; }
   void validate() const;    // throws ParameterError naming the field
 };
 
@@ -53,7 +63,7 @@ ModelLayout make_layout(const ModelConfig& config);
 template <typename T>
 void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<T>& params);
 
-// The activations of one forward/backward pass over a [T+1, B, c] window and
+// The activations of one forward/backward pass over a [T+1, B, w] window and
 // the pass's scratch, sized once and reused; it caches nothing between
 // passes (inference's packed weights are a PackedModel, packed_model.hpp).
 template <typename T>
@@ -61,8 +71,10 @@ struct ModelWorkspace {
   std::vector<LstmActivations<T>> layers;
   std::vector<LstmBackwardScratch<T>> scratch;
   std::vector<T> z, dz, dtop, dlayer;  // head outputs and gradients
-  std::vector<T> target;               // x_{t+1} - x_t when the model predicts motion
-  std::vector<T> prediction;           // point predictions of x_{t+1}
+  // The targets [T*B, c] where x[1..T] is not them as it stands: x_{t+1} - x_t
+  // when the model predicts motion, the first c values of x_{t+1} with a condition.
+  std::vector<T> target;
+  std::vector<T> prediction;           // point predictions of x_{t+1} [T*B, c]
   // With dropout: layer l's outputs times its mask, what layer l + 1 reads [layers - 1][T, B, H].
   std::vector<std::vector<T>> dropped;
   // A training pass's W_hh of each layer in the AVX-512 loops' layout
@@ -99,13 +111,16 @@ struct LayerDropout {
 // while the rest are computed (train/gradient_reducer.hpp). Empty: not called.
 using GradientsReady = std::function<void(std::size_t offset)>;
 
-// The loss of x[1..T] given x[0..T-1], x time-major [T+1, B, c]: the mean NLL
-// per frame (MDN) or the mean squared error per value (regression). The head's
+// The loss of x[1..T] given x[0..T-1], x time-major [T+1, B, w] with w =
+// config.read_width() (c = config.input; w = c without a condition): the mean
+// NLL per frame (MDN) or the mean squared error per value (regression) of the
+// first c values of each frame, the targets; a frame's condition values are
+// read, never predicted (those of x[T] are not read at all). The head's
 // outputs stay in ws.z [T*B, outputs].
 // With grads (same layout as params, accumulated +=), also the backward pass.
 // `state` (may be null) gives the initial state and receives the final one.
-// `input` (may be null) [T, B, c] is what the network reads in place of
-// x[0..T-1] (noisy frames in denoising training); the targets stay x[1..T],
+// `input` (may be null) [T, B, w] is what the network reads in place of
+// x[0..T-1] (noisy frames in denoising training); the targets stay x[1..T]'s,
 // and a delta target is the motion from the frame read.
 // `dropout` (may be null or empty: none) masks the outputs between layers in
 // the forward and the backward pass (std::invalid_argument unless every mask
@@ -116,7 +131,7 @@ double model_loss(const ModelLayout& layout, const T* params, const T* x, int st
                   ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr, const T* input = nullptr,
                   const LayerDropout<T>* dropout = nullptr, const GradientsReady& gradients_ready = {});
 
-// Forward only: the head's outputs for x [T, B, c] in ws.z [T*B, outputs],
+// Forward only: the head's outputs for x [T, B, w] in ws.z [T*B, outputs],
 // from and into `state` (null: from zeros, not kept). Never with dropout: it
 // is the inference pass, on weights that may change between calls (training's
 // auto-conditioning; double precision in tests). Inference on fixed weights
@@ -126,7 +141,9 @@ void model_forward(const ModelLayout& layout, const T* params, const T* x, int s
                    ModelWorkspace<T>& ws, RecurrentState<T>* state);
 
 // After model_loss: the point prediction of every x_{t+1} [T*B, c] (the
-// mixture's mean for the MDN), in ws.prediction.
+// mixture's mean for the MDN), in ws.prediction; x [T(+1), B, w] are the
+// frames read (a delta target's predictions are offsets from their first c
+// values).
 template <typename T>
 const std::vector<T>& point_predictions(const ModelLayout& layout, const T* x, int steps, int batch,
                                         ModelWorkspace<T>& ws);

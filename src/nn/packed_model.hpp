@@ -55,10 +55,11 @@ class PackedModel {
   std::vector<std::vector<std::uint16_t>> recurrent_bf16_, input_bf16_;
 };
 
-// The head's outputs for x [T, B, c] in ws.z [T*B, outputs], from and into
-// `state` (null: from zeros, not kept), as model_forward does on the
-// parameters. A single step (generation) runs every layer and the head in one
-// OpenMP region.
+// The head's outputs for x [T, B, w] (w = the config's read_width()) in ws.z
+// [T*B, outputs], from and into `state` (null: from zeros, not kept), as
+// model_forward does on the parameters. A single step (generation) runs every
+// layer and the head in one OpenMP region; its kernel reads W_ih [4H, w] of
+// any width w (the panels' K loop has no multiple to meet).
 void model_forward(const PackedModel& model, const float* x, int steps, int batch, ModelWorkspace<float>& ws,
                    RecurrentState<float>* state);
 

@@ -50,7 +50,8 @@ static json settings_json(const TrainConfig& c) {
 
 json to_json(const TrainConfig& c) {
   json out = settings_json(c);
-  // Only an augmented run says so: other runs' config.json stay as they were.
+  // Only a model that reads a condition, or an augmented run, says so: other runs' config.json stay as they were.
+  if (c.model.condition > 0) out["model"]["condition"] = c.model.condition;
   if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
   return out;
 }
@@ -67,6 +68,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   const std::string loss = m.value("loss", "mdn");
   if (loss != "mdn" && loss != "mse") throw InputError(file, 0, "loss", "must be mdn or mse");
   c.model.head = loss == "mdn" ? nn::HeadKind::Mdn : nn::HeadKind::Mse;
+  if (m.contains("condition")) c.model.condition = json_field<int>(m, "condition", file);  // absent: none
   c.optimizer.kind = parse_optimizer(json_field<std::string>(o, "kind", file));
   c.optimizer.lr = json_field<double>(o, "lr", file);
   c.optimizer.rms_decay = json_field<double>(o, "rms_decay", file);

@@ -166,6 +166,52 @@ TEST(GradientCheck, WholeModelWithDropoutBetweenLayers) {
             model_loss<double>(layout, params.data(), x.data(), steps, batch, ws, nullptr, &state, read.data()));
 }
 
+// A model that reads more than it predicts (ModelConfig::condition): frames
+// [own (3) | condition (2)], the head predicting the own 3. Every parameter,
+// layer 0's W_ih columns that read the condition among them; the delta
+// variants read a noisy copy of the window, so that the target's offsets come
+// from the frame read, not from x.
+TEST(GradientCheck, WholeModelReadingACondition) {
+  struct Variant {
+    const char* name;
+    bool diagonal, delta;
+    HeadKind head;
+  };
+  const int own = 3, condition = 2, width = own + condition, H = 4, steps = 4, batch = 2;
+  for (const Variant& v : {Variant{"condition", false, false, HeadKind::Mdn},
+                           Variant{"condition (diagonal sigma)", true, false, HeadKind::Mdn},
+                           Variant{"condition (delta target)", false, true, HeadKind::Mdn},
+                           Variant{"condition (delta, diagonal)", true, true, HeadKind::Mdn},
+                           Variant{"condition (MSE regression)", false, false, HeadKind::Mse}}) {
+    std::mt19937_64 rng(29 + 2 * v.diagonal + v.delta);
+    const ModelLayout layout = make_layout({.input = own, .hidden = H, .layers = 2, .mixtures = 2,
+                                            .diagonal_sigma = v.diagonal, .sigma_min = 1e-4, .delta = v.delta,
+                                            .head = v.head, .condition = condition});
+    const TensorInfo* w_ih = layout.find("rnn.layers.0.weight_ih");
+    ASSERT_NE(w_ih, nullptr);
+    ASSERT_EQ(w_ih->shape, (std::vector<std::size_t>{4 * H, width}));
+    EXPECT_EQ(layout.head.dims, own) << "the head predicts the own values only";
+    std::vector<double> params;
+    init_parameters(layout, 5, params);
+    for (double& p : params) p *= 2;
+    const std::vector<double> x = random_vector(static_cast<std::size_t>(steps + 1) * batch * width, rng);
+    const std::vector<double> noisy = random_vector(static_cast<std::size_t>(steps) * batch * width, rng);
+    const double* read = v.delta ? noisy.data() : nullptr;
+    ModelWorkspace<double> ws;
+    auto loss = [&] {
+      return model_loss<double>(layout, params.data(), x.data(), steps, batch, ws, nullptr, nullptr, read);
+    };
+    std::vector<double> grads(params.size(), 0.0);
+    model_loss<double>(layout, params.data(), x.data(), steps, batch, ws, grads.data(), nullptr, read);
+    check_gradient(v.name, params, grads, loss);
+    // The condition's columns of W_ih [4H, width] do get a gradient.
+    double condition_columns = 0;
+    for (std::size_t row = 0; row < 4 * H; ++row)
+      for (int k = own; k < width; ++k) condition_columns += std::abs(grads[w_ih->offset + row * width + k]);
+    EXPECT_GT(condition_columns, 1e-3) << v.name;
+  }
+}
+
 TEST(Mdn, NllIsStableForFarAwayTargetsAndNarrowWidths) {
   // Targets 1e4 sigmas away overflow a naive exp(); log-sum-exp keeps the loss finite.
   const HeadShape shape{1, 2, 2, false, std::log(1e-4)};

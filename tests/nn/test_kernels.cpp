@@ -105,12 +105,15 @@ struct SmallModel {
   ModelLayout layout;
   std::vector<float> params;
 };
-SmallModel small_model(int input, int hidden, int mixtures, std::uint64_t seed) {
+SmallModel small_model(int input, int hidden, int mixtures, std::uint64_t seed, int condition = 0,
+                       bool delta = false) {
   ModelConfig config;
   config.input = input;
   config.hidden = hidden;
   config.layers = 2;
   config.mixtures = mixtures;
+  config.condition = condition;
+  config.delta = delta;
   SmallModel m{make_layout(config), {}};
   init_parameters(m.layout, seed, m.params);
   return m;
@@ -281,6 +284,83 @@ TEST_F(LstmKernels, Bfloat16ProductsStayNearFloat32) {
   const std::vector<double> reference(f32.z.begin(), f32.z.end());
   const double err = normwise(b16.z, reference);
   std::printf("  bf16 head outputs: normwise %.1e from float32\n", err);
+  EXPECT_GT(err, 1e-5);  // it did round
+  EXPECT_LT(err, 1e-2);
+}
+
+// ---------------------------------------------------------------- a model reading a condition
+
+// The partner model's real shape: 75 own values and the leader's 75 read
+// beside them, layer 0's W_ih [4H, 150] (150: no multiple of 16). Training's
+// pass on the kernels and on the BLAS in float against double, loss and
+// every gradient, for an absolute and a delta target.
+TEST_F(LstmKernels, ConditionedModelLossMatchesDoubleAndBlasPaths) {
+  for (bool delta : {false, true}) {
+    const auto [layout, params] = small_model(75, 32, 3, 12, 75, delta);
+    ASSERT_EQ(layout.lstm[0].input, 150);
+    const int steps = 5, batch = 3;
+    const std::vector<float> x = normal_values(static_cast<std::size_t>(steps + 1) * batch * 150, 13);
+    auto loss_and_grads = [&](auto zero) {
+      using T = decltype(zero);
+      const std::vector<T> p(params.begin(), params.end()), window(x.begin(), x.end());
+      std::vector<T> grads(p.size(), T(0));
+      ModelWorkspace<T> ws;
+      const double loss = model_loss(layout, p.data(), window.data(), steps, batch, ws, grads.data());
+      grads.push_back(static_cast<T>(loss));
+      return grads;
+    };
+    std::vector<double> reference = loss_and_grads(0.0);
+    std::vector<float> fast = loss_and_grads(0.0f);
+    kernels::set_enabled(false);
+    std::vector<float> blas = loss_and_grads(0.0f);
+    kernels::set_enabled(true);
+    EXPECT_NEAR(fast.back(), reference.back(), 1e-5 * std::abs(reference.back())) << "delta " << delta;
+    EXPECT_NEAR(blas.back(), reference.back(), 1e-5 * std::abs(reference.back())) << "delta " << delta;
+    for (auto* v : {&fast, &blas}) v->pop_back();  // the gradients alone
+    reference.pop_back();
+    const double err_fast = normwise(fast, reference), err_blas = normwise(blas, reference);
+    std::printf("  condition 75, delta %d: normwise error of the gradients AVX-512 %.1e, BLAS float %.1e\n", delta,
+                err_fast, err_blas);
+    EXPECT_LT(err_fast, 1e-5) << "delta " << delta;
+    EXPECT_LT(err_blas, 1e-5) << "delta " << delta;
+  }
+}
+
+// The head's outputs of single steps on a PackedModel of that shape (the
+// kernel reading W_ih 150 wide, the stack and the head in one region),
+// normwise from one window over the same frames in double.
+double conditioned_single_steps_error(Precision precision) {
+  const auto [layout, params] = small_model(75, 48, 2, 14, 75);
+  const int steps = 4, batch = 3;
+  const std::size_t frame = static_cast<std::size_t>(batch) * 150;
+  const std::vector<float> x = normal_values(steps * frame, 15);
+  const PackedModel packed(layout, params.data(), precision);
+  EXPECT_EQ(packed.precision(), precision);
+  EXPECT_TRUE(packed.on_kernels());
+  ModelWorkspace<float> ws;
+  RecurrentState<float> state;
+  std::vector<float> z;
+  for (int t = 0; t < steps; ++t) {
+    model_forward(packed, x.data() + t * frame, 1, batch, ws, &state);
+    z.insert(z.end(), ws.z.begin(), ws.z.end());
+  }
+  const std::vector<double> p(params.begin(), params.end()), window(x.begin(), x.end());
+  ModelWorkspace<double> reference;
+  model_forward<double>(layout, p.data(), window.data(), steps, batch, reference, nullptr);
+  EXPECT_EQ(z.size(), reference.z.size());
+  const double err = normwise(z, reference.z);
+  std::printf("  condition 75, %s single steps: normwise %.1e from the window in double\n",
+              precision_name(precision).c_str(), err);
+  return err;
+}
+
+TEST_F(LstmKernels, ConditionedSingleStepsMatchTheWindowInDouble) {
+  EXPECT_LT(conditioned_single_steps_error(Precision::Float32), 1e-5);
+}
+
+TEST_F(LstmKernels, ConditionedSingleStepsInBfloat16StayNearDouble) {
+  if (!kernels::bf16_available()) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  const double err = conditioned_single_steps_error(Precision::BFloat16);
   EXPECT_GT(err, 1e-5);  // it did round
   EXPECT_LT(err, 1e-2);
 }
