@@ -18,6 +18,7 @@
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
 #include "generate/osc_sender.hpp"
+#include "generate/partner.hpp"
 #include "motion/clip_store.hpp"
 
 namespace chor::cli {
@@ -30,6 +31,7 @@ namespace {
 
 struct GenerateArgs {
   std::string model, checkpoint = "best", prime, output, formats = "bvh,npy";
+  std::string partner_of, partner_start;  // a partner model's leader, and the follower's first frames
   std::vector<std::string> fps_in;
   std::string units = "cm", joint_map, osc;
   generate::Settings settings;
@@ -68,10 +70,31 @@ void print_model(const generate::Model& m) {
              m.skeleton_name, m.fps);
 }
 
+// One frame of every variation as JSON lines (and OSC bundles); false when stdout is gone.
+bool emit_frame(long t, const generate::Model& model, const std::vector<float>& frames, int streams,
+                generate::OscSender* osc, fmt::memory_buffer& line) {
+  const std::size_t joints = model.skeleton.size();
+  for (int k = 0; k < streams; ++k) {
+    line.clear();
+    fmt::format_to(std::back_inserter(line), "{{\"frame\":{},\"variation\":{},\"t\":{:.4f},\"positions\":[", t,
+                   k + 1, static_cast<double>(t) / model.fps);
+    const float* p = frames.data() + static_cast<std::size_t>(k) * joints * 3;
+    for (std::size_t j = 0; j < joints; ++j)
+      fmt::format_to(std::back_inserter(line), "{}[{:.5f},{:.5f},{:.5f}]", j ? "," : "", p[j * 3], p[j * 3 + 1],
+                     p[j * 3 + 2]);
+    line.append(std::string_view("]}\n"));
+    if (osc) osc->send_frame(t, static_cast<double>(t) / model.fps, k + 1, model.skeleton, p);
+    if (std::fwrite(line.data(), 1, line.size(), stdout) != line.size()) return false;
+  }
+  return std::fflush(stdout) == 0;
+}
+
 // One JSON object per line: a header, then every frame of every variation;
-// with --osc, each frame also goes out as OSC bundles (osc_sender.hpp).
+// with --osc, each frame also goes out as OSC bundles (osc_sender.hpp). A
+// partner's stream starts with its start's frames, so that frame t is the
+// leader's frame t, and ends at the leader's last.
 void stream_frames(const GenerateArgs& a, const generate::Model& model, const Clip& prime,
-                   generate::OscSender* osc) {
+                   generate::OscSender* osc, const Clip* leader = nullptr) {
   if (a.settings.frames < 0) throw ParameterError("--frames: must be 0 (stream until stopped) or more");
   if (!(a.rate >= 0)) throw ParameterError("--rate: frames per second must be 0 (as fast as possible) or more");
   generate::Settings checked = a.settings;
@@ -79,32 +102,93 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
   generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling,
-                                a.settings.bf16, a.settings.hold_bones, a.settings.rigid);
+                                a.settings.bf16, a.settings.hold_bones, a.settings.rigid, leader);
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
                  {"up", "y"},                     {"skeleton", skeleton_to_json(model.skeleton)}};
   if (std::fputs((header.dump() + "\n").c_str(), stdout) < 0 || std::fflush(stdout) != 0) return;
-  const std::size_t joints = model.skeleton.size();
   fmt::memory_buffer line;
   const auto start = Clock::now();
-  for (long t = 0; a.settings.frames == 0 || t < a.settings.frames; ++t) {
+  const long first = leader ? static_cast<long>(prime.frames()) : 0;
+  const auto pace = [&](long t) {
     if (a.rate > 0) std::this_thread::sleep_until(start + std::chrono::duration<double>(t / a.rate));
-    const std::vector<float>& frames = generator.next();
-    for (int k = 0; k < generator.streams(); ++k) {
-      line.clear();
-      fmt::format_to(std::back_inserter(line), "{{\"frame\":{},\"variation\":{},\"t\":{:.4f},\"positions\":[", t,
-                     k + 1, static_cast<double>(t) / model.fps);
-      const float* p = frames.data() + static_cast<std::size_t>(k) * joints * 3;
-      for (std::size_t j = 0; j < joints; ++j)
-        fmt::format_to(std::back_inserter(line), "{}[{:.5f},{:.5f},{:.5f}]", j ? "," : "", p[j * 3], p[j * 3 + 1],
-                       p[j * 3 + 2]);
-      line.append(std::string_view("]}\n"));
-      if (osc) osc->send_frame(t, static_cast<double>(t) / model.fps, k + 1, model.skeleton, p);
-      if (std::fwrite(line.data(), 1, line.size(), stdout) != line.size()) return;
-    }
-    if (std::fflush(stdout) != 0) return;
+  };
+  std::vector<float> starting(prime.positions.size() / prime.frames() * generator.streams());
+  for (long t = 0; t < first; ++t) {
+    pace(t);
+    for (int k = 0; k < generator.streams(); ++k)
+      std::copy_n(prime.frame(t), prime.joints() * 3, starting.data() + k * prime.joints() * 3);
+    if (!emit_frame(t, model, starting, generator.streams(), osc, line)) return;
   }
+  for (long t = first; a.settings.frames == 0 || t < first + a.settings.frames; ++t) {
+    if (leader && generator.frames_left() == 0) return;
+    pace(t);
+    if (!emit_frame(t, model, generator.next(), generator.streams(), osc, line)) return;
+  }
+}
+
+// The partner's first frames: --partner-start's recording, or the leader's first second turned to face it.
+Clip partner_start(const GenerateArgs& a, const generate::Model& model, const Clip& leader) {
+  if (a.partner_start.empty())
+    return generate::facing_start(leader, static_cast<std::size_t>(generate::kPartnerStartSeconds * model.fps));
+  const PrimeSpec spec = parse_prime(a.partner_start, "--partner-start");
+  Clip start = generate::read_prime(model, spec.file, spec.range, prime_options(a));
+  if (start.frames() >= leader.frames())
+    throw ParameterError(fmt::format("--partner-start: its {} frames are not shorter than the leader's {}",
+                                     start.frames(), leader.frames()));
+  return start;
+}
+
+// A partner model: the leader read as a prime is (so an unmappable skeleton
+// gets chor import's error), then K partners for its whole length.
+void run_partner(const GenerateArgs& a, const generate::Model& model, generate::OscSender* osc) {
+  const PrimeSpec spec = parse_prime(a.partner_of, "--partner-of");
+  std::set<std::string> formats;
+  if (!a.stream) {
+    if (a.output.empty()) throw ParameterError("-o/--output: give a folder to write to (or --stream)");
+    formats = parse_formats(a.formats, model.skeleton, model.run.string());
+  }
+  const Clip leader = generate::read_prime(model, spec.file, spec.range, prime_options(a));
+  const Clip start = partner_start(a, model, leader);
+  if (!a.quiet) {
+    print_model(model);
+    fmt::print(stderr, "leader {} frames {}-{} -> {} frames at {:g} fps; the partner starts {}\n",
+               spec.file.string(), spec.range.begin, spec.range.end ? fmt::format("{}", *spec.range.end) : "end",
+               leader.frames(), model.fps,
+               a.partner_start.empty() ? "facing it 1 m away" : fmt::format("as {}", a.partner_start));
+  }
+  if (a.stream) return stream_frames(a, model, start, osc, &leader);
+  const std::vector<Clip> clips = generate::partners(model, leader, start, a.settings);
+  json manifest = provenance(a, model, spec, leader);
+  manifest["kind"] = "partner";
+  manifest["frames"] = leader.frames();
+  manifest["leader"] = manifest["prime"];
+  manifest["prime"] = {{"path", a.partner_start.empty() ? json(nullptr) : json(a.partner_start)},
+                       {"frames", start.frames()}};
+  manifest["variations"] = write_outputs(clips, formats, a.output);
+  for (std::size_t k = 0; k < clips.size(); ++k)
+    manifest["variations"][k]["sampler_seed"] = generate::variation_seed(a.settings.seed, static_cast<int>(k));
+  write_file_atomic(fs::path(a.output) / "generate.json", manifest.dump(1) + "\n");
+  fmt::print("wrote {} partner(s) x {} frames ({:.1f} s at {:g} fps) to {}\n", clips.size(), leader.frames(),
+             static_cast<double>(leader.frames()) / model.fps, model.fps, a.output);
+  for (const Clip& c : clips) fmt::print("  {}\n", c.name);
+}
+
+// --prime continues a phrase with a solo model; --partner-of dances with a leader with a partner model.
+void check_kind(const GenerateArgs& a, const generate::Model& model) {
+  if (a.prime.empty() == a.partner_of.empty())
+    throw ParameterError("give --prime FILE (a phrase a solo model continues) or --partner-of FILE (a leader a "
+                         "partner model dances with), one of them");
+  if (model.partner && !a.prime.empty())
+    throw ParameterError(fmt::format("--prime: {} is a partner model: it dances with a leader, give --partner-of FILE",
+                                     model.run.string()));
+  if (!model.partner && !a.partner_of.empty())
+    throw ParameterError(fmt::format("--partner-of: {} is a solo model: it continues a phrase, give --prime FILE (a "
+                                     "partner model is trained with chor train --partner)",
+                                     model.run.string()));
+  if (!a.partner_start.empty() && a.partner_of.empty())
+    throw ParameterError("--partner-start: the follower's first frames, beside --partner-of");
 }
 
 void run_generate(const GenerateArgs& a) {
@@ -113,6 +197,8 @@ void run_generate(const GenerateArgs& a) {
   std::unique_ptr<generate::OscSender> osc;
   if (!a.osc.empty()) osc = std::make_unique<generate::OscSender>(a.osc, "--osc");
   const generate::Model model = generate::load_run(a.model, a.checkpoint);
+  check_kind(a, model);
+  if (model.partner) return run_partner(a, model, osc.get());
   const PrimeSpec spec = parse_prime(a.prime);
   std::set<std::string> formats;
   if (!a.stream) {  // the parameters first: a refusal should not wait for the prime
@@ -153,15 +239,21 @@ void run_generate(const GenerateArgs& a) {
 void add_generate_command(CLI::App& app) {
   auto a = std::make_shared<GenerateArgs>();
   generate::Settings& s = a->settings;
-  CLI::App* cmd = app.add_subcommand("generate", "Continue a movement phrase with a trained model (BVH, CSV, numpy, or a stream)");
+  CLI::App* cmd = app.add_subcommand("generate", "Continue a movement phrase with a trained model, or dance a partner for a leader (BVH, CSV, numpy, or a stream)");
   cmd->add_option("--model", a->model, "Run folder (from chor train)")->required();
   cmd->add_option("--checkpoint", a->checkpoint, "best (lowest validation NLL) or latest")
       ->capture_default_str()
       ->check(CLI::IsMember({"best", "latest"}));
   cmd->add_option("--prime", a->prime,
                   "FILE[:START-END]: the phrase to continue (BVH, Kinect CSV or chor clip), frames START to END-1 "
-                  "of the file")
-      ->required();
+                  "of the file");
+  cmd->add_option("--partner-of", a->partner_of,
+                  "FILE[:START-END]: with a partner model (chor train --partner), the leader to dance with: the "
+                  "partner is generated for the whole recording or the range, in its world frame");
+  cmd->add_option("--partner-start", a->partner_start,
+                  "FILE[:START-END]: with --partner-of, the partner's first frames (a recording in the leader's world "
+                  "frame, from the leader's first frame on); default: the leader's first second turned to face it "
+                  "1 m away");
   cmd->add_option("--frames", s.frames, "Frames to generate (with --stream, 0: until stopped)")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations to generate")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();

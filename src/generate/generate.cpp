@@ -268,6 +268,7 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
     throw std::invalid_argument("Generator: a partner model needs a leader, a solo model takes none");
   if (leader && (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames()))
     throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
+  if (leader) view_ = train::viewpoint_of(model.skeleton, (model.run / "config.json").string());
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
@@ -325,7 +326,7 @@ void Generator::prime_network(const Clip& prime) {
 void Generator::read_leader(std::size_t t, const float* follower, float* row) const {
   float* seen = row + width_;
   if (model_.leader_zeroed) std::fill(seen, row + read_, 0.f);
-  else train::leader_as_seen(leader_->frame(t), model_.skeleton.size(), follower + 3 * model_.root, seen);
+  else train::leader_as_seen(*view_, leader_->frame(t), follower, seen);
 }
 
 long Generator::frames_left() const {

@@ -20,6 +20,7 @@
 #include "motion/pose.hpp"
 #include "nn/model.hpp"
 #include "nn/packed_model.hpp"
+#include "train/partner_frames.hpp"
 #include "train/run_folder.hpp"
 
 namespace chor::generate {
@@ -167,6 +168,7 @@ class Generator {
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   int read_;                       // values the network reads a frame: width_, and a partner's leader after them
   const Clip* leader_ = nullptr;   // a partner model's leader
+  std::optional<train::Viewpoint> view_;  // and where it sees the leader from
   std::size_t prime_frames_ = 0;
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0

@@ -1,6 +1,7 @@
 #include "train/partner_frames.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include <fmt/format.h>
 
@@ -9,11 +10,26 @@
 
 namespace chor::train {
 
-void leader_as_seen(const float* leader, std::size_t joints, const float* follower_root, float* out) {
-  for (std::size_t j = 0; j < joints; ++j) {
-    out[3 * j + 0] = leader[3 * j + 0] - follower_root[0];
+Viewpoint viewpoint_of(const Skeleton& body, const std::string& where) {
+  const auto left = body.find("HipLeft"), right = body.find("HipRight");
+  if (!left || !right)
+    throw InputError(where, 0, "skeleton", "a partner model sees its leader from its hips: it needs HipLeft and HipRight");
+  return {body.size(), root_joint(body), static_cast<int>(*left), static_cast<int>(*right)};
+}
+
+void leader_as_seen(const Viewpoint& view, const float* leader, const float* follower, float* out) {
+  const float* root = follower + 3 * view.root;
+  const float* l = follower + 3 * view.hip_left;
+  const float* r = follower + 3 * view.hip_right;
+  double lx = l[0] - r[0], lz = l[2] - r[2];
+  const double n = std::hypot(lx, lz);
+  if (n > 1e-6) lx /= n, lz /= n;
+  else lx = 1, lz = 0;
+  for (std::size_t j = 0; j < view.joints; ++j) {
+    const double dx = leader[3 * j] - root[0], dz = leader[3 * j + 2] - root[2];
+    out[3 * j + 0] = static_cast<float>(dx * lx + dz * lz);   // to the follower's left
     out[3 * j + 1] = leader[3 * j + 1];
-    out[3 * j + 2] = leader[3 * j + 2] - follower_root[2];
+    out[3 * j + 2] = static_cast<float>(-dx * lz + dz * lx);  // ahead of it
   }
 }
 
@@ -23,13 +39,13 @@ std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, Par
   if (n < 2) throw InputError(where, 0, couple.name, "a couple clip needs 2 frames or more for a partner model");
   const Clip leader = dancer_of(couple, roles.leader), follower = dancer_of(couple, 1 - roles.leader);
   const std::vector<float> own = codec.encode_clip(follower);
-  const std::size_t c = static_cast<std::size_t>(codec.width()), joints = follower.joints(), k = 3 * joints;
-  const std::size_t root = static_cast<std::size_t>(codec.root());
+  const std::size_t c = static_cast<std::size_t>(codec.width()), k = 3 * follower.joints();
+  const Viewpoint view = viewpoint_of(follower.skeleton, where);
   std::vector<float> rows((n - 1) * (c + k), 0.f);
   for (std::size_t t = 0; t + 1 < n; ++t) {
     float* row = rows.data() + t * (c + k);
     std::copy_n(own.data() + t * c, c, row);
-    if (!roles.leader_zeroed) leader_as_seen(leader.frame(t + 1), joints, follower.frame(t) + 3 * root, row + c);
+    if (!roles.leader_zeroed) leader_as_seen(view, leader.frame(t + 1), follower.frame(t), row + c);
   }
   return rows;
 }

@@ -16,10 +16,21 @@
 
 namespace chor::train {
 
-// What the follower reads of its leader: `leader`'s joints [joints * 3] minus
-// the follower's root on the floor (X and Z; heights stay as they are), in
-// world axes, so that turning the couple turns these too.
-void leader_as_seen(const float* leader, std::size_t joints, const float* follower_root, float* out);
+// Where the follower looks from: its root, and its hips, whose line gives the
+// way it faces (a body whose left is +X faces +Z).
+struct Viewpoint {
+  std::size_t joints = 0;
+  int root = 0, hip_left = -1, hip_right = -1;
+};
+// The viewpoint of a body: InputError naming `where` unless it has HipLeft and HipRight.
+Viewpoint viewpoint_of(const Skeleton& body, const std::string& where);
+
+// What the follower reads of its leader: `leader`'s joints [joints * 3]
+// relative to the follower's root on the floor, in the follower's own axes
+// (X to its left, Z ahead, from its hips in `follower`, its frame's
+// positions); heights stay as they are. So a leader one metre ahead reads
+// the same whichever way the couple faces in the room.
+void leader_as_seen(const Viewpoint& view, const float* leader, const float* follower, float* out);
 
 // Who leads and whether the follower may see it.
 struct PartnerRoles {

@@ -1,5 +1,7 @@
 // A partner model's frames (train/partner_frames.hpp): the follower's own
 // frames beside its leader's next frame as it sees it, on real salsa couples.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "common/errors.hpp"
@@ -39,11 +41,17 @@ TEST(PartnerFrames, RowsAreTheFollowerBesideItsLeadersNextFrame) {
   for (std::size_t t : {std::size_t{0}, std::size_t{57}, n - 2}) {
     const float* row = rows.data() + t * (c + k);
     for (std::size_t d = 0; d < c; ++d) EXPECT_EQ(row[d], own[t * c + d]);
-    // The leader's hand at t+1, from the follower's root at t on the floor.
-    const std::size_t hand = 7;
-    EXPECT_FLOAT_EQ(row[c + 3 * hand + 0], leader.frame(t + 1)[3 * hand + 0] - follower.frame(t)[0]);
-    EXPECT_FLOAT_EQ(row[c + 3 * hand + 1], leader.frame(t + 1)[3 * hand + 1]);
-    EXPECT_FLOAT_EQ(row[c + 3 * hand + 2], leader.frame(t + 1)[3 * hand + 2] - follower.frame(t)[2]);
+    // The leader's hand at t+1, from the follower's root at t on the floor:
+    // as far away, at its height, and on the side the follower's left hip is.
+    const std::size_t hand = 7, hip_left = 12, hip_right = 16;
+    const float* h = leader.frame(t + 1) + 3 * hand;
+    const float* f = follower.frame(t);
+    const float* seen = row + c + 3 * hand;
+    EXPECT_NEAR(std::hypot(seen[0], seen[2]), std::hypot(h[0] - f[0], h[2] - f[2]), 1e-5);
+    EXPECT_FLOAT_EQ(seen[1], h[1]);
+    const double side = (h[0] - f[0]) * (f[3 * hip_left] - f[3 * hip_right]) +
+                        (h[2] - f[2]) * (f[3 * hip_left + 2] - f[3 * hip_right + 2]);
+    EXPECT_EQ(seen[0] > 0, side > 0);
   }
   // The other way round, B leads: A's frames come first.
   const std::vector<float> swapped = partner_rows(couple, codec, {.leader = 1}, "corpus");

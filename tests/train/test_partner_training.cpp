@@ -1,0 +1,142 @@
+// A partner model end to end (issue 16): trained on real salsa couples, it
+// reads the leader beside its own frames, and generation dances a follower
+// for the leader's whole length.
+#include <cmath>
+#include <cstdlib>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "common/errors.hpp"
+#include "eval/couple.hpp"
+#include "generate/partner.hpp"
+#include "motion/couple_clip.hpp"
+#include "motion/import.hpp"
+#include "train/trainer.hpp"
+#include "test_util.hpp"
+
+namespace chor::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+Clip salsa_dancer(const std::string& file) {
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  return import_clip(test::shared_data("cmu-dance/salsa/" + file), o);
+}
+
+// Four real takes as couples; whole takes are held out.
+const Corpus& couples() {
+  static const Corpus corpus = [] {
+    std::vector<Clip> clips;
+    for (const auto& [a, b] : {std::pair{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}})
+      clips.push_back(join_dancers(salsa_dancer(std::string(a) + ".bvh"), salsa_dancer(std::string(b) + ".bvh"),
+                                   fmt::format("salsa/{}+{}", a, b)));
+    return build_corpus(std::move(clips), {.val_fraction = 0.25, .mode = "clips", .seed = 1}, "kinect25-couple");
+  }();
+  return corpus;
+}
+
+TrainConfig partner_config(long steps, bool zeroed) {
+  TrainConfig c;
+  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 4, .condition = 75};
+  c.coords = Coordinates::RootRelative;
+  c.partner = true;
+  c.leader_zeroed = zeroed;
+  c.seq = 32;
+  c.batch = 16;
+  c.steps = steps;
+  c.val_every = steps;
+  c.checkpoint_every = 1000;
+  c.log_every = 50;
+  c.val_windows = 32;
+  if (const char* e = std::getenv("CHOR_EXP_AUG")) c.augment = parse_augment(e);
+  if (const char* e = std::getenv("CHOR_EXP_STEPS")) c.steps = c.val_every = std::atol(e);
+  return c;
+}
+
+struct TrainedPair {
+  test::TempDir dir;
+  RunMetrics observed, zeroed;
+};
+
+// The partner and its baseline 1, the same model never hearing the leader, trained alike.
+const TrainedPair& trained() {
+  static const TrainedPair* pair = [] {
+    auto* p = new TrainedPair;
+    p->observed = train(couples(), "couples", partner_config(300, false), p->dir.path / "partner", false, [](const StepReport&) {});
+    p->zeroed = train(couples(), "couples", partner_config(300, true), p->dir.path / "zeroed", false, [](const StepReport&) {});
+    return p;
+  }();
+  return *pair;
+}
+
+TEST(PartnerTraining, TheLeaderHelpsPredictTheFollower) {
+  const TrainedPair& t = trained();
+  fmt::print("  validation NLL/frame after 300 steps: leader observed {:.2f}, zeroed (baseline 1) {:.2f}\n",
+             t.observed.model.nll, t.zeroed.model.nll);
+  EXPECT_LT(t.observed.model.nll, t.zeroed.model.nll - 2.0);
+}
+
+TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
+  const generate::Model m = generate::load_run(trained().dir.path / "partner");
+  EXPECT_TRUE(m.partner);
+  EXPECT_FALSE(m.leader_zeroed);
+  EXPECT_TRUE(m.skeleton.same_joints(kinect25_skeleton()));
+  EXPECT_EQ(m.network.config.at("kind"), "partner");
+  EXPECT_EQ(m.normalization.mean.size(), 150u);
+  EXPECT_TRUE(generate::load_run(trained().dir.path / "zeroed").leader_zeroed);
+}
+
+TEST(PartnerTraining, APartnerIsDancedForTheLeadersWholeLength) {
+  const generate::Model m = generate::load_run(trained().dir.path / "partner");
+  const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 300);
+  const Clip start = generate::facing_start(leader, 30);
+  generate::Settings s;
+  s.variations = 2;
+  s.rigid = true;
+  s.sampling = generate::verb_sampling();
+  const std::vector<Clip> partners = generate::partners(m, leader, start, s);
+  ASSERT_EQ(partners.size(), 2u);
+  for (const Clip& p : partners) {
+    ASSERT_EQ(p.frames(), leader.frames());
+    EXPECT_EQ(slice_frames(p, 0, 30).positions, start.positions);
+    for (float v : p.positions) ASSERT_TRUE(std::isfinite(v));
+    const eval::CoupleStats stats = eval::couple_stats(leader, p, "partner");
+    fmt::print("  root distance {:.2f} m (5-95 % {:.2f}-{:.2f}), interpenetrating {:.1f} % of frames\n",
+               stats.root_distance_median, stats.root_distance_p5, stats.root_distance_p95,
+               100 * stats.interpenetration);
+    EXPECT_LT(stats.root_distance_p95, 5.0);  // it stays near its leader
+  }
+  EXPECT_NE(partners[0].positions, partners[1].positions);
+}
+
+TEST(PartnerTraining, EachKindOfModelRefusesTheOthersGeneration) {
+  const generate::Model partner = generate::load_run(trained().dir.path / "partner");
+  const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 60);
+  EXPECT_THROW(generate::continuations(partner, leader, {}), ParameterError);
+  generate::Model solo = partner;
+  solo.partner = false;
+  EXPECT_THROW(generate::partners(solo, leader, generate::facing_start(leader, 10), {}), ParameterError);
+  EXPECT_THROW(generate::partners(partner, leader, slice_frames(leader, 0, 60), {}), ParameterError);
+}
+
+TEST(PartnerTraining, TheStartFacesTheLeaderOneMetreAway) {
+  const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 60);
+  const Clip start = generate::facing_start(leader, 30);
+  ASSERT_EQ(start.frames(), 30u);
+  const float* l = leader.frame(0);
+  const float* s = start.frame(0);
+  EXPECT_NEAR(std::hypot(l[0] - s[0], l[2] - s[2]), generate::kPartnerStartDistance, 1e-4);
+  // Half a turn: the start's left hip is where the leader's right would be, mirrored through the centre.
+  const std::size_t hip_left = 12, hip_right = 16;
+  const double lx = l[3 * hip_left] - l[3 * hip_right], sx = s[3 * hip_left] - s[3 * hip_right];
+  const double lz = l[3 * hip_left + 2] - l[3 * hip_right + 2], sz = s[3 * hip_left + 2] - s[3 * hip_right + 2];
+  EXPECT_NEAR(sx, -lx, 1e-5);
+  EXPECT_NEAR(sz, -lz, 1e-5);
+  EXPECT_EQ(start.frame(0)[1], l[1]);  // heights stay
+}
+
+}  // namespace
+}  // namespace chor::train
