@@ -23,6 +23,7 @@ add_library(chor_motion OBJECT
   motion/clip_store.cpp
   motion/corpus.cpp
   motion/import.cpp
+  motion/couple_import.cpp
   motion/augment.cpp
 )
 target_include_directories(chor_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,6 +1,7 @@
 // chor import: recordings -> clips on one skeleton and rate -> a corpus on disk.
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 
@@ -11,6 +12,7 @@
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
 #include "motion/bvh.hpp"
+#include "motion/couple_import.hpp"
 #include "motion/import.hpp"
 
 namespace chor::cli {
@@ -33,6 +35,9 @@ struct ImportArgs {
   bool force = false;
   bool quiet = false;
   bool show_map = false;
+  bool couples = false;  // pairs of files, each a dancer, as couple clips
+  int couple_offset = kDefaultCoupleOffset;
+  std::string pair_map;
 };
 
 // A clip's name in the corpus: the input folder's name and the path below it,
@@ -57,6 +62,11 @@ ImportOptions to_options(const ImportArgs& a) {
   o.skeleton = parse_skeleton_mode(a.skeleton);
   if (!a.joint_map.empty()) o.joint_map = load_joint_map(a.joint_map);
   o.metres_per_unit = chor::metres_per_unit(a.units);
+  if (a.inputs.empty() && a.pair_map.empty())
+    throw ParameterError("no inputs: give the files or folders to import (or, with --couples, a --pair-map)");
+  if (a.couples && a.split == "chunks")
+    throw ParameterError("--split chunks with --couples: a couple corpus holds out whole takes, so that no take is "
+                         "in both training and validation; leave --split out (couples split by clips)");
   return o;
 }
 
@@ -70,11 +80,83 @@ void report_map(const MapChoice& map, const ImportArgs& a, std::set<std::string>
   else if (!a.quiet) fmt::print(stderr, "{}\n", text.substr(0, text.find('\n')));
 }
 
-void run_import(const ImportArgs& a) {
-  const ImportOptions options = to_options(a);
-  std::vector<fs::path> inputs(a.inputs.begin(), a.inputs.end());
-  const std::vector<fs::path> files = collect_motion_files(inputs);
+std::vector<fs::path> found_files(const ImportArgs& a) {
+  const std::vector<fs::path> files = collect_motion_files(std::vector<fs::path>(a.inputs.begin(), a.inputs.end()));
   if (files.empty()) throw ParameterError("no motion files (.bvh, .csv, chor clip .json) found in the inputs");
+  return files;
+}
+
+// ---------------------------------------------------------------- couples
+
+// With --pair-map and inputs, the map's files must be exactly those found in
+// the inputs (the map itself aside, should it lie among them).
+void check_map_covers_inputs(const std::vector<CouplePaths>& pairs, const ImportArgs& a) {
+  const fs::path map = fs::weakly_canonical(a.pair_map);
+  std::map<fs::path, fs::path> found;  // canonical -> as found
+  for (const fs::path& f : found_files(a))
+    if (fs::weakly_canonical(f) != map) found.emplace(fs::weakly_canonical(f), f);
+  std::set<fs::path> mapped;
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    for (std::size_t k = 0; k < 2; ++k) {
+      const fs::path& f = k == 0 ? pairs[i].a : pairs[i].b;
+      mapped.insert(fs::weakly_canonical(f));
+      if (!found.count(fs::weakly_canonical(f)))
+        throw InputError(a.pair_map, 0, fmt::format("pairs[{}][{}]", i, k),
+                         fmt::format("'{}' is not among the files found in the inputs (give no inputs to import "
+                                     "the map's pairs alone)", f.string()));
+    }
+  for (const auto& [canonical, f] : found)
+    if (!mapped.count(canonical))
+      throw InputError(f.string(), 0, "couples", fmt::format("is in none of {}'s pairs", a.pair_map));
+}
+
+// The takes: the inputs' files paired by number, or the pair map's pairs.
+std::vector<CouplePaths> find_couples(const ImportArgs& a) {
+  if (a.pair_map.empty()) return pair_by_number(found_files(a), a.couple_offset);
+  std::vector<CouplePaths> pairs = read_pair_map(a.pair_map);
+  if (!a.inputs.empty()) check_map_covers_inputs(pairs, a);
+  return pairs;
+}
+
+// A couple's name in the corpus: A's, "+" and B's ("salsa/01+16"), B's stem
+// alone when both sit in one folder.
+std::string couple_name(const CouplePaths& pair, const std::vector<std::string>& roots) {
+  const fs::path a = clip_name(pair.a, roots), b = clip_name(pair.b, roots);
+  return a.string() + "+" + (a.parent_path() == b.parent_path() ? b.filename() : b).string();
+}
+
+std::vector<Clip> import_couples(const ImportArgs& a, const ImportOptions& options) {
+  const std::vector<CouplePaths> pairs = find_couples(a);
+  // Names below the inputs' folders, or the map's when it alone names the files.
+  const fs::path map_folder = fs::path(a.pair_map).parent_path();
+  const std::vector<std::string> roots =
+      a.inputs.empty() ? std::vector<std::string>{map_folder.empty() ? "." : map_folder.string()} : a.inputs;
+  std::vector<Clip> clips;
+  std::set<std::string> maps_shown;
+  for (const CouplePaths& pair : pairs) {
+    CoupleReport report;
+    Clip c = import_couple(pair, options, couple_name(pair, roots), &report);
+    for (const MapChoice& map : report.maps) report_map(map, a, maps_shown);
+    const std::string cut = report.frames[0] == report.frames[1]
+                                ? ""
+                                : fmt::format(", {} and {} frames cut to their overlap", report.frames[0],
+                                              report.frames[1]);
+    if (!a.quiet)
+      fmt::print(stderr, "  {:<40} {:>6} frames at {:g} fps (from {:g} fps): {} + {}{}\n", c.name, c.frames(), c.fps,
+                 c.source.fps, pair.a.filename().string(), pair.b.filename().string(), cut);
+    if (c.frames() < 2) {
+      fmt::print(stderr, "  skipping {}: fewer than 2 frames\n", c.name);
+      continue;
+    }
+    clips.push_back(std::move(c));
+  }
+  return clips;
+}
+
+// ---------------------------------------------------------------- single dancers
+
+std::vector<Clip> import_files(const ImportArgs& a, const ImportOptions& options) {
+  const std::vector<fs::path> files = found_files(a);
   std::vector<Clip> clips;
   std::set<std::string> maps_shown;
   for (const fs::path& f : files) {
@@ -91,7 +173,16 @@ void run_import(const ImportArgs& a) {
     }
     clips.push_back(std::move(c));
   }
-  const Corpus corpus = build_corpus(std::move(clips), {a.val_fraction, a.split, a.seed}, to_string(options.skeleton));
+  return clips;
+}
+
+void run_import(const ImportArgs& a) {
+  const ImportOptions options = to_options(a);
+  std::vector<Clip> clips = a.couples ? import_couples(a, options) : import_files(a, options);
+  // A couple corpus's validation is whole takes: "auto" is "clips" (build_corpus never cuts a couple).
+  const std::string skeleton = to_string(options.skeleton) + (a.couples ? std::string(kCoupleSuffix) : "");
+  const SplitOptions split{a.val_fraction, a.couples ? "clips" : a.split, a.seed};
+  const Corpus corpus = build_corpus(std::move(clips), split, skeleton);
   save_corpus(corpus, a.output, a.force);
   fmt::print("corpus {}\n", a.output);
   print_corpus_summary(corpus);
@@ -102,7 +193,7 @@ void run_import(const ImportArgs& a) {
 void add_import_command(CLI::App& app) {
   auto args = std::make_shared<ImportArgs>();
   CLI::App* cmd = app.add_subcommand("import", "Turn motion-capture files (BVH, Kinect v2 CSV) into a training corpus");
-  cmd->add_option("inputs", args->inputs, "Files or folders (searched recursively)")->required();
+  cmd->add_option("inputs", args->inputs, "Files or folders (searched recursively); with --pair-map, optional");
   cmd->add_option("-o,--output", args->output, "Corpus folder to write")->required();
   cmd->add_option("--fps-in", args->fps_in,
                   "Input frame rate: N for every file, or PATTERN=N for files whose path contains PATTERN "
@@ -125,6 +216,19 @@ void add_import_command(CLI::App& app) {
   cmd->add_flag("-q,--quiet", args->quiet, "Print only the summary");
   cmd->add_flag("--show-map", args->show_map,
                 "Print the map onto Kinect25 chosen for each skeleton: every joint's sources and the rule that chose them");
+  CLI::Option* couples = cmd->add_flag(
+      "--couples", args->couples,
+      "Import pairs of files, each a dancer of one take, as couple clips (2 x 25 joints, A: then B:); validation "
+      "holds out whole takes. Pairs by number (file N with N+15, as CMU's salsa) or --pair-map");
+  cmd->add_option("--couple-offset", args->couple_offset, "With --couples: file N pairs with file N+OFFSET")
+      ->capture_default_str()
+      ->needs(couples);
+  cmd->add_option("--pair-map", args->pair_map,
+                  "With --couples: JSON {\"pairs\": [[\"A.bvh\", \"B.bvh\"], ...]} naming the pairs (paths relative "
+                  "to the map's folder); the inputs, if given, must be its files")
+      ->check(CLI::ExistingFile)
+      ->needs(couples)
+      ->excludes("--couple-offset");
   cmd->callback([args] { run_import(*args); });
 }
 

@@ -241,7 +241,8 @@ void add_long_generation_options(CLI::App* cmd, TrainArgs& a) {
       ->capture_default_str();
   cmd->add_option("--augment", a.augment,
                   "Copies of the training clips, comma-separated: mirror (left-right, joints swapped), yaw (each copy "
-                  "turned about the vertical), tempo (10 % slower and faster); or none")
+                  "turned about the vertical), tempo (10 % slower and faster), swap (a couple corpus's dancers "
+                  "exchanged: either partner leads); or none")
       ->capture_default_str();
   cmd->add_option("--mirror-map", a.mirror_map,
                   "JSON {\"HandLeft\": \"HandRight\", ...} pairing the joints for --augment mirror (default: from "

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "motion/couple_clip.hpp"
+
 namespace chor::cli {
 
 namespace {
@@ -15,6 +17,9 @@ void print_row(const char* label, std::size_t clips, std::size_t frames, double 
 void print_corpus_summary(const Corpus& c) {
   fmt::print("  skeleton     {}, {} joints ({} values a frame)\n", c.skeleton_name, c.skeleton.size(),
              c.skeleton.size() * 3);
+  if (is_couple(c.skeleton))
+    fmt::print("  dancers      2 (a couple corpus: {} joints each, A: then B:; validation holds out whole takes)\n",
+               c.skeleton.size() / 2);
   fmt::print("  rate         {:g} fps\n", c.fps);
   fmt::print("  split        {} ({:g}% of frames for validation, seed {})\n\n", c.split_mode, c.val_fraction * 100,
              c.seed);

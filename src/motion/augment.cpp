@@ -14,6 +14,7 @@
 #include "common/errors.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/coordinates.hpp"
+#include "motion/couple_clip.hpp"
 #include "motion/resample.hpp"
 
 namespace chor {
@@ -45,6 +46,12 @@ std::optional<std::string> swap_suffix(std::string_view name, std::string_view f
 // mirror_map in the header for the rules). Each rule swaps both ways, so the
 // partner's partner is the name itself.
 std::optional<std::string> other_side(std::string_view name) {
+  // A namespace ("A:" of a couple's dancer, "mixamorig:") stays; the rules read the rest.
+  if (const std::size_t colon = name.rfind(':'); colon != std::string_view::npos) {
+    const std::optional<std::string> side = other_side(name.substr(colon + 1));
+    if (!side) return std::nullopt;
+    return std::string(name.substr(0, colon + 1)) + *side;
+  }
   for (const auto& [a, b] : {std::pair{"Left", "Right"}, std::pair{"Right", "Left"}})
     if (auto s = swap_suffix(name, a, b)) return s;
   struct Prefix {
@@ -77,18 +84,24 @@ std::string pairing_problem(const Skeleton& s, const std::vector<int>& partner) 
 
 // One combination of transformations of augment_corpus.
 struct Variant {
+  bool swap = false;
   bool mirror = false;
   double tempo = 1;
 };
 
+// Unswapped first: their indices, which their yaws are drawn from, are those
+// they had before swap existed.
 std::vector<Variant> variants_of(const AugmentOptions& o) {
   std::vector<double> tempi = {1.0};
   tempi.insert(tempi.end(), o.tempo.begin(), o.tempo.end());
   std::vector<Variant> out;
-  for (const bool mirror : {false, true}) {
-    if (mirror && !o.mirror) continue;
-    for (const double t : tempi)
-      if (mirror || t != 1.0 || o.yaw) out.push_back({mirror, t});  // the unchanged one only turned
+  for (const bool swap : {false, true}) {
+    if (swap && !o.swap_dancers) continue;
+    for (const bool mirror : {false, true}) {
+      if (mirror && !o.mirror) continue;
+      for (const double t : tempi)
+        if (swap || mirror || t != 1.0 || o.yaw) out.push_back({swap, mirror, t});  // the unchanged one only turned
+    }
   }
   return out;
 }
@@ -110,6 +123,7 @@ std::vector<std::string> transform_words(const AugmentOptions& o) {
   if (o.mirror) words.emplace_back("mirror");
   if (o.yaw) words.emplace_back("yaw");
   if (!o.tempo.empty()) words.emplace_back("tempo");
+  if (o.swap_dancers) words.emplace_back("swap");
   return words;
 }
 
@@ -119,6 +133,7 @@ bool* transform_flag(std::string_view word, AugmentOptions& o, bool& tempo) {
   if (word == "mirror") return &o.mirror;
   if (word == "yaw") return &o.yaw;
   if (word == "tempo") return &tempo;
+  if (word == "swap") return &o.swap_dancers;
   return nullptr;
 }
 
@@ -264,7 +279,8 @@ AugmentOptions parse_augment(std::string_view words, std::string_view flag) {
     begin = end + 1;
     bool* seen = w == "none" ? &none : transform_flag(w, o, tempo);
     if (!seen)
-      throw ParameterError(fmt::format("{}: '{}' is not one of mirror, yaw, tempo (comma-separated) or none", flag, w));
+      throw ParameterError(
+          fmt::format("{}: '{}' is not one of mirror, yaw, tempo, swap (comma-separated) or none", flag, w));
     if (*seen) throw ParameterError(fmt::format("{}: '{}' is given twice", flag, w));
     *seen = true;
   }
@@ -291,12 +307,12 @@ AugmentOptions augment_from_json(const nlohmann::json& j, const std::string& fil
   if (!j.is_object()) throw InputError(file, 0, "train.augment", "must be an object {\"transforms\": [...], ...}");
   AugmentOptions o;
   const nlohmann::json transforms = j.value("transforms", nlohmann::json::array());
-  if (!transforms.is_array()) throw bad("transforms", "must be a list of mirror, yaw, tempo");
+  if (!transforms.is_array()) throw bad("transforms", "must be a list of mirror, yaw, tempo, swap");
   bool tempo = false;
   for (const nlohmann::json& t : transforms) {
     const std::string word = t.is_string() ? t.get<std::string>() : t.dump();
     bool* on = transform_flag(word, o, tempo);
-    if (!on) throw bad("transforms", fmt::format("'{}' is not one of mirror, yaw, tempo", word));
+    if (!on) throw bad("transforms", fmt::format("'{}' is not one of mirror, yaw, tempo, swap", word));
     *on = true;
   }
   const nlohmann::json factors = j.value("tempo_factors", nlohmann::json::array());
@@ -318,6 +334,10 @@ AugmentOptions augment_from_json(const nlohmann::json& j, const std::string& fil
 
 Corpus augment_corpus(const Corpus& corpus, const AugmentOptions& options, std::uint64_t seed) {
   options.validate();
+  if (options.swap_dancers && !is_couple(corpus.skeleton))
+    throw ParameterError(fmt::format("augment swap (leader and follower swapped) needs a couple corpus (chor import "
+                                     "--couples); this one is on '{}', one dancer of {} joints",
+                                     corpus.skeleton_name, corpus.skeleton.size()));
   Corpus out = corpus;
   if (!options.any()) return out;
   MirrorMap map;
@@ -331,6 +351,10 @@ Corpus augment_corpus(const Corpus& corpus, const AugmentOptions& options, std::
     for (std::size_t v = 0; v < variants.size(); ++v) {
       CorpusClip copy = original;
       std::string& name = copy.clip.name;
+      if (variants[v].swap) {
+        copy.clip = swap_dancers(copy.clip);
+        name += "~swap";
+      }
       if (variants[v].mirror) {
         copy.clip = mirror_clip(copy.clip, map);
         name += "~mirror";

@@ -3,6 +3,9 @@
 // with their partners), turning the dancer about the vertical (a dance has no
 // front the model should learn), and playing it 10 % faster or slower
 // (resampled in time through the anti-aliased resampler of resample.hpp).
+// On a couple corpus (couple_clip.hpp) each transformation moves both bodies
+// at once (one mirror plane, one vertical axis, one clock), and a fourth
+// swaps who leads: the same take with dancers A and B exchanged.
 //
 // Every function is pure: a new clip or corpus, the input untouched. What a
 // corpus gains (augment_corpus) is its training clips' copies only: the
@@ -39,8 +42,11 @@ struct MirrorMap {
 //   - a prefix left / right before a capital (CMU: leftEye),
 //   - a prefix l / r before a capital (CMU: lFoot, rShldr_End);
 // its partner is the same name on the other side. Any other name is a
-// centre joint. Throws ParameterError naming a side joint whose partner the
-// skeleton lacks, or a pairing that does not map bones onto bones.
+// centre joint. A namespace before the last ':' is kept and the rules read
+// what follows it: a couple's "A:HandLeft" pairs with "A:HandRight" (never
+// with B's), Mixamo's "mixamorig:LeftArm" with "mixamorig:RightArm". Throws
+// ParameterError naming a side joint whose partner the skeleton lacks, or a
+// pairing that does not map bones onto bones.
 MirrorMap mirror_map(const Skeleton& skeleton);
 
 // An explicit pairing from a JSON file {"HandLeft": "HandRight", ...}. One
@@ -81,8 +87,9 @@ struct AugmentOptions {
   bool yaw = false;             // every copy turned by its own random angle
   std::vector<double> tempo;    // a copy at each of these tempo factors (empty: none)
   std::string mirror_map;       // a JSON mirror map; empty: from the joint names
+  bool swap_dancers = false;    // couples only: a copy of every combination with A and B swapped (either leads)
 
-  bool any() const { return mirror || yaw || !tempo.empty(); }
+  bool any() const { return mirror || yaw || !tempo.empty() || swap_dancers; }
   // Throws ParameterError for a tempo factor out of range.
   void validate() const;
 };
@@ -90,14 +97,14 @@ struct AugmentOptions {
 // The default tempo factors of `--augment tempo`: 10 % slower and faster.
 std::vector<double> default_tempo_factors();
 
-// "mirror,yaw,tempo" (any subset, any order) or "none". Throws
+// "mirror,yaw,tempo,swap" (any subset, any order) or "none". Throws
 // ParameterError naming `flag` and the word for an unknown or repeated word.
 AugmentOptions parse_augment(std::string_view words, std::string_view flag = "--augment");
-// The words back: "mirror,yaw,tempo", or "none".
+// The words back: "mirror,yaw,tempo,swap", or "none".
 std::string augment_words(const AugmentOptions& options);
 
 // As a run's config.json holds them (train.augment):
-//   {"transforms": ["mirror", "yaw", "tempo"], "tempo_factors": [0.9, 1.1], "mirror_map": null | "FILE.json"}
+//   {"transforms": ["mirror", "yaw", "tempo", "swap"], "tempo_factors": [0.9, 1.1], "mirror_map": null | "FILE.json"}
 // The factors are written out, so that a resumed run rebuilds the same
 // copies whatever the defaults have become.
 nlohmann::json augment_to_json(const AugmentOptions& options);
@@ -106,14 +113,17 @@ nlohmann::json augment_to_json(const AugmentOptions& options);
 AugmentOptions augment_from_json(const nlohmann::json& j, const std::string& file);
 
 // `corpus` with copies of its training clips appended (the clips it had stay
-// first, in order, unchanged). Every combination of (mirror or not) x (tempo
-// 1 or each factor) except the unchanged one is a copy; with yaw, every copy
-// is also turned about the vertical by its own angle, uniform in [0, 2 pi)
-// and drawn from (seed, clip, copy) alone, and the unchanged combination is
-// a copy too (turned). So mirror gives 2 x the training clips, tempo 3 x,
-// mirror and tempo 6 x, all three 7 x. Copies are named after their clip:
-// "salsa/01~mirror~t1.1~yaw137" (degrees). Validation clips are never copied.
-// The normalization is recomputed on the augmented training frames.
+// first, in order, unchanged). Every combination of (swap or not) x (mirror
+// or not) x (tempo 1 or each factor) except the unchanged one is a copy; with
+// yaw, every copy is also turned about the vertical by its own angle, uniform
+// in [0, 2 pi) and drawn from (seed, clip, copy) alone, and the unchanged
+// combination is a copy too (turned). So mirror gives 2 x the training clips,
+// tempo 3 x, mirror and tempo 6 x, all three 7 x; swap doubles any of these.
+// The unswapped copies come first, in the order they had before swap existed,
+// so their yaws are unchanged. Copies are named after their clip:
+// "salsa/01+16~swap~mirror~t1.1~yaw137" (degrees). Validation clips are never
+// copied. The normalization is recomputed on the augmented training frames.
+// Throws ParameterError for swap on a corpus that is not a couple corpus.
 Corpus augment_corpus(const Corpus& corpus, const AugmentOptions& options, std::uint64_t seed);
 
 }  // namespace chor

@@ -18,6 +18,7 @@ struct ClipSource {
   std::string format;  // "bvh", "kinect-csv", "npy", "generated" (path: the run)
   double fps = 0;           // the rate it was read at (the file's, or the user's override)
   double declared_fps = 0;  // the rate the file itself states (0 if it states none)
+  std::string partner_path{};  // a couple's (couple_import.hpp): dancer B's file; path is A's. Else empty
 };
 
 struct Clip {

@@ -35,13 +35,17 @@ Skeleton skeleton_from_json(const json& j, const std::string& file) {
 }
 
 json source_to_json(const ClipSource& s) {
-  return {{"path", s.path}, {"format", s.format}, {"fps", s.fps}, {"declared_fps", s.declared_fps}};
+  json j = {{"path", s.path}, {"format", s.format}, {"fps", s.fps}, {"declared_fps", s.declared_fps}};
+  if (!s.partner_path.empty()) j["partner"] = s.partner_path;  // only a couple's source has one
+  return j;
 }
 
 ClipSource source_from_json(const json& j, const std::string& file) {
   if (j.is_null()) return {};
-  return {json_field<std::string>(j, "path", file), json_field<std::string>(j, "format", file),
-          json_field<double>(j, "fps", file), j.value("declared_fps", 0.0)};
+  ClipSource s{json_field<std::string>(j, "path", file), json_field<std::string>(j, "format", file),
+               json_field<double>(j, "fps", file), j.value("declared_fps", 0.0)};
+  if (j.contains("partner")) s.partner_path = json_value<std::string>(j["partner"], file, "source.partner");
+  return s;
 }
 
 void check_finite(const Clip& clip, const std::string& file) {

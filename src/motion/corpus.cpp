@@ -12,6 +12,7 @@
 #include "common/json_field.hpp"
 #include "common/npy.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
 
 namespace chor {
 
@@ -180,6 +181,10 @@ Corpus build_corpus(std::vector<Clip> clips, const SplitOptions& options, const 
     throw ParameterError(fmt::format("--val-fraction {} must be at least 0 and below 1", options.val_fraction));
   if (options.mode != "auto" && options.mode != "clips" && options.mode != "chunks")
     throw ParameterError(fmt::format("--split '{}' is not auto, clips or chunks", options.mode));
+  // A couple is one take: its tail in validation would leave the take in both splits.
+  if (options.mode == "chunks" && is_couple(clips[0].skeleton))
+    throw ParameterError("--split chunks: a couple corpus holds out whole takes, so that no take is in both "
+                         "training and validation; give --split clips (the default for couples)");
   Corpus corpus;
   corpus.skeleton_name = skeleton_name;
   corpus.skeleton = clips[0].skeleton;
@@ -203,6 +208,10 @@ Corpus build_corpus(std::vector<Clip> clips, const SplitOptions& options, const 
   if (!val.empty()) {
     corpus.split_mode = options.val_fraction == 0 ? "none" : "clips";
     split_by_clips(corpus, clips, val);
+  } else if (is_couple(corpus.skeleton)) {
+    throw ParameterError(fmt::format("a couple corpus holds out whole takes, and no set of them comes near {:.0f} "
+                                     "validation frames ({:g} of {} frames); give another --val-fraction (0: none)",
+                                     target, options.val_fraction, total_frames(clips)));
   } else if (options.mode == "clips") {
     throw ParameterError(fmt::format("--split clips: no set of whole clips comes near {:.0f} validation frames; "
                                      "use --split chunks or another --val-fraction", target));
@@ -273,6 +282,10 @@ Corpus load_corpus(const fs::path& path) {
   const json sk = json_field<json>(j, "skeleton", file);
   corpus.skeleton = skeleton_from_json(sk, file);
   corpus.skeleton_name = sk.value("name", "native");
+  if (corpus.skeleton_name.ends_with(kCoupleSuffix) && !is_couple(corpus.skeleton))
+    throw InputError(file, 0, "skeleton.name",
+                     fmt::format("'{}' says a couple, but the joints are not two bodies named A: and B:",
+                                 corpus.skeleton_name));
   const json split = json_field<json>(j, "split", file);
   corpus.split_mode = json_field<std::string>(split, "mode", file);
   corpus.val_fraction = json_field<double>(split, "val_fraction", file);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "motion/clip.hpp"
@@ -36,7 +37,7 @@ struct SplitOptions {
 };
 
 struct Corpus {
-  std::string skeleton_name;  // "kinect25" or "native"
+  std::string skeleton_name;  // "kinect25" or "native"; a couple corpus's "kinect25-couple" or "native-couple"
   Skeleton skeleton;
   double fps = 30;
   std::string split_mode;  // the mode actually used
@@ -53,7 +54,13 @@ struct Corpus {
 // axis does not blow up on normalization (metres).
 constexpr float kMinStd = 1e-3f;
 
-// All clips must share skeleton joints and rate (InputError naming the clip otherwise).
+// The end of a couple corpus's skeleton name ("kinect25-couple"): its clips
+// are couples (couple_clip.hpp), its validation whole takes.
+inline constexpr std::string_view kCoupleSuffix = "-couple";
+
+// All clips must share skeleton joints and rate (InputError naming the clip
+// otherwise). Clips of couples split by whole clips (whole takes) only:
+// mode "chunks" is a ParameterError for them, and "auto" means "clips".
 Corpus build_corpus(std::vector<Clip> clips, const SplitOptions& options, const std::string& skeleton_name);
 
 Normalization compute_normalization(const Corpus& corpus);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace chor {
 
@@ -50,6 +51,8 @@ Clip dancer_of(const Clip& couple, int which) {
   out.name = couple.name + "/" + std::string(kDancerPrefixes[which].substr(0, 1));
   out.fps = couple.fps;
   out.source = couple.source;
+  if (which == 1 && !couple.source.partner_path.empty()) out.source.path = couple.source.partner_path;
+  out.source.partner_path.clear();
   const std::size_t n = out.skeleton.size(), frames = couple.frames(), first = which * n;
   out.positions.resize(frames * n * 3);
   for (std::size_t t = 0; t < frames; ++t)
@@ -91,6 +94,7 @@ Clip swap_dancers(const Clip& couple) {
   Clip a = dancer_of(couple, 0), b = dancer_of(couple, 1);
   Clip out = join_dancers(b, a, couple.name);
   out.source = couple.source;
+  if (!out.source.partner_path.empty()) std::swap(out.source.path, out.source.partner_path);
   return out;
 }
 

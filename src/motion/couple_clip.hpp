@@ -27,13 +27,15 @@ bool is_couple(const Skeleton& skeleton);
 Skeleton body_of_couple(const Skeleton& couple);
 
 // Dancer `which` (0: A, 1: B) of a couple clip, as a clip of its own on the
-// body's skeleton ("NAME/A"), its confidence with it.
+// body's skeleton ("NAME/A"), its confidence with it; its source path is
+// that dancer's file where the couple's source names B's (partner_path).
 Clip dancer_of(const Clip& couple, int which);
 // A and B in one clip. Both must be on the same skeleton and at the same rate
 // and have the same number of frames (couple_of in couple_import.hpp aligns
 // recordings first). std::logic_error otherwise.
 Clip join_dancers(const Clip& a, const Clip& b, const std::string& name);
-// The same couple with A and B swapped: the other partner leads.
+// The same couple with A and B swapped: the other partner leads (the
+// source's path and partner_path swapped too).
 Clip swap_dancers(const Clip& couple);
 
 }  // namespace chor

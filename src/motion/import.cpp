@@ -98,6 +98,11 @@ MapChoice kinect25_map_of(const Clip& clip, const ImportOptions& options) {
 
 Clip import_clip(const fs::path& file, const ImportOptions& options, MapChoice* chosen) {
   Clip clip = read_motion_file(file, options);
+  // Retargeting a couple would map one body and drop the other; corpora of couples come from their partners' files.
+  if (clip.skeleton.dancers() != 1)
+    throw InputError(file.string(), 0, "skeleton",
+                     fmt::format("holds {} dancers (a couple clip): import its partners' own files with --couples",
+                                 clip.skeleton.dancers()));
   if (options.skeleton == SkeletonMode::Kinect25 && !clip.skeleton.same_joints(kinect25_skeleton())) {
     MapChoice map = kinect25_map_of(clip, options);
     clip = retarget(clip, kinect25_skeleton(), map.map);

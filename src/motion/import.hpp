@@ -47,6 +47,7 @@ MapChoice kinect25_map_of(const Clip& clip, const ImportOptions& options);
 
 // Reads one file and brings it to the options' skeleton and rate; `chosen`,
 // if given, receives the map that put it on Kinect25 (left alone if none did).
+// One dancer a file: a couple clip is an InputError (couple_import.hpp builds couples).
 Clip import_clip(const std::filesystem::path& file, const ImportOptions& options, MapChoice* chosen = nullptr);
 
 }  // namespace chor

@@ -7,6 +7,7 @@
 #include "common/errors.hpp"
 #include "motion/augment.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_import.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
@@ -93,6 +94,41 @@ TEST(AugmentTraining, CliTrainsWithMirrorAndRefusesUnknownWords) {
                                                 (tmp.path / "nomap").string());
   EXPECT_EQ(no_map.exit_code, 1) << no_map.output;
   EXPECT_NE(no_map.output.find("absent.json"), std::string::npos) << no_map.output;
+
+  const test::CliResult one_body = test::run_chor(common + " --augment swap -o " + (tmp.path / "swap").string());
+  EXPECT_EQ(one_body.exit_code, 2) << one_body.output;
+  EXPECT_NE(one_body.output.find("needs a couple corpus"), std::string::npos) << one_body.output;
+}
+
+// Two real takes, 10 s of each, as couples; one held out.
+const Corpus& couple_corpus() {
+  static const Corpus corpus = [] {
+    std::vector<Clip> clips;
+    for (const auto& [a, b] : {std::pair{"01.bvh", "16.bvh"}, std::pair{"02.bvh", "17.bvh"}})
+      clips.push_back(slice_frames(import_couple({test::salsa(a), test::salsa(b)}, test::salsa_options(), a), 0, 300));
+    return build_corpus(std::move(clips), {.val_fraction = 0.5, .mode = "clips", .seed = 1}, "kinect25-couple");
+  }();
+  return corpus;
+}
+
+TEST(AugmentTraining, ACoupleCorpusTrainsWithEitherPartnerLeading) {
+  test::TempDir tmp;
+  TrainConfig c = tiny_config(4);
+  c.model.input = 150;  // two bodies of 25 joints
+  c.val_every = 2;
+  c.augment = parse_augment("mirror,swap");
+  train(couple_corpus(), "corpus", c, tmp.path / "run", false, [](const StepReport&) {});
+  const nlohmann::json config = read_json_file(tmp.path / "run" / "config.json");
+  EXPECT_EQ(config.at("train").at("augment").at("transforms"), nlohmann::json({"mirror", "swap"}));
+  EXPECT_EQ(config.at("skeleton").at("name"), "kinect25-couple");
+  EXPECT_EQ(config.at("normalization").at("mean").size(), 150u);
+  // The normalization is that of the originals and their copies: swapping moves A's statistics to B's slots.
+  const Corpus expected = in_coordinates(augment_corpus(couple_corpus(), c.augment, c.seed), c.coords);
+  EXPECT_EQ(config.at("normalization").at("mean").get<std::vector<float>>(), expected.normalization.mean);
+  // Swapping the dancers of a corpus of one dancer is refused before a step.
+  TrainConfig single = tiny_config(2);
+  single.augment = parse_augment("swap");
+  EXPECT_THROW(quietly_train(single, tmp.path / "single", false), ParameterError);
 }
 
 }  // namespace
