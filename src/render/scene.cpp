@@ -9,6 +9,7 @@
 #include "common/json_field.hpp"
 #include "generate/session.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
 #include "motion/resample.hpp"
 
 namespace chor::render {
@@ -155,10 +156,18 @@ Added from_export(const fs::path& dir, std::size_t colour) {
   return a;
 }
 
+// A file is a figure in its own colour; a couple's clip (motion/couple_clip.hpp) two, one a dancer.
 Added from_file(const fs::path& file, const ImportOptions& options, std::size_t colour) {
   Clip clip = read_motion_file(file, options);
   if (clip.frames() == 0) throw InputError(file.string(), 0, "", "holds no frames");
-  Added a{{uniform_figure(std::move(clip), palette(colour))}, {{file.filename().string(), palette(colour)}}, 1};
+  const std::string name = file.filename().string();
+  if (!is_couple(clip.skeleton))
+    return {{uniform_figure(std::move(clip), palette(colour))}, {{name, palette(colour)}}, 1};
+  Added a{{}, {}, 2};
+  for (int d = 0; d < 2; ++d) {
+    a.figures.push_back(uniform_figure(dancer_of(clip, d), palette(colour + d)));
+    a.legend.push_back({fmt::format("{}: {}", name, kDancerPrefixes[d].substr(0, 1)), palette(colour + d)});
+  }
   return a;
 }
 

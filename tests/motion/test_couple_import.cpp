@@ -86,7 +86,7 @@ TEST(CoupleImport, APairMapNamesPairsRelativeToItsFolder) {
   const std::vector<CouplePaths> pairs = read_pair_map(map);
   ASSERT_EQ(pairs.size(), 2u);
   EXPECT_EQ(pairs[0], (CouplePaths{tmp.path / "takes/lead.bvh", tmp.path / "takes/follow.bvh"}));
-  EXPECT_EQ(pairs[1], (CouplePaths{salsa / "02.bvh", salsa / "17.bvh"}));
+  EXPECT_EQ(pairs[1], (CouplePaths{(salsa / "02.bvh").lexically_normal(), (salsa / "17.bvh").lexically_normal()}));
 }
 
 struct BadMap {

@@ -1,0 +1,142 @@
+// A duet as a user makes one (issue 16): couples imported, a partner model
+// trained, a partner danced for a recorded leader (files and a stream), the
+// couple rendered, and the errors that keep solo and partner models apart.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "eval/couple.hpp"
+#include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
+#include "motion/import.hpp"
+#include "render/scene.hpp"
+#include "test_util.hpp"
+
+namespace chor {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_chor;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+bool same_colour(const render::Color& a, const render::Color& b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
+
+std::string salsa(const std::string& file) { return test::shared_data("cmu-dance/salsa/" + file).string(); }
+
+// One small partner run for every test here: 200 steps on the salsa couples.
+const fs::path& partner_run() {
+  static test::TempDir dir;
+  static const fs::path run = [] {
+    const fs::path corpus = dir.path / "couples", out = dir.path / "partner";
+    const auto i = run_chor("import --couples " + test::shared_data("cmu-dance/salsa").string() +
+                            " --fps-in 60 -q -o " + corpus.string());
+    EXPECT_EQ(i.exit_code, 0) << i.output;
+    const auto t = run_chor("train " + corpus.string() + " -o " + out.string() +
+                            " --partner --augment swap --hidden 32 --layers 2 --steps 200 --val-every 100 -q");
+    EXPECT_EQ(t.exit_code, 0) << t.output;
+    return out;
+  }();
+  return run;
+}
+
+TEST(CliDuet, APartnerIsDancedForTheWholeLeaderInItsWorldFrame) {
+  test::TempDir tmp;
+  const auto r = run_chor("generate --model " + partner_run().string() + " --partner-of " + salsa("03.bvh") +
+                          ":0-900 --fps-in 60 --variations 2 --format bvh,csv,npy -o " + tmp.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "wrote 2 partner(s) x 450 frames")) << r.output;
+  const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(tmp.path / "generate.json"));
+  EXPECT_EQ(manifest.at("kind"), "partner");
+  EXPECT_EQ(manifest.at("leader").at("frames"), 450);
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  const Clip leader = slice_frames(import_clip(salsa("03.bvh"), o), 0, 450);
+  for (const char* name : {"03-partner1", "03-partner2"}) {
+    const Clip partner = load_clip(tmp.path / (std::string(name) + ".json"));
+    ASSERT_EQ(partner.frames(), leader.frames()) << name;
+    EXPECT_TRUE(fs::exists(tmp.path / (std::string(name) + ".bvh")));
+    EXPECT_TRUE(fs::exists(tmp.path / (std::string(name) + ".csv")));
+    // In the leader's world: it starts a metre in front of it.
+    const eval::CoupleStats s = eval::couple_stats(leader, partner, name);
+    EXPECT_LT(s.root_distance_p5, 3.0) << name;
+  }
+}
+
+TEST(CliDuet, APartnerStreamsFromTheLeadersFirstFrameToItsLast) {
+  const auto r = run_chor("generate --model " + partner_run().string() + " --partner-of " + salsa("03.bvh") +
+                          ":0-200 --fps-in 60 --stream --rate 0 --frames 0 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  int frames = 0;
+  long last = -1;
+  std::getline(lines, line);
+  EXPECT_EQ(nlohmann::json::parse(line).at("format"), "chor.stream");
+  while (std::getline(lines, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    EXPECT_EQ(j.at("frame").get<long>(), last + 1);
+    last = j.at("frame");
+    ++frames;
+  }
+  EXPECT_EQ(frames, 100);  // 200 frames at 60 fps: the leader's 100 at 30
+}
+
+TEST(CliDuet, SoloAndPartnerModelsRefuseEachOthersInput) {
+  test::TempDir tmp;
+  const std::string out = " -o " + tmp.path.string();
+  const auto prime = run_chor("generate --model " + partner_run().string() + " --prime " + salsa("03.bvh") +
+                              " --fps-in 60" + out);
+  EXPECT_EQ(prime.exit_code, 2);
+  EXPECT_TRUE(contains(prime.output, "is a partner model")) << prime.output;
+  const auto solo = run_chor("generate --model " + std::string(CHOR_SOURCE_DIR) + "/models/cmu-dance --partner-of " +
+                             salsa("03.bvh") + " --fps-in 60" + out);
+  EXPECT_EQ(solo.exit_code, 2);
+  EXPECT_TRUE(contains(solo.output, "is a solo model")) << solo.output;
+  const auto neither = run_chor("generate --model " + partner_run().string() + out);
+  EXPECT_EQ(neither.exit_code, 2);
+  EXPECT_TRUE(contains(neither.output, "--prime FILE")) << neither.output;
+  const fs::path unmappable = tmp.file("robot.bvh",
+                                       "HIERARCHY\nROOT base\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition "
+                                       "Zposition\n  End Site\n  {\n    OFFSET 0 1 0\n  }\n}\nMOTION\nFrames: 2\n"
+                                       "Frame Time: 0.0333333\n0 0 0\n0 0 0\n");
+  const auto bad = run_chor("generate --model " + partner_run().string() + " --partner-of " + unmappable.string() + out);
+  const auto import = run_chor("import " + unmappable.string() + " -o " + (tmp.path / "c").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_EQ(import.exit_code, 1);
+  EXPECT_TRUE(contains(bad.output, "robot.bvh")) << bad.output;
+}
+
+// chor render LEADER PARTNER: two figures, two colours; a couple's clip is two figures as well.
+TEST(CliDuet, TheCoupleRendersInTwoColours) {
+  test::TempDir tmp;
+  const auto g = run_chor("generate --model " + partner_run().string() + " --partner-of " + salsa("03.bvh") +
+                          ":0-120 --fps-in 60 --format npy -o " + tmp.path.string());
+  ASSERT_EQ(g.exit_code, 0) << g.output;
+  ImportOptions o;
+  o.fps_in = {parse_fps_override("60")};
+  std::vector<std::string> notes;
+  const render::Scene two =
+      render::load_scene({{salsa("03.bvh"), {0, 120}}, {tmp.path / "03-partner1.json", {}}}, o, notes);
+  ASSERT_EQ(two.figures.size(), 2u);
+  EXPECT_FALSE(same_colour(two.figures[0].colours[0], two.figures[1].colours[0]));
+  const fs::path couple = tmp.path / "couple.json";
+  save_clip(join_dancers(slice_frames(import_clip(salsa("03.bvh"), o), 0, 60),
+                         slice_frames(import_clip(salsa("18.bvh"), o), 0, 60), "couple"),
+            tmp.path);
+  const render::Scene one = render::load_scene({{couple, {}}}, o, notes);
+  ASSERT_EQ(one.figures.size(), 2u);
+  EXPECT_FALSE(same_colour(one.figures[0].colours[0], one.figures[1].colours[0]));
+  EXPECT_EQ(one.figures[1].clip.joints(), 25u);
+  const fs::path sheet = tmp.path / "couple.png";
+  const auto r = run_chor("render " + salsa("03.bvh") + ":0-120 " + (tmp.path / "03-partner1.json").string() +
+                          " --fps-in 60 --sheet 4 -o " + sheet.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(sheet));
+}
+
+}  // namespace
+}  // namespace chor
