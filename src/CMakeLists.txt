@@ -57,6 +57,7 @@ add_library(chor_lib
   generate/osc_sender.cpp
   eval/metrics.cpp
   eval/couple.cpp
+  eval/duet.cpp
   eval/frechet.cpp
   eval/distribution.cpp
   eval/evaluate.cpp

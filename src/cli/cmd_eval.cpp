@@ -8,6 +8,8 @@
 
 #include "cli/commands.hpp"
 #include "common/atomic_file.hpp"
+#include "common/errors.hpp"
+#include "eval/duet.hpp"
 #include "eval/evaluate.hpp"
 #include "cli/motion_files.hpp"
 
@@ -21,6 +23,8 @@ struct EvalArgs {
   std::string model, corpus, baseline, paper, output;
   eval::Settings settings;
   bool quiet = false;
+  bool duet = false;            // a partner model on a couple corpus (eval/duet.hpp)
+  double start_seconds = 1;     // with --duet: the real follower's, before the partner dances
 };
 
 constexpr int kLabelWidth = 40, kColumnWidth = 18;
@@ -209,7 +213,48 @@ void print_report(const eval::Report& r) {
   print_targets(r);
 }
 
+// ---------------------------------------------------------------- --duet
+
+void print_duet(const eval::DuetReport& r) {
+  fmt::print("eval --duet  {} on {}: held-out takes", r.model, r.corpus);
+  for (const std::string& t : r.takes) fmt::print(" {}", t);
+  fmt::print("\n  {:<34}", "");
+  for (const eval::DuetMethod& m : r.methods) fmt::print("{:>16}", m.name.substr(0, m.name.find(' ')));
+  fmt::print("\n");
+  const auto row = [&](const char* label, auto get, int decimals) {
+    fmt::print("  {:<34}", label);
+    for (const eval::DuetMethod& m : r.methods) fmt::print("{:>16}", figure(get(m), decimals));
+    fmt::print("\n");
+  };
+  using M = const eval::DuetMethod&;
+  row("couples measured", [](M m) { return static_cast<double>(m.couples); }, 0);
+  row("root distance median (m)", [](M m) { return m.couple.root_distance_median; }, 2);
+  row("root distance 5th pct (m)", [](M m) { return m.couple.root_distance_p5; }, 2);
+  row("root distance 95th pct (m)", [](M m) { return m.couple.root_distance_p95; }, 2);
+  row("speed coupling", [](M m) { return m.couple.velocity_coupling; }, 2);
+  row("interpenetration (% of frames)", [](M m) { return 100 * m.couple.interpenetration; }, 1);
+  row("closest joints median (m)", [](M m) { return m.couple.closest_joint_median; }, 2);
+  row("follower: rigid stretch (cm)", [](M m) { return 100 * m.follower.stretch_m; }, 1);
+  row("follower: joint speed (m/s)", [](M m) { return m.follower.speed_mps; }, 2);
+  row("follower: jerk (m/s^3)", [](M m) { return m.follower.jerk_mps3; }, 0);
+  row("follower: foot skating (%)", [](M m) { return 100 * m.follower.skating; }, 1);
+}
+
+void run_duet(const EvalArgs& a) {
+  if (!a.paper.empty()) throw ParameterError("--paper: the paper's setup is a solo model; not with --duet");
+  const eval::Settings& s = a.settings;
+  const eval::DuetSettings d{s.variations, s.seed, a.start_seconds, s.seconds, s.checkpoint, s.rigid, s.sampling};
+  std::optional<fs::path> zeroed;
+  if (!a.baseline.empty()) zeroed = a.baseline;
+  const eval::DuetReport report = eval::evaluate_duet(a.model, zeroed, a.corpus, d);
+  print_duet(report);
+  if (a.output.empty()) return;
+  write_file_atomic(a.output, eval::to_json(report).dump(1) + "\n");
+  fmt::print("wrote {}\n", a.output);
+}
+
 void run_eval(const EvalArgs& a) {
+  if (a.duet) return run_duet(a);
   eval::Inputs in{a.model, a.corpus, std::nullopt, std::nullopt};
   if (!a.baseline.empty()) in.baseline = a.baseline;
   if (!a.paper.empty()) in.paper = a.paper;
@@ -248,6 +293,14 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
   cmd->add_option("-o,--output", a->output, "JSON file to write the report to");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress lines on stderr");
+  cmd->add_flag("--duet", a->duet,
+                "A partner model (chor train --partner) on a couple corpus: each held-out take's leader given, the "
+                "couple's figures and the follower's beside real couples, --baseline (a partner run trained with "
+                "--leader-input zeroed: baseline 1) and real followers shuffled across the takes (baseline 2); "
+                "--seconds is the most of each take measured");
+  cmd->add_option("--start-seconds", a->start_seconds,
+                  "With --duet: seconds of the real follower the partner starts from")
+      ->capture_default_str();
   cmd->callback([a] { run_eval(*a); });
 }
 

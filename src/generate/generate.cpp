@@ -72,6 +72,7 @@ void partner_of_config(const json& config, const std::string& file, Model& m) {
   const train::TrainConfig train = train::train_config_from_json(json_field<json>(config, "train", file), file);
   m.partner = train.partner;
   m.leader_zeroed = train.leader_zeroed;
+  m.leader = train.leader;
   const int condition = m.network.layout.config.condition;
   if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
     throw InputError(file, 0, "train.model.condition",

@@ -44,6 +44,7 @@ struct Model {
   // dances beside a leader it reads and never generates; leader_zeroed: baseline 1's, which reads zeros.
   bool partner = false;
   bool leader_zeroed = false;
+  int leader = 0;  // which dancer of a couple corpus's takes led in training (0: A)
 };
 
 // Throws InputError naming the file and field when the run is unreadable.

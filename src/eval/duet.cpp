@@ -1,0 +1,173 @@
+#include "eval/duet.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "common/errors.hpp"
+#include "eval/metrics.hpp"
+#include "generate/partner.hpp"
+#include "motion/corpus.hpp"
+#include "motion/couple_clip.hpp"
+
+namespace chor::eval {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+void DuetSettings::validate() const {
+  if (variations < 1 || variations > 8) throw ParameterError("--variations: must be between 1 and 8");
+  if (!(start_seconds > 0) || start_seconds > 60) throw ParameterError("--start-seconds: must be above 0 and at most 60");
+  if (!(max_seconds > start_seconds) || max_seconds > 3600)
+    throw ParameterError("--seconds: must be longer than --start-seconds and at most 3600");
+}
+
+namespace {
+
+// A held-out take: its leader and real follower from the start on, and the follower's start.
+struct Take {
+  std::string name;
+  Clip leader, follower, start;
+};
+
+std::vector<Take> held_out_takes(const Corpus& corpus, const std::string& where, int leads, const DuetSettings& s) {
+  if (!is_couple(corpus.skeleton))
+    throw InputError(where, 0, "skeleton", "chor eval --duet measures a corpus of couples (chor import --couples)");
+  std::vector<Take> takes;
+  const std::size_t start = std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(s.start_seconds * corpus.fps)));
+  const std::size_t most = static_cast<std::size_t>(std::lround(s.max_seconds * corpus.fps));
+  for (const CorpusClip& cc : corpus.clips) {
+    if (cc.split != Split::Validation || cc.clip.frames() <= start + 2) continue;
+    const Clip take = slice_frames(cc.clip, 0, std::min(most, cc.clip.frames()));
+    Clip follower = dancer_of(take, 1 - leads);
+    takes.push_back({cc.clip.name, dancer_of(take, leads), follower, slice_frames(follower, 0, start)});
+  }
+  if (takes.empty()) throw InputError(where, 0, "clips", "holds no validation take longer than the partner's start");
+  return takes;
+}
+
+// Frame-weighted means of the couples' figures.
+CoupleStats pooled(const std::vector<CoupleStats>& all) {
+  CoupleStats p;
+  for (const CoupleStats& c : all) p.frames += c.frames;
+  for (const CoupleStats& c : all) {
+    const double w = static_cast<double>(c.frames) / static_cast<double>(p.frames);
+    p.root_distance_median += w * c.root_distance_median;
+    p.root_distance_p5 += w * c.root_distance_p5;
+    p.root_distance_p95 += w * c.root_distance_p95;
+    p.velocity_coupling += w * c.velocity_coupling;
+    p.interpenetration += w * c.interpenetration;
+    p.closest_joint_median += w * c.closest_joint_median;
+    p.closest_joint_p5 += w * c.closest_joint_p5;
+  }
+  return p;
+}
+
+// What the followers are measured against: the real followers' rigid distances and floor.
+struct Reference {
+  RigidPairs rigid;
+  FootContact feet;
+};
+
+SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref) {
+  const ClipSet set(followers);
+  return {distance_deviation(set, ref.rigid.pairs, ref.rigid.length_m).mean_m, mean_joint_speed(set), mean_jerk(set),
+          foot_skating(set, ref.feet).fraction};
+}
+
+// Couples from `start` on: what the partner danced, not the start it was given.
+DuetMethod measure(const std::string& name, const std::vector<std::pair<Clip, Clip>>& couples, std::size_t start,
+                   const Reference& ref) {
+  std::vector<CoupleStats> stats;
+  std::vector<Clip> followers;
+  for (const auto& [leader, follower] : couples) {
+    const std::size_t end = std::min(leader.frames(), follower.frames());
+    const Clip l = slice_frames(leader, start, end), f = slice_frames(follower, start, end);
+    stats.push_back(couple_stats(l, f, name));
+    followers.push_back(f);
+  }
+  return {name, couples.size(), pooled(stats), solo_figures(followers, ref)};
+}
+
+// Each take's leader with K partners danced by `run`.
+std::vector<std::pair<Clip, Clip>> danced(const fs::path& run, const std::vector<Take>& takes, const DuetSettings& s) {
+  const generate::Model model = generate::load_run(run, s.checkpoint);
+  if (!model.partner)
+    throw InputError((run / "config.json").string(), 0, "kind", "chor eval --duet measures a partner model");
+  std::vector<std::pair<Clip, Clip>> couples;
+  for (std::size_t i = 0; i < takes.size(); ++i) {
+    generate::Settings g;
+    g.variations = s.variations;
+    g.seed = s.seed + i;
+    g.sampling = s.sampling;
+    g.rigid = s.rigid;
+    for (Clip& p : generate::partners(model, takes[i].leader, takes[i].start, g)) couples.emplace_back(takes[i].leader, p);
+  }
+  return couples;
+}
+
+// Take i's leader with take i+1's real follower, moved over the floor so
+// that it starts where it stood from its own leader.
+std::vector<std::pair<Clip, Clip>> shuffled(const std::vector<Take>& takes) {
+  std::vector<std::pair<Clip, Clip>> couples;
+  if (takes.size() < 2) return couples;
+  const int root = root_joint(takes[0].leader.skeleton);
+  for (std::size_t i = 0; i < takes.size(); ++i) {
+    const Take& other = takes[(i + 1) % takes.size()];
+    Clip f = other.follower;
+    const float dx = takes[i].leader.frame(0)[3 * root] - other.leader.frame(0)[3 * root];
+    const float dz = takes[i].leader.frame(0)[3 * root + 2] - other.leader.frame(0)[3 * root + 2];
+    for (std::size_t v = 0; v < f.positions.size(); v += 3) f.positions[v] += dx, f.positions[v + 2] += dz;
+    couples.emplace_back(takes[i].leader, std::move(f));
+  }
+  return couples;
+}
+
+}  // namespace
+
+DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& zeroed, const fs::path& corpus_path,
+                         const DuetSettings& settings) {
+  settings.validate();
+  const Corpus corpus = load_corpus(corpus_path);
+  const generate::Model m = generate::load_run(model, settings.checkpoint);
+  const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.leader, settings);
+  DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", {}, {}};
+  std::vector<std::pair<Clip, Clip>> real;
+  std::vector<Clip> followers;
+  for (const Take& t : takes) {
+    r.takes.push_back(t.name);
+    real.emplace_back(t.leader, t.follower);
+    followers.push_back(t.follower);
+  }
+  const ClipSet reference(followers);
+  const Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton))};
+  const std::size_t start = takes[0].start.frames();
+  r.methods.push_back(measure("real", real, start, ref));
+  r.methods.push_back(measure("model", danced(model, takes, settings), start, ref));
+  if (zeroed) r.methods.push_back(measure("leader zeroed (baseline 1)", danced(*zeroed, takes, settings), start, ref));
+  if (takes.size() > 1) r.methods.push_back(measure("shuffled partners (baseline 2)", shuffled(takes), start, ref));
+  return r;
+}
+
+json to_json(const DuetReport& r) {
+  json methods = json::object();
+  for (const DuetMethod& m : r.methods) {
+    const CoupleStats& c = m.couple;
+    methods[m.name] = {
+        {"couples", m.couples},
+        {"frames", c.frames},
+        {"root_distance_m", {{"median", c.root_distance_median}, {"p5", c.root_distance_p5}, {"p95", c.root_distance_p95}}},
+        {"velocity_coupling", c.velocity_coupling},
+        {"interpenetration", c.interpenetration},
+        {"closest_joint_m", {{"median", c.closest_joint_median}, {"p5", c.closest_joint_p5}}},
+        {"follower",
+         {{"stretch_m", m.follower.stretch_m}, {"speed_mps", m.follower.speed_mps},
+          {"jerk_mps3", m.follower.jerk_mps3}, {"foot_skating", m.follower.skating}}}};
+  }
+  return {{"format", "chor.duet-eval"}, {"version", 1},        {"model", r.model},
+          {"corpus", r.corpus},         {"baseline", r.baseline}, {"takes", r.takes},
+          {"methods", methods}};
+}
+
+}  // namespace chor::eval

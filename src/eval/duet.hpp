@@ -1,0 +1,60 @@
+// chor eval --duet: a partner model on a couple corpus's held-out takes. Each
+// take's leader is given; the model dances its partner from the real
+// follower's first second on, and the couple's figures (couple.hpp) and the
+// follower's solo figures (metrics.hpp) are set beside real couples,
+// baseline 1 (a partner model trained with its leader zeroed) and baseline 2
+// (real followers of other takes, shuffled across the takes).
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "eval/couple.hpp"
+#include "nn/sampling.hpp"
+
+namespace chor::eval {
+
+struct DuetSettings {
+  int variations = 3;           // partners danced for each held-out leader
+  std::uint64_t seed = 1;       // of the sampling (take i draws with seed + i)
+  double start_seconds = 1;     // of the real follower, read before the partner dances
+  double max_seconds = 120;     // of each take, from its start
+  std::string checkpoint = "best";
+  bool rigid = true;            // the networks generate with --rigid
+  nn::SamplingControls sampling{};
+  void validate() const;        // ParameterError naming the option
+};
+
+// The follower's own figures: is it still a dancer?
+struct SoloFigures {
+  double stretch_m = 0;       // mean change of the real followers' rigid distances (metrics.hpp)
+  double speed_mps = 0;       // mean joint speed
+  double jerk_mps3 = 0;
+  double skating = 0;         // share of frame steps a planted foot slides
+};
+
+struct DuetMethod {
+  std::string name;           // "real", "model", "leader zeroed (baseline 1)", "shuffled partners (baseline 2)"
+  std::size_t couples = 0;    // couples measured (takes x variations)
+  CoupleStats couple;         // each figure the frame-weighted mean over the couples
+  SoloFigures follower;
+};
+
+struct DuetReport {
+  std::string model, corpus, baseline;  // baseline: the zeroed run, or empty
+  std::vector<std::string> takes;       // the held-out takes
+  std::vector<DuetMethod> methods;
+};
+
+// InputError naming the file for a corpus that is not of couples, a solo
+// model, or one without validation takes (baseline 2 needs two).
+DuetReport evaluate_duet(const std::filesystem::path& model, const std::optional<std::filesystem::path>& zeroed,
+                         const std::filesystem::path& corpus, const DuetSettings& settings);
+
+nlohmann::json to_json(const DuetReport& report);
+
+}  // namespace chor::eval
