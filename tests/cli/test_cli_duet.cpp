@@ -96,6 +96,10 @@ TEST(CliDuet, SoloAndPartnerModelsRefuseEachOthersInput) {
                              salsa("03.bvh") + " --fps-in 60" + out);
   EXPECT_EQ(solo.exit_code, 2);
   EXPECT_TRUE(contains(solo.output, "is a solo model")) << solo.output;
+  const auto eval = run_chor("eval --model " + partner_run().string() + " --corpus " +
+                             (partner_run().parent_path() / "couples").string());
+  EXPECT_EQ(eval.exit_code, 2);
+  EXPECT_TRUE(contains(eval.output, "measure it on a couple corpus with --duet")) << eval.output;
   const auto neither = run_chor("generate --model " + partner_run().string() + out);
   EXPECT_EQ(neither.exit_code, 2);
   EXPECT_TRUE(contains(neither.output, "--prime FILE")) << neither.output;
@@ -108,6 +112,21 @@ TEST(CliDuet, SoloAndPartnerModelsRefuseEachOthersInput) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_EQ(import.exit_code, 1);
   EXPECT_TRUE(contains(bad.output, "robot.bvh")) << bad.output;
+}
+
+TEST(CliDuet, EvalDuetPrintsTheCouplesFiguresAndWritesThem) {
+  test::TempDir tmp;
+  const fs::path report = tmp.path / "duet.json";
+  const auto r = run_chor("eval --duet --model " + partner_run().string() + " --corpus " +
+                          (partner_run().parent_path() / "couples").string() + " --seconds 8 --variations 1 -o " +
+                          report.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "root distance median (m)")) << r.output;
+  EXPECT_TRUE(contains(r.output, "shuffled")) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(report));
+  EXPECT_EQ(j.at("takes").size(), 2u);  // the salsa couple corpus holds out two takes
+  EXPECT_EQ(j.at("methods").size(), 3u);  // real, model, baseline 2 (no --baseline given)
+  EXPECT_EQ(j.at("methods").at("model").at("couples"), 2);
 }
 
 // chor render LEADER PARTNER: two figures, two colours; a couple's clip is two figures as well.
