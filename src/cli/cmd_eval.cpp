@@ -220,7 +220,11 @@ void print_duet(const eval::DuetReport& r) {
   fmt::print("eval --duet  {} on {}: held-out takes", r.model, r.corpus);
   for (const std::string& t : r.takes) fmt::print(" {}", t);
   fmt::print("\n  {:<34}", "");
-  for (const eval::DuetMethod& m : r.methods) fmt::print("{:>16}", m.name.substr(0, m.name.find(' ')));
+  // "leader zeroed (baseline 1)" heads its column as "baseline 1".
+  for (const eval::DuetMethod& m : r.methods) {
+    const std::size_t open = m.name.find('(');
+    fmt::print("{:>16}", open == std::string::npos ? m.name : m.name.substr(open + 1, m.name.size() - open - 2));
+  }
   fmt::print("\n");
   const auto row = [&](const char* label, auto get, int decimals) {
     fmt::print("  {:<34}", label);
