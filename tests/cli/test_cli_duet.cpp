@@ -122,7 +122,7 @@ TEST(CliDuet, EvalDuetPrintsTheCouplesFiguresAndWritesThem) {
                           report.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "root distance median (m)")) << r.output;
-  EXPECT_TRUE(contains(r.output, "shuffled")) << r.output;
+  EXPECT_TRUE(contains(r.output, "baseline 2")) << r.output;
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(report));
   EXPECT_EQ(j.at("takes").size(), 2u);  // the salsa couple corpus holds out two takes
   EXPECT_EQ(j.at("methods").size(), 3u);  // real, model, baseline 2 (no --baseline given)
