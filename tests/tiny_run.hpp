@@ -29,6 +29,21 @@ inline train::TrainConfig tiny_config(const nn::ModelConfig& model = tiny_model(
   return c;
 }
 
+// A partner model's (issue 16) on a couple corpus: `model` reading the
+// leader's 75 values beside its own, root-relative, `steps` steps, validated at the end.
+inline train::TrainConfig tiny_partner_config(nn::ModelConfig model, long steps) {
+  model.condition = 75;
+  train::TrainConfig c = tiny_config(model);
+  c.coords = Coordinates::RootRelative;
+  c.partner = true;
+  c.batch = 8;
+  c.steps = steps;
+  c.val_every = static_cast<int>(steps);
+  c.checkpoint_every = 1000;
+  c.val_windows = 8;
+  return c;
+}
+
 inline std::filesystem::path train_tiny_model(const Corpus& corpus, const std::filesystem::path& run,
                                               const nn::ModelConfig& model = tiny_model(),
                                               Coordinates coords = Coordinates::World) {

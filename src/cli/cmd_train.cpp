@@ -12,10 +12,10 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
-#include "motion/couple_clip.hpp"
 #include "motion/clip_store.hpp"
 #include "train/collective.hpp"
 #include "train/job.hpp"
+#include "train/partner_frames.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
 
@@ -123,10 +123,7 @@ void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConf
     config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
     return;
   }
-  if (!is_couple(corpus.skeleton))
-    throw InputError(a.corpus, 0, "skeleton",
-                     "--partner trains on a corpus of couples (chor import --couples); this one has one dancer");
-  const Skeleton body = body_of_couple(corpus.skeleton);
+  const Skeleton body = train::partner_body(corpus, a.corpus);
   config.model.input = FrameCodec(config.coords, body, a.corpus).width();
   config.model.condition = static_cast<int>(body.size() * 3);
 }

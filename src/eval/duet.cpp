@@ -91,10 +91,15 @@ DuetMethod measure(const std::string& name, const std::vector<std::pair<Clip, Cl
 }
 
 // Each take's leader with K partners danced by `run`.
-std::vector<std::pair<Clip, Clip>> danced(const fs::path& run, const std::vector<Take>& takes, const DuetSettings& s) {
-  const generate::Model model = generate::load_run(run, s.checkpoint);
+generate::Model partner_run(const fs::path& run, const std::string& checkpoint) {
+  generate::Model model = generate::load_run(run, checkpoint);
   if (!model.partner)
     throw InputError((run / "config.json").string(), 0, "kind", "chor eval --duet measures a partner model");
+  return model;
+}
+
+std::vector<std::pair<Clip, Clip>> danced(const generate::Model& model, const std::vector<Take>& takes,
+                                          const DuetSettings& s) {
   std::vector<std::pair<Clip, Clip>> couples;
   for (std::size_t i = 0; i < takes.size(); ++i) {
     generate::Settings g;
@@ -130,7 +135,7 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
                          const DuetSettings& settings) {
   settings.validate();
   const Corpus corpus = load_corpus(corpus_path);
-  const generate::Model m = generate::load_run(model, settings.checkpoint);
+  const generate::Model m = partner_run(model, settings.checkpoint);
   const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.leader, settings);
   DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", {}, {}};
   std::vector<std::pair<Clip, Clip>> real;
@@ -144,8 +149,10 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
   const Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton))};
   const std::size_t start = takes[0].start.frames();
   r.methods.push_back(measure("real", real, start, ref));
-  r.methods.push_back(measure("model", danced(model, takes, settings), start, ref));
-  if (zeroed) r.methods.push_back(measure("leader zeroed (baseline 1)", danced(*zeroed, takes, settings), start, ref));
+  r.methods.push_back(measure("model", danced(m, takes, settings), start, ref));
+  if (zeroed)
+    r.methods.push_back(measure("leader zeroed (baseline 1)",
+                                danced(partner_run(*zeroed, settings.checkpoint), takes, settings), start, ref));
   if (takes.size() > 1) r.methods.push_back(measure("shuffled partners (baseline 2)", shuffled(takes), start, ref));
   return r;
 }

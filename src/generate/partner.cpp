@@ -1,5 +1,6 @@
 #include "generate/partner.hpp"
 
+#include <array>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -10,15 +11,13 @@ namespace chor::generate {
 
 namespace {
 
-// The leader's forward on the floor in its first frame: its left (hip to hip) turned a quarter to the right,
-// for a body whose left is +X when it faces +Z.
+// The leader's forward on the floor in its first frame: its left (hip to hip)
+// turned a quarter to the right, for a body whose left is +X when it faces +Z.
 std::array<double, 2> forward_of(const Clip& leader) {
-  const auto left = leader.skeleton.find("HipLeft"), right = leader.skeleton.find("HipRight");
-  if (!left || !right)
-    throw InputError(leader.source.path.empty() ? leader.name : leader.source.path, 0, "skeleton",
-                     "a partner faces its leader: the leader needs joints HipLeft and HipRight");
-  const float* l = leader.frame(0) + 3 * *left;
-  const float* r = leader.frame(0) + 3 * *right;
+  const train::Viewpoint view =
+      train::viewpoint_of(leader.skeleton, leader.source.path.empty() ? leader.name : leader.source.path);
+  const float* l = leader.frame(0) + 3 * view.hip_left;
+  const float* r = leader.frame(0) + 3 * view.hip_right;
   const double x = l[0] - r[0], z = l[2] - r[2], n = std::hypot(x, z);
   if (!(n > 1e-6)) return {0, 1};
   return {-z / n, x / n};
@@ -30,7 +29,7 @@ Clip facing_start(const Clip& leader, std::size_t frames, double distance) {
   Clip start = slice_frames(leader, 0, std::min(frames, leader.frames()));
   start.name = leader.name + "-partner";
   const int root = root_joint(leader.skeleton);
-  const auto forward = forward_of(leader);
+  const auto forward = forward_of(leader);  // InputError for a leader without hips
   const double cx = leader.frame(0)[3 * root] + forward[0] * distance / 2;
   const double cz = leader.frame(0)[3 * root + 2] + forward[1] * distance / 2;
   // Half a turn about the vertical through (cx, cz): x -> 2 cx - x, z -> 2 cz - z.

@@ -19,7 +19,8 @@ constexpr double kPartnerStartSeconds = 1.0;
 // `frames` frames turned half round about the vertical line `distance` / 2
 // in front of the leader's first root (forward from its hips), so the
 // partner faces the leader `distance` away and moves as it does.
-// InputError naming the leader for a skeleton without HipLeft and HipRight.
+// InputError naming the leader for a skeleton without HipLeft and HipRight
+// (train::viewpoint_of).
 Clip facing_start(const Clip& leader, std::size_t frames, double distance = kPartnerStartDistance);
 
 // K partners for `leader` (on the model's skeleton and rate): each starts

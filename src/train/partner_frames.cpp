@@ -50,12 +50,16 @@ std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, Par
   return rows;
 }
 
-ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
-                           const std::string& corpus_path) {
+Skeleton partner_body(const Corpus& couples, const std::string& corpus_path) {
   if (!is_couple(couples.skeleton))
     throw InputError(corpus_path, 0, "skeleton",
                      "a partner model trains on a corpus of couples (chor import --couples); this one has one dancer");
-  const FrameCodec codec(coords, body_of_couple(couples.skeleton), corpus_path);
+  return body_of_couple(couples.skeleton);
+}
+
+ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
+                           const std::string& corpus_path) {
+  const FrameCodec codec(coords, partner_body(couples, corpus_path), corpus_path);
   ModelFrames out;
   out.condition = 3 * static_cast<int>(couples.skeleton.size() / 2);
   out.dims = codec.width() + out.condition;

@@ -45,6 +45,10 @@ struct PartnerRoles {
 std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, PartnerRoles roles,
                                 const std::string& where);
 
+// The one dancer's body a corpus of couples holds; InputError naming
+// `corpus_path` for a corpus of one dancer.
+Skeleton partner_body(const Corpus& couples, const std::string& corpus_path);
+
 // A couple corpus (every clip two dancers) as a partner model's frames, the
 // follower in `coords` on the couple's body: dims = the codec's width + 3 *
 // joints, condition = 3 * joints, normalized by the training rows.

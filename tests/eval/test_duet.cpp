@@ -11,18 +11,13 @@
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
 #include "train/trainer.hpp"
-#include "test_util.hpp"
+#include "salsa_couples.hpp"
+#include "tiny_run.hpp"
 
 namespace chor::eval {
 namespace {
 
 namespace fs = std::filesystem;
-
-Clip salsa_dancer(const std::string& file) {
-  ImportOptions o;
-  o.fps_in = {parse_fps_override("60")};
-  return slice_frames(import_clip(test::shared_data("cmu-dance/salsa/" + file), o), 0, 600);
-}
 
 // Four takes, two held out; a partner run and its baseline 1, briefly trained.
 struct Fixture {
@@ -30,22 +25,9 @@ struct Fixture {
   fs::path corpus = dir.path / "couples", model = dir.path / "partner", zeroed = dir.path / "zeroed";
   Corpus couples;
   Fixture() {
-    std::vector<Clip> clips;
-    for (const auto& [a, b] : {std::pair{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}})
-      clips.push_back(join_dancers(salsa_dancer(std::string(a) + ".bvh"), salsa_dancer(std::string(b) + ".bvh"),
-                                   fmt::format("salsa/{}+{}", a, b)));
-    couples = build_corpus(std::move(clips), {.val_fraction = 0.5, .mode = "clips", .seed = 1}, "kinect25-couple");
+    couples = test::salsa_couples({{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}}, 600, 0.5);
     save_corpus(couples, corpus, false);
-    train::TrainConfig c;
-    c.model = {.input = 75, .hidden = 32, .layers = 2, .mixtures = 2, .condition = 75};
-    c.coords = Coordinates::RootRelative;
-    c.partner = true;
-    c.seq = 16;
-    c.batch = 8;
-    c.steps = 60;
-    c.val_every = 60;
-    c.checkpoint_every = 1000;
-    c.val_windows = 8;
+    train::TrainConfig c = test::tiny_partner_config({.input = 75, .hidden = 32, .layers = 2, .mixtures = 2}, 60);
     train::train(couples, corpus.string(), c, model, false, [](const train::StepReport&) {});
     c.leader_zeroed = true;
     train::train(couples, corpus.string(), c, zeroed, false, [](const train::StepReport&) {});

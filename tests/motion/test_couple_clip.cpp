@@ -8,20 +8,16 @@
 #include "motion/coordinates.hpp"
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
-#include "test_util.hpp"
+#include "salsa_couples.hpp"
 
 namespace chor {
 namespace {
 
 // 60 frames of the real salsa partners of take 01 (files 01 and 16) on Kinect25 at 30 fps.
-Clip salsa_dancer(const std::string& file) {
-  ImportOptions o;
-  o.fps_in = {parse_fps_override("60")};
-  return slice_frames(import_clip(test::shared_data("cmu-dance/salsa/" + file), o), 300, 360);
-}
+Clip salsa_dancer(const std::string& number) { return test::salsa_dancer(number, 300, 360); }
 
 const Clip& salsa_couple() {
-  static const Clip couple = join_dancers(salsa_dancer("01.bvh"), salsa_dancer("16.bvh"), "salsa/01+16");
+  static const Clip couple = join_dancers(salsa_dancer("01"), salsa_dancer("16"), "salsa/01+16");
   return couple;
 }
 
@@ -39,7 +35,7 @@ TEST(CoupleClip, SkeletonIsTwoBodiesUnderPrefixes) {
 }
 
 TEST(CoupleClip, DancersComeOutAsTheyWentIn) {
-  const Clip a = salsa_dancer("01.bvh"), b = salsa_dancer("16.bvh");
+  const Clip a = salsa_dancer("01"), b = salsa_dancer("16");
   const Clip& couple = salsa_couple();
   EXPECT_EQ(couple.frames(), a.frames());
   EXPECT_EQ(dancer_of(couple, 0).positions, a.positions);

@@ -8,25 +8,14 @@
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
 #include "train/partner_frames.hpp"
-#include "test_util.hpp"
+#include "salsa_couples.hpp"
 
 namespace chor::train {
 namespace {
 
-Clip salsa_dancer(const std::string& file, std::size_t begin, std::size_t end) {
-  ImportOptions o;
-  o.fps_in = {parse_fps_override("60")};
-  return slice_frames(import_clip(test::shared_data("cmu-dance/salsa/" + file), o), begin, end);
-}
-
 // Two real takes as couple clips: 01+16 for training, 02+17 held out.
 const Corpus& couple_corpus() {
-  static const Corpus corpus = [] {
-    std::vector<Clip> clips;
-    clips.push_back(join_dancers(salsa_dancer("01.bvh", 0, 400), salsa_dancer("16.bvh", 0, 400), "salsa/01+16"));
-    clips.push_back(join_dancers(salsa_dancer("02.bvh", 0, 300), salsa_dancer("17.bvh", 0, 300), "salsa/02+17"));
-    return build_corpus(std::move(clips), {.val_fraction = 0.4, .mode = "clips", .seed = 1}, "kinect25-couple");
-  }();
+  static const Corpus corpus = test::salsa_couples({{"01", "16"}, {"02", "17"}}, 400, 0.4);
   return corpus;
 }
 

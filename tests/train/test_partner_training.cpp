@@ -13,42 +13,26 @@
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
 #include "train/trainer.hpp"
-#include "test_util.hpp"
+#include "salsa_couples.hpp"
+#include "tiny_run.hpp"
 
 namespace chor::train {
 namespace {
 
 namespace fs = std::filesystem;
 
-Clip salsa_dancer(const std::string& file) {
-  ImportOptions o;
-  o.fps_in = {parse_fps_override("60")};
-  return import_clip(test::shared_data("cmu-dance/salsa/" + file), o);
-}
-
 // Four real takes as couples; whole takes are held out.
 const Corpus& couples() {
-  static const Corpus corpus = [] {
-    std::vector<Clip> clips;
-    for (const auto& [a, b] : {std::pair{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}})
-      clips.push_back(join_dancers(salsa_dancer(std::string(a) + ".bvh"), salsa_dancer(std::string(b) + ".bvh"),
-                                   fmt::format("salsa/{}+{}", a, b)));
-    return build_corpus(std::move(clips), {.val_fraction = 0.25, .mode = "clips", .seed = 1}, "kinect25-couple");
-  }();
+  static const Corpus corpus =
+      test::salsa_couples({{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}}, SIZE_MAX, 0.25);
   return corpus;
 }
 
 TrainConfig partner_config(long steps, bool zeroed) {
-  TrainConfig c;
-  c.model = {.input = 75, .hidden = 64, .layers = 2, .mixtures = 4, .condition = 75};
-  c.coords = Coordinates::RootRelative;
-  c.partner = true;
+  TrainConfig c = test::tiny_partner_config({.input = 75, .hidden = 64, .layers = 2, .mixtures = 4}, steps);
   c.leader_zeroed = zeroed;
   c.seq = 32;
   c.batch = 16;
-  c.steps = steps;
-  c.val_every = steps;
-  c.checkpoint_every = 1000;
   c.log_every = 50;
   c.val_windows = 32;
   return c;
