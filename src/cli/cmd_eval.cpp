@@ -11,7 +11,7 @@
 #include "common/errors.hpp"
 #include "eval/duet.hpp"
 #include "eval/evaluate.hpp"
-#include "motion/clip_store.hpp"
+#include "generate/generate.hpp"
 #include "cli/motion_files.hpp"
 
 namespace chor::cli {
@@ -260,7 +260,7 @@ void run_duet(const EvalArgs& a) {
 
 void run_eval(const EvalArgs& a) {
   if (a.duet) return run_duet(a);
-  if (read_json_file(fs::path(a.model) / "config.json").value("kind", "solo") == "partner")
+  if (generate::load_run(a.model, a.settings.checkpoint).partner)
     throw ParameterError(fmt::format("--model: {} is a partner model: measure it on a couple corpus with --duet", a.model));
   eval::Inputs in{a.model, a.corpus, std::nullopt, std::nullopt};
   if (!a.baseline.empty()) in.baseline = a.baseline;
