@@ -16,6 +16,12 @@ using nlohmann::json;
 
 namespace {
 
+// A partner model started from a solo dancer (chor train --partner --init
+// SOLO_RUN): the models match but for the partner's condition.
+bool solo_to_partner(const nn::ModelConfig& ours, const json& theirs) {
+  return ours.condition > 0 && theirs.value("condition", 0) == 0;
+}
+
 // The weights a fresh run starts from: config.init's best, or new ones.
 std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config,
                                       const Normalization& normalization) {
@@ -29,17 +35,21 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
   if (coords != to_string(config.coords))
     throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
                                      to_string(config.coords)));
-  const json ours = to_json(config).at("model"), theirs = from.config.at("train").at("model");
+  json ours = to_json(config).at("model");
+  const json& theirs = from.config.at("train").at("model");
+  const bool solo = solo_to_partner(config.model, theirs);
+  if (solo) ours.erase("condition");
   if (ours != theirs)
     throw ParameterError(fmt::format("--init {}: its model {} is not this run's {}", config.init, theirs.dump(), ours.dump()));
+  // A solo model's normalization is the partner's for its own values (init_normalization).
   const json& norm = from.config.at("normalization");
-  for (std::size_t i = 0; i < normalization.mean.size(); ++i)
+  for (std::size_t i = 0; i < norm.at("mean").size(); ++i)
     if (std::abs(norm.at("mean").at(i).get<double>() - normalization.mean[i]) > 1e-6 ||
         std::abs(norm.at("std").at(i).get<double>() - normalization.std[i]) > 1e-6)
       throw ParameterError(fmt::format("--init {}: it was trained with another normalization (value {}): "
                                        "fine-tune on the corpus it was trained on",
                                        config.init, i));
-  return from.params;
+  return solo ? partner_from_solo(layout, from.layout, from.params) : from.params;
 }
 
 StartingPoint read_starting_point(const nn::ModelLayout& layout, const TrainConfig& config,
@@ -82,6 +92,45 @@ void broadcast_starting_point(Collective& comm, StartingPoint& p) {
 }
 
 }  // namespace
+
+std::vector<float> partner_from_solo(const nn::ModelLayout& ours, const nn::ModelLayout& solo,
+                                     const std::vector<float>& solo_params) {
+  std::vector<float> params(ours.parameters, 0.f);
+  for (const nn::TensorInfo& t : ours.tensors) {
+    const nn::TensorInfo* from = solo.find(t.name);
+    if (!from) throw std::logic_error("transplanted: the solo model has no " + t.name);
+    const std::size_t rows = t.shape[0], cols = t.size / rows, from_cols = from->size / rows;
+    for (std::size_t r = 0; r < rows; ++r)
+      std::copy_n(solo_params.begin() + static_cast<std::ptrdiff_t>(from->offset + r * from_cols), from_cols,
+                  params.begin() + static_cast<std::ptrdiff_t>(t.offset + r * cols));
+  }
+  return params;
+}
+
+void init_normalization(Collective& comm, const TrainConfig& config, const fs::path& run, bool resume,
+                        Normalization& normalization) {
+  if (!config.partner || config.init.empty()) return;
+  std::vector<float> own;
+  on_every_rank(comm, [&] {
+    if (comm.rank() != 0) return;
+    // A resumed run reads what it adopted (the solo run may have gone since);
+    // any other partner run's own values were normalized as these already.
+    const fs::path adopted = resume ? run / "config.json" : fs::path(config.init) / "config.json";
+    const json from = read_json_file(adopted);
+    if (!resume && !solo_to_partner(config.model, from.at("train").at("model"))) return;
+    const json& norm = from.at("normalization");
+    const std::size_t c = static_cast<std::size_t>(config.model.input);
+    if (norm.at("mean").size() < c || norm.at("std").size() < c)
+      throw InputError(adopted.string(), 0, "normalization", fmt::format("has fewer than the model's {} values", c));
+    for (std::size_t i = 0; i < c; ++i) own.push_back(norm.at("mean").at(i).get<float>());
+    for (std::size_t i = 0; i < c; ++i) own.push_back(norm.at("std").at(i).get<float>());
+  });
+  broadcast_floats(comm, own);
+  for (std::size_t i = 0; i < own.size() / 2; ++i) {
+    normalization.mean[i] = own[i];
+    normalization.std[i] = own[own.size() / 2 + i];
+  }
+}
 
 StartingPoint start_run(Collective& comm, const nn::ModelLayout& layout, const TrainConfig& config,
                         const Normalization& normalization, const fs::path& run, bool resume,

@@ -28,6 +28,21 @@ struct StartingPoint {
   nn::RecurrentState<float> carried;  // truncated BPTT: every lane of the global batch
 };
 
+// A solo model's weights in a partner model's layout (chor train --partner
+// --init SOLO_RUN; the models alike but for the condition): every tensor is
+// the solo model's, and layer 0 reads the leader through columns that start
+// at zero, so the partner first dances as the solo model does and learns to listen.
+std::vector<float> partner_from_solo(const nn::ModelLayout& partner, const nn::ModelLayout& solo,
+                                     const std::vector<float>& solo_params);
+
+// A partner run started from a solo run (--init SOLO_RUN) reads its own
+// values normalized as the solo model learned them, and its leader's as its
+// training rows give: this sets `normalization`'s first config.model.input
+// values to the solo run's (on resume, to those the run's config.json
+// adopted). Any other run keeps its own. Rank 0 reads, every rank gets them.
+void init_normalization(Collective& comm, const TrainConfig& config, const std::filesystem::path& run, bool resume,
+                        Normalization& normalization);
+
 // Where the run starts, on every rank: rank 0 reads it (a fresh run creates
 // run/checkpoints; a resumed one reads checkpoints/latest and cuts its log
 // back to that step) and writes run/config.json with `config_json`'s content,

@@ -308,7 +308,8 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   Collective& comm = parallel.comm ? *parallel.comm : single_process();
   Corpus augmented;  // positions, before any conversion: every coordinate system reads the copies
   const Corpus& imported = with_augmentation(recorded, config, comm, augmented);
-  const ModelFrames frames = run_frames(imported, corpus_path, config);
+  ModelFrames frames = run_frames(imported, corpus_path, config);
+  init_normalization(comm, config, run, resume, frames.normalization);
   check_config(config, frames, comm.size());
   const nn::ModelLayout layout = nn::make_layout(config.model);
   const Sequences train_seqs = training_sequences(frames, corpus_path);
