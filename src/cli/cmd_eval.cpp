@@ -243,6 +243,11 @@ void print_duet(const eval::DuetReport& r) {
   row("follower: joint speed (m/s)", [](M m) { return m.follower.speed_mps; }, 2);
   row("follower: jerk (m/s^3)", [](M m) { return m.follower.jerk_mps3; }, 0);
   row("follower: foot skating (%)", [](M m) { return 100 * m.follower.skating; }, 1);
+  fmt::print("targets (issue 16: the model's partners against real couples)\n");
+  fmt::print("  {:<40}{:>10}{:>10}  {:<24}{}\n", "measure", "value", "limit", "target", "met");
+  for (const eval::DuetTarget& t : eval::duet_targets(r))
+    fmt::print("  {:<40}{:>10}{:>10}  {:<24}{}\n", t.measure, figure(t.value, 3), figure(t.limit, 3), t.bound,
+               t.met ? "yes" : "NO");
 }
 
 void run_duet(const EvalArgs& a) {

@@ -157,6 +157,46 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
   return r;
 }
 
+namespace {
+
+const DuetMethod* method_named(const DuetReport& r, const std::string& prefix) {
+  for (const DuetMethod& m : r.methods)
+    if (m.name.starts_with(prefix)) return &m;
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<DuetTarget> duet_targets(const DuetReport& r) {
+  const DuetMethod* real = method_named(r, "real");
+  const DuetMethod* model = method_named(r, "model");
+  if (!real || !model) return {};
+  const CoupleStats &m = model->couple, &c = real->couple;
+  const SoloFigures &f = model->follower, &rf = real->follower;
+  std::vector<DuetTarget> t = {
+      {"root distance median (m)", "within 0.5x-2x real", m.root_distance_median, 2 * c.root_distance_median,
+       m.root_distance_median >= 0.5 * c.root_distance_median && m.root_distance_median <= 2 * c.root_distance_median},
+      {"root distance 95th pct (m)", "at most 2x real", m.root_distance_p95, 2 * c.root_distance_p95,
+       m.root_distance_p95 <= 2 * c.root_distance_p95},
+      {"speed coupling", "at least half real's", m.velocity_coupling, 0.5 * c.velocity_coupling,
+       m.velocity_coupling >= 0.5 * c.velocity_coupling},
+      {"interpenetration", "at most 2x real + 1 %", m.interpenetration, 2 * c.interpenetration + 0.01,
+       m.interpenetration <= 2 * c.interpenetration + 0.01},
+      {"follower: rigid stretch (m)", "at most 2x real", f.stretch_m, 2 * rf.stretch_m, f.stretch_m <= 2 * rf.stretch_m},
+      {"follower: joint speed (m/s)", "within 0.7x-1.5x real", f.speed_mps, 1.5 * rf.speed_mps,
+       f.speed_mps >= 0.7 * rf.speed_mps && f.speed_mps <= 1.5 * rf.speed_mps},
+      {"follower: jerk (m/s^3)", "at most 2x real", f.jerk_mps3, 2 * rf.jerk_mps3, f.jerk_mps3 <= 2 * rf.jerk_mps3},
+      {"follower: foot skating", "at most 1.5x real", f.skating, 1.5 * rf.skating, f.skating <= 1.5 * rf.skating}};
+  // Listening: nearer its leader than baseline 1, and moving more with it.
+  if (const DuetMethod* deaf = method_named(r, "leader zeroed")) {
+    t.push_back({"root distance median vs baseline 1 (m)", "below baseline 1's", m.root_distance_median,
+                 deaf->couple.root_distance_median, m.root_distance_median < deaf->couple.root_distance_median});
+    t.push_back({"speed coupling vs baseline 1", "above baseline 1's", m.velocity_coupling,
+                 deaf->couple.velocity_coupling, m.velocity_coupling > deaf->couple.velocity_coupling});
+  }
+  return t;
+}
+
 json to_json(const DuetReport& r) {
   json methods = json::object();
   for (const DuetMethod& m : r.methods) {
@@ -172,9 +212,12 @@ json to_json(const DuetReport& r) {
          {{"stretch_m", m.follower.stretch_m}, {"speed_mps", m.follower.speed_mps},
           {"jerk_mps3", m.follower.jerk_mps3}, {"foot_skating", m.follower.skating}}}};
   }
+  json targets = json::array();
+  for (const DuetTarget& t : duet_targets(r))
+    targets.push_back({{"measure", t.measure}, {"bound", t.bound}, {"value", t.value}, {"limit", t.limit}, {"met", t.met}});
   return {{"format", "chor.duet-eval"}, {"version", 1},        {"model", r.model},
           {"corpus", r.corpus},         {"baseline", r.baseline}, {"takes", r.takes},
-          {"methods", methods}};
+          {"methods", methods},          {"targets", targets}};
 }
 
 }  // namespace chor::eval

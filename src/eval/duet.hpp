@@ -50,6 +50,16 @@ struct DuetReport {
   std::vector<DuetMethod> methods;
 };
 
+// Issue 16's targets for the model's partners, against the real couples (and
+// baseline 1 where it was measured): each with the model's value, the bound
+// it must meet, and whether it does.
+struct DuetTarget {
+  std::string measure, bound;
+  double value = 0, limit = 0;
+  bool met = false;
+};
+std::vector<DuetTarget> duet_targets(const DuetReport& report);
+
 // InputError naming the file for a corpus that is not of couples, a solo
 // model, or one without validation takes (baseline 2 needs two).
 DuetReport evaluate_duet(const std::filesystem::path& model, const std::optional<std::filesystem::path>& zeroed,

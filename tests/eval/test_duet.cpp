@@ -85,6 +85,40 @@ TEST(DuetEval, MethodsStandBesideRealCouplesMeasuredFromThePartnersStart) {
   EXPECT_EQ(j.at("format"), "chor.duet-eval");
   EXPECT_EQ(j.at("methods").at("model").at("couples"), 4);
   EXPECT_TRUE(j.at("methods").at("real").at("follower").contains("jerk_mps3"));
+  EXPECT_EQ(j.at("targets").size(), 10u);
+}
+
+// Each target holds the model against the real couples' figure: real couples
+// meet them all, and a partner that wanders off meets none of the distances.
+TEST(DuetEval, TheTargetsHoldThePartnerToRealCouples) {
+  DuetReport r;
+  DuetMethod real{"real", 2, {}, {0.05, 0.8, 250, 0.08}};
+  real.couple = {100, 0.74, 0.47, 2.2, 0.31, 0.022, 0.14, 0.05};
+  DuetMethod deaf = real;
+  deaf.name = "leader zeroed (baseline 1)";
+  deaf.couple.root_distance_median = 5;
+  deaf.couple.velocity_coupling = 0.04;
+  DuetMethod model = real;
+  model.name = "model";
+  r.methods = {real, model, deaf};
+  std::vector<DuetTarget> t = duet_targets(r);
+  ASSERT_EQ(t.size(), 10u);
+  for (const DuetTarget& target : t) EXPECT_TRUE(target.met) << target.measure;
+  r.methods[1].couple.root_distance_median = 3.0;  // 4x real's
+  r.methods[1].couple.root_distance_p95 = 4.5;     // above 2x real's 2.2
+  r.methods[1].couple.velocity_coupling = 0.1;     // under half real's
+  r.methods[1].follower.skating = 0.57;
+  t = duet_targets(r);
+  EXPECT_FALSE(t[0].met);
+  EXPECT_DOUBLE_EQ(t[0].limit, 1.48);
+  EXPECT_FALSE(t[1].met);
+  EXPECT_FALSE(t[2].met);
+  EXPECT_TRUE(t[3].met);
+  EXPECT_FALSE(t[7].met);
+  EXPECT_TRUE(t[8].met);  // still nearer than baseline 1
+  EXPECT_TRUE(t[9].met);
+  r.methods.pop_back();
+  EXPECT_EQ(duet_targets(r).size(), 8u);  // without baseline 1, nothing to beat
 }
 
 TEST(DuetEval, ASoloCorpusOrASoloModelIsRefused) {
