@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -66,13 +67,20 @@ std::string describe(const Part& p, double fps) {
                               r.end ? fmt::format("{}", *r.end) : "end");
   }
   const generate::GenerationRecord& g = *p.generation;
-  return line + fmt::format("variation {} of {}, seed {}, primed by {}", p.chosen, p.candidates.size(),
-                            g.settings.seed, fmt::join(g.primed_by, " "));
+  line += fmt::format("variation {} of {}, seed {}, ", p.chosen, p.candidates.size(), g.settings.seed);
+  if (!g.partner_start) return line + fmt::format("primed by {}", fmt::join(g.primed_by, " "));
+  const bool facing = g.partner_start->from == "facing";
+  return line + fmt::format("dancing with {}, starting {} ({} frames)", fmt::join(g.primed_by, " "),
+                            facing ? "facing it" : "where " + g.partner_start->from + " left off",
+                            g.partner_start->frames);
 }
 
 void print_next(const Session& s) {
   if (s.next_is_human())
     fmt::print("next: {}, the artist's: chor session add {} --phrase FILE[:START-END]\n", s.next_id(), s.dir.string());
+  else if (s.mode == generate::SessionMode::Duet)
+    fmt::print("next: {}, the model's partner for {}: chor session continue {} [--variations K]\n", s.next_id(),
+               s.parts.back().id, s.dir.string());
   else
     fmt::print("next: {}, the model's: chor session continue {} --frames N [--variations K]\n", s.next_id(),
                s.dir.string());
@@ -103,6 +111,7 @@ void run_new(const NewArgs& a) {
 struct ContinueArgs {
   std::string dir, osc;
   generate::Settings settings;
+  bool frames_given = false;
 };
 
 // The new part's variations over OSC, played at the session's rate once they are saved.
@@ -119,6 +128,8 @@ void run_continue(const ContinueArgs& a) {
   std::unique_ptr<generate::OscSender> osc;
   if (!a.osc.empty()) osc = std::make_unique<generate::OscSender>(a.osc, "--osc");
   Session s = generate::load_session(a.dir);
+  if (a.frames_given && s.mode == generate::SessionMode::Duet)
+    throw ParameterError("--frames: a duet's partner dances as long as its leader (the artist's phrase); leave it out");
   const generate::Model model = generate::load_session_model(s);
   generate::continue_model(s, model, a.settings);
   const Part& p = s.parts.back();
@@ -174,15 +185,21 @@ struct ExportArgs {
   std::string dir, output, formats = "bvh,npy";
 };
 
-// The clips in each format, then export.json (last: it names only complete files).
+// The clips in each format (a duet's couple as a chor clip besides: BVH and
+// Kinect CSV hold one body), then export.json (last: it names only complete files).
 void run_export(const ExportArgs& a) {
   if (a.output.empty()) throw ParameterError("-o/--output: give a folder to export to");
   const Session s = generate::load_session(a.dir);
   const auto formats = parse_formats(a.formats, s.parts.front().chosen_clip.skeleton, s.dir.string());
-  const std::vector<generate::ExportedClip> exported = generate::export_piece(s);
+  std::vector<generate::ExportedClip> exported = generate::export_piece(s);
   std::vector<Clip> clips;
   for (const auto& e : exported) clips.push_back(e.clip);
   json outputs = write_outputs(clips, formats, a.output);
+  if (s.mode == generate::SessionMode::Duet)
+    if (std::optional<generate::ExportedClip> couple = generate::export_couple(s, exported)) {
+      outputs.push_back(write_outputs({couple->clip}, {"npy"}, a.output).at(0));
+      exported.push_back(std::move(*couple));
+    }
   for (std::size_t i = 0; i < exported.size(); ++i) {
     json parts = json::array();
     for (const auto& seg : exported[i].segments) parts.push_back({{"id", seg.id}, {"frames", {seg.begin, seg.end}}});
@@ -231,15 +248,17 @@ void add_session_command(CLI::App& app) {
   cmd->add_option("--model", n->model, "Run folder (from chor train)");
   cmd->add_option("--checkpoint", n->checkpoint, "best (lowest validation NLL) or latest")->capture_default_str();
   cmd->add_option("--mode", n->mode,
-                  "alternating (the piece A1 B1 A2 B2 ...; each B continues it all) or reinterpretation (the artist "
-                  "reinterprets each B; each B continues the latest A)");
+                  "alternating (the piece A1 B1 A2 B2 ...; each B continues it all), reinterpretation (the artist "
+                  "reinterprets each B; each B continues the latest A) or duet (a partner model: each B dances with "
+                  "its A, over the same frames)");
   add_phrase_options(cmd, n->phrase);
   cmd->callback([n] { run_new(*n); });
 
   auto c = std::make_shared<ContinueArgs>();
   generate::Settings& s = c->settings;
   cmd = add_verb(session, "continue", "The model's next part B, in one or more variations", c->dir);
-  cmd->add_option("--frames", s.frames, "Frames to generate")->capture_default_str();
+  cmd->add_option("--frames", s.frames, "Frames to generate (not in a duet: B is as long as its A)")
+      ->capture_default_str();
   cmd->add_option("--variations", s.variations, "Variations to choose from")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling")->capture_default_str();
   add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
@@ -247,7 +266,10 @@ void add_session_command(CLI::App& app) {
   cmd->add_option("--osc", c->osc,
                   "Then play the part's variations as OSC over UDP to HOST:PORT, at the session's rate "
                   "(/chor/vK/frame, /chor/vK/joint/NAME)");
-  cmd->callback([c] { run_continue(*c); });
+  cmd->callback([c, cmd] {
+    c->frames_given = cmd->count("--frames") > 0;
+    run_continue(*c);
+  });
 
   auto ch = std::make_shared<ChooseArgs>();
   cmd = add_verb(session, "choose", "Put variation K of a model part in the piece", ch->dir);
@@ -267,7 +289,9 @@ void add_session_command(CLI::App& app) {
 
   auto e = std::make_shared<ExportArgs>();
   cmd = add_verb(session, "export",
-                 "Write the piece (alternating) or the artist's and the model's parts (reinterpretation)", e->dir);
+                 "Write the piece (alternating), the artist's and the model's parts (reinterpretation), or the "
+                 "leader and the partner, apart and as one couple clip (duet)",
+                 e->dir);
   cmd->add_option("-o,--output", e->output, "Folder to write to");
   cmd->add_option("--format", e->formats, "Comma-separated: bvh, csv (kinect25), npy")->capture_default_str();
   cmd->callback([e] { run_export(*e); });

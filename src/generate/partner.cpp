@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -11,19 +12,47 @@ namespace chor::generate {
 
 namespace {
 
-// The leader's forward on the floor in its first frame: its left (hip to hip)
+// The leader's forward on the floor in frame t: its left (hip to hip)
 // turned a quarter to the right, for a body whose left is +X when it faces +Z.
-std::array<double, 2> forward_of(const Clip& leader) {
+std::array<double, 2> forward_of(const Clip& leader, std::size_t t = 0) {
   const train::Viewpoint view =
       train::viewpoint_of(leader.skeleton, leader.source.path.empty() ? leader.name : leader.source.path);
-  const float* l = leader.frame(0) + 3 * view.hip_left;
-  const float* r = leader.frame(0) + 3 * view.hip_right;
+  const float* l = leader.frame(t) + 3 * view.hip_left;
+  const float* r = leader.frame(t) + 3 * view.hip_right;
   const double x = l[0] - r[0], z = l[2] - r[2], n = std::hypot(x, z);
   if (!(n > 1e-6)) return {0, 1};
   return {-z / n, x / n};
 }
 
+// Where a dancer stands on the floor in frame t: its root's (x, z) and its forward.
+struct Stance {
+  double x, z;
+  std::array<double, 2> forward;
+};
+
+Stance stance_of(const Clip& leader, std::size_t t) {
+  const float* root = leader.frame(t) + 3 * root_joint(leader.skeleton);
+  return {root[0], root[2], forward_of(leader, t)};
+}
+
 }  // namespace
+
+Clip continuing_start(const Clip& previous_leader, const Clip& partner, const Clip& leader, std::size_t frames) {
+  if (frames == 0 || frames > partner.frames())
+    throw std::logic_error(fmt::format("continuing_start: {} of the partner's {} frames", frames, partner.frames()));
+  Clip start = slice_frames(partner, partner.frames() - frames, partner.frames());
+  start.name = leader.name + "-partner";
+  const Stance from = stance_of(previous_leader, previous_leader.frames() - 1), to = stance_of(leader, 0);
+  // The turn that takes one forward onto the other, about the vertical: (x, z) -> (c x - s z, s x + c z).
+  const double c = from.forward[0] * to.forward[0] + from.forward[1] * to.forward[1];
+  const double s = from.forward[0] * to.forward[1] - from.forward[1] * to.forward[0];
+  for (std::size_t i = 0; i < start.positions.size(); i += 3) {
+    const double x = start.positions[i] - from.x, z = start.positions[i + 2] - from.z;
+    start.positions[i] = static_cast<float>(to.x + c * x - s * z);
+    start.positions[i + 2] = static_cast<float>(to.z + s * x + c * z);
+  }
+  return start;
+}
 
 Clip facing_start(const Clip& leader, std::size_t frames, double distance) {
   Clip start = slice_frames(leader, 0, std::min(frames, leader.frames()));

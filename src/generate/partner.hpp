@@ -23,6 +23,15 @@ constexpr double kPartnerStartSeconds = 1.0;
 // (train::viewpoint_of).
 Clip facing_start(const Clip& leader, std::size_t frames, double distance = kPartnerStartDistance);
 
+// A start for a partner that has danced before, with another leader: the
+// last `frames` frames of `partner` placed as they stood relative to
+// `previous_leader`'s last frame, re-expressed relative to `leader`'s first
+// (the same offset on the floor from its root, turned with its facing; heights
+// kept), since the next leader may be recorded elsewhere in the room, facing
+// elsewhere. A leader whose hips meet on the floor faces +Z, as facing_start
+// takes it. std::logic_error unless 0 < frames <= partner's frames.
+Clip continuing_start(const Clip& previous_leader, const Clip& partner, const Clip& leader, std::size_t frames);
+
 // K partners for `leader` (on the model's skeleton and rate): each starts
 // with `start` (the follower's first frames, at the leader's first frames'
 // times) and is danced on to the leader's last frame, so each is as long as

@@ -13,8 +13,10 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "common/fnv1a.hpp"
+#include "generate/partner.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
 #include "nn/lstm_kernels.hpp"
 
 namespace chor::generate {
@@ -91,11 +93,29 @@ void commit(Session& s, Part part) {
   }
 }
 
+const char* kind_of(const Model& model) { return model.partner ? "partner" : "solo"; }
+
 void check_model(const Session& s, const Model& model) {
   if (model.fps != s.fps || model.skeleton.size() != s.joints)
     throw InputError(s.manifest().string(), 0, "model.run",
                      fmt::format("{} makes {} joints at {:g} fps; the session holds {} at {:g}", model.run.string(),
                                  model.skeleton.size(), model.fps, s.joints, s.fps));
+  if (model.partner != (s.mode == SessionMode::Duet))  // the run was retrained as the other kind
+    throw InputError(s.manifest().string(), 0, "model.run",
+                     fmt::format("{} is now a {} model; a {} session needs a {} one", model.run.string(),
+                                 kind_of(model), to_string(s.mode), model.partner ? "solo" : "partner"));
+}
+
+// A partner model dances duets only, and duets need one.
+void check_mode_for(const Model& model, SessionMode mode) {
+  if (model.partner && mode != SessionMode::Duet)
+    throw ParameterError(fmt::format("--mode {}: --model {} is a partner model, which dances with a leader; give "
+                                     "--mode duet (or a solo model)",
+                                     to_string(mode), model.run.string()));
+  if (!model.partner && mode == SessionMode::Duet)
+    throw ParameterError(fmt::format("--mode duet: --model {} is a solo model; a duet needs a partner model (chor "
+                                     "train --partner on a corpus of couples)",
+                                     model.run.string()));
 }
 
 void append_human(Session& s, Clip clip, const PhraseSource& phrase) {
@@ -126,6 +146,7 @@ GenerationRecord describe_generation(const Session& s, const Model& model, const
   g.threads = omp_get_max_threads();
   g.precision = precision_used(model, settings.bf16);
   g.kernels = kernels_used(model);
+  if (s.mode == SessionMode::Duet) g.partner_start = duet_start(s, s.parts.size());
   return g;
 }
 
@@ -135,12 +156,27 @@ Clip prime_of(const Session& s, const std::vector<std::size_t>& primers) {
   return concatenate(clips, "prime");
 }
 
+// The duet partner's start as `start` says, from the parts before `index`.
+Clip start_clip(const Session& s, std::size_t index, const PartnerStart& start) {
+  const Clip& leader = s.parts[index - 1].chosen_clip;
+  if (start.from == "facing") return facing_start(leader, start.frames);
+  return continuing_start(s.parts[index - 3].chosen_clip, s.parts[index - 2].chosen_clip, leader, start.frames);
+}
+
+// A model part's candidates: continuations of the prime, or a duet's partners for it as leader.
+std::vector<Clip> dance(const Session& s, const Model& model, const Clip& prime, const GenerationRecord& g,
+                        std::size_t index, const Progress& progress = {}) {
+  if (s.mode != SessionMode::Duet) return continuations(model, prime, g.settings, progress);
+  return partners(model, prime, start_clip(s, index, *g.partner_start), g.settings, progress);
+}
+
 // Runs the generation with the thread count it was made with, then restores ours.
-std::vector<Clip> regenerate(const Model& model, const Clip& prime, const GenerationRecord& g) {
+std::vector<Clip> regenerate(const Session& s, const Model& model, const Clip& prime, const GenerationRecord& g,
+                             std::size_t index) {
   const int ours = omp_get_max_threads();
   omp_set_num_threads(g.threads);
   try {
-    std::vector<Clip> clips = continuations(model, prime, g.settings);
+    std::vector<Clip> clips = dance(s, model, prime, g, index);
     omp_set_num_threads(ours);
     return clips;
   } catch (...) {
@@ -180,7 +216,12 @@ ReplayResult replay_generation(const Session& s, const Model& model, const std::
   if (prime.frames() != g.prime_frames)
     return {p.id, ReplayResult::Differs,
             fmt::format("primed with {} frames, the parts now hold {}", g.prime_frames, prime.frames())};
-  const std::vector<Clip> clips = regenerate(model, prime, g);
+  if (g.partner_start)
+    if (const PartnerStart now = duet_start(s, index); *g.partner_start != now)
+      return {p.id, ReplayResult::Differs,
+              fmt::format("started from {} ({} frames); the parts before it now give {} ({} frames)",
+                          g.partner_start->from, g.partner_start->frames, now.from, now.frames)};
+  const std::vector<Clip> clips = regenerate(s, model, prime, g, index);
   const std::size_t values = model.skeleton.size() * 3;
   for (std::size_t k = 0; k < p.candidates.size(); ++k) {
     const Candidate& c = p.candidates[k];
@@ -207,11 +248,17 @@ ReplayResult replay_generation(const Session& s, const Model& model, const std::
 SessionMode parse_session_mode(const std::string& text) {
   if (text == "alternating") return SessionMode::Alternating;
   if (text == "reinterpretation") return SessionMode::Reinterpretation;
-  throw ParameterError(fmt::format("--mode: '{}' is not alternating or reinterpretation", text));
+  if (text == "duet") return SessionMode::Duet;
+  throw ParameterError(fmt::format("--mode: '{}' is not alternating, reinterpretation or duet", text));
 }
 
 std::string to_string(SessionMode mode) {
-  return mode == SessionMode::Alternating ? "alternating" : "reinterpretation";
+  switch (mode) {
+    case SessionMode::Alternating: return "alternating";
+    case SessionMode::Reinterpretation: return "reinterpretation";
+    case SessionMode::Duet: return "duet";
+  }
+  throw std::logic_error("to_string: not a SessionMode");
 }
 
 std::string part_id(std::size_t index) { return fmt::format("{}{}", index % 2 == 0 ? 'A' : 'B', index / 2 + 1); }
@@ -219,13 +266,29 @@ std::string part_id(std::size_t index) { return fmt::format("{}{}", index % 2 ==
 std::string Session::next_id() const { return part_id(parts.size()); }
 
 std::vector<std::size_t> primer_indices(SessionMode mode, std::size_t index) {
-  if (mode == SessionMode::Reinterpretation) return {index - 1};
+  if (mode != SessionMode::Alternating) return {index - 1};
   std::vector<std::size_t> all(index);
   for (std::size_t i = 0; i < index; ++i) all[i] = i;
   return all;
 }
 
+PartnerStart duet_start(const Session& s, std::size_t index) {
+  const Part& leader = s.parts.at(index - 1);
+  const auto second = static_cast<std::size_t>(std::lround(kPartnerStartSeconds * s.fps));
+  PartnerStart start{"facing", std::min(second, leader.frames - 1)};
+  if (index >= 3) {  // B2 on: where B_{i-1} left off
+    start.from = s.parts[index - 2].id;
+    start.frames = std::min(start.frames, s.parts[index - 2].frames);
+  }
+  if (start.frames < kMinPrimeFrames)
+    throw ParameterError(fmt::format("{}: {}'s {} frames are too short to dance beside: a partner needs a start of {} "
+                                     "frames and a frame after it; add a longer phrase",
+                                     s.dir.string(), leader.id, leader.frames, kMinPrimeFrames));
+  return start;
+}
+
 Session create_session(const fs::path& dir, const Model& model, SessionMode mode, const PhraseSource& first) {
+  check_mode_for(model, mode);
   if (fs::exists(dir / "session.json"))
     throw ParameterError(fmt::format("{} already holds a session (session.json); give another folder", dir.string()));
   Clip phrase = read_prime(model, first.file, first.range, import_options(first));
@@ -257,6 +320,8 @@ void add_human(Session& s, const Model& model, const PhraseSource& phrase) {
 void continue_model(Session& s, const Model& model, const Settings& asked, const Progress& progress) {
   Settings settings = asked;
   settings.include_prime = false;  // a part holds only its own frames
+  if (s.mode == SessionMode::Duet && !s.next_is_human())
+    settings.frames = static_cast<long>(s.parts.back().frames);  // B dances beside its A, frame for frame
   settings.validate();
   if (s.next_is_human())
     throw ParameterError(fmt::format("{}: the artist's {} comes next (chor session add), not the model's",
@@ -269,7 +334,7 @@ void continue_model(Session& s, const Model& model, const Settings& asked, const
   p.kind = PartKind::Model;
   p.frames = static_cast<std::size_t>(settings.frames);
   p.generation = describe_generation(s, model, settings, prime, primers);
-  std::vector<Clip> clips = continuations(model, prime, settings, progress);
+  std::vector<Clip> clips = dance(s, model, prime, *p.generation, s.parts.size(), progress);
   for (std::size_t k = 0; k < clips.size(); ++k) {
     clips[k].name = fmt::format("{}-var{}", p.id, k + 1);
     save_clip(clips[k], s.dir / "parts");
@@ -280,6 +345,15 @@ void continue_model(Session& s, const Model& model, const Settings& asked, const
   p.chosen_clip = std::move(clips.front());
   commit(s, std::move(p));
 }
+
+namespace {
+
+// Whether a part made so used `id`'s frames as chosen: as its prime or leader, or (a duet) its start.
+bool depends_on(const GenerationRecord& g, const std::string& id) {
+  return std::count(g.primed_by.begin(), g.primed_by.end(), id) || (g.partner_start && g.partner_start->from == id);
+}
+
+}  // namespace
 
 void choose(Session& s, const std::string& id, int variation) {
   const auto it = std::find_if(s.parts.begin(), s.parts.end(), [&](const Part& p) { return p.id == id; });
@@ -293,7 +367,7 @@ void choose(Session& s, const std::string& id, int variation) {
     throw ParameterError(fmt::format("choose: {} has {} variation(s); {} is not between 1 and {}", id,
                                      p.candidates.size(), variation, p.candidates.size()));
   for (auto later = it + 1; later != s.parts.end(); ++later)
-    if (later->generation && std::count(later->generation->primed_by.begin(), later->generation->primed_by.end(), id))
+    if (later->generation && depends_on(*later->generation, id))
       throw ParameterError(fmt::format("choose: {} continues {} as chosen (variation {}); it can no longer change",
                                        later->id, id, p.chosen));
   Clip clip = load_clip(s.dir / p.candidates[variation - 1].clip);
@@ -316,10 +390,11 @@ std::vector<ExportedClip> export_piece(const Session& s) {
     all.push_back(i);
     (s.parts[i].kind == PartKind::Human ? human : model).push_back(i);
   }
+  const bool duet = s.mode == SessionMode::Duet;
   if (s.mode == SessionMode::Alternating) plan.emplace_back("piece", all);
   else {
-    plan.emplace_back("human", human);
-    if (!model.empty()) plan.emplace_back("model", model);
+    plan.emplace_back(duet ? "leader" : "human", human);
+    if (!model.empty()) plan.emplace_back(duet ? "partner" : "model", model);
   }
   std::vector<ExportedClip> out;
   for (const auto& [name, indices] : plan) {
@@ -335,6 +410,21 @@ std::vector<ExportedClip> export_piece(const Session& s) {
     out.push_back(std::move(e));
   }
   return out;
+}
+
+std::optional<ExportedClip> export_couple(const Session& s, const std::vector<ExportedClip>& exported) {
+  if (s.mode != SessionMode::Duet) throw std::logic_error("export_couple: not a duet");
+  if (exported.size() < 2) return std::nullopt;
+  const ExportedClip& leader = exported[0];
+  const ExportedClip& partner = exported[1];
+  ExportedClip couple;
+  couple.clip = join_dancers(slice_frames(leader.clip, 0, partner.clip.frames()), partner.clip, "couple");
+  couple.clip.source = partner.clip.source;
+  for (std::size_t k = 0; k < partner.segments.size(); ++k) {  // A_i and B_i over the same frames
+    couple.segments.push_back(leader.segments[k]);
+    couple.segments.push_back(partner.segments[k]);
+  }
+  return couple;
 }
 
 std::vector<ReplayResult> replay_session(const Session& s, const Model& model) {

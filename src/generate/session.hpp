@@ -2,10 +2,20 @@
 // session folder holds a piece built in turns, the artist's phrases A1, A2, ...
 // and the model's continuations B1, B2, ... (each optionally several
 // variations to choose from), with every part's provenance so that it can be
-// reproduced. Two modes:
+// reproduced. Three modes:
 //   alternating:      the piece is A1 B1 A2 B2 ...; B_i continues all of it so far.
 //   reinterpretation: the artist reinterprets B_i as A_{i+1}; B_{i+1} continues
 //                     A_{i+1} alone; the export is A1 A2 ... and B1 B2 ....
+//   duet:             (a partner model, issue 16) B_i dances with A_i over the
+//                     same frames (partner.hpp's partners, A_i leading), so it
+//                     has A_i's frame count; the export is the leader A1 A2 ...
+//                     and the partner B1 B2 ..., apart and as one couple.
+//                     B1 starts facing A1 (facing_start); B_i after it starts
+//                     with B_{i-1}'s last second, standing to A_i's first frame
+//                     as it stood to A_{i-1}'s last (continuing_start: A_i may
+//                     be recorded elsewhere in the room). A partner's first
+//                     frames are its start, so that second shows twice in the
+//                     partner's export, moved: the network reads it first.
 // On disk: session.json (written last, atomically) and parts/ID.json + .npy
 // (chor clips on the model's skeleton and rate). A failed step leaves the
 // previous session.json, so the session it describes, intact.
@@ -23,17 +33,26 @@
 
 namespace chor::generate {
 
-enum class SessionMode { Alternating, Reinterpretation };
+enum class SessionMode { Alternating, Reinterpretation, Duet };
 SessionMode parse_session_mode(const std::string& text);  // ParameterError naming --mode
 std::string to_string(SessionMode mode);
+
+// A duet partner's first frames: "facing" (facing_start on its leader) or
+// the previous partner's id ("B1": continuing_start on its last frames), and how many.
+struct PartnerStart {
+  std::string from;
+  std::size_t frames = 0;
+  bool operator==(const PartnerStart&) const = default;
+};
 
 // What a model part was made with: regenerating from this gives its bytes.
 struct GenerationRecord {
   std::string run, checkpoint;
   long step = 0;
   std::string parameters;              // FNV-1a 64 of the float32 parameters, hex
-  std::vector<std::string> primed_by;  // the parts whose frames, in order, were the prime
+  std::vector<std::string> primed_by;  // the parts whose frames, in order, were the prime (a duet: the leader)
   std::size_t prime_frames = 0;
+  std::optional<PartnerStart> partner_start;  // a duet's
   Settings settings;                   // frames, variations, seed, sampling, bf16
   int threads = 1;                     // OpenMP threads: the products' last bits depend on them
   std::string precision, kernels;      // "f32"|"bf16", "avx512"|"blas": as they ran
@@ -79,11 +98,17 @@ struct Session {
 std::string part_id(std::size_t index);
 
 // The parts a model part at `index` is primed with: the whole piece so far
-// (alternating), or the artist's latest phrase alone (reinterpretation).
+// (alternating), or the artist's latest phrase alone (reinterpretation; a duet's leader).
 std::vector<std::size_t> primer_indices(SessionMode mode, std::size_t index);
 
+// How the duet's partner at `index` (a B) starts, from the parts before it:
+// a second (kPartnerStartSeconds) at most, less than its leader's frames.
+// ParameterError for a leader too short to dance beside (3 frames at least).
+PartnerStart duet_start(const Session& session, std::size_t index);
+
 // A new session in `dir` (which must hold none) starting from the artist's
-// phrase, read onto the model's skeleton and rate.
+// phrase, read onto the model's skeleton and rate. ParameterError naming
+// --mode and --model for a partner model outside duet mode, or a solo one in it.
 Session create_session(const std::filesystem::path& dir, const Model& model, SessionMode mode,
                        const PhraseSource& first);
 
@@ -98,7 +123,8 @@ Model load_session_model(const Session& session);
 void add_human(Session& session, const Model& model, const PhraseSource& phrase);
 
 // The model's next part: settings.variations candidates, the first chosen.
-// Primed with the whole piece so far (alternating) or the latest A (reinterpretation).
+// Primed with the whole piece so far (alternating) or the latest A (reinterpretation),
+// or danced with the latest A (duet: settings.frames is not read, B is as long as its A).
 // `progress` is told of every frame (see continuations).
 void continue_model(Session& session, const Model& model, const Settings& settings, const Progress& progress = {});
 
@@ -107,7 +133,7 @@ void choose(Session& session, const std::string& id, int variation);
 
 // The clips an export writes, each with the parts it holds and their frames.
 struct ExportedClip {
-  Clip clip;  // "piece" (alternating), "human" and "model" (reinterpretation)
+  Clip clip;  // "piece" (alternating), "human" and "model" (reinterpretation), "leader" and "partner" (duet)
   struct Segment {
     std::string id;
     std::size_t begin, end;
@@ -115,6 +141,10 @@ struct ExportedClip {
   std::vector<Segment> segments;
 };
 std::vector<ExportedClip> export_piece(const Session& session);
+// A duet's couple (couple_clip.hpp, "A:" the leader, "B:" the partner) of the
+// pairs danced so far, from export_piece's clips: an A still waiting for its
+// partner is left out. Empty before B1; std::logic_error for another mode.
+std::optional<ExportedClip> export_couple(const Session& session, const std::vector<ExportedClip>& exported);
 
 // Regenerates every model part from its provenance (and re-reads every human
 // phrase whose file is still there) and compares the bytes.

@@ -51,6 +51,12 @@ json generation_to_json(const GenerationRecord& g) {
           {"compute", {{"threads", g.threads}, {"precision", g.precision}, {"kernels", g.kernels}}}};
 }
 
+json generation_json(const GenerationRecord& g) {
+  json j = generation_to_json(g);
+  if (g.partner_start) j["partner_start"] = {{"from", g.partner_start->from}, {"frames", g.partner_start->frames}};
+  return j;
+}
+
 json part_to_json(const Part& p) {
   json j = {{"id", p.id}, {"kind", p.kind == PartKind::Human ? "human" : "model"}, {"frames", p.frames}};
   if (p.kind == PartKind::Human) {
@@ -63,7 +69,7 @@ json part_to_json(const Part& p) {
     candidates.push_back({{"clip", c.clip}, {"variation", c.variation}, {"sampler_seed", c.sampler_seed}});
   j["candidates"] = candidates;
   j["chosen"] = p.chosen;
-  j["provenance"] = generation_to_json(*p.generation);
+  j["provenance"] = generation_json(*p.generation);
   return j;
 }
 
@@ -152,6 +158,11 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
   } catch (const ParameterError& e) {
     r.fail(path, e.what());
   }
+  if (j.contains("partner_start")) {
+    const json start = r.get<json>(j, path, "partner_start");
+    g.partner_start = PartnerStart{r.get<std::string>(start, path + ".partner_start", "from"),
+                                   r.get<std::size_t>(start, path + ".partner_start", "frames")};
+  }
   const json compute = r.get<json>(j, path, "compute");
   g.threads = static_cast<int>(r.positive(compute, path + ".compute", "threads"));
   g.precision = r.get<std::string>(compute, path + ".compute", "precision");
@@ -203,6 +214,29 @@ Clip load_part_clip(const ManifestReader& r, const Session& s, const Part& p, co
   return clip;
 }
 
+// A duet's partner starts as duet_start says from the parts before it; other modes' parts have no partner.
+void check_partner_start(const ManifestReader& r, const Session& s, const GenerationRecord& g,
+                         const std::string& field) {
+  if (s.mode != SessionMode::Duet) {
+    if (g.partner_start) r.fail(field, fmt::format("only a duet's parts have one; this session is {}", to_string(s.mode)));
+    return;
+  }
+  if (!g.partner_start) r.fail(field, "missing (a duet's partner records where it started)");
+  const Part& leader = s.parts.back();
+  if (g.settings.frames != static_cast<long>(leader.frames))
+    r.fail(field.substr(0, field.rfind('.')) + ".frames",
+           fmt::format("is {}; a duet's partner dances {}'s {} frames", g.settings.frames, leader.id, leader.frames));
+  PartnerStart want;
+  try {
+    want = duet_start(s, s.parts.size());
+  } catch (const ParameterError& e) {
+    r.fail(field, e.what());
+  }
+  if (*g.partner_start != want)
+    r.fail(field, fmt::format("is {{from {}, {} frames}}; {} starts from {}, {} frames", g.partner_start->from,
+                              g.partner_start->frames, part_id(s.parts.size()), want.from, want.frames));
+}
+
 // A model part's primers must be those its mode prescribes, as chosen now.
 void check_primers(const ManifestReader& r, const Session& s, const Part& p, const std::string& path) {
   std::vector<std::string> want;
@@ -211,6 +245,7 @@ void check_primers(const ManifestReader& r, const Session& s, const Part& p, con
     r.fail(path + ".provenance.primed_by", fmt::format("is [{}]; in {} mode {} continues [{}]",
                                                        fmt::join(p.generation->primed_by, ", "), to_string(s.mode),
                                                        p.id, fmt::join(want, ", ")));
+  check_partner_start(r, s, *p.generation, path + ".provenance.partner_start");
   if (p.generation->settings.variations != static_cast<int>(p.candidates.size()))
     r.fail(path + ".provenance.variations", fmt::format("is {}, but the part lists {} candidate(s)",
                                                         p.generation->settings.variations, p.candidates.size()));
@@ -273,7 +308,7 @@ Session load_session(const fs::path& dir) {
   try {
     s.mode = parse_session_mode(r.get<std::string>(j, "", "mode"));
   } catch (const ParameterError&) {
-    r.fail("mode", fmt::format("'{}' is not alternating or reinterpretation", j["mode"].get<std::string>()));
+    r.fail("mode", fmt::format("'{}' is not alternating, reinterpretation or duet", j["mode"].get<std::string>()));
   }
   const json model = r.get<json>(j, "", "model");
   s.run = r.get<std::string>(model, "model", "run");

@@ -13,7 +13,7 @@
 #include "common/errors.hpp"
 #include "generate/session.hpp"
 #include "motion/bones.hpp"
-#include "tiny_run.hpp"
+#include "session_suite.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/kinect_csv.hpp"
@@ -24,14 +24,12 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test::chor_ok;
 using test::run_chor;
+using test::contains;
+using test::phrase_flags;
 using test::salsa;
-
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
-
-PhraseSource salsa_phrase(const std::string& file, std::size_t begin, std::size_t end) {
-  return {salsa(file), {begin, end}, {"60"}, "cm", {}};
-}
+using test::salsa_phrase;
 
 // The clips' frames one after the other.
 Clip joined(const std::vector<const Clip*>& clips) {
@@ -46,22 +44,11 @@ const char* kStickBvh =
     "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n OFFSET 0 1 0\n"
     " }\n}\nMOTION\nFrames: 3\nFrame Time: 0.033333\n0 0 0\n1 0 0\n2 0 0\n";
 
-struct SessionTest : ::testing::Test {
+struct SessionTest : test::SessionSuite<SessionTest> {
   static void SetUpTestSuite() {
     tmp = new test::TempDir;
-    run = test::train_tiny_run(tmp->path, true);
-    model = new Model(load_run(run));
+    load_model(test::train_tiny_run(tmp->path, true));
   }
-  static void TearDownTestSuite() {
-    delete model;
-    delete tmp;
-    model = nullptr;
-    tmp = nullptr;
-  }
-
-  fs::path dir() const { return scratch.path / "s"; }
-  std::string manifest_text() const { return read_file(dir() / "session.json"); }
-  json manifest() const { return json::parse(manifest_text()); }
 
   Session start(SessionMode mode) { return create_session(dir(), *model, mode, salsa_phrase("02.bvh", 100, 400)); }
 
@@ -73,11 +60,6 @@ struct SessionTest : ::testing::Test {
     continue_model(s, *model, {.frames = 20, .variations = 2, .seed = 6});
     return s;
   }
-
-  static inline test::TempDir* tmp = nullptr;
-  static inline fs::path run;
-  static inline Model* model = nullptr;
-  test::TempDir scratch;
 };
 
 // ------------------------------------------------------------------ library
@@ -285,7 +267,10 @@ TEST_F(SessionTest, RefusesNonsenseManifestsNamingTheField) {
   const std::vector<Case> cases = {
       {"format", [](json& j) { j["format"] = "chor.clip"; }},
       {"version", [](json& j) { j["version"] = 2; }},
-      {"mode", [](json& j) { j["mode"] = "duet"; }},
+      {"mode", [](json& j) { j["mode"] = "canon"; }},
+      {"parts[1].provenance.partner_start", [](json& j) { j["mode"] = "duet"; }},  // a solo B1 has none
+      {"parts[1].provenance.partner_start",
+       [](json& j) { j["parts"][1]["provenance"]["partner_start"] = {{"from", "facing"}, {"frames", 30}}; }},
       {"model.checkpoint", [](json& j) { j["model"]["checkpoint"] = "worst"; }},
       {"parts", [](json& j) { j["parts"] = json::array(); }},
       {"parts[1].id", [](json& j) { std::swap(j["parts"][1], j["parts"][2]); }},
@@ -395,21 +380,11 @@ TEST_F(SessionTest, AFailedStepLeavesTheManifestIntact) {
 // ---------------------------------------------------------------- the CLI
 
 struct SessionCliTest : SessionTest {
-  std::string phrase_flags(const std::string& file, const std::string& range) const {
-    return " --fps-in 60 --phrase " + salsa(file) + ":" + range;
-  }
   std::string new_session(const fs::path& d, const std::string& mode) const {
     return "session new " + d.string() + " --model " + run.string() + " --mode " + mode +
            phrase_flags("02.bvh", "100-400");
   }
 };
-
-// Runs chor; a failure shows the command and what it printed.
-testing::AssertionResult chor_ok(const std::string& args) {
-  const auto r = run_chor(args);
-  if (r.exit_code == 0) return testing::AssertionSuccess();
-  return testing::AssertionFailure() << args << " exited " << r.exit_code << "\n" << r.output;
-}
 
 TEST_F(SessionCliTest, AlternatingSessionEndToEnd) {
   const std::string d = dir().string();
@@ -503,7 +478,7 @@ TEST_F(SessionCliTest, RefusesBadInputWithClearErrorsAndKeepsTheSession) {
       {"session new " + other + " --model /no/such/run --mode alternating" + phrase_flags("02.bvh", "0-100"), 1,
        "/no/such/run"},
       {"session new " + other + " --model " + run.string() + " --mode duet" + phrase_flags("02.bvh", "0-100"), 2,
-       "--mode: 'duet'"},
+       "--mode duet: --model " + run.string() + " is a solo model"},
       {start_other + phrase_flags("02.bvh", "0-1"), 1, "needs at least 2"},
       {start_other + phrase_flags("02.bvh", "100-99999"), 2, "not within the file's 2102 frames"},
       {start_other + phrase_flags("02.bvh", "300-200"), 2, "--phrase"},
@@ -531,11 +506,11 @@ TEST_F(SessionCliTest, RefusesBadInputWithClearErrorsAndKeepsTheSession) {
   EXPECT_FALSE(fs::exists(fs::path(other) / "session.json"));
 
   json j = manifest();
-  j["mode"] = "duet";
+  j["mode"] = "canon";
   write_file_atomic(dir() / "session.json", j.dump());
   auto r = run_chor("session list " + d);
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_TRUE(contains(r.output, (dir() / "session.json").string() + ": mode: 'duet'")) << r.output;
+  EXPECT_TRUE(contains(r.output, (dir() / "session.json").string() + ": mode: 'canon'")) << r.output;
   write_file_atomic(dir() / "session.json", "[1, 2");
   r = run_chor("session continue " + d + " --frames 10");
   EXPECT_EQ(r.exit_code, 1) << r.output;
