@@ -148,6 +148,7 @@ Added from_export(const fs::path& dir, std::size_t colour) {
     Clip clip = read_export_clip(dir, json_field<json>(outputs[i], "files", manifest), fps, manifest, at + ".files");
     if (clip.frames() == 0 || clip.frames() != json_field<std::size_t>(outputs[i], "frames", manifest))
       throw InputError(manifest, 0, at + ".frames", fmt::format("the clip has {} frames", clip.frames()));
+    if (is_couple(clip.skeleton)) continue;  // a duet's couple: its leader and partner outputs again
     const auto parts = read_segments(json_field<json>(outputs[i], "parts", manifest), clip.frames(), manifest, at + ".parts");
     for (const Segment& s : parts) any_model |= s.id[0] == 'B';
     a.figures.push_back(part_figure(std::move(clip), parts, human, model));

@@ -15,6 +15,7 @@
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_clip.hpp"
+#include "render/scene.hpp"
 #include "salsa_couples.hpp"
 #include "session_suite.hpp"
 
@@ -246,6 +247,9 @@ TEST_F(DuetSessionTest, CliDuetEndToEnd) {
   ASSERT_EQ(exported["outputs"].size(), 3u);
   EXPECT_EQ(exported["outputs"][2]["name"], "couple");
   EXPECT_EQ(exported["outputs"][1]["parts"][1], json({{"id", "B2"}, {"frames", {150, 270}}}));
+  std::vector<std::string> notes;  // chor render draws the export and the session as two figures, once each
+  EXPECT_EQ(render::load_scene({{out, {}}}, {}, notes).figures.size(), 2u);
+  EXPECT_EQ(render::load_scene({{dir(), {}}}, {}, notes).figures.size(), 2u);
   r = test::run_chor("session replay " + d);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "reproduces (4 parts)")) << r.output;
