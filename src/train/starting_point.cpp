@@ -113,12 +113,11 @@ void init_normalization(Collective& comm, const TrainConfig& config, const fs::p
   std::vector<float> own;
   on_every_rank(comm, [&] {
     if (comm.rank() != 0) return;
-    // A resumed run reads what it adopted (the solo run may have gone since);
-    // any other partner run's own values were normalized as these already.
+    // The solo run's values, or those a partner run started from one adopted
+    // (so a fine-tuned partner fine-tunes again); a resumed run reads what it
+    // adopted, even if the run it started from has gone since.
     const fs::path adopted = resume ? run / "config.json" : fs::path(config.init) / "config.json";
-    const json from = read_json_file(adopted);
-    if (!resume && !solo_to_partner(config.model, from.at("train").at("model"))) return;
-    const json& norm = from.at("normalization");
+    const json norm = read_json_file(adopted).at("normalization");
     const std::size_t c = static_cast<std::size_t>(config.model.input);
     if (norm.at("mean").size() < c || norm.at("std").size() < c)
       throw InputError(adopted.string(), 0, "normalization", fmt::format("has fewer than the model's {} values", c));

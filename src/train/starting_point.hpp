@@ -35,11 +35,12 @@ struct StartingPoint {
 std::vector<float> partner_from_solo(const nn::ModelLayout& partner, const nn::ModelLayout& solo,
                                      const std::vector<float>& solo_params);
 
-// A partner run started from a solo run (--init SOLO_RUN) reads its own
-// values normalized as the solo model learned them, and its leader's as its
+// A partner run started from another run (--init RUN: a solo run, or a
+// partner run, perhaps itself started from a solo one) reads its own values
+// normalized as that run's model learned them, and its leader's as its
 // training rows give: this sets `normalization`'s first config.model.input
-// values to the solo run's (on resume, to those the run's config.json
-// adopted). Any other run keeps its own. Rank 0 reads, every rank gets them.
+// values to that run's (on resume, to those the run's config.json adopted).
+// A solo run keeps its own. Rank 0 reads, every rank gets them.
 void init_normalization(Collective& comm, const TrainConfig& config, const std::filesystem::path& run, bool resume,
                         Normalization& normalization);
 

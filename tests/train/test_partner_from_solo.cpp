@@ -1,6 +1,6 @@
 // A partner model started from a solo dancer (chor train --partner --init
 // SOLO_RUN): it first dances exactly as the solo model does, reads its own
-// values as the solo run did, and resumes without the solo run.
+// values as the solo run did, resumes without the solo run, and fine-tunes again.
 #include <random>
 
 #include <gtest/gtest.h>
@@ -78,6 +78,14 @@ TEST(PartnerFromSolo, ItReadsItsOwnValuesAsTheSoloRunAndResumesWithoutIt) {
   partner.steps = 8;
   train(pairs, "couples", partner, dir.path / "partner", true, [](const StepReport&) {});
   EXPECT_EQ(normalization_of_run(dir.path / "partner", "mean"), mean);
+
+  // Fine-tuned again (auto-conditioning, as the shipped duet is): the same values.
+  TrainConfig again = test::tiny_partner_config(kSolo, 2);
+  again.init = (dir.path / "partner").string();
+  again.auto_condition = 2;
+  train(pairs, "couples", again, dir.path / "again", false, [](const StepReport&) {});
+  EXPECT_EQ(normalization_of_run(dir.path / "again", "mean"), mean);
+  EXPECT_EQ(normalization_of_run(dir.path / "again", "std"), spread);
 }
 
 TEST(PartnerFromSolo, AnotherModelIsRefused) {
