@@ -69,6 +69,7 @@ add_library(chor_lib
   serve/fields.cpp
   serve/generation.cpp
   serve/jobs.cpp
+  serve/partners.cpp
   serve/paths.cpp
   serve/routes.cpp
   serve/sessions.cpp

@@ -43,7 +43,7 @@ if(CHOR_CHROMIUM AND CHOR_NODE AND EXISTS ${CMAKE_SOURCE_DIR}/web/node_modules/p
   add_test(NAME Browser.StudioDrawsAFigureAndShowsNewVariations
            COMMAND ${CHOR_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.mjs $<TARGET_FILE:chor>
                    ${CMAKE_SOURCE_DIR}/models/cmu-dance ${CHOR_SHARED_DATA}/cmu-dance/indian ${CMAKE_SOURCE_DIR}/web
-                   ${CHOR_CHROMIUM})
+                   ${CHOR_CHROMIUM} ${CHOR_SHARED_DATA}/cmu-dance/salsa)
   set_tests_properties(Browser.StudioDrawsAFigureAndShowsNewVariations PROPERTIES TIMEOUT 900)
 else()
   message(STATUS "chor: no chromium, node or web/node_modules/playwright-core: the browser test is left out")

@@ -1,9 +1,7 @@
 // chor studio's front end: plain ES modules, three.js from the studio itself.
-import * as THREE from 'three';
-import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { COLORS, View, fpsText } from './view.js';
 
 const $ = (id) => document.getElementById(id);
-const COLORS = [0x7fd1ff, 0xffb36b, 0x9be38a, 0xff7bb5, 0xd7c26a, 0xb59cff, 0x6be3d0, 0xff8c6b];
 
 // ------------------------------------------------------------------ the API
 
@@ -57,159 +55,6 @@ async function runJob(id) {
   }
 }
 
-// -------------------------------------------------------------- 3D figures
-
-// A stick figure: bones as lines, joints as small spheres.
-class Figure {
-  constructor(scene, skeleton, color) {
-    this.parents = skeleton.parents;
-    const bones = this.parents.filter((p) => p >= 0).length;
-    this.lineGeometry = new THREE.BufferGeometry();
-    this.lineGeometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(bones * 6), 3));
-    this.lines = new THREE.LineSegments(this.lineGeometry, new THREE.LineBasicMaterial({ color }));
-    this.joints = new THREE.InstancedMesh(new THREE.SphereGeometry(0.025, 8, 6),
-      new THREE.MeshBasicMaterial({ color }), this.parents.length);
-    scene.add(this.lines, this.joints);
-    this.matrix = new THREE.Matrix4();
-  }
-  show(positions, frame) {
-    const n = this.parents.length, base = frame * n * 3;
-    const line = this.lineGeometry.attributes.position.array;
-    let k = 0;
-    for (let j = 0; j < n; ++j) {
-      const x = positions[base + j * 3], y = positions[base + j * 3 + 1], z = positions[base + j * 3 + 2];
-      this.matrix.makeTranslation(x, y, z);
-      this.joints.setMatrixAt(j, this.matrix);
-      const p = this.parents[j];
-      if (p < 0) continue;
-      line.set([x, y, z, positions[base + p * 3], positions[base + p * 3 + 1], positions[base + p * 3 + 2]], k);
-      k += 6;
-    }
-    this.lineGeometry.attributes.position.needsUpdate = true;
-    this.lineGeometry.computeBoundingSphere();
-    this.joints.instanceMatrix.needsUpdate = true;
-  }
-}
-
-// The sphere around every joint of every frame (at least 0.5 m across).
-function clipBounds(clip) {
-  const p = clip.positions, min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
-  for (let i = 0; i < p.length; i += 3)
-    for (let k = 0; k < 3; ++k) {
-      min[k] = Math.min(min[k], p[i + k]);
-      max[k] = Math.max(max[k], p[i + k]);
-    }
-  if (!(min[0] <= max[0])) return null;
-  const centre = new THREE.Vector3((min[0] + max[0]) / 2, (min[1] + max[1]) / 2, (min[2] + max[2]) / 2);
-  const radius = Math.max(0.25, 0.5 * Math.hypot(max[0] - min[0], max[1] - min[1], max[2] - min[2]));
-  // body: the farthest any joint gets from its frame's root (what a following camera must hold).
-  const n = clip.skeleton.parents.length, root = clip.skeleton.parents.indexOf(-1);
-  let body = 0.25;
-  for (let f = 0; f < clip.frames; ++f)
-    for (let j = 0; j < n; ++j) {
-      const a = (f * n + j) * 3, r = (f * n + root) * 3;
-      body = Math.max(body, Math.hypot(p[a] - p[r], p[a + 1] - p[r + 1], p[a + 2] - p[r + 2]));
-    }
-  return { centre, radius, body };
-}
-
-// A frame rate as people write it: 120 fps, 29.97 fps (files store 120.0000480000192).
-function fpsText(fps) { return `${Number(Number(fps).toFixed(2))} fps`; }
-
-// A canvas with a floor grid and an orbit camera, playing one clip.
-class View {
-  constructor(element) {
-    this.element = element;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
-    element.appendChild(this.renderer.domElement);
-    this.scene = new THREE.Scene();
-    this.scene.background = new THREE.Color(0x0f1114);
-    this.scene.add(new THREE.GridHelper(10, 20, 0x444444, 0x2a2a2a));
-    this.camera = new THREE.PerspectiveCamera(45, 1, 0.05, 100);
-    this.camera.position.set(0, 1.6, 4.5);
-    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    this.controls.target.set(0, 0.9, 0);
-    this.figure = null;
-    this.clip = null;
-  }
-  // clip: {fps, frames, skeleton, positions}; colorAfter: frame where the colour changes (generated part).
-  load(clip, color = COLORS[0]) {
-    if (this.figure) this.scene.remove(this.figure.lines, this.figure.joints);
-    this.clip = clip;
-    this.figure = new Figure(this.scene, clip.skeleton, color);
-    this.bounds = clipBounds(clip);
-    this.following = false;
-    this.fit();
-    this.show(0);
-  }
-  // Camera back along a slightly raised line until the sphere around every
-  // joint of every frame fits the narrower of the two fields of view.
-  fit() {
-    if (!this.bounds) return;
-    const { centre, radius } = this.bounds;
-    const vertical = THREE.MathUtils.degToRad(this.camera.fov);
-    const horizontal = 2 * Math.atan(Math.tan(vertical / 2) * this.camera.aspect);
-    const distance = (radius * 1.08) / Math.sin(Math.min(vertical, horizontal) / 2);
-    const direction = new THREE.Vector3(0, 0.3, 1).normalize();
-    this.controls.target.copy(centre);
-    this.camera.position.copy(centre).addScaledVector(direction, distance);
-    this.camera.near = Math.max(0.01, distance - 2 * radius) / 10;
-    this.camera.far = distance + 20;
-    this.camera.updateProjectionMatrix();
-  }
-  // Every joint of every frame of the clip, in normalized device coordinates (-1..1), for the browser test.
-  projectedExtent() {
-    const p = this.clip.positions, v = new THREE.Vector3();
-    let x = 0, y = 0;
-    for (let i = 0; i < p.length; i += 3) {
-      v.set(p[i], p[i + 1], p[i + 2]).project(this.camera);
-      x = Math.max(x, Math.abs(v.x));
-      y = Math.max(y, Math.abs(v.y));
-    }
-    return { x, y };
-  }
-  show(frame) {
-    if (!this.clip || this.clip.frames === 0) return;
-    frame = Math.min(frame, this.clip.frames - 1);
-    this.figure.show(this.clip.positions, frame);
-    if ($('follow').checked) this.follow(frame);
-  }
-  // Keep the camera's offset from the root (its floor position, eased over
-  // about half a second at 60 fps), seen from the body's size, not the journey's.
-  follow(frame) {
-    const n = this.clip.skeleton.parents.length, root = this.clip.skeleton.parents.indexOf(-1);
-    const p = this.clip.positions, at = (frame * n + root) * 3;
-    const goal = new THREE.Vector3(p[at], this.controls.target.y, p[at + 2]);
-    if (!this.following) {  // start at the root, at the body's distance
-      this.following = true;
-      const whole = this.bounds;
-      this.bounds = { ...whole, centre: new THREE.Vector3(goal.x, whole.centre.y, goal.z), radius: Math.min(whole.radius, whole.body) };
-      this.fit();
-      this.bounds = whole;
-      return;
-    }
-    const delta = goal.sub(this.controls.target).multiplyScalar(0.05);
-    this.controls.target.add(delta);
-    this.camera.position.add(delta);
-  }
-  render() {
-    const w = this.element.clientWidth, h = this.element.clientHeight;
-    if (this.renderer.domElement.width !== w || this.renderer.domElement.height !== h) {
-      this.renderer.setSize(w, h, false);
-      this.camera.aspect = w / Math.max(h, 1);
-      this.camera.updateProjectionMatrix();
-      this.following = false;
-      this.fit();
-    }
-    this.controls.update();
-    this.renderer.render(this.scene, this.camera);
-  }
-  dispose() {
-    this.renderer.dispose();
-    this.element.remove();
-  }
-}
-
 // ------------------------------------------------------------------ state
 
 const state = {
@@ -223,6 +68,8 @@ const state = {
   time: 0,
 };
 const viewer = new View($('viewer'));
+// A partner model (chor train --partner) dances with the phrase as its leader; a solo model continues it.
+const partnerModel = () => Boolean(state.status && state.status.model && state.status.model.kind === 'partner');
 
 function resetResults() {
   for (const r of state.results) r.view.dispose();
@@ -239,30 +86,83 @@ function joined(prime, generated) {
   return { fps: prime.fps, skeleton: prime.skeleton, frames: positions.length / per, positions, primeFrames: prime.frames };
 }
 
-// K results side by side, each with a keep button.
-function showResults(prime, variations, onKeep, title) {
+const hex = (c) => `#${c.toString(16).padStart(6, '0')}`;
+
+// The results' title, shown above them.
+function resultsTitle(title) {
   resetResults();
   $('results-title').hidden = false;
   $('results-title').textContent = title;
+}
+
+// One result's box under the title: its view and a caption that starts with `label` in `color`.
+function resultBox(className, label, color) {
+  const box = document.createElement('div');
+  box.className = className;
+  const element = document.createElement('div');
+  element.className = 'view';
+  const caption = document.createElement('div');
+  caption.className = 'caption';
+  caption.innerHTML = `<span style="color:${hex(color)}">${label}</span>`;
+  box.append(element, caption);
+  $('results').appendChild(box);
+  return { view: new View(element), caption };
+}
+
+// K results side by side, each with a keep button.
+function showResults(prime, variations, onKeep, title) {
+  resultsTitle(title);
   variations.forEach((v, i) => {
-    const box = document.createElement('div');
-    box.className = 'result';
-    const element = document.createElement('div');
-    element.className = 'view';
-    const caption = document.createElement('div');
-    caption.className = 'caption';
-    caption.innerHTML = `<span style="color:#${COLORS[i % COLORS.length].toString(16)}">variation ${i + 1}</span>`;
+    const { view, caption } = resultBox('result', `variation ${i + 1}`, COLORS[i % COLORS.length]);
     const keep = document.createElement('button');
     keep.textContent = 'Keep';
     keep.onclick = () => onKeep(i + 1);
     caption.appendChild(keep);
-    box.append(element, caption);
-    $('results').appendChild(box);
-    const view = new View(element);
     const clip = joined(prime, v.positions);
     view.load(clip, COLORS[i % COLORS.length]);
     state.results.push({ view, clip });
   });
+  state.time = 0;
+  state.playing = true;
+}
+
+// A partner job's result in one view: the leader and its K partners, each its
+// own colour, on one clock. Buttons show one partner (or all); the shown one
+// (or the leader) downloads as BVH.
+const LEADER_COLOR = COLORS[0];
+function showDuet(result, job, title) {
+  resultsTitle(title);
+  const { view, caption } = resultBox('result duet', 'leader', LEADER_COLOR);
+  const partners = result.partners.map((p, i) => ({ clip: p, color: COLORS[(i + 1) % COLORS.length] }));
+  view.load(result.leader, LEADER_COLOR, partners);
+  const duet = { view, clip: result.leader, job, partners: result.partners.length, shown: 0 };
+  // shown: 0 every partner, else partner k alone.
+  const show = (k) => {
+    duet.shown = k;
+    partners.forEach((_, i) => view.setVisible(i + 1, k === 0 || k === i + 1));
+    caption.querySelectorAll('button.partner').forEach((b) => b.classList.toggle('on', Number(b.dataset.k) === k));
+  };
+  const button = (text, k, color) => {
+    const b = document.createElement('button');
+    b.className = 'partner';
+    b.dataset.k = k;
+    b.textContent = text;
+    if (color !== undefined) b.style.color = hex(color);
+    b.onclick = () => show(k);
+    caption.appendChild(b);
+  };
+  partners.forEach((p, i) => button(`partner ${i + 1}`, i + 1, p.color));
+  if (partners.length > 1) button('all', 0);
+  const download = document.createElement('button');
+  download.textContent = 'Download BVH';
+  download.title = 'The partner shown (partner 1 when all are), and with shift the leader';
+  download.onclick = (e) => {
+    const dancer = e.shiftKey ? 'leader' : `partner${duet.shown || 1}`;
+    window.location.href = `/api/export?job=${job}&dancer=${dancer}`;
+  };
+  caption.appendChild(download);
+  state.results.push(duet);
+  show(1);
   state.time = 0;
   state.playing = true;
 }
@@ -357,7 +257,9 @@ $('timeline').addEventListener('pointerup', (e) => {
 function showPrimeLine() {
   const clip = viewer.clip;
   if (!state.primeRange || !clip) {
-    $('prime-line').textContent = 'Drag on the timeline to choose the phrase that primes the model.';
+    $('prime-line').textContent = partnerModel()
+      ? 'Drag on the timeline to choose the leader\'s phrase: the partners dance with it.'
+      : 'Drag on the timeline to choose the phrase that primes the model.';
     return;
   }
   const [a, b] = state.primeRange;
@@ -438,6 +340,7 @@ function primeSpec() {
 }
 
 $('generate').onclick = () => attempt(async () => {
+  if (partnerModel()) return dancePartners();
   const request = { ...settings(), prime: primeSpec() };
   say('generating…');
   const { job } = await api('/api/generate', { body: request });
@@ -447,6 +350,17 @@ $('generate').onclick = () => attempt(async () => {
     `${result.variations.length} continuations of ${request.prime.path} (prime in the same colour, then the model)`);
   say(`generated ${result.variations.length} × ${result.frames} frames`);
 });
+
+// A partner model: the phrase is the leader; each partner is as long as it.
+async function dancePartners() {
+  const { frames, ...request } = { ...settings(), leader: primeSpec() };
+  say('dancing partners…');
+  const { job } = await api('/api/generate', { body: request });
+  const result = await runJob(job);
+  showDuet(result, job, `${result.partners.length} partners for ${request.leader.path}, frames ` +
+    `${request.leader.begin}–${request.leader.end} (the leader in blue, each partner in its colour)`);
+  say(`danced ${result.partners.length} partners × ${result.frames} frames`);
+}
 
 $('cancel').onclick = () => currentJob && attempt(() => api(`/api/jobs/${currentJob}`, { method: 'DELETE' }));
 
@@ -564,7 +478,13 @@ async function start() {
   if (!status) return;
   state.status = status;
   $('model-line').textContent = status.model
-    ? `model ${status.model.run} (step ${status.model.step}, ${fpsText(status.model.fps)})` : 'no model: viewing only';
+    ? `${status.model.kind} model ${status.model.run} (step ${status.model.step}, ${fpsText(status.model.fps)})` : 'no model: viewing only';
+  if (partnerModel()) {  // it dances with the phrase as its leader, for the phrase's length
+    $('generate').textContent = 'Dance partners for the phrase (the leader)';
+    $('frames').disabled = true;
+    $('frames').title = 'A partner dances for the whole leader: the phrase sets its length';
+    $('session-open').title = $('session-new').title = 'Sessions continue phrases with a solo model';
+  }
   $('frames').max = status.limits.max_frames;
   $('variations').max = status.limits.max_variations;
   $('generate').disabled = !status.model;
@@ -574,4 +494,11 @@ async function start() {
 start();
 
 // For the browser test: how far each result's figure reaches towards its canvas's edges, over all its frames.
-window.chorStudio = { resultExtents: () => state.results.map((r) => r.view.projectedExtent()) };
+window.chorStudio = {
+  resultExtents: () => state.results.map((r) => r.view.projectedExtent()),
+  // The duet's figures: which are drawn and the frame each shows (one clock: the same frame).
+  duet: () => state.results.filter((r) => r.job !== undefined).map((r) => ({
+    figures: r.view.figures.map((f) => ({ visible: f.figure.lines.visible, frames: f.clip.frames })),
+    frame: r.view.shownFrame, shown: r.shown,
+  })),
+};

@@ -12,10 +12,12 @@
 #include "render/scene.hpp"
 #include "serve/fields.hpp"
 #include "serve/studio.hpp"
+#include "serve/views.hpp"
 
 namespace chor::serve {
 
 namespace fs = std::filesystem;
+using nlohmann::json;
 
 namespace {
 
@@ -28,8 +30,10 @@ std::string session_units(const generate::Session& s) {
 
 }  // namespace
 
-// ?session=NAME [&format=bvh|mp4] [&output=piece|human|model] [&units=U (BVH)]
+// ?session=NAME [&format=bvh|mp4] [&output=piece|human|model] [&units=U (BVH)],
+// or ?job=ID [&dancer=leader|partnerK] [&units=U]: a partner job's dancer.
 Response Studio::export_session(const Request& r, const Captures&) {
+  if (r.query.count("job")) return export_partner(r);
   const std::string name = query_string(r.query, "session");
   const fs::path dir = session_dir(name);
   const std::string format = query_or(r.query, "format", "bvh");
@@ -47,6 +51,29 @@ Response Studio::export_session(const Request& r, const Captures&) {
   fs::create_directories(dir / "export");
   write_file_atomic(dir / "export" / file, bytes);
   return {200, "application/octet-stream", bytes, file, ""};
+}
+
+// One dancer of a finished partner job (partners.cpp) as BVH: the frames the
+// page shows, in the unit asked, else the unit the leader was read in.
+Response Studio::export_partner(const Request& r) {
+  if (r.query.count("session")) throw HttpError(400, "job: give session or job, not both");
+  const long id = query_long(r.query, "job", 0, 1, 1L << 40);
+  const std::optional<json> job = jobs_->status(id);
+  if (!job) throw HttpError(404, fmt::format("job {}: no such job (finished jobs are kept a while only)", id));
+  if (job->at("state") != "done") throw HttpError(409, fmt::format("job {}: not done", id));
+  const json& result = job->at("result");
+  if (result.value("kind", "") != "partner") throw HttpError(400, fmt::format("job: {} is not a partner job", id));
+  const std::string dancer = query_or(r.query, "dancer", "partner1");
+  const json& partners = result.at("partners");
+  const json* view = dancer == "leader" ? &result.at("leader") : nullptr;
+  const long k = static_cast<long>(partners.size());
+  if (!view && dancer.starts_with("partner"))
+    view = &partners.at(whole_number("dancer", std::string_view(dancer).substr(7), 1, k) - 1);
+  if (!view) throw HttpError(400, fmt::format("dancer: '{}' is not leader or partner1-{}", dancer.substr(0, 20), k));
+  const Clip clip = clip_of_view(*view, need_model().skeleton);
+  const std::string units = checked_units(query_or(r.query, "units", result.value("units", "cm")));
+  const std::string bytes = format_bvh(clip_to_bvh(clip, {.metres_per_unit = metres_per_unit(units)}));
+  return {200, "application/octet-stream", bytes, fmt::format("{}.bvh", clip.name), ""};
 }
 
 std::string Studio::video_name(const std::string& name) { return fmt::format("{}.mp4", name); }

@@ -24,6 +24,11 @@ Response error_response(int status, const std::string& message, std::string allo
   return r;
 }
 
+Response submitted(const std::optional<long>& id) {
+  if (!id) throw HttpError(503, "the studio is busy with other jobs; try again when one is done");
+  return json_response({{"job", *id}}, 202);
+}
+
 // ---------------------------------------------------------------- the query
 
 long whole_number(const std::string& key, std::string_view text, long lo, long hi) {

@@ -17,6 +17,8 @@ namespace chor::serve {
 // A JSON answer; names from the data folders need not be UTF-8 (U+FFFD, never a throw).
 Response json_response(const nlohmann::json& body, int status = 200);
 Response error_response(int status, const std::string& message, std::string allow = "");
+// A job's id with 202, or 503 when none was queued (Jobs::submit's answer).
+Response submitted(const std::optional<long>& id);
 
 // `text` as a whole number in [lo, hi]; HttpError 400 naming `key` otherwise.
 long whole_number(const std::string& key, std::string_view text, long lo, long hi);

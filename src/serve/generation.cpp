@@ -15,10 +15,12 @@ namespace chor::serve {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// {path, [clip], [begin], [end], [fps], [units]}; a session's phrase is a file only.
-Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only) const {
-  if (!spec.is_object()) throw HttpError(400, "prime: must be an object {path, begin, end}");
+// {path, [clip], [begin], [end], [fps], [units]}; a session's phrase is a file
+// only. `name` is the body's field (prime, leader, start) the errors name.
+Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only, const char* name) const {
+  if (!spec.is_object()) throw HttpError(400, fmt::format("{}: must be an object {{path, begin, end}}", name));
   Prime p;
+  p.field = name;
   p.file = resolve(string_field(spec, "path"));
   if (fs::is_directory(p.file)) p.file /= "corpus.json";
   if (field(spec, "clip") || p.file.filename() == "corpus.json") {
@@ -29,7 +31,7 @@ Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only) const {
   p.range.begin = static_cast<std::size_t>(int_field(spec, "begin", 0, 0, max));
   if (field(spec, "end")) p.range.end = static_cast<std::size_t>(int_field(spec, "end", {}, 1, max));
   if (p.range.end && *p.range.end <= p.range.begin)
-    throw HttpError(400, fmt::format("prime: end {} must be after begin {}", *p.range.end, p.range.begin));
+    throw HttpError(400, fmt::format("{}: end {} must be after begin {}", name, *p.range.end, p.range.begin));
   if (field(spec, "fps")) p.fps_in.push_back(fmt::format("{}", int_field(spec, "fps", {}, 1, 1000)));
   p.units = units_field(spec, generate::PhraseSource{}.units);  // the library's default BVH unit unless asked
   return p;
@@ -42,8 +44,8 @@ Clip Studio::read_prime_clip(const Prime& p) const {
   const Clip clip = read_viewed(p.file, p.corpus_clip, options, config_.limits.max_clip_frames);
   const std::size_t end = p.range.end.value_or(clip.frames());
   if (p.range.begin >= end || end > clip.frames())
-    throw HttpError(400, fmt::format("prime: frames {}-{} are not within the clip's {} frames", p.range.begin, end,
-                                     clip.frames()));
+    throw HttpError(400, fmt::format("{}: frames {}-{} are not within the clip's {} frames", p.field, p.range.begin,
+                                     end, clip.frames()));
   return generate::conform_prime(model, slice_frames(clip, p.range.begin, end), options);
 }
 
@@ -95,30 +97,25 @@ generate::Settings Studio::read_settings(const json& body) const {
 
 Response Studio::post_generate(const Request& r, const Captures&) {
   const json body = parse_body(r.body);
-  need_model();
+  check_generation_kind(body);
   const generate::Settings settings = read_settings(body);
   const OscPlayback osc = read_osc(body);
+  if (model_->partner) return generate_partners(body, settings, osc);
   const json* spec = field(body, "prime");
   if (!spec) throw HttpError(400, "prime: missing ({path, begin, end})");
   const Prime prime = read_prime_spec(*spec, false);
   Clip prime_clip = read_prime_clip(prime);  // here, so that a bad prime is a 400 now, not a failed job
-  const auto id = jobs_->submit("generate", [this, settings, osc, prime = std::move(prime_clip)](const JobProgress& progress) {
+  return submitted(jobs_->submit("generate", [this, settings, osc,
+                                              prime = std::move(prime_clip)](const JobProgress& progress) {
     const std::vector<Clip> clips = generate::continuations(*model_, prime, settings, osc.generating(progress));
     osc.play(clips.front(), model_->fps, progress);
-    json variations = json::array();
-    for (std::size_t k = 0; k < clips.size(); ++k) {
-      json v = clip_view(clips[k]);
-      v["sampler_seed"] = generate::variation_seed(settings.seed, static_cast<int>(k));
-      variations.push_back(std::move(v));
-    }
-    return json{{"prime", clip_view(prime)},
-                {"variations", variations},
+    return json{{"kind", "solo"},
+                {"prime", clip_view(prime)},
+                {"variations", variations_view(clips, settings.seed)},
                 {"frames", settings.frames},
                 {"seed", settings.seed},
                 {"sampling", generate::sampling_to_json(settings.sampling)}};
-  });
-  if (!id) throw HttpError(503, "the studio is busy with other generations; try again when one is done");
-  return json_response({{"job", *id}}, 202);
+  }));
 }
 
 }  // namespace chor::serve

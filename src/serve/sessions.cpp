@@ -33,11 +33,6 @@ std::string check_session_name(const std::string& name) {
   return name;
 }
 
-Response submitted(const std::optional<long>& id) {
-  if (!id) throw HttpError(503, "the studio is busy with other jobs; try again when one is done");
-  return json_response({{"job", *id}}, 202);
-}
-
 }  // namespace
 
 class Studio::SessionLock {
@@ -164,7 +159,10 @@ Response Studio::continue_session(const Request& r, const Captures& c) {
   const fs::path dir = session_dir(name);
   const json body = parse_body(r.body);
   const generate::Settings settings = read_settings(body);
-  need_model();
+  if (need_model().partner)  // continue_model would refuse it in the job: say so now
+    throw HttpError(400, fmt::format("session {}: {} is a partner model: it dances with a leader (/api/generate with "
+                                     "leader), it does not continue a session's phrases",
+                                     name, model_->run.filename().string()));
   auto lock = lock_session(name);
   {
     const generate::Session s = generate::load_session(dir);  // refuse now what would fail in the job

@@ -50,7 +50,7 @@ void Studio::add_routes() {
       {"GET", "/api/status", &Studio::get_status},
       {"GET", "/api/files", &Studio::get_files},
       {"GET", "/api/clip", &Studio::get_clip},                       // ?path=LABEL/FILE[&clip=N][&fps=N][&units=U]
-      {"POST", "/api/generate", &Studio::post_generate},             // {prime, frames, variations, ...}: a job
+      {"POST", "/api/generate", &Studio::post_generate},             // {prime | leader, frames, variations, ...}: a job
       {"GET", "/api/jobs", &Studio::get_jobs},
       {"GET", "/api/jobs/{id}", &Studio::get_job},
       {"DELETE", "/api/jobs/{id}", &Studio::cancel_job},
@@ -61,7 +61,8 @@ void Studio::add_routes() {
       {"POST", "/api/sessions/{name}/add", &Studio::add_phrase},     // {phrase}
       {"POST", "/api/sessions/{name}/continue", &Studio::continue_session},  // settings: a job
       {"POST", "/api/sessions/{name}/render", &Studio::render_session},      // the MP4: a job
-      {"GET", "/api/export", &Studio::export_session},               // ?session=NAME[&format=bvh|mp4][&output=][&units=]
+      // ?session=NAME[&format=bvh|mp4][&output=][&units=], or a partner job's ?job=ID[&dancer=][&units=]
+      {"GET", "/api/export", &Studio::export_session},
   };
   for (const auto& r : api)
     api_routes_.add(r.method, r.pattern, [this, h = r.handler](const Request& q, const Captures& c) { return (this->*h)(q, c); });

@@ -9,6 +9,7 @@
 // The endpoints are one route table (studio.cpp); their handlers live by
 // concern: paths.cpp (data files, the front end), views.cpp (status, file
 // list, a clip), generation.cpp (primes, settings, the generate job),
+// partners.cpp (a partner model's job: K followers for a leader),
 // sessions.cpp, exports.cpp (BVH and MP4).
 #pragma once
 #include <cstddef>
@@ -52,7 +53,7 @@ struct StudioConfig {
   std::filesystem::path model;              // a run folder; empty: viewing only, no generation
   std::string checkpoint = "best";
   std::vector<std::filesystem::path> data;  // the folders the client sees; sessions go in data[0]/sessions
-  std::filesystem::path assets;             // index.html, app.js, style.css, node_modules/three
+  std::filesystem::path assets;             // index.html, app.js, view.js, style.css, node_modules/three
   Limits limits;
 };
 
@@ -91,6 +92,7 @@ class Studio {
     generate::FrameRange range;
     std::vector<std::string> fps_in;
     std::string units;
+    std::string field = "prime";  // the body's field it came from, for errors
     generate::PhraseSource source() const { return {file, range, fps_in, units, {}}; }
   };
   // A job's optional OSC output (the request's "osc": HOST:PORT): once generated,
@@ -137,7 +139,14 @@ class Studio {
   void render_video(const render::Scene& scene, const std::string& name, const std::filesystem::path& dir,
                     const JobProgress& progress) const;
 
-  Prime read_prime_spec(const nlohmann::json& spec, bool file_only) const;
+  // A partner model's generation (partners.cpp): prime for a solo model, leader for a partner.
+  void check_generation_kind(const nlohmann::json& body) const;
+  Clip read_leader(const Prime& prime) const;
+  Clip read_partner_start(const nlohmann::json& body, const Clip& leader) const;
+  Response generate_partners(const nlohmann::json& body, const generate::Settings& settings, const OscPlayback& osc);
+  Response export_partner(const Request& request);  // exports.cpp
+
+  Prime read_prime_spec(const nlohmann::json& spec, bool file_only, const char* name = "prime") const;
   Clip read_prime_clip(const Prime& prime) const;
   const generate::Model& need_model() const;
   generate::Settings read_settings(const nlohmann::json& body) const;

@@ -37,6 +37,27 @@ json clip_view(const Clip& c) {
           {"positions", positions_json(c.positions)}};
 }
 
+json variations_view(const std::vector<Clip>& clips, std::uint64_t seed) {
+  json variations = json::array();
+  for (std::size_t k = 0; k < clips.size(); ++k) {
+    json v = clip_view(clips[k]);
+    v["sampler_seed"] = generate::variation_seed(seed, static_cast<int>(k));
+    variations.push_back(std::move(v));
+  }
+  return variations;
+}
+
+Clip clip_of_view(const json& view, const Skeleton& skeleton) {
+  Clip c;
+  c.name = view.at("name").get<std::string>();
+  c.skeleton = skeleton;
+  c.fps = view.at("fps").get<double>();
+  c.positions = view.at("positions").get<std::vector<float>>();
+  c.source.format = "generated";
+  c.validate();
+  return c;
+}
+
 std::string file_kind(const fs::path& p) {
   const std::string name = p.filename().string(), ext = p.extension().string();
   if (name == "corpus.json") return "corpus";
@@ -78,6 +99,7 @@ json Studio::status() const {
   json model = nullptr;
   if (model_)
     model = {{"run", model_->run.string()},
+             {"kind", model_->partner ? "partner" : "solo"},  // a partner dances with a leader (issue 16)
              {"checkpoint", model_->checkpoint},
              {"step", model_->network.step},
              {"fps", model_->fps},

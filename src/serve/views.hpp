@@ -3,6 +3,7 @@
 // open. Used by the views, generation and sessions handlers alike.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -19,6 +20,11 @@ nlohmann::json positions_json(const std::vector<float>& positions);
 nlohmann::json skeleton_view(const Skeleton& s);
 // {name, fps, frames, units: "m", skeleton, positions}
 nlohmann::json clip_view(const Clip& c);
+// A job's K clips: each clip_view with its "sampler_seed" (generate::variation_seed).
+nlohmann::json variations_view(const std::vector<Clip>& clips, std::uint64_t seed);
+// A clip_view back as a Clip on `skeleton` (the model's, whose joints it
+// names): the frames a client saw, for export.
+Clip clip_of_view(const nlohmann::json& view, const Skeleton& skeleton);
 
 // "bvh", "csv", "clip", "corpus", or "" for a file the studio does not open.
 std::string file_kind(const std::filesystem::path& p);

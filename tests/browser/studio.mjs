@@ -1,16 +1,19 @@
 // The studio in a real browser (Debian's chromium, driven by playwright-core):
 // load the page the binary serves, open a recording, check that the 3D view
 // draws a moving figure, generate continuations, check they appear, and keep
-// one into a new session.
-//   node studio.mjs CHOR MODEL DATA_DIR WEB_DIR CHROMIUM
+// one into a new session. Then, with a partner model briefly trained on two
+// salsa couples (issue 16): dance two partners for a recorded leader, check
+// that leader and partner are drawn in their colours in one view on one
+// clock, switch partners, and download one as BVH.
+//   node studio.mjs CHOR MODEL DATA_DIR WEB_DIR CHROMIUM SALSA_DIR
 // playwright-core is a dev dependency of the front end (WEB_DIR/node_modules).
-import { spawn } from 'node:child_process';
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { spawn, spawnSync } from 'node:child_process';
+import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 
-const [chor, model, data, web, browser] = process.argv.slice(2);
+const [chor, model, data, web, browser, salsa] = process.argv.slice(2);
 const { chromium } = createRequire(resolve(web, 'package.json'))('playwright-core');
 const FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
   '--disable-sync', '--no-first-run', '--enable-unsafe-swiftshader'];
@@ -18,8 +21,8 @@ const FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-background-networking
 function fail(what) { throw new Error(what); }
 
 // chor studio on a free port; resolves with its URL once it says it listens.
-function startStudio() {
-  const server = spawn(chor, ['studio', '--model', model, '--data', work, '--data', data, '--port', '0'],
+function startStudio(run, recordings) {
+  const server = spawn(chor, ['studio', '--model', run, '--data', work, '--data', recordings, '--port', '0'],
     { stdio: ['ignore', 'pipe', 'pipe'] });
   let output = '';
   const url = new Promise((resolve, reject) => {
@@ -84,11 +87,94 @@ function changed(a, b) {
   return n;
 }
 
+// Pixels of a screenshot within 40 (summed over R, G, B) of each colour 0xRRGGBB.
+function colourCounts(shot, colours) {
+  const counts = colours.map(() => 0), d = shot.data;
+  for (let i = 0; i < d.length; i += 4)
+    colours.forEach((c, k) => {
+      if (Math.abs(d[i] - (c >> 16)) + Math.abs(d[i + 1] - ((c >> 8) & 255)) + Math.abs(d[i + 2] - (c & 255)) < 40) ++counts[k];
+    });
+  return counts;
+}
+
+// A partner run in seconds: two salsa couples, 20 steps (real dance is not the point, the page is).
+function trainPartner() {
+  const map = join(scratch, 'pairs.json'), couples = join(scratch, 'couples'), run = join(scratch, 'partner');
+  const pairs = [['01.bvh', '16.bvh'], ['02.bvh', '17.bvh']].map((p) => p.map((f) => join(salsa, f)));
+  writeFileSync(map, JSON.stringify({ pairs }));
+  const steps = [
+    ['import', '--couples', '--pair-map', map, '--fps-in', '60', '--val-fraction', '0.5', '-q', '-o', couples],
+    ['train', couples, '-o', run, '--partner', '--hidden', '16', '--layers', '1', '--steps', '20', '--val-every', '20', '-q']];
+  for (const args of steps) {
+    const r = spawnSync(chor, args, { encoding: 'utf8' });
+    if (r.status !== 0) fail(`chor ${args[0]} failed (${r.status}):\n${r.stdout}${r.stderr}`);
+  }
+  return run;
+}
+
+// The duet: a studio on the partner run, two partners for salsa 03's first
+// three seconds, both dancers drawn in their colours, one clock, switching.
+async function checkDuet(page, errors) {
+  const started = startStudio(trainPartner(), salsa);
+  duetServer = started.server;  // stopped at the end, whatever happens here
+  await page.goto(await started.url);
+  await page.waitForFunction(() => /partner model/.test(document.querySelector('#model-line').textContent), null, { timeout: 60000 });
+  const entry = page.locator('#files li', { hasText: '03.bvh' }).first();
+  await entry.waitFor({ timeout: 120000 });
+  await entry.click();
+  await page.waitForFunction(() => /03\.bvh/.test(document.querySelector('#viewer-title').textContent), null, { timeout: 120000 });
+  const button = await page.locator('#generate').textContent();
+  if (!/partners/i.test(button)) fail(`the generate button does not say it dances partners: ${button}`);
+  await page.fill('#variations', '2');
+  await page.click('#generate');
+  await page.locator('#results .result.duet canvas').waitFor({ timeout: 180000 });
+  if ((await page.locator('#play').textContent()).includes('▶')) await page.locator('#play').click();
+  const duet = async () => (await page.evaluate(() => window.chorStudio.duet()))[0];
+  const before = await duet();
+  console.log(`duet: ${JSON.stringify(before)}`);
+  if (before.figures.length !== 3) fail(`the duet view has ${before.figures.length} figures, not the leader and 2 partners`);
+  if (new Set(before.figures.map((f) => f.frames)).size !== 1) fail('the partners are not as long as the leader');
+  if (before.figures.map((f) => f.visible).join() !== 'true,true,false') fail('partner 1 alone is not shown beside the leader');
+  // Colours: COLORS[0] the leader, COLORS[1] and COLORS[2] the partners (app.js).
+  const colours = [0x7fd1ff, 0xffb36b, 0x9be38a];
+  const first = await pixels(page, '#results .result.duet canvas');
+  await page.waitForTimeout(700);
+  const second = await pixels(page, '#results .result.duet canvas');
+  const after = await duet();
+  const [leader, one, two] = colourCounts(first, colours);
+  console.log(`duet view: leader ${leader}, partner 1 ${one}, partner 2 ${two} pixels; frame ${before.frame} -> ${after.frame}, ${changed(first, second)} pixels changed in 0.7 s`);
+  if (leader < 30 || one < 30) fail('the leader and partner 1 are not both drawn in their colours');
+  if (two > 5) fail('partner 2 is drawn while partner 1 alone is shown');
+  if (after.frame === before.frame) fail('the duet does not play');
+  if (changed(first, second) < 50) fail('the duet\'s figures do not move between frames');
+  await page.locator('#results .result.duet button', { hasText: 'partner 2' }).click();
+  await page.waitForTimeout(300);
+  const switched = colourCounts(await pixels(page, '#results .result.duet canvas'), colours);
+  console.log(`partner 2 shown: leader ${switched[0]}, partner 1 ${switched[1]}, partner 2 ${switched[2]} pixels`);
+  if (switched[0] < 30 || switched[2] < 30 || switched[1] > 5) fail('switching to partner 2 does not show it alone beside the leader');
+  // All of them, paused past the start (the partners' first second is the same frames, one over the other).
+  await page.locator('#results .result.duet button', { hasText: 'all' }).click();
+  await page.waitForFunction(() => window.chorStudio.duet()[0].frame >= 60, null, { timeout: 30000 });
+  await page.locator('#play').click();
+  await page.waitForTimeout(300);
+  const all = colourCounts(await pixels(page, '#results .result.duet canvas'), colours);
+  console.log(`all shown at frame ${(await duet()).frame}: leader ${all[0]}, partner 1 ${all[1]}, partner 2 ${all[2]} pixels`);
+  if (all.some((n) => n < 30)) fail(`showing all does not draw the leader and both partners: ${all}`);
+  await page.locator('#play').click();
+  if ((await duet()).figures.some((f) => !f.visible)) fail('showing all hides a figure');
+  await page.locator('#results .result.duet button', { hasText: 'partner 2' }).click();
+  const [download] = await Promise.all([page.waitForEvent('download', { timeout: 60000 }),
+    page.locator('#results .result.duet button', { hasText: 'Download BVH' }).click()]);
+  console.log(`downloaded ${download.suggestedFilename()}`);
+  if (download.suggestedFilename() !== '03-partner2.bvh') fail(`the download is ${download.suggestedFilename()}, not partner 2's BVH`);
+  if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
+}
+
 const scratch = mkdtempSync(join(tmpdir(), 'chor-browser-'));
 const work = join(scratch, 'work'), profile = join(scratch, 'profile');  // a fresh user-data dir
 mkdirSync(work);
-const { server, url } = startStudio();
-let context;
+const { server, url } = startStudio(model, data);
+let context, duetServer;
 try {
   const address = await url;
   context = await chromium.launchPersistentContext(profile, { executablePath: browser, headless: true, args: FLAGS });
@@ -149,6 +235,9 @@ try {
   const parts = await page.locator('#parts').textContent();
   console.log(`session: ${parts.replace(/\s+/g, ' ').trim()}`);
   if (!/A1/.test(parts) || !/B1/.test(parts)) fail(`the session's parts are not A1 and B1: ${parts}`);
+  if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
+
+  await checkDuet(page, errors);
   if (process.env.CHOR_BROWSER_SCREENSHOT) await page.screenshot({ path: process.env.CHOR_BROWSER_SCREENSHOT, fullPage: true });
   if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
   console.log('browser test passed');
@@ -158,5 +247,6 @@ try {
 } finally {
   if (context) await context.close();
   server.kill('SIGINT');
+  if (duetServer) duetServer.kill('SIGINT');
   rmSync(scratch, { recursive: true, force: true });
 }

@@ -27,6 +27,14 @@ inline nlohmann::json salsa_phrase(const std::string& file, long begin, long end
   return {{"path", "cmu-dance/salsa/" + file}, {"begin", begin}, {"end", end}, {"fps", 60}};
 }
 
+// An error answer: its status, and words its message holds.
+inline void expect_error(const serve::Response& r, int status, const std::string& words) {
+  EXPECT_EQ(r.status, status) << r.body;
+  const nlohmann::json j = r.json();
+  ASSERT_TRUE(j.is_object() && j.contains("error")) << r.body;
+  EXPECT_NE(j["error"].get<std::string>().find(words), std::string::npos) << j["error"];
+}
+
 struct StudioFixture : ::testing::Test {
   static inline std::unique_ptr<TempDir> shared;  // the run, trained once for all the serve suites
   static inline std::filesystem::path run;
@@ -59,11 +67,12 @@ struct StudioFixture : ::testing::Test {
 
   std::string label() const { return studio->data_labels().front(); }
 
-  // Waits for a job to finish; its last status.
-  nlohmann::json wait_job(long id) {
+  // Waits for a job of `on` (the fixture's studio unless given) to finish; its last status.
+  nlohmann::json wait_job(long id) { return wait_job(*studio, id); }
+  static nlohmann::json wait_job(serve::Studio& on, long id) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     for (;;) {
-      const serve::Response r = studio->handle(get("/api/jobs/" + std::to_string(id)));
+      const serve::Response r = on.handle(get("/api/jobs/" + std::to_string(id)));
       EXPECT_EQ(r.status, 200) << r.body;
       const nlohmann::json j = r.json();
       const std::string state = j.value("state", "");

@@ -29,13 +29,6 @@ using StudioRequests = StudioFixture;
 using StudioGenerate = StudioFixture;
 using StudioSessions = StudioFixture;
 
-void expect_error(const serve::Response& r, int status, const std::string& words) {
-  EXPECT_EQ(r.status, status) << r.body;
-  const json j = r.json();
-  ASSERT_TRUE(j.is_object() && j.contains("error")) << r.body;
-  EXPECT_NE(j["error"].get<std::string>().find(words), std::string::npos) << j["error"];
-}
-
 TEST_F(StudioPaths, RefusesWhatLeadsOutsideTheDataFolders) {
   for (const std::string bad : {"../etc/passwd", "/etc/passwd", "cmu-dance/../cmu-dance/salsa/01.bvh",
                                 "cmu-dance/./salsa/01.bvh", "cmu-dance//salsa/01.bvh", "cmu-dance\\salsa", ""})
