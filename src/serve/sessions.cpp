@@ -159,13 +159,15 @@ Response Studio::continue_session(const Request& r, const Captures& c) {
   const fs::path dir = session_dir(name);
   const json body = parse_body(r.body);
   const generate::Settings settings = read_settings(body);
-  if (need_model().partner)  // continue_model would refuse it in the job: say so now
-    throw HttpError(400, fmt::format("session {}: {} is a partner model: it dances with a leader (/api/generate with "
-                                     "leader), it does not continue a session's phrases",
-                                     name, model_->run.filename().string()));
+  const bool partner = need_model().partner;
   auto lock = lock_session(name);
   {
     const generate::Session s = generate::load_session(dir);  // refuse now what would fail in the job
+    if (partner != (s.mode == generate::SessionMode::Duet))
+      throw HttpError(400, fmt::format("session {}: a {} session; {} is a {} model, which {}", name,
+                                       generate::to_string(s.mode), model_->run.filename().string(),
+                                       partner ? "partner" : "solo",
+                                       partner ? "dances duets (mode duet)" : "does not dance duets"));
     if (s.next_is_human())
       throw HttpError(409, fmt::format("session {}: the artist's {} comes next (add a phrase), not the model's", name,
                                        s.next_id()));

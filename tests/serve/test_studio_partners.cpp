@@ -137,11 +137,20 @@ TEST_F(StudioPartners, SoloAndPartnerModelsRefuseEachOthersRequestsNamingTheFiel
   const json done = wait_job(solo.json()["job"].get<long>());
   expect_error(studio->handle(get("/api/export", {{"job", std::to_string(done["id"].get<long>())}})), 400,
                "not a partner job");
-  // Sessions continue phrases: a partner model is refused before any job.
+  // A partner model's sessions are duets: the other modes are refused before any session is made.
+  expect_error(duet->handle(post("/api/sessions", json{{"name", "p"}, {"mode", "alternating"}, {"phrase", phrase}})),
+               400, "is a partner model");
   const serve::Response created =
-      duet->handle(post("/api/sessions", json{{"name", "p"}, {"mode", "alternating"}, {"phrase", phrase}}));
+      duet->handle(post("/api/sessions", json{{"name", "p"}, {"mode", "duet"}, {"phrase", phrase}}));
   ASSERT_EQ(created.status, 201) << created.body;
-  expect_error(duet->handle(post("/api/sessions/p/continue", json::object())), 400, "is a partner model");
+  const serve::Response continued = duet->handle(post("/api/sessions/p/continue", json{{"variations", 2}}));
+  ASSERT_EQ(continued.status, 202) << continued.body;
+  const json view = wait_job(*duet, continued.json()["job"].get<long>());
+  ASSERT_EQ(view.at("result").at("parts").size(), 2u) << view.dump();
+  EXPECT_EQ(view.at("result").at("parts")[1].at("frames"), view.at("result").at("parts")[0].at("frames"));
+  ASSERT_EQ(duet->handle(post("/api/sessions/p/add", json{{"phrase", phrase}})).status, 200);
+  // A solo model does not continue the duet.
+  expect_error(studio->handle(post("/api/sessions/p/continue", json::object())), 400, "a duet session");
 }
 
 TEST_F(StudioPartners, BadLeadersAndStartsAreRefusedBeforeAnyJob) {
