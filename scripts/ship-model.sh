@@ -14,12 +14,11 @@
 #                                coordinates, delta target, 1,500 steps); it breaks its skeleton within seconds
 #   scripts/ship-model.sh mse    models/cmu-dance-mse: the paper's Figure 3 baseline, an MSE LSTM
 #                                (world coordinates, 3x256, 1,500 steps), for scripts/quality.sh
-#   scripts/ship-model.sh duet   models/salsa-duet: a partner model (issue 16) for the salsa couples
-#                                (chor import --couples), started from a solo dancer trained on the
-#                                corpus above without the couples' held-out takes (so the duet
-#                                evaluation measures no dance it was trained on), then fine-tuned as a
-#                                partner (mirror, yaw, swap) and auto-conditioned; also trains baseline 1
-#                                (out/duet-deaf, the same leader zeroed) and writes out/duet-eval.json
+#   scripts/ship-model.sh duet   models/salsa-duet: the partner model of issue 16 for the CMU salsa
+#                                couples (chor import --couples; 3x256, m 8, root-relative; mirror, yaw
+#                                and swap augmentation; 3,000 steps, then 1,000 auto-conditioned), and
+#                                out/duet-zeroed, its baseline 1 (the leader zeroed), trained alike;
+#                                then chor eval --duet of the two, out/duet-eval.json
 #   scripts/ship-model.sh paper  models/cmu-dance-paper: the paper's plain setup at this machine's size
 #                                (world coordinates, absolute target, no augmentation, 3x256, m 8,
 #                                1,500 steps), for scripts/quality.sh
@@ -43,38 +42,19 @@ ship() {  # ship RUN NAME
   du -sh "models/$2"
 }
 
-# The solo corpus without the held-out takes' dancers: every salsa file that
-# the couple corpus trains on (its validation takes named in corpus.json).
-held_out_files() {
-  python3 -c 'import json, sys
-for c in json.load(open(sys.argv[1]))["clips"]:
-    if c["split"] == "validation": print(c["source"]["path"]); print(c["source"]["partner"])' "$1"
-}
-
+# The salsa couples' partner model and its baseline 1 (the same model, its
+# leader zeroed), each 3,000 steps from scratch, then 1,000 auto-conditioned.
 duet() {
   ./build/chor import --couples "$data/cmu-dance/salsa" --fps-in 60 -o "$out/couples" --force --quiet
-  mapfile -t held < <(held_out_files "$out/couples/corpus.json")
-  solo=()
-  for f in "$data"/cmu-dance/salsa/*.bvh; do
-    keep=1
-    for h in "${held[@]}"; do [ "$(realpath "$f")" = "$(realpath "$h")" ] && keep=0; done
-    [ $keep = 1 ] && solo+=("$f")
+  partner=(--partner --augment mirror,yaw,swap --force --quiet)
+  for input in observed zeroed; do
+    ./build/chor train "$out/couples" -o "$out/duet-$input-base" "${partner[@]}" --leader-input $input \
+      --steps 3000 --val-every 500
+    ./build/chor train "$out/couples" -o "$out/duet-$input" "${partner[@]}" --leader-input $input \
+      --init "$out/duet-$input-base" --auto-condition 4 --lr 3e-4 --steps 1000 --val-every 250
   done
-  ./build/chor import "${solo[@]}" "$data/cmu-dance/indian" "$data/cmu-dance/martial" \
-    --fps-in salsa=60 --fps 30 --skeleton kinect25 --val-fraction 0.1 -o "$out/duet-solo-corpus" --force --quiet
-  solo_model=("${model[@]}" --preset chor --target absolute --coords root-relative)
-  ./build/chor train "$out/duet-solo-corpus" -o "$out/duet-solo" --force --quiet "${solo_model[@]}" --augment none \
-    --steps 3000 --val-every 500
-  partner=("${solo_model[@]}" --partner --augment mirror,yaw,swap)
-  for who in listening deaf; do
-    input=observed; [ $who = deaf ] && input=zeroed
-    ./build/chor train "$out/couples" -o "$out/duet-$who-base" --force --quiet "${partner[@]}" --leader-input $input \
-      --init "$out/duet-solo" --lr 3e-4 --steps 2000 --val-every 500
-    ./build/chor train "$out/couples" -o "$out/duet-$who" --force --quiet "${partner[@]}" --leader-input $input \
-      --init "$out/duet-$who-base" --auto-condition 4 --lr 3e-4 --steps 1000 --val-every 250
-  done
-  ship "$out/duet-listening" salsa-duet
-  ./build/chor eval --duet --model models/salsa-duet --baseline "$out/duet-deaf" --corpus "$out/couples" \
+  ship "$out/duet-observed" salsa-duet
+  ./build/chor eval --duet --model models/salsa-duet --baseline "$out/duet-zeroed" --corpus "$out/couples" \
     --seconds 60 -o "$out/duet-eval.json"
 }
 

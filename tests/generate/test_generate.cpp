@@ -16,6 +16,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "generate/generate.hpp"
+#include "generate/partner.hpp"
 #include "motion/bones.hpp"
 #include "motion/bvh.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -92,6 +93,28 @@ TEST(ShippedModel, LoadsAndContinuesAHeldOutPhrase) {
   // (-41.4), where the run it was fine-tuned from reached -32.8 at 6,000 steps.
   EXPECT_LT(metrics["model"]["val_nll"].get<double>(), -30);
   EXPECT_LT(fs::file_size(run / "checkpoints" / "best" / "model.safetensors"), 20u << 20) << "at most ~20 MB";
+}
+
+// The duet model shipped beside it (issue 16) is a partner model under 20 MB
+// that dances a held-out leader's partner for the leader's whole length.
+TEST(ShippedModel, TheDuetModelDancesWithAHeldOutLeader) {
+  const fs::path run = fs::path(CHOR_SOURCE_DIR) / "models" / "salsa-duet";
+  const Model model = load_run(run);
+  EXPECT_TRUE(model.partner);
+  EXPECT_FALSE(model.leader_zeroed);
+  EXPECT_EQ(read_json_file(run / "config.json").at("kind"), "partner");
+  EXPECT_LT(fs::file_size(run / "checkpoints" / "best" / "model.safetensors"), 20u << 20) << "at most 20 MB";
+  ImportOptions sixty;  // CMU's salsa files say 120 fps; they hold 60
+  sixty.fps_in = {parse_fps_override("60")};
+  const Clip leader = read_prime(model, test::shared_data("cmu-dance/salsa/02.bvh"), {0, 240}, sixty);
+  ASSERT_EQ(leader.frames(), 120u);
+  const std::vector<Clip> partners = generate::partners(model, leader, facing_start(leader, 30), {.variations = 2});
+  ASSERT_EQ(partners.size(), 2u);
+  for (const Clip& p : partners) {
+    ASSERT_EQ(p.frames(), leader.frames());
+    for (float v : p.positions) ASSERT_TRUE(std::isfinite(v));
+  }
+  EXPECT_NE(partners[0].positions, partners[1].positions);
 }
 
 // What a minute of generated dance looks like, frame by frame.
