@@ -171,10 +171,18 @@ function showDuet(result, job, title) {
 
 function frameCount() { return viewer.clip ? viewer.clip.frames : 0; }
 
+// A frame set by hand is drawn now, not at the next animation frame, which a
+// busy or hidden page may hold back.
 function setFrame(frame) {
   if (!viewer.clip) return;
   state.time = frame / viewer.clip.fps;
   updateTransport();
+  renderViews();
+}
+
+function renderViews() {
+  viewer.render();
+  for (const r of state.results) r.view.render();
 }
 
 function updateTransport() {
@@ -196,8 +204,7 @@ function tick(now) {
   last = now;
   if (state.playing) state.time += dt;
   updateTransport();
-  viewer.render();
-  for (const r of state.results) r.view.render();
+  renderViews();
   requestAnimationFrame(tick);
 }
 

@@ -137,16 +137,24 @@ async function checkDuet(page, errors) {
   if (before.figures.map((f) => f.visible).join() !== 'true,true,false') fail('partner 1 alone is not shown beside the leader');
   // Colours: COLORS[0] the leader, COLORS[1] and COLORS[2] the partners (app.js).
   const colours = [0x7fd1ff, 0xffb36b, 0x9be38a];
-  const first = await pixels(page, '#results .result.duet canvas');
-  await page.waitForTimeout(700);
-  const second = await pixels(page, '#results .result.duet canvas');
-  const after = await duet();
-  const [leader, one, two] = colourCounts(first, colours);
-  console.log(`duet view: leader ${leader}, partner 1 ${one}, partner 2 ${two} pixels; frame ${before.frame} -> ${after.frame}, ${changed(first, second)} pixels changed in 0.7 s`);
+  await page.waitForFunction((f) => window.chorStudio.duet()[0].frame !== f, before.frame, { timeout: 30000 })
+    .catch(() => fail('the duet does not play'));
+  // Paused on two frames a second and a half apart (the scrubber pauses; the
+  // viewer shows 03.bvh at 60 fps, the duet is at 30): the figures move. Set
+  // frames, not a wait, so a slow page cannot show one frame twice.
+  const at = async (viewerFrame) => {
+    await page.locator('#scrub').evaluate((el, f) => { el.value = f; el.dispatchEvent(new Event('input')); }, viewerFrame);
+    await page.waitForTimeout(300);
+    return { shot: await pixels(page, '#results .result.duet canvas'), frame: (await duet()).frame };
+  };
+  const first = await at(30), second = await at(120);
+  const [leader, one, two] = colourCounts(first.shot, colours);
+  console.log(`duet view: leader ${leader}, partner 1 ${one}, partner 2 ${two} pixels; frame ${first.frame} -> ${second.frame}, ${changed(first.shot, second.shot)} pixels changed`);
   if (leader < 30 || one < 30) fail('the leader and partner 1 are not both drawn in their colours');
   if (two > 5) fail('partner 2 is drawn while partner 1 alone is shown');
-  if (after.frame === before.frame) fail('the duet does not play');
-  if (changed(first, second) < 50) fail('the duet\'s figures do not move between frames');
+  if (first.frame !== 15 || second.frame !== 60) fail(`the scrubber put the duet at frames ${first.frame} and ${second.frame}, not 15 and 60`);
+  if (changed(first.shot, second.shot) < 50) fail('the duet\'s figures do not move between frames');
+  await page.locator('#play').click();  // playing again, as the checks below expect
   await page.locator('#results .result.duet button', { hasText: 'partner 2' }).click();
   await page.waitForTimeout(300);
   const switched = colourCounts(await pixels(page, '#results .result.duet canvas'), colours);
