@@ -95,16 +95,20 @@ void commit(Session& s, Part part) {
 
 const char* kind_of(const Model& model) { return model.partner ? "partner" : "solo"; }
 
-void check_model(const Session& s, const Model& model) {
+}  // namespace
+
+void check_session_model(const Session& s, const Model& model) {
   if (model.fps != s.fps || model.skeleton.size() != s.joints)
     throw InputError(s.manifest().string(), 0, "model.run",
                      fmt::format("{} makes {} joints at {:g} fps; the session holds {} at {:g}", model.run.string(),
                                  model.skeleton.size(), model.fps, s.joints, s.fps));
-  if (model.partner != (s.mode == SessionMode::Duet))  // the run was retrained as the other kind
+  if (model.partner != (s.mode == SessionMode::Duet))  // another model, or the run retrained as the other kind
     throw InputError(s.manifest().string(), 0, "model.run",
-                     fmt::format("{} is now a {} model; a {} session needs a {} one", model.run.string(),
+                     fmt::format("{} is a {} model; a {} session needs a {} one", model.run.string(),
                                  kind_of(model), to_string(s.mode), model.partner ? "solo" : "partner"));
 }
+
+namespace {
 
 // A partner model dances duets only, and duets need one.
 void check_mode_for(const Model& model, SessionMode mode) {
@@ -305,7 +309,7 @@ Session create_session(const fs::path& dir, const Model& model, SessionMode mode
 
 Model load_session_model(const Session& s) {
   Model model = load_run(s.run, s.checkpoint);
-  check_model(s, model);
+  check_session_model(s, model);
   return model;
 }
 
@@ -313,7 +317,7 @@ void add_human(Session& s, const Model& model, const PhraseSource& phrase) {
   if (!s.next_is_human())
     throw ParameterError(fmt::format("{}: the model's {} comes next (chor session continue), not the artist's",
                                      s.dir.string(), s.next_id()));
-  check_model(s, model);
+  check_session_model(s, model);
   append_human(s, read_prime(model, phrase.file, phrase.range, import_options(phrase)), phrase);
 }
 
@@ -326,7 +330,7 @@ void continue_model(Session& s, const Model& model, const Settings& asked, const
   if (s.next_is_human())
     throw ParameterError(fmt::format("{}: the artist's {} comes next (chor session add), not the model's",
                                      s.dir.string(), s.next_id()));
-  check_model(s, model);
+  check_session_model(s, model);
   const std::vector<std::size_t> primers = primer_indices(s.mode, s.parts.size());
   const Clip prime = prime_of(s, primers);
   Part p;
@@ -428,7 +432,7 @@ std::optional<ExportedClip> export_couple(const Session& s, const std::vector<Ex
 }
 
 std::vector<ReplayResult> replay_session(const Session& s, const Model& model) {
-  check_model(s, model);
+  check_session_model(s, model);
   std::vector<ReplayResult> results;
   const std::string fingerprint = parameters_fingerprint(model);  // hashes every weight: once a replay
   for (std::size_t i = 0; i < s.parts.size(); ++i) {

@@ -116,7 +116,12 @@ Session create_session(const std::filesystem::path& dir, const Model& model, Ses
 // session.json and the field for anything that does not hold together.
 Session load_session(const std::filesystem::path& dir);
 
-// The session's model, checked against the session's rate and skeleton.
+// InputError naming session.json's model.run unless `model` makes the
+// session's rate and skeleton, and is of its kind (a partner model for a duet,
+// a solo model for the other modes).
+void check_session_model(const Session& session, const Model& model);
+
+// The session's model, checked against the session's rate, skeleton and kind.
 Model load_session_model(const Session& session);
 
 // The artist's next phrase (the session must be waiting for one).

@@ -159,15 +159,11 @@ Response Studio::continue_session(const Request& r, const Captures& c) {
   const fs::path dir = session_dir(name);
   const json body = parse_body(r.body);
   const generate::Settings settings = read_settings(body);
-  const bool partner = need_model().partner;
+  const generate::Model& model = need_model();
   auto lock = lock_session(name);
   {
     const generate::Session s = generate::load_session(dir);  // refuse now what would fail in the job
-    if (partner != (s.mode == generate::SessionMode::Duet))
-      throw HttpError(400, fmt::format("session {}: a {} session; {} is a {} model, which {}", name,
-                                       generate::to_string(s.mode), model_->run.filename().string(),
-                                       partner ? "partner" : "solo",
-                                       partner ? "dances duets (mode duet)" : "does not dance duets"));
+    generate::check_session_model(s, model);
     if (s.next_is_human())
       throw HttpError(409, fmt::format("session {}: the artist's {} comes next (add a phrase), not the model's", name,
                                        s.next_id()));

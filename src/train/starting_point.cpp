@@ -98,7 +98,7 @@ std::vector<float> partner_from_solo(const nn::ModelLayout& ours, const nn::Mode
   std::vector<float> params(ours.parameters, 0.f);
   for (const nn::TensorInfo& t : ours.tensors) {
     const nn::TensorInfo* from = solo.find(t.name);
-    if (!from) throw std::logic_error("transplanted: the solo model has no " + t.name);
+    if (!from) throw std::logic_error("partner_from_solo: the solo model has no " + t.name);
     const std::size_t rows = t.shape[0], cols = t.size / rows, from_cols = from->size / rows;
     for (std::size_t r = 0; r < rows; ++r)
       std::copy_n(solo_params.begin() + static_cast<std::ptrdiff_t>(from->offset + r * from_cols), from_cols,
