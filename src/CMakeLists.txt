@@ -9,6 +9,7 @@ add_library(chor_motion OBJECT
   common/safetensors.cpp
   motion/skeleton.cpp
   motion/bones.cpp
+  motion/foot_plant.cpp
   motion/pose.cpp
   motion/coordinates.cpp
   motion/clip.cpp

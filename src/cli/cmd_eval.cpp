@@ -253,7 +253,8 @@ void print_duet(const eval::DuetReport& r) {
 void run_duet(const EvalArgs& a) {
   if (!a.paper.empty()) throw ParameterError("--paper: the paper's setup is a solo model; not with --duet");
   const eval::Settings& s = a.settings;
-  const eval::DuetSettings d{s.variations, s.seed, a.start_seconds, s.seconds, s.checkpoint, s.rigid, s.sampling};
+  const eval::DuetSettings d{s.variations, s.seed, a.start_seconds, s.seconds,
+                            s.checkpoint, s.rigid, s.plant_feet, s.sampling};
   std::optional<fs::path> zeroed;
   if (!a.baseline.empty()) zeroed = a.baseline;
   const eval::DuetReport report = eval::evaluate_duet(a.model, zeroed, a.corpus, d);
@@ -301,7 +302,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--seconds", s.seconds, "Seconds generated after each prime")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations of each prime")->capture_default_str();
   // The MDN model and the MSE LSTM sample as chor generate does (constant velocity is not sampled).
-  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
+  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
   cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
   cmd->add_option("-o,--output", a->output, "JSON file to write the report to");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress lines on stderr");

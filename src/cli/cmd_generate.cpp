@@ -59,6 +59,7 @@ json provenance(const GenerateArgs& a, const generate::Model& model, const Prime
           {"include_prime", s.include_prime},
           {"hold_bones", s.hold_bones},
           {"rigid", s.rigid},
+          {"plant_feet", s.plant_feet},
           {"precision", generate::precision_used(model, s.bf16)}};
 }
 
@@ -101,8 +102,7 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
   checked.frames = 1;  // a stream may be endless; the other settings are checked as for files
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
-  generate::Generator generator(model, prime, a.settings.variations, a.settings.seed, a.settings.sampling,
-                                a.settings.bf16, a.settings.hold_bones, a.settings.rigid, leader);
+  generate::Generator generator(model, prime, a.settings, leader);
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
@@ -257,7 +257,7 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--frames", s.frames, "Frames to generate (with --stream, 0: until stopped)")->capture_default_str();
   cmd->add_option("--variations", s.variations, "Continuations to generate")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();
-  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
+  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");

@@ -261,7 +261,7 @@ void add_session_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--variations", s.variations, "Variations to choose from")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling")->capture_default_str();
-  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones);
+  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products (AVX512_BF16 CPUs)");
   cmd->add_option("--osc", c->osc,
                   "Then play the part's variations as OSC over UDP to HOST:PORT, at the session's rate "

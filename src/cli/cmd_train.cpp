@@ -29,6 +29,7 @@ struct TrainArgs {
   std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn", coords = "world";
   std::string augment = "none", mirror_map, preset = "chor";
   std::string leader = "a", leader_input = "observed";  // a partner model's roles (--partner)
+  std::string follower_root = "integrated";              // and where its floor position comes from
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -119,12 +120,13 @@ void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
 void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConfig& config) {
   config.leader = a.leader == "b" ? 1 : 0;
   config.leader_zeroed = a.leader_input == "zeroed";
+  config.root_from_leader = a.follower_root == "leader";
   if (!config.partner) {
     config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
     return;
   }
   const Skeleton body = train::partner_body(corpus, a.corpus);
-  config.model.input = FrameCodec(config.coords, body, a.corpus).width();
+  config.model.input = train::own_width(FrameCodec(config.coords, body, a.corpus), config.root_from_leader);
   config.model.condition = static_cast<int>(body.size() * 3);
 }
 
@@ -279,6 +281,12 @@ void add_partner_options(CLI::App* cmd, TrainArgs& a) {
                   "With --partner: observed, or zeroed (baseline 1: the model never hears the leader)")
       ->capture_default_str()
       ->check(CLI::IsMember({"observed", "zeroed"}));
+  cmd->add_option("--follower-root", a.follower_root,
+                  "With --partner: where the follower's floor position comes from: integrated from its own velocity, "
+                  "as a solo dancer's, or its offset from the leader's root (leader: it cannot drift away; with "
+                  "--leader-input zeroed the offset is from the leader's first position)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"integrated", "leader"}));
 }
 
 // How often to validate, checkpoint and log; the seed; the data-parallel buckets.

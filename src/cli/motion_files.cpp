@@ -32,8 +32,9 @@ PrimeSpec parse_prime(const std::string& text, const std::string& flag) {
   return spec;
 }
 
-void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones) {
+void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones, bool& plant_feet) {
   rigid = generate::kDefaultRigid;
+  plant_feet = generate::kDefaultPlantFeet;
   sampling = generate::verb_sampling();
   cmd->add_option("--temperature", sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
       ->capture_default_str();
@@ -63,6 +64,11 @@ void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& r
                 "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "
                 "before the network reads it, so neither bones nor pelvis and shoulders stretch (default; --no-rigid: "
                 "the network reads its raw samples, the paper's)");
+  cmd->add_flag("--plant-feet,!--no-plant-feet", plant_feet,
+                "Move every generated frame over the floor by what its feet on the floor slid, before the network "
+                "reads it: the dancer travels by its stance foot, and planted feet do not skate (not for a rotations "
+                "model)")
+      ->capture_default_str();
   cmd->add_flag("--hold-bones", hold_bones,
                 "Put every generated frame back on the prime's bone lengths before the network reads it");
 }

@@ -27,7 +27,7 @@ PrimeSpec parse_prime(const std::string& text, const std::string& flag = "--prim
 // --temperature, --sigma-scale, --noise-frames, --most-likely, --rigid /
 // --no-rigid and --hold-bones, set first to the verbs' defaults
 // (generate::kDefaultRigid, generate::verb_sampling()).
-void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones);
+void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones, bool& plant_feet);
 
 // "bvh,csv,npy" -> the set; csv needs a kinect25 skeleton (`owner` names
 // what is on `skeleton` in the error).

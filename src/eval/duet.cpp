@@ -107,6 +107,7 @@ std::vector<std::pair<Clip, Clip>> danced(const generate::Model& model, const st
     g.seed = s.seed + i;
     g.sampling = s.sampling;
     g.rigid = s.rigid;
+    g.plant_feet = s.plant_feet;
     for (Clip& p : generate::partners(model, takes[i].leader, takes[i].start, g)) couples.emplace_back(takes[i].leader, p);
   }
   return couples;

@@ -25,6 +25,7 @@ struct DuetSettings {
   double max_seconds = 120;     // of each take, from its start
   std::string checkpoint = "best";
   bool rigid = true;            // the networks generate with --rigid
+  bool plant_feet = false;      // ... and --plant-feet
   nn::SamplingControls sampling{};
   void validate() const;        // ParameterError naming the option
 };

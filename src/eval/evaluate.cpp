@@ -144,7 +144,7 @@ std::vector<Prime> pick_primes(const Corpus& corpus, const Settings& s, std::siz
 
 generate::Settings generation_settings(const Settings& s, long frames, std::uint64_t seed) {
   return {.frames = frames, .variations = s.variations, .seed = seed, .sampling = s.sampling,
-          .hold_bones = s.hold_bones, .rigid = s.rigid};
+          .hold_bones = s.hold_bones, .rigid = s.rigid, .plant_feet = s.plant_feet};
 }
 
 Generated generate_from(const generate::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames) {
@@ -370,7 +370,7 @@ void add_comparisons(Measurer& m, const Loaded& l, const std::vector<Clip>& prim
   // The paper samples the mixture as it is: no temperature, widths as learned, independent draws, no projection.
   Settings plain = s;
   plain.sampling = {};
-  plain.rigid = plain.hold_bones = false;
+  plain.rigid = plain.hold_bones = plain.plant_feet = false;
   add_network(m, "paper", network_label(*l.paper, "paper's setup", "paper's setup (MSE head)"), *l.paper, l.corpus,
               primes, plain, frames);
   if (l.paper->coords != Coordinates::World)
@@ -578,7 +578,8 @@ json to_json(const Report& r) {
             {"seed", s.seed},
             {"sampling", generate::sampling_to_json(s.sampling)},
             {"hold_bones", s.hold_bones},
-            {"rigid", s.rigid}}},
+            {"rigid", s.rigid},
+            {"plant_feet", s.plant_feet}}},
           {"primes", primes},
           {"reference", to_json(r.reference)},
           {"methods", methods},

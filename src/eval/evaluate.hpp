@@ -31,6 +31,7 @@ struct Settings {
   std::string checkpoint = "best";
   bool hold_bones = false;   // the networks (model, MSE baseline) generate with --hold-bones
   bool rigid = false;        // ... with --rigid
+  bool plant_feet = false;   // ... with --plant-feet
   nn::SamplingControls sampling{};  // the networks' sampling (chor generate's --temperature, --sigma-scale, --most-likely)
   void validate() const;  // ParameterError naming the option
 };

@@ -270,20 +270,6 @@ double mean_jerk(const ClipSet& clips) {
 
 // ---------------------------------------------------------------- foot skating
 
-std::vector<int> foot_joints(const Skeleton& skeleton) {
-  std::vector<int> feet;
-  for (std::size_t j = 0; j < skeleton.size(); ++j) {
-    std::string name = skeleton.names[j];
-    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return std::tolower(ch); });
-    for (const char* part : {"foot", "toe", "ankle"})
-      if (name.find(part) != std::string::npos) {
-        feet.push_back(static_cast<int>(j));
-        break;
-      }
-  }
-  return feet;
-}
-
 FootContact floor_contact(const ClipSet& clips, const std::vector<int>& joints, std::size_t max_frames) {
   FootContact f;
   f.joints = joints;

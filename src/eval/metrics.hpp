@@ -12,6 +12,7 @@
 
 #include "motion/clip.hpp"
 #include "motion/corpus.hpp"
+#include "motion/foot_plant.hpp"
 
 namespace chor::eval {
 
@@ -116,10 +117,6 @@ double mean_jerk(const ClipSet& clips);
 
 // ---------------------------------------------------------------- foot skating
 
-// Joints whose names hold "foot", "toe" or "ankle" (any case): FootLeft,
-// FootRight, AnkleLeft, AnkleRight on Kinect25; lFoot, rFoot and their End
-// Sites on the CMU skeleton.
-std::vector<int> foot_joints(const Skeleton& skeleton);
 
 struct FootContact {
   std::vector<int> joints;

@@ -73,6 +73,7 @@ void partner_of_config(const json& config, const std::string& file, Model& m) {
   m.partner = train.partner;
   m.leader_zeroed = train.leader_zeroed;
   m.leader = train.leader;
+  m.root_from_leader = train.root_from_leader;
   const int condition = m.network.layout.config.condition;
   if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
     throw InputError(file, 0, "train.model.condition",
@@ -105,10 +106,12 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   // load_model has parsed train.coordinates (InputError naming it when unknown).
   m.coords = *parse_coordinates(json_field<json>(config, "train", file).value("coordinates", "world"));
   const FrameCodec codec(m.coords, m.skeleton, file);
-  if (values != static_cast<std::size_t>(codec.width()))
+  partner_of_config(config, file, m);
+  const int own = train::own_width(codec, m.root_from_leader);
+  if (values != static_cast<std::size_t>(own))
     throw InputError(file, 0, "skeleton",
                      fmt::format("has {} joints, whose {} frames hold {} values; the model reads {} a frame",
-                                 m.skeleton.size(), to_string(m.coords), codec.width(), values));
+                                 m.skeleton.size(), to_string(m.coords), own, values));
   m.root = codec.root();
   const json normalization = json_field<json>(config, "normalization", file);
   m.normalization.mean = float_list(normalization, "mean", reads, file);
@@ -116,7 +119,6 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   for (float s : m.normalization.std)
     if (!(s > 0)) throw InputError(file, 0, "normalization.std", "holds a value that is not positive");
   m.stiff_joints = stiff_joints_of(config, m.skeleton, file);
-  partner_of_config(config, file, m);
   return m;
 }
 
@@ -254,14 +256,15 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
   return mix(mix(seed) + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(variation + 1));
 }
 
-Generator::Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-                     const nn::SamplingControls& sampling, bool bf16, bool hold_bones, bool rigid, const Clip* leader)
-    : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()), sampling_(sampling),
-      sigma_scale_(sampling.sigma_scale),
-      streams_(streams), width_(model.network.layout.config.input),
-      values_(static_cast<int>(model.skeleton.size() * 3)), read_(model.network.layout.config.read_width()),
-      leader_(leader), prime_frames_(prime.frames()),
-      packed_(model.network.layout, model.network.params.data(), precision_asked(bf16)) {
+Generator::Generator(const Model& model, const Clip& prime, const Settings& settings, const Clip* leader)
+    : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()),
+      sampling_(settings.sampling), sigma_scale_(settings.sampling.sigma_scale), streams_(settings.variations),
+      width_(model.network.layout.config.input), values_(static_cast<int>(model.skeleton.size() * 3)),
+      read_(model.network.layout.config.read_width()), leader_(leader), prime_frames_(prime.frames()),
+      packed_(model.network.layout, model.network.params.data(), precision_asked(settings.bf16)) {
+  const int streams = settings.variations;
+  const std::uint64_t seed = settings.seed;
+  const nn::SamplingControls& sampling = settings.sampling;
   if (streams < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
@@ -284,13 +287,18 @@ Generator::Generator(const Model& model, const Clip& prime, int streams, std::ui
   // Decoded rotation frames are on the prime's body already: holding them to
   // its bone lengths, or solving them onto its rigid body, would change nothing.
   const bool positions = model.coords != Coordinates::Rotations;
-  if (hold_bones && positions) {
+  const float* last = prime.positions.data() + (prime.frames() - 1) * values_;
+  if (settings.hold_bones && positions) {
     bones_.emplace(model.skeleton, median_bone_lengths(prime));
-    repeat_rows(prime.positions.data() + (prime.frames() - 1) * values_, values_, streams_, held_);
+    repeat_rows(last, values_, streams_, held_);
   }
-  if (rigid && positions)
+  if (settings.rigid && positions)
     rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime),
                    model.stiff_joints.empty() ? stiff_joints(prime) : model.stiff_joints);
+  if (settings.plant_feet && positions) {
+    plants_.assign(static_cast<std::size_t>(streams_), FootPlant(prime));
+    repeat_rows(last, values_, streams_, planted_);
+  }
   prime_network(prime);
 }
 
@@ -301,11 +309,14 @@ void Generator::prime_network(const Clip& prime) {
   const auto& spread = model_.normalization.std;
   const int frames = static_cast<int>(prime.frames());
   const std::vector<float> own = codec_.encode_clip(prime);
+  const std::size_t c = static_cast<std::size_t>(codec_.width());
   std::vector<float> x(static_cast<std::size_t>(frames) * read_);
   for (int t = 0; t < frames; ++t) {
     float* row = x.data() + static_cast<std::size_t>(t) * read_;
-    std::copy_n(own.data() + static_cast<std::size_t>(t) * width_, width_, row);
-    if (leader_) read_leader(static_cast<std::size_t>(t) + 1, prime.frame(t), row);
+    std::copy_n(own.data() + static_cast<std::size_t>(t) * c, c, row);
+    if (!leader_) continue;
+    read_leader(static_cast<std::size_t>(t) + 1, prime.frame(t), row);
+    if (model_.root_from_leader) train::floor_offset(prime.frame(t) + 3 * codec_.root(), anchor(t), row + c);
   }
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % read_]) / spread[i % read_];
   nn::ModelWorkspace<float> ws;
@@ -328,6 +339,29 @@ void Generator::read_leader(std::size_t t, const float* follower, float* row) co
   float* seen = row + width_;
   if (model_.leader_zeroed) std::fill(seen, row + read_, 0.f);
   else train::leader_as_seen(*view_, leader_->frame(t), follower, seen);
+}
+
+// The network reads the frame as settled, so its next step starts on the skeleton and the floor.
+bool Generator::settle(int b, float* out) {
+  if (bones_) {
+    float* previous = held_.data() + static_cast<std::size_t>(b) * values_;
+    bones_->hold(out, previous);
+    std::copy(out, out + values_, previous);
+  }
+  if (rigid_) {
+    rigid_->solve(out);
+    rigid_->solved_frame(out);
+  }
+  if (!plants_.empty()) {
+    float* previous = planted_.data() + static_cast<std::size_t>(b) * values_;
+    plants_[static_cast<std::size_t>(b)].plant(previous, out);
+    std::copy(out, out + values_, previous);
+  }
+  return bones_ || rigid_ || !plants_.empty();
+}
+
+const float* Generator::anchor(std::size_t t) const {
+  return train::anchor_of(*leader_, t, model_.leader_zeroed);
 }
 
 long Generator::frames_left() const {
@@ -364,20 +398,15 @@ const std::vector<float>& Generator::next() {
     }
     StreamState& stream = streams_state_[b];
     const StreamState before = stream;
+    const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_);  // the frame this draw is
+    const int c = codec_.width();
+    if (model_.root_from_leader) train::pull_to_offset(codec_.root(), before.root, anchor(now), f + c, f);
     codec_.decode(f, body_, stream, out);
-    if (bones_) {
-      // The network reads the frame as held, so its next step starts on the skeleton.
-      float* previous = held_.data() + static_cast<std::size_t>(b) * values_;
-      bones_->hold(out, previous);
-      std::copy(out, out + values_, previous);
-    }
-    if (rigid_) {
-      rigid_->solve(out);
-      rigid_->solved_frame(out);
-    }
-    if (bones_ || rigid_) {
+    // A follower placed from its leader reads where the pull put it.
+    if (settle(b, out) || model_.root_from_leader) {
       stream = before;
       codec_.encode(out, stream, f);
+      if (model_.root_from_leader) train::floor_offset(out + 3 * codec_.root(), anchor(now), f + c);
       for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
     // The leader's next frame, from where this frame put the follower (none after the leader's last).
@@ -425,8 +454,7 @@ std::vector<Clip> continuations(const Model& model, const Clip& prime, const Set
     throw ParameterError(fmt::format("{} is a partner model: it dances with a leader (--partner-of FILE), it does not "
                                      "continue a phrase (--prime)",
                                      model.run.string()));
-  Generator generator(model, prime, settings.variations, settings.seed, settings.sampling, settings.bf16,
-                      settings.hold_bones, settings.rigid);
+  Generator generator(model, prime, settings);
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips = generated_clips(model, prime.name + "-var", settings.variations,
                                             settings.include_prime ? &prime : nullptr, frames);

@@ -14,6 +14,7 @@
 
 #include "motion/bones.hpp"
 #include "motion/clip.hpp"
+#include "motion/foot_plant.hpp"
 #include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
@@ -45,6 +46,7 @@ struct Model {
   bool partner = false;
   bool leader_zeroed = false;
   int leader = 0;  // which dancer of a couple corpus's takes led in training (0: A)
+  bool root_from_leader = false;  // its root's floor offset from the leader, not its velocity (TrainConfig)
 };
 
 // Throws InputError naming the file and field when the run is unreadable.
@@ -85,6 +87,8 @@ Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
 // from 12x real dance's to under 2x and foot skating from 3x to below real
 // dance's (README, Quality).
 constexpr bool kDefaultRigid = true;
+// Nor slide their planted feet (Settings::plant_feet): the verbs plant them unless told --no-plant-feet.
+constexpr bool kDefaultPlantFeet = false;
 constexpr double kDefaultNoiseFrames = 12;
 
 // Widths over time: "SECONDS:FACTOR,...[,repeat]" (for example
@@ -117,6 +121,8 @@ struct Settings {
   bool rigid = false;             // put every generated frame on the prime's rigid body (rotations solved, then
                                   // forward kinematics) before feeding it back: bones and girdles cannot stretch.
                                   // Both are no-ops for a rotations model, whose frames are on that body already.
+  bool plant_feet = false;        // move every generated frame over the floor so that feet on the floor do not
+                                  // slide (motion/foot_plant.hpp) before feeding it back; not for a rotations model
   void validate() const;          // ParameterError naming the option
 };
 
@@ -145,9 +151,8 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 // with one, or a leader not longer than the prime.
 class Generator {
  public:
-  Generator(const Model& model, const Clip& prime, int streams, std::uint64_t seed,
-            const nn::SamplingControls& sampling, bool bf16 = false, bool hold_bones = false, bool rigid = false,
-            const Clip* leader = nullptr);
+  // Streams: settings.variations, drawn from settings.seed; settings.frames and include_prime are the caller's.
+  Generator(const Model& model, const Clip& prime, const Settings& settings, const Clip* leader = nullptr);
 
   // The next frame of every stream, [streams][joints * 3] in metres.
   const std::vector<float>& next();
@@ -161,6 +166,11 @@ class Generator {
   void prime_network(const Clip& prime);
   // A partner's frame reads the leader's frame `t` as the follower at `follower` (positions) sees it.
   void read_leader(std::size_t t, const float* follower, float* row) const;
+  // What a follower placed from its leader stands relative to in frame t (train::anchor_of).
+  const float* anchor(std::size_t t) const;
+  // Stream b's decoded frame `out` held to the bones, the rigid body and the
+  // floor as asked; false when none is, so the sample stands as drawn.
+  bool settle(int b, float* out);
 
   const Model& model_;
   FrameCodec codec_;               // the model's frames, both ways
@@ -185,6 +195,8 @@ class Generator {
   std::vector<float> held_;        // [streams, values] the frames before, held to the bones
   std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
   std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths, its stiff joints
+  std::vector<FootPlant> plants_;    // with plant_feet, per stream: its feet and the floor under them
+  std::vector<float> planted_;       // [streams, values] the frames before, as the network read them
   long generated_ = 0;
 };
 

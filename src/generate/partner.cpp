@@ -81,8 +81,7 @@ std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& s
   Settings checked = settings;
   checked.frames = static_cast<long>(leader.frames() - start.frames());
   checked.validate();
-  Generator generator(model, start, settings.variations, settings.seed, settings.sampling, settings.bf16,
-                      settings.hold_bones, settings.rigid, &leader);
+  Generator generator(model, start, settings, &leader);
   std::vector<Clip> clips =
       generated_clips(model, leader.name + "-partner", settings.variations, &start, leader.frames());
   generate_into(generator, checked.frames, clips, progress);

@@ -48,6 +48,7 @@ json generation_to_json(const GenerationRecord& g) {
           {"bf16", s.bf16},
           {"hold_bones", s.hold_bones},
           {"rigid", s.rigid},
+          {"plant_feet", s.plant_feet},
           {"compute", {{"threads", g.threads}, {"precision", g.precision}, {"kernels", g.kernels}}}};
 }
 
@@ -153,6 +154,7 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
   s.bf16 = r.get<bool>(j, path, "bf16");
   s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
   s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");
+  s.plant_feet = j.contains("plant_feet") && r.get<bool>(j, path, "plant_feet");  // sessions before it: off
   try {
     s.validate();
   } catch (const ParameterError& e) {

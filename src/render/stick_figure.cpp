@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "eval/metrics.hpp"
+#include "motion/foot_plant.hpp"
 
 namespace chor::render {
 
@@ -136,7 +136,7 @@ Floor floor_under(const Scene& scene) {
   f.y = box.min[1];
   bool any_foot = false;
   for (const StickFigure& fig : scene.figures)
-    for (int j : eval::foot_joints(fig.clip.skeleton))
+    for (int j : foot_joints(fig.clip.skeleton))
       for (std::size_t t = 0; t < fig.clip.frames(); ++t) {
         const double y = fig.clip.frame(t)[j * 3 + 1];
         f.y = any_foot ? std::min(f.y, y) : y;

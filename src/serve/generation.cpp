@@ -91,6 +91,7 @@ generate::Settings Studio::read_settings(const json& body) const {
     s.sampling.sigma_repeat = asked.repeat;
   }
   s.rigid = bool_field(body, "rigid", generate::kDefaultRigid);
+  s.plant_feet = bool_field(body, "plant_feet", generate::kDefaultPlantFeet);
   s.validate();
   return s;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -33,6 +34,28 @@ void leader_as_seen(const Viewpoint& view, const float* leader, const float* fol
   }
 }
 
+const float* anchor_of(const Clip& leader, std::size_t t, bool leader_zeroed) {
+  return leader.frame(leader_zeroed ? 0 : t) + 3 * root_joint(leader.skeleton);
+}
+
+int own_width(const FrameCodec& codec, bool root_from_leader) {
+  return codec.width() + (root_from_leader ? kOffsetValues : 0);
+}
+
+void floor_offset(const float* root, const float* anchor, float* offset) {
+  offset[0] = root[0] - anchor[0];
+  offset[1] = root[2] - anchor[2];
+}
+
+void pull_to_offset(int root_index, const Vec3& previous_root, const float* anchor, const float* offset,
+                    float* model_frame) {
+  float* v = model_frame + 3 * root_index;
+  for (int axis : {0, 2}) {
+    const double to_offset = anchor[axis] + offset[axis / 2] - previous_root[axis];
+    v[axis] = static_cast<float>((1 - kLeaderPull) * v[axis] + kLeaderPull * to_offset);
+  }
+}
+
 std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, PartnerRoles roles,
                                 const std::string& where) {
   const std::size_t n = couple.frames();
@@ -40,12 +63,15 @@ std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, Par
   const Clip leader = dancer_of(couple, roles.leader), follower = dancer_of(couple, 1 - roles.leader);
   const std::vector<float> own = codec.encode_clip(follower);
   const std::size_t c = static_cast<std::size_t>(codec.width()), k = 3 * follower.joints();
+  const std::size_t w = static_cast<std::size_t>(own_width(codec, roles.root_from_leader));
   const Viewpoint view = viewpoint_of(follower.skeleton, where);
-  std::vector<float> rows((n - 1) * (c + k), 0.f);
+  std::vector<float> rows((n - 1) * (w + k), 0.f);
   for (std::size_t t = 0; t + 1 < n; ++t) {
-    float* row = rows.data() + t * (c + k);
+    float* row = rows.data() + t * (w + k);
     std::copy_n(own.data() + t * c, c, row);
-    if (!roles.leader_zeroed) leader_as_seen(view, leader.frame(t + 1), follower.frame(t), row + c);
+    if (roles.root_from_leader)
+      floor_offset(follower.frame(t) + 3 * codec.root(), anchor_of(leader, t, roles.leader_zeroed), row + c);
+    if (!roles.leader_zeroed) leader_as_seen(view, leader.frame(t + 1), follower.frame(t), row + w);
   }
   return rows;
 }
@@ -60,9 +86,11 @@ Skeleton partner_body(const Corpus& couples, const std::string& corpus_path) {
 ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
                            const std::string& corpus_path) {
   const FrameCodec codec(coords, partner_body(couples, corpus_path), corpus_path);
+  if (roles.root_from_leader && coords != Coordinates::RootRelative)
+    throw std::logic_error("partner_frames: a follower placed from its leader needs root-relative coordinates");
   ModelFrames out;
   out.condition = 3 * static_cast<int>(couples.skeleton.size() / 2);
-  out.dims = codec.width() + out.condition;
+  out.dims = own_width(codec, roles.root_from_leader) + out.condition;
   for (const CorpusClip& cc : couples.clips) {
     auto rows = std::make_shared<const std::vector<float>>(partner_rows(cc.clip, codec, roles, corpus_path));
     out.entries.push_back({cc.clip.name, cc.split, *rows, rows});

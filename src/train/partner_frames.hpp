@@ -36,12 +36,37 @@ void leader_as_seen(const Viewpoint& view, const float* leader, const float* fol
 struct PartnerRoles {
   int leader = 0;             // dancer 0 (A) leads, dancer 1 (B) follows; 1: the other way round
   bool leader_zeroed = false;  // baseline 1: the leader's values are all zero, so the model dances alone
+  bool root_from_leader = false;  // the follower's frame also holds its floor offset from anchor_of (TrainConfig)
 };
+
+// A follower placed from its leader (PartnerRoles::root_from_leader) has two
+// values more than its codec's frame: where its root stands over the floor
+// (X, Z) from anchor_of. Generation integrates the root's velocity, as a solo
+// dancer's, and each frame pulls the root this share of the way to where
+// those two values put it: the velocity keeps the steps smooth, the offset
+// keeps the follower from drifting away (an integrated root alone wandered
+// to 5-7 m from its leader; the offset alone jittered at 7x real jerk).
+constexpr int kOffsetValues = 2;
+constexpr double kLeaderPull = 0.05;
+int own_width(const FrameCodec& codec, bool root_from_leader);
+
+// What a follower placed from its leader (PartnerRoles::root_from_leader)
+// stands relative to in frame t: the leader's root [3 values], or with the
+// leader zeroed its first frame's, so that baseline 1 hears nothing after it.
+const float* anchor_of(const Clip& leader, std::size_t t, bool leader_zeroed);
+
+// The two values: `root`'s floor offset from `anchor` (3 values each).
+void floor_offset(const float* root, const float* anchor, float* offset);
+// A root-relative frame's root velocity (X, Z: its slot's) pulled by
+// kLeaderPull from where it takes the root from `previous_root` to where
+// `offset` from `anchor` places it.
+void pull_to_offset(int root_index, const Vec3& previous_root, const float* anchor, const float* offset,
+                    float* model_frame);
 
 // One couple clip's rows [frames - 1, codec.width() + 3 * joints] in raw
 // units (not normalized): the follower encoded by `codec` (a codec of the
-// couple's body, motion/couple_clip.hpp's body_of_couple), then
-// leader_as_seen. InputError naming `where` for a clip of under 2 frames.
+// couple's body, motion/couple_clip.hpp's body_of_couple; then its floor
+// offset with roles.root_from_leader), then leader_as_seen. InputError naming `where` for a clip of under 2 frames.
 std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, PartnerRoles roles,
                                 const std::string& where);
 
@@ -51,7 +76,8 @@ Skeleton partner_body(const Corpus& couples, const std::string& corpus_path);
 
 // A couple corpus (every clip two dancers) as a partner model's frames, the
 // follower in `coords` on the couple's body: dims = the codec's width + 3 *
-// joints, condition = 3 * joints, normalized by the training rows.
+// joints (+ kOffsetValues placed from its leader), condition = 3 * joints,
+// normalized by the training rows.
 // InputError naming `corpus_path` unless it is a couple corpus.
 ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
                            const std::string& corpus_path);

@@ -35,6 +35,11 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
   if (coords != to_string(config.coords))
     throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
                                      to_string(config.coords)));
+  const json& partner = from.config.at("train").value("partner", json::object());
+  if ((partner.value("follower_root", "integrated") == "leader") != config.root_from_leader)
+    throw ParameterError(fmt::format("--init {}: its root's floor values are {}, this run's {} (--follower-root)",
+                                     config.init, config.root_from_leader ? "velocities" : "offsets from a leader",
+                                     config.root_from_leader ? "offsets from the leader" : "velocities"));
   json ours = to_json(config).at("model");
   const json& theirs = from.config.at("train").at("model");
   const bool solo = solo_to_partner(config.model, theirs);

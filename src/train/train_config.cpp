@@ -30,6 +30,9 @@ void TrainConfig::validate() const {
   augment.validate();
   need(leader == 0 || leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
   need(partner || (leader == 0 && !leader_zeroed), "--leader", "is a partner model's setting (--partner)");
+  need(partner || !root_from_leader, "--follower-root", "is a partner model's setting (--partner)");
+  need(!root_from_leader || coords == Coordinates::RootRelative, "--follower-root",
+       "leader needs --coords root-relative (the root's slot holds its floor offset from the leader)");
 }
 
 // Every setting but the augmentation's.
@@ -58,6 +61,8 @@ json to_json(const TrainConfig& c) {
   // Only a partner run says so, likewise.
   if (c.partner)
     out["partner"] = {{"leader", c.leader == 0 ? "a" : "b"}, {"leader_input", c.leader_zeroed ? "zeroed" : "observed"}};
+  // Only a partner placed from its leader says so: earlier partner runs' config.json stay as they were.
+  if (c.root_from_leader) out["partner"]["follower_root"] = "leader";
   return out;
 }
 
@@ -70,6 +75,10 @@ static void partner_from_json(const json& p, const std::string& file, TrainConfi
     throw InputError(file, 0, "train.partner.leader_input", "must be observed or zeroed");
   c.leader = leader == "a" ? 0 : 1;
   c.leader_zeroed = input == "zeroed";
+  const std::string root = p.contains("follower_root") ? json_field<std::string>(p, "follower_root", file) : "integrated";
+  if (root != "integrated" && root != "leader")
+    throw InputError(file, 0, "train.partner.follower_root", "must be integrated or leader");
+  c.root_from_leader = root == "leader";
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {

@@ -61,6 +61,12 @@ struct TrainConfig {
   bool partner = false;
   int leader = 0;              // the dancer who leads: 0 (A) or 1 (B)
   bool leader_zeroed = false;  // baseline 1: the leader's values are zero, the model never hears it
+  // Where the follower's floor position comes from (root-relative only): off,
+  // integrated from its own velocity, as a solo dancer's; on, its offset from
+  // the leader's root, so errors do not add up into drift and standing still
+  // beside the leader is the easy answer (partner_frames.hpp). With the
+  // leader zeroed the offset is from the leader's first root: it hears nothing after.
+  bool root_from_leader = false;
   void validate() const;
 };
 

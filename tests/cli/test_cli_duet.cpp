@@ -114,6 +114,29 @@ TEST(CliDuet, SoloAndPartnerModelsRefuseEachOthersInput) {
   EXPECT_TRUE(contains(bad.output, "robot.bvh")) << bad.output;
 }
 
+// --follower-root leader is a root-relative partner's; a partner that starts
+// from a run whose root means otherwise is refused (exit 2, naming the option).
+TEST(CliDuet, AFollowerPlacedFromItsLeaderIsARootRelativePartnersSetting) {
+  test::TempDir tmp;
+  const std::string couples = (partner_run().parent_path() / "couples").string();
+  const std::string train = "train " + couples + " --steps 1 -q --follower-root leader -o ";
+  const auto solo = run_chor(train + (tmp.path / "solo").string());
+  EXPECT_EQ(solo.exit_code, 2);
+  EXPECT_TRUE(contains(solo.output, "--follower-root")) << solo.output;
+  const auto world = run_chor(train + (tmp.path / "world").string() + " --partner --coords world");
+  EXPECT_EQ(world.exit_code, 2);
+  EXPECT_TRUE(contains(world.output, "--coords root-relative")) << world.output;
+  const auto init = run_chor(train + (tmp.path / "init").string() + " --partner --hidden 32 --layers 2 --init " +
+                             partner_run().string());
+  EXPECT_EQ(init.exit_code, 2);
+  EXPECT_TRUE(contains(init.output, "--follower-root")) << init.output;
+  const auto placed = run_chor(train + (tmp.path / "placed").string() + " --partner --hidden 16 --layers 1");
+  ASSERT_EQ(placed.exit_code, 0) << placed.output;
+  const auto config = nlohmann::json::parse(std::ifstream(tmp.path / "placed/config.json"));
+  EXPECT_EQ(config["train"]["partner"]["follower_root"], "leader");
+  EXPECT_EQ(config["train"]["model"]["input"], 77);  // the follower's 75 values and its floor offset
+}
+
 TEST(CliDuet, EvalDuetPrintsTheCouplesFiguresAndWritesThem) {
   test::TempDir tmp;
   const fs::path report = tmp.path / "duet.json";

@@ -21,6 +21,7 @@
 #include "motion/bvh.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/foot_plant.hpp"
 #include "motion/import.hpp"
 #include "motion/kinect_csv.hpp"
 #include "motion/pose.hpp"
@@ -256,7 +257,7 @@ TEST_F(GenerateTest, MostLikelyModeIgnoresTheSeed) {
 
 TEST_F(GenerateTest, FramesAfterTheFirstAllocateNothing) {
   if (!test::allocations_counted()) GTEST_SKIP() << "allocations are not counted under AddressSanitizer";
-  Generator generator(*model, *prime, 3, 1, {});
+  Generator generator(*model, *prime, {.variations = 3, .seed = 1});
   generator.next();  // sizes the workspace for 3 streams
   test::count_allocations(true);
   for (int t = 0; t < 50; ++t) generator.next();
@@ -284,7 +285,7 @@ TEST_F(GenerateTest, HeldBonesKeepThePrimesLengthsEveryFrame) {
     EXPECT_GT(worst_deviation(free[k]), 0.01) << "variation " << k + 1;
     EXPECT_NE(held[k].positions, free[k].positions);
   }
-  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 1, 1, {}, false, true),
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, {.seed = 1, .hold_bones = true}),
                                                "holding the bones allocates nothing per frame");
 }
 
@@ -326,8 +327,56 @@ TEST_F(GenerateTest, RigidFramesKeepThePrimesBodyEveryFrame) {
     EXPECT_LT(worst_stretch(held[k]), 1e-4) << "variation " << k + 1;
     EXPECT_GT(worst_stretch(free[k]), 0.01) << "variation " << k + 1;
   }
-  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 1, 1, {}, false, false, true),
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, {.seed = 1, .rigid = true}),
                                                "the rigid projection allocates nothing per frame");
+}
+
+// --plant-feet: foot joints on the floor through a step stay where they
+// stood, the leg bent to them as far as it reaches. So planting a planted
+// stream again, frame by frame from the prime (the floor following its feet
+// as the generator's did), moves next to nothing; without it the tiny
+// model's feet slide, and planting moves them. (Both on the rigid body: the tiny model's
+// own legs stretch to metres. Kinect25's legs: hip, knee, ankle at 12-14 and 16-18.)
+TEST_F(GenerateTest, PlantedFeetDoNotSlide) {
+  // Whether the leg from hip h (then its knee and ankle) is bent: a straight
+  // leg whose foot could not reach stops short of it, and planting that again may move it.
+  auto bent = [](const float* f, int h) {
+    const auto length = [f](int p, int q) {
+      return std::hypot(f[3 * p] - f[3 * q], f[3 * p + 1] - f[3 * q + 1], f[3 * p + 2] - f[3 * q + 2]);
+    };
+    return length(h, h + 2) < length(h, h + 1) + length(h + 1, h + 2) - 1e-3;
+  };
+  // Steps with a foot joint on the floor through them, and those, legs bent, that planting again moves (over 0.1 mm).
+  auto replanted = [&](const Clip& c) {
+    FootPlant again(*prime);
+    std::pair<int, int> steps{0, 0};
+    std::vector<float> previous(prime->frame(prime->frames() - 1), prime->frame(prime->frames() - 1) + 75), frame;
+    for (std::size_t t = 0; t < c.frames(); ++t) {
+      frame.assign(c.frame(t), c.frame(t) + 75);
+      steps.first += again.plant(previous.data(), frame.data());
+      double moved = 0;
+      for (std::size_t v = 0; v < 75; ++v) moved = std::max(moved, static_cast<double>(std::abs(frame[v] - c.frame(t)[v])));
+      steps.second += moved > 1e-4 && bent(c.frame(t), 12) && bent(c.frame(t), 16);
+      previous.assign(c.frame(t), c.frame(t) + 75);
+    }
+    return steps;
+  };
+  const auto planted =
+      continuations(*model, *prime, {.frames = 200, .variations = 2, .seed = 3, .rigid = true, .plant_feet = true});
+  const auto free = continuations(*model, *prime, {.frames = 200, .variations = 2, .seed = 3, .rigid = true});
+  for (int k = 0; k < 2; ++k) {
+    const auto p = replanted(planted[k]), f = replanted(free[k]);
+    fmt::print("  variation {}: {} steps on the floor, {} moved planting again; unplanted, {} moved\n", k + 1, p.first,
+               p.second, f.second);
+    EXPECT_GT(p.first, 20) << "variation " << k + 1;
+    // A few may move: a straight leg's foot changes height, and the floor
+    // (which follows the feet) then differs by a hair, so a foot at the
+    // floor's edge counts as on it in one pass and not in the other.
+    EXPECT_LT(p.second * 5, p.first) << "variation " << k + 1;
+    EXPECT_GT(f.second, 5 * std::max(p.second, 4)) << "variation " << k + 1;
+  }
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, {.seed = 1, .plant_feet = true}),
+                                               "planting the feet allocates nothing per frame");
 }
 
 // A run names the joints its training dance keeps straight (config.json's
@@ -369,7 +418,7 @@ TEST_F(GenerateTest, CorrelatedNoiseIsReproducibleAndAllocatesNothingPerFrame) {
   const nn::SamplingControls smooth{.noise_frames = 12};
   EXPECT_EQ(make(5, 2, smooth)[1].positions, make(5, 2, smooth)[1].positions);
   EXPECT_NE(make(5, 2, smooth)[0].positions, make(5, 2)[0].positions);
-  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 2, 1, smooth),
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, {.variations = 2, .seed = 1, .sampling = smooth}),
                                                "correlated noise allocates nothing per frame");
 }
 
@@ -396,7 +445,7 @@ TEST_F(GenerateTest, TheSigmaScheduleScalesTheWidthsFrameByFrame) {
   EXPECT_NE(std::vector<float>(plain.begin() + second / 2, plain.begin() + second),
             std::vector<float>(falling.begin() + second / 2, falling.begin() + second))
       << "narrower from 0.5 s on";
-  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, 2, 1, {.sigma_schedule = Keys{{0, 1}, {1, 0}}}),
+  expect_no_allocations_after_the_first_frame(Generator(*model, *prime, {.variations = 2, .seed = 1, .sampling = {.sigma_schedule = Keys{{0, 1}, {1, 0}}}}),
                                               "a schedule allocates nothing per frame");
 }
 

@@ -239,6 +239,22 @@ TEST_F(SessionTest, HeldBonesAreRecordedAndReplayed) {
   EXPECT_EQ(replay_session(load_session(dir()), *model)[1].status, ReplayResult::Differs);
 }
 
+// --plant-feet likewise; sessions written before it read as off.
+TEST_F(SessionTest, PlantedFeetAreRecordedAndReplayed) {
+  Session s = start(SessionMode::Alternating);
+  continue_model(s, *model, {.frames = 40, .variations = 2, .seed = 5, .rigid = true, .plant_feet = true});
+  EXPECT_EQ(manifest()["parts"][1]["provenance"]["plant_feet"], true);
+  for (const ReplayResult& r : replay_session(load_session(dir()), *model))
+    EXPECT_EQ(r.status, ReplayResult::Matches) << r.id << ": " << r.detail;
+  json j = manifest();
+  j["parts"][1]["provenance"].erase("plant_feet");
+  write_file_atomic(dir() / "session.json", j.dump(1));
+  EXPECT_EQ(replay_session(load_session(dir()), *model)[1].status, ReplayResult::Differs);
+  j["parts"][1]["provenance"]["plant_feet"] = "yes";
+  write_file_atomic(dir() / "session.json", j.dump(1));
+  EXPECT_THROW(load_session(dir()), InputError);
+}
+
 TEST_F(SessionTest, ReplayNamesOtherWeightsAndGoneSources) {
   const fs::path copy = scratch.path / "phrase.bvh";
   fs::copy_file(salsa("02.bvh"), copy);

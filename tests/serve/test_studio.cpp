@@ -291,6 +291,7 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
   g.sampling.sigma_schedule = {{0, 1}, {0.2, 0.5}};
   g.sampling.sigma_repeat = false;
   g.rigid = generate::kDefaultRigid;
+  g.plant_feet = generate::kDefaultPlantFeet;
   generate::continue_model(s, model, g);
   generate::choose(s, "B1", 2);
   generate::add_human(s, model, phrase("02.bvh", 60));

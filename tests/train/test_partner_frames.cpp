@@ -8,6 +8,7 @@
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
 #include "train/partner_frames.hpp"
+#include "train/train_config.hpp"
 #include "salsa_couples.hpp"
 
 namespace chor::train {
@@ -56,6 +57,41 @@ TEST(PartnerFrames, AZeroedLeaderIsSilent) {
     for (std::size_t d = 75; d < 150; ++d) ASSERT_EQ(rows[t * 150 + d], 0.f);
 }
 
+// --follower-root leader: the follower's frame holds two values more, where
+// it stands from its leader's root (or, the leader zeroed, from its first).
+TEST(PartnerFrames, AFollowerPlacedFromItsLeaderHoldsItsOffsetFromIt) {
+  const Clip& couple = couple_corpus().clips[0].clip;
+  const FrameCodec codec(Coordinates::RootRelative, kinect25_skeleton());
+  EXPECT_EQ(own_width(codec, true), 77);
+  const std::vector<float> integrated = partner_rows(couple, codec, {}, "corpus");
+  const Clip leader = dancer_of(couple, 0), follower = dancer_of(couple, 1);
+  for (const bool zeroed : {false, true}) {
+    const std::vector<float> placed =
+        partner_rows(couple, codec, {.leader_zeroed = zeroed, .root_from_leader = true}, "corpus");
+    ASSERT_EQ(placed.size(), (couple.frames() - 1) * 152);
+    for (std::size_t t : {std::size_t{0}, std::size_t{57}, couple.frames() - 2}) {
+      const float* row = placed.data() + t * 152;
+      const float* anchor = leader.frame(zeroed ? 0 : t);  // the root is joint 0
+      EXPECT_FLOAT_EQ(row[75], follower.frame(t)[0] - anchor[0]);
+      EXPECT_FLOAT_EQ(row[76], follower.frame(t)[2] - anchor[2]);
+      for (std::size_t d = 0; d < 75; ++d) ASSERT_EQ(row[d], integrated[t * 150 + d]) << d;
+      for (std::size_t d = 75; d < 150; ++d) ASSERT_EQ(row[d + 2], zeroed ? 0.f : integrated[t * 150 + d]) << d;
+    }
+  }
+  const ModelFrames frames =
+      partner_frames(couple_corpus(), Coordinates::RootRelative, {.root_from_leader = true}, "corpus");
+  EXPECT_EQ(frames.dims, 152);
+  EXPECT_EQ(frames.condition, 75);
+  // The pull: the root's velocity moves kLeaderPull of the way to where the offset puts it.
+  float frame[75] = {};
+  frame[0] = 0.01f, frame[2] = -0.02f;
+  const float anchor[3] = {1, 0, 2}, offset[2] = {0.5f, -0.5f};
+  pull_to_offset(0, {1.2, 0.9, 1.6}, anchor, offset, frame);
+  EXPECT_NEAR(frame[0], (1 - kLeaderPull) * 0.01 + kLeaderPull * (1.5 - 1.2), 1e-6);
+  EXPECT_NEAR(frame[2], (1 - kLeaderPull) * -0.02 + kLeaderPull * (1.5 - 1.6), 1e-6);
+  EXPECT_EQ(frame[1], 0.f);
+}
+
 TEST(PartnerFrames, ACorpusOfCouplesBecomesRowsWithItsSplitsAndTheirNormalization) {
   const ModelFrames frames = partner_frames(couple_corpus(), Coordinates::RootRelative, {}, "corpus");
   EXPECT_EQ(frames.dims, 150);
@@ -81,6 +117,30 @@ TEST(PartnerFrames, ASoloCorpusIsRefused) {
   solo.skeleton = kinect25_skeleton();
   test::expect_input_error([&] { partner_frames(solo, Coordinates::RootRelative, {}, "solo-corpus"); }, "solo-corpus",
                            "skeleton");
+}
+
+// --follower-root: a partner's root-relative setting, in config.json only when placed from the leader.
+TEST(PartnerFrames, AFollowerPlacedFromItsLeaderIsAPartnersRootRelativeSetting) {
+  TrainConfig c;
+  c.partner = true;
+  c.coords = Coordinates::RootRelative;
+  c.root_from_leader = true;
+  EXPECT_NO_THROW(c.validate());
+  nlohmann::json j = to_json(c);
+  EXPECT_EQ(j.at("partner").at("follower_root"), "leader");
+  EXPECT_TRUE(train_config_from_json(j, "config.json").root_from_leader);
+  j["partner"]["follower_root"] = "floating";
+  test::expect_input_error([&] { train_config_from_json(j, "config.json"); }, "config.json", "train.partner.follower_root");
+  c.root_from_leader = false;
+  j = to_json(c);
+  EXPECT_FALSE(j.at("partner").contains("follower_root"));  // earlier partner runs' config.json read the same
+  EXPECT_FALSE(train_config_from_json(j, "config.json").root_from_leader);
+  c.root_from_leader = true;
+  c.coords = Coordinates::World;
+  EXPECT_THROW(c.validate(), ParameterError);
+  c.coords = Coordinates::RootRelative;
+  c.partner = false;
+  EXPECT_THROW(c.validate(), ParameterError);
 }
 
 TEST(PartnerFrames, TheDancersOfACorpusAreItsClipsTwiceOnOneBody) {

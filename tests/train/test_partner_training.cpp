@@ -77,6 +77,50 @@ TEST(PartnerTraining, ThePartnerListensToItsLeaderAndBaselineOneDoesNot) {
   }
 }
 
+// The leader `from` frame on, moved `dx` metres along X at once.
+Clip moved_leader(const Clip& leader, std::size_t from, float dx) {
+  Clip out = leader;
+  for (std::size_t v = from * leader.joints() * 3; v < out.positions.size(); v += 3) out.positions[v] += dx;
+  return out;
+}
+
+double final_root_distance(const Clip& a, const Clip& b) {
+  const float *p = a.frame(a.frames() - 1), *q = b.frame(b.frames() - 1);
+  return std::hypot(p[0] - q[0], p[2] - q[2]);
+}
+
+// --follower-root leader: where the follower stands is its offset from the
+// leader, so it goes where the leader goes, however far; placed from the
+// leader's first position (baseline 1) or integrated, it stays behind.
+TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
+  test::TempDir dir;
+  for (const bool zeroed : {false, true}) {
+    TrainConfig c = partner_config(150, zeroed);
+    c.root_from_leader = true;
+    c.model.input = 77;  // the follower's frame and its floor offset from the leader
+    train(couples(), "couples", c, dir.path / (zeroed ? "zeroed" : "placed"), false, [](const StepReport&) {});
+  }
+  const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
+  const Clip start = generate::facing_start(leader, 30);
+  generate::Settings s;
+  s.seed = 3;
+  s.rigid = true;
+  s.sampling = generate::verb_sampling();
+  const auto distance = [&](const fs::path& run) {
+    const generate::Model m = generate::load_run(run);
+    return final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
+  };
+  const double placed = distance(dir.path / "placed"), zeroed = distance(dir.path / "zeroed");
+  const double integrated = distance(trained().dir.path / "partner");
+  fmt::print("  from a leader moved 20 m: placed {:.2f} m, placed from its first root {:.2f}, integrated {:.2f}\n",
+             placed, zeroed, integrated);
+  EXPECT_LT(placed, 5.0);
+  EXPECT_GT(zeroed, 15.0);
+  EXPECT_GT(integrated, 15.0);
+  EXPECT_TRUE(generate::load_run(dir.path / "placed").root_from_leader);
+  EXPECT_FALSE(generate::load_run(trained().dir.path / "partner").root_from_leader);
+}
+
 TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
   const generate::Model m = generate::load_run(trained().dir.path / "partner");
   EXPECT_TRUE(m.partner);

@@ -1,0 +1,129 @@
+#include "motion/foot_plant.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace chor {
+
+std::vector<int> foot_joints(const Skeleton& skeleton) {
+  std::vector<int> feet;
+  for (std::size_t j = 0; j < skeleton.size(); ++j) {
+    std::string name = skeleton.names[j];
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    for (const char* part : {"foot", "toe", "ankle"})
+      if (name.find(part) != std::string::npos) {
+        feet.push_back(static_cast<int>(j));
+        break;
+      }
+  }
+  return feet;
+}
+
+namespace {
+
+struct V3 {
+  double x, y, z;
+  V3 operator+(V3 o) const { return {x + o.x, y + o.y, z + o.z}; }
+  V3 operator-(V3 o) const { return {x - o.x, y - o.y, z - o.z}; }
+  V3 operator*(double s) const { return {x * s, y * s, z * s}; }
+  double dot(V3 o) const { return x * o.x + y * o.y + z * o.z; }
+  double norm() const { return std::sqrt(dot(*this)); }
+};
+
+V3 at(const float* frame, int j) { return {frame[3 * j], frame[3 * j + 1], frame[3 * j + 2]}; }
+void put(float* frame, int j, V3 v) {
+  frame[3 * j] = static_cast<float>(v.x), frame[3 * j + 1] = static_cast<float>(v.y);
+  frame[3 * j + 2] = static_cast<float>(v.z);
+}
+
+bool descends_from(const Skeleton& s, int j, int ancestor) {
+  for (int p = s.parents[j]; p >= 0; p = s.parents[p])
+    if (p == ancestor) return true;
+  return false;
+}
+
+}  // namespace
+
+FootPlant::FootPlant(const Clip& reference, std::size_t window, double margin_m)
+    : feet_(foot_joints(reference.skeleton)), margin_(margin_m), floor_(feet_.size(), 0.0), window_(window),
+      heights_(window * feet_.size()), scratch_(window) {
+  if (reference.frames() == 0 || window == 0)
+    throw std::invalid_argument("FootPlant: needs a reference clip with frames and a window of one frame or more");
+  const Skeleton& s = reference.skeleton;
+  for (std::size_t i = 0; i < feet_.size(); ++i) {
+    const int ankle = feet_[i], knee = s.parents[ankle];
+    if (knee < 0 || s.parents[knee] < 0 || std::find(feet_.begin(), feet_.end(), knee) != feet_.end()) continue;
+    Leg leg{s.parents[knee], knee, {i}};
+    for (std::size_t k = 0; k < feet_.size(); ++k)
+      if (descends_from(s, feet_[k], ankle)) leg.feet.push_back(k);
+    legs_.push_back(std::move(leg));
+  }
+  const std::size_t first = reference.frames() > window ? reference.frames() - window : 0;
+  for (std::size_t t = first; t < reference.frames(); ++t) remember(reference.frame(t));
+}
+
+// The frame's foot heights into the window, and each joint's floor from it (nearest rank).
+void FootPlant::remember(const float* frame) {
+  for (std::size_t i = 0; i < feet_.size(); ++i) heights_[next_ * feet_.size() + i] = frame[3 * feet_[i] + 1];
+  next_ = (next_ + 1) % window_;
+  filled_ = std::min(filled_ + 1, window_);
+  const auto k = static_cast<std::ptrdiff_t>(0.05 * static_cast<double>(filled_ - 1));
+  for (std::size_t i = 0; i < feet_.size(); ++i) {
+    for (std::size_t t = 0; t < filled_; ++t) scratch_[t] = heights_[t * feet_.size() + i];
+    std::nth_element(scratch_.begin(), scratch_.begin() + k, scratch_.begin() + static_cast<std::ptrdiff_t>(filled_));
+    floor_[i] = scratch_[static_cast<std::size_t>(k)];
+  }
+}
+
+bool FootPlant::on_floor(std::size_t i, const float* frame) const {
+  return frame[3 * feet_[i] + 1] <= floor_[i] + margin_;
+}
+
+bool FootPlant::plant(const float* previous, float* frame) {
+  bool any = false;
+  for (const Leg& leg : legs_) {
+    double dx = 0, dz = 0;
+    int planted = 0;
+    for (std::size_t i : leg.feet) {
+      if (!on_floor(i, previous) || !on_floor(i, frame)) continue;
+      dx += frame[3 * feet_[i]] - previous[3 * feet_[i]];
+      dz += frame[3 * feet_[i] + 2] - previous[3 * feet_[i] + 2];
+      ++planted;
+    }
+    if (planted == 0) continue;
+    any = true;
+    reach(leg, dx / planted, dz / planted, frame);
+  }
+  remember(frame);
+  return any;
+}
+
+// Moves the leg's foot back by (dx, dz) and swings its knee to join it to the
+// hip with the thigh and shin as long as they were; a foot too far from the hip
+// for them comes as near as they reach.
+void FootPlant::reach(const Leg& leg, double dx, double dz, float* frame) const {
+  const int ankle = feet_[leg.feet[0]];
+  const V3 hip = at(frame, leg.hip), knee = at(frame, leg.knee), old_ankle = at(frame, ankle);
+  const double thigh = (knee - hip).norm(), shin = (old_ankle - knee).norm();
+  V3 target = old_ankle - V3{dx, 0, dz};
+  V3 reach = target - hip;
+  double d = reach.norm();
+  if (!(d > 1e-6) || !(thigh > 1e-6) || !(shin > 1e-6)) return;
+  const V3 u = reach * (1 / d);
+  d = std::clamp(d, std::abs(thigh - shin) + 1e-6, thigh + shin - 1e-6);
+  target = hip + u * d;
+  // The knee's side of the hip-to-foot line, as it was.
+  V3 side = (knee - hip) - u * (knee - hip).dot(u);
+  if (!(side.norm() > 1e-9)) return;
+  side = side * (1 / side.norm());
+  const double along = (thigh * thigh - shin * shin + d * d) / (2 * d);
+  const double out = std::sqrt(std::max(0.0, thigh * thigh - along * along));
+  put(frame, leg.knee, hip + u * along + side * out);
+  const V3 moved = target - old_ankle;  // the foot below the ankle moves with it
+  for (std::size_t i : leg.feet) put(frame, feet_[i], at(frame, feet_[i]) + moved);
+}
+
+}  // namespace chor
