@@ -88,7 +88,7 @@ Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
 // dance's (README, Quality).
 constexpr bool kDefaultRigid = true;
 // Nor slide their planted feet (Settings::plant_feet): the verbs plant them unless told --no-plant-feet.
-constexpr bool kDefaultPlantFeet = false;
+constexpr bool kDefaultPlantFeet = true;
 constexpr double kDefaultNoiseFrames = 12;
 
 // Widths over time: "SECONDS:FACTOR,...[,repeat]" (for example

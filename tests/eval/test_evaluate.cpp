@@ -309,7 +309,7 @@ TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
                           " --baseline " + path("mse").string() +
                           " --primes 2 --prime-seconds 2 --seconds 20 --variations 2 --seed 5 -q -o " + file.string() +
                           // the paper's sampling, as the library's report below
-                          " --no-rigid --noise-frames 0 --sigma-schedule ''");
+                          " --no-rigid --no-plant-feet --noise-frames 0 --sigma-schedule ''");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::cout << r.output;
   for (const char* part :

@@ -176,7 +176,7 @@ TEST(ShippedModel, TheDefaultModelsFirstMinuteIsUprightOnItsBodyAndDancing) {
   const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
   const Settings verbs{.frames = 1800, .seed = 1, .sampling = verb_sampling(),
-                       .rigid = kDefaultRigid};
+                       .rigid = kDefaultRigid, .plant_feet = kDefaultPlantFeet};
   const Minute m = measure_minute(model, prime, continuations(model, prime, verbs)[0]);
   EXPECT_GT(m.lowest_head_m, 0.3) << "the head sank";
   EXPECT_LT(m.bone_deviation_m, 0.001) << "mean bone deviation (m)";

@@ -427,14 +427,14 @@ TEST_F(SessionCliTest, AlternatingSessionEndToEnd) {
   EXPECT_EQ(listed["parts"][3]["provenance"]["sampling"]["sigma_schedule"], json::parse("[[0, 1], [0.5, 0.8]]"));
 
   // The CLI's B1 is the library's continuation with the same settings: the
-  // verbs' defaults (rigid, correlated noise), not the library's plain ones.
+  // verbs' defaults (rigid, planted feet, correlated noise), not the library's plain ones.
   const Session s = load_session(dir());
   EXPECT_EQ(s.parts[3].generation->settings.sampling.sigma_schedule, (std::vector<nn::SigmaKey>{{0, 1}, {0.5, 0.8}}))
       << "the schedule reads back as recorded";
   EXPECT_EQ(s.parts[1].chosen_clip.positions,
             continuations(*model, s.parts[0].chosen_clip,
                           {.frames = 30, .variations = 2, .seed = 3,
-                           .sampling = verb_sampling(), .rigid = kDefaultRigid})[1]
+                           .sampling = verb_sampling(), .rigid = kDefaultRigid, .plant_feet = kDefaultPlantFeet})[1]
                 .positions);
 
   const fs::path out = scratch.path / "out";
