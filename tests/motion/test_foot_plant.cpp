@@ -77,9 +77,13 @@ TEST(FootPlant, FeetOnTheFloorStayAndTheLegsBendToThem) {
   }
   expect_same_bones(after, moved, kLeft);
   expect_same_bones(after, moved, kRight);
-  for (std::size_t j = 0; j < recording().joints(); ++j)  // the body above the knees went where it slid
-    if (j != 13 && j != 17 && std::find(plant.joints().begin(), plant.joints().end(), j) == plant.joints().end())
-      for (int k = 0; k < 3; ++k) EXPECT_EQ(after[3 * j + k], moved[3 * j + k]) << j;
+  for (std::size_t j = 0; j < recording().joints(); ++j) {  // the body above the knees went where it slid
+    const int joint = static_cast<int>(j);
+    if (joint == 13 || joint == 17 ||
+        std::find(plant.joints().begin(), plant.joints().end(), joint) != plant.joints().end())
+      continue;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(after[3 * j + k], moved[3 * j + k]) << j;
+  }
 }
 
 TEST(FootPlant, OnlyAFootOnTheFloorThroughTheStepStays) {
