@@ -65,9 +65,9 @@ void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& r
                 "before the network reads it, so neither bones nor pelvis and shoulders stretch (default; --no-rigid: "
                 "the network reads its raw samples, the paper's)");
   cmd->add_flag("--plant-feet,!--no-plant-feet", plant_feet,
-                "Move every generated frame over the floor by what its feet on the floor slid, before the network "
-                "reads it: the dancer travels by its stance foot, and planted feet do not skate (not for a rotations "
-                "model)")
+                "Keep the foot joints that stay on the floor from one frame to the next where they stood, the leg "
+                "bent to them from the hip, before the network reads the frame: planted feet do not skate (default; "
+                "--no-plant-feet: they slide as sampled; not for a rotations model)")
       ->capture_default_str();
   cmd->add_flag("--hold-bones", hold_bones,
                 "Put every generated frame back on the prime's bone lengths before the network reads it");

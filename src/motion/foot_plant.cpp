@@ -48,8 +48,9 @@ bool descends_from(const Skeleton& s, int j, int ancestor) {
 }  // namespace
 
 FootPlant::FootPlant(const Clip& reference, std::size_t window, double margin_m)
-    : feet_(foot_joints(reference.skeleton)), margin_(margin_m), floor_(feet_.size(), 0.0), window_(window),
-      heights_(window * feet_.size()), scratch_(window) {
+    : feet_(foot_joints(reference.skeleton)), joints_(reference.joints()), margin_(margin_m),
+      floor_(feet_.size(), 0.0), ground_(feet_.size(), 0.0), window_(window), heights_(window * feet_.size()),
+      scratch_(window) {
   if (reference.frames() == 0 || window == 0)
     throw std::invalid_argument("FootPlant: needs a reference clip with frames and a window of one frame or more");
   const Skeleton& s = reference.skeleton;
@@ -63,6 +64,7 @@ FootPlant::FootPlant(const Clip& reference, std::size_t window, double margin_m)
   }
   const std::size_t first = reference.frames() > window ? reference.frames() - window : 0;
   for (std::size_t t = first; t < reference.frames(); ++t) remember(reference.frame(t));
+  ground_ = floor_;
 }
 
 // The frame's foot heights into the window, and each joint's floor from it (nearest rank).
@@ -79,10 +81,22 @@ void FootPlant::remember(const float* frame) {
 }
 
 bool FootPlant::on_floor(std::size_t i, const float* frame) const {
-  return frame[3 * feet_[i] + 1] <= floor_[i] + margin_;
+  return frame[3 * feet_[i] + 1] <= ground_[i] + margin_;
+}
+
+// The body rises by as much as its own feet's floor has sunk under the ground
+// (or falls by as much as it rose), eased: a percentile moves in steps of
+// millimetres, and a step of the whole body each frame is jerk.
+void FootPlant::keep_on_ground(float* frame) {
+  double sunk = 0;
+  for (std::size_t i = 0; i < feet_.size(); ++i) sunk += ground_[i] - floor_[i];
+  if (!feet_.empty()) lift_ += kLiftEasing * (sunk / static_cast<double>(feet_.size()) - lift_);
+  for (std::size_t j = 0; j < joints_; ++j) frame[3 * j + 1] += static_cast<float>(lift_);
 }
 
 bool FootPlant::plant(const float* previous, float* frame) {
+  remember(frame);
+  keep_on_ground(frame);
   bool any = false;
   for (const Leg& leg : legs_) {
     double dx = 0, dz = 0;
@@ -97,7 +111,6 @@ bool FootPlant::plant(const float* previous, float* frame) {
     any = true;
     reach(leg, dx / planted, dz / planted, frame);
   }
-  remember(frame);
   return any;
 }
 

@@ -6,7 +6,9 @@
 // so every bone keeps its length. A foot out of the leg's reach slides only
 // as far as it must. Issue 16's partners slid their planted feet in over half
 // their frames: their pelvis swayed while the pose did not carry their feet
-// against it, which real dancers' bodies do.
+// against it, which real dancers' bodies do. And the body stays on the
+// ground its start stood on: generated followers sank 3-5 cm into it within
+// seconds, so their swinging feet skimmed the real floor.
 #pragma once
 #include <vector>
 
@@ -22,24 +24,30 @@ std::vector<int> foot_joints(const Skeleton& skeleton);
 // One dancer's feet through a stream of frames (one FootPlant per stream).
 class FootPlant {
  public:
-  // A foot joint is on the floor within `margin_m` of its floor height: its
-  // 5th percentile height over the latest `window` frames, at first
-  // `reference`'s (the prime a generation starts from), then more and more
-  // the frames planted since: each dancer's floor is where its own feet
-  // stand (a follower in heels stands on higher ankles than its leader).
-  // Each leg is a foot's top joint (the ankle: a foot joint whose parent is
+  // The ground is each foot joint's 5th percentile height over `reference`'s
+  // latest `window` frames (the prime a generation starts from): each dancer
+  // stands on its own (a follower in heels on higher ankles than its leader).
+  // A foot joint is on the floor within `margin_m` of it. Each leg is a foot's top joint (the ankle: a foot joint whose parent is
   // none), its parent (the knee) and grandparent (the hip).
   // std::invalid_argument for a reference without frames or a window of none.
   FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = 0.04);
 
-  // Holds `frame`'s [joints * 3] planted feet where they stood in `previous`
-  // (see above); heights and every other joint stay as they are. Then the
-  // frame joins the window. Returns whether any foot joint was on the floor
-  // through the step. Allocates nothing.
+  // The frame [joints * 3] joins the window, which gives the body's own floor
+  // (at first the reference's), and the whole frame moves up or down by the
+  // mean of how far each foot joint's floor is under its ground. Then its
+  // planted feet are held where they stood in `previous` (see above); every
+  // other joint stays as it is. Returns whether any foot joint was on the
+  // floor through the step. Allocates nothing.
   bool plant(const float* previous, float* frame);
 
   const std::vector<int>& joints() const { return feet_; }
+  // Each foot joint's floor under the latest frames as they came, and under the reference: the ground.
   const std::vector<double>& floor_m() const { return floor_; }
+  const std::vector<double>& ground_m() const { return ground_; }
+  // How far plant raised the latest frame onto the ground (negative: lowered).
+  double lift_m() const { return lift_; }
+  // The share of the way the lift goes each frame to where the floor puts it (a time constant of 20 frames).
+  static constexpr double kLiftEasing = 0.05;
 
  private:
   struct Leg {
@@ -49,11 +57,15 @@ class FootPlant {
   bool on_floor(std::size_t i, const float* frame) const;
   void reach(const Leg& leg, double dx, double dz, float* frame) const;
   void remember(const float* frame);
+  void keep_on_ground(float* frame);
 
   std::vector<int> feet_;
+  std::size_t joints_;
   std::vector<Leg> legs_;
   double margin_;
-  std::vector<double> floor_;
+  std::vector<double> floor_;   // each foot joint's floor under the body's latest frames, as they came
+  std::vector<double> ground_;  // and under the reference's: where the feet stand
+  double lift_ = 0;             // how far the latest frame was raised onto the ground
   std::size_t window_, filled_ = 0, next_ = 0;
   std::vector<float> heights_;  // [window, feet] the latest frames' foot heights, a ring
   std::vector<float> scratch_;  // [window] one joint's, for its percentile

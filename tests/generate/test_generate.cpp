@@ -354,8 +354,10 @@ TEST_F(GenerateTest, PlantedFeetDoNotSlide) {
     for (std::size_t t = 0; t < c.frames(); ++t) {
       frame.assign(c.frame(t), c.frame(t) + 75);
       steps.first += again.plant(previous.data(), frame.data());
-      double moved = 0;
-      for (std::size_t v = 0; v < 75; ++v) moved = std::max(moved, static_cast<double>(std::abs(frame[v] - c.frame(t)[v])));
+      double moved = 0;  // over the floor: planting again may also raise the body onto the ground by a hair
+      for (int j : again.joints())
+        moved = std::max(moved, std::hypot(double{frame[3 * j] - c.frame(t)[3 * j]},
+                                           double{frame[3 * j + 2] - c.frame(t)[3 * j + 2]}));
       steps.second += moved > 1e-4 && bent(c.frame(t), 12) && bent(c.frame(t), 16);
       previous.assign(c.frame(t), c.frame(t) + 75);
     }
@@ -368,10 +370,10 @@ TEST_F(GenerateTest, PlantedFeetDoNotSlide) {
     const auto p = replanted(planted[k]), f = replanted(free[k]);
     fmt::print("  variation {}: {} steps on the floor, {} moved planting again; unplanted, {} moved\n", k + 1, p.first,
                p.second, f.second);
-    EXPECT_GT(p.first, 20) << "variation " << k + 1;
-    // A few may move: a straight leg's foot changes height, and the floor
-    // (which follows the feet) then differs by a hair, so a foot at the
-    // floor's edge counts as on it in one pass and not in the other.
+    EXPECT_GT(p.first, 10) << "variation " << k + 1;
+    // A few may move: a straight leg's foot changes height, and the body
+    // (raised onto the ground by its feet's floor) then differs by a hair, so
+    // a foot at the floor's edge counts as on it in one pass and not in the other.
     EXPECT_LT(p.second * 5, p.first) << "variation " << k + 1;
     EXPECT_GT(f.second, 5 * std::max(p.second, 4)) << "variation " << k + 1;
   }

@@ -25,7 +25,7 @@ std::vector<float> frame_with_feet(const FootPlant& plant, std::size_t t, double
   const Clip& c = recording();
   std::vector<float> f(c.frame(t), c.frame(t) + 3 * c.joints());
   for (std::size_t i = 0; i < plant.joints().size(); ++i)
-    f[3 * plant.joints()[i] + 1] = static_cast<float>(plant.floor_m()[i] + (i < 2 ? lift_left : lift_right));
+    f[3 * plant.joints()[i] + 1] = static_cast<float>(plant.ground_m()[i] + (i < 2 ? lift_left : lift_right));
   return f;
 }
 
@@ -46,23 +46,38 @@ void expect_same_bones(const std::vector<float>& f, const std::vector<float>& g,
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(distance(f, leg[k], leg[k + 1]), distance(g, leg[k], leg[k + 1]), 1e-4) << k;
 }
 
-TEST(FootPlant, TheFeetAndTheirFloorComeFromTheReference) {
+TEST(FootPlant, TheFeetAndTheirGroundComeFromTheReference) {
   FootPlant plant(recording());
   EXPECT_EQ(plant.joints(), (std::vector<int>{14, 15, 18, 19}));  // Ankle/Foot Left/Right on Kinect25
-  for (double floor : plant.floor_m()) {
-    EXPECT_GT(floor, -0.05);
-    EXPECT_LT(floor, 0.2);
+  EXPECT_EQ(plant.floor_m(), plant.ground_m());
+  for (double ground : plant.ground_m()) {
+    EXPECT_GT(ground, -0.05);
+    EXPECT_LT(ground, 0.2);
   }
   EXPECT_THROW(FootPlant(slice_frames(recording(), 0, 0)), std::invalid_argument);
   EXPECT_THROW(FootPlant(recording(), 0), std::invalid_argument);
-  // The floor follows the dancer's own feet: a window of frames standing 5 cm higher raises it 5 cm.
-  const std::vector<double> before = plant.floor_m();
-  std::vector<float> high = frame_with_feet(plant, 50, 0.05, 0.05);
-  for (int t = 0; t < 150; ++t) {
-    std::vector<float> again = high;
-    plant.plant(high.data(), again.data());
+}
+
+// A body whose feet sink under the ground (or float above it) is moved back
+// onto it by as much as its own floor, over the latest frames, is off it.
+TEST(FootPlant, ABodyThatSinksIsRaisedBackOntoTheGround) {
+  for (const double off : {-0.03, 0.05}) {
+    FootPlant plant(recording());
+    const std::vector<double> ground = plant.ground_m();
+    const std::vector<float> shifted = frame_with_feet(plant, 50, off, off);
+    std::vector<float> out;
+    for (int t = 0; t < 300; ++t) {  // the window full of them, then the lift eased to its end
+      out = shifted;
+      plant.plant(shifted.data(), out.data());
+    }
+    for (std::size_t i = 0; i < ground.size(); ++i) {
+      EXPECT_NEAR(plant.floor_m()[i], ground[i] + off, 1e-6) << i;  // the body's own floor, as it came
+      EXPECT_EQ(plant.ground_m()[i], ground[i]) << i;                // the ground stays
+    }
+    EXPECT_NEAR(plant.lift_m(), -off, 1e-4);
+    for (std::size_t v = 0; v < out.size(); ++v)  // every joint moved up or down, none over the floor
+      EXPECT_NEAR(out[v], shifted[v] - (v % 3 == 1 ? off : 0), 1e-4) << v;
   }
-  for (std::size_t i = 0; i < before.size(); ++i) EXPECT_NEAR(plant.floor_m()[i], before[i] + 0.05, 1e-6) << i;
 }
 
 TEST(FootPlant, FeetOnTheFloorStayAndTheLegsBendToThem) {
@@ -73,7 +88,7 @@ TEST(FootPlant, FeetOnTheFloorStayAndTheLegsBendToThem) {
   EXPECT_TRUE(plant.plant(before.data(), after.data()));
   for (int j : plant.joints()) {
     EXPECT_NEAR(floor_distance(after, before, j), 0, 1e-5) << j;
-    EXPECT_EQ(after[3 * j + 1], moved[3 * j + 1]) << j;
+    EXPECT_FLOAT_EQ(after[3 * j + 1], moved[3 * j + 1] + static_cast<float>(plant.lift_m())) << j;
   }
   expect_same_bones(after, moved, kLeft);
   expect_same_bones(after, moved, kRight);
@@ -82,7 +97,8 @@ TEST(FootPlant, FeetOnTheFloorStayAndTheLegsBendToThem) {
     if (joint == 13 || joint == 17 ||
         std::find(plant.joints().begin(), plant.joints().end(), joint) != plant.joints().end())
       continue;
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(after[3 * j + k], moved[3 * j + k]) << j;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_FLOAT_EQ(after[3 * j + k], moved[3 * j + k] + (k == 1 ? static_cast<float>(plant.lift_m()) : 0.f)) << j;
   }
 }
 
