@@ -335,6 +335,7 @@ function settings() {
     frames: Number($('frames').value), variations: Number($('variations').value), seed: Number($('seed').value),
     temperature: Number($('temperature').value), sigma_scale: Number($('sigma').value), most_likely: $('most-likely').checked,
     component_temperature: Number($('component-temperature').value),
+    rigid: $('rigid').checked, plant_feet: $('plant-feet').checked,  // both on by default, as in chor generate
     sigma_schedule: $('sigma-schedule').value.trim(),  // empty: constant widths
     // Send OSC: the studio plays the first variation to HOST:PORT at the model's rate.
     ...($('osc-on').checked ? { osc: $('osc-target').value.trim() } : {}),

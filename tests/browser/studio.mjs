@@ -208,10 +208,16 @@ try {
   if (first.drawn < 0.002 * first.total) fail('the 3D view is blank');
   if (changed(first, second) < 50) fail('the figure does not move between frames');
 
-  // Generate two short continuations of the picked phrase.
+  // Generate two short continuations of the picked phrase, the feet left free.
   await page.fill('#frames', '30');
   await page.fill('#variations', '2');
-  await page.click('#generate');
+  if (!(await page.isChecked('#rigid')) || !(await page.isChecked('#plant-feet'))) fail('rigid body and planted feet are not on by default');
+  await page.uncheck('#plant-feet');
+  const [sent] = await Promise.all([
+    page.waitForRequest((r) => r.url().endsWith('/api/generate') && r.method() === 'POST'), page.click('#generate')]);
+  const asked = JSON.parse(sent.postData());
+  console.log(`generate asked rigid ${asked.rigid}, plant_feet ${asked.plant_feet}`);
+  if (asked.rigid !== true || asked.plant_feet !== false) fail(`the request does not carry the toggles: ${sent.postData()}`);
   await page.waitForFunction(() => document.querySelectorAll('#results .result').length === 2, null, { timeout: 180000 });
   const shown = await page.locator('#results .result').count();
   const caption = await page.locator('#results .result').first().textContent();
