@@ -30,6 +30,7 @@ struct TrainArgs {
   std::string augment = "none", mirror_map, preset = "chor";
   std::string leader = "a", leader_input = "observed";  // a partner model's roles (--partner)
   std::string follower_root = "integrated";              // and where its floor position comes from
+  std::string follower_velocity = "own";                 // and its velocity
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
   bool steps_given = false;
@@ -121,6 +122,7 @@ void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConf
   config.leader = a.leader == "b" ? 1 : 0;
   config.leader_zeroed = a.leader_input == "zeroed";
   config.root_from_leader = a.follower_root == "leader";
+  config.velocity_from_leader = a.follower_velocity == "leader";
   if (!config.partner) {
     config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
     return;
@@ -287,6 +289,11 @@ void add_partner_options(CLI::App* cmd, TrainArgs& a) {
                   "--leader-input zeroed the offset is from the leader's first position)")
       ->capture_default_str()
       ->check(CLI::IsMember({"integrated", "leader"}));
+  cmd->add_option("--follower-velocity", a.follower_velocity,
+                  "With --partner: the follower's root velocity is its own, or relative to its leader's (leader: it "
+                  "moves with the leader unless it predicts otherwise)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"own", "leader"}));
 }
 
 // How often to validate, checkpoint and log; the seed; the data-parallel buckets.

@@ -74,6 +74,7 @@ void partner_of_config(const json& config, const std::string& file, Model& m) {
   m.leader_zeroed = train.leader_zeroed;
   m.leader = train.leader;
   m.root_from_leader = train.root_from_leader;
+  m.velocity_from_leader = train.velocity_from_leader && !train.leader_zeroed;  // baseline 1 hears nothing
   const int condition = m.network.layout.config.condition;
   if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
     throw InputError(file, 0, "train.model.condition",
@@ -317,6 +318,8 @@ void Generator::prime_network(const Clip& prime) {
     if (!leader_) continue;
     read_leader(static_cast<std::size_t>(t) + 1, prime.frame(t), row);
     if (model_.root_from_leader) train::floor_offset(prime.frame(t) + 3 * codec_.root(), anchor(t), row + c);
+    if (model_.velocity_from_leader)
+      train::with_leader_step(codec_.root(), *leader_, static_cast<std::size_t>(t), -1.f, row);
   }
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % read_]) / spread[i % read_];
   nn::ModelWorkspace<float> ws;
@@ -400,6 +403,7 @@ const std::vector<float>& Generator::next() {
     const StreamState before = stream;
     const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_);  // the frame this draw is
     const int c = codec_.width();
+    if (model_.velocity_from_leader) train::with_leader_step(codec_.root(), *leader_, now, 1.f, f);
     if (model_.root_from_leader) train::pull_to_offset(codec_.root(), before.root, anchor(now), f + c, f);
     codec_.decode(f, body_, stream, out);
     // A follower placed from its leader reads where the pull put it.
@@ -407,6 +411,7 @@ const std::vector<float>& Generator::next() {
       stream = before;
       codec_.encode(out, stream, f);
       if (model_.root_from_leader) train::floor_offset(out + 3 * codec_.root(), anchor(now), f + c);
+      if (model_.velocity_from_leader) train::with_leader_step(codec_.root(), *leader_, now, -1.f, f);
       for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
     // The leader's next frame, from where this frame put the follower (none after the leader's last).

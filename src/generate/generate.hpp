@@ -47,6 +47,7 @@ struct Model {
   bool leader_zeroed = false;
   int leader = 0;  // which dancer of a couple corpus's takes led in training (0: A)
   bool root_from_leader = false;  // its root's floor offset from the leader, not its velocity (TrainConfig)
+  bool velocity_from_leader = false;  // its root's velocity relative to the leader's (TrainConfig)
 };
 
 // Throws InputError naming the file and field when the run is unreadable.

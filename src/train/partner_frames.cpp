@@ -34,6 +34,15 @@ void leader_as_seen(const Viewpoint& view, const float* leader, const float* fol
   }
 }
 
+void with_leader_step(int root_index, const Clip& leader, std::size_t t, float sign, float* model_frame) {
+  if (leader.frames() < 2) return;  // a leader standing still
+  const std::size_t now = std::min(std::max<std::size_t>(t, 1), leader.frames() - 1);
+  const int r = root_joint(leader.skeleton);
+  const float *a = leader.frame(now) + 3 * r, *b = leader.frame(now - 1) + 3 * r;
+  model_frame[3 * root_index] += sign * (a[0] - b[0]);
+  model_frame[3 * root_index + 2] += sign * (a[2] - b[2]);
+}
+
 const float* anchor_of(const Clip& leader, std::size_t t, bool leader_zeroed) {
   return leader.frame(leader_zeroed ? 0 : t) + 3 * root_joint(leader.skeleton);
 }
@@ -69,6 +78,7 @@ std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, Par
   for (std::size_t t = 0; t + 1 < n; ++t) {
     float* row = rows.data() + t * (w + k);
     std::copy_n(own.data() + t * c, c, row);
+    if (roles.velocity_from_leader && !roles.leader_zeroed) with_leader_step(codec.root(), leader, t, -1.f, row);
     if (roles.root_from_leader)
       floor_offset(follower.frame(t) + 3 * codec.root(), anchor_of(leader, t, roles.leader_zeroed), row + c);
     if (!roles.leader_zeroed) leader_as_seen(view, leader.frame(t + 1), follower.frame(t), row + w);
@@ -86,8 +96,9 @@ Skeleton partner_body(const Corpus& couples, const std::string& corpus_path) {
 ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
                            const std::string& corpus_path) {
   const FrameCodec codec(coords, partner_body(couples, corpus_path), corpus_path);
-  if (roles.root_from_leader && coords != Coordinates::RootRelative)
-    throw std::logic_error("partner_frames: a follower placed from its leader needs root-relative coordinates");
+  if ((roles.root_from_leader || roles.velocity_from_leader) && coords != Coordinates::RootRelative)
+    throw std::logic_error("partner_frames: a follower placed from or moving with its leader needs root-relative "
+                           "coordinates");
   ModelFrames out;
   out.condition = 3 * static_cast<int>(couples.skeleton.size() / 2);
   out.dims = own_width(codec, roles.root_from_leader) + out.condition;

@@ -37,7 +37,17 @@ struct PartnerRoles {
   int leader = 0;             // dancer 0 (A) leads, dancer 1 (B) follows; 1: the other way round
   bool leader_zeroed = false;  // baseline 1: the leader's values are all zero, so the model dances alone
   bool root_from_leader = false;  // the follower's frame also holds its floor offset from anchor_of (TrainConfig)
+  bool velocity_from_leader = false;  // its root's velocity is relative to the leader's (with_leader_step)
 };
+
+// A follower whose velocity is its leader's (PartnerRoles::velocity_from_leader,
+// --follower-velocity leader): its root's floor velocity slot holds how much
+// faster than its leader's root it moves, so moving with the leader is the
+// network's easy answer. Adds `sign` (1: back to its own; -1: relative) times
+// the leader's root step into frame t (the first frame's is the second's, as
+// the codec's) to a root-relative model frame's velocity. With the leader
+// zeroed (baseline 1) the velocity stays its own: it hears nothing.
+void with_leader_step(int root_index, const Clip& leader, std::size_t t, float sign, float* model_frame);
 
 // A follower placed from its leader (PartnerRoles::root_from_leader) has two
 // values more than its codec's frame: where its root stands over the floor

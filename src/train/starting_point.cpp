@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -36,10 +37,14 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
     throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
                                      to_string(config.coords)));
   const json& partner = from.config.at("train").value("partner", json::object());
-  if ((partner.value("follower_root", "integrated") == "leader") != config.root_from_leader)
-    throw ParameterError(fmt::format("--init {}: its root's floor values are {}, this run's {} (--follower-root)",
-                                     config.init, config.root_from_leader ? "velocities" : "offsets from a leader",
-                                     config.root_from_leader ? "offsets from the leader" : "velocities"));
+  const json ours_partner = to_json(config).value("partner", json::object());
+  for (const auto& [key, plain, option] : {std::tuple{"follower_root", "integrated", "--follower-root"},
+                                           std::tuple{"follower_velocity", "own", "--follower-velocity"}}) {
+    const std::string theirs = partner.value(key, plain), ours = ours_partner.value(key, plain);
+    if (theirs != ours)
+      throw ParameterError(
+          fmt::format("--init {}: its {} is {}, this run's {} ({})", config.init, key, theirs, ours, option));
+  }
   json ours = to_json(config).at("model");
   const json& theirs = from.config.at("train").at("model");
   const bool solo = solo_to_partner(config.model, theirs);

@@ -31,6 +31,9 @@ void TrainConfig::validate() const {
   need(leader == 0 || leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
   need(partner || (leader == 0 && !leader_zeroed), "--leader", "is a partner model's setting (--partner)");
   need(partner || !root_from_leader, "--follower-root", "is a partner model's setting (--partner)");
+  need(partner || !velocity_from_leader, "--follower-velocity", "is a partner model's setting (--partner)");
+  need(!velocity_from_leader || coords == Coordinates::RootRelative, "--follower-velocity",
+       "leader needs --coords root-relative (the root's slot holds its velocity)");
   need(!root_from_leader || coords == Coordinates::RootRelative, "--follower-root",
        "leader needs --coords root-relative (the root's slot holds its floor offset from the leader)");
 }
@@ -63,6 +66,7 @@ json to_json(const TrainConfig& c) {
     out["partner"] = {{"leader", c.leader == 0 ? "a" : "b"}, {"leader_input", c.leader_zeroed ? "zeroed" : "observed"}};
   // Only a partner placed from its leader says so: earlier partner runs' config.json stay as they were.
   if (c.root_from_leader) out["partner"]["follower_root"] = "leader";
+  if (c.velocity_from_leader) out["partner"]["follower_velocity"] = "leader";
   return out;
 }
 
@@ -79,6 +83,11 @@ static void partner_from_json(const json& p, const std::string& file, TrainConfi
   if (root != "integrated" && root != "leader")
     throw InputError(file, 0, "train.partner.follower_root", "must be integrated or leader");
   c.root_from_leader = root == "leader";
+  const std::string velocity =
+      p.contains("follower_velocity") ? json_field<std::string>(p, "follower_velocity", file) : "own";
+  if (velocity != "own" && velocity != "leader")
+    throw InputError(file, 0, "train.partner.follower_velocity", "must be own or leader");
+  c.velocity_from_leader = velocity == "leader";
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {

@@ -67,6 +67,10 @@ struct TrainConfig {
   // beside the leader is the easy answer (partner_frames.hpp). With the
   // leader zeroed the offset is from the leader's first root: it hears nothing after.
   bool root_from_leader = false;
+  // Its root's velocity relative to the leader's (--follower-velocity leader;
+  // off: its own, as a solo dancer's): it moves with the leader unless it
+  // predicts otherwise (partner_frames.hpp's with_leader_step).
+  bool velocity_from_leader = false;
   void validate() const;
 };
 

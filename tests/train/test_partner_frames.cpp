@@ -1,5 +1,6 @@
 // A partner model's frames (train/partner_frames.hpp): the follower's own
 // frames beside its leader's next frame as it sees it, on real salsa couples.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -90,6 +91,60 @@ TEST(PartnerFrames, AFollowerPlacedFromItsLeaderHoldsItsOffsetFromIt) {
   EXPECT_NEAR(frame[0], (1 - kLeaderPull) * 0.01 + kLeaderPull * (1.5 - 1.2), 1e-6);
   EXPECT_NEAR(frame[2], (1 - kLeaderPull) * -0.02 + kLeaderPull * (1.5 - 1.6), 1e-6);
   EXPECT_EQ(frame[1], 0.f);
+}
+
+// --follower-velocity leader: the root's velocity slot holds the follower's
+// step less its leader's; with_leader_step gives the follower's own back.
+TEST(PartnerFrames, AFollowerMovingWithItsLeaderHoldsItsVelocityRelativeToIt) {
+  const Clip& couple = couple_corpus().clips[0].clip;
+  const FrameCodec codec(Coordinates::RootRelative, kinect25_skeleton());
+  const std::vector<float> own = partner_rows(couple, codec, {}, "corpus");
+  const std::vector<float> rows = partner_rows(couple, codec, {.velocity_from_leader = true}, "corpus");
+  ASSERT_EQ(rows.size(), own.size());
+  const Clip leader = dancer_of(couple, 0);
+  for (std::size_t t : {std::size_t{0}, std::size_t{1}, std::size_t{57}, couple.frames() - 2}) {
+    const float* row = rows.data() + t * 150;
+    const float* mine = own.data() + t * 150;
+    const std::size_t step = std::max<std::size_t>(t, 1);  // the first frame's velocity is the second's
+    EXPECT_FLOAT_EQ(row[0], mine[0] - (leader.frame(step)[0] - leader.frame(step - 1)[0])) << t;
+    EXPECT_FLOAT_EQ(row[2], mine[2] - (leader.frame(step)[2] - leader.frame(step - 1)[2])) << t;
+    for (std::size_t d = 1; d < 150; ++d)
+      if (d != 2) {
+        ASSERT_EQ(row[d], mine[d]) << t << " " << d;
+      }
+    std::vector<float> back(row, row + 75);
+    with_leader_step(0, leader, t, 1.f, back.data());
+    EXPECT_NEAR(back[0], mine[0], 1e-6);
+    EXPECT_NEAR(back[2], mine[2], 1e-6);
+  }
+  // Baseline 1 hears nothing: with the leader zeroed the velocity is the follower's own.
+  const std::vector<float> zeroed =
+      partner_rows(couple, codec, {.leader_zeroed = true, .velocity_from_leader = true}, "corpus");
+  for (std::size_t t = 0; t + 1 < couple.frames(); ++t)
+    for (std::size_t d = 0; d < 75; ++d) ASSERT_EQ(zeroed[t * 150 + d], own[t * 150 + d]) << t << " " << d;
+  TrainConfig c;
+  c.partner = true;
+  c.coords = Coordinates::RootRelative;
+  c.velocity_from_leader = true;
+  EXPECT_NO_THROW(c.validate());
+  const nlohmann::json j = to_json(c);
+  EXPECT_EQ(j.at("partner").at("follower_velocity"), "leader");
+  EXPECT_FALSE(j.at("partner").contains("follower_root"));
+  const TrainConfig read = train_config_from_json(j, "config.json");
+  EXPECT_TRUE(read.velocity_from_leader);
+  EXPECT_FALSE(read.root_from_leader);
+  c.root_from_leader = true;
+  EXPECT_NO_THROW(c.validate());  // placed from the leader and moving with it
+  c.root_from_leader = false;
+  c.velocity_from_leader = false;
+  EXPECT_FALSE(to_json(c).at("partner").contains("follower_velocity"));  // earlier partner runs' config.json read the same
+  EXPECT_FALSE(train_config_from_json(to_json(c), "config.json").velocity_from_leader);
+  c.velocity_from_leader = true;
+  c.coords = Coordinates::World;
+  EXPECT_THROW(c.validate(), ParameterError);
+  c.coords = Coordinates::RootRelative;
+  c.partner = false;
+  EXPECT_THROW(c.validate(), ParameterError);
 }
 
 TEST(PartnerFrames, ACorpusOfCouplesBecomesRowsWithItsSplitsAndTheirNormalization) {

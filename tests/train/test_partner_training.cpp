@@ -121,6 +121,26 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
   EXPECT_FALSE(generate::load_run(trained().dir.path / "partner").root_from_leader);
 }
 
+// --follower-velocity leader: the follower steps as its leader steps unless it
+// predicts otherwise, so a leader moved 20 m at once takes it along.
+TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
+  test::TempDir dir;
+  TrainConfig c = partner_config(150, false);
+  c.velocity_from_leader = true;
+  train(couples(), "couples", c, dir.path / "relative", false, [](const StepReport&) {});
+  const generate::Model m = generate::load_run(dir.path / "relative");
+  EXPECT_TRUE(m.velocity_from_leader);
+  const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
+  generate::Settings s;
+  s.seed = 3;
+  s.rigid = true;
+  s.sampling = generate::verb_sampling();
+  const Clip partner = generate::partners(m, leader, generate::facing_start(leader, 30), s)[0];
+  const double apart = final_root_distance(leader, partner);
+  fmt::print("  from a leader moved 20 m: moving with it {:.2f} m apart\n", apart);
+  EXPECT_LT(apart, 5.0);  // integrated alone, it stays behind (AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes)
+}
+
 TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
   const generate::Model m = generate::load_run(trained().dir.path / "partner");
   EXPECT_TRUE(m.partner);
