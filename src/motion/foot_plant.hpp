@@ -27,8 +27,9 @@ class FootPlant {
   // The ground is each foot joint's 5th percentile height over `reference`'s
   // latest `window` frames (the prime a generation starts from): each dancer
   // stands on its own (a follower in heels on higher ankles than its leader).
-  // A foot joint is on the floor within `margin_m` of it. Each leg is a foot's top joint (the ankle: a foot joint whose parent is
-  // none), its parent (the knee) and grandparent (the hip).
+  // A foot joint is on the floor within `margin_m` of it. Each leg is a
+  // foot's top joint (the ankle: a foot joint whose parent is none), its
+  // parent (the knee) and grandparent (the hip).
   // std::invalid_argument for a reference without frames or a window of none.
   FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = 0.04);
 

@@ -37,7 +37,8 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
     throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
                                      to_string(config.coords)));
   const json& partner = from.config.at("train").value("partner", json::object());
-  const json ours_partner = to_json(config).value("partner", json::object());
+  const json this_run = to_json(config);
+  const json ours_partner = this_run.value("partner", json::object());
   for (const auto& [key, plain, option] : {std::tuple{"follower_root", "integrated", "--follower-root"},
                                            std::tuple{"follower_velocity", "own", "--follower-velocity"}}) {
     const std::string theirs = partner.value(key, plain), ours = ours_partner.value(key, plain);
@@ -45,7 +46,7 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
       throw ParameterError(
           fmt::format("--init {}: its {} is {}, this run's {} ({})", config.init, key, theirs, ours, option));
   }
-  json ours = to_json(config).at("model");
+  json ours = this_run.at("model");
   const json& theirs = from.config.at("train").at("model");
   const bool solo = solo_to_partner(config.model, theirs);
   if (solo) ours.erase("condition");
