@@ -336,6 +336,8 @@ function settings() {
     temperature: Number($('temperature').value), sigma_scale: Number($('sigma').value), most_likely: $('most-likely').checked,
     component_temperature: Number($('component-temperature').value),
     rigid: $('rigid').checked, plant_feet: $('plant-feet').checked,  // both on by default, as in chor generate
+    // A partner's reach; empty: the model's own (the studio sends none).
+    ...(partnerModel() && $('reach').value.trim() !== '' ? { reach_m: Number($('reach').value) } : {}),
     sigma_schedule: $('sigma-schedule').value.trim(),  // empty: constant widths
     // Send OSC: the studio plays the first variation to HOST:PORT at the model's rate.
     ...($('osc-on').checked ? { osc: $('osc-target').value.trim() } : {}),
@@ -492,6 +494,8 @@ async function start() {
     $('frames').disabled = true;
     $('frames').title = 'A partner dances for the whole leader: the phrase sets its length';
     $('session-open').title = $('session-new').title = 'Sessions continue phrases with a solo model';
+    $('reach-label').hidden = false;
+    $('reach').placeholder = `the model's, ${status.model.reach_m.toFixed(2)}`;
   }
   $('frames').max = status.limits.max_frames;
   $('variations').max = status.limits.max_variations;

@@ -26,6 +26,7 @@ struct EvalArgs {
   bool quiet = false;
   bool duet = false;            // a partner model on a couple corpus (eval/duet.hpp)
   double start_seconds = 1;     // with --duet: the real follower's, before the partner dances
+  std::optional<double> reach;  // with --duet: the partners' (generate::Settings::reach)
 };
 
 constexpr int kLabelWidth = 40, kColumnWidth = 18;
@@ -254,7 +255,7 @@ void run_duet(const EvalArgs& a) {
   if (!a.paper.empty()) throw ParameterError("--paper: the paper's setup is a solo model; not with --duet");
   const eval::Settings& s = a.settings;
   const eval::DuetSettings d{s.variations, s.seed, a.start_seconds, s.seconds,
-                            s.checkpoint, s.rigid, s.plant_feet, s.sampling};
+                            s.checkpoint, s.rigid, s.plant_feet, s.sampling, a.reach};
   std::optional<fs::path> zeroed;
   if (!a.baseline.empty()) zeroed = a.baseline;
   const eval::DuetReport report = eval::evaluate_duet(a.model, zeroed, a.corpus, d);
@@ -314,6 +315,11 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--start-seconds", a->start_seconds,
                   "With --duet: seconds of the real follower the partner starts from")
       ->capture_default_str();
+  cmd->add_option("--reach", a->reach,
+                  "With --duet: the metres over the floor from its leader beyond which a partner is drawn back, a "
+                  "hundredth of the excess a frame (default: each model's, its training couples' 75th percentile "
+                  "distance; 0: never)")
+      ->type_name("M");
   cmd->callback([a] { run_eval(*a); });
 }
 

@@ -162,6 +162,7 @@ void run_partner(const GenerateArgs& a, const generate::Model& model, generate::
   const std::vector<Clip> clips = generate::partners(model, leader, start, a.settings);
   json manifest = provenance(a, model, spec, leader);
   manifest["kind"] = "partner";
+  manifest["reach_m"] = generate::partner_reach(model, a.settings);
   manifest["frames"] = leader.frames();
   manifest["leader"] = manifest["prime"];
   manifest["prime"] = {{"path", a.partner_start.empty() ? json(nullptr) : json(a.partner_start)},
@@ -258,6 +259,11 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--variations", s.variations, "Continuations to generate")->capture_default_str();
   cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();
   add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
+  cmd->add_option("--reach", s.reach,
+                  "With a partner model: the metres over the floor from its leader beyond which the partner is "
+                  "drawn back, a hundredth of the excess a frame (default: the model's, its training couples' 75th "
+                  "percentile distance; 0: never)")
+      ->type_name("M");
   cmd->add_flag("--bf16", s.bf16, "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");

@@ -21,6 +21,8 @@ void DuetSettings::validate() const {
   if (!(start_seconds > 0) || start_seconds > 60) throw ParameterError("--start-seconds: must be above 0 and at most 60");
   if (!(max_seconds > start_seconds) || max_seconds > 3600)
     throw ParameterError("--seconds: must be longer than --start-seconds and at most 3600");
+  if (reach && (!(*reach >= 0) || !(*reach <= 100)))
+    throw ParameterError(fmt::format("--reach: {} m is not between 0 and 100", *reach));
 }
 
 namespace {
@@ -108,6 +110,7 @@ std::vector<std::pair<Clip, Clip>> danced(const generate::Model& model, const st
     g.sampling = s.sampling;
     g.rigid = s.rigid;
     g.plant_feet = s.plant_feet;
+    g.reach = s.reach;
     for (Clip& p : generate::partners(model, takes[i].leader, takes[i].start, g)) couples.emplace_back(takes[i].leader, p);
   }
   return couples;

@@ -27,6 +27,7 @@ struct DuetSettings {
   bool rigid = true;            // the networks generate with --rigid
   bool plant_feet = false;      // ... and --plant-feet
   nn::SamplingControls sampling{};
+  std::optional<double> reach{};  // the partners' (generate::Settings::reach); none: each model's own
   void validate() const;        // ParameterError naming the option
 };
 

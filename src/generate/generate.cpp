@@ -75,6 +75,11 @@ void partner_of_config(const json& config, const std::string& file, Model& m) {
   m.leader = train.leader;
   m.root_from_leader = train.root_from_leader;
   m.velocity_from_leader = train.velocity_from_leader && !train.leader_zeroed;  // baseline 1 hears nothing
+  if (m.partner && config.contains("partner_reach_m")) {
+    m.reach_m = json_field<double>(config, "partner_reach_m", file);
+    if (!(m.reach_m >= 0) || !std::isfinite(m.reach_m))
+      throw InputError(file, 0, "partner_reach_m", "must be a distance of 0 m or more");
+  }
   const int condition = m.network.layout.config.condition;
   if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
     throw InputError(file, 0, "train.model.condition",
@@ -165,6 +170,12 @@ ImportOptions import_options(const PhraseSource& phrase) {
   return o;
 }
 
+double partner_reach(const Model& model, const Settings& settings) {
+  // A follower placed from its leader is held by its own pull (train::pull_to_offset).
+  if (!model.partner || model.root_from_leader) return 0;
+  return settings.reach.value_or(model.reach_m);
+}
+
 void Settings::validate() const {
   if (frames < 1) throw ParameterError(fmt::format("--frames: {} (generate at least one frame)", frames));
   if (variations < 1 || variations > 1024)
@@ -179,6 +190,8 @@ void Settings::validate() const {
     throw ParameterError(
         fmt::format("--component-temperature: {} is not between 0.05 and 20", sampling.component_temperature));
   check_sigma_schedule(sampling.sigma_schedule, "--sigma-schedule");
+  if (reach && (!(*reach >= 0) || !(*reach <= 100)))
+    throw ParameterError(fmt::format("--reach: {} m is not between 0 and 100", *reach));
 }
 
 void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::string& name) {
@@ -274,6 +287,7 @@ Generator::Generator(const Model& model, const Clip& prime, const Settings& sett
   if (leader && (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames()))
     throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
   if (leader) view_ = train::viewpoint_of(model.skeleton, (model.run / "config.json").string());
+  if (leader) reach_ = partner_reach(model, settings);
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
@@ -405,9 +419,10 @@ const std::vector<float>& Generator::next() {
     const int c = codec_.width();
     if (model_.velocity_from_leader) train::with_leader_step(codec_.root(), *leader_, now, 1.f, f);
     if (model_.root_from_leader) train::pull_to_offset(codec_.root(), before.root, anchor(now), f + c, f);
+    const bool drawn_back = reach_ > 0 && train::pull_within_reach(codec_.root(), before.root, anchor(now), reach_, f);
     codec_.decode(f, body_, stream, out);
-    // A follower placed from its leader reads where the pull put it.
-    if (settle(b, out) || model_.root_from_leader) {
+    // A follower placed from its leader, or drawn back to it, reads where the pull put it.
+    if (settle(b, out) || model_.root_from_leader || drawn_back) {
       stream = before;
       codec_.encode(out, stream, f);
       if (model_.root_from_leader) train::floor_offset(out + 3 * codec_.root(), anchor(now), f + c);

@@ -48,6 +48,7 @@ struct Model {
   int leader = 0;  // which dancer of a couple corpus's takes led in training (0: A)
   bool root_from_leader = false;  // its root's floor offset from the leader, not its velocity (TrainConfig)
   bool velocity_from_leader = false;  // its root's velocity relative to the leader's (TrainConfig)
+  double reach_m = 0;  // how far it strays before it is drawn back (config.json partner_reach_m); 0: runs before it
 };
 
 // Throws InputError naming the file and field when the run is unreadable.
@@ -124,8 +125,16 @@ struct Settings {
                                   // Both are no-ops for a rotations model, whose frames are on that body already.
   bool plant_feet = false;        // move every generated frame over the floor so that feet on the floor do not
                                   // slide (motion/foot_plant.hpp) before feeding it back; not for a rotations model
+  // A partner straying farther from its leader over the floor is drawn back
+  // (train::pull_within_reach), metres; none: the model's reach_m; 0: never.
+  std::optional<double> reach{};
   void validate() const;          // ParameterError naming the option
 };
+
+// How far a partner model's partner strays before it is drawn back, metres
+// (Settings::reach, else the model's); 0: never, as for a solo model and a
+// follower placed from its leader, which its own pull holds.
+double partner_reach(const Model& model, const Settings& settings);
 
 // What the manifests record of a generation: the sampling controls, and the
 // precision the products ran in here ("bf16" where asked and available, else "f32").
@@ -198,6 +207,7 @@ class Generator {
   std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths, its stiff joints
   std::vector<FootPlant> plants_;    // with plant_feet, per stream: its feet and the floor under them
   std::vector<float> planted_;       // [streams, values] the frames before, as the network read them
+  double reach_ = 0;                 // a partner's reach (Settings::reach); 0: it strays as it samples
   long generated_ = 0;
 };
 

@@ -84,13 +84,16 @@ bool FootPlant::on_floor(std::size_t i, const float* frame) const {
   return frame[3 * feet_[i] + 1] <= ground_[i] + margin_;
 }
 
-// The body rises by as much as its own feet's floor has sunk under the ground
-// (or falls by as much as it rose), eased: a percentile moves in steps of
-// millimetres, and a step of the whole body each frame is jerk.
+// The body rises until none of its feet's floors is under the ground, for a
+// floor holds from below (or falls until one stands on it), eased: a
+// percentile moves in steps of millimetres, and a step of the whole body each
+// frame is jerk. Rising by the mean left the joints a pose tips down (a toe
+// pointing) 3-6 cm under the ground, where their low swings read as planted feet sliding.
 void FootPlant::keep_on_ground(float* frame) {
-  double sunk = 0;
-  for (std::size_t i = 0; i < feet_.size(); ++i) sunk += ground_[i] - floor_[i];
-  if (!feet_.empty()) lift_ += kLiftEasing * (sunk / static_cast<double>(feet_.size()) - lift_);
+  if (feet_.empty()) return;
+  double sunk = ground_[0] - floor_[0];
+  for (std::size_t i = 1; i < feet_.size(); ++i) sunk = std::max(sunk, ground_[i] - floor_[i]);
+  lift_ += kLiftEasing * (sunk - lift_);
   for (std::size_t j = 0; j < joints_; ++j) frame[3 * j + 1] += static_cast<float>(lift_);
 }
 

@@ -34,8 +34,8 @@ class FootPlant {
   FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = 0.04);
 
   // The frame [joints * 3] joins the window, which gives the body's own floor
-  // (at first the reference's), and the whole frame moves up or down by the
-  // mean of how far each foot joint's floor is under its ground. Then its
+  // (at first the reference's), and the whole frame moves up until no foot
+  // joint's floor is under its ground, or down until one's is on it. Then its
   // planted feet are held where they stood in `previous` (see above); every
   // other joint stays as it is. Returns whether any foot joint was on the
   // floor through the step. Allocates nothing.

@@ -105,6 +105,7 @@ json Studio::status() const {
              {"fps", model_->fps},
              {"skeleton", model_->skeleton_name},
              {"joints", model_->skeleton.size()}};
+  if (model_ && model_->partner) model["reach_m"] = model_->reach_m;  // how far its partners stray before drawn back
   const Limits& l = config_.limits;
   return {{"model", model},
           {"data", data_labels()},

@@ -65,6 +65,35 @@ void pull_to_offset(int root_index, const Vec3& previous_root, const float* anch
   }
 }
 
+double couple_reach(const Corpus& couples) {
+  std::vector<double> apart;
+  for (const CorpusClip& cc : couples.clips) {
+    if (cc.split != Split::Train) continue;
+    const Clip a = dancer_of(cc.clip, 0), b = dancer_of(cc.clip, 1);
+    const int r = root_joint(a.skeleton);
+    for (std::size_t t = 0; t < a.frames(); ++t) {
+      const float *ra = a.frame(t) + 3 * r, *rb = b.frame(t) + 3 * r;
+      apart.push_back(std::hypot(ra[0] - rb[0], ra[2] - rb[2]));
+    }
+  }
+  if (apart.empty()) return 0;
+  const auto at = apart.begin() + static_cast<std::ptrdiff_t>(kReachQuantile * static_cast<double>(apart.size() - 1));
+  std::nth_element(apart.begin(), at, apart.end());
+  return *at;
+}
+
+bool pull_within_reach(int root_index, const Vec3& previous_root, const float* anchor, double reach,
+                       float* model_frame) {
+  float* v = model_frame + 3 * root_index;
+  const double dx = previous_root[0] + v[0] - anchor[0], dz = previous_root[2] + v[2] - anchor[2];
+  const double apart = std::hypot(dx, dz);
+  if (!(apart > reach)) return false;
+  const double back = kReachPull * (apart - reach) / apart;
+  v[0] -= static_cast<float>(back * dx);
+  v[2] -= static_cast<float>(back * dz);
+  return true;
+}
+
 std::vector<float> partner_rows(const Clip& couple, const FrameCodec& codec, PartnerRoles roles,
                                 const std::string& where) {
   const std::size_t n = couple.frames();

@@ -73,6 +73,21 @@ void floor_offset(const float* root, const float* anchor, float* offset);
 void pull_to_offset(int root_index, const Vec3& previous_root, const float* anchor, const float* offset,
                     float* model_frame);
 
+// How far a partner may stray from its leader before generation draws it
+// back: the kReachQuantile of the distance between the roots over the floor in
+// a couple corpus's training takes, metres (config.json's partner_reach_m).
+// Nothing in a partner's own frames holds the distance, and unheld the
+// followers wandered off (median 2.3-2.5 m from their leaders; real 0.74).
+constexpr double kReachQuantile = 0.75;
+double couple_reach(const Corpus& couples);
+// Where a root-relative frame's root velocity (X, Z) would take the root from
+// `previous_root` beyond `reach` from `anchor` (anchor_of) over the floor,
+// pulls it back by kReachPull of the excess; true when it did. Within reach
+// the partner moves as sampled, so its travel with its leader stays its own.
+constexpr double kReachPull = 0.01;
+bool pull_within_reach(int root_index, const Vec3& previous_root, const float* anchor, double reach,
+                       float* model_frame);
+
 // One couple clip's rows [frames - 1, codec.width() + 3 * joints] in raw
 // units (not normalized): the follower encoded by `codec` (a codec of the
 // couple's body, motion/couple_clip.hpp's body_of_couple; then its floor

@@ -318,8 +318,12 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   const WindowSet val_set = validation_set(frames, config.seq, config.val_windows);
   StartingPoint start = start_run(comm, layout, config, frames.normalization, run, resume, [&] {
     // A partner run's skeleton and stiff joints are one dancer's.
-    if (config.partner)
-      return run_config(dancers_corpus(imported), dancers_corpus(recorded), frames.normalization, corpus_path, config);
+    if (config.partner) {
+      json out =
+          run_config(dancers_corpus(imported), dancers_corpus(recorded), frames.normalization, corpus_path, config);
+      out["partner_reach_m"] = couple_reach(recorded);
+      return out;
+    }
     return run_config(imported, recorded, frames.normalization, corpus_path, config);
   });
   TrainingLoop loop(comm, config, run, layout, sampler, val_set, std::move(start), resume, parallel.bucket_bytes);

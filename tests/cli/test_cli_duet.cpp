@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -64,6 +65,25 @@ TEST(CliDuet, APartnerIsDancedForTheWholeLeaderInItsWorldFrame) {
     const eval::CoupleStats s = eval::couple_stats(leader, partner, name);
     EXPECT_LT(s.root_distance_p5, 3.0) << name;
   }
+}
+
+// The reach a partner is drawn back within: the model's (its training couples'), --reach's, or refused.
+TEST(CliDuet, APartnersReachIsItsModelsUnlessGiven) {
+  test::TempDir tmp;
+  const nlohmann::json config = nlohmann::json::parse(std::ifstream(partner_run() / "config.json"));
+  const double own = config.at("partner_reach_m").get<double>();
+  EXPECT_GT(own, 0.3);
+  const std::string generate =
+      "generate --model " + partner_run().string() + " --partner-of " + salsa("03.bvh") + ":0-120 --fps-in 60 -o ";
+  for (const auto& [flag, reach] : {std::pair<std::string, double>{"", own}, {" --reach 2.5", 2.5}, {" --reach 0", 0}}) {
+    const fs::path out = tmp.path / fmt::format("r{}", reach);
+    const auto r = run_chor(generate + out.string() + flag);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_DOUBLE_EQ(nlohmann::json::parse(std::ifstream(out / "generate.json")).at("reach_m").get<double>(), reach);
+  }
+  const auto bad = run_chor(generate + (tmp.path / "bad").string() + " --reach -1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_TRUE(contains(bad.output, "--reach: -1 m is not between 0 and 100")) << bad.output;
 }
 
 TEST(CliDuet, APartnerStreamsFromTheLeadersFirstFrameToItsLast) {

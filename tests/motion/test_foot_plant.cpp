@@ -80,6 +80,22 @@ TEST(FootPlant, ABodyThatSinksIsRaisedBackOntoTheGround) {
   }
 }
 
+// A floor holds from below: a pose with one foot 4 cm under the ground and the
+// other 2 cm above it rises by 4 cm, so no foot stays under the ground (by
+// the mean, 1 cm, the low foot stayed 3 cm under).
+TEST(FootPlant, NoFootStaysUnderTheGround) {
+  FootPlant plant(recording());
+  const std::vector<float> uneven = frame_with_feet(plant, 50, -0.04, 0.02);
+  std::vector<float> out;
+  for (int t = 0; t < 300; ++t) {
+    out = uneven;
+    plant.plant(uneven.data(), out.data());
+  }
+  EXPECT_NEAR(plant.lift_m(), 0.04, 1e-4);
+  for (std::size_t i = 0; i < plant.joints().size(); ++i)
+    EXPECT_GE(out[3 * plant.joints()[i] + 1], plant.ground_m()[i] - 1e-4) << i;
+}
+
 TEST(FootPlant, FeetOnTheFloorStayAndTheLegsBendToThem) {
   FootPlant plant(recording());
   const std::vector<float> before = frame_with_feet(plant, 10, 0.01, 0.01);

@@ -147,6 +147,54 @@ TEST(PartnerFrames, AFollowerMovingWithItsLeaderHoldsItsVelocityRelativeToIt) {
   EXPECT_THROW(c.validate(), ParameterError);
 }
 
+// A partner straying beyond its reach is drawn back a hundredth of the excess
+// a frame, towards the anchor; within reach it moves as sampled.
+TEST(PartnerFrames, APartnerBeyondItsReachIsDrawnBackTowardsItsLeader) {
+  const float anchor[3] = {1.f, 0.9f, 2.f};
+  std::vector<float> frame(75, 0.f);
+  frame[0] = 0.1f;    // X velocity: out to 3.1 m in front of its leader's right, 1 m beyond reach
+  frame[2] = 0.f;
+  frame[1] = 0.93f;   // the root's height is not the floor's
+  EXPECT_TRUE(pull_within_reach(0, Vec3{4.f, 0.9f, 2.f}, anchor, 2.1, frame.data()));
+  EXPECT_NEAR(frame[0], 0.1 - kReachPull * 1.0, 1e-6);
+  EXPECT_FLOAT_EQ(frame[2], 0.f);
+  EXPECT_FLOAT_EQ(frame[1], 0.93f);
+  // Diagonal: pulled along the line to the anchor, on both floor axes alike.
+  frame[0] = 0.f;
+  EXPECT_TRUE(pull_within_reach(0, Vec3{4.f, 0.9f, 5.f}, anchor, 0.5, frame.data()));
+  const double excess = std::hypot(3.0, 3.0) - 0.5;
+  EXPECT_NEAR(frame[0], -kReachPull * excess / std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(frame[2], -kReachPull * excess / std::sqrt(2.0), 1e-6);
+  // Within reach (and at it) nothing changes.
+  const std::vector<float> before = frame;
+  EXPECT_FALSE(pull_within_reach(0, Vec3{1.5f, 0.9f, 2.f}, anchor, 10, frame.data()));
+  EXPECT_EQ(frame, before);
+}
+
+// The reach is the 75th percentile of the training takes' root distance; the held-out take's is not read.
+TEST(PartnerFrames, TheReachIsHowFarTheTrainingCouplesStandApart) {
+  Corpus corpus = couple_corpus();
+  std::vector<double> apart;
+  for (const CorpusClip& cc : corpus.clips) {
+    if (cc.split != Split::Train) continue;
+    const Clip a = dancer_of(cc.clip, 0), b = dancer_of(cc.clip, 1);
+    for (std::size_t t = 0; t < a.frames(); ++t)
+      apart.push_back(std::hypot(a.frame(t)[0] - b.frame(t)[0], a.frame(t)[2] - b.frame(t)[2]));
+  }
+  std::sort(apart.begin(), apart.end());
+  const double reach = couple_reach(corpus);
+  EXPECT_DOUBLE_EQ(reach, apart[static_cast<std::size_t>(0.75 * static_cast<double>(apart.size() - 1))]);
+  EXPECT_GT(reach, 0.3);  // 01+16's roots stay 0.3-1.9 m apart
+  EXPECT_LT(reach, 1.9);
+  // Moving the held-out couple apart changes nothing.
+  for (CorpusClip& cc : corpus.clips) {
+    if (cc.split != Split::Validation) continue;
+    for (std::size_t t = 0; t < cc.clip.frames(); ++t)
+      for (std::size_t j = 25; j < 50; ++j) cc.clip.positions[t * 150 + 3 * j] += 30.f;  // dancer B, 30 m along X
+  }
+  EXPECT_DOUBLE_EQ(couple_reach(corpus), reach);
+}
+
 TEST(PartnerFrames, ACorpusOfCouplesBecomesRowsWithItsSplitsAndTheirNormalization) {
   const ModelFrames frames = partner_frames(couple_corpus(), Coordinates::RootRelative, {}, "corpus");
   EXPECT_EQ(frames.dims, 150);

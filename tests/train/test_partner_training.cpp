@@ -106,6 +106,7 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
   s.seed = 3;
   s.rigid = true;
   s.sampling = generate::verb_sampling();
+  s.reach = 0;  // nothing draws the integrated one back (APartnerLeftBehindIsDrawnBackToItsLeader)
   const auto distance = [&](const fs::path& run) {
     const generate::Model m = generate::load_run(run);
     return final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
@@ -139,6 +140,29 @@ TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
   const double apart = final_root_distance(leader, partner);
   fmt::print("  from a leader moved 20 m: moving with it {:.2f} m apart\n", apart);
   EXPECT_LT(apart, 5.0);  // integrated alone, it stays behind (AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes)
+}
+
+// A partner that strays beyond its model's reach (the training couples' 75th
+// percentile distance) is drawn back: a leader moved 20 m at once is followed.
+TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
+  const generate::Model m = generate::load_run(trained().dir.path / "partner");
+  EXPECT_GT(m.reach_m, 0.3);
+  EXPECT_LT(m.reach_m, 1.9);
+  const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
+  generate::Settings s;
+  s.seed = 3;
+  s.rigid = true;
+  s.sampling = generate::verb_sampling();
+  const Clip start = generate::facing_start(leader, 30);
+  const double drawn = final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
+  s.reach = 0;
+  const double left = final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
+  fmt::print("  from a leader moved 20 m: drawn back within {:.2f} m, {:.2f} m apart; left to stray, {:.2f}\n",
+             m.reach_m, drawn, left);
+  EXPECT_GT(left, 15.0);
+  EXPECT_LT(drawn, 12.0);  // 90 frames at a hundredth of the excess each: 19 m -> 8 m beyond reach
+  s.reach = -1;
+  EXPECT_THROW(s.validate(), ParameterError);
 }
 
 TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
