@@ -15,8 +15,9 @@
 #   scripts/ship-model.sh mse    models/cmu-dance-mse: the paper's Figure 3 baseline, an MSE LSTM
 #                                (world coordinates, 3x256, 1,500 steps), for scripts/quality.sh
 #   scripts/ship-model.sh duet   models/salsa-duet: the partner model of issue 16 for the CMU salsa
-#                                couples (chor import --couples; 3x256, m 8, root-relative; mirror, yaw
-#                                and swap augmentation; 3,000 steps, then 1,000 auto-conditioned), and
+#                                couples (chor import --couples; 3x256, m 8, root-relative, the follower's
+#                                velocity relative to its leader's; mirror and yaw augmentation; 3,000
+#                                steps, then 1,000 auto-conditioned), and
 #                                out/duet-zeroed, its baseline 1 (the leader zeroed), trained alike;
 #                                then chor eval --duet of the two, out/duet-eval.json
 #   scripts/ship-model.sh paper  models/cmu-dance-paper: the paper's plain setup at this machine's size
@@ -46,7 +47,7 @@ ship() {  # ship RUN NAME
 # leader zeroed), each 3,000 steps from scratch, then 1,000 auto-conditioned.
 duet() {
   ./build/chor import --couples "$data/cmu-dance/salsa" --fps-in 60 -o "$out/couples" --force --quiet
-  partner=(--partner --augment mirror,yaw,swap --force --quiet)
+  partner=(--partner --augment mirror,yaw --follower-velocity leader --force --quiet)
   for input in observed zeroed; do
     ./build/chor train "$out/couples" -o "$out/duet-$input-base" "${partner[@]}" --leader-input $input \
       --steps 3000 --val-every 500
