@@ -27,11 +27,15 @@ class FootPlant {
   // The ground is each foot joint's 5th percentile height over `reference`'s
   // latest `window` frames (the prime a generation starts from): each dancer
   // stands on its own (a follower in heels on higher ankles than its leader).
-  // A foot joint is on the floor within `margin_m` of it. Each leg is a
-  // foot's top joint (the ankle: a foot joint whose parent is none), its
-  // parent (the knee) and grandparent (the hip).
+  // A foot joint is on the floor within `margin_m` of it: 5 cm, for a short
+  // prime's lowest heights lie 1-2 cm under its dancer's floor over a whole
+  // take, and at 4 cm feet that real dance would have on the floor were left
+  // free to slide (the shipped duet model's skating: 9.1-11.4 % -> 3.2-3.9 %).
+  // Each leg is a foot's top joint (the ankle: a foot joint whose parent is
+  // none), its parent (the knee) and grandparent (the hip).
   // std::invalid_argument for a reference without frames or a window of none.
-  FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = 0.04);
+  FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = kFloorMargin);
+  static constexpr double kFloorMargin = 0.05;
 
   // The frame [joints * 3] joins the window, which gives the body's own floor
   // (at first the reference's), and the whole frame moves up until no foot

@@ -135,6 +135,19 @@ TEST(FootPlant, OnlyAFootOnTheFloorThroughTheStepStays) {
   EXPECT_EQ(landing, unchanged);
 }
 
+// Within 5 cm of the ground a foot is on it (a short prime's ground lies under
+// its dancer's floor); 6 cm up it swings.
+TEST(FootPlant, AFootWithinFiveCentimetresOfTheGroundIsOnIt) {
+  EXPECT_DOUBLE_EQ(FootPlant::kFloorMargin, 0.05);
+  FootPlant plant(recording());
+  const std::vector<float> before = frame_with_feet(plant, 20, 0.045, 0.06);
+  std::vector<float> after = slid(before, 0.04f, 0.f);
+  const std::vector<float> moved = after;
+  EXPECT_TRUE(plant.plant(before.data(), after.data()));
+  EXPECT_NEAR(floor_distance(after, before, kLeft[2]), 0, 1e-5);
+  for (int j : kRight) EXPECT_EQ(floor_distance(after, moved, j), 0) << j;
+}
+
 TEST(FootPlant, AFootOutOfTheLegsReachComesAsNearAsItReaches) {
   FootPlant plant(recording());
   const std::vector<float> before = frame_with_feet(plant, 40, 0.01, 0.01);
