@@ -20,6 +20,7 @@
 #include "generate/osc_sender.hpp"
 #include "generate/partner.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
 
 namespace chor::cli {
 
@@ -29,9 +30,12 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+constexpr const char* kDefaultFormats = "bvh,npy";
+
 struct GenerateArgs {
-  std::string model, checkpoint = "best", prime, output, formats = "bvh,npy";
+  std::string model, checkpoint = "best", prime, output, formats = kDefaultFormats;
   std::string partner_of, partner_start;  // a partner model's leader, and the follower's first frames
+  std::string prime_partner;              // a model of both dancers: dancer B's recording beside --prime's A
   std::vector<std::string> fps_in;
   std::string units = "cm", joint_map, osc;
   generate::Settings settings;
@@ -190,6 +194,13 @@ void check_kind(const GenerateArgs& a, const generate::Model& model) {
                                      model.run.string()));
   if (!a.partner_start.empty() && a.partner_of.empty())
     throw ParameterError("--partner-start: the follower's first frames, beside --partner-of");
+  if (!a.prime_partner.empty() && a.prime.empty())
+    throw ParameterError("--prime-partner: the second dancer of --prime's couple, beside --prime");
+}
+
+// A model of both dancers writes chor clips (npy): a BVH or Kinect CSV file holds one body.
+std::string output_formats(const GenerateArgs& a, const generate::Model& model) {
+  return a.formats == kDefaultFormats && is_couple(model.skeleton) ? "npy" : a.formats;
 }
 
 void run_generate(const GenerateArgs& a) {
@@ -204,10 +215,13 @@ void run_generate(const GenerateArgs& a) {
   std::set<std::string> formats;
   if (!a.stream) {  // the parameters first: a refusal should not wait for the prime
     if (a.output.empty()) throw ParameterError("-o/--output: give a folder to write to (or --stream)");
-    formats = parse_formats(a.formats, model.skeleton, model.run.string());
+    formats = parse_formats(output_formats(a, model), model.skeleton, model.run.string());
     a.settings.validate();
   }
-  const Clip prime = generate::read_prime(model, spec.file, spec.range, prime_options(a));
+  const ImportOptions options = prime_options(a);
+  const Clip prime = a.prime_partner.empty()
+                         ? generate::read_prime(model, spec.file, spec.range, options)
+                         : generate::read_couple_prime(model, {spec.file, a.prime_partner}, spec.range, options);
   if (!a.quiet) {
     print_model(model);
     fmt::print(stderr, "prime  {} frames {}-{} -> {} frames at {:g} fps\n", spec.file.string(), spec.range.begin,
@@ -221,6 +235,7 @@ void run_generate(const GenerateArgs& a) {
   const std::vector<Clip> clips = generate::continuations(model, prime, a.settings);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   json manifest = provenance(a, model, spec, prime);
+  if (!a.prime_partner.empty()) manifest["prime"]["partner"] = a.prime_partner;
   // Every variation in each format, then generate.json (written last: a folder
   // whose generate.json names a file holds that file complete).
   manifest["variations"] = write_outputs(clips, formats, a.output);
@@ -248,6 +263,11 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--prime", a->prime,
                   "FILE[:START-END]: the phrase to continue (BVH, Kinect CSV or chor clip), frames START to END-1 "
                   "of the file");
+  cmd->add_option("--prime-partner", a->prime_partner,
+                  "FILE: with a model of both dancers (chor train on a couple corpus, without --partner), dancer B's "
+                  "recording of --prime's couple (A's), aligned as chor import --couples does; the model continues "
+                  "both")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--partner-of", a->partner_of,
                   "FILE[:START-END]: with a partner model (chor train --partner), the leader to dance with: the "
                   "partner is generated for the whole recording or the range, in its world frame");

@@ -8,6 +8,7 @@
 #include "common/text.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
 #include "motion/kinect_csv.hpp"
 #include "motion/retarget.hpp"
 
@@ -80,6 +81,9 @@ std::set<std::string> parse_formats(const std::string& text, const Skeleton& ske
       throw ParameterError(fmt::format("--format: '{}' is not bvh, csv or npy", f));
     formats.insert(f);
   }
+  if (formats.count("bvh") && is_couple(skeleton))
+    throw ParameterError(fmt::format("--format bvh: a BVH file holds one dancer's body; {} dances two: give --format "
+                                     "npy (a chor clip of both, which chor render draws)", owner));
   if (formats.count("csv") && !skeleton.same_joints(kinect25_skeleton()))
     throw ParameterError(fmt::format("--format csv: Kinect v2 CSV needs a kinect25 model; {} is on a {}-joint skeleton",
                                      owner, skeleton.size()));

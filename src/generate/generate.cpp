@@ -11,6 +11,7 @@
 #include "common/json_field.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/couple_clip.hpp"
 #include "motion/resample.hpp"
 #include "motion/retarget.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -133,8 +134,11 @@ Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options) 
   if (!clip.skeleton.same_joints(model.skeleton)) {
     if (!model.skeleton.same_joints(kinect25_skeleton()))
       throw InputError(file, 0, "skeleton",
-                       fmt::format("the prime's {} joints are not the model's {} ({} skeleton of {})", clip.joints(),
-                                   model.skeleton.size(), model.skeleton_name, model.run.string()));
+                       fmt::format("the prime's {} joints are not the model's {} ({} skeleton of {}){}", clip.joints(),
+                                   model.skeleton.size(), model.skeleton_name, model.run.string(),
+                                   is_couple(model.skeleton) ? ": a model of both dancers continues a couple, give "
+                                                               "the other dancer with --prime-partner FILE"
+                                                             : ""));
     const MapChoice map = kinect25_map_of(clip, options);  // its errors name the file and say what to give
     try {
       clip = retarget(clip, kinect25_skeleton(), map.map);

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "motion/couple_clip.hpp"
 
 namespace chor::generate {
 
@@ -36,6 +37,23 @@ Stance stance_of(const Clip& leader, std::size_t t) {
 }
 
 }  // namespace
+
+Clip read_couple_prime(const Model& model, const CouplePaths& files, const FrameRange& range,
+                       const ImportOptions& options) {
+  if (!is_couple(model.skeleton))
+    throw ParameterError(fmt::format("--prime-partner: {} is a model of one dancer ({} joints); a prime of two is for "
+                                     "a model trained on a couple corpus without --partner",
+                                     model.run.string(), model.skeleton.size()));
+  ImportOptions own_rate = options;
+  own_rate.fps = 0;  // `range` is in the files' own frames, as a prime's
+  const Clip couple = import_couple(files, own_rate, files.a.stem().string() + "+" + files.b.stem().string());
+  const std::size_t end = range.end.value_or(couple.frames());
+  if (range.begin >= end || end > couple.frames())
+    throw ParameterError(fmt::format("{} and {}: frames {}-{} are not within the couple's {} frames (0-{})",
+                                     files.a.string(), files.b.string(), range.begin, end, couple.frames(),
+                                     couple.frames()));
+  return conform_prime(model, slice_frames(couple, range.begin, end), options);
+}
 
 Clip continuing_start(const Clip& previous_leader, const Clip& partner, const Clip& leader, std::size_t frames) {
   if (frames == 0 || frames > partner.frames())

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "generate/generate.hpp"
+#include "motion/couple_import.hpp"
 
 namespace chor::generate {
 
@@ -39,5 +40,14 @@ Clip continuing_start(const Clip& previous_leader, const Clip& partner, const Cl
 // ParameterError for a solo model, or a start not shorter than the leader.
 std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& start, const Settings& settings,
                            const Progress& progress = {});
+
+// A model of both bodies (a solo model trained on a couple corpus: its
+// skeleton is a couple's) continues a couple: the prime is two recordings,
+// dancer A's and B's, imported and aligned as chor import --couples does
+// (InputError naming both files when they cannot be, or are at two rates),
+// `range` in their own frames, then on the model's rate. ParameterError for
+// a model of one body.
+Clip read_couple_prime(const Model& model, const CouplePaths& files, const FrameRange& range,
+                       const ImportOptions& options);
 
 }  // namespace chor::generate

@@ -1,6 +1,7 @@
 // A duet as a user makes one (issue 16): couples imported, a partner model
 // trained, a partner danced for a recorded leader (files and a stream), the
 // couple rendered, and the errors that keep solo and partner models apart.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -84,6 +85,44 @@ TEST(CliDuet, APartnersReachIsItsModelsUnlessGiven) {
   const auto bad = run_chor(generate + (tmp.path / "bad").string() + " --reach -1");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_TRUE(contains(bad.output, "--reach: -1 m is not between 0 and 100")) << bad.output;
+}
+
+// A model of both bodies: trained on the couples without --partner, it continues a couple given as two recordings.
+TEST(CliDuet, AModelOfBothDancersContinuesACouple) {
+  test::TempDir tmp;
+  const fs::path corpus = partner_run().parent_path() / "couples", run = tmp.path / "joint", out = tmp.path / "out";
+  const auto t = run_chor("train " + corpus.string() + " -o " + run.string() + " --hidden 16 --layers 1 --steps 20 "
+                          "--val-every 20 -q");
+  ASSERT_EQ(t.exit_code, 0) << t.output;
+  const std::string generate = "generate --model " + run.string() + " --prime " + salsa("03.bvh") +
+                               ":0-120 --fps-in 60 --frames 45 --variations 2 -o ";
+  const auto r = run_chor(generate + out.string() + " --prime-partner " + salsa("18.bvh"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "wrote 2 variation(s) x 45 frames")) << r.output;
+  const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(out / "generate.json"));
+  EXPECT_EQ(manifest.at("prime").at("frames"), 60);  // 2 s of the files' 60 fps at the model's 30
+  EXPECT_EQ(manifest.at("prime").at("partner"), salsa("18.bvh"));
+  const Clip couple = load_clip(out / "03+18-var1.json");  // npy: a BVH holds one body
+  ASSERT_EQ(couple.frames(), 45u);
+  ASSERT_TRUE(is_couple(couple.skeleton));
+  for (float v : couple.positions) ASSERT_TRUE(std::isfinite(v));
+  // Two dancers apart on the floor, as the couple stood.
+  const eval::CoupleStats s = eval::couple_stats(dancer_of(couple, 0), dancer_of(couple, 1), "couple");
+  EXPECT_GT(s.root_distance_median, 0.2);
+  EXPECT_LT(s.root_distance_median, 4.0);
+  // One recording alone, a BVH of both, and a couple for a model of one body are refused, each saying why.
+  const auto alone = run_chor(generate + (tmp.path / "alone").string());
+  EXPECT_EQ(alone.exit_code, 1);
+  EXPECT_TRUE(contains(alone.output, "give the other dancer with --prime-partner FILE")) << alone.output;
+  const auto bvh = run_chor(generate + (tmp.path / "bvh").string() + " --prime-partner " + salsa("18.bvh") +
+                            " --format bvh");
+  EXPECT_EQ(bvh.exit_code, 2);
+  EXPECT_TRUE(contains(bvh.output, "--format bvh: a BVH file holds one dancer's body")) << bvh.output;
+  const auto solo = run_chor("generate --model " + std::string(CHOR_SOURCE_DIR) + "/models/cmu-dance --prime " +
+                             salsa("03.bvh") + ":0-120 --fps-in 60 --prime-partner " + salsa("18.bvh") + " -o " +
+                             (tmp.path / "solo").string());
+  EXPECT_EQ(solo.exit_code, 2);
+  EXPECT_TRUE(contains(solo.output, "is a model of one dancer")) << solo.output;
 }
 
 TEST(CliDuet, APartnerStreamsFromTheLeadersFirstFrameToItsLast) {
