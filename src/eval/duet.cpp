@@ -21,8 +21,7 @@ void DuetSettings::validate() const {
   if (!(start_seconds > 0) || start_seconds > 60) throw ParameterError("--start-seconds: must be above 0 and at most 60");
   if (!(max_seconds > start_seconds) || max_seconds > 3600)
     throw ParameterError("--seconds: must be longer than --start-seconds and at most 3600");
-  if (reach && (!(*reach >= 0) || !(*reach <= 100)))
-    throw ParameterError(fmt::format("--reach: {} m is not between 0 and 100", *reach));
+  generate::check_reach(reach);
 }
 
 namespace {

@@ -194,6 +194,10 @@ void Settings::validate() const {
     throw ParameterError(
         fmt::format("--component-temperature: {} is not between 0.05 and 20", sampling.component_temperature));
   check_sigma_schedule(sampling.sigma_schedule, "--sigma-schedule");
+  check_reach(reach);
+}
+
+void check_reach(const std::optional<double>& reach) {
   if (reach && (!(*reach >= 0) || !(*reach <= 100)))
     throw ParameterError(fmt::format("--reach: {} m is not between 0 and 100", *reach));
 }
@@ -291,7 +295,7 @@ Generator::Generator(const Model& model, const Clip& prime, const Settings& sett
   if (leader && (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames()))
     throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
   if (leader) view_ = train::viewpoint_of(model.skeleton, (model.run / "config.json").string());
-  if (leader) reach_ = partner_reach(model, settings);
+  reach_ = partner_reach(model, settings);  // 0 for a solo model, which has no leader
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);

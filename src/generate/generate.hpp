@@ -135,6 +135,8 @@ struct Settings {
 // (Settings::reach, else the model's); 0: never, as for a solo model and a
 // follower placed from its leader, which its own pull holds.
 double partner_reach(const Model& model, const Settings& settings);
+// ParameterError naming --reach unless it is none or 0-100 m.
+void check_reach(const std::optional<double>& reach);
 
 // What the manifests record of a generation: the sampling controls, and the
 // precision the products ran in here ("bf16" where asked and available, else "f32").

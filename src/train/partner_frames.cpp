@@ -66,14 +66,15 @@ void pull_to_offset(int root_index, const Vec3& previous_root, const float* anch
 }
 
 double couple_reach(const Corpus& couples) {
+  // Each dancer's root in a couple's frame: A's joints, then B's (couple_clip.hpp).
+  const Skeleton body = body_of_couple(couples.skeleton);
+  const std::size_t a = 3 * static_cast<std::size_t>(root_joint(body)), b = a + 3 * body.size();
   std::vector<double> apart;
   for (const CorpusClip& cc : couples.clips) {
     if (cc.split != Split::Train) continue;
-    const Clip a = dancer_of(cc.clip, 0), b = dancer_of(cc.clip, 1);
-    const int r = root_joint(a.skeleton);
-    for (std::size_t t = 0; t < a.frames(); ++t) {
-      const float *ra = a.frame(t) + 3 * r, *rb = b.frame(t) + 3 * r;
-      apart.push_back(std::hypot(ra[0] - rb[0], ra[2] - rb[2]));
+    for (std::size_t t = 0; t < cc.clip.frames(); ++t) {
+      const float* f = cc.clip.frame(t);
+      apart.push_back(std::hypot(f[a] - f[b], f[a + 2] - f[b + 2]));
     }
   }
   if (apart.empty()) return 0;

@@ -77,7 +77,7 @@ void pull_to_offset(int root_index, const Vec3& previous_root, const float* anch
 // back: the kReachQuantile of the distance between the roots over the floor in
 // a couple corpus's training takes, metres (config.json's partner_reach_m).
 // Nothing in a partner's own frames holds the distance, and unheld the
-// followers wandered off (median 2.3-2.5 m from their leaders; real 0.74).
+// followers wandered off (median 2.3-3.2 m from their leaders; real 0.74).
 constexpr double kReachQuantile = 0.75;
 double couple_reach(const Corpus& couples);
 // Where a root-relative frame's root velocity (X, Z) would take the root from
