@@ -167,13 +167,12 @@ async function checkDuet(page, errors) {
   const switched = colourCounts(await pixels(page, '#results .result.duet canvas'), colours);
   console.log(`partner 2 shown: leader ${switched[0]}, partner 1 ${switched[1]}, partner 2 ${switched[2]} pixels`);
   if (switched[0] < 30 || switched[2] < 30 || switched[1] > 5) fail('switching to partner 2 does not show it alone beside the leader');
-  // All of them, paused past the start (the partners' first second is the same frames, one over the other).
+  // All of them, paused past the start (the partners' first second is the same frames, one over the other)
+  // by the scrubber: waiting for a frame and then pausing could wrap round to the start on a busy machine.
   await page.locator('#results .result.duet button', { hasText: 'all' }).click();
-  await page.waitForFunction(() => window.chorStudio.duet()[0].frame >= 60, null, { timeout: 30000 });
-  await page.locator('#play').click();
-  await page.waitForTimeout(300);
-  const all = colourCounts(await pixels(page, '#results .result.duet canvas'), colours);
-  console.log(`all shown at frame ${(await duet()).frame}: leader ${all[0]}, partner 1 ${all[1]}, partner 2 ${all[2]} pixels`);
+  const shown = await at(120);
+  const all = colourCounts(shown.shot, colours);
+  console.log(`all shown at frame ${shown.frame}: leader ${all[0]}, partner 1 ${all[1]}, partner 2 ${all[2]} pixels`);
   if (all.some((n) => n < 30)) fail(`showing all does not draw the leader and both partners: ${all}`);
   await page.locator('#play').click();
   if ((await duet()).figures.some((f) => !f.visible)) fail('showing all hides a figure');
