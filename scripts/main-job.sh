@@ -5,11 +5,16 @@
 # noise: chor generate's defaults), and evaluate the model.
 #   scripts/main-job.sh [--shipped]
 # Writes out/corpus, out/run and out/mse (unless --shipped), out/generated, out/eval.json.
+# Smaller sizes, for a quick check (the docs test uses them): CHOR_MAIN_STEPS (training steps
+# of each model, default 1500) and CHOR_MAIN_SECONDS (seconds of generation chor eval measures
+# from each prime, default 60).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${CHOR_DATA:-../shared/data}
 out=${CHOR_OUT:-out}
 shipped=models/cmu-dance
+steps=${CHOR_MAIN_STEPS:-1500}
+seconds=${CHOR_MAIN_SECONDS:-60}
 [ "${1:-}" = "--shipped" ] && use_shipped=1 || use_shipped=0
 mkdir -p "$out"
 
@@ -28,10 +33,10 @@ else
   # chor train's default recipe (--preset chor: root-relative coordinates,
   # augmented clips, 3x256, m 8), shorter than the shipped model's.
   OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$run" --force \
-    --steps 1500 --val-every 250 --checkpoint-every 500 --seed 1
+    --steps "$steps" --val-every 250 --checkpoint-every 500 --seed 1
   echo "== train the MSE-LSTM baseline of the paper's Figure 3 (world positions, same size and steps)"
   OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} ./build/chor train "$out/corpus" -o "$out/mse" --force --quiet \
-    --preset paper --hidden 256 --seq 64 --batch 16 --steps 1500 --loss mse --val-every 250 \
+    --preset paper --hidden 256 --seq 64 --batch 16 --steps "$steps" --loss mse --val-every 250 \
     --checkpoint-every 500 --seed 1
   comparisons=(--baseline "$out/mse")
 fi
@@ -41,5 +46,5 @@ echo "== generate: three continuations of a held-out phrase (indian/08 is a vali
   --frames 300 --variations 3 --seed 1 --format bvh,npy -o "$out/generated"
 
 echo "== evaluate"
-./build/chor eval --model "$run" --corpus "$out/corpus" "${comparisons[@]}" --seed 1 -o "$out/eval.json"
+./build/chor eval --model "$run" --corpus "$out/corpus" "${comparisons[@]}" --seed 1 --seconds "$seconds" -o "$out/eval.json"
 echo "wrote $out/generated (BVH + numpy) and $out/eval.json"

@@ -48,3 +48,40 @@ if(CHOR_CHROMIUM AND CHOR_NODE AND EXISTS ${CMAKE_SOURCE_DIR}/web/node_modules/p
 else()
   message(STATUS "chor: no chromium, node or web/node_modules/playwright-core: the browser test is left out")
 endif()
+
+# Every shell block of the README and the user guide, run as printed on tiny
+# sizes, its outcome checked (tests/docs/run_docs.py; docs/guide/README.md,
+# "How these pages are tested"). One test a page, label docs; a page without a
+# shell block has none. ARCHITECTURE.md is not a page of the guide (its
+# untagged blocks are diagrams).
+if(CHOR_SYSTEM_PYTHON)
+  file(GLOB_RECURSE CHOR_DOC_PAGES CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}
+       ${CMAKE_SOURCE_DIR}/README.md ${CMAKE_SOURCE_DIR}/docs/*.md)
+  list(REMOVE_ITEM CHOR_DOC_PAGES docs/ARCHITECTURE.md)
+  get_filename_component(CHOR_SHARED_FOLDER ${CHOR_SHARED_DATA} DIRECTORY)
+  foreach(page IN LISTS CHOR_DOC_PAGES)
+    file(STRINGS ${CMAKE_SOURCE_DIR}/${page} fences REGEX "^```")
+    set(opening TRUE)
+    set(has_shell FALSE)
+    foreach(fence IN LISTS fences)  # openings and closings alternate
+      if(opening AND fence MATCHES "^```(sh|bash|shell)?[ \t]*$")
+        set(has_shell TRUE)
+      endif()
+      if(opening)
+        set(opening FALSE)
+      else()
+        set(opening TRUE)
+      endif()
+    endforeach()
+    if(NOT has_shell)
+      continue()
+    endif()
+    string(REGEX REPLACE "^docs/" "" name ${page})
+    string(REGEX REPLACE "[.]md$" "" name ${name})
+    string(REPLACE "/" "." name ${name})
+    add_test(NAME Docs.${name}
+             COMMAND ${CHOR_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_docs.py --source ${CMAKE_SOURCE_DIR}
+                     --build ${CMAKE_BINARY_DIR} --shared ${CHOR_SHARED_FOLDER} ${page})
+    set_tests_properties(Docs.${name} PROPERTIES LABELS docs TIMEOUT 900)
+  endforeach()
+endif()
