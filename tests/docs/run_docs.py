@@ -114,12 +114,12 @@ def check_file(path, cwd, build):
             raise Failure(f"{path}: not a video ffprobe can read ({r.stdout}{r.stderr})")
 
 
-def video_frames(path, size=(320, 240)):
+def video_frames(path, size=(320, 240), fps=15):
     import numpy as np
     w, h = size
-    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", path, "-vf", f"scale={w}:{h}", "-f", "rawvideo",
+    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", path, "-vf", f"fps={fps},scale={w}:{h}", "-f", "rawvideo",
                           "-pix_fmt", "rgb24", "-"], capture_output=True, check=True).stdout
-    return np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3).astype(np.int32)
+    return np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3)
 
 
 def check_both_move(path, cwd):
@@ -131,13 +131,15 @@ def check_both_move(path, cwd):
         raise Failure(f"{path}: only {n} frames")
     colours = {"first dancer (blue)": (31, 119, 180), "second dancer (orange)": (255, 127, 14)}
     for name, rgb in colours.items():
-        mask = (np.abs(frames - np.array(rgb)).sum(axis=3) < 60)
         for quarter, (a, b) in {"first": (0, n // 4), "last": (n - n // 4, n)}.items():
-            changed = [int((mask[t] ^ mask[t + 1]).sum()) for t in range(a, b - 1)]
+            part = frames[a:b].astype(np.int16)
+            mask = np.abs(part - np.array(rgb, np.int16)).sum(axis=3) < 60
+            changed = [int((mask[t] ^ mask[t + 1]).sum()) for t in range(len(mask) - 1)]
             moving = sum(c > 20 for c in changed)
-            if mask[a:b].sum(axis=(1, 2)).min() < 30 or moving < 0.8 * len(changed):
+            if mask.sum(axis=(1, 2)).min() < 30 or moving < 0.8 * len(changed):
                 raise Failure(f"{path}: the {name} does not move through the {quarter} quarter "
-                              f"(pixels changed per frame: {changed[:12]}...)")
+                              f"(its pixels: {mask.sum(axis=(1, 2))[:8].tolist()}..., changed per frame: "
+                              f"{changed[:8]}...)")
 
 
 def apply_checks(annotation, out, cwd, build, env):
@@ -265,6 +267,7 @@ def main():
     ap.add_argument("--build", required=True)
     ap.add_argument("--shared", required=True, help="the shared folder (holds data/)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
+    ap.add_argument("--keep-going", action="store_true", help="run the blocks after a failure too")
     ap.add_argument("page")
     a = ap.parse_args()
     source, build, shared = (os.path.realpath(p) for p in (a.source, a.build, a.shared))
@@ -273,7 +276,7 @@ def main():
     env = dict(os.environ, CHOR_MAIN_STEPS="3", CHOR_MAIN_SECONDS="8", OMP_NUM_THREADS="2")
     if os.geteuid() == 0:  # OpenMPI refuses root without these (a container's CI runs as root)
         env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    ran = skipped = 0
+    ran = skipped = failed = 0
     try:
         for line, tag, body, annotation in parse_blocks(open(page).read()):
             if tag not in RUN_TAGS:
@@ -281,10 +284,13 @@ def main():
             t0 = time.time()
             try:
                 out = run_block(tag, body, annotation, root, env, build)
-            except Failure as e:
+            except (Failure, OSError, ValueError, subprocess.CalledProcessError, ImportError) as e:
                 first = body.strip().split("\n")[0]
                 print(f"FAIL {a.page}:{line}: {first}\n{e}", file=sys.stderr)
-                return 1
+                failed += 1
+                if not a.keep_going:
+                    return 1
+                continue
             if out.startswith("skipped:"):
                 skipped += 1
                 print(f"{a.page}:{line}: {out}")
@@ -294,8 +300,8 @@ def main():
         if ran + skipped == 0:
             print(f"FAIL {a.page}: no shell block found", file=sys.stderr)
             return 1
-        print(f"{a.page}: {ran} block(s) ran and checked, {skipped} skipped")
-        return 0
+        print(f"{a.page}: {ran} block(s) ran and checked, {skipped} skipped, {failed} failed")
+        return 1 if failed else 0
     finally:
         if a.keep:
             print(f"scratch folder kept: {root}")
