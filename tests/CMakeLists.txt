@@ -84,4 +84,9 @@ if(CHOR_SYSTEM_PYTHON)
                      --build ${CMAKE_BINARY_DIR} --shared ${CHOR_SHARED_FOLDER} ${page})
     set_tests_properties(Docs.${name} PROPERTIES LABELS docs TIMEOUT 900)
   endforeach()
+  # The runner itself: a failing block, or one whose outcome is not its annotation's, fails the page.
+  add_test(NAME Docs.RunnerFailsABlockThatFailsOrMissesItsOutcome
+           COMMAND ${CHOR_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_runner.py ${CMAKE_SOURCE_DIR}
+                   ${CMAKE_BINARY_DIR} ${CHOR_SHARED_FOLDER})
+  set_tests_properties(Docs.RunnerFailsABlockThatFailsOrMissesItsOutcome PROPERTIES LABELS docs)
 endif()
