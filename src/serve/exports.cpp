@@ -1,6 +1,8 @@
 // A session's piece as files the choreographer takes away: BVH (in the unit
 // asked, else the unit of the artist's first phrase) and MP4 (drawn as chor
 // render draws it). Each is kept in the session's export/ folder too.
+#include "serve/exports.hpp"
+
 #include <algorithm>
 
 #include <fmt/format.h>
@@ -11,7 +13,8 @@
 #include "render/render.hpp"
 #include "render/scene.hpp"
 #include "serve/fields.hpp"
-#include "serve/studio.hpp"
+#include "serve/generation.hpp"
+#include "serve/sessions.hpp"
 #include "serve/views.hpp"
 
 namespace chor::serve {
@@ -28,14 +31,42 @@ std::string session_units(const generate::Session& s) {
   return generate::PhraseSource{}.units;
 }
 
+std::string video_name(const std::string& name) { return fmt::format("{}.mp4", name); }
+
+void render_video(const render::Scene& scene, const std::string& name, const fs::path& dir,
+                  const JobProgress& progress) {
+  fs::create_directories(dir / "export");
+  render::render_scene(scene, dir / "export" / video_name(name), {}, [&](std::size_t t, std::size_t frames) {
+    if (progress) progress(static_cast<long>(t + 1), static_cast<long>(frames));
+  });
+}
+
 }  // namespace
+
+void ExportHandlers::add_routes(RouteTable& table) {
+  table.add("POST", "/api/sessions/{name}/render", member_handler(*this, &ExportHandlers::render_session));
+  table.add("GET", "/api/export", member_handler(*this, &ExportHandlers::export_session));
+}
+
+// The session's MP4, as a job; /api/export?format=mp4 downloads it.
+Response ExportHandlers::render_session(const Request& r, const Captures& c) {
+  const std::string name = c.at("name");
+  const fs::path dir = session_dir(sessions_, name);
+  (void)parse_body(r.body);
+  const render::Scene scene = video_scene(name, dir);  // refuse now what would fail in the job
+  return submitted(jobs_.submit("render", [name, dir, scene](const JobProgress& progress) {
+    render_video(scene, name, dir, progress);
+    return json{{"file", video_name(name)}, {"download", fmt::format("/api/export?session={}&format=mp4", name)}};
+  }));
+}
+
 
 // ?session=NAME [&format=bvh|mp4] [&output=piece|human|model] [&units=U (BVH)],
 // or ?job=ID [&dancer=leader|partnerK] [&units=U]: a partner job's dancer.
-Response Studio::export_session(const Request& r, const Captures&) {
+Response ExportHandlers::export_session(const Request& r, const Captures&) {
   if (r.query.count("job")) return export_partner(r);
   const std::string name = query_string(r.query, "session");
-  const fs::path dir = session_dir(name);
+  const fs::path dir = session_dir(sessions_, name);
   const std::string format = query_or(r.query, "format", "bvh");
   if (format == "mp4") return export_video(name, dir);
   if (format != "bvh") throw HttpError(400, fmt::format("format: '{}' is not bvh or mp4", format.substr(0, 20)));
@@ -55,10 +86,10 @@ Response Studio::export_session(const Request& r, const Captures&) {
 
 // One dancer of a finished partner job (partners.cpp) as BVH: the frames the
 // page shows, in the unit asked, else the unit the leader was read in.
-Response Studio::export_partner(const Request& r) {
+Response ExportHandlers::export_partner(const Request& r) const {
   if (r.query.count("session")) throw HttpError(400, "job: give session or job, not both");
   const long id = query_long(r.query, "job", 0, 1, 1L << 40);
-  const std::optional<json> job = jobs_->status(id);
+  const std::optional<json> job = jobs_.status(id);
   if (!job) throw HttpError(404, fmt::format("job {}: no such job (finished jobs are kept a while only)", id));
   if (job->at("state") != "done") throw HttpError(409, fmt::format("job {}: not done", id));
   const json& result = job->at("result");
@@ -70,36 +101,26 @@ Response Studio::export_partner(const Request& r) {
   if (!view && dancer.starts_with("partner"))
     view = &partners.at(whole_number("dancer", std::string_view(dancer).substr(7), 1, k) - 1);
   if (!view) throw HttpError(400, fmt::format("dancer: '{}' is not leader or partner1-{}", dancer.substr(0, 20), k));
-  const Clip clip = clip_of_view(*view, need_model().skeleton);
+  const Clip clip = clip_of_view(*view, need_model(model_).skeleton);
   const std::string units = checked_units(query_or(r.query, "units", result.value("units", "cm")));
   const std::string bytes = format_bvh(clip_to_bvh(clip, {.metres_per_unit = metres_per_unit(units)}));
   return {200, "application/octet-stream", bytes, fmt::format("{}.bvh", clip.name), ""};
 }
 
-std::string Studio::video_name(const std::string& name) { return fmt::format("{}.mp4", name); }
-
 // The whole session as chor render draws it: the artist's parts in one
 // colour, the model's in another.
-render::Scene Studio::video_scene(const std::string& name, const fs::path& dir) const {
+render::Scene ExportHandlers::video_scene(const std::string& name, const fs::path& dir) const {
   std::vector<std::string> notes;
   render::Scene scene = render::load_scene({{dir, {}}}, {}, notes);
-  if (scene.frames() > limits().max_video_frames)
+  if (scene.frames() > limits_.max_video_frames)
     throw HttpError(400, fmt::format("session {}: {} frames is too long to render here (at most {}); use chor render",
-                                     name, scene.frames(), limits().max_video_frames));
+                                     name, scene.frames(), limits_.max_video_frames));
   return scene;
-}
-
-void Studio::render_video(const render::Scene& scene, const std::string& name, const fs::path& dir,
-                          const JobProgress& progress) const {
-  fs::create_directories(dir / "export");
-  render::render_scene(scene, dir / "export" / video_name(name), {}, [&](std::size_t t, std::size_t frames) {
-    if (progress) progress(static_cast<long>(t + 1), static_cast<long>(frames));
-  });
 }
 
 // dir/export/NAME.mp4: the one a render job made, unless the session changed
 // since (or there is none yet: then it is rendered now, on this request).
-Response Studio::export_video(const std::string& name, const fs::path& dir) {
+Response ExportHandlers::export_video(const std::string& name, const fs::path& dir) const {
   const fs::path file = dir / "export" / video_name(name);
   std::error_code ec;
   const bool current = fs::exists(file, ec) && fs::last_write_time(file, ec) >= fs::last_write_time(dir / "session.json", ec);

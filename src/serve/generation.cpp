@@ -2,12 +2,13 @@
 // clip, its frames, rate and BVH length unit), the sampling settings (the
 // verbs' defaults), and the generate job. Sessions read their phrases and
 // settings here too.
+#include "serve/generation.hpp"
+
 #include <fmt/format.h>
 
 #include "generate/osc_sender.hpp"
 #include "motion/clip.hpp"
 #include "serve/fields.hpp"
-#include "serve/studio.hpp"
 #include "serve/views.hpp"
 
 namespace chor::serve {
@@ -17,17 +18,17 @@ using nlohmann::json;
 
 // {path, [clip], [begin], [end], [fps], [units]}; a session's phrase is a file
 // only. `name` is the body's field (prime, leader, start) the errors name.
-Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only, const char* name) const {
+Prime PrimeReader::read_spec(const json& spec, bool file_only, const char* name) const {
   if (!spec.is_object()) throw HttpError(400, fmt::format("{}: must be an object {{path, begin, end}}", name));
   Prime p;
   p.field = name;
-  p.file = resolve(string_field(spec, "path"));
+  p.file = data_.resolve(string_field(spec, "path"));
   if (fs::is_directory(p.file)) p.file /= "corpus.json";
   if (field(spec, "clip") || p.file.filename() == "corpus.json") {
     if (file_only) throw HttpError(400, "prime: a session's phrase must be a file (BVH, CSV or clip), not a corpus's clip");
     p.corpus_clip = static_cast<std::size_t>(int_field(spec, "clip", 0, 0, 1000000));
   }
-  const long max = static_cast<long>(config_.limits.max_clip_frames);
+  const long max = static_cast<long>(limits_.max_clip_frames);
   p.range.begin = static_cast<std::size_t>(int_field(spec, "begin", 0, 0, max));
   if (field(spec, "end")) p.range.end = static_cast<std::size_t>(int_field(spec, "end", {}, 1, max));
   if (p.range.end && *p.range.end <= p.range.begin)
@@ -37,11 +38,11 @@ Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only, const ch
   return p;
 }
 
-Clip Studio::read_prime_clip(const Prime& p) const {
-  const generate::Model& model = need_model();
+Clip PrimeReader::read_clip(const Prime& p) const {
+  const generate::Model& model = need_model(model_);
   const ImportOptions options = generate::import_options(p.source());
   if (!p.corpus_clip) return generate::read_prime(model, p.file, p.range, options);
-  const Clip clip = read_viewed(p.file, p.corpus_clip, options, config_.limits.max_clip_frames);
+  const Clip clip = read_viewed(p.file, p.corpus_clip, options, limits_.max_clip_frames);
   const std::size_t end = p.range.end.value_or(clip.frames());
   if (p.range.begin >= end || end > clip.frames())
     throw HttpError(400, fmt::format("{}: frames {}-{} are not within the clip's {} frames", p.field, p.range.begin,
@@ -49,29 +50,28 @@ Clip Studio::read_prime_clip(const Prime& p) const {
   return generate::conform_prime(model, slice_frames(clip, p.range.begin, end), options);
 }
 
-const generate::Model& Studio::need_model() const {
-  if (!model_) throw HttpError(409, "the studio was started without a model (chor studio --model RUN)");
-  return *model_;
+const generate::Model& need_model(const std::optional<generate::Model>& model) {
+  if (!model) throw HttpError(409, "the studio was started without a model (chor studio --model RUN)");
+  return *model;
 }
 
 // A bad target is a 400 naming the field (OscSender's ParameterError), before any job starts.
-Studio::OscPlayback Studio::read_osc(const json& body) {
+OscPlayback read_osc(const json& body) {
   if (!field(body, "osc")) return {};
   return {std::make_shared<generate::OscSender>(string_field(body, "osc"), "osc")};
 }
 
-JobProgress Studio::OscPlayback::generating(const JobProgress& progress) const {
+JobProgress OscPlayback::generating(const JobProgress& progress) const {
   if (!sender) return progress;
   return [progress](long done, long total) { progress(done, 2 * total); };
 }
 
-void Studio::OscPlayback::play(const Clip& clip, double fps, const JobProgress& progress) const {
+void OscPlayback::play(const Clip& clip, double fps, const JobProgress& progress) const {
   if (!sender) return;
   generate::play_over_osc(*sender, {clip}, fps, [&](long done, long total) { progress(total + done, 2 * total); });
 }
 
-generate::Settings Studio::read_settings(const json& body) const {
-  const Limits& l = config_.limits;
+generate::Settings read_settings(const json& body, const Limits& l) {
   generate::Settings s;
   s.sampling = generate::verb_sampling();  // the verbs' defaults: correlated draws, breathing widths
   s.frames = int_field(body, "frames", 150, 1, l.max_frames);
@@ -99,18 +99,23 @@ generate::Settings Studio::read_settings(const json& body) const {
   return s;
 }
 
-Response Studio::post_generate(const Request& r, const Captures&) {
+void GenerationHandlers::add_routes(RouteTable& table) {
+  // {prime | leader, frames, variations, ...}: a job
+  table.add("POST", "/api/generate", member_handler(*this, &GenerationHandlers::post_generate));
+}
+
+Response GenerationHandlers::post_generate(const Request& r, const Captures&) {
   const json body = parse_body(r.body);
   check_generation_kind(body);
-  const generate::Settings settings = read_settings(body);
+  const generate::Settings settings = read_settings(body, limits_);
   const OscPlayback osc = read_osc(body);
   if (model_->partner) return generate_partners(body, settings, osc);
   const json* spec = field(body, "prime");
   if (!spec) throw HttpError(400, "prime: missing ({path, begin, end})");
-  const Prime prime = read_prime_spec(*spec, false);
-  Clip prime_clip = read_prime_clip(prime);  // here, so that a bad prime is a 400 now, not a failed job
-  return submitted(jobs_->submit("generate", [this, settings, osc,
-                                              prime = std::move(prime_clip)](const JobProgress& progress) {
+  const Prime prime = primes_.read_spec(*spec, false);
+  Clip prime_clip = primes_.read_clip(prime);  // here, so that a bad prime is a 400 now, not a failed job
+  return submitted(jobs_.submit("generate", [this, settings, osc,
+                                             prime = std::move(prime_clip)](const JobProgress& progress) {
     const std::vector<Clip> clips = generate::continuations(*model_, prime, settings, osc.generating(progress));
     osc.play(clips.front(), model_->fps, progress);
     return json{{"kind", "solo"},

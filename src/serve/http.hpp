@@ -1,8 +1,10 @@
 // What the studio's handlers take and give, without sockets: a parsed request
-// (the server has decoded the path and the query), a response, and the error
-// that becomes one. Apart from studio.hpp so that the route table (routes.hpp)
-// and its tests need neither the model nor the jobs.
+// (the server has decoded the path and the query), a response, the error
+// that becomes one, and the limits of what a request may ask for. Apart from
+// studio.hpp so that the route table (routes.hpp), the handlers and their
+// tests need neither the model nor the jobs.
 #pragma once
+#include <cstddef>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -25,6 +27,17 @@ class HttpError : public std::runtime_error {
  private:
   int status_;
   std::string allow_;
+};
+
+// What one request may ask for.
+struct Limits {
+  std::size_t max_body = 1 << 20;         // bytes of a request body (the server answers 413 above)
+  long max_frames = 3600;                 // frames a variation (2 minutes at 30 fps)
+  int max_variations = 8;
+  std::size_t max_clip_frames = 100000;   // the longest recording the viewer opens
+  std::size_t max_listed = 5000;          // files /api/files lists
+  std::size_t max_path = 1024;            // characters of a client's path
+  std::size_t max_video_frames = 9000;    // frames an MP4 export draws (5 minutes at 30 fps)
 };
 
 struct Request {

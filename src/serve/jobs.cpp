@@ -3,6 +3,10 @@
 #include <exception>
 #include <utility>
 
+#include <fmt/format.h>
+
+#include "serve/fields.hpp"
+
 namespace chor::serve {
 
 using nlohmann::json;
@@ -127,6 +131,35 @@ void Jobs::run_worker() {
     finished_.push_back(job->id);
     forget_old();
   }
+}
+
+// ------------------------------------------------------------------- endpoints
+
+namespace {
+
+long job_id(const Captures& c) { return whole_number("id", c.at("id"), 1, 1L << 40); }
+
+}  // namespace
+
+void JobHandlers::add_routes(RouteTable& table) {
+  table.add("GET", "/api/jobs", member_handler(*this, &JobHandlers::get_jobs));
+  table.add("GET", "/api/jobs/{id}", member_handler(*this, &JobHandlers::get_job));
+  table.add("DELETE", "/api/jobs/{id}", member_handler(*this, &JobHandlers::cancel_job));
+}
+
+Response JobHandlers::get_jobs(const Request&, const Captures&) const { return json_response({{"jobs", jobs_.list()}}); }
+
+Response JobHandlers::get_job(const Request&, const Captures& c) const {
+  const long id = job_id(c);
+  auto s = jobs_.status(id);
+  if (!s) throw HttpError(404, fmt::format("job {}: no such job (finished jobs are kept a while only)", id));
+  return json_response(*s);
+}
+
+Response JobHandlers::cancel_job(const Request&, const Captures& c) {
+  const long id = job_id(c);
+  if (!jobs_.cancel(id)) throw HttpError(404, fmt::format("job {}: not queued or running", id));
+  return json_response(*jobs_.status(id, false));
 }
 
 }  // namespace chor::serve

@@ -1,7 +1,8 @@
 // Background work for chor studio: generations run one at a time on a single
 // worker thread, in the order asked, each reporting its progress. The queue is
 // bounded (a busy studio refuses new work instead of piling it up), and only
-// the latest finished jobs keep their results.
+// the latest finished jobs keep their results. JobHandlers answers the
+// /api/jobs endpoints from them.
 #pragma once
 #include <atomic>
 #include <condition_variable>
@@ -16,6 +17,9 @@
 #include <thread>
 
 #include <nlohmann/json.hpp>
+
+#include "serve/http.hpp"
+#include "serve/routes.hpp"
 
 namespace chor::serve {
 
@@ -74,6 +78,20 @@ class Jobs {
   long next_id_ = 1;
   bool stopping_ = false;
   std::thread worker_;
+};
+
+// GET /api/jobs, GET /api/jobs/{id} (with its result), DELETE /api/jobs/{id} (cancel).
+class JobHandlers {
+ public:
+  explicit JobHandlers(Jobs& jobs) : jobs_(jobs) {}
+  void add_routes(RouteTable& table);
+
+ private:
+  Response get_jobs(const Request& request, const Captures& captures) const;
+  Response get_job(const Request& request, const Captures& captures) const;
+  Response cancel_job(const Request& request, const Captures& captures);
+
+  Jobs& jobs_;
 };
 
 }  // namespace chor::serve

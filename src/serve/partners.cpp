@@ -7,7 +7,7 @@
 
 #include "generate/partner.hpp"
 #include "serve/fields.hpp"
-#include "serve/studio.hpp"
+#include "serve/generation.hpp"
 #include "serve/views.hpp"
 
 namespace chor::serve {
@@ -16,8 +16,8 @@ using nlohmann::json;
 
 // --prime's and --partner-of's refusals, by the body's fields: a solo model
 // continues a `prime`, a partner model dances with a `leader`.
-void Studio::check_generation_kind(const json& body) const {
-  const generate::Model& model = need_model();
+void GenerationHandlers::check_generation_kind(const json& body) const {
+  const generate::Model& model = need_model(model_);
   const std::string run = model.run.filename().string();
   if (model.partner && field(body, "prime"))
     throw HttpError(400, fmt::format("prime: {} is a partner model: it dances with a leader; send the phrase as "
@@ -35,20 +35,20 @@ void Studio::check_generation_kind(const json& body) const {
 
 // The leader as a prime is read (so an unmappable skeleton gets chor import's
 // error), at most a job's frames at the model's rate.
-Clip Studio::read_leader(const Prime& prime) const {
-  Clip leader = read_prime_clip(prime);
-  if (leader.frames() > static_cast<std::size_t>(config_.limits.max_frames))
+Clip GenerationHandlers::read_leader(const Prime& prime) const {
+  Clip leader = primes_.read_clip(prime);
+  if (leader.frames() > static_cast<std::size_t>(limits_.max_frames))
     throw HttpError(400, fmt::format("leader: {} frames at the model's {:g} fps is more than a job dances (at most {})",
-                                     leader.frames(), model_->fps, config_.limits.max_frames));
+                                     leader.frames(), model_->fps, limits_.max_frames));
   return leader;
 }
 
 // The body's `start` (a phrase, as the leader is named), or the leader's first second turned to face it.
-Clip Studio::read_partner_start(const json& body, const Clip& leader) const {
+Clip GenerationHandlers::read_partner_start(const json& body, const Clip& leader) const {
   const json* spec = field(body, "start");
   if (!spec)
     return generate::facing_start(leader, static_cast<std::size_t>(generate::kPartnerStartSeconds * model_->fps));
-  Clip start = read_prime_clip(read_prime_spec(*spec, false, "start"));
+  Clip start = primes_.read_clip(primes_.read_spec(*spec, false, "start"));
   if (start.frames() >= leader.frames())
     throw HttpError(400, fmt::format("start: its {} frames are not shorter than the leader's {}", start.frames(),
                                      leader.frames()));
@@ -57,13 +57,14 @@ Clip Studio::read_partner_start(const json& body, const Clip& leader) const {
 
 // {leader: {path, [clip], begin, end, [fps], [units]}, [start: {...}], variations, seed, sampling...}:
 // a job whose result is the leader and its K partners, each as long as it.
-Response Studio::generate_partners(const json& body, const generate::Settings& settings, const OscPlayback& osc) {
-  const Prime prime = read_prime_spec(*field(body, "leader"), false, "leader");
+Response GenerationHandlers::generate_partners(const json& body, const generate::Settings& settings,
+                                               const OscPlayback& osc) {
+  const Prime prime = primes_.read_spec(*field(body, "leader"), false, "leader");
   Clip leader = read_leader(prime);  // here, so that a bad leader or start is a 400 now, not a failed job
   Clip start = read_partner_start(body, leader);
   const std::string units = prime.units;
-  return submitted(jobs_->submit("partners", [this, settings, osc, units, leader = std::move(leader),
-                                             start = std::move(start)](const JobProgress& progress) {
+  return submitted(jobs_.submit("partners", [this, settings, osc, units, leader = std::move(leader),
+                                            start = std::move(start)](const JobProgress& progress) {
     const std::vector<Clip> clips = generate::partners(*model_, leader, start, settings, osc.generating(progress));
     osc.play(clips.front(), model_->fps, progress);
     return json{{"kind", "partner"},

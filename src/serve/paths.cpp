@@ -1,6 +1,6 @@
-// Path security (paths.hpp) and the two studio requests that are nothing but a
-// checked path: a data file's location (Studio::resolve) and the front end's
-// files (Studio::static_file).
+// Path security (paths.hpp) and the two things that are nothing but a checked
+// path: a data file's location (DataFolders::resolve) and the front end's
+// files (Assets).
 #include "serve/paths.hpp"
 
 #include <algorithm>
@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "common/atomic_file.hpp"
-#include "serve/studio.hpp"
+#include "common/errors.hpp"
 
 namespace chor::serve {
 
@@ -65,12 +65,35 @@ std::vector<std::string> checked_relative_path(const std::string& text, const st
   return parts;
 }
 
-fs::path Studio::resolve(const std::string& client_path) const {
-  const std::vector<std::string> parts = checked_relative_path(client_path, "path", config_.limits.max_path);
+DataFolders::DataFolders(const std::vector<fs::path>& data, std::size_t max_path) : max_path_(max_path) {
+  if (data.empty()) throw ParameterError("--data: give at least one data folder");
+  for (const fs::path& d : data) {
+    std::error_code ec;
+    fs::create_directories(d, ec);
+    const fs::path root = fs::canonical(d, ec);
+    if (ec || !fs::is_directory(root)) throw InputError(d.string(), 0, "", "is not a folder the studio can read");
+    std::string label = root.filename().string();
+    if (label.empty()) label = "data";
+    for (int n = 2; std::any_of(folders_.begin(), folders_.end(), [&](const auto& f) { return f.label == label; }); ++n)
+      label = fmt::format("{}-{}", root.filename().string(), n);
+    folders_.push_back({label, root});
+  }
+  sessions_ = folders_.front().root / "sessions";
+  fs::create_directories(sessions_);
+}
+
+std::vector<std::string> DataFolders::labels() const {
+  std::vector<std::string> labels;
+  for (const auto& f : folders_) labels.push_back(f.label);
+  return labels;
+}
+
+fs::path DataFolders::resolve(const std::string& client_path) const {
+  const std::vector<std::string> parts = checked_relative_path(client_path, "path", max_path_);
   const auto folder = std::find_if(folders_.begin(), folders_.end(), [&](const auto& f) { return f.label == parts[0]; });
   if (folder == folders_.end())
     throw HttpError(404, fmt::format("path: '{}' is not in a data folder (they are: {})", client_path,
-                                     fmt::join(data_labels(), ", ")));
+                                     fmt::join(labels(), ", ")));
   fs::path full = folder->root;
   for (std::size_t i = 1; i < parts.size(); ++i) full /= parts[i];
   std::error_code ec;
@@ -80,14 +103,18 @@ fs::path Studio::resolve(const std::string& client_path) const {
   return *real;
 }
 
-// The front end: web/'s own files, and of its packages only three.js's build
-// and examples (the import map's "three" and "three/addons/").
-Response Studio::static_file(const Request& request, const Captures& captures) {
+void Assets::add_routes(RouteTable& table) {
+  table.add("GET", "/{file...}", member_handler(*this, &Assets::static_file));
+}
+
+// web/'s own files, and of its packages only three.js's build and examples
+// (the import map's "three" and "three/addons/").
+Response Assets::static_file(const Request& request, const Captures& captures) const {
   const std::string& url_path = request.path;
   const std::string& rest = captures.at("file");
   const std::string rel = rest.empty() ? "index.html" : rest;
-  fs::path root = config_.assets;
-  const std::vector<std::string> parts = checked_relative_path(rel, "path", config_.limits.max_path);
+  fs::path root = root_;
+  const std::vector<std::string> parts = checked_relative_path(rel, "path", max_path_);
   if (parts[0] == "node_modules") throw HttpError(404, fmt::format("{}: not served", url_path));
   if (parts[0] == "three") {
     const bool allowed = parts.size() > 2 && (parts[1] == "build" || (parts[1] == "examples" && parts[2] == "jsm"));

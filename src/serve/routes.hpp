@@ -5,7 +5,7 @@
 // takes the rest of the path, slashes included, possibly empty. Captures are
 // the raw decoded text: each handler checks its own (a session name, a job id,
 // a file path), so ".." is refused where it would be used, with that field's
-// message.
+// message. Each concern's handler object (studio.hpp) adds its own routes.
 #pragma once
 #include <functional>
 #include <map>
@@ -20,6 +20,13 @@ namespace chor::serve {
 
 using Captures = std::map<std::string, std::string, std::less<>>;
 using Handler = std::function<Response(const Request&, const Captures&)>;
+
+// `object`'s member function `method` (a Response of (Request, Captures)) as
+// a route's handler. The object must outlive the table.
+template <class Object, class Method>
+Handler member_handler(Object& object, Method method) {
+  return [&object, method](const Request& q, const Captures& c) { return std::invoke(method, object, q, c); };
+}
 
 // The captures of `path` if it matches `pattern`, else none.
 std::optional<Captures> match_route(std::string_view pattern, std::string_view path);

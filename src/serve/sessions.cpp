@@ -1,7 +1,9 @@
 // Collaborative sessions through the studio: the list, one session's view
 // (its parts, the piece, the latest candidates), and the actions the route
-// table names (create, choose, add, continue, render), each holding the
-// session's lock so that two changes of one session never interleave.
+// table names (create, choose, add, continue), each holding the session's
+// lock so that two changes of one session never interleave.
+#include "serve/sessions.hpp"
+
 #include <algorithm>
 #include <regex>
 
@@ -11,7 +13,7 @@
 #include "generate/session.hpp"
 #include "motion/clip_store.hpp"
 #include "serve/fields.hpp"
-#include "serve/studio.hpp"
+#include "serve/paths.hpp"
 #include "serve/views.hpp"
 
 namespace chor::serve {
@@ -35,37 +37,37 @@ std::string check_session_name(const std::string& name) {
 
 }  // namespace
 
-class Studio::SessionLock {
+class SessionHandlers::SessionLock {
  public:
-  SessionLock(Studio& s, std::string name) : studio_(s), name_(std::move(name)) {}
+  SessionLock(SessionHandlers& s, std::string name) : handlers_(s), name_(std::move(name)) {}
   ~SessionLock() {
-    std::lock_guard lock(studio_.busy_mutex_);
-    studio_.busy_sessions_.erase(name_);
+    std::lock_guard lock(handlers_.busy_mutex_);
+    handlers_.busy_sessions_.erase(name_);
   }
 
  private:
-  Studio& studio_;
+  SessionHandlers& handlers_;
   std::string name_;
 };
 
-std::shared_ptr<Studio::SessionLock> Studio::lock_session(const std::string& name) {
+std::shared_ptr<SessionHandlers::SessionLock> SessionHandlers::lock_session(const std::string& name) {
   std::lock_guard lock(busy_mutex_);
   if (!busy_sessions_.insert(name).second)
     throw HttpError(409, fmt::format("session {} is busy (a generation or change is running); try again when it is done", name));
   return std::make_shared<SessionLock>(*this, name);
 }
 
-fs::path Studio::session_dir(const std::string& name) const {
-  const fs::path dir = sessions_ / check_session_name(name);
+fs::path session_dir(const fs::path& sessions, const std::string& name) {
+  const fs::path dir = sessions / check_session_name(name);
   if (!fs::exists(dir / "session.json")) throw HttpError(404, fmt::format("session {}: no such session", name));
-  if (!canonical_inside(dir, sessions_)) throw HttpError(400, fmt::format("session {}: leads outside the sessions folder", name));
+  if (!canonical_inside(dir, sessions)) throw HttpError(400, fmt::format("session {}: leads outside the sessions folder", name));
   return dir;
 }
 
-json Studio::sessions() const {
+json list_sessions(const fs::path& sessions) {
   json list = json::array();
   std::error_code ec;
-  for (fs::directory_iterator it(sessions_, ec), end; !ec && it != end; it.increment(ec)) {
+  for (fs::directory_iterator it(sessions, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     if (!std::regex_match(name, session_name_pattern()) || !fs::exists(it->path() / "session.json")) continue;
     try {
@@ -79,8 +81,8 @@ json Studio::sessions() const {
   return {{"sessions", list}};
 }
 
-json Studio::session_view(const std::string& name) const {
-  const generate::Session s = generate::load_session(session_dir(name));
+json SessionHandlers::session_view(const std::string& name) const {
+  const generate::Session s = generate::load_session(session_dir(sessions_, name));
   json view = generate::session_to_json(s);
   view["name"] = name;
   view["next"] = {{"id", s.next_id()}, {"human", s.next_is_human()}};
@@ -104,21 +106,33 @@ json Studio::session_view(const std::string& name) const {
   return view;
 }
 
-Response Studio::get_sessions(const Request&, const Captures&) { return json_response(sessions()); }
+void SessionHandlers::add_routes(RouteTable& table) {
+  using H = SessionHandlers;
+  table.add("GET", "/api/sessions", member_handler(*this, &H::get_sessions));
+  table.add("POST", "/api/sessions", member_handler(*this, &H::create_session));               // {name, mode, phrase}
+  table.add("GET", "/api/sessions/{name}", member_handler(*this, &H::get_session));
+  table.add("POST", "/api/sessions/{name}/choose", member_handler(*this, &H::choose));         // {part, variation}
+  table.add("POST", "/api/sessions/{name}/add", member_handler(*this, &H::add_phrase));        // {phrase}
+  table.add("POST", "/api/sessions/{name}/continue", member_handler(*this, &H::continue_session));  // settings: a job
+}
 
-Response Studio::get_session(const Request&, const Captures& c) {
+Response SessionHandlers::get_sessions(const Request&, const Captures&) const {
+  return json_response(list_sessions(sessions_));
+}
+
+Response SessionHandlers::get_session(const Request&, const Captures& c) const {
   return json_response(session_view(check_session_name(c.at("name"))));
 }
 
 // {name, mode, phrase: {path, begin, end, [fps], [units]}}: the artist's first phrase.
-Response Studio::create_session(const Request& r, const Captures&) {
+Response SessionHandlers::create_session(const Request& r, const Captures&) {
   const json body = parse_body(r.body);
-  const generate::Model& model = need_model();
+  const generate::Model& model = need_model(model_);
   const std::string name = check_session_name(string_field(body, "name"));
   const generate::SessionMode mode = generate::parse_session_mode(string_field(body, "mode"));
   const json* spec = field(body, "phrase");
   if (!spec) throw HttpError(400, "phrase: missing ({path, begin, end}: the artist's first phrase)");
-  const Prime p = read_prime_spec(*spec, true);
+  const Prime p = primes_.read_spec(*spec, true);
   const auto lock = lock_session(name);
   const fs::path dir = sessions_ / name;
   if (fs::exists(dir / "session.json")) throw HttpError(409, fmt::format("session {} exists; pick another name", name));
@@ -127,9 +141,9 @@ Response Studio::create_session(const Request& r, const Captures&) {
 }
 
 // {part, variation}: that variation of a model part goes in the piece.
-Response Studio::choose(const Request& r, const Captures& c) {
+Response SessionHandlers::choose(const Request& r, const Captures& c) {
   const std::string& name = c.at("name");
-  const fs::path dir = session_dir(name);
+  const fs::path dir = session_dir(sessions_, name);
   const json body = parse_body(r.body);
   const std::string part = string_field(body, "part");
   const int variation = static_cast<int>(int_field(body, "variation", {}, 1, 1024));
@@ -140,26 +154,26 @@ Response Studio::choose(const Request& r, const Captures& c) {
 }
 
 // {phrase}: the artist's next phrase.
-Response Studio::add_phrase(const Request& r, const Captures& c) {
+Response SessionHandlers::add_phrase(const Request& r, const Captures& c) {
   const std::string& name = c.at("name");
-  const fs::path dir = session_dir(name);
+  const fs::path dir = session_dir(sessions_, name);
   const json body = parse_body(r.body);
   const json* spec = field(body, "phrase");
   if (!spec) throw HttpError(400, "phrase: missing ({path, begin, end})");
-  const Prime p = read_prime_spec(*spec, true);
+  const Prime p = primes_.read_spec(*spec, true);
   const auto lock = lock_session(name);
   generate::Session s = generate::load_session(dir);
-  generate::add_human(s, need_model(), p.source());
+  generate::add_human(s, need_model(model_), p.source());
   return json_response(session_view(name));
 }
 
 // Settings as /api/generate's: the model's next part, as a job that holds the session.
-Response Studio::continue_session(const Request& r, const Captures& c) {
+Response SessionHandlers::continue_session(const Request& r, const Captures& c) {
   const std::string& name = c.at("name");
-  const fs::path dir = session_dir(name);
+  const fs::path dir = session_dir(sessions_, name);
   const json body = parse_body(r.body);
-  const generate::Settings settings = read_settings(body);
-  const generate::Model& model = need_model();
+  const generate::Settings settings = read_settings(body, limits_);
+  const generate::Model& model = need_model(model_);
   auto lock = lock_session(name);
   {
     const generate::Session s = generate::load_session(dir);  // refuse now what would fail in the job
@@ -169,25 +183,13 @@ Response Studio::continue_session(const Request& r, const Captures& c) {
                                        s.next_id()));
   }
   const OscPlayback osc = read_osc(body);  // last: it resolves the host, which a refused request need not
-  return submitted(jobs_->submit("continue", [this, name, dir, settings, osc, lock](const JobProgress& progress) mutable {
+  return submitted(jobs_.submit("continue", [this, name, dir, settings, osc, lock](const JobProgress& progress) mutable {
     generate::Session s = generate::load_session(dir);
     generate::continue_model(s, *model_, settings, osc.generating(progress));
     json view = session_view(name);
     lock.reset();  // saved: the session may change while the new part plays
     osc.play(s.parts.back().chosen_clip, s.fps, progress);
     return view;
-  }));
-}
-
-// The session's MP4, as a job; /api/export?format=mp4 downloads it.
-Response Studio::render_session(const Request& r, const Captures& c) {
-  const std::string name = c.at("name");
-  const fs::path dir = session_dir(name);
-  (void)parse_body(r.body);
-  const render::Scene scene = video_scene(name, dir);  // refuse now what would fail in the job
-  return submitted(jobs_->submit("render", [this, name, dir, scene](const JobProgress& progress) {
-    render_video(scene, name, dir, progress);
-    return json{{"file", video_name(name)}, {"download", fmt::format("/api/export?session={}&format=mp4", name)}};
   }));
 }
 

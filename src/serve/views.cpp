@@ -12,7 +12,7 @@
 #include "motion/clip_store.hpp"
 #include "motion/corpus.hpp"
 #include "serve/fields.hpp"
-#include "serve/studio.hpp"
+#include "serve/sessions.hpp"
 
 namespace chor::serve {
 
@@ -95,7 +95,7 @@ Clip read_viewed(const fs::path& file, std::optional<std::size_t> corpus_clip, c
   return clip;
 }
 
-json Studio::status() const {
+json ViewHandlers::status() const {
   json model = nullptr;
   if (model_)
     model = {{"run", model_->run.string()},
@@ -106,10 +106,10 @@ json Studio::status() const {
              {"skeleton", model_->skeleton_name},
              {"joints", model_->skeleton.size()}};
   if (model_ && model_->partner) model["reach_m"] = model_->reach_m;  // how far its partners stray before drawn back
-  const Limits& l = config_.limits;
+  const Limits& l = limits_;
   return {{"model", model},
-          {"data", data_labels()},
-          {"sessions_folder", folders_.front().label + "/sessions"},
+          {"data", data_.labels()},
+          {"sessions_folder", data_.sessions_label()},
           {"limits",
            {{"max_frames", l.max_frames}, {"max_variations", l.max_variations}, {"max_body", l.max_body}}}};
 }
@@ -133,10 +133,10 @@ bool add_corpus_clips(const fs::path& corpus_json, json& entry) {
 
 }  // namespace
 
-json Studio::files() const {
+json ViewHandlers::files() const {
   json list = json::array();
   bool truncated = false;
-  for (const DataFolder& f : folders_) {
+  for (const DataFolders::Folder& f : data_.folders()) {
     std::error_code ec;
     fs::recursive_directory_iterator it(f.root, fs::directory_options::skip_permission_denied, ec), end;
     for (; !ec && it != end; it.increment(ec)) {
@@ -150,7 +150,7 @@ json Studio::files() const {
       }
       const std::string kind = file_kind(p);
       if (kind.empty() || !canonical_inside(p, f.root)) continue;
-      if (list.size() >= config_.limits.max_listed) {
+      if (list.size() >= limits_.max_listed) {
         truncated = true;
         break;
       }
@@ -161,17 +161,24 @@ json Studio::files() const {
     if (truncated) break;
   }
   std::sort(list.begin(), list.end(), [](const json& a, const json& b) { return a["path"] < b["path"]; });
-  return {{"files", list}, {"truncated", truncated}, {"sessions", sessions()["sessions"]}};
+  return {{"files", list}, {"truncated", truncated}, {"sessions", list_sessions(data_.sessions())["sessions"]}};
 }
 
-Response Studio::get_status(const Request&, const Captures&) { return json_response(status()); }
+void ViewHandlers::add_routes(RouteTable& table) {
+  table.add("GET", "/api/status", member_handler(*this, &ViewHandlers::get_status));
+  table.add("GET", "/api/files", member_handler(*this, &ViewHandlers::get_files));
+  // ?path=LABEL/FILE[&clip=N][&fps=N][&units=U]
+  table.add("GET", "/api/clip", member_handler(*this, &ViewHandlers::get_clip));
+}
 
-Response Studio::get_files(const Request&, const Captures&) { return json_response(files()); }
+Response ViewHandlers::get_status(const Request&, const Captures&) const { return json_response(status()); }
+
+Response ViewHandlers::get_files(const Request&, const Captures&) const { return json_response(files()); }
 
 // ?path=LABEL/FILE [&clip=N (a corpus's)] [&fps=N (the file's rate)] [&units=U
 // (a BVH's length unit; CSVs, clips and corpora hold metres)].
-Response Studio::get_clip(const Request& r, const Captures&) {
-  const fs::path file = resolve(query_string(r.query, "path"));
+Response ViewHandlers::get_clip(const Request& r, const Captures&) const {
+  const fs::path file = data_.resolve(query_string(r.query, "path"));
   const fs::path target = fs::is_directory(file) ? file / "corpus.json" : file;
   std::optional<std::size_t> index;
   if (r.query.count("clip") || target.filename() == "corpus.json")
@@ -179,7 +186,7 @@ Response Studio::get_clip(const Request& r, const Captures&) {
   ImportOptions options = generate::import_options(
       {{}, {}, {}, checked_units(query_or(r.query, "units", generate::PhraseSource{}.units)), {}});
   if (r.query.count("fps")) options.fps_in.push_back({"", static_cast<double>(query_long(r.query, "fps", 0, 1, 1000))});
-  json view = clip_view(read_viewed(target, index, options, config_.limits.max_clip_frames));
+  json view = clip_view(read_viewed(target, index, options, limits_.max_clip_frames));
   view["path"] = r.query.at("path");
   return json_response(view);
 }

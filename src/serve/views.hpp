@@ -1,6 +1,7 @@
 // What the studio sends the front end about motion: clips as JSON (positions
 // in metres to 0.1 mm), skeletons, and which files in a data folder it can
-// open. Used by the views, generation and sessions handlers alike.
+// open. Used by the views, generation and sessions handlers alike. The
+// read-only views themselves (status, file list, a clip) are ViewHandlers.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -11,8 +12,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "generate/generate.hpp"
 #include "motion/clip.hpp"
 #include "motion/import.hpp"
+#include "serve/http.hpp"
+#include "serve/paths.hpp"
+#include "serve/routes.hpp"
 
 namespace chor::serve {
 
@@ -34,5 +39,26 @@ std::string file_kind(const std::filesystem::path& p);
 // for more than `max_frames`.
 Clip read_viewed(const std::filesystem::path& file, std::optional<std::size_t> corpus_clip, const ImportOptions& options,
                  std::size_t max_frames);
+
+// GET /api/status (the model, the data folders, the limits), GET /api/files
+// (what the data folders hold that the studio opens, and the sessions), GET
+// /api/clip (one recording as the viewer draws it).
+class ViewHandlers {
+ public:
+  ViewHandlers(const DataFolders& data, const std::optional<generate::Model>& model, const Limits& limits)
+      : data_(data), model_(model), limits_(limits) {}
+  void add_routes(RouteTable& table);
+
+ private:
+  Response get_status(const Request& request, const Captures& captures) const;
+  Response get_files(const Request& request, const Captures& captures) const;
+  Response get_clip(const Request& request, const Captures& captures) const;
+  nlohmann::json status() const;
+  nlohmann::json files() const;
+
+  const DataFolders& data_;
+  const std::optional<generate::Model>& model_;
+  const Limits& limits_;
+};
 
 }  // namespace chor::serve
