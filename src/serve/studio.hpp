@@ -7,16 +7,17 @@
 // (malformed: 400: fields.hpp), BVH length units (m, cm, mm, in, ft).
 //
 // The endpoints are small handler objects, one a concern, each made from
-// only what it needs and adding its own routes to the route table:
+// only what it needs (and the limits) and adding its own routes to the table:
 //
-//   Assets              the front end's files          assets root        (paths.hpp)
-//   ViewHandlers        status, file list, a clip      data, model        (views.hpp)
-//   GenerationHandlers  the generate or partner job    primes, model, jobs (generation.hpp)
-//   JobHandlers         list, status, cancel           jobs               (jobs.hpp)
-//   SessionHandlers     sessions and their changes     sessions, primes, model, jobs (sessions.hpp)
-//   ExportHandlers      BVH and MP4                    sessions, model, jobs (exports.hpp)
+//   ViewHandlers        status, file list, a clip     data folders, model       views.hpp
+//   GenerationHandlers  the generate / partner job    primes, model, jobs       generation.hpp
+//   JobHandlers         list, status, cancel          jobs                      jobs.hpp
+//   SessionHandlers     sessions and their changes    sessions, primes, model,  sessions.hpp
+//                                                     jobs; the session locks
+//   ExportHandlers      BVH and MP4 (a render job)    sessions, model, jobs     exports.hpp
+//   Assets              the front end's files         the assets folder         paths.hpp
 //
-// (each with the limits). Studio only builds them and dispatches.
+// Studio only builds them and dispatches.
 #pragma once
 #include <filesystem>
 #include <optional>
