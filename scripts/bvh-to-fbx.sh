@@ -26,17 +26,18 @@ out_dir=$(dirname -- "$out")
 [ ! -d "$out" ] || fail "$out: is a folder"
 [ ! -e "$out" ] || [ -w "$out" ] || fail "$out: exists and is not writable"
 
+# Blender writes the FBX itself; a temporary name first, so a failed run
+# leaves no half-written OUT behind. Made before Blender is looked for: every
+# bad argument is refused (exit 2) on a machine without Blender too.
+script=$(dirname -- "$(readlink -f -- "$0")")/blender/bvh_to_fbx.py
+tmp=$(mktemp "$out_dir/.bvh-to-fbx.XXXXXX.fbx" 2>/dev/null) || fail "$out: cannot write in folder $out_dir"
+trap 'rm -f "$tmp"' EXIT
+
 blender=${CHOR_BLENDER:-blender}
 if ! command -v "$blender" >/dev/null 2>&1; then
   echo "bvh-to-fbx: Blender not found ($blender): install it with apt-get install blender" >&2
   exit 3
 fi
-
-# Blender writes the FBX itself; a temporary name first, so a failed run
-# leaves no half-written OUT behind.
-script=$(dirname -- "$(readlink -f -- "$0")")/blender/bvh_to_fbx.py
-tmp=$(mktemp "$out_dir/.bvh-to-fbx.XXXXXX.fbx" 2>/dev/null) || fail "$out: cannot write in folder $out_dir"
-trap 'rm -f "$tmp"' EXIT
 if ! log=$("$blender" -b --factory-startup -noaudio --python-exit-code 1 --python "$script" -- \
            "$(readlink -f -- "$in")" "$(readlink -f -- "$tmp")" "$metres" 2>&1); then
   echo "$log" >&2

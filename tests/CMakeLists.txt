@@ -37,14 +37,11 @@ endif()
 
 # The studio in a real browser: Debian's chromium (CI installs it) driven by
 # playwright-core, the front end's dev dependency (npm ci --prefix web).
-find_program(CHOR_CHROMIUM NAMES chromium)
-find_program(CHOR_NODE NAMES node)
-if(CHOR_CHROMIUM AND CHOR_NODE AND EXISTS ${CMAKE_SOURCE_DIR}/web/node_modules/playwright-core)
-  add_test(NAME Browser.StudioDrawsAFigureAndShowsNewVariations
-           COMMAND ${CHOR_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.mjs $<TARGET_FILE:chor>
-                   ${CMAKE_SOURCE_DIR}/models/cmu-dance ${CHOR_SHARED_DATA}/cmu-dance/indian ${CMAKE_SOURCE_DIR}/web
-                   ${CHOR_CHROMIUM} ${CHOR_SHARED_DATA}/cmu-dance/salsa)
-  set_tests_properties(Browser.StudioDrawsAFigureAndShowsNewVariations PROPERTIES TIMEOUT 900)
-else()
-  message(STATUS "chor: no chromium, node or web/node_modules/playwright-core: the browser test is left out")
-endif()
+# browser/run.sh skips it, naming what is missing, without chromium, node or
+# playwright-core (scripts/setup.sh installs no chromium); CI sets
+# CHOR_REQUIRE_CHROMIUM=1, which fails it instead.
+add_test(NAME Browser.StudioDrawsAFigureAndShowsNewVariations
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh $<TARGET_FILE:chor>
+                 ${CMAKE_SOURCE_DIR}/models/cmu-dance ${CHOR_SHARED_DATA}/cmu-dance/indian ${CMAKE_SOURCE_DIR}/web
+                 ${CHOR_SHARED_DATA}/cmu-dance/salsa)
+set_tests_properties(Browser.StudioDrawsAFigureAndShowsNewVariations PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -151,7 +151,8 @@ TEST_F(Blender, BvhToFbxReportsBlendersFailureAndLeavesNoFile) {
     EXPECT_EQ(e.path().filename().string().find(".bvh-to-fbx."), std::string::npos) << "left behind: " << e.path();
 }
 
-// Bad arguments are refused before Blender starts (so this runs without it).
+// Bad arguments are refused before Blender is looked for (so this runs, and
+// passes, on a machine without it: scripts/setup.sh does not install it).
 TEST(BlenderBvhToFbx, RefusesAMissingInputAndAnUnwritableOutputNamingThem) {
   test::TempDir tmp;
   const fs::path bvh = tmp.file("dance.bvh", "HIERARCHY\nROOT hip\n");
@@ -182,6 +183,8 @@ TEST(BlenderBvhToFbx, RefusesAMissingInputAndAnUnwritableOutputNamingThem) {
   const auto r = test::run_shell("CHOR_BLENDER=/no/such/blender " + script + bvh.string() + " " + out);
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("apt-get install blender"), std::string::npos) << r.output;
+  for (const auto& e : fs::directory_iterator(tmp.path))  // the temporary FBX made before Blender is looked for
+    EXPECT_EQ(e.path().filename().string().find(".bvh-to-fbx."), std::string::npos) << "left behind: " << e.path();
 }
 
 }  // namespace
