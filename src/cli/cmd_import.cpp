@@ -196,8 +196,9 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("inputs", args->inputs, "Files or folders (searched recursively); with --pair-map, optional");
   cmd->add_option("-o,--output", args->output, "Corpus folder to write")->required();
   cmd->add_option("--fps-in", args->fps_in,
-                  "Input frame rate: N for every file, or PATTERN=N for files whose path contains PATTERN "
-                  "(e.g. salsa=60); repeatable");
+                  "Input frame rate: N for every BVH and Kinect CSV file, or PATTERN=N for files whose path "
+                  "contains PATTERN (e.g. salsa=60); repeatable. A chor clip keeps its own rate (a PATTERN=N "
+                  "that contradicts it is refused)");
   cmd->add_option("--fps", args->fps, "Target frame rate (0 keeps each file's)")->capture_default_str();
   cmd->add_option("--skeleton", args->skeleton, "kinect25 (the paper's 25 joints) or native")
       ->capture_default_str()

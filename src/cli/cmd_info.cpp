@@ -72,7 +72,7 @@ void add_info_command(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Print a file's skeleton, frames, rate, duration and bounding box");
   cmd->add_option("file", args->file, "A .bvh, Kinect .csv, chor clip (.json/.npy) or corpus folder")->required();
-  cmd->add_option("--fps-in", args->fps_in, "Override the file's frame rate (N or PATTERN=N)");
+  cmd->add_option("--fps-in", args->fps_in, "Override a BVH or Kinect CSV file's frame rate (N or PATTERN=N); a chor clip keeps its own");
   cmd->add_option("--units", args->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->callback([args] {
     if (is_corpus(args->file)) info_corpus(args->file);

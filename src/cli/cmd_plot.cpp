@@ -37,7 +37,8 @@ void add_common(CLI::App* cmd, Common& c, bool reads_motion) {
   cmd->add_option("--title", c.title, "Title above the figure");
   cmd->add_flag("-q,--quiet", c.quiet, "No progress lines on stderr");
   if (!reads_motion) return;
-  cmd->add_option("--fps-in", c.fps_in, "A recording's frame rate (N or PATTERN=N), as chor import (CMU salsa: 60)");
+  cmd->add_option("--fps-in", c.fps_in, "A BVH or Kinect CSV recording's frame rate (N or PATTERN=N), as chor import "
+                  "(CMU salsa: 60); a chor clip keeps its own");
   cmd->add_option("--units", c.units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
 }
 

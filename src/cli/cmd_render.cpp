@@ -161,7 +161,8 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--sheet", a->sheet, "Frames on a PNG contact sheet, evenly spaced")->capture_default_str();
   cmd->add_option("--start", a->start, "Seconds into the scene to start at")->capture_default_str();
   cmd->add_option("--end", a->end, "Seconds into the scene to end at (default: the longest input's end)");
-  cmd->add_option("--fps-in", a->fps_in, "A BVH file's frame rate (N or PATTERN=N), as chor import");
+  cmd->add_option("--fps-in", a->fps_in, "A BVH or Kinect CSV file's frame rate (N or PATTERN=N), as chor import; a chor clip keeps "
+                  "its own");
   cmd->add_option("--units", a->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "No scene and note lines on stderr");
   cmd->callback([a] { run_render(*a); });

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 
 #include <fmt/format.h>
 
@@ -66,27 +67,40 @@ std::vector<fs::path> collect_motion_files(const std::vector<fs::path>& inputs) 
   return files;
 }
 
-double fps_override_for(const fs::path& file, const ImportOptions& options) {
-  double fps = 0;
-  for (const FpsOverride& o : options.fps_in)
-    if (o.path_contains.empty() || file.string().find(o.path_contains) != std::string::npos) fps = o.fps;
-  return fps;
+bool is_chor_clip_file(const fs::path& file) {
+  const std::string ext = file.extension().string();
+  return ext == ".json" || ext == ".npy";
+}
+
+double fps_override_for(const fs::path& file, const ImportOptions& options, double stated_fps) {
+  const bool chor_clip = is_chor_clip_file(file);
+  const FpsOverride* chosen = nullptr;
+  for (const FpsOverride& o : options.fps_in) {
+    if (o.path_contains.empty() ? !chor_clip : file.string().find(o.path_contains) != std::string::npos) chosen = &o;
+  }
+  if (!chosen) return 0;
+  if (!chor_clip) return chosen->fps;
+  if (std::abs(chosen->fps - stated_fps) > 1e-9 * std::max(1.0, stated_fps))
+    throw ParameterError(fmt::format("--fps-in {}={:g}: {} is a chor clip at {:g} fps, which it states itself (--fps-in "
+                                     "sets the rate of BVH and Kinect CSV files; leave the clip out of the pattern)",
+                                     chosen->path_contains, chosen->fps, file.string(), stated_fps));
+  return 0;
 }
 
 Clip read_motion_file(const fs::path& file, const ImportOptions& options) {
   const std::string ext = file.extension().string();
-  const double fps_in = fps_override_for(file, options);
   Clip clip;
   if (ext == ".bvh") {
-    clip = read_bvh(file, {.metres_per_unit = options.metres_per_unit, .fps_override = fps_in});
+    clip = read_bvh(file, {.metres_per_unit = options.metres_per_unit, .fps_override = fps_override_for(file, options)});
   } else if (ext == ".csv") {
     clip = read_kinect_csv(file);
-  } else if (ext == ".json" || ext == ".npy") {
+    if (const double fps = fps_override_for(file, options); fps > 0) clip.fps = clip.source.fps = fps;
+  } else if (is_chor_clip_file(file)) {
     clip = load_clip(file);
+    fps_override_for(file, options, clip.fps);  // a chor clip keeps its rate; a pattern that contradicts it is refused
   } else {
     throw InputError(file.string(), 0, "", "unknown file type (expected .bvh, .csv, or a chor clip .json/.npy)");
   }
-  if (fps_in > 0) clip.fps = clip.source.fps = fps_in;
   check_finite(clip, file.string());
   return clip;
 }

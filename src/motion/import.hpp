@@ -16,7 +16,10 @@ enum class SkeletonMode { Kinect25, Native };
 SkeletonMode parse_skeleton_mode(const std::string& text);
 std::string to_string(SkeletonMode mode);
 
-// "--fps-in 60" sets every file's rate; "--fps-in salsa=60" only those whose path contains "salsa".
+// "--fps-in 60" sets the rate of every BVH and Kinect CSV file (formats whose
+// header can lie); "--fps-in salsa=60" only those whose path contains "salsa".
+// A chor clip (.json/.npy) always keeps the rate it states: a bare N passes it
+// by, and a PATTERN=N that matches it with another rate is refused.
 struct FpsOverride {
   std::string path_contains;  // empty: every file
   double fps = 0;
@@ -35,8 +38,16 @@ struct ImportOptions {
 // sorted by path so that imports are reproducible. Throws InputError for a missing path.
 std::vector<std::filesystem::path> collect_motion_files(const std::vector<std::filesystem::path>& inputs);
 
-// The input rate `options` sets for `file`, or 0 to use the file's own.
-double fps_override_for(const std::filesystem::path& file, const ImportOptions& options);
+// The one rule for --fps-in: the input rate `options` sets for `file`, or 0
+// to use the file's own. The last override that applies wins: a bare one
+// applies to BVH and Kinect CSV files, a PATTERN=N to any file whose path
+// contains PATTERN. For a chor clip (stated_fps: the rate it states) it is
+// always 0; a PATTERN=N of another rate than stated_fps is a ParameterError
+// naming --fps-in, the pattern and the file.
+double fps_override_for(const std::filesystem::path& file, const ImportOptions& options, double stated_fps = 0);
+
+// A chor clip: .json (its sidecar) or .npy.
+bool is_chor_clip_file(const std::filesystem::path& file);
 
 // Reads one file without changing skeleton or rate.
 Clip read_motion_file(const std::filesystem::path& file, const ImportOptions& options = {});
