@@ -52,6 +52,7 @@ add_library(chor_lib
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp
+  generate/settings.cpp
   generate/partner.cpp
   generate/session.cpp
   generate/session_manifest.cpp
@@ -62,6 +63,8 @@ add_library(chor_lib
   eval/frechet.cpp
   eval/distribution.cpp
   eval/evaluate.cpp
+  eval/methods.cpp
+  eval/report_json.cpp
   eval/quality.cpp
   render/plot.cpp
   render/figures.cpp

@@ -26,7 +26,6 @@ struct EvalArgs {
   bool quiet = false;
   bool duet = false;            // a partner model on a couple corpus (eval/duet.hpp)
   double start_seconds = 1;     // with --duet: the real follower's, before the partner dances
-  std::optional<double> reach;  // with --duet: the partners' (generate::Settings::reach)
 };
 
 constexpr int kLabelWidth = 40, kColumnWidth = 18;
@@ -127,7 +126,7 @@ void print_distribution(const eval::Report& r) {
 
 void print_motion(const eval::Report& r) {
   fmt::print("\n{:<{}}",
-             fmt::format("{} prime(s) x {} variation(s), {:g} s each", r.primes.size(), r.settings.variations,
+             fmt::format("{} prime(s) x {} variation(s), {:g} s each", r.primes.size(), r.settings.generation.variations,
                          r.settings.seconds),
              kLabelWidth + 2);
   for (const eval::Method& m : r.methods) fmt::print("{:>{}}", m.label, kColumnWidth);
@@ -254,8 +253,8 @@ void print_duet(const eval::DuetReport& r) {
 void run_duet(const EvalArgs& a) {
   if (!a.paper.empty()) throw ParameterError("--paper: the paper's setup is a solo model; not with --duet");
   const eval::Settings& s = a.settings;
-  const eval::DuetSettings d{s.variations, s.seed, a.start_seconds, s.seconds,
-                            s.checkpoint, s.rigid, s.plant_feet, s.sampling, a.reach};
+  // Every generation flag reaches the partners: the settings are chor eval's own.
+  const eval::DuetSettings d{a.start_seconds, s.seconds, s.checkpoint, s.generation};
   std::optional<fs::path> zeroed;
   if (!a.baseline.empty()) zeroed = a.baseline;
   const eval::DuetReport report = eval::evaluate_duet(a.model, zeroed, a.corpus, d);
@@ -301,10 +300,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--primes", s.primes, "Primes taken from the validation clips")->capture_default_str();
   cmd->add_option("--prime-seconds", s.prime_seconds, "Length of each prime")->capture_default_str();
   cmd->add_option("--seconds", s.seconds, "Seconds generated after each prime")->capture_default_str();
-  cmd->add_option("--variations", s.variations, "Continuations of each prime")->capture_default_str();
   // The MDN model and the MSE LSTM sample as chor generate does (constant velocity is not sampled).
-  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
-  cmd->add_option("--seed", s.seed, "Seed of the sampling (prime i draws with seed + i)")->capture_default_str();
+  add_settings_options(cmd, s.generation,
+                       {"Continuations of each prime (with --duet: partners for each held-out leader)",
+                        "Seed of the sampling (prime i, with --duet take i, draws with seed + i)", "With --duet"});
   cmd->add_option("-o,--output", a->output, "JSON file to write the report to");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress lines on stderr");
   cmd->add_flag("--duet", a->duet,
@@ -315,11 +314,6 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--start-seconds", a->start_seconds,
                   "With --duet: seconds of the real follower the partner starts from")
       ->capture_default_str();
-  cmd->add_option("--reach", a->reach,
-                  "With --duet: the metres over the floor from its leader beyond which a partner is drawn back, a "
-                  "hundredth of the excess a frame (default: each model's, its training couples' 75th percentile "
-                  "distance; 0: never)")
-      ->type_name("M");
   cmd->callback([a] { run_eval(*a); });
 }
 

@@ -47,24 +47,20 @@ ImportOptions prime_options(const GenerateArgs& a) {
   return generate::import_options({{}, {}, a.fps_in, a.units, a.joint_map});
 }
 
+// generate.json but its variations: the settings (settings.hpp's one JSON
+// form; "variations" is then replaced by the list of clips written, one per variation).
 json provenance(const GenerateArgs& a, const generate::Model& model, const PrimeSpec& spec, const Clip& prime) {
-  const auto& s = a.settings;
-  return {{"format", "chor.generation"},
-          {"version", 1},
-          {"model", {{"run", model.run.string()}, {"checkpoint", model.checkpoint}, {"step", model.network.step}}},
-          {"prime",
-           {{"path", spec.file.string()},
-            {"range", {spec.range.begin, spec.range.end ? json(*spec.range.end) : json(nullptr)}},
-            {"frames", prime.frames()}}},
-          {"frames", s.frames},
-          {"fps", model.fps},
-          {"seed", s.seed},
-          {"sampling", generate::sampling_to_json(s.sampling)},
-          {"include_prime", s.include_prime},
-          {"hold_bones", s.hold_bones},
-          {"rigid", s.rigid},
-          {"plant_feet", s.plant_feet},
-          {"precision", generate::precision_used(model, s.bf16)}};
+  json j = {{"format", "chor.generation"},
+            {"version", 1},
+            {"model", {{"run", model.run.string()}, {"checkpoint", model.checkpoint}, {"step", model.network.step}}},
+            {"prime",
+             {{"path", spec.file.string()},
+              {"range", {spec.range.begin, spec.range.end ? json(*spec.range.end) : json(nullptr)}},
+              {"frames", prime.frames()}}},
+            {"fps", model.fps},
+            {"precision", generate::precision_used(model, a.settings.bf16)}};
+  j.update(generate::to_json(a.settings));
+  return j;
 }
 
 void print_model(const generate::Model& m) {
@@ -276,15 +272,9 @@ void add_generate_command(CLI::App& app) {
                   "frame, from the leader's first frame on); default: the leader's first second turned to face it "
                   "1 m away");
   cmd->add_option("--frames", s.frames, "Frames to generate (with --stream, 0: until stopped)")->capture_default_str();
-  cmd->add_option("--variations", s.variations, "Continuations to generate")->capture_default_str();
-  cmd->add_option("--seed", s.seed, "Seed of the sampling: the same seed gives the same dance")->capture_default_str();
-  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
-  cmd->add_option("--reach", s.reach,
-                  "With a partner model: the metres over the floor from its leader beyond which the partner is "
-                  "drawn back, a hundredth of the excess a frame (default: the model's, its training couples' 75th "
-                  "percentile distance; 0: never)")
-      ->type_name("M");
-  cmd->add_flag("--bf16", s.bf16, "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
+  add_settings_options(cmd, s,
+                       {"Continuations to generate (partners, with a partner model)",
+                        "Seed of the sampling: the same seed gives the same dance", "With a partner model"});
   cmd->add_flag("--include-prime", s.include_prime, "Start each output with the prime");
   cmd->add_option("-o,--output", a->output, "Folder to write the variations and generate.json to");
   cmd->add_option("--format", a->formats, "Comma-separated: bvh, csv (Kinect v2, kinect25 models), npy")
@@ -294,7 +284,9 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--osc", a->osc,
                   "With --stream: also send every frame as OSC over UDP to HOST:PORT (/chor/vK/frame, "
                   "/chor/vK/joint/NAME)");
-  cmd->add_option("--fps-in", a->fps_in, "The prime file's frame rate (N or PATTERN=N), as chor import");
+  cmd->add_option("--fps-in", a->fps_in,
+                  "The frame rate of a BVH or Kinect CSV prime, leader or partner file (N or PATTERN=N), as chor "
+                  "import; a chor clip keeps its own");
   cmd->add_option("--units", a->units, "The prime's BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--joint-map", a->joint_map, "JSON map onto Kinect25 for a BVH prime, as chor import")
       ->check(CLI::ExistingFile);

@@ -41,7 +41,8 @@ void add_phrase_options(CLI::App* cmd, PhraseArgs& a) {
   cmd->add_option("--phrase", a.phrase,
                   "FILE[:START-END]: the artist's phrase (BVH, Kinect CSV or chor clip), frames START to END-1 "
                   "of the file");
-  cmd->add_option("--fps-in", a.fps_in, "The phrase file's frame rate (N or PATTERN=N), as chor import");
+  cmd->add_option("--fps-in", a.fps_in, "A BVH or Kinect CSV phrase file's frame rate (N or PATTERN=N), as chor import; a chor "
+                  "clip keeps its own");
   cmd->add_option("--units", a.units, "The phrase's BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--joint-map", a.joint_map, "JSON map onto Kinect25 for a BVH phrase, as chor import");
 }
@@ -259,10 +260,7 @@ void add_session_command(CLI::App& app) {
   cmd = add_verb(session, "continue", "The model's next part B, in one or more variations", c->dir);
   cmd->add_option("--frames", s.frames, "Frames to generate (not in a duet: B is as long as its A)")
       ->capture_default_str();
-  cmd->add_option("--variations", s.variations, "Variations to choose from")->capture_default_str();
-  cmd->add_option("--seed", s.seed, "Seed of the sampling")->capture_default_str();
-  add_sampling_options(cmd, s.sampling, s.rigid, s.hold_bones, s.plant_feet);
-  cmd->add_flag("--bf16", s.bf16, "bfloat16 products (AVX512_BF16 CPUs)");
+  add_settings_options(cmd, s, {"Variations to choose from", "Seed of the sampling", "In a duet (a partner model)"});
   cmd->add_option("--osc", c->osc,
                   "Then play the part's variations as OSC over UDP to HOST:PORT, at the session's rate "
                   "(/chor/vK/frame, /chor/vK/joint/NAME)");

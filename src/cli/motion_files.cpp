@@ -33,10 +33,13 @@ PrimeSpec parse_prime(const std::string& text, const std::string& flag) {
   return spec;
 }
 
-void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones, bool& plant_feet) {
-  rigid = generate::kDefaultRigid;
-  plant_feet = generate::kDefaultPlantFeet;
+void add_settings_options(CLI::App* cmd, generate::Settings& settings, const SettingsHelp& help) {
+  nn::SamplingControls& sampling = settings.sampling;
+  settings.rigid = generate::kDefaultRigid;
+  settings.plant_feet = generate::kDefaultPlantFeet;
   sampling = generate::verb_sampling();
+  cmd->add_option("--variations", settings.variations, help.variations)->capture_default_str();
+  cmd->add_option("--seed", settings.seed, help.seed)->capture_default_str();
   cmd->add_option("--temperature", sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")
       ->capture_default_str();
   cmd->add_option("--sigma-scale", sampling.sigma_scale, "Scale of the MDN widths (0: the components' means)")
@@ -61,17 +64,24 @@ void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& r
       ->type_name("KEYS")
       ->default_str("0:0.95,15:1.1,30:0.95,repeat");
   cmd->add_flag("--most-likely", sampling.most_likely, "Take the most likely component's mean (no randomness)");
-  cmd->add_flag("--rigid,!--no-rigid", rigid,
+  cmd->add_flag("--rigid,!--no-rigid", settings.rigid,
                 "Put every generated frame on the prime's rigid body (joint rotations solved, then forward kinematics) "
                 "before the network reads it, so neither bones nor pelvis and shoulders stretch (default; --no-rigid: "
                 "the network reads its raw samples, the paper's)");
-  cmd->add_flag("--plant-feet,!--no-plant-feet", plant_feet,
+  cmd->add_flag("--plant-feet,!--no-plant-feet", settings.plant_feet,
                 "Keep the foot joints that stay on the floor from one frame to the next where they stood, the leg "
                 "bent to them from the hip, before the network reads the frame: planted feet do not skate (default; "
                 "--no-plant-feet: they slide as sampled; not for a rotations model)")
       ->capture_default_str();
-  cmd->add_flag("--hold-bones", hold_bones,
+  cmd->add_flag("--hold-bones", settings.hold_bones,
                 "Put every generated frame back on the prime's bone lengths before the network reads it");
+  cmd->add_flag("--bf16", settings.bf16,
+                "bfloat16 products with float32 sums (AVX512_BF16 CPUs; about 2x faster for large models)");
+  cmd->add_option("--reach", settings.reach,
+                  help.partner + ": the metres over the floor from its leader beyond which a partner is drawn back, "
+                  "a hundredth of the excess a frame (default: the model's, its training couples' 75th percentile "
+                  "distance; 0: never)")
+      ->type_name("M");
 }
 
 std::set<std::string> parse_formats(const std::string& text, const Skeleton& skeleton, const std::string& owner) {

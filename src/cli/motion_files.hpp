@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "generate/generate.hpp"
+#include "generate/settings.hpp"
 #include "motion/clip.hpp"
 
 namespace chor::cli {
@@ -24,10 +25,20 @@ struct PrimeSpec {
 // exclusive); `flag` names the option in errors.
 PrimeSpec parse_prime(const std::string& text, const std::string& flag = "--prime");
 
-// --temperature, --sigma-scale, --noise-frames, --most-likely, --rigid /
-// --no-rigid and --hold-bones, set first to the verbs' defaults
-// (generate::kDefaultRigid, generate::verb_sampling()).
-void add_sampling_options(CLI::App* cmd, nn::SamplingControls& sampling, bool& rigid, bool& hold_bones, bool& plant_feet);
+// The flags of generate::Settings that every generating verb takes (chor
+// generate, session continue, eval and eval --duet), its fields set first to
+// the verbs' defaults (generate::kDefaultRigid, kDefaultPlantFeet,
+// verb_sampling()): --variations, --seed, --temperature, --sigma-scale,
+// --noise-frames, --component-temperature, --sigma-schedule, --most-likely,
+// --rigid / --no-rigid, --plant-feet / --no-plant-feet, --hold-bones, --bf16
+// and --reach. --frames and --include-prime are the verbs' own (eval
+// generates --seconds and measures what follows the prime).
+struct SettingsHelp {
+  std::string variations;  // what --variations counts
+  std::string seed;        // what --seed seeds
+  std::string partner;     // when --reach applies ("With a partner model")
+};
+void add_settings_options(CLI::App* cmd, generate::Settings& settings, const SettingsHelp& help);
 
 // "bvh,csv,npy" -> the set; csv needs a kinect25 skeleton (`owner` names
 // what is on `skeleton` in the error).

@@ -17,11 +17,14 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 void DuetSettings::validate() const {
-  if (variations < 1 || variations > 8) throw ParameterError("--variations: must be between 1 and 8");
+  if (generation.variations < 1 || generation.variations > 8)
+    throw ParameterError("--variations: must be between 1 and 8");
   if (!(start_seconds > 0) || start_seconds > 60) throw ParameterError("--start-seconds: must be above 0 and at most 60");
   if (!(max_seconds > start_seconds) || max_seconds > 3600)
     throw ParameterError("--seconds: must be longer than --start-seconds and at most 3600");
-  generate::check_reach(reach);
+  generate::Settings checked = generation;
+  checked.frames = 1;  // a partner dances its leader's take: the frames asked are not read
+  checked.validate();  // the sampling controls and the reach, named as chor generate names them
 }
 
 namespace {
@@ -103,13 +106,8 @@ std::vector<std::pair<Clip, Clip>> danced(const generate::Model& model, const st
                                           const DuetSettings& s) {
   std::vector<std::pair<Clip, Clip>> couples;
   for (std::size_t i = 0; i < takes.size(); ++i) {
-    generate::Settings g;
-    g.variations = s.variations;
-    g.seed = s.seed + i;
-    g.sampling = s.sampling;
-    g.rigid = s.rigid;
-    g.plant_feet = s.plant_feet;
-    g.reach = s.reach;
+    generate::Settings g = s.generation;
+    g.seed = s.generation.seed + i;
     for (Clip& p : generate::partners(model, takes[i].leader, takes[i].start, g)) couples.emplace_back(takes[i].leader, p);
   }
   return couples;
@@ -140,7 +138,7 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
   const Corpus corpus = load_corpus(corpus_path);
   const generate::Model m = partner_run(model, settings.checkpoint);
   const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.leader, settings);
-  DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", {}, {}};
+  DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", settings, {}, {}};
   std::vector<std::pair<Clip, Clip>> real;
   std::vector<Clip> followers;
   for (const Take& t : takes) {
@@ -218,9 +216,15 @@ json to_json(const DuetReport& r) {
   json targets = json::array();
   for (const DuetTarget& t : duet_targets(r))
     targets.push_back({{"measure", t.measure}, {"bound", t.bound}, {"value", t.value}, {"limit", t.limit}, {"met", t.met}});
+  json settings = {{"start_seconds", r.settings.start_seconds},
+                   {"seconds", r.settings.max_seconds},
+                   {"checkpoint", r.settings.checkpoint}};
+  settings.update(generate::to_json(r.settings.generation));  // variations, seed, sampling, ... (settings.hpp)
+  settings.erase("frames");  // each take's leader's, not a setting
+  settings.erase("include_prime");
   return {{"format", "chor.duet-eval"}, {"version", 1},        {"model", r.model},
-          {"corpus", r.corpus},         {"baseline", r.baseline}, {"takes", r.takes},
-          {"methods", methods},          {"targets", targets}};
+          {"corpus", r.corpus},         {"baseline", r.baseline}, {"settings", settings},
+          {"takes", r.takes},           {"methods", methods},      {"targets", targets}};
 }
 
 }  // namespace chor::eval

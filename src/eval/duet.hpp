@@ -14,20 +14,20 @@
 #include <nlohmann/json.hpp>
 
 #include "eval/couple.hpp"
-#include "nn/sampling.hpp"
+#include "generate/settings.hpp"
 
 namespace chor::eval {
 
 struct DuetSettings {
-  int variations = 3;           // partners danced for each held-out leader
-  std::uint64_t seed = 1;       // of the sampling (take i draws with seed + i)
   double start_seconds = 1;     // of the real follower, read before the partner dances
   double max_seconds = 120;     // of each take, from its start
   std::string checkpoint = "best";
-  bool rigid = true;            // the networks generate with --rigid
-  bool plant_feet = false;      // ... and --plant-feet
-  nn::SamplingControls sampling{};
-  std::optional<double> reach{};  // the partners' (generate::Settings::reach); none: each model's own
+  // How the partners are danced, as chor generate --partner-of dances them:
+  // partners for each held-out leader (variations), the seed of the sampling
+  // (take i draws with seed + i), the sampling and frame settings, the reach
+  // (none: each model's own). frames and include_prime are not read: a
+  // partner dances its leader's take.
+  generate::Settings generation{.variations = 3, .rigid = true};
   void validate() const;        // ParameterError naming the option
 };
 
@@ -48,6 +48,7 @@ struct DuetMethod {
 
 struct DuetReport {
   std::string model, corpus, baseline;  // baseline: the zeroed run, or empty
+  DuetSettings settings;
   std::vector<std::string> takes;       // the held-out takes
   std::vector<DuetMethod> methods;
 };

@@ -17,6 +17,7 @@
 #include "eval/distribution.hpp"
 #include "eval/metrics.hpp"
 #include "eval/quality.hpp"
+#include "generate/settings.hpp"
 #include "motion/clip.hpp"
 #include "nn/model.hpp"
 
@@ -26,13 +27,13 @@ struct Settings {
   int primes = 3;            // phrases from the validation clips
   double prime_seconds = 3;  // each prime's length
   double seconds = 60;       // generated after each prime
-  int variations = 3;        // continuations of each prime
-  std::uint64_t seed = 1;    // of the sampling (the primes do not depend on it)
   std::string checkpoint = "best";
-  bool hold_bones = false;   // the networks (model, MSE baseline) generate with --hold-bones
-  bool rigid = false;        // ... with --rigid
-  bool plant_feet = false;   // ... with --plant-feet
-  nn::SamplingControls sampling{};  // the networks' sampling (chor generate's --temperature, --sigma-scale, --most-likely)
+  // How the networks (model, MSE baseline) generate, as chor generate does:
+  // continuations of each prime (variations), the seed of the sampling (prime
+  // i draws with seed + i; the primes do not depend on it), the sampling and
+  // frame settings. Its frames are `seconds` at the model's rate (the
+  // report's settings hold them); include_prime is not read.
+  generate::Settings generation{.variations = 3};
   void validate() const;  // ParameterError naming the option
 };
 

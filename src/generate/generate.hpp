@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "generate/settings.hpp"
 #include "motion/bones.hpp"
 #include "motion/clip.hpp"
 #include "motion/foot_plant.hpp"
@@ -82,67 +83,12 @@ ImportOptions import_options(const PhraseSource& phrase);
 // The same for a clip already read.
 Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
 
-// What the verbs sample with unless told otherwise (chor generate, session,
-// eval and the studio; the library's Settings default to the paper's plain
-// unbiased sampling): every frame put on the prime's rigid body, and draws
-// correlated over 12 frames (0.4 s). On the shipped model this brought jerk
-// from 12x real dance's to under 2x and foot skating from 3x to below real
-// dance's (README, Quality).
-constexpr bool kDefaultRigid = true;
-// Nor slide their planted feet (Settings::plant_feet): the verbs plant them unless told --no-plant-feet.
-constexpr bool kDefaultPlantFeet = true;
-constexpr double kDefaultNoiseFrames = 12;
-
-// Widths over time: "SECONDS:FACTOR,...[,repeat]" (for example
-// "0:0.8,10:1,600:1.1"; "repeat" last loops it). ParameterError naming `name`
-// (the flag or field) for bad text or keys out of order; "" is constant.
-// check_sigma_schedule checks keys read elsewhere.
-struct SigmaSchedule {
-  std::vector<nn::SigmaKey> keys;
-  bool repeat = false;
-};
-constexpr std::size_t kMaxSigmaKeys = 10000;
-SigmaSchedule parse_sigma_schedule(const std::string& text, const std::string& name = "--sigma-schedule");
-void check_sigma_schedule(const std::vector<nn::SigmaKey>& schedule, const std::string& name);
-// The verbs' widths breathe: 0.95 of the MDN's, rising to 1.1 over 15 s and
-// back, every 30 s. Wide phases keep the dance from the training windows
-// (novelty), narrow ones let the feet settle (skating): on the shipped model
-// it was the one setting that met every target in every minute (README, Quality).
-SigmaSchedule default_sigma_schedule();
-// What the verbs sample with unless told otherwise: correlated noise and the breathing widths.
-nn::SamplingControls verb_sampling();
-
-struct Settings {
-  long frames = 300;
-  int variations = 1;
-  std::uint64_t seed = 1;
-  nn::SamplingControls sampling{};  // (1, 1, off): the paper's unbiased sampling
-  bool include_prime = false;     // start each clip with the prime
-  bool bf16 = false;              // bfloat16 products (float32 sums), where the CPU has AVX512_BF16
-  bool hold_bones = false;        // put every generated frame back on the prime's bone lengths before feeding it back
-  bool rigid = false;             // put every generated frame on the prime's rigid body (rotations solved, then
-                                  // forward kinematics) before feeding it back: bones and girdles cannot stretch.
-                                  // Both are no-ops for a rotations model, whose frames are on that body already.
-  bool plant_feet = false;        // move every generated frame over the floor so that feet on the floor do not
-                                  // slide (motion/foot_plant.hpp) before feeding it back; not for a rotations model
-  // A partner straying farther from its leader over the floor is drawn back
-  // (train::pull_within_reach), metres; none: the model's reach_m; 0: never.
-  std::optional<double> reach{};
-  void validate() const;          // ParameterError naming the option
-};
-
 // How far a partner model's partner strays before it is drawn back, metres
 // (Settings::reach, else the model's); 0: never, as for a solo model and a
 // follower placed from its leader, which its own pull holds.
 double partner_reach(const Model& model, const Settings& settings);
-// ParameterError naming --reach unless it is none or 0-100 m.
-void check_reach(const std::optional<double>& reach);
-
-// What the manifests record of a generation: the sampling controls, and the
-// precision the products ran in here ("bf16" where asked and available, else "f32").
-nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
-nlohmann::json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule);  // [[seconds, factor], ...]
-
+// What the manifests record of a generation beside its Settings (settings.hpp):
+// the precision the products ran in here ("bf16" where asked and available, else "f32").
 std::string precision_used(const Model& model, bool bf16);
 inline nn::Precision precision_asked(bool bf16) { return bf16 ? nn::Precision::BFloat16 : nn::Precision::Float32; }
 

@@ -37,19 +37,12 @@ json phrase_to_json(const PhraseSource& p) {
 }
 
 json generation_to_json(const GenerationRecord& g) {
-  const Settings& s = g.settings;
-  return {{"model", {{"run", g.run}, {"checkpoint", g.checkpoint}, {"step", g.step}, {"parameters", g.parameters}}},
-          {"primed_by", g.primed_by},
-          {"prime_frames", g.prime_frames},
-          {"frames", s.frames},
-          {"variations", s.variations},
-          {"seed", s.seed},
-          {"sampling", sampling_to_json(s.sampling)},
-          {"bf16", s.bf16},
-          {"hold_bones", s.hold_bones},
-          {"rigid", s.rigid},
-          {"plant_feet", s.plant_feet},
-          {"compute", {{"threads", g.threads}, {"precision", g.precision}, {"kernels", g.kernels}}}};
+  json j = {{"model", {{"run", g.run}, {"checkpoint", g.checkpoint}, {"step", g.step}, {"parameters", g.parameters}}},
+            {"primed_by", g.primed_by},
+            {"prime_frames", g.prime_frames},
+            {"compute", {{"threads", g.threads}, {"precision", g.precision}, {"kernels", g.kernels}}}};
+  j.update(to_json(g.settings));  // frames, variations, seed, sampling, ... (settings.hpp)
+  return j;
 }
 
 json generation_json(const GenerationRecord& g) {
@@ -133,33 +126,7 @@ GenerationRecord read_generation(const ManifestReader& r, const json& j, const s
   g.parameters = r.get<std::string>(model, path + ".model", "parameters");
   g.primed_by = r.get<std::vector<std::string>>(j, path, "primed_by");
   g.prime_frames = r.get<std::size_t>(j, path, "prime_frames");
-  Settings& s = g.settings;
-  s.frames = r.positive(j, path, "frames");
-  s.variations = static_cast<int>(r.positive(j, path, "variations"));
-  s.seed = r.get<std::uint64_t>(j, path, "seed");
-  const json sampling = r.get<json>(j, path, "sampling");
-  s.sampling.temperature = r.get<double>(sampling, path + ".sampling", "temperature");
-  s.sampling.sigma_scale = r.get<double>(sampling, path + ".sampling", "sigma_scale");
-  s.sampling.most_likely = r.get<bool>(sampling, path + ".sampling", "most_likely");
-  // Sessions made before correlated noise sampled independently.
-  if (sampling.contains("noise_frames")) s.sampling.noise_frames = r.get<double>(sampling, path + ".sampling", "noise_frames");
-  // Sessions made before these sampled with neither.
-  if (sampling.contains("component_temperature"))
-    s.sampling.component_temperature = r.get<double>(sampling, path + ".sampling", "component_temperature");
-  if (sampling.contains("sigma_schedule"))
-    for (const auto& [seconds, factor] :
-         r.get<std::vector<std::pair<double, double>>>(sampling, path + ".sampling", "sigma_schedule"))
-      s.sampling.sigma_schedule.push_back({seconds, factor});
-  if (sampling.contains("sigma_repeat")) s.sampling.sigma_repeat = r.get<bool>(sampling, path + ".sampling", "sigma_repeat");
-  s.bf16 = r.get<bool>(j, path, "bf16");
-  s.hold_bones = j.contains("hold_bones") && r.get<bool>(j, path, "hold_bones");  // sessions before it: off
-  s.rigid = j.contains("rigid") && r.get<bool>(j, path, "rigid");
-  s.plant_feet = j.contains("plant_feet") && r.get<bool>(j, path, "plant_feet");  // sessions before it: off
-  try {
-    s.validate();
-  } catch (const ParameterError& e) {
-    r.fail(path, e.what());
-  }
+  g.settings = settings_from_json(j, r.file, path);
   if (j.contains("partner_start")) {
     const json start = r.get<json>(j, path, "partner_start");
     g.partner_start = PartnerStart{r.get<std::string>(start, path + ".partner_start", "from"),

@@ -211,6 +211,31 @@ TEST(CliDuet, EvalDuetPrintsTheCouplesFiguresAndWritesThem) {
   EXPECT_EQ(j.at("methods").at("model").at("couples"), 2);
 }
 
+// eval --duet dances its partners with every generation flag chor generate
+// takes (one generate::Settings): --hold-bones on raw samples (--no-rigid)
+// keeps the followers on their bones, and the report records the settings.
+TEST(CliDuet, EvalDuetDancesThePartnersWithEveryGenerationFlag) {
+  test::TempDir tmp;
+  const std::string eval = "eval --duet --model " + partner_run().string() + " --corpus " +
+                           (partner_run().parent_path() / "couples").string() +
+                           " --seconds 8 --variations 1 --no-rigid --no-plant-feet -q -o ";
+  const fs::path raw = tmp.path / "raw.json", held = tmp.path / "held.json";
+  const auto r = run_chor(eval + raw.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto h = run_chor(eval + held.string() + " --hold-bones --temperature 0.9 --bf16");
+  ASSERT_EQ(h.exit_code, 0) << h.output;
+  const nlohmann::json a = nlohmann::json::parse(std::ifstream(raw)), b = nlohmann::json::parse(std::ifstream(held));
+  EXPECT_FALSE(a.at("settings").at("hold_bones").get<bool>());
+  EXPECT_TRUE(b.at("settings").at("hold_bones").get<bool>());
+  EXPECT_TRUE(b.at("settings").at("bf16").get<bool>());
+  EXPECT_EQ(b.at("settings").at("sampling").at("temperature"), 0.9);
+  EXPECT_FALSE(b.at("settings").at("rigid").get<bool>());
+  const double raw_stretch = a.at("methods").at("model").at("follower").at("stretch_m");
+  const double held_stretch = b.at("methods").at("model").at("follower").at("stretch_m");
+  EXPECT_LT(held_stretch, raw_stretch) << "the partners danced on their bones";
+  EXPECT_EQ(a.at("methods").at("real").dump(), b.at("methods").at("real").dump());
+}
+
 // chor render LEADER PARTNER: two figures, two colours; a couple's clip is two figures as well.
 TEST(CliDuet, TheCoupleRendersInTwoColours) {
   test::TempDir tmp;

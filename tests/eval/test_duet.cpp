@@ -41,7 +41,7 @@ const Fixture& fixture() {
 
 DuetSettings short_settings() {
   DuetSettings s;
-  s.variations = 2;
+  s.generation.variations = 2;
   s.max_seconds = 10;
   return s;
 }
@@ -134,7 +134,7 @@ TEST(DuetEval, ASoloCorpusOrASoloModelIsRefused) {
   test::expect_input_error([&] { evaluate_duet(f.model, shipped, f.corpus, short_settings()); },
                            (shipped / "config.json").string(), "kind");
   DuetSettings bad = short_settings();
-  bad.variations = 0;
+  bad.generation.variations = 0;
   EXPECT_THROW(evaluate_duet(f.model, std::nullopt, f.corpus, bad), ParameterError);
 }
 

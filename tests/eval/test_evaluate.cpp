@@ -43,7 +43,7 @@ fs::path train_tiny_run(const Corpus& corpus, const fs::path& run, nn::HeadKind 
   return test::train_tiny_model(corpus, run, model);
 }
 
-const Settings kSmall{.primes = 2, .prime_seconds = 2, .seconds = 20, .variations = 2, .seed = 5};
+const Settings kSmall{.primes = 2, .prime_seconds = 2, .seconds = 20, .generation = {.variations = 2, .seed = 5}};
 
 struct EvalTest : ::testing::Test {
   static void SetUpTestSuite() {
@@ -147,7 +147,7 @@ TEST_F(EvalTest, HeldBonesBringTheModelsBoneDeviationToRealDances) {
   s.seconds = 5;
   const Inputs in{path("mdn"), path("corpus"), std::nullopt};
   const Report free = evaluate(in, s);
-  s.hold_bones = true;
+  s.generation.hold_bones = true;
   const Report held = evaluate(in, s);
   const double free_cm = free.find("model")->motion.bones.mean_m * 100,
                held_cm = held.find("model")->motion.bones.mean_m * 100;
@@ -187,7 +187,7 @@ TEST_F(EvalTest, TheSameSeedGivesTheSameReport) {
   const Inputs in{path("mdn"), path("corpus"), std::nullopt};
   const json a = to_json(evaluate(in, s)), b = to_json(evaluate(in, s));
   EXPECT_EQ(a.dump(), b.dump());
-  s.seed = 6;
+  s.generation.seed = 6;
   const json c = to_json(evaluate(in, s));
   EXPECT_NE(a["methods"]["model"]["jerk_mps3"], c["methods"]["model"]["jerk_mps3"]);
   EXPECT_EQ(a["methods"]["real"].dump(), c["methods"]["real"].dump());
@@ -210,7 +210,7 @@ TEST_F(EvalTest, ASkeletonWithoutKinectJointsLeavesTheDistributionOutWithANote) 
   c.val_windows = 2;
   train::train(native, "native", c, path("native-run"), false, [](const train::StepReport&) {});
   const Report r = evaluate({path("native-run"), path("native"), std::nullopt},
-                            {.primes = 1, .prime_seconds = 2, .seconds = 6, .variations = 1});
+                            {.primes = 1, .prime_seconds = 2, .seconds = 6, .generation = {.variations = 1}});
   EXPECT_FALSE(r.reference.distribution);
   for (const Method& m : r.methods) EXPECT_FALSE(m.motion.distribution) << m.key;
   const std::string notes = json(r.notes).dump();
@@ -240,7 +240,7 @@ TEST_F(EvalTest, RefusesRunsAndCorporaThatDoNotFit) {
   }
   EXPECT_THROW(evaluate({path("nothing"), path("corpus"), std::nullopt}, kSmall), InputError);
   EXPECT_THROW(evaluate({path("mdn"), path("corpus"), path("nothing")}, kSmall), InputError);
-  for (Settings bad : {Settings{.primes = 0}, Settings{.seconds = -1}, Settings{.variations = 0},
+  for (Settings bad : {Settings{.primes = 0}, Settings{.seconds = -1}, Settings{.generation = {.variations = 0}},
                        Settings{.prime_seconds = 0}, Settings{.checkpoint = "newest"}})
     EXPECT_THROW(evaluate({path("mdn"), path("corpus"), std::nullopt}, bad), ParameterError);
   EXPECT_THROW(evaluate({path("mdn"), path("corpus"), std::nullopt}, {.primes = 500, .prime_seconds = 2}),
@@ -276,9 +276,9 @@ TEST_F(EvalTest, MeasuresEveryMinuteAndHoldsTheModelToTheTargets) {
 }
 
 TEST_F(EvalTest, ThePapersSetupIsSampledUnbiasedBesideTheModel) {
-  Settings s{.primes = 1, .prime_seconds = 2, .seconds = 8, .variations = 1, .seed = 3};
-  s.rigid = true;
-  s.sampling.temperature = 0.5;
+  Settings s{.primes = 1, .prime_seconds = 2, .seconds = 8, .generation = {.variations = 1, .seed = 3}};
+  s.generation.rigid = true;
+  s.generation.sampling.temperature = 0.5;
   Inputs in{path("mdn"), path("corpus"), std::nullopt, path("mdn")};
   const Report r = evaluate(in, s);
   const Method* paper = r.find("paper");
