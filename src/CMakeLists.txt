@@ -38,6 +38,10 @@ add_library(chor_lib
   nn/sampling.cpp
   nn/head.cpp
   nn/model.cpp
+  model/run_config.cpp
+  model/run_folder.cpp
+  model/partner_encoding.cpp
+  model/model.cpp
   train/optimizer.cpp
   train/windows.cpp
   train/partner_frames.cpp

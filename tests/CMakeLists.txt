@@ -27,6 +27,13 @@ gtest_discover_tests(chor_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME Sizes.NoFunctionOver80LinesNoSourceFileOver600
          COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_sizes.sh ${CMAKE_SOURCE_DIR}/src)
 
+# The house's layers: each src/ folder includes only the layers below it
+# (inference never the training layer), and the check itself refuses a tree that breaks it.
+add_test(NAME Layers.EachLayerIncludesOnlyTheLayersBelowIt
+         COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_SOURCE_DIR}/src)
+add_test(NAME Layers.TheCheckRefusesInferenceReadingTraining
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers_refuses.sh ${CMAKE_SOURCE_DIR}/scripts/check_layers.sh)
+
 # Python users load corpora with numpy alone: check it with Debian's python3-numpy.
 find_program(CHOR_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(CHOR_SYSTEM_PYTHON)

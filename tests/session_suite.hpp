@@ -40,7 +40,7 @@ template <typename Suite>
 struct SessionSuite : ::testing::Test {
   static void load_model(const std::filesystem::path& trained) {
     run = trained;
-    model = new generate::Model(generate::load_run(run));
+    model = new model::Model(model::load_run(run));
   }
   static void TearDownTestSuite() {
     delete model;
@@ -55,7 +55,7 @@ struct SessionSuite : ::testing::Test {
 
   static inline TempDir* tmp = nullptr;
   static inline std::filesystem::path run;
-  static inline generate::Model* model = nullptr;
+  static inline model::Model* model = nullptr;
   TempDir scratch;
 };
 

@@ -267,7 +267,7 @@ void run_duet(const EvalArgs& a) {
 
 void run_eval(const EvalArgs& a) {
   if (a.duet) return run_duet(a);
-  if (generate::load_run(a.model, a.settings.checkpoint).partner)
+  if (model::load_run(a.model, a.settings.checkpoint).partner)
     throw ParameterError(fmt::format("--model: {} is a partner model: measure it on a couple corpus with --duet", a.model));
   eval::Inputs in{a.model, a.corpus, std::nullopt, std::nullopt};
   if (!a.baseline.empty()) in.baseline = a.baseline;

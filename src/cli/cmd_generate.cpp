@@ -47,7 +47,7 @@ ImportOptions prime_options(const GenerateArgs& a) {
   return generate::import_options({{}, {}, a.fps_in, a.units, a.joint_map});
 }
 
-json provenance(const GenerateArgs& a, const generate::Model& model, const PrimeSpec& spec, const Clip& prime) {
+json provenance(const GenerateArgs& a, const model::Model& model, const PrimeSpec& spec, const Clip& prime) {
   const auto& s = a.settings;
   return {{"format", "chor.generation"},
           {"version", 1},
@@ -67,7 +67,7 @@ json provenance(const GenerateArgs& a, const generate::Model& model, const Prime
           {"precision", generate::precision_used(model, s.bf16)}};
 }
 
-void print_model(const generate::Model& m) {
+void print_model(const model::Model& m) {
   const nn::ModelConfig& c = m.network.layout.config;
   fmt::print(stderr, "model  {} ({} checkpoint, step {}): {}x{} LSTM + {} (m {}), {} target, {} at {:g} fps\n",
              m.run.string(), m.checkpoint, m.network.step, c.layers, c.hidden,
@@ -76,7 +76,7 @@ void print_model(const generate::Model& m) {
 }
 
 // One frame of every variation as JSON lines (and OSC bundles); false when stdout is gone.
-bool emit_frame(long t, const generate::Model& model, const std::vector<float>& frames, int streams,
+bool emit_frame(long t, const model::Model& model, const std::vector<float>& frames, int streams,
                 generate::OscSender* osc, fmt::memory_buffer& line) {
   const std::size_t joints = model.skeleton.size();
   for (int k = 0; k < streams; ++k) {
@@ -98,7 +98,7 @@ bool emit_frame(long t, const generate::Model& model, const std::vector<float>& 
 // with --osc, each frame also goes out as OSC bundles (osc_sender.hpp). A
 // partner's stream starts with its start's frames, so that frame t is the
 // leader's frame t, and ends at the leader's last.
-void stream_frames(const GenerateArgs& a, const generate::Model& model, const Clip& prime,
+void stream_frames(const GenerateArgs& a, const model::Model& model, const Clip& prime,
                    generate::OscSender* osc, const Clip* leader = nullptr) {
   if (a.settings.frames < 0) throw ParameterError("--frames: must be 0 (stream until stopped) or more");
   if (!(a.rate >= 0)) throw ParameterError("--rate: frames per second must be 0 (as fast as possible) or more");
@@ -133,7 +133,7 @@ void stream_frames(const GenerateArgs& a, const generate::Model& model, const Cl
 }
 
 // The partner's first frames: --partner-start's recording, or the leader's first second turned to face it.
-Clip partner_start(const GenerateArgs& a, const generate::Model& model, const Clip& leader) {
+Clip partner_start(const GenerateArgs& a, const model::Model& model, const Clip& leader) {
   if (a.partner_start.empty())
     return generate::facing_start(leader, static_cast<std::size_t>(generate::kPartnerStartSeconds * model.fps));
   const PrimeSpec spec = parse_prime(a.partner_start, "--partner-start");
@@ -146,7 +146,7 @@ Clip partner_start(const GenerateArgs& a, const generate::Model& model, const Cl
 
 // A partner model: the leader read as a prime is (so an unmappable skeleton
 // gets chor import's error), then K partners for its whole length.
-void run_partner(const GenerateArgs& a, const generate::Model& model, generate::OscSender* osc) {
+void run_partner(const GenerateArgs& a, const model::Model& model, generate::OscSender* osc) {
   const PrimeSpec spec = parse_prime(a.partner_of, "--partner-of");
   std::set<std::string> formats;
   if (!a.stream) {
@@ -181,7 +181,7 @@ void run_partner(const GenerateArgs& a, const generate::Model& model, generate::
 }
 
 // --prime continues a phrase with a solo model; --partner-of dances with a leader with a partner model.
-void check_kind(const GenerateArgs& a, const generate::Model& model) {
+void check_kind(const GenerateArgs& a, const model::Model& model) {
   if (a.prime.empty() == a.partner_of.empty())
     throw ParameterError("give --prime FILE (a phrase a solo model continues) or --partner-of FILE (a leader a "
                          "partner model dances with), one of them");
@@ -199,7 +199,7 @@ void check_kind(const GenerateArgs& a, const generate::Model& model) {
 }
 
 // A model of both dancers writes chor clips (npy): a BVH or Kinect CSV file holds one body.
-std::string output_formats(const GenerateArgs& a, const generate::Model& model) {
+std::string output_formats(const GenerateArgs& a, const model::Model& model) {
   return a.formats == kDefaultFormats && is_couple(model.skeleton) ? "npy" : a.formats;
 }
 
@@ -208,7 +208,7 @@ void run_generate(const GenerateArgs& a) {
   // Checked (and resolved) first: a mistyped target should not wait for the model.
   std::unique_ptr<generate::OscSender> osc;
   if (!a.osc.empty()) osc = std::make_unique<generate::OscSender>(a.osc, "--osc");
-  const generate::Model model = generate::load_run(a.model, a.checkpoint);
+  const model::Model model = model::load_run(a.model, a.checkpoint);
   check_kind(a, model);
   if (model.partner) return run_partner(a, model, osc.get());
   const PrimeSpec spec = parse_prime(a.prime);

@@ -106,7 +106,7 @@ struct CoordinatesArgs {
 
 // One continuation of the prime by `run`, long enough for the window.
 Clip generate_minute(const CoordinatesArgs& a, const std::string& run, std::string& title) {
-  const generate::Model model = generate::load_run(run, a.checkpoint);
+  const model::Model model = model::load_run(run, a.checkpoint);
   const PrimeSpec spec = parse_prime(a.prime);
   const Clip prime = generate::read_prime(model, spec.file, spec.range, motion_options(a.common));
   generate::Settings s;

@@ -104,7 +104,7 @@ void run_new(const NewArgs& a) {
   if (a.model.empty()) throw ParameterError("--model: give the run folder (from chor train)");
   const generate::SessionMode mode = generate::parse_session_mode(a.mode);
   const generate::PhraseSource first = phrase_source(a.phrase);
-  const generate::Model model = generate::load_run(a.model, a.checkpoint);
+  const model::Model model = model::load_run(a.model, a.checkpoint);
   print_session(generate::create_session(a.dir, model, mode, first));
 }
 
@@ -130,7 +130,7 @@ void run_continue(const ContinueArgs& a) {
   Session s = generate::load_session(a.dir);
   if (a.frames_given && s.mode == generate::SessionMode::Duet)
     throw ParameterError("--frames: a duet's partner dances as long as its leader (the artist's phrase); leave it out");
-  const generate::Model model = generate::load_session_model(s);
+  const model::Model model = generate::load_session_model(s);
   generate::continue_model(s, model, a.settings);
   const Part& p = s.parts.back();
   fmt::print("{}: {} variation(s) x {} frames ({:.1f} s), variation 1 chosen\n", p.id, p.candidates.size(), p.frames,
@@ -164,7 +164,7 @@ struct AddArgs {
 void run_add(const AddArgs& a) {
   const generate::PhraseSource phrase = phrase_source(a.phrase);
   Session s = generate::load_session(a.dir);
-  const generate::Model model = generate::load_session_model(s);
+  const model::Model model = generate::load_session_model(s);
   generate::add_human(s, model, phrase);
   fmt::print("{}\n", describe(s.parts.back(), s.fps));
   print_next(s);
@@ -221,7 +221,7 @@ void run_export(const ExportArgs& a) {
 
 void run_replay(const std::string& dir) {
   const Session s = generate::load_session(dir);
-  const generate::Model model = generate::load_session_model(s);
+  const model::Model model = generate::load_session_model(s);
   const std::vector<generate::ReplayResult> results = generate::replay_session(s, model);
   std::vector<std::string> differing;
   for (const auto& r : results) {

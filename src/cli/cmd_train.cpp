@@ -13,6 +13,7 @@
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
 #include "motion/clip_store.hpp"
+#include "model/partner_encoding.hpp"
 #include "train/collective.hpp"
 #include "train/job.hpp"
 #include "train/partner_frames.hpp"
@@ -128,7 +129,7 @@ void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConf
     return;
   }
   const Skeleton body = train::partner_body(corpus, a.corpus);
-  config.model.input = train::own_width(FrameCodec(config.coords, body, a.corpus), config.root_from_leader);
+  config.model.input = model::own_width(FrameCodec(config.coords, body, a.corpus), config.root_from_leader);
   config.model.condition = static_cast<int>(body.size() * 3);
 }
 

@@ -92,14 +92,14 @@ DuetMethod measure(const std::string& name, const std::vector<std::pair<Clip, Cl
 }
 
 // Each take's leader with K partners danced by `run`.
-generate::Model partner_run(const fs::path& run, const std::string& checkpoint) {
-  generate::Model model = generate::load_run(run, checkpoint);
+model::Model partner_run(const fs::path& run, const std::string& checkpoint) {
+  model::Model model = model::load_run(run, checkpoint);
   if (!model.partner)
     throw InputError((run / "config.json").string(), 0, "kind", "chor eval --duet measures a partner model");
   return model;
 }
 
-std::vector<std::pair<Clip, Clip>> danced(const generate::Model& model, const std::vector<Take>& takes,
+std::vector<std::pair<Clip, Clip>> danced(const model::Model& model, const std::vector<Take>& takes,
                                           const DuetSettings& s) {
   std::vector<std::pair<Clip, Clip>> couples;
   for (std::size_t i = 0; i < takes.size(); ++i) {
@@ -138,9 +138,9 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
                          const DuetSettings& settings) {
   settings.validate();
   const Corpus corpus = load_corpus(corpus_path);
-  const generate::Model m = partner_run(model, settings.checkpoint);
+  const model::Model m = partner_run(model, settings.checkpoint);
   const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.leader, settings);
-  DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", {}, {}};
+  DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", m.checkpoint, {}, {}};
   std::vector<std::pair<Clip, Clip>> real;
   std::vector<Clip> followers;
   for (const Take& t : takes) {
@@ -218,7 +218,7 @@ json to_json(const DuetReport& r) {
   json targets = json::array();
   for (const DuetTarget& t : duet_targets(r))
     targets.push_back({{"measure", t.measure}, {"bound", t.bound}, {"value", t.value}, {"limit", t.limit}, {"met", t.met}});
-  return {{"format", "chor.duet-eval"}, {"version", 1},        {"model", r.model},
+  return {{"format", "chor.duet-eval"}, {"version", 1},        {"model", r.model}, {"checkpoint", r.checkpoint},
           {"corpus", r.corpus},         {"baseline", r.baseline}, {"takes", r.takes},
           {"methods", methods},          {"targets", targets}};
 }

@@ -48,6 +48,7 @@ struct DuetMethod {
 
 struct DuetReport {
   std::string model, corpus, baseline;  // baseline: the zeroed run, or empty
+  std::string checkpoint;               // the model's checkpoint read (model::Model::checkpoint)
   std::vector<std::string> takes;       // the held-out takes
   std::vector<DuetMethod> methods;
 };

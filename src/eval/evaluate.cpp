@@ -41,7 +41,7 @@ std::string corpus_file(const fs::path& corpus) {
 }
 
 // The model must read the corpus's frames: the same joints at the same rate.
-void check_fits(const generate::Model& model, const Corpus& corpus, const std::string& file) {
+void check_fits(const model::Model& model, const Corpus& corpus, const std::string& file) {
   if (!corpus.skeleton.same_joints(model.skeleton))
     throw InputError(
         file, 0, "skeleton",
@@ -64,7 +64,7 @@ void check_splits(const Corpus& corpus, const std::string& file) {
 // The validation clips in the network's coordinates and with its own
 // normalization: a corpus other than the one it was trained on is read the
 // way the network reads.
-train::ModelFrames held_out(const Corpus& corpus, const generate::Model& m) {
+train::ModelFrames held_out(const Corpus& corpus, const model::Model& m) {
   const FrameCodec codec(m.coords, m.skeleton, (m.run / "config.json").string());
   train::ModelFrames frames;
   frames.dims = codec.width();
@@ -74,12 +74,12 @@ train::ModelFrames held_out(const Corpus& corpus, const generate::Model& m) {
   return frames;
 }
 
-train::TrainConfig training_of(const generate::Model& m) {
+train::TrainConfig training_of(const model::Model& m) {
   const std::string file = (m.run / "config.json").string();
   return train::train_config_from_json(m.network.config.at("train"), file);
 }
 
-Validation validate_network(const generate::Model& m, const Corpus& corpus) {
+Validation validate_network(const model::Model& m, const Corpus& corpus) {
   const train::TrainConfig t = training_of(m);
   const train::ValidationMetrics v = train::validation_metrics(
       m.network.layout, m.network.params, held_out(corpus, m), t.seq, t.val_windows, t.batch);
@@ -93,7 +93,7 @@ Validation validate_network(const generate::Model& m, const Corpus& corpus) {
 }
 
 // Eq. (7) on the validation windows the model was measured on.
-Validation validate_constant_velocity(const generate::Model& m, const Corpus& corpus, const Validation& model) {
+Validation validate_constant_velocity(const model::Model& m, const Corpus& corpus, const Validation& model) {
   const train::TrainConfig t = training_of(m);
   Validation r;
   r.mse = train::constant_velocity_mse(held_out(corpus, m), t.seq, t.val_windows);
@@ -147,7 +147,7 @@ generate::Settings generation_settings(const Settings& s, long frames, std::uint
           .hold_bones = s.hold_bones, .rigid = s.rigid, .plant_feet = s.plant_feet};
 }
 
-Generated generate_from(const generate::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames) {
+Generated generate_from(const model::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames) {
   Generated g;
   g.variations = static_cast<std::size_t>(s.variations);
   for (std::size_t i = 0; i < primes.size(); ++i) {
@@ -231,7 +231,7 @@ MotionFigures measure(const Generated& g, const Reference& ref, const NoveltyInd
   return m;
 }
 
-std::string network_label(const generate::Model& m, const char* mdn, const char* mse) {
+std::string network_label(const model::Model& m, const char* mdn, const char* mse) {
   return m.network.layout.config.head == nn::HeadKind::Mdn ? mdn : mse;
 }
 
@@ -296,23 +296,23 @@ namespace {
 
 // The runs and the corpus, checked to fit each other.
 struct Loaded {
-  generate::Model model;
-  std::optional<generate::Model> baseline, paper;
+  model::Model model;
+  std::optional<model::Model> baseline, paper;
   Corpus corpus;
   std::string corpus_file;
 };
 
 Loaded load_inputs(const Inputs& in, const Settings& s) {
-  Loaded l{generate::load_run(in.model, s.checkpoint), std::nullopt, std::nullopt, {}, corpus_file(in.corpus)};
+  Loaded l{model::load_run(in.model, s.checkpoint), std::nullopt, std::nullopt, {}, corpus_file(in.corpus)};
   l.corpus = load_corpus(in.corpus);
   check_fits(l.model, l.corpus, l.corpus_file);
   check_splits(l.corpus, l.corpus_file);
   if (in.baseline) {
-    l.baseline = generate::load_run(*in.baseline, s.checkpoint);
+    l.baseline = model::load_run(*in.baseline, s.checkpoint);
     check_fits(*l.baseline, l.corpus, l.corpus_file);
   }
   if (in.paper) {
-    l.paper = generate::load_run(*in.paper, s.checkpoint);
+    l.paper = model::load_run(*in.paper, s.checkpoint);
     check_fits(*l.paper, l.corpus, l.corpus_file);
   }
   return l;
@@ -345,7 +345,7 @@ class Measurer {
 };
 
 // A trained run generating from the primes, measured.
-void add_network(Measurer& m, const char* key, const std::string& label, const generate::Model& net,
+void add_network(Measurer& m, const char* key, const std::string& label, const model::Model& net,
                  const Corpus& corpus, const std::vector<Clip>& primes, const Settings& s, long frames) {
   m.say(fmt::format("validation NLL of {}", net.run.string()));
   const Validation v = validate_network(net, corpus);
@@ -406,7 +406,7 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
   const Loaded l = load_inputs(in, s);
   Report r;
   r.model_run = in.model.string();
-  r.checkpoint = s.checkpoint;
+  r.checkpoint = l.model.checkpoint;  // the one read: latest where best fell back to it
   r.corpus = in.corpus.string();
   r.step = l.model.network.step;
   r.fps = l.model.fps;

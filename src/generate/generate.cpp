@@ -15,8 +15,6 @@
 #include "motion/resample.hpp"
 #include "motion/retarget.hpp"
 #include "nn/lstm_kernels.hpp"
-#include "train/partner_frames.hpp"
-#include "train/train_config.hpp"
 
 namespace chor::generate {
 
@@ -28,16 +26,6 @@ namespace {
 // Frames the network reads at once while priming: bounds the activations a
 // long prime needs (the paper's model: ~120 kB a frame).
 constexpr int kPrimeChunk = 256;
-
-std::vector<float> float_list(const json& normalization, const char* key, std::size_t size, const std::string& file) {
-  const auto values = json_field<std::vector<float>>(normalization, key, file);
-  if (values.size() != size)
-    throw InputError(file, 0, fmt::format("normalization.{}", key),
-                     fmt::format("has {} values, the model reads {}", values.size(), size));
-  for (float v : values)
-    if (!std::isfinite(v)) throw InputError(file, 0, fmt::format("normalization.{}", key), "holds a non-finite value");
-  return values;
-}
 
 std::string where(const Clip& clip) { return clip.source.path.empty() ? clip.name : clip.source.path; }
 
@@ -54,82 +42,9 @@ void repeat_rows(const V* row, std::size_t size, int times, std::vector<V>& out)
   for (int k = 0; k < times; ++k) std::copy(row, row + size, out.begin() + static_cast<std::ptrdiff_t>(k * size));
 }
 
-// config.json's stiff_joints as flags per joint; none when it has none.
-std::vector<bool> stiff_joints_of(const json& config, const Skeleton& skeleton, const std::string& file) {
-  const auto it = config.find("stiff_joints");
-  if (it == config.end()) return {};
-  if (!it->is_array()) throw InputError(file, 0, "stiff_joints", "must be a list of joint names");
-  std::vector<bool> stiff(skeleton.size(), false);
-  for (const json& name : *it) {
-    const auto j = name.is_string() ? skeleton.find(name.get<std::string>()) : std::nullopt;
-    if (!j) throw InputError(file, 0, "stiff_joints", fmt::format("{} is not a joint of the skeleton", name.dump()));
-    stiff[*j] = true;
-  }
-  return stiff;
-}
-
-// A partner model reads its leader's joints beside its own frame (train/partner_frames.hpp).
-void partner_of_config(const json& config, const std::string& file, Model& m) {
-  const train::TrainConfig train = train::train_config_from_json(json_field<json>(config, "train", file), file);
-  m.partner = train.partner;
-  m.leader_zeroed = train.leader_zeroed;
-  m.leader = train.leader;
-  m.root_from_leader = train.root_from_leader;
-  m.velocity_from_leader = train.velocity_from_leader && !train.leader_zeroed;  // baseline 1 hears nothing
-  if (m.partner && config.contains("partner_reach_m")) {
-    m.reach_m = json_field<double>(config, "partner_reach_m", file);
-    if (!(m.reach_m >= 0) || !std::isfinite(m.reach_m))
-      throw InputError(file, 0, "partner_reach_m", "must be a distance of 0 m or more");
-  }
-  const int condition = m.network.layout.config.condition;
-  if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
-    throw InputError(file, 0, "train.model.condition",
-                     fmt::format("a {} model reading {} values of a leader: a partner reads every joint of it",
-                                 m.partner ? "partner" : "solo", condition));
-}
-
 }  // namespace
 
-Model load_run(const fs::path& run, const std::string& checkpoint) {
-  if (checkpoint != "best" && checkpoint != "latest")
-    throw ParameterError(fmt::format("--checkpoint: '{}' is not best or latest", checkpoint));
-  const std::string file = (run / "config.json").string();
-  Model m;
-  m.run = run;
-  m.checkpoint = checkpoint;
-  try {
-    m.network = train::load_model(run, checkpoint);
-  } catch (const ParameterError& e) {  // a config.json whose model cannot be built
-    throw InputError(file, 0, "train.model", e.what());
-  }
-  const json& config = m.network.config;
-  m.fps = json_field<double>(config, "fps", file);
-  if (!(m.fps > 0) || !std::isfinite(m.fps)) throw InputError(file, 0, "fps", "must be a positive number");
-  const json skeleton = json_field<json>(config, "skeleton", file);
-  m.skeleton = skeleton_from_json(skeleton, file);
-  m.skeleton_name = skeleton.value("name", "native");
-  const std::size_t values = static_cast<std::size_t>(m.network.layout.config.input);
-  const std::size_t reads = static_cast<std::size_t>(m.network.layout.config.read_width());
-  // load_model has parsed train.coordinates (InputError naming it when unknown).
-  m.coords = *parse_coordinates(json_field<json>(config, "train", file).value("coordinates", "world"));
-  const FrameCodec codec(m.coords, m.skeleton, file);
-  partner_of_config(config, file, m);
-  const int own = train::own_width(codec, m.root_from_leader);
-  if (values != static_cast<std::size_t>(own))
-    throw InputError(file, 0, "skeleton",
-                     fmt::format("has {} joints, whose {} frames hold {} values; the model reads {} a frame",
-                                 m.skeleton.size(), to_string(m.coords), own, values));
-  m.root = codec.root();
-  const json normalization = json_field<json>(config, "normalization", file);
-  m.normalization.mean = float_list(normalization, "mean", reads, file);
-  m.normalization.std = float_list(normalization, "std", reads, file);
-  for (float s : m.normalization.std)
-    if (!(s > 0)) throw InputError(file, 0, "normalization.std", "holds a value that is not positive");
-  m.stiff_joints = stiff_joints_of(config, m.skeleton, file);
-  return m;
-}
-
-Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options) {
+Clip conform_prime(const model::Model& model, Clip clip, const ImportOptions& options) {
   const std::string file = where(clip);
   if (!clip.skeleton.same_joints(model.skeleton)) {
     if (!model.skeleton.same_joints(kinect25_skeleton()))
@@ -157,7 +72,7 @@ Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options) 
   return clip;
 }
 
-Clip read_prime(const Model& model, const fs::path& file, const FrameRange& range, const ImportOptions& options) {
+Clip read_prime(const model::Model& model, const fs::path& file, const FrameRange& range, const ImportOptions& options) {
   Clip clip = read_motion_file(file, options);
   const std::size_t end = range.end.value_or(clip.frames());
   if (range.begin >= end || end > clip.frames())
@@ -174,8 +89,8 @@ ImportOptions import_options(const PhraseSource& phrase) {
   return o;
 }
 
-double partner_reach(const Model& model, const Settings& settings) {
-  // A follower placed from its leader is held by its own pull (train::pull_to_offset).
+double partner_reach(const model::Model& model, const Settings& settings) {
+  // A follower placed from its leader is held by its own pull (model::pull_to_offset).
   if (!model.partner || model.root_from_leader) return 0;
   return settings.reach.value_or(model.reach_m);
 }
@@ -270,7 +185,7 @@ json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule) {
   return keys;
 }
 
-std::string precision_used(const Model& model, bool bf16) {
+std::string precision_used(const model::Model& model, bool bf16) {
   return nn::precision_name(nn::precision_available(model.network.layout, precision_asked(bf16)));
 }
 
@@ -278,7 +193,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
   return mix(mix(seed) + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(variation + 1));
 }
 
-Generator::Generator(const Model& model, const Clip& prime, const Settings& settings, const Clip* leader)
+Generator::Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader)
     : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()),
       sampling_(settings.sampling), sigma_scale_(settings.sampling.sigma_scale), streams_(settings.variations),
       width_(model.network.layout.config.input), values_(static_cast<int>(model.skeleton.size() * 3)),
@@ -294,7 +209,7 @@ Generator::Generator(const Model& model, const Clip& prime, const Settings& sett
     throw std::invalid_argument("Generator: a partner model needs a leader, a solo model takes none");
   if (leader && (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames()))
     throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
-  if (leader) view_ = train::viewpoint_of(model.skeleton, (model.run / "config.json").string());
+  if (leader) view_ = model::viewpoint_of(model.skeleton, (model.run / "config.json").string());
   reach_ = partner_reach(model, settings);  // 0 for a solo model, which has no leader
   for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
   if (sampling.noise_frames > 0)
@@ -339,9 +254,9 @@ void Generator::prime_network(const Clip& prime) {
     std::copy_n(own.data() + static_cast<std::size_t>(t) * c, c, row);
     if (!leader_) continue;
     read_leader(static_cast<std::size_t>(t) + 1, prime.frame(t), row);
-    if (model_.root_from_leader) train::floor_offset(prime.frame(t) + 3 * codec_.root(), anchor(t), row + c);
+    if (model_.root_from_leader) model::floor_offset(prime.frame(t) + 3 * codec_.root(), anchor(t), row + c);
     if (model_.velocity_from_leader)
-      train::with_leader_step(codec_.root(), *leader_, static_cast<std::size_t>(t), -1.f, row);
+      model::with_leader_step(codec_.root(), *leader_, static_cast<std::size_t>(t), -1.f, row);
   }
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % read_]) / spread[i % read_];
   nn::ModelWorkspace<float> ws;
@@ -363,7 +278,7 @@ void Generator::prime_network(const Clip& prime) {
 void Generator::read_leader(std::size_t t, const float* follower, float* row) const {
   float* seen = row + width_;
   if (model_.leader_zeroed) std::fill(seen, row + read_, 0.f);
-  else train::leader_as_seen(*view_, leader_->frame(t), follower, seen);
+  else model::leader_as_seen(*view_, leader_->frame(t), follower, seen);
 }
 
 // The network reads the frame as settled, so its next step starts on the skeleton and the floor.
@@ -386,7 +301,7 @@ bool Generator::settle(int b, float* out) {
 }
 
 const float* Generator::anchor(std::size_t t) const {
-  return train::anchor_of(*leader_, t, model_.leader_zeroed);
+  return model::anchor_of(*leader_, t, model_.leader_zeroed);
 }
 
 long Generator::frames_left() const {
@@ -425,16 +340,16 @@ const std::vector<float>& Generator::next() {
     const StreamState before = stream;
     const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_);  // the frame this draw is
     const int c = codec_.width();
-    if (model_.velocity_from_leader) train::with_leader_step(codec_.root(), *leader_, now, 1.f, f);
-    if (model_.root_from_leader) train::pull_to_offset(codec_.root(), before.root, anchor(now), f + c, f);
-    const bool drawn_back = reach_ > 0 && train::pull_within_reach(codec_.root(), before.root, anchor(now), reach_, f);
+    if (model_.velocity_from_leader) model::with_leader_step(codec_.root(), *leader_, now, 1.f, f);
+    if (model_.root_from_leader) model::pull_to_offset(codec_.root(), before.root, anchor(now), f + c, f);
+    const bool drawn_back = reach_ > 0 && model::pull_within_reach(codec_.root(), before.root, anchor(now), reach_, f);
     codec_.decode(f, body_, stream, out);
     // A follower placed from its leader, or drawn back to it, reads where the pull put it.
     if (settle(b, out) || model_.root_from_leader || drawn_back) {
       stream = before;
       codec_.encode(out, stream, f);
-      if (model_.root_from_leader) train::floor_offset(out + 3 * codec_.root(), anchor(now), f + c);
-      if (model_.velocity_from_leader) train::with_leader_step(codec_.root(), *leader_, now, -1.f, f);
+      if (model_.root_from_leader) model::floor_offset(out + 3 * codec_.root(), anchor(now), f + c);
+      if (model_.velocity_from_leader) model::with_leader_step(codec_.root(), *leader_, now, -1.f, f);
       for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
     // The leader's next frame, from where this frame put the follower (none after the leader's last).
@@ -448,7 +363,7 @@ const std::vector<float>& Generator::next() {
   return frame_;
 }
 
-std::vector<Clip> generated_clips(const Model& model, const std::string& name, int variations, const Clip* start,
+std::vector<Clip> generated_clips(const model::Model& model, const std::string& name, int variations, const Clip* start,
                                   std::size_t frames) {
   std::vector<Clip> clips(variations);
   for (int k = 0; k < variations; ++k) {
@@ -475,7 +390,7 @@ void generate_into(Generator& generator, long frames, std::vector<Clip>& clips, 
   }
 }
 
-std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
+std::vector<Clip> continuations(const model::Model& model, const Clip& prime, const Settings& settings,
                                 const Progress& progress) {
   settings.validate();
   if (model.partner)

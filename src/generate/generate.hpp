@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/model.hpp"
+#include "model/partner_encoding.hpp"
 #include "motion/bones.hpp"
 #include "motion/clip.hpp"
 #include "motion/foot_plant.hpp"
@@ -21,38 +23,8 @@
 #include "motion/pose.hpp"
 #include "nn/model.hpp"
 #include "nn/packed_model.hpp"
-#include "train/partner_frames.hpp"
-#include "train/run_folder.hpp"
 
 namespace chor::generate {
-
-// A run folder's network and what its frames mean: the corpus skeleton, rate
-// and normalization it was trained with.
-struct Model {
-  std::filesystem::path run;
-  std::string checkpoint;       // "best" or "latest"
-  train::LoadedModel network;   // layout, parameters, config.json
-  Skeleton skeleton;
-  std::string skeleton_name;    // "kinect25" or "native"
-  double fps = 30;
-  Coordinates coords = Coordinates::World;  // what its frames hold (before normalization)
-  int root = 0;                 // the skeleton's root joint
-  Normalization normalization;  // the model reads and predicts (x - mean) / std of its frames
-  // The joints its training dance keeps straight (config.json's stiff_joints),
-  // which --rigid keeps straight; empty for runs written before it: then the prime's.
-  std::vector<bool> stiff_joints;
-  // A partner model (config.json "kind": "partner", train/partner_frames.hpp)
-  // dances beside a leader it reads and never generates; leader_zeroed: baseline 1's, which reads zeros.
-  bool partner = false;
-  bool leader_zeroed = false;
-  int leader = 0;  // which dancer of a couple corpus's takes led in training (0: A)
-  bool root_from_leader = false;  // its root's floor offset from the leader, not its velocity (TrainConfig)
-  bool velocity_from_leader = false;  // its root's velocity relative to the leader's (TrainConfig)
-  double reach_m = 0;  // how far it strays before it is drawn back (config.json partner_reach_m); 0: runs before it
-};
-
-// Throws InputError naming the file and field when the run is unreadable.
-Model load_run(const std::filesystem::path& run, const std::string& checkpoint = "best");
 
 // The fewest prime frames accepted: a phrase, not a pose.
 constexpr std::size_t kMinPrimeFrames = 2;
@@ -66,7 +38,7 @@ struct FrameRange {
   std::size_t begin = 0;
   std::optional<std::size_t> end;  // none: to the end of the file
 };
-Clip read_prime(const Model& model, const std::filesystem::path& file, const FrameRange& range,
+Clip read_prime(const model::Model& model, const std::filesystem::path& file, const FrameRange& range,
                 const ImportOptions& options);
 
 // A phrase as the user gave it (file, range, import flags): enough to read it again.
@@ -80,7 +52,7 @@ struct PhraseSource {
 // ParameterError for a bad rate or unit, InputError for an unreadable joint map.
 ImportOptions import_options(const PhraseSource& phrase);
 // The same for a clip already read.
-Clip conform_prime(const Model& model, Clip clip, const ImportOptions& options);
+Clip conform_prime(const model::Model& model, Clip clip, const ImportOptions& options);
 
 // What the verbs sample with unless told otherwise (chor generate, session,
 // eval and the studio; the library's Settings default to the paper's plain
@@ -126,7 +98,7 @@ struct Settings {
   bool plant_feet = false;        // move every generated frame over the floor so that feet on the floor do not
                                   // slide (motion/foot_plant.hpp) before feeding it back; not for a rotations model
   // A partner straying farther from its leader over the floor is drawn back
-  // (train::pull_within_reach), metres; none: the model's reach_m; 0: never.
+  // (model::pull_within_reach), metres; none: the model's reach_m; 0: never.
   std::optional<double> reach{};
   void validate() const;          // ParameterError naming the option
 };
@@ -134,7 +106,7 @@ struct Settings {
 // How far a partner model's partner strays before it is drawn back, metres
 // (Settings::reach, else the model's); 0: never, as for a solo model and a
 // follower placed from its leader, which its own pull holds.
-double partner_reach(const Model& model, const Settings& settings);
+double partner_reach(const model::Model& model, const Settings& settings);
 // ParameterError naming --reach unless it is none or 0-100 m.
 void check_reach(const std::optional<double>& reach);
 
@@ -143,7 +115,7 @@ void check_reach(const std::optional<double>& reach);
 nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
 nlohmann::json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule);  // [[seconds, factor], ...]
 
-std::string precision_used(const Model& model, bool bf16);
+std::string precision_used(const model::Model& model, bool bf16);
 inline nn::Precision precision_asked(bool bf16) { return bf16 ? nn::Precision::BFloat16 : nn::Precision::Float32; }
 
 // The seed of variation k's sampler: the same (seed, k) always draws the same numbers.
@@ -164,7 +136,7 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 class Generator {
  public:
   // Streams: settings.variations, drawn from settings.seed; settings.frames and include_prime are the caller's.
-  Generator(const Model& model, const Clip& prime, const Settings& settings, const Clip* leader = nullptr);
+  Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader = nullptr);
 
   // The next frame of every stream, [streams][joints * 3] in metres.
   const std::vector<float>& next();
@@ -178,20 +150,20 @@ class Generator {
   void prime_network(const Clip& prime);
   // A partner's frame reads the leader's frame `t` as the follower at `follower` (positions) sees it.
   void read_leader(std::size_t t, const float* follower, float* row) const;
-  // What a follower placed from its leader stands relative to in frame t (train::anchor_of).
+  // What a follower placed from its leader stands relative to in frame t (model::anchor_of).
   const float* anchor(std::size_t t) const;
   // Stream b's decoded frame `out` held to the bones, the rigid body and the
   // floor as asked; false when none is, so the sample stands as drawn.
   bool settle(int b, float* out);
 
-  const Model& model_;
+  const model::Model& model_;
   FrameCodec codec_;               // the model's frames, both ways
   nn::SamplingControls sampling_;  // its sigma_scale follows the schedule, frame by frame
   double sigma_scale_;             // the scale asked for, before the schedule
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   int read_;                       // values the network reads a frame: width_, and a partner's leader after them
   const Clip* leader_ = nullptr;   // a partner model's leader
-  std::optional<train::Viewpoint> view_;  // and where it sees the leader from
+  std::optional<model::Viewpoint> view_;  // and where it sees the leader from
   std::size_t prime_frames_ = 0;
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
@@ -219,7 +191,7 @@ using Progress = std::function<void(long done, long total)>;
 
 // K empty clips of the model's, named NAME1 ... NAMEK, each starting with
 // `start`'s frames if given, with room for `frames` frames.
-std::vector<Clip> generated_clips(const Model& model, const std::string& name, int variations, const Clip* start,
+std::vector<Clip> generated_clips(const model::Model& model, const std::string& name, int variations, const Clip* start,
                                   std::size_t frames);
 // `frames` more frames of the generator's streams, stream k's onto clips[k].
 void generate_into(Generator& generator, long frames, std::vector<Clip>& clips, const Progress& progress);
@@ -227,7 +199,7 @@ void generate_into(Generator& generator, long frames, std::vector<Clip>& clips, 
 // K clips continuing `prime` by settings.frames frames each (named
 // NAME-var1 ... NAME-varK after the prime), on the model's skeleton and rate.
 // ParameterError for a partner model, which dances with a leader (partner.hpp).
-std::vector<Clip> continuations(const Model& model, const Clip& prime, const Settings& settings,
+std::vector<Clip> continuations(const model::Model& model, const Clip& prime, const Settings& settings,
                                 const Progress& progress = {});
 
 }  // namespace chor::generate

@@ -16,8 +16,8 @@ namespace {
 // The leader's forward on the floor in frame t: its left (hip to hip)
 // turned a quarter to the right, for a body whose left is +X when it faces +Z.
 std::array<double, 2> forward_of(const Clip& leader, std::size_t t = 0) {
-  const train::Viewpoint view =
-      train::viewpoint_of(leader.skeleton, leader.source.path.empty() ? leader.name : leader.source.path);
+  const model::Viewpoint view =
+      model::viewpoint_of(leader.skeleton, leader.source.path.empty() ? leader.name : leader.source.path);
   const float* l = leader.frame(t) + 3 * view.hip_left;
   const float* r = leader.frame(t) + 3 * view.hip_right;
   const double x = l[0] - r[0], z = l[2] - r[2], n = std::hypot(x, z);
@@ -38,7 +38,7 @@ Stance stance_of(const Clip& leader, std::size_t t) {
 
 }  // namespace
 
-Clip read_couple_prime(const Model& model, const CouplePaths& files, const FrameRange& range,
+Clip read_couple_prime(const model::Model& model, const CouplePaths& files, const FrameRange& range,
                        const ImportOptions& options) {
   if (!is_couple(model.skeleton))
     throw ParameterError(fmt::format("--prime-partner: {} is a model of one dancer ({} joints); a prime of two is for "
@@ -87,7 +87,7 @@ Clip facing_start(const Clip& leader, std::size_t frames, double distance) {
   return start;
 }
 
-std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& start, const Settings& settings,
+std::vector<Clip> partners(const model::Model& model, const Clip& leader, const Clip& start, const Settings& settings,
                            const Progress& progress) {
   if (!model.partner)
     throw ParameterError(fmt::format("{} is a solo model: it continues a phrase (--prime), it does not dance with a "

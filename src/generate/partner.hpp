@@ -21,7 +21,7 @@ constexpr double kPartnerStartSeconds = 1.0;
 // in front of the leader's first root (forward from its hips), so the
 // partner faces the leader `distance` away and moves as it does.
 // InputError naming the leader for a skeleton without HipLeft and HipRight
-// (train::viewpoint_of).
+// (model::viewpoint_of).
 Clip facing_start(const Clip& leader, std::size_t frames, double distance = kPartnerStartDistance);
 
 // A start for a partner that has danced before, with another leader: the
@@ -38,7 +38,7 @@ Clip continuing_start(const Clip& previous_leader, const Clip& partner, const Cl
 // times) and is danced on to the leader's last frame, so each is as long as
 // the leader. settings.frames and include_prime are not read.
 // ParameterError for a solo model, or a start not shorter than the leader.
-std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& start, const Settings& settings,
+std::vector<Clip> partners(const model::Model& model, const Clip& leader, const Clip& start, const Settings& settings,
                            const Progress& progress = {});
 
 // A model of both bodies (a solo model trained on a couple corpus: its
@@ -47,7 +47,7 @@ std::vector<Clip> partners(const Model& model, const Clip& leader, const Clip& s
 // (InputError naming both files when they cannot be, or are at two rates),
 // `range` in their own frames, then on the model's rate. ParameterError for
 // a model of one body.
-Clip read_couple_prime(const Model& model, const CouplePaths& files, const FrameRange& range,
+Clip read_couple_prime(const model::Model& model, const CouplePaths& files, const FrameRange& range,
                        const ImportOptions& options);
 
 }  // namespace chor::generate

@@ -33,13 +33,13 @@ std::string absolute_path(const fs::path& p) {
 
 // FNV-1a 64 of the parameters' bytes: names the weights a part was made with,
 // so that replay can tell a retrained run from a changed computation.
-std::string parameters_fingerprint(const Model& model) {
+std::string parameters_fingerprint(const model::Model& model) {
   const auto& params = model.network.params;
   return fmt::format("{:016x}", fnv1a(params.data(), params.size() * sizeof(float)));
 }
 
 // Which products a generation runs here: their last bits differ.
-std::string kernels_used(const Model& model) {
+std::string kernels_used(const model::Model& model) {
   return nn::kernels::applies(model.network.layout.config.hidden) ? "avx512" : "blas";
 }
 
@@ -93,11 +93,11 @@ void commit(Session& s, Part part) {
   }
 }
 
-const char* kind_of(const Model& model) { return model.partner ? "partner" : "solo"; }
+const char* kind_of(const model::Model& model) { return model.partner ? "partner" : "solo"; }
 
 }  // namespace
 
-void check_session_model(const Session& s, const Model& model) {
+void check_session_model(const Session& s, const model::Model& model) {
   if (model.fps != s.fps || model.skeleton.size() != s.joints)
     throw InputError(s.manifest().string(), 0, "model.run",
                      fmt::format("{} makes {} joints at {:g} fps; the session holds {} at {:g}", model.run.string(),
@@ -111,7 +111,7 @@ void check_session_model(const Session& s, const Model& model) {
 namespace {
 
 // A partner model dances duets only, and duets need one.
-void check_mode_for(const Model& model, SessionMode mode) {
+void check_mode_for(const model::Model& model, SessionMode mode) {
   if (model.partner && mode != SessionMode::Duet)
     throw ParameterError(fmt::format("--mode {}: --model {} is a partner model, which dances with a leader; give "
                                      "--mode duet (or a solo model)",
@@ -137,7 +137,7 @@ void append_human(Session& s, Clip clip, const PhraseSource& phrase) {
   commit(s, std::move(p));
 }
 
-GenerationRecord describe_generation(const Session& s, const Model& model, const Settings& settings,
+GenerationRecord describe_generation(const Session& s, const model::Model& model, const Settings& settings,
                                      const Clip& prime, const std::vector<std::size_t>& primers) {
   GenerationRecord g;
   g.run = absolute_path(model.run);
@@ -168,14 +168,14 @@ Clip start_clip(const Session& s, std::size_t index, const PartnerStart& start) 
 }
 
 // A model part's candidates: continuations of the prime, or a duet's partners for it as leader.
-std::vector<Clip> dance(const Session& s, const Model& model, const Clip& prime, const GenerationRecord& g,
+std::vector<Clip> dance(const Session& s, const model::Model& model, const Clip& prime, const GenerationRecord& g,
                         std::size_t index, const Progress& progress = {}) {
   if (s.mode != SessionMode::Duet) return continuations(model, prime, g.settings, progress);
   return partners(model, prime, start_clip(s, index, *g.partner_start), g.settings, progress);
 }
 
 // Runs the generation with the thread count it was made with, then restores ours.
-std::vector<Clip> regenerate(const Session& s, const Model& model, const Clip& prime, const GenerationRecord& g,
+std::vector<Clip> regenerate(const Session& s, const model::Model& model, const Clip& prime, const GenerationRecord& g,
                              std::size_t index) {
   const int ours = omp_get_max_threads();
   omp_set_num_threads(g.threads);
@@ -189,7 +189,7 @@ std::vector<Clip> regenerate(const Session& s, const Model& model, const Clip& p
   }
 }
 
-ReplayResult replay_phrase(const Model& model, const Part& p) {
+ReplayResult replay_phrase(const model::Model& model, const Part& p) {
   const PhraseSource& src = *p.phrase;
   for (const fs::path& needed : {src.file, src.joint_map})
     if (!needed.empty() && !fs::exists(needed))
@@ -206,7 +206,7 @@ ReplayResult replay_phrase(const Model& model, const Part& p) {
   }
 }
 
-ReplayResult replay_generation(const Session& s, const Model& model, const std::string& fingerprint, const Part& p,
+ReplayResult replay_generation(const Session& s, const model::Model& model, const std::string& fingerprint, const Part& p,
                                std::size_t index) {
   const GenerationRecord& g = *p.generation;
   if (g.parameters != fingerprint)
@@ -291,7 +291,7 @@ PartnerStart duet_start(const Session& s, std::size_t index) {
   return start;
 }
 
-Session create_session(const fs::path& dir, const Model& model, SessionMode mode, const PhraseSource& first) {
+Session create_session(const fs::path& dir, const model::Model& model, SessionMode mode, const PhraseSource& first) {
   check_mode_for(model, mode);
   if (fs::exists(dir / "session.json"))
     throw ParameterError(fmt::format("{} already holds a session (session.json); give another folder", dir.string()));
@@ -307,13 +307,13 @@ Session create_session(const fs::path& dir, const Model& model, SessionMode mode
   return s;
 }
 
-Model load_session_model(const Session& s) {
-  Model model = load_run(s.run, s.checkpoint);
+model::Model load_session_model(const Session& s) {
+  model::Model model = model::load_run(s.run, s.checkpoint);
   check_session_model(s, model);
   return model;
 }
 
-void add_human(Session& s, const Model& model, const PhraseSource& phrase) {
+void add_human(Session& s, const model::Model& model, const PhraseSource& phrase) {
   if (!s.next_is_human())
     throw ParameterError(fmt::format("{}: the model's {} comes next (chor session continue), not the artist's",
                                      s.dir.string(), s.next_id()));
@@ -321,7 +321,7 @@ void add_human(Session& s, const Model& model, const PhraseSource& phrase) {
   append_human(s, read_prime(model, phrase.file, phrase.range, import_options(phrase)), phrase);
 }
 
-void continue_model(Session& s, const Model& model, const Settings& asked, const Progress& progress) {
+void continue_model(Session& s, const model::Model& model, const Settings& asked, const Progress& progress) {
   Settings settings = asked;
   settings.include_prime = false;  // a part holds only its own frames
   if (s.mode == SessionMode::Duet && !s.next_is_human())
@@ -431,7 +431,7 @@ std::optional<ExportedClip> export_couple(const Session& s, const std::vector<Ex
   return couple;
 }
 
-std::vector<ReplayResult> replay_session(const Session& s, const Model& model) {
+std::vector<ReplayResult> replay_session(const Session& s, const model::Model& model) {
   check_session_model(s, model);
   std::vector<ReplayResult> results;
   const std::string fingerprint = parameters_fingerprint(model);  // hashes every weight: once a replay

@@ -109,7 +109,7 @@ PartnerStart duet_start(const Session& session, std::size_t index);
 // A new session in `dir` (which must hold none) starting from the artist's
 // phrase, read onto the model's skeleton and rate. ParameterError naming
 // --mode and --model for a partner model outside duet mode, or a solo one in it.
-Session create_session(const std::filesystem::path& dir, const Model& model, SessionMode mode,
+Session create_session(const std::filesystem::path& dir, const model::Model& model, SessionMode mode,
                        const PhraseSource& first);
 
 // Reads and checks session.json and every chosen clip; InputError naming
@@ -119,19 +119,19 @@ Session load_session(const std::filesystem::path& dir);
 // InputError naming session.json's model.run unless `model` makes the
 // session's rate and skeleton, and is of its kind (a partner model for a duet,
 // a solo model for the other modes).
-void check_session_model(const Session& session, const Model& model);
+void check_session_model(const Session& session, const model::Model& model);
 
 // The session's model, checked against the session's rate, skeleton and kind.
-Model load_session_model(const Session& session);
+model::Model load_session_model(const Session& session);
 
 // The artist's next phrase (the session must be waiting for one).
-void add_human(Session& session, const Model& model, const PhraseSource& phrase);
+void add_human(Session& session, const model::Model& model, const PhraseSource& phrase);
 
 // The model's next part: settings.variations candidates, the first chosen.
 // Primed with the whole piece so far (alternating) or the latest A (reinterpretation),
 // or danced with the latest A (duet: settings.frames is not read, B is as long as its A).
 // `progress` is told of every frame (see continuations).
-void continue_model(Session& session, const Model& model, const Settings& settings, const Progress& progress = {});
+void continue_model(Session& session, const model::Model& model, const Settings& settings, const Progress& progress = {});
 
 // Puts variation `variation` (1-based) of model part `id` in the piece.
 void choose(Session& session, const std::string& id, int variation);
@@ -158,7 +158,7 @@ struct ReplayResult {
   enum Status { Matches, Differs, Unchecked } status = Matches;
   std::string detail;
 };
-std::vector<ReplayResult> replay_session(const Session& session, const Model& model);
+std::vector<ReplayResult> replay_session(const Session& session, const model::Model& model);
 
 // The JSON of a session (session.json's content; session_manifest.cpp, as load_session).
 nlohmann::json session_to_json(const Session& session);

@@ -38,7 +38,7 @@ Studio::Prime Studio::read_prime_spec(const json& spec, bool file_only, const ch
 }
 
 Clip Studio::read_prime_clip(const Prime& p) const {
-  const generate::Model& model = need_model();
+  const model::Model& model = need_model();
   const ImportOptions options = generate::import_options(p.source());
   if (!p.corpus_clip) return generate::read_prime(model, p.file, p.range, options);
   const Clip clip = read_viewed(p.file, p.corpus_clip, options, config_.limits.max_clip_frames);
@@ -49,7 +49,7 @@ Clip Studio::read_prime_clip(const Prime& p) const {
   return generate::conform_prime(model, slice_frames(clip, p.range.begin, end), options);
 }
 
-const generate::Model& Studio::need_model() const {
+const model::Model& Studio::need_model() const {
   if (!model_) throw HttpError(409, "the studio was started without a model (chor studio --model RUN)");
   return *model_;
 }

@@ -17,7 +17,7 @@ using nlohmann::json;
 // --prime's and --partner-of's refusals, by the body's fields: a solo model
 // continues a `prime`, a partner model dances with a `leader`.
 void Studio::check_generation_kind(const json& body) const {
-  const generate::Model& model = need_model();
+  const model::Model& model = need_model();
   const std::string run = model.run.filename().string();
   if (model.partner && field(body, "prime"))
     throw HttpError(400, fmt::format("prime: {} is a partner model: it dances with a leader; send the phrase as "

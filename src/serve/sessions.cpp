@@ -113,7 +113,7 @@ Response Studio::get_session(const Request&, const Captures& c) {
 // {name, mode, phrase: {path, begin, end, [fps], [units]}}: the artist's first phrase.
 Response Studio::create_session(const Request& r, const Captures&) {
   const json body = parse_body(r.body);
-  const generate::Model& model = need_model();
+  const model::Model& model = need_model();
   const std::string name = check_session_name(string_field(body, "name"));
   const generate::SessionMode mode = generate::parse_session_mode(string_field(body, "mode"));
   const json* spec = field(body, "phrase");
@@ -159,7 +159,7 @@ Response Studio::continue_session(const Request& r, const Captures& c) {
   const fs::path dir = session_dir(name);
   const json body = parse_body(r.body);
   const generate::Settings settings = read_settings(body);
-  const generate::Model& model = need_model();
+  const model::Model& model = need_model();
   auto lock = lock_session(name);
   {
     const generate::Session s = generate::load_session(dir);  // refuse now what would fail in the job

@@ -32,7 +32,7 @@ Studio::Studio(StudioConfig config) : config_(std::move(config)) {
   }
   sessions_ = folders_.front().root / "sessions";
   fs::create_directories(sessions_);
-  if (!config_.model.empty()) model_ = generate::load_run(config_.model, config_.checkpoint);
+  if (!config_.model.empty()) model_ = model::load_run(config_.model, config_.checkpoint);
   add_routes();
   jobs_ = std::make_unique<Jobs>();
 }

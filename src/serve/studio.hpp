@@ -75,7 +75,7 @@ class Studio {
   // The names the client knows the data folders by (their folder names, made unique).
   std::vector<std::string> data_labels() const;
   std::filesystem::path sessions_folder() const { return sessions_; }
-  const std::optional<generate::Model>& model() const { return model_; }
+  const std::optional<model::Model>& model() const { return model_; }
   const Limits& limits() const { return config_.limits; }
   Jobs& jobs() { return *jobs_; }
 
@@ -148,7 +148,7 @@ class Studio {
 
   Prime read_prime_spec(const nlohmann::json& spec, bool file_only, const char* name = "prime") const;
   Clip read_prime_clip(const Prime& prime) const;
-  const generate::Model& need_model() const;
+  const model::Model& need_model() const;
   generate::Settings read_settings(const nlohmann::json& body) const;
 
   // A session being changed: a second change of it is refused (409) meanwhile.
@@ -158,7 +158,7 @@ class Studio {
   StudioConfig config_;
   std::vector<DataFolder> folders_;
   std::filesystem::path sessions_;
-  std::optional<generate::Model> model_;
+  std::optional<model::Model> model_;
   std::mutex busy_mutex_;
   std::set<std::string> busy_sessions_;
   RouteTable api_routes_;    // paths under /api/

@@ -1,6 +1,5 @@
 #include "train/run_folder.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,6 +9,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
+#include "model/run_folder.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/pose.hpp"
 
@@ -37,14 +37,6 @@ SafeTensorsFile recurrent_file(const nn::RecurrentState<float>& carried) {
   return f;
 }
 
-std::uint64_t parse_count(const std::string& text, const std::string& file, const char* field) {
-  std::uint64_t v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size())
-    throw InputError(file, 0, field, fmt::format("'{}' is not a whole number", text));
-  return v;
-}
-
 // The joints the recorded training dance keeps straight (pose.hpp), by name:
 // generation's rigid body keeps them straight whatever a short prime does.
 json stiff_joint_names(const Corpus& recorded) {
@@ -59,32 +51,6 @@ json stiff_joint_names(const Corpus& recorded) {
 }
 
 }  // namespace
-
-// ---------------------------------------------------------------- loading a model
-
-LoadedModel load_model(const fs::path& run, const std::string& which) {
-  const fs::path cfg = run / "config.json";
-  if (!fs::exists(cfg)) throw InputError(run.string(), 0, "", "not a chor run folder (no config.json)");
-  LoadedModel m;
-  m.config = read_json_file(cfg);
-  if (json_field<std::string>(m.config, "format", cfg.string()) != "chor.run")
-    throw InputError(cfg.string(), 0, "format", "is not 'chor.run'");
-  const TrainConfig tc = train_config_from_json(json_field<json>(m.config, "train", cfg.string()), cfg.string());
-  m.layout = nn::make_layout(tc.model);
-  fs::path weights = run / "checkpoints" / which / "model.safetensors";
-  // A run stopped (or still training) before its first validation has no best
-  // yet. Its latest weights serve, but whoever asked for best must hear it.
-  if (!fs::exists(weights) && which == "best" && fs::exists(run / "checkpoints" / "latest" / "model.safetensors")) {
-    weights = run / "checkpoints" / "latest" / "model.safetensors";
-    fmt::print(stderr, "chor: note: {} has no checkpoints/best yet (written at its first validation and at the end of "
-                       "training): loading checkpoints/latest\n", run.string());
-  }
-  const SafeTensorsFile f = load_safetensors(weights);
-  m.params = params_from_file(m.layout, f, weights.string());
-  const auto it = f.metadata.find("step");
-  m.step = it == f.metadata.end() ? 0 : static_cast<long>(parse_count(it->second, weights.string(), "step"));
-  return m;
-}
 
 // ---------------------------------------------------------------- config.json
 
@@ -126,20 +92,6 @@ RunState run_state_from_json(const json& j, const std::string& file) {
   return s;
 }
 
-std::vector<float> params_from_file(const nn::ModelLayout& layout, const SafeTensorsFile& f, const std::string& file) {
-  std::vector<float> params(layout.parameters);
-  for (const nn::TensorInfo& t : layout.tensors) {
-    const SafeTensor* st = f.find(t.name);
-    if (!st) throw InputError(file, 0, t.name, "tensor missing");
-    if (st->shape != t.shape) throw InputError(file, 0, t.name, "shape differs from config.json's model");
-    const std::vector<float> v = as_f32(*st, file);
-    std::copy(v.begin(), v.end(), params.begin() + static_cast<std::ptrdiff_t>(t.offset));
-  }
-  for (float p : params)
-    if (!std::isfinite(p)) throw InputError(file, 0, "", "parameters contain NaN or infinity");
-  return params;
-}
-
 OptimizerState load_optimizer(const fs::path& file, std::size_t n) {
   const SafeTensorsFile f = load_safetensors(file);
   OptimizerState s;
@@ -152,7 +104,7 @@ OptimizerState load_optimizer(const fs::path& file, std::size_t n) {
   }
   const auto it = f.metadata.find("optimizer_step");
   if (it == f.metadata.end()) throw InputError(file.string(), 0, "optimizer_step", "missing from the metadata");
-  s.step = parse_count(it->second, file.string(), "optimizer_step");
+  s.step = model::parse_count(it->second, file.string(), "optimizer_step");
   return s;
 }
 

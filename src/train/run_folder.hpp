@@ -1,5 +1,5 @@
-// A run folder, as chor train writes it and every verb that loads a model
-// reads it (docs/ARCHITECTURE.md, "Run"):
+// A run folder, as chor train writes it (every verb that loads a model
+// reads it with model/run_folder.hpp's load_model) (docs/ARCHITECTURE.md, "Run"):
 //   config.json                 model and training settings, corpus skeleton, rate and normalization
 //   checkpoints/latest/         model.safetensors, optimizer.safetensors, state.json (step, RNG, best;
 //                               with truncated BPTT the lanes' positions, and recurrent.safetensors their state)
@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/safetensors.hpp"
+#include "model/run_folder.hpp"
 #include "motion/corpus.hpp"
 #include "nn/model.hpp"
 #include "train/optimizer.hpp"
@@ -23,20 +24,6 @@
 #include "train/windows.hpp"
 
 namespace chor::train {
-
-// ---------------------------------------------------------------- loading a model
-
-// The run folder's config.json and a checkpoint's parameters, for the verbs that load a model.
-struct LoadedModel {
-  nn::ModelLayout layout;
-  std::vector<float> params;
-  nlohmann::json config;  // config.json as written
-  long step = 0;
-};
-// `which` is "best" or "latest". A run without checkpoints/best (stopped
-// before its first validation and its end, which write one) gives its latest
-// weights for "best", and says so on stderr.
-LoadedModel load_model(const std::filesystem::path& run, const std::string& which = "best");
 
 // ---------------------------------------------------------------- config.json
 
@@ -58,9 +45,6 @@ struct RunState {
 nlohmann::json to_json(const RunState& s);
 RunState run_state_from_json(const nlohmann::json& j, const std::string& file);
 
-// A model.safetensors's parameters in `layout`; InputError naming `file` for a
-// missing or misshapen tensor or a value that is not finite.
-std::vector<float> params_from_file(const nn::ModelLayout& layout, const SafeTensorsFile& f, const std::string& file);
 // The moments of optimizer.safetensors, `n` values each.
 OptimizerState load_optimizer(const std::filesystem::path& file, std::size_t n);
 // recurrent.safetensors: `layers` h and c of `size` values each; empty when the file is absent (no --tbptt).

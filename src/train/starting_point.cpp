@@ -31,7 +31,7 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
     nn::init_parameters(layout, config.seed, params);
     return params;
   }
-  const LoadedModel from = load_model(config.init, "best");
+  const model::LoadedModel from = model::load_model(config.init, "best");
   const std::string coords = from.config.at("train").value("coordinates", "world");
   if (coords != to_string(config.coords))
     throw ParameterError(fmt::format("--init {}: it reads {} coordinates, this run {}", config.init, coords,
@@ -75,7 +75,7 @@ StartingPoint read_starting_point(const nn::ModelLayout& layout, const TrainConf
   if (!fs::exists(latest / "state.json"))
     throw InputError(run.string(), 0, "", "has no checkpoint to resume from (checkpoints/latest/state.json)");
   p.state = run_state_from_json(read_json_file(latest / "state.json"), (latest / "state.json").string());
-  p.params = params_from_file(layout, load_safetensors(latest / "model.safetensors"),
+  p.params = model::params_from_file(layout, load_safetensors(latest / "model.safetensors"),
                               (latest / "model.safetensors").string());
   p.opt = load_optimizer(latest / "optimizer.safetensors", p.params.size());
   p.carried = recurrent_from_file(latest / "recurrent.safetensors", config.model.layers,

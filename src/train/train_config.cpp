@@ -4,6 +4,7 @@
 
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
+#include "model/run_config.hpp"
 
 namespace chor::train {
 
@@ -42,10 +43,7 @@ void TrainConfig::validate() const {
 static json settings_json(const TrainConfig& c) {
   const nn::ModelConfig& m = c.model;
   const OptimizerConfig& o = c.optimizer;
-  return {{"model",
-           {{"input", m.input}, {"hidden", m.hidden}, {"layers", m.layers}, {"mixtures", m.mixtures},
-            {"diagonal_sigma", m.diagonal_sigma}, {"sigma_min", m.sigma_min}, {"cell", "peephole"},
-            {"target", m.delta ? "delta" : "absolute"}, {"loss", m.head == nn::HeadKind::Mdn ? "mdn" : "mse"}}},
+  return {{"model", model::to_json(m)},
           {"optimizer",
            {{"kind", to_string(o.kind)}, {"lr", o.lr}, {"rms_decay", o.rms_decay}, {"beta1", o.beta1},
             {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay}, {"clip_norm", o.clip_norm}}},
@@ -58,51 +56,21 @@ static json settings_json(const TrainConfig& c) {
 
 json to_json(const TrainConfig& c) {
   json out = settings_json(c);
-  // Only a model that reads a condition, or an augmented run, says so: other runs' config.json stay as they were.
-  if (c.model.condition > 0) out["model"]["condition"] = c.model.condition;
+  // Only an augmented run says so: other runs' config.json stay as they were.
   if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
   // Only a partner run says so, likewise.
-  if (c.partner)
-    out["partner"] = {{"leader", c.leader == 0 ? "a" : "b"}, {"leader_input", c.leader_zeroed ? "zeroed" : "observed"}};
-  // Only a partner placed from its leader says so: earlier partner runs' config.json stay as they were.
-  if (c.root_from_leader) out["partner"]["follower_root"] = "leader";
-  if (c.velocity_from_leader) out["partner"]["follower_velocity"] = "leader";
+  if (c.partner) out["partner"] = model::to_json(partner_roles(c));
   return out;
 }
 
-static void partner_from_json(const json& p, const std::string& file, TrainConfig& c) {
-  c.partner = true;
-  const std::string leader = json_field<std::string>(p, "leader", file);
-  const std::string input = json_field<std::string>(p, "leader_input", file);
-  if (leader != "a" && leader != "b") throw InputError(file, 0, "train.partner.leader", "must be a or b");
-  if (input != "observed" && input != "zeroed")
-    throw InputError(file, 0, "train.partner.leader_input", "must be observed or zeroed");
-  c.leader = leader == "a" ? 0 : 1;
-  c.leader_zeroed = input == "zeroed";
-  const std::string root = p.contains("follower_root") ? json_field<std::string>(p, "follower_root", file) : "integrated";
-  if (root != "integrated" && root != "leader")
-    throw InputError(file, 0, "train.partner.follower_root", "must be integrated or leader");
-  c.root_from_leader = root == "leader";
-  const std::string velocity =
-      p.contains("follower_velocity") ? json_field<std::string>(p, "follower_velocity", file) : "own";
-  if (velocity != "own" && velocity != "leader")
-    throw InputError(file, 0, "train.partner.follower_velocity", "must be own or leader");
-  c.velocity_from_leader = velocity == "leader";
+model::PartnerRoles partner_roles(const TrainConfig& c) {
+  return {c.leader, c.leader_zeroed, c.root_from_leader, c.velocity_from_leader};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
   TrainConfig c;
-  const json m = json_field<json>(j, "model", file), o = json_field<json>(j, "optimizer", file);
-  c.model = {json_field<int>(m, "input", file), json_field<int>(m, "hidden", file), json_field<int>(m, "layers", file),
-             json_field<int>(m, "mixtures", file), json_field<bool>(m, "diagonal_sigma", file),
-             json_field<double>(m, "sigma_min", file)};
-  const std::string target = m.value("target", "absolute");
-  if (target != "absolute" && target != "delta") throw InputError(file, 0, "target", "must be absolute or delta");
-  c.model.delta = target == "delta";
-  const std::string loss = m.value("loss", "mdn");
-  if (loss != "mdn" && loss != "mse") throw InputError(file, 0, "loss", "must be mdn or mse");
-  c.model.head = loss == "mdn" ? nn::HeadKind::Mdn : nn::HeadKind::Mse;
-  if (m.contains("condition")) c.model.condition = json_field<int>(m, "condition", file);  // absent: none
+  c.model = model::model_config_from_json(j, file);
+  const json o = json_field<json>(j, "optimizer", file);
   c.optimizer.kind = parse_optimizer(json_field<std::string>(o, "kind", file));
   c.optimizer.lr = json_field<double>(o, "lr", file);
   c.optimizer.rms_decay = json_field<double>(o, "rms_decay", file);
@@ -124,12 +92,15 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.auto_condition = j.value("auto_condition", 0);
   c.dropout = j.value("dropout", 0.0);
   if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
-  const std::string coords = j.value("coordinates", "world");
-  const auto parsed = parse_coordinates(coords);
-  if (!parsed) throw InputError(file, 0, "train.coordinates", fmt::format("'{}' is not {}", coords, kCoordinateNames));
-  c.coords = *parsed;
+  c.coords = model::coordinates_from_json(j, file);
   if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
-  if (j.contains("partner")) partner_from_json(json_field<json>(j, "partner", file), file, c);
+  if (const auto roles = model::partner_roles_from_json(j, file)) {
+    c.partner = true;
+    c.leader = roles->leader;
+    c.leader_zeroed = roles->leader_zeroed;
+    c.root_from_leader = roles->root_from_leader;
+    c.velocity_from_leader = roles->velocity_from_leader;
+  }
   return c;
 }
 

@@ -9,6 +9,7 @@
 
 #include "motion/augment.hpp"
 #include "motion/coordinates.hpp"
+#include "model/run_config.hpp"
 #include "nn/model.hpp"
 #include "train/optimizer.hpp"
 
@@ -75,6 +76,8 @@ struct TrainConfig {
 };
 
 nlohmann::json to_json(const TrainConfig& config);
+// A partner run's roles (config.partner), as config.json's train.partner holds them.
+model::PartnerRoles partner_roles(const TrainConfig& config);
 TrainConfig train_config_from_json(const nlohmann::json& j, const std::string& file);
 
 }  // namespace chor::train

@@ -57,8 +57,7 @@ void check_config(const TrainConfig& config, const ModelFrames& frames, int rank
 // frames are the corpus itself: only other coordinates need a converted copy.
 ModelFrames run_frames(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config) {
   if (!config.partner) return model_frames(corpus, FrameCodec(config.coords, corpus.skeleton, corpus_path));
-  const PartnerRoles roles{config.leader, config.leader_zeroed, config.root_from_leader, config.velocity_from_leader};
-  return partner_frames(corpus, config.coords, roles, corpus_path);
+  return partner_frames(corpus, config.coords, partner_roles(config), corpus_path);
 }
 
 Sequences training_sequences(const ModelFrames& frames, const std::string& corpus_path) {

@@ -57,7 +57,7 @@ struct GenerateTest : ::testing::Test {
   static void SetUpTestSuite() {
     tmp = new test::TempDir;
     run = train_tiny_run(tmp->path, true);
-    model = new Model(load_run(run));
+    model = new model::Model(model::load_run(run));
     prime = new Clip(read_prime(*model, salsa("02.bvh"), {100, 400}, salsa_options()));
   }
   static void TearDownTestSuite() {
@@ -70,7 +70,7 @@ struct GenerateTest : ::testing::Test {
   }
   static inline test::TempDir* tmp = nullptr;
   static inline fs::path run;
-  static inline Model* model = nullptr;
+  static inline model::Model* model = nullptr;
   static inline Clip* prime = nullptr;
 };
 
@@ -78,7 +78,7 @@ struct GenerateTest : ::testing::Test {
 // continues a held-out phrase.
 TEST(ShippedModel, LoadsAndContinuesAHeldOutPhrase) {
   const fs::path run = fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance";
-  const Model model = load_run(run);
+  const model::Model model = model::load_run(run);
   EXPECT_EQ(model.skeleton_name, "kinect25");
   EXPECT_EQ(model.network.layout.config.hidden, 256);
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
@@ -100,7 +100,7 @@ TEST(ShippedModel, LoadsAndContinuesAHeldOutPhrase) {
 // that dances a held-out leader's partner for the leader's whole length.
 TEST(ShippedModel, TheDuetModelDancesWithAHeldOutLeader) {
   const fs::path run = fs::path(CHOR_SOURCE_DIR) / "models" / "salsa-duet";
-  const Model model = load_run(run);
+  const model::Model model = model::load_run(run);
   EXPECT_TRUE(model.partner);
   EXPECT_FALSE(model.leader_zeroed);
   EXPECT_EQ(read_json_file(run / "config.json").at("kind"), "partner");
@@ -126,7 +126,7 @@ struct Minute {
   double jerk_mps3 = 0;         // mean over frames and joints of |third difference| * fps^3
 };
 
-Minute measure_minute(const Model& model, const Clip& prime, const Clip& c) {
+Minute measure_minute(const model::Model& model, const Clip& prime, const Clip& c) {
   Minute m;
   const std::vector<double> lengths = median_bone_lengths(prime);
   const int head = static_cast<int>(*model.skeleton.find("Head"));
@@ -159,7 +159,7 @@ Minute measure_minute(const Model& model, const Clip& prime, const Clip& c) {
 // moving dancer even with the paper's plain sampling: a minute from a
 // held-out phrase, checked every frame.
 TEST(ShippedModel, PlainSamplingStaysUprightAndMoving) {
-  const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
+  const model::Model model = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
   EXPECT_EQ(model.coords, Coordinates::RootRelative);
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
   const Minute m = measure_minute(model, prime, continuations(model, prime, {.frames = 1800, .seed = 1})[0]);
@@ -173,7 +173,7 @@ TEST(ShippedModel, PlainSamplingStaysUprightAndMoving) {
 // prime's body, moving at a dancer's pace and about as smoothly (real dance
 // here: 0.64 m/s, jerk about 240 m/s^3).
 TEST(ShippedModel, TheDefaultModelsFirstMinuteIsUprightOnItsBodyAndDancing) {
-  const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
+  const model::Model model = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
   const Settings verbs{.frames = 1800, .seed = 1, .sampling = verb_sampling(),
                        .rigid = kDefaultRigid, .plant_feet = kDefaultPlantFeet};
@@ -191,7 +191,7 @@ TEST(ShippedModel, TheDefaultModelsFirstMinuteIsUprightOnItsBodyAndDancing) {
 // keeps straight, so the wrist-to-fingertip distance stays the rest shape's
 // every frame.
 TEST(ShippedModel, RigidKeepsTheTrainingDancesStraightJointsFromAShortPrime) {
-  const Model model = load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
+  const model::Model model = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 360}, {});
   ASSERT_EQ(prime.frames(), 90u);
   const int hand = static_cast<int>(*model.skeleton.find("HandRight"));
@@ -402,11 +402,11 @@ TEST_F(GenerateTest, TheRunNamesTheJointsItsTrainingDanceKeepsStraight) {
   nlohmann::json config = read_json_file(run / "config.json");
   config.erase("stiff_joints");
   write_file_atomic(old_run / "config.json", config.dump());
-  EXPECT_TRUE(load_run(old_run).stiff_joints.empty());
+  EXPECT_TRUE(model::load_run(old_run).stiff_joints.empty());
   config["stiff_joints"] = {"HandLeft", "Tail"};
   write_file_atomic(old_run / "config.json", config.dump());
   try {
-    load_run(old_run);
+    model::load_run(old_run);
     ADD_FAILURE() << "a stiff joint the skeleton lacks";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "stiff_joints");
@@ -473,7 +473,7 @@ TEST(SigmaSchedule, ParsesKeysAndRefusesBadOnes) {
 }
 
 // The first generated frame from the network's own reading of the prime, done by hand.
-std::vector<float> first_frame_by_hand(const Model& m, const Clip& prime) {
+std::vector<float> first_frame_by_hand(const model::Model& m, const Clip& prime) {
   const nn::ModelLayout& L = m.network.layout;
   const auto& mean = m.normalization.mean;
   const auto& spread = m.normalization.std;
@@ -492,12 +492,12 @@ std::vector<float> first_frame_by_hand(const Model& m, const Clip& prime) {
 }
 
 TEST_F(GenerateTest, DeltaSamplesMoveFromTheCurrentFrameAbsoluteOnesReplaceIt) {
-  const Model absolute = load_run(train_tiny_run(tmp->path, false));
-  const Model relative = load_run(train_tiny_run(tmp->path, false, Coordinates::RootRelative));
-  const Model relative_delta = load_run(train_tiny_run(tmp->path, true, Coordinates::RootRelative));
+  const model::Model absolute = model::load_run(train_tiny_run(tmp->path, false));
+  const model::Model relative = model::load_run(train_tiny_run(tmp->path, false, Coordinates::RootRelative));
+  const model::Model relative_delta = model::load_run(train_tiny_run(tmp->path, true, Coordinates::RootRelative));
   EXPECT_EQ(relative.coords, Coordinates::RootRelative);
   EXPECT_EQ(model->coords, Coordinates::World);
-  for (const Model* m : {static_cast<const Model*>(model), &absolute, &relative, &relative_delta}) {
+  for (const model::Model* m : {static_cast<const model::Model*>(model), &absolute, &relative, &relative_delta}) {
     const auto clips = continuations(*m, *prime, {.frames = 1, .sampling = {.most_likely = true}});
     const std::vector<float> want = first_frame_by_hand(*m, *prime);
     for (int d = 0; d < 75; ++d)
@@ -509,7 +509,7 @@ TEST_F(GenerateTest, DeltaSamplesMoveFromTheCurrentFrameAbsoluteOnesReplaceIt) {
 // A root-relative model's frames are decoded to positions: the dancer stays
 // where the prime left off, every joint near the root, with bones held too.
 TEST_F(GenerateTest, RootRelativeFramesComeOutAsPositionsWhereThePrimeEnds) {
-  const Model relative = load_run(train_tiny_run(tmp->path, false, Coordinates::RootRelative));
+  const model::Model relative = model::load_run(train_tiny_run(tmp->path, false, Coordinates::RootRelative));
   const float* last_root = prime->frame(prime->frames() - 1) + 3 * relative.root;
   for (bool hold : {false, true}) {
     const auto clips = continuations(relative, *prime, {.frames = 200, .variations = 2, .seed = 3, .hold_bones = hold});
@@ -570,7 +570,7 @@ TEST_F(GenerateTest, RefusesShortPrimesForeignSkeletonsAndRangesOutsideTheFile) 
   }
   EXPECT_THROW(continuations(*model, *prime, {.frames = 0}), ParameterError);
   EXPECT_THROW(continuations(*model, *prime, {.sampling = {.temperature = 0}}), ParameterError);
-  EXPECT_THROW(load_run(tmp->path / "nothing-here"), InputError);
+  EXPECT_THROW(model::load_run(tmp->path / "nothing-here"), InputError);
 }
 
 // ---------------------------------------------------------------- chor generate

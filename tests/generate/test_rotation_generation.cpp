@@ -24,7 +24,7 @@ bool contains(const std::string& text, const std::string& part) { return text.fi
 struct RotationRunTest : ::testing::Test {
   static void SetUpTestSuite() {
     tmp = new test::TempDir;
-    absolute = new Model(load_run(test::train_tiny_run(tmp->path, false, Coordinates::Rotations)));
+    absolute = new model::Model(model::load_run(test::train_tiny_run(tmp->path, false, Coordinates::Rotations)));
     prime = new Clip(read_prime(*absolute, test::salsa("02.bvh"), {100, 400}, test::salsa_options()));
   }
   static void TearDownTestSuite() {
@@ -33,7 +33,7 @@ struct RotationRunTest : ::testing::Test {
     delete tmp;
   }
   static inline test::TempDir* tmp = nullptr;
-  static inline Model* absolute = nullptr;
+  static inline model::Model* absolute = nullptr;
   static inline Clip* prime = nullptr;
 };
 
@@ -59,9 +59,9 @@ TEST_F(RotationRunTest, TheRunRecordsRotationsAnd112ValuesAFrame) {
 // and starts where the prime ends; holding bones changes nothing.
 TEST_F(RotationRunTest, GeneratedFramesAreOnThePrimesBody) {
   const std::vector<double> reference = median_bone_lengths(*prime);
-  const Model delta = load_run(test::train_tiny_run(tmp->path, true, Coordinates::Rotations));
+  const model::Model delta = model::load_run(test::train_tiny_run(tmp->path, true, Coordinates::Rotations));
   const float* last_root = prime->frame(prime->frames() - 1) + 3 * absolute->root;
-  for (const Model* m : {static_cast<const Model*>(absolute), &delta}) {
+  for (const model::Model* m : {static_cast<const model::Model*>(absolute), &delta}) {
     const Settings s{.frames = 60, .variations = 2, .seed = 3};
     const std::vector<Clip> free = continuations(*m, *prime, s);
     Settings held = s;
@@ -96,7 +96,7 @@ InputError refusal(const fs::path& run, nlohmann::json config, const std::string
   config["train"]["coordinates"] = coordinates;
   write_file_atomic(run / "config.json", config.dump());
   try {
-    load_run(run);
+    model::load_run(run);
   } catch (const InputError& e) {
     return e;
   }

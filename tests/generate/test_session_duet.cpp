@@ -143,7 +143,7 @@ TEST_F(DuetSessionTest, ReplayRegeneratesEveryPartnerAndChooseKeepsLaterStartsTr
 }
 
 TEST_F(DuetSessionTest, SoloAndPartnerModelsStayInTheirModes) {
-  const Model solo = load_run(fs::path(CHOR_SOURCE_DIR) / "models/cmu-dance");
+  const model::Model solo = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models/cmu-dance");
   const PhraseSource a1 = test::salsa_phrase("03.bvh", 0, 300);
   try {
     create_session(dir(), solo, SessionMode::Duet, a1);

@@ -12,7 +12,7 @@ namespace {
 TEST(RenderScene, ASessionFolderShowsTheArtistsAndTheModelsPartsInTheirColours) {
   const test::TempDir tmp;
   // The shipped model: loading it is quicker than training a tiny one.
-  const generate::Model model = generate::load_run(std::filesystem::path(CHOR_SOURCE_DIR) / "models/cmu-dance");
+  const model::Model model = model::load_run(std::filesystem::path(CHOR_SOURCE_DIR) / "models/cmu-dance");
   const auto dir = tmp.path / "session";
   generate::Session s = generate::create_session(dir, model, generate::SessionMode::Alternating,
                                                  {test::shared_data("cmu-dance/salsa/02.bvh"), {100, 160}, {"60"}, "cm", {}});

@@ -275,7 +275,7 @@ TEST_F(StudioSessions, CreatedContinuedChosenAndExportedAsThroughTheLibrary) {
 
   // The same steps through the library.
   TempDir lib;
-  const generate::Model model = generate::load_run(run);
+  const model::Model model = model::load_run(run);
   auto phrase = [](const std::string& file, std::size_t end) {
     return generate::PhraseSource{fs::canonical(shared_data("cmu-dance/salsa/" + file)), {0, end}, {"60"}, "cm", {}};
   };

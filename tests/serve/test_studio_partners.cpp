@@ -99,7 +99,7 @@ TEST_F(StudioPartners, AStartPhraseIsThePartnersFirstFrames) {
   const json done = partner_job({{"start", salsa_phrase("18.bvh", 0, 60)}});
   ASSERT_EQ(done["state"], "done") << done.dump().substr(0, 300);
   EXPECT_EQ(done["result"]["start_frames"], 30);
-  const generate::Model model = generate::load_run(partner_run, "best");
+  const model::Model model = model::load_run(partner_run, "best");
   const Clip start = generate::read_prime(model, shared_data("cmu-dance/salsa/18.bvh"), {0, 60},
                                           generate::import_options({{}, {}, {"60"}, "cm", {}}));
   const json& partner = done["result"]["partners"][1];

@@ -8,6 +8,7 @@
 #include "motion/augment.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_import.hpp"
+#include "model/run_folder.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
@@ -45,8 +46,8 @@ TEST(AugmentTraining, ConfigRecordsItAndAResumedRunRebuildsTheSameCopies) {
   EXPECT_EQ(augment_to_json(again.augment), augment_to_json(tiny_config(10).augment));
   again.steps = 20;
   quietly_train(again, tmp.path / "twice", true);
-  const std::vector<float> once = load_model(tmp.path / "once", "latest").params;
-  EXPECT_TRUE(once == load_model(tmp.path / "twice", "latest").params) << "10 + resume + 10 steps differ from 20";
+  const std::vector<float> once = model::load_model(tmp.path / "once", "latest").params;
+  EXPECT_TRUE(once == model::load_model(tmp.path / "twice", "latest").params) << "10 + resume + 10 steps differ from 20";
 
   // The normalization recorded is that of the augmented training frames, in the run's coordinates.
   const Corpus expected = in_coordinates(augment_corpus(salsa_corpus(), again.augment, again.seed), again.coords);

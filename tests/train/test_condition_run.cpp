@@ -13,6 +13,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "common/safetensors.hpp"
+#include "model/run_folder.hpp"
 #include "train/run_folder.hpp"
 #include "train/train_config.hpp"
 #include "test_util.hpp"
@@ -69,12 +70,12 @@ TEST(ConditionRun, ARunFolderRoundTripsTheWiderInputWeights) {
   EXPECT_EQ(f.find("head.lin.weight")->shape, (std::vector<std::size_t>{3 * (1 + 1 + 75), 16}))
       << "the head predicts the own 75 values";
 
-  const LoadedModel loaded = load_model(run, "best");
+  const model::LoadedModel loaded = model::load_model(run, "best");
   EXPECT_EQ(loaded.layout.config.condition, 75);
   EXPECT_EQ(loaded.step, 7);
   EXPECT_TRUE(loaded.params == params);
   // A plain model of the same run cannot take these weights.
-  EXPECT_THROW(params_from_file(nn::make_layout(partner_config(0).model), f, file.string()), InputError);
+  EXPECT_THROW(model::params_from_file(nn::make_layout(partner_config(0).model), f, file.string()), InputError);
 }
 
 }  // namespace

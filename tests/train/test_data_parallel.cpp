@@ -24,6 +24,7 @@
 #include "motion/import.hpp"
 #include "train/collective.hpp"
 #include "train/gradient_reducer.hpp"
+#include "model/run_folder.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "train/windows.hpp"
@@ -242,7 +243,7 @@ void expect_same_training(const fs::path& one, const fs::path& job) {
       EXPECT_NEAR(b[i]["val_nll"].get<double>(), a[i]["val_nll"].get<double>(), 1e-3);
     }
   }
-  const LoadedModel wa = load_model(one, "latest"), wb = load_model(job, "latest");
+  const model::LoadedModel wa = model::load_model(one, "latest"), wb = model::load_model(job, "latest");
   ASSERT_EQ(wa.step, wb.step);
   std::vector<float> init;
   nn::init_parameters(wa.layout, 1, init);
@@ -374,12 +375,12 @@ TEST(DataParallel, ARankThatDiesStopsTheJobWithAClearErrorAndTheCheckpointStaysV
   EXPECT_NE(output.find("--resume -o " + run.string()), std::string::npos) << output;
 
   // The checkpoint loads, and one process resumes from it.
-  const LoadedModel latest = load_model(run, "latest");
+  const model::LoadedModel latest = model::load_model(run, "latest");
   EXPECT_GT(latest.step, 0);
   const auto r = test::run_chor(
       fmt::format("train {} -o {} --resume --steps {} -q", corpus.path.string(), run.string(), latest.step + 3));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(load_model(run, "latest").step, latest.step + 3);
+  EXPECT_EQ(model::load_model(run, "latest").step, latest.step + 3);
   EXPECT_EQ(log_lines(run).back()["step"], latest.step + 3);
 }
 

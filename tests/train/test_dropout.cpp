@@ -10,6 +10,7 @@
 #include "common/errors.hpp"
 #include "motion/clip_store.hpp"
 #include "train/dropout.hpp"
+#include "model/run_folder.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "tiny_run.hpp"
@@ -140,13 +141,13 @@ TEST(DropoutTraining, ResumingGivesTheSameWeightsAsOneRun) {
     EXPECT_EQ(again.dropout, 0.2);
     again.steps = 20;
     quietly_train(again, tmp.path / "twice", true);
-    const std::vector<float> once = load_model(tmp.path / "once", "latest").params;
-    EXPECT_TRUE(once == load_model(tmp.path / "twice", "latest").params) << k.name << ": 10 + resume + 10 steps differ";
+    const std::vector<float> once = model::load_model(tmp.path / "once", "latest").params;
+    EXPECT_TRUE(once == model::load_model(tmp.path / "twice", "latest").params) << k.name << ": 10 + resume + 10 steps differ";
     // The masks acted: without them the same 20 steps end elsewhere.
     c.steps = 20;
     c.dropout = 0;
     quietly_train(c, tmp.path / "plain", false);
-    EXPECT_FALSE(once == load_model(tmp.path / "plain", "latest").params) << k.name;
+    EXPECT_FALSE(once == model::load_model(tmp.path / "plain", "latest").params) << k.name;
   }
 }
 

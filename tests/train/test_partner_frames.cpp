@@ -8,6 +8,7 @@
 #include "common/errors.hpp"
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
+#include "model/partner_encoding.hpp"
 #include "train/partner_frames.hpp"
 #include "train/train_config.hpp"
 #include "salsa_couples.hpp"
@@ -63,7 +64,7 @@ TEST(PartnerFrames, AZeroedLeaderIsSilent) {
 TEST(PartnerFrames, AFollowerPlacedFromItsLeaderHoldsItsOffsetFromIt) {
   const Clip& couple = couple_corpus().clips[0].clip;
   const FrameCodec codec(Coordinates::RootRelative, kinect25_skeleton());
-  EXPECT_EQ(own_width(codec, true), 77);
+  EXPECT_EQ(model::own_width(codec, true), 77);
   const std::vector<float> integrated = partner_rows(couple, codec, {}, "corpus");
   const Clip leader = dancer_of(couple, 0), follower = dancer_of(couple, 1);
   for (const bool zeroed : {false, true}) {
@@ -83,18 +84,18 @@ TEST(PartnerFrames, AFollowerPlacedFromItsLeaderHoldsItsOffsetFromIt) {
       partner_frames(couple_corpus(), Coordinates::RootRelative, {.root_from_leader = true}, "corpus");
   EXPECT_EQ(frames.dims, 152);
   EXPECT_EQ(frames.condition, 75);
-  // The pull: the root's velocity moves kLeaderPull of the way to where the offset puts it.
+  // The pull: the root's velocity moves model::kLeaderPull of the way to where the offset puts it.
   float frame[75] = {};
   frame[0] = 0.01f, frame[2] = -0.02f;
   const float anchor[3] = {1, 0, 2}, offset[2] = {0.5f, -0.5f};
-  pull_to_offset(0, {1.2, 0.9, 1.6}, anchor, offset, frame);
-  EXPECT_NEAR(frame[0], (1 - kLeaderPull) * 0.01 + kLeaderPull * (1.5 - 1.2), 1e-6);
-  EXPECT_NEAR(frame[2], (1 - kLeaderPull) * -0.02 + kLeaderPull * (1.5 - 1.6), 1e-6);
+  model::pull_to_offset(0, {1.2, 0.9, 1.6}, anchor, offset, frame);
+  EXPECT_NEAR(frame[0], (1 - model::kLeaderPull) * 0.01 + model::kLeaderPull * (1.5 - 1.2), 1e-6);
+  EXPECT_NEAR(frame[2], (1 - model::kLeaderPull) * -0.02 + model::kLeaderPull * (1.5 - 1.6), 1e-6);
   EXPECT_EQ(frame[1], 0.f);
 }
 
 // --follower-velocity leader: the root's velocity slot holds the follower's
-// step less its leader's; with_leader_step gives the follower's own back.
+// step less its leader's; model::with_leader_step gives the follower's own back.
 TEST(PartnerFrames, AFollowerMovingWithItsLeaderHoldsItsVelocityRelativeToIt) {
   const Clip& couple = couple_corpus().clips[0].clip;
   const FrameCodec codec(Coordinates::RootRelative, kinect25_skeleton());
@@ -113,7 +114,7 @@ TEST(PartnerFrames, AFollowerMovingWithItsLeaderHoldsItsVelocityRelativeToIt) {
         ASSERT_EQ(row[d], mine[d]) << t << " " << d;
       }
     std::vector<float> back(row, row + 75);
-    with_leader_step(0, leader, t, 1.f, back.data());
+    model::with_leader_step(0, leader, t, 1.f, back.data());
     EXPECT_NEAR(back[0], mine[0], 1e-6);
     EXPECT_NEAR(back[2], mine[2], 1e-6);
   }
@@ -155,19 +156,19 @@ TEST(PartnerFrames, APartnerBeyondItsReachIsDrawnBackTowardsItsLeader) {
   frame[0] = 0.1f;    // X velocity: out to 3.1 m in front of its leader's right, 1 m beyond reach
   frame[2] = 0.f;
   frame[1] = 0.93f;   // the root's height is not the floor's
-  EXPECT_TRUE(pull_within_reach(0, Vec3{4.f, 0.9f, 2.f}, anchor, 2.1, frame.data()));
-  EXPECT_NEAR(frame[0], 0.1 - kReachPull * 1.0, 1e-6);
+  EXPECT_TRUE(model::pull_within_reach(0, Vec3{4.f, 0.9f, 2.f}, anchor, 2.1, frame.data()));
+  EXPECT_NEAR(frame[0], 0.1 - model::kReachPull * 1.0, 1e-6);
   EXPECT_FLOAT_EQ(frame[2], 0.f);
   EXPECT_FLOAT_EQ(frame[1], 0.93f);
   // Diagonal: pulled along the line to the anchor, on both floor axes alike.
   frame[0] = 0.f;
-  EXPECT_TRUE(pull_within_reach(0, Vec3{4.f, 0.9f, 5.f}, anchor, 0.5, frame.data()));
+  EXPECT_TRUE(model::pull_within_reach(0, Vec3{4.f, 0.9f, 5.f}, anchor, 0.5, frame.data()));
   const double excess = std::hypot(3.0, 3.0) - 0.5;
-  EXPECT_NEAR(frame[0], -kReachPull * excess / std::sqrt(2.0), 1e-6);
-  EXPECT_NEAR(frame[2], -kReachPull * excess / std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(frame[0], -model::kReachPull * excess / std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(frame[2], -model::kReachPull * excess / std::sqrt(2.0), 1e-6);
   // Within reach (and at it) nothing changes.
   const std::vector<float> before = frame;
-  EXPECT_FALSE(pull_within_reach(0, Vec3{1.5f, 0.9f, 2.f}, anchor, 10, frame.data()));
+  EXPECT_FALSE(model::pull_within_reach(0, Vec3{1.5f, 0.9f, 2.f}, anchor, 10, frame.data()));
   EXPECT_EQ(frame, before);
 }
 

@@ -69,7 +69,7 @@ TEST(PartnerTraining, ThePartnerListensToItsLeaderAndBaselineOneDoesNot) {
   generate::Settings s;
   s.seed = 7;
   for (const char* run : {"partner", "zeroed"}) {
-    const generate::Model m = generate::load_run(t.dir.path / run);
+    const model::Model m = model::load_run(t.dir.path / run);
     const Clip with_one = generate::partners(m, one, start, s)[0];
     const Clip with_other = generate::partners(m, other, start, s)[0];
     if (m.leader_zeroed) EXPECT_EQ(with_one.positions, with_other.positions) << run;
@@ -108,7 +108,7 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
   s.sampling = generate::verb_sampling();
   s.reach = 0;  // nothing draws the integrated one back (APartnerLeftBehindIsDrawnBackToItsLeader)
   const auto distance = [&](const fs::path& run) {
-    const generate::Model m = generate::load_run(run);
+    const model::Model m = model::load_run(run);
     return final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
   };
   const double placed = distance(dir.path / "placed"), zeroed = distance(dir.path / "zeroed");
@@ -118,8 +118,8 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
   EXPECT_LT(placed, 5.0);
   EXPECT_GT(zeroed, 15.0);
   EXPECT_GT(integrated, 15.0);
-  EXPECT_TRUE(generate::load_run(dir.path / "placed").root_from_leader);
-  EXPECT_FALSE(generate::load_run(trained().dir.path / "partner").root_from_leader);
+  EXPECT_TRUE(model::load_run(dir.path / "placed").root_from_leader);
+  EXPECT_FALSE(model::load_run(trained().dir.path / "partner").root_from_leader);
 }
 
 // --follower-velocity leader: the follower steps as its leader steps unless it
@@ -129,7 +129,7 @@ TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
   TrainConfig c = partner_config(150, false);
   c.velocity_from_leader = true;
   train(couples(), "couples", c, dir.path / "relative", false, [](const StepReport&) {});
-  const generate::Model m = generate::load_run(dir.path / "relative");
+  const model::Model m = model::load_run(dir.path / "relative");
   EXPECT_TRUE(m.velocity_from_leader);
   const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
   generate::Settings s;
@@ -145,7 +145,7 @@ TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
 // A partner that strays beyond its model's reach (the training couples' 75th
 // percentile distance) is drawn back: a leader moved 20 m at once is followed.
 TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
-  const generate::Model m = generate::load_run(trained().dir.path / "partner");
+  const model::Model m = model::load_run(trained().dir.path / "partner");
   EXPECT_GT(m.reach_m, 0.3);
   EXPECT_LT(m.reach_m, 1.9);
   const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
@@ -166,17 +166,17 @@ TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
 }
 
 TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
-  const generate::Model m = generate::load_run(trained().dir.path / "partner");
+  const model::Model m = model::load_run(trained().dir.path / "partner");
   EXPECT_TRUE(m.partner);
   EXPECT_FALSE(m.leader_zeroed);
   EXPECT_TRUE(m.skeleton.same_joints(kinect25_skeleton()));
   EXPECT_EQ(m.network.config.at("kind"), "partner");
   EXPECT_EQ(m.normalization.mean.size(), 150u);
-  EXPECT_TRUE(generate::load_run(trained().dir.path / "zeroed").leader_zeroed);
+  EXPECT_TRUE(model::load_run(trained().dir.path / "zeroed").leader_zeroed);
 }
 
 TEST(PartnerTraining, APartnerIsDancedForTheLeadersWholeLength) {
-  const generate::Model m = generate::load_run(trained().dir.path / "partner");
+  const model::Model m = model::load_run(trained().dir.path / "partner");
   const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 300);
   const Clip start = generate::facing_start(leader, 30);
   generate::Settings s;
@@ -199,10 +199,10 @@ TEST(PartnerTraining, APartnerIsDancedForTheLeadersWholeLength) {
 }
 
 TEST(PartnerTraining, EachKindOfModelRefusesTheOthersGeneration) {
-  const generate::Model partner = generate::load_run(trained().dir.path / "partner");
+  const model::Model partner = model::load_run(trained().dir.path / "partner");
   const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 60);
   EXPECT_THROW(generate::continuations(partner, leader, {}), ParameterError);
-  generate::Model solo = partner;
+  model::Model solo = partner;
   solo.partner = false;
   EXPECT_THROW(generate::partners(solo, leader, generate::facing_start(leader, 10), {}), ParameterError);
   EXPECT_THROW(generate::partners(partner, leader, slice_frames(leader, 0, 60), {}), ParameterError);

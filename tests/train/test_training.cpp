@@ -13,6 +13,7 @@
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
 #include "train/optimizer.hpp"
+#include "model/run_folder.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "train/training_input.hpp"
@@ -78,7 +79,7 @@ double train_to_last_validation(const TrainConfig& c, const Corpus& corpus, cons
   return last_val;
 }
 
-std::vector<float> weights_of(const fs::path& run) { return load_model(run, "latest").params; }
+std::vector<float> weights_of(const fs::path& run) { return model::load_model(run, "latest").params; }
 
 TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
   struct Case {
@@ -185,7 +186,7 @@ TEST(Training, ASmallModelLearnsRealDance) {
       nlohmann::json::parse(std::ifstream(learned.run / "checkpoints" / "best" / "state.json"));
   EXPECT_EQ(best_state["val_nll"].get<double>(), lowest.second);
   EXPECT_EQ(best_state["step"].get<long>(), lowest.first);
-  const LoadedModel best = load_model(learned.run, "best");
+  const model::LoadedModel best = model::load_model(learned.run, "best");
   EXPECT_EQ(best.step, lowest.first);
   EXPECT_NEAR(validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch), lowest.second, 1e-3)
       << "the best checkpoint's weights give the lowest NLL again";
@@ -198,7 +199,7 @@ TEST(Training, Bfloat16ProductsKeepALearnedModelWithinOnePercentOfFloat32) {
   const Corpus& corpus = dance_corpus();
   const LearnedRun& learned = small_learned_run();
   const TrainConfig& c = learned.config;
-  const LoadedModel best = load_model(learned.run, "best");
+  const model::LoadedModel best = model::load_model(learned.run, "best");
   const double f32 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch);
   const double bf16 = validation_nll(best.layout, best.params, corpus, c.seq, c.val_windows, c.batch, true);
   std::printf("  validation NLL in bfloat16 products %.2f, float32 %.2f (%.2f %%)\n", bf16, f32,
@@ -233,7 +234,7 @@ TEST(Training, RootRelativeCoordinatesLearnOnTheirOwnNormalization) {
   std::printf("  root-relative: validation NLL per frame initial %.1f, after 200 steps %.1f, previous frame %.1f\n",
               initial, last_val, previous_frame_gaussian_nll(relative, c.seq, c.val_windows));
   EXPECT_LT(last_val, 0.7 * initial) << "it learns (an absolute target learns slowly: 102 to 63 in 200 steps)";
-  const LoadedModel m = load_model(tmp.path / "run");
+  const model::LoadedModel m = model::load_model(tmp.path / "run");
   EXPECT_EQ(m.config["train"]["coordinates"], "root-relative");
   EXPECT_EQ(m.config["normalization"]["std"].get<std::vector<float>>(), relative.normalization.std);
   EXPECT_NE(relative.normalization.std, corpus.normalization.std);
@@ -279,7 +280,7 @@ TEST(Training, BaselinesAreMeasuredOnTheSameWindows) {
   EXPECT_DOUBLE_EQ(constant_velocity_mse(corpus, c.seq, c.val_windows), mdn.constant_velocity_mse);
   EXPECT_DOUBLE_EQ(previous_frame_gaussian_nll(corpus, c.seq, c.val_windows), mdn.previous_frame_nll);
   for (const auto& [name, metrics] : {std::pair{"mse", mse}, std::pair{"mdn", mdn}}) {
-    const LoadedModel final_weights = load_model(tmp.path / name, "latest");
+    const model::LoadedModel final_weights = model::load_model(tmp.path / name, "latest");
     const ValidationMetrics again =
         validation_metrics(final_weights.layout, final_weights.params, corpus, c.seq, c.val_windows, c.batch);
     EXPECT_EQ(again.windows, metrics.model.windows) << name;
@@ -314,7 +315,7 @@ TEST(Training, AnExplodingLossStopsAndKeepsTheLastGoodCheckpoint) {
     EXPECT_NE(std::string(e.what()).find("step 2: the loss is"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("(step 1)"), std::string::npos) << e.what();
   }
-  const LoadedModel m = load_model(tmp.path / "run", "latest");
+  const model::LoadedModel m = model::load_model(tmp.path / "run", "latest");
   EXPECT_EQ(m.step, 1);
 }
 
@@ -405,7 +406,7 @@ TEST(Training, InitStartsFromAnotherRunsBestWeights) {
   test::TempDir tmp;
   TrainConfig c = small_config(40);
   train(dance_corpus(), "corpus", c, tmp.path / "first", false, [](const StepReport&) {});
-  const std::vector<float> best = load_model(tmp.path / "first", "best").params;
+  const std::vector<float> best = model::load_model(tmp.path / "first", "best").params;
   TrainConfig tune = small_config(1);
   tune.init = (tmp.path / "first").string();
   tune.optimizer.lr = 1e-12;  // one step that moves nothing measurable: the start shows
@@ -418,7 +419,7 @@ TEST(Training, InitStartsFromAnotherRunsBestWeights) {
   std::vector<float> fresh;
   nn::init_parameters(nn::make_layout(c.model), c.seed, fresh);
   EXPECT_FALSE(fresh == best);
-  EXPECT_EQ(load_model(tmp.path / "tuned", "latest").config["train"]["init"], tune.init);
+  EXPECT_EQ(model::load_model(tmp.path / "tuned", "latest").config["train"]["init"], tune.init);
   // Another model size is refused, naming the option.
   TrainConfig other = small_config(1);
   other.model.hidden = 32;
