@@ -50,6 +50,7 @@ add_library(chor_lib
   train/validation.cpp
   train/starting_point.cpp
   train/training_input.cpp
+  train/step.cpp
   train/trainer.cpp
   train/dropout.cpp
   train/job.cpp

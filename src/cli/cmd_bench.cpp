@@ -28,6 +28,7 @@
 #include "train/collective.hpp"
 #include "train/gradient_reducer.hpp"
 #include "train/optimizer.hpp"
+#include "train/step.hpp"
 #include "train/windows.hpp"
 
 namespace chor::cli {
@@ -109,24 +110,15 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
   train::OptimizerConfig oc;
   train::OptimizerState os;
   std::vector<double> times, waits;
+  train::StepState state{L, params, grads, os, ws};
+  const train::StepInput in{x.data(), c.seq, shard.count, static_cast<double>(shard.count) / batch};
   for (int i = 0; i < repeats + 2; ++i) {  // two warm-up steps size every buffer
     job.barrier();
     const auto t0 = Clock::now();
-    std::fill(grads.begin(), grads.end(), 0.f);
-    reducer.begin(grads.data());
-    double loss = nn::model_loss<float>(L, params.data(), x.data(), c.seq, shard.count, ws, grads.data(), nullptr,
-                                        nullptr, nullptr, ready);
-    const auto w0 = Clock::now();
-    if (parallel) {
-      reducer.finish();
-      job.sum(&loss, 1);
-    }
-    const double wait = std::chrono::duration<double>(Clock::now() - w0).count();
-    train::clip_gradient_norm(grads, oc.clip_norm);
-    train::optimizer_step(oc, os, params, grads);
+    const train::StepResult step = train::training_step(state, oc, in, job, reducer, ready);  // chor train's step
     if (i >= 2) {
       times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
-      waits.push_back(wait);
+      waits.push_back(step.exchange_s);
     }
   }
   const double t = median(times), rows = static_cast<double>(batch) * c.seq;

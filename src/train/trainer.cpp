@@ -13,6 +13,7 @@
 #include "common/fnv1a.hpp"
 #include "train/dropout.hpp"
 #include "train/gradient_reducer.hpp"
+#include "train/step.hpp"
 #include "train/partner_frames.hpp"
 #include "train/run_folder.hpp"
 #include "train/starting_point.hpp"
@@ -76,17 +77,6 @@ void reset_lanes(nn::RecurrentState<float>& carried, const std::vector<bool>& re
         std::fill_n(carried.h[l].begin() + static_cast<std::ptrdiff_t>(b * hidden), hidden, 0.f);
         std::fill_n(carried.c[l].begin() + static_cast<std::ptrdiff_t>(b * hidden), hidden, 0.f);
       }
-}
-
-// After the backward pass of a job's rank: waits for the gradient sums and
-// sums the rank's loss, weighted by its share, into the batch's. The wait in seconds.
-double finish_exchange(Collective& comm, GradientReducer& reducer, double share, double& loss) {
-  if (comm.size() == 1) return 0;
-  const auto w0 = std::chrono::steady_clock::now();
-  reducer.finish();
-  loss *= share;
-  comm.sum(&loss, 1);
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
 }
 
 json log_line(const StepReport& r, int dims, double lr, int ranks) {
@@ -222,33 +212,31 @@ StepReport TrainingLoop::train_step(long step, std::chrono::steady_clock::time_p
   } else {
     sampler.sample(config.batch, batch, shard);
   }
-  std::fill(grads.begin(), grads.end(), 0.f);
   // Auto-conditioning's feedback passes are inference: they read the network undropped.
   const float* read = network_input(layout, params, batch, config, step, shard, ws, conditioned, noisy);
   draw_dropout_masks(config, step, shard, dropout);
-  reducer.begin(grads.data());
-  double loss = nn::model_loss<float>(layout, params.data(), batch.data(), config.seq, shard.count, ws, grads.data(),
-                                      config.tbptt ? &carried : nullptr, read, &dropout, gradients_ready);
-  const double exchange_s = finish_exchange(comm, reducer, static_cast<double>(shard.count) / config.batch, loss);
-  const double norm = clip_gradient_norm(grads, config.optimizer.clip_norm);
-  if (!std::isfinite(loss) || !std::isfinite(norm)) {
+  StepState now{layout, params, grads, opt, ws};
+  const StepInput in{batch.data(), config.seq, shard.count, static_cast<double>(shard.count) / config.batch,
+                     config.tbptt ? &carried : nullptr, read, &dropout};
+  auto stop_on_nan = [&](const StepResult& s) {
+    if (std::isfinite(s.loss) && std::isfinite(s.grad_norm)) return;
     // Every rank has the same sums, so every rank stops here: rank 0 says why.
     comm.failure_agreed = true;
     if (!lead) throw PeerFailed(0);
     throw TrainingError(fmt::format("step {}: the loss is {} (gradient norm {}); training stopped. The last good "
                                     "checkpoint is {} (step {})",
-                                    step, loss, norm, latest.string(), state.step));
-  }
-  optimizer_step(config.optimizer, opt, params, grads);
+                                    step, s.loss, s.grad_norm, latest.string(), state.step));
+  };
+  const StepResult done = training_step(now, config.optimizer, in, comm, reducer, gradients_ready, stop_on_nan);
   const auto s1 = std::chrono::steady_clock::now();
   StepReport r;
   r.step = step;
   r.steps = config.steps;
-  r.loss = loss;
-  r.grad_norm = norm;
+  r.loss = done.loss;
+  r.grad_norm = done.grad_norm;
   r.frames_per_s = config.batch * config.seq / std::chrono::duration<double>(s1 - s0).count();
   r.elapsed_s = std::chrono::duration<double>(s1 - t0).count();
-  r.exchange_wait_s = exchange_s;
+  r.exchange_wait_s = done.exchange_s;
   return r;
 }
 
