@@ -23,7 +23,7 @@ std::string corpus_file(const fs::path& corpus) {
 }
 
 // The model must read the corpus's frames: the same joints at the same rate.
-void check_fits(const generate::Model& model, const Corpus& corpus, const std::string& file) {
+void check_fits(const model::Model& model, const Corpus& corpus, const std::string& file) {
   if (!corpus.skeleton.same_joints(model.skeleton))
     throw InputError(
         file, 0, "skeleton",
@@ -124,16 +124,16 @@ const Method* Report::find(const std::string& key) const {
 namespace {
 
 Loaded load_inputs(const Inputs& in, const Settings& s) {
-  Loaded l{generate::load_run(in.model, s.checkpoint), std::nullopt, std::nullopt, {}, corpus_file(in.corpus)};
+  Loaded l{model::load_run(in.model, s.checkpoint), std::nullopt, std::nullopt, {}, corpus_file(in.corpus)};
   l.corpus = load_corpus(in.corpus);
   check_fits(l.model, l.corpus, l.corpus_file);
   check_splits(l.corpus, l.corpus_file);
   if (in.baseline) {
-    l.baseline = generate::load_run(*in.baseline, s.checkpoint);
+    l.baseline = model::load_run(*in.baseline, s.checkpoint);
     check_fits(*l.baseline, l.corpus, l.corpus_file);
   }
   if (in.paper) {
-    l.paper = generate::load_run(*in.paper, s.checkpoint);
+    l.paper = model::load_run(*in.paper, s.checkpoint);
     check_fits(*l.paper, l.corpus, l.corpus_file);
   }
   return l;
@@ -167,7 +167,7 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
   const Loaded l = load_inputs(in, s);
   Report r;
   r.model_run = in.model.string();
-  r.checkpoint = s.checkpoint;
+  r.checkpoint = l.model.checkpoint;  // the one read: latest where best fell back to it
   r.corpus = in.corpus.string();
   r.step = l.model.network.step;
   r.fps = l.model.fps;

@@ -20,7 +20,7 @@ namespace {
 // The validation clips in the network's coordinates and with its own
 // normalization: a corpus other than the one it was trained on is read the
 // way the network reads.
-train::ModelFrames held_out(const Corpus& corpus, const generate::Model& m) {
+train::ModelFrames held_out(const Corpus& corpus, const model::Model& m) {
   const FrameCodec codec(m.coords, m.skeleton, (m.run / "config.json").string());
   train::ModelFrames frames;
   frames.dims = codec.width();
@@ -30,7 +30,7 @@ train::ModelFrames held_out(const Corpus& corpus, const generate::Model& m) {
   return frames;
 }
 
-train::TrainConfig training_of(const generate::Model& m) {
+train::TrainConfig training_of(const model::Model& m) {
   const std::string file = (m.run / "config.json").string();
   return train::train_config_from_json(m.network.config.at("train"), file);
 }
@@ -99,7 +99,7 @@ std::vector<ClipSet> Generated::by_prime() const {
   return groups;
 }
 
-Validation validate_network(const generate::Model& m, const Corpus& corpus) {
+Validation validate_network(const model::Model& m, const Corpus& corpus) {
   const train::TrainConfig t = training_of(m);
   const train::ValidationMetrics v = train::validation_metrics(
       m.network.layout, m.network.params, held_out(corpus, m), t.seq, t.val_windows, t.batch);
@@ -113,7 +113,7 @@ Validation validate_network(const generate::Model& m, const Corpus& corpus) {
 }
 
 // Eq. (7) on the validation windows the model was measured on.
-Validation validate_constant_velocity(const generate::Model& m, const Corpus& corpus, const Validation& model) {
+Validation validate_constant_velocity(const model::Model& m, const Corpus& corpus, const Validation& model) {
   const train::TrainConfig t = training_of(m);
   Validation r;
   r.mse = train::constant_velocity_mse(held_out(corpus, m), t.seq, t.val_windows);
@@ -131,7 +131,7 @@ generate::Settings generation_settings(const Settings& s, long frames, std::uint
   return g;
 }
 
-Generated generate_from(const generate::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames) {
+Generated generate_from(const model::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames) {
   Generated g;
   g.variations = static_cast<std::size_t>(s.generation.variations);
   for (std::size_t i = 0; i < primes.size(); ++i) {
@@ -163,7 +163,7 @@ Generated real_dance(const Corpus& corpus, long frames) {
   return g;
 }
 
-std::string network_label(const generate::Model& m, const char* mdn, const char* mse) {
+std::string network_label(const model::Model& m, const char* mdn, const char* mse) {
   return m.network.layout.config.head == nn::HeadKind::Mdn ? mdn : mse;
 }
 
@@ -202,7 +202,7 @@ void Measurer::add(std::string key, std::string label, std::string run, std::opt
 }
 
 // A trained run generating from the primes, measured.
-void add_network(Measurer& m, const char* key, const std::string& label, const generate::Model& net,
+void add_network(Measurer& m, const char* key, const std::string& label, const model::Model& net,
                  const Corpus& corpus, const std::vector<Clip>& primes, const Settings& s, long frames) {
   m.say(fmt::format("validation NLL of {}", net.run.string()));
   const Validation v = validate_network(net, corpus);

@@ -27,27 +27,27 @@ struct Generated {
 
 // The runs and the corpus, checked to fit each other.
 struct Loaded {
-  generate::Model model;
-  std::optional<generate::Model> baseline, paper;
+  model::Model model;
+  std::optional<model::Model> baseline, paper;
   Corpus corpus;
   std::string corpus_file;
 };
 
 // A network on the corpus's validation windows (those chor train validates
 // on), read in its own coordinates and normalization; eq. (7) on the same windows.
-Validation validate_network(const generate::Model& m, const Corpus& corpus);
-Validation validate_constant_velocity(const generate::Model& m, const Corpus& corpus, const Validation& model);
+Validation validate_network(const model::Model& m, const Corpus& corpus);
+Validation validate_constant_velocity(const model::Model& m, const Corpus& corpus, const Validation& model);
 
 // Prime i's generation settings: the eval's, `frames` long, drawn from `seed`, without the prime.
 generate::Settings generation_settings(const Settings& s, long frames, std::uint64_t seed);
 // K continuations of each prime by a network (prime i drawn with seed + i), by constant velocity
 // (K identical ones), and the held-out clips each cut to `frames`.
-Generated generate_from(const generate::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames);
+Generated generate_from(const model::Model& model, const std::vector<Clip>& primes, const Settings& s, long frames);
 Generated constant_velocity_from(const std::vector<Clip>& primes, const Settings& s, long frames);
 Generated real_dance(const Corpus& corpus, long frames);
 
 // `mdn` or `mse` after the run's head.
-std::string network_label(const generate::Model& m, const char* mdn, const char* mse);
+std::string network_label(const model::Model& m, const char* mdn, const char* mse);
 
 // Where each method's figures are gathered, against one reference (the
 // training frames' bones, rigid pairs, floor, energy, novelty windows).
@@ -69,7 +69,7 @@ class Measurer {
 };
 
 // A trained run validated, then generating from the primes, measured.
-void add_network(Measurer& m, const char* key, const std::string& label, const generate::Model& net,
+void add_network(Measurer& m, const char* key, const std::string& label, const model::Model& net,
                  const Corpus& corpus, const std::vector<Clip>& primes, const Settings& s, long frames);
 // The MSE LSTM (--baseline) and the paper's plain setup (--paper, sampled unbiased), where given.
 void add_comparisons(Measurer& m, const Loaded& l, const std::vector<Clip>& primes, const Settings& s, long frames,

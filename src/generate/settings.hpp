@@ -58,7 +58,7 @@ struct Settings {
   bool plant_feet = false;        // move every generated frame over the floor so that feet on the floor do not
                                   // slide (motion/foot_plant.hpp) before feeding it back; not for a rotations model
   // A partner straying farther from its leader over the floor is drawn back
-  // (train::pull_within_reach), metres; none: the model's reach_m; 0: never.
+  // (model::pull_within_reach), metres; none: the model's reach_m; 0: never.
   std::optional<double> reach{};
   void validate() const;          // ParameterError naming the option
 };

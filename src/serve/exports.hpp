@@ -19,7 +19,7 @@ namespace chor::serve {
 // ?job=ID[&dancer=][&units=]).
 class ExportHandlers {
  public:
-  ExportHandlers(std::filesystem::path sessions, const std::optional<generate::Model>& model, const Limits& limits,
+  ExportHandlers(std::filesystem::path sessions, const std::optional<model::Model>& model, const Limits& limits,
                  Jobs& jobs)
       : sessions_(std::move(sessions)), model_(model), limits_(limits), jobs_(jobs) {}
   void add_routes(RouteTable& table);
@@ -32,7 +32,7 @@ class ExportHandlers {
   render::Scene video_scene(const std::string& name, const std::filesystem::path& dir) const;
 
   const std::filesystem::path sessions_;
-  const std::optional<generate::Model>& model_;
+  const std::optional<model::Model>& model_;
   const Limits& limits_;
   Jobs& jobs_;
 };

@@ -39,7 +39,7 @@ Prime PrimeReader::read_spec(const json& spec, bool file_only, const char* name)
 }
 
 Clip PrimeReader::read_clip(const Prime& p) const {
-  const generate::Model& model = need_model(model_);
+  const model::Model& model = need_model(model_);
   const ImportOptions options = generate::import_options(p.source());
   if (!p.corpus_clip) return generate::read_prime(model, p.file, p.range, options);
   const Clip clip = read_viewed(p.file, p.corpus_clip, options, limits_.max_clip_frames);
@@ -50,7 +50,7 @@ Clip PrimeReader::read_clip(const Prime& p) const {
   return generate::conform_prime(model, slice_frames(clip, p.range.begin, end), options);
 }
 
-const generate::Model& need_model(const std::optional<generate::Model>& model) {
+const model::Model& need_model(const std::optional<model::Model>& model) {
   if (!model) throw HttpError(409, "the studio was started without a model (chor studio --model RUN)");
   return *model;
 }

@@ -27,7 +27,7 @@ class OscSender;
 namespace chor::serve {
 
 // The model, or HttpError 409 when the studio was started without one.
-const generate::Model& need_model(const std::optional<generate::Model>& model);
+const model::Model& need_model(const std::optional<model::Model>& model);
 
 // A phrase a request names: a file (or a corpus's clip), its frames, its
 // rate (as --fps-in) and its BVH length unit (the library's default: cm).
@@ -43,7 +43,7 @@ struct Prime {
 
 class PrimeReader {
  public:
-  PrimeReader(const DataFolders& data, const std::optional<generate::Model>& model, const Limits& limits)
+  PrimeReader(const DataFolders& data, const std::optional<model::Model>& model, const Limits& limits)
       : data_(data), model_(model), limits_(limits) {}
 
   // {path, [clip], [begin], [end], [fps], [units]}; a session's phrase is a
@@ -54,7 +54,7 @@ class PrimeReader {
 
  private:
   const DataFolders& data_;
-  const std::optional<generate::Model>& model_;
+  const std::optional<model::Model>& model_;
   const Limits& limits_;
 };
 
@@ -77,7 +77,7 @@ OscPlayback read_osc(const nlohmann::json& body);
 // model dances with its `leader` (partners.cpp); either way a job.
 class GenerationHandlers {
  public:
-  GenerationHandlers(const PrimeReader& primes, const std::optional<generate::Model>& model, const Limits& limits,
+  GenerationHandlers(const PrimeReader& primes, const std::optional<model::Model>& model, const Limits& limits,
                      Jobs& jobs)
       : primes_(primes), model_(model), limits_(limits), jobs_(jobs) {}
   void add_routes(RouteTable& table);
@@ -92,7 +92,7 @@ class GenerationHandlers {
   Response generate_partners(const nlohmann::json& body, const generate::Settings& settings, const OscPlayback& osc);
 
   const PrimeReader& primes_;
-  const std::optional<generate::Model>& model_;
+  const std::optional<model::Model>& model_;
   const Limits& limits_;
   Jobs& jobs_;
 };

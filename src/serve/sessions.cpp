@@ -127,7 +127,7 @@ Response SessionHandlers::get_session(const Request&, const Captures& c) const {
 // {name, mode, phrase: {path, begin, end, [fps], [units]}}: the artist's first phrase.
 Response SessionHandlers::create_session(const Request& r, const Captures&) {
   const json body = parse_body(r.body);
-  const generate::Model& model = need_model(model_);
+  const model::Model& model = need_model(model_);
   const std::string name = check_session_name(string_field(body, "name"));
   const generate::SessionMode mode = generate::parse_session_mode(string_field(body, "mode"));
   const json* spec = field(body, "phrase");
@@ -173,7 +173,7 @@ Response SessionHandlers::continue_session(const Request& r, const Captures& c) 
   const fs::path dir = session_dir(sessions_, name);
   const json body = parse_body(r.body);
   const generate::Settings settings = read_settings(body, limits_);
-  const generate::Model& model = need_model(model_);
+  const model::Model& model = need_model(model_);
   auto lock = lock_session(name);
   {
     const generate::Session s = generate::load_session(dir);  // refuse now what would fail in the job

@@ -35,7 +35,7 @@ nlohmann::json list_sessions(const std::filesystem::path& sessions);
 class SessionHandlers {
  public:
   SessionHandlers(std::filesystem::path sessions, const PrimeReader& primes,
-                  const std::optional<generate::Model>& model, const Limits& limits, Jobs& jobs)
+                  const std::optional<model::Model>& model, const Limits& limits, Jobs& jobs)
       : sessions_(std::move(sessions)), primes_(primes), model_(model), limits_(limits), jobs_(jobs) {}
   void add_routes(RouteTable& table);
 
@@ -55,7 +55,7 @@ class SessionHandlers {
 
   const std::filesystem::path sessions_;
   const PrimeReader& primes_;
-  const std::optional<generate::Model>& model_;
+  const std::optional<model::Model>& model_;
   const Limits& limits_;
   Jobs& jobs_;
   std::mutex busy_mutex_;

@@ -17,9 +17,9 @@ using nlohmann::json;
 
 namespace {
 
-std::optional<generate::Model> load_model(const StudioConfig& config) {
+std::optional<model::Model> load_model(const StudioConfig& config) {
   if (config.model.empty()) return std::nullopt;
-  return generate::load_run(config.model, config.checkpoint);
+  return model::load_run(config.model, config.checkpoint);
 }
 
 }  // namespace

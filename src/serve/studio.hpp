@@ -62,7 +62,7 @@ class Studio {
   // The names the client knows the data folders by (their folder names, made unique).
   std::vector<std::string> data_labels() const { return data_.labels(); }
   std::filesystem::path sessions_folder() const { return data_.sessions(); }
-  const std::optional<generate::Model>& model() const { return model_; }
+  const std::optional<model::Model>& model() const { return model_; }
   const Limits& limits() const { return config_.limits; }
   Jobs& jobs() { return jobs_; }
 
@@ -73,7 +73,7 @@ class Studio {
   // read once made, apart from the jobs.
   const StudioConfig config_;
   const DataFolders data_;
-  const std::optional<generate::Model> model_;
+  const std::optional<model::Model> model_;
   Jobs jobs_;  // its worker runs the handlers' jobs: ~Studio stops it before anything goes
 
   // The handlers, each given only what it needs.

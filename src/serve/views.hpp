@@ -45,7 +45,7 @@ Clip read_viewed(const std::filesystem::path& file, std::optional<std::size_t> c
 // /api/clip (one recording as the viewer draws it).
 class ViewHandlers {
  public:
-  ViewHandlers(const DataFolders& data, const std::optional<generate::Model>& model, const Limits& limits)
+  ViewHandlers(const DataFolders& data, const std::optional<model::Model>& model, const Limits& limits)
       : data_(data), model_(model), limits_(limits) {}
   void add_routes(RouteTable& table);
 
@@ -57,7 +57,7 @@ class ViewHandlers {
   nlohmann::json files() const;
 
   const DataFolders& data_;
-  const std::optional<generate::Model>& model_;
+  const std::optional<model::Model>& model_;
   const Limits& limits_;
 };
 
