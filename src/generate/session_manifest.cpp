@@ -10,6 +10,7 @@
 
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
+#include "common/json_reader.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 
@@ -69,25 +70,8 @@ json part_to_json(const Part& p) {
 
 // ------------------------------------------------------------------- JSON in
 
-// Reads session.json's fields, naming each by its path (parts[2].chosen) in errors.
-struct ManifestReader {
-  std::string file;
-
-  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
-    throw InputError(file, 0, field, what);
-  }
-  template <typename T>
-  T get(const json& object, const std::string& path, const char* key) const {
-    const std::string field = path.empty() ? std::string(key) : path + "." + key;
-    if (!object.is_object() || !object.contains(key)) fail(field, "missing");
-    return json_value<T>(object.at(key), file, field);
-  }
-  long positive(const json& object, const std::string& path, const char* key) const {
-    const long v = get<long>(object, path, key);
-    if (v < 1) fail(path + "." + key, fmt::format("{} is not a positive count", v));
-    return v;
-  }
-};
+// session.json's fields, each named by its path (parts[2].chosen) in errors.
+using ManifestReader = JsonPathReader;
 
 FrameRange read_range(const ManifestReader& r, const json& j, const std::string& field) {
   if (!j.is_array() || j.size() != 2 || !j[0].is_number_unsigned() || !(j[1].is_null() || j[1].is_number_unsigned()))

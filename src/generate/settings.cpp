@@ -6,7 +6,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
-#include "common/json_field.hpp"
+#include "common/json_reader.hpp"
 #include "common/text.hpp"
 
 namespace chor::generate {
@@ -118,30 +118,7 @@ json to_json(const Settings& s) {
 
 namespace {
 
-// `path`.KEY of `object` as a T, or `fallback` where a file made before it has none.
-struct FieldReader {
-  const std::string& file;
-
-  static std::string field(const std::string& path, const char* key) {
-    return path.empty() ? std::string(key) : path + "." + key;
-  }
-  template <typename T>
-  T get(const json& object, const std::string& path, const char* key) const {
-    if (!object.is_object() || !object.contains(key)) throw InputError(file, 0, field(path, key), "missing");
-    return json_value<T>(object.at(key), file, field(path, key));
-  }
-  template <typename T>
-  T get_or(const json& object, const std::string& path, const char* key, T fallback) const {
-    return object.is_object() && object.contains(key) ? get<T>(object, path, key) : fallback;
-  }
-  long positive(const json& object, const std::string& path, const char* key) const {
-    const long v = get<long>(object, path, key);
-    if (v < 1) throw InputError(file, 0, field(path, key), fmt::format("{} is not a positive count", v));
-    return v;
-  }
-};
-
-nn::SamplingControls read_sampling(const FieldReader& r, const json& j, const std::string& path) {
+nn::SamplingControls read_sampling(const JsonPathReader& r, const json& j, const std::string& path) {
   nn::SamplingControls s;
   s.temperature = r.get<double>(j, path, "temperature");
   s.sigma_scale = r.get<double>(j, path, "sigma_scale");
@@ -159,12 +136,12 @@ nn::SamplingControls read_sampling(const FieldReader& r, const json& j, const st
 }  // namespace
 
 Settings settings_from_json(const json& j, const std::string& file, const std::string& path) {
-  const FieldReader r{file};
+  const JsonPathReader r{file};
   Settings s;
   s.frames = r.positive(j, path, "frames");
   s.variations = static_cast<int>(r.positive(j, path, "variations"));
   s.seed = r.get<std::uint64_t>(j, path, "seed");
-  s.sampling = read_sampling(r, r.get<json>(j, path, "sampling"), FieldReader::field(path, "sampling"));
+  s.sampling = read_sampling(r, r.get<json>(j, path, "sampling"), JsonPathReader::field(path, "sampling"));
   s.include_prime = r.get_or<bool>(j, path, "include_prime", false);
   s.bf16 = r.get_or<bool>(j, path, "bf16", false);
   s.hold_bones = r.get_or<bool>(j, path, "hold_bones", false);  // files before them: off
