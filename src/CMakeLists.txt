@@ -57,6 +57,8 @@ add_library(chor_lib
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp
+  generate/coupling.cpp
+  generate/frame_filters.cpp
   generate/settings.cpp
   generate/partner.cpp
   generate/session.cpp

@@ -35,7 +35,7 @@ inline train::TrainConfig tiny_partner_config(nn::ModelConfig model, long steps)
   model.condition = 75;
   train::TrainConfig c = tiny_config(model);
   c.coords = Coordinates::RootRelative;
-  c.partner = true;
+  c.partner = model::PartnerRoles{};
   c.batch = 8;
   c.steps = steps;
   c.val_every = static_cast<int>(steps);

@@ -29,7 +29,8 @@ namespace {
 struct TrainArgs {
   std::string corpus, run, optimizer = "rmsprop", target = "absolute", loss = "mdn", coords = "world";
   std::string augment = "none", mirror_map, preset = "chor";
-  std::string leader = "a", leader_input = "observed";  // a partner model's roles (--partner)
+  bool partner = false;                                 // --partner: a partner model, in these roles
+  std::string leader = "a", leader_input = "observed";
   std::string follower_root = "integrated";              // and where its floor position comes from
   std::string follower_velocity = "own";                 // and its velocity
   train::TrainConfig config;
@@ -120,16 +121,22 @@ void run_constant_velocity(const TrainArgs& a, const Corpus& corpus) {
 // coordinates, or with --partner the follower's frames (on one dancer's body)
 // and its leader's joints beside them.
 void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConfig& config) {
-  config.leader = a.leader == "b" ? 1 : 0;
-  config.leader_zeroed = a.leader_input == "zeroed";
-  config.root_from_leader = a.follower_root == "leader";
-  config.velocity_from_leader = a.follower_velocity == "leader";
-  if (!config.partner) {
+  if (!a.partner) {
+    auto only_partner = [](bool asked, const char* flag) {
+      if (asked) throw ParameterError(fmt::format("{}: is a partner model's setting (--partner)", flag));
+    };
+    only_partner(a.leader != "a" || a.leader_input != "observed", "--leader");
+    only_partner(a.follower_root != "integrated", "--follower-root");
+    only_partner(a.follower_velocity != "own", "--follower-velocity");
     config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
     return;
   }
+  const model::PartnerRoles& roles = config.partner.emplace(
+      model::PartnerRoles{.leader = a.leader == "b" ? 1 : 0, .leader_zeroed = a.leader_input == "zeroed",
+                          .root_from_leader = a.follower_root == "leader",
+                          .velocity_from_leader = a.follower_velocity == "leader"});
   const Skeleton body = train::partner_body(corpus, a.corpus);
-  config.model.input = model::own_width(FrameCodec(config.coords, body, a.corpus), config.root_from_leader);
+  config.model.input = model::own_width(FrameCodec(config.coords, body, a.corpus), roles.root_from_leader);
   config.model.condition = static_cast<int>(body.size() * 3);
 }
 
@@ -274,7 +281,7 @@ void add_long_generation_options(CLI::App* cmd, TrainArgs& a) {
 
 // A partner model (issue 16): a couple corpus's follower beside its leader.
 void add_partner_options(CLI::App* cmd, TrainArgs& a) {
-  cmd->add_flag("--partner", a.config.partner,
+  cmd->add_flag("--partner", a.partner,
                 "A partner model on a corpus of couples (chor import --couples): it dances the follower, reading "
                 "the leader's frames, which it never generates");
   cmd->add_option("--leader", a.leader, "With --partner: the dancer who leads, a or b (the couple's first or second)")

@@ -137,7 +137,7 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
   settings.validate();
   const Corpus corpus = load_corpus(corpus_path);
   const model::Model m = partner_run(model, settings.checkpoint);
-  const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.leader, settings);
+  const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.partner->leader, settings);
   DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", settings, m.checkpoint, {}, {}};
   std::vector<std::pair<Clip, Clip>> real;
   std::vector<Clip> followers;

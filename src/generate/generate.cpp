@@ -89,12 +89,6 @@ ImportOptions import_options(const PhraseSource& phrase) {
   return o;
 }
 
-double partner_reach(const model::Model& model, const Settings& settings) {
-  // A follower placed from its leader is held by its own pull (model::pull_to_offset).
-  if (!model.partner || model.root_from_leader) return 0;
-  return settings.reach.value_or(model.reach_m);
-}
-
 std::string precision_used(const model::Model& model, bool bf16) {
   return nn::precision_name(nn::precision_available(model.network.layout, precision_asked(bf16)));
 }
@@ -107,23 +101,16 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
     : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()),
       sampling_(settings.sampling), sigma_scale_(settings.sampling.sigma_scale), streams_(settings.variations),
       width_(model.network.layout.config.input), values_(static_cast<int>(model.skeleton.size() * 3)),
-      read_(model.network.layout.config.read_width()), leader_(leader), prime_frames_(prime.frames()),
+      read_(model.network.layout.config.read_width()), prime_frames_(prime.frames()),
       packed_(model.network.layout, model.network.params.data(), precision_asked(settings.bf16)) {
-  const int streams = settings.variations;
-  const std::uint64_t seed = settings.seed;
   const nn::SamplingControls& sampling = settings.sampling;
-  if (streams < 1) throw ParameterError("generation needs at least one stream");
+  if (streams_ < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
-  if (model.partner != (leader != nullptr))
-    throw std::invalid_argument("Generator: a partner model needs a leader, a solo model takes none");
-  if (leader && (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames()))
-    throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
-  if (leader) view_ = model::viewpoint_of(model.skeleton, (model.run / "config.json").string());
-  reach_ = partner_reach(model, settings);  // 0 for a solo model, which has no leader
-  for (int k = 0; k < streams; ++k) rngs_.emplace_back(variation_seed(seed, k));
+  coupling_ = coupling_of(model, codec_, prime, settings, leader);
+  for (int k = 0; k < streams_; ++k) rngs_.emplace_back(variation_seed(settings.seed, k));
   if (sampling.noise_frames > 0)
-    for (int k = 0; k < streams; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
+    for (int k = 0; k < streams_; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
   draw_.resize(width_);
   model_frame_.resize(read_);  // a partner's leader after its own values
   // Rotation frames are posed on the prime's body (InputError if a bone of
@@ -132,21 +119,7 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
   // Frames are decoded from the stream's previous root and heading: the prime's last.
   streams_state_.assign(streams_, codec_.last_state(prime, body_));
   frame_.resize(static_cast<std::size_t>(streams_) * values_);
-  // Decoded rotation frames are on the prime's body already: holding them to
-  // its bone lengths, or solving them onto its rigid body, would change nothing.
-  const bool positions = model.coords != Coordinates::Rotations;
-  const float* last = prime.positions.data() + (prime.frames() - 1) * values_;
-  if (settings.hold_bones && positions) {
-    bones_.emplace(model.skeleton, median_bone_lengths(prime));
-    repeat_rows(last, values_, streams_, held_);
-  }
-  if (settings.rigid && positions)
-    rigid_.emplace(model.skeleton, rest_offsets_at_clip_lengths(prime),
-                   model.stiff_joints.empty() ? stiff_joints(prime) : model.stiff_joints);
-  if (settings.plant_feet && positions) {
-    plants_.assign(static_cast<std::size_t>(streams_), FootPlant(prime));
-    repeat_rows(last, values_, streams_, planted_);
-  }
+  settle_ = settle_filters(model, prime, settings, streams_);
   prime_network(prime);
 }
 
@@ -162,11 +135,7 @@ void Generator::prime_network(const Clip& prime) {
   for (int t = 0; t < frames; ++t) {
     float* row = x.data() + static_cast<std::size_t>(t) * read_;
     std::copy_n(own.data() + static_cast<std::size_t>(t) * c, c, row);
-    if (!leader_) continue;
-    read_leader(static_cast<std::size_t>(t) + 1, prime.frame(t), row);
-    if (model_.root_from_leader) model::floor_offset(prime.frame(t) + 3 * codec_.root(), anchor(t), row + c);
-    if (model_.velocity_from_leader)
-      model::with_leader_step(codec_.root(), *leader_, static_cast<std::size_t>(t), -1.f, row);
+    coupling_->prime_row(static_cast<std::size_t>(t), prime.frame(t), row);
   }
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - mean[i % read_]) / spread[i % read_];
   nn::ModelWorkspace<float> ws;
@@ -184,90 +153,52 @@ void Generator::prime_network(const Clip& prime) {
   }
 }
 
-// Unnormalized: the caller normalizes the whole row.
-void Generator::read_leader(std::size_t t, const float* follower, float* row) const {
-  float* seen = row + width_;
-  if (model_.leader_zeroed) std::fill(seen, row + read_, 0.f);
-  else model::leader_as_seen(*view_, leader_->frame(t), follower, seen);
-}
-
-// The network reads the frame as settled, so its next step starts on the skeleton and the floor.
-bool Generator::settle(int b, float* out) {
-  if (bones_) {
-    float* previous = held_.data() + static_cast<std::size_t>(b) * values_;
-    bones_->hold(out, previous);
-    std::copy(out, out + values_, previous);
+void Generator::sample(int b, std::size_t outputs) {
+  const nn::ModelLayout& L = model_.network.layout;
+  if (noise_.empty()) {
+    nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
+  } else {
+    noise_[b].advance(rngs_[b]);
+    nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, noise_[b], draw_.data());
   }
-  if (rigid_) {
-    rigid_->solve(out);
-    rigid_->solved_frame(out);
+  float* x = current_.data() + static_cast<std::size_t>(b) * read_;
+  for (int d = 0; d < width_; ++d) {
+    // A delta model's sample is the motion from the current frame.
+    x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
+    model_frame_[d] = x[d] * model_.normalization.std[d] + model_.normalization.mean[d];
   }
-  if (!plants_.empty()) {
-    float* previous = planted_.data() + static_cast<std::size_t>(b) * values_;
-    plants_[static_cast<std::size_t>(b)].plant(previous, out);
-    std::copy(out, out + values_, previous);
-  }
-  return bones_ || rigid_ || !plants_.empty();
-}
-
-const float* Generator::anchor(std::size_t t) const {
-  return model::anchor_of(*leader_, t, model_.leader_zeroed);
-}
-
-long Generator::frames_left() const {
-  if (!leader_) return -1;
-  return static_cast<long>(leader_->frames() - prime_frames_) - generated_;
 }
 
 const std::vector<float>& Generator::next() {
-  if (leader_ && frames_left() <= 0)
-    throw std::logic_error("Generator: the partner has danced to the leader's last frame");
-  const nn::ModelLayout& L = model_.network.layout;
+  if (frames_left() == 0) throw std::logic_error("Generator: the partner has danced to the leader's last frame");
   // Every stream reads its latest frame; the head gives the distribution of the next.
   nn::model_forward(packed_, current_.data(), 1, streams_, ws_, &state_);
-  const std::size_t outputs = L.head.outputs();
   const auto& mean = model_.normalization.mean;
   const auto& spread = model_.normalization.std;
   float* f = model_frame_.data();
   if (!sampling_.sigma_schedule.empty())
     sampling_.sigma_scale =
         sigma_scale_ * nn::sigma_factor_at(sampling_.sigma_schedule, generated_ / model_.fps, sampling_.sigma_repeat);
+  const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_);  // the time of the frames drawn
   for (int b = 0; b < streams_; ++b) {
-    if (noise_.empty()) {
-      nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
-    } else {
-      noise_[b].advance(rngs_[b]);
-      nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, noise_[b], draw_.data());
-    }
+    sample(b, model_.network.layout.head.outputs());
     float* x = current_.data() + static_cast<std::size_t>(b) * read_;
     float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
-    for (int d = 0; d < width_; ++d) {
-      // A delta model's sample is the motion from the current frame.
-      x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
-      f[d] = x[d] * spread[d] + mean[d];
-    }
     StreamState& stream = streams_state_[b];
     const StreamState before = stream;
-    const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_);  // the frame this draw is
-    const int c = codec_.width();
-    if (model_.velocity_from_leader) model::with_leader_step(codec_.root(), *leader_, now, 1.f, f);
-    if (model_.root_from_leader) model::pull_to_offset(codec_.root(), before.root, anchor(now), f + c, f);
-    const bool drawn_back = reach_ > 0 && model::pull_within_reach(codec_.root(), before.root, anchor(now), reach_, f);
+    const bool pulled = coupling_->pull(now, before, f);
     codec_.decode(f, body_, stream, out);
-    // A follower placed from its leader, or drawn back to it, reads where the pull put it.
-    if (settle(b, out) || model_.root_from_leader || drawn_back) {
+    // The network reads the frame as settled, so its next step starts on the skeleton and the floor.
+    for (const auto& filter : settle_) filter->apply(b, out);
+    if (!settle_.empty() || pulled) {
       stream = before;
       codec_.encode(out, stream, f);
-      if (model_.root_from_leader) model::floor_offset(out + 3 * codec_.root(), anchor(now), f + c);
-      if (model_.velocity_from_leader) model::with_leader_step(codec_.root(), *leader_, now, -1.f, f);
+      coupling_->reencoded(now, out, f);
       for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
     }
     // The leader's next frame, from where this frame put the follower (none after the leader's last).
-    const std::size_t t = prime_frames_ + static_cast<std::size_t>(generated_) + 1;
-    if (leader_ && t < leader_->frames()) {
-      read_leader(t, out, f);
+    if (coupling_->read_leader(now + 1, out, f))
       for (int d = width_; d < read_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
-    }
   }
   ++generated_;
   return frame_;

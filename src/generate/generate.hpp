@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <random>
 #include <string>
@@ -12,16 +13,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "generate/coupling.hpp"
+#include "generate/frame_filters.hpp"
 #include "generate/settings.hpp"
 #include "model/model.hpp"
-#include "model/partner_encoding.hpp"
-#include "motion/bones.hpp"
 #include "motion/clip.hpp"
-#include "motion/foot_plant.hpp"
 #include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
-#include "motion/pose.hpp"
 #include "nn/model.hpp"
 #include "nn/packed_model.hpp"
 
@@ -55,10 +54,6 @@ ImportOptions import_options(const PhraseSource& phrase);
 // The same for a clip already read.
 Clip conform_prime(const model::Model& model, Clip clip, const ImportOptions& options);
 
-// How far a partner model's partner strays before it is drawn back, metres
-// (Settings::reach, else the model's); 0: never, as for a solo model and a
-// follower placed from its leader, which its own pull holds.
-double partner_reach(const model::Model& model, const Settings& settings);
 // What the manifests record of a generation beside its Settings (settings.hpp):
 // the precision the products ran in here ("bf16" where asked and available, else "f32").
 std::string precision_used(const model::Model& model, bool bf16);
@@ -70,15 +65,14 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 // K streams continuing one prime. The network reads the prime (but its last
 // frame) once and its state is copied to every stream; each step then runs
 // the K streams in one forward pass over their latest frames, samples the MDN
-// for each and feeds the samples back. Nothing is allocated per frame after
-// the first.
+// for each, decodes the samples, pulls them as the model's coupling asks
+// (coupling.hpp), settles them (frame_filters.hpp) and feeds them back.
+// Nothing is allocated per frame after the first.
 //
-// A partner model's generator (Model::partner) also reads `leader`, on the
-// model's skeleton and rate in the prime's world frame, its frame t at the
-// time of the prime's frame t (the prime is the follower's first frames): it
-// dances the follower up to the leader's last frame, frames_left() more.
-// std::invalid_argument for a partner model without a leader, a solo model
-// with one, or a leader not longer than the prime.
+// A partner model's generator (Model::partner) also reads `leader` (see
+// coupling.hpp): it dances the follower up to the leader's last frame,
+// frames_left() more. std::invalid_argument for a partner model without a
+// leader, a solo model with one, or a leader not longer than the prime.
 class Generator {
  public:
   // Streams: settings.variations, drawn from settings.seed; settings.frames and include_prime are the caller's.
@@ -90,17 +84,13 @@ class Generator {
   int streams() const { return streams_; }
   long frames_generated() const { return generated_; }
   // Frames a partner can still dance (the leader's frames after them); -1: no limit (a solo model).
-  long frames_left() const;
+  long frames_left() const { return coupling_->frames_left(generated_); }
 
  private:
   void prime_network(const Clip& prime);
-  // A partner's frame reads the leader's frame `t` as the follower at `follower` (positions) sees it.
-  void read_leader(std::size_t t, const float* follower, float* row) const;
-  // What a follower placed from its leader stands relative to in frame t (model::anchor_of).
-  const float* anchor(std::size_t t) const;
-  // Stream b's decoded frame `out` held to the bones, the rigid body and the
-  // floor as asked; false when none is, so the sample stands as drawn.
-  bool settle(int b, float* out);
+  // Stream b's next model frame drawn from the head: normalized into its
+  // current row's own values, and unnormalized into model_frame_.
+  void sample(int b, std::size_t outputs);
 
   const model::Model& model_;
   FrameCodec codec_;               // the model's frames, both ways
@@ -108,9 +98,9 @@ class Generator {
   double sigma_scale_;             // the scale asked for, before the schedule
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   int read_;                       // values the network reads a frame: width_, and a partner's leader after them
-  const Clip* leader_ = nullptr;   // a partner model's leader
-  std::optional<model::Viewpoint> view_;  // and where it sees the leader from
   std::size_t prime_frames_ = 0;
+  std::unique_ptr<Coupling> coupling_;  // to a partner's leader, or none (a solo model's)
+  std::vector<std::unique_ptr<FrameFilter>> settle_;  // run in order on every decoded frame
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
   nn::PackedModel packed_;         // the model's weights packed once for every frame
@@ -119,15 +109,9 @@ class Generator {
   std::vector<float> current_;     // [streams, read] the latest model frame of each stream, normalized
   std::vector<float> draw_;        // [width] one sample of the MDN
   std::vector<float> frame_;       // [streams, values] the latest frames in metres
-  std::vector<float> model_frame_; // [width] one frame in the model's coordinates, unnormalized
+  std::vector<float> model_frame_; // [read] one frame in the model's coordinates, unnormalized
   std::vector<Vec3> body_;         // rotations: the prime's rest offsets at its bone lengths, decoded on
   std::vector<StreamState> streams_state_;  // per stream: the root and heading its next frame moves from
-  std::vector<float> held_;        // [streams, values] the frames before, held to the bones
-  std::optional<BoneHolder> bones_;  // with hold_bones: the prime's median bone lengths
-  std::optional<PoseSolver> rigid_;  // with rigid: the skeleton's rest shape at the prime's bone lengths, its stiff joints
-  std::vector<FootPlant> plants_;    // with plant_feet, per stream: its feet and the floor under them
-  std::vector<float> planted_;       // [streams, values] the frames before, as the network read them
-  double reach_ = 0;                 // a partner's reach (Settings::reach); 0: it strays as it samples
   long generated_ = 0;
 };
 

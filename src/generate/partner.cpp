@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "model/partner_encoding.hpp"
 #include "motion/couple_clip.hpp"
 
 namespace chor::generate {

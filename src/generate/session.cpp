@@ -102,7 +102,7 @@ void check_session_model(const Session& s, const model::Model& model) {
     throw InputError(s.manifest().string(), 0, "model.run",
                      fmt::format("{} makes {} joints at {:g} fps; the session holds {} at {:g}", model.run.string(),
                                  model.skeleton.size(), model.fps, s.joints, s.fps));
-  if (model.partner != (s.mode == SessionMode::Duet))  // another model, or the run retrained as the other kind
+  if (model.partner.has_value() != (s.mode == SessionMode::Duet))  // another model, or the run retrained as the other kind
     throw InputError(s.manifest().string(), 0, "model.run",
                      fmt::format("{} is a {} model; a {} session needs a {} one", model.run.string(),
                                  kind_of(model), to_string(s.mode), model.partner ? "solo" : "partner"));

@@ -45,23 +45,21 @@ std::vector<bool> stiff_joints_of(const json& config, const Skeleton& skeleton, 
 // A partner model reads its leader's joints beside its own frame (partner_encoding.hpp).
 void partner_of_config(const json& config, const std::string& file, Model& m) {
   const std::optional<PartnerRoles> roles = partner_roles_from_json(json_field<json>(config, "train", file), file);
-  m.partner = roles.has_value();
   if (roles) {
-    m.leader_zeroed = roles->leader_zeroed;
-    m.leader = roles->leader;
-    m.root_from_leader = roles->root_from_leader;
-    m.velocity_from_leader = roles->velocity_from_leader && !roles->leader_zeroed;  // baseline 1 hears nothing
-  }
-  if (m.partner && config.contains("partner_reach_m")) {
-    m.reach_m = json_field<double>(config, "partner_reach_m", file);
-    if (!(m.reach_m >= 0) || !std::isfinite(m.reach_m))
-      throw InputError(file, 0, "partner_reach_m", "must be a distance of 0 m or more");
+    PartnerModel& p = m.partner.emplace(PartnerModel{*roles});
+    p.velocity_from_leader = roles->velocity_from_leader && !roles->leader_zeroed;  // baseline 1 hears nothing
+    if (config.contains("partner_reach_m")) {
+      p.reach_m = json_field<double>(config, "partner_reach_m", file);
+      if (!(p.reach_m >= 0) || !std::isfinite(p.reach_m))
+        throw InputError(file, 0, "partner_reach_m", "must be a distance of 0 m or more");
+    }
   }
   const int condition = m.network.layout.config.condition;
-  if (m.partner != (condition > 0) || (m.partner && condition != static_cast<int>(m.skeleton.size() * 3)))
+  const bool partner = m.partner.has_value();
+  if (partner != (condition > 0) || (partner && condition != static_cast<int>(m.skeleton.size() * 3)))
     throw InputError(file, 0, "train.model.condition",
                      fmt::format("a {} model reading {} values of a leader: a partner reads every joint of it",
-                                 m.partner ? "partner" : "solo", condition));
+                                 partner ? "partner" : "solo", condition));
 }
 
 }  // namespace
@@ -89,7 +87,7 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   m.coords = coordinates_from_json(json_field<json>(config, "train", file), file);
   const FrameCodec codec(m.coords, m.skeleton, file);
   partner_of_config(config, file, m);
-  const int own = own_width(codec, m.root_from_leader);
+  const int own = own_width(codec, m.partner && m.partner->root_from_leader);
   if (values != static_cast<std::size_t>(own))
     throw InputError(file, 0, "skeleton",
                      fmt::format("has {} joints, whose {} frames hold {} values; the model reads {} a frame",

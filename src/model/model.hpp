@@ -3,15 +3,25 @@
 // rate and normalization it was trained with (config.json, run_config.hpp).
 #pragma once
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "model/run_config.hpp"
 #include "model/run_folder.hpp"
 #include "motion/coordinates.hpp"
 #include "motion/corpus.hpp"
 #include "motion/skeleton.hpp"
 
 namespace chor::model {
+
+// A partner model's roles (config.json's train.partner, run_config.hpp) and
+// how far its follower strays before it is drawn back, metres (config.json's
+// partner_reach_m, which chor train measures on its couples; 0: runs before it).
+// A baseline 1 model (leader_zeroed) reads as velocity_from_leader = false: it hears nothing.
+struct PartnerModel : PartnerRoles {
+  double reach_m = 0;
+};
 
 struct Model {
   std::filesystem::path run;
@@ -27,13 +37,8 @@ struct Model {
   // which --rigid keeps straight; empty for runs written before it: then the prime's.
   std::vector<bool> stiff_joints;
   // A partner model (config.json "kind": "partner", train/partner_frames.hpp)
-  // dances beside a leader it reads and never generates; leader_zeroed: baseline 1's, which reads zeros.
-  bool partner = false;
-  bool leader_zeroed = false;
-  int leader = 0;  // which dancer of a couple corpus's takes led in training (0: A)
-  bool root_from_leader = false;  // its root's floor offset from the leader, not its velocity (PartnerRoles)
-  bool velocity_from_leader = false;  // its root's velocity relative to the leader's (PartnerRoles)
-  double reach_m = 0;  // how far it strays before it is drawn back (config.json partner_reach_m); 0: runs before it
+  // dances beside a leader it reads and never generates; none: a solo model.
+  std::optional<PartnerModel> partner;
 };
 
 // `checkpoint` is "best" or "latest" (ParameterError naming --checkpoint

@@ -105,7 +105,7 @@ json ViewHandlers::status() const {
              {"fps", model_->fps},
              {"skeleton", model_->skeleton_name},
              {"joints", model_->skeleton.size()}};
-  if (model_ && model_->partner) model["reach_m"] = model_->reach_m;  // how far its partners stray before drawn back
+  if (model_ && model_->partner) model["reach_m"] = model_->partner->reach_m;  // how far its partners stray before drawn back
   const Limits& l = limits_;
   return {{"model", model},
           {"data", data_.labels()},

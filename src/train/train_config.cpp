@@ -29,13 +29,11 @@ void TrainConfig::validate() const {
   need(dropout >= 0 && dropout < 1, "--dropout", "must be a probability at least 0 and below 1");
   need(dropout == 0 || model.layers > 1, "--dropout", "acts between LSTM layers: needs --layers 2 or more");
   augment.validate();
-  need(leader == 0 || leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
-  need(partner || (leader == 0 && !leader_zeroed), "--leader", "is a partner model's setting (--partner)");
-  need(partner || !root_from_leader, "--follower-root", "is a partner model's setting (--partner)");
-  need(partner || !velocity_from_leader, "--follower-velocity", "is a partner model's setting (--partner)");
-  need(!velocity_from_leader || coords == Coordinates::RootRelative, "--follower-velocity",
+  if (!partner) return;
+  need(partner->leader == 0 || partner->leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
+  need(!partner->velocity_from_leader || coords == Coordinates::RootRelative, "--follower-velocity",
        "leader needs --coords root-relative (the root's slot holds its velocity)");
-  need(!root_from_leader || coords == Coordinates::RootRelative, "--follower-root",
+  need(!partner->root_from_leader || coords == Coordinates::RootRelative, "--follower-root",
        "leader needs --coords root-relative (the root's slot holds its floor offset from the leader)");
 }
 
@@ -59,12 +57,8 @@ json to_json(const TrainConfig& c) {
   // Only an augmented run says so: other runs' config.json stay as they were.
   if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
   // Only a partner run says so, likewise.
-  if (c.partner) out["partner"] = model::to_json(partner_roles(c));
+  if (c.partner) out["partner"] = model::to_json(*c.partner);
   return out;
-}
-
-model::PartnerRoles partner_roles(const TrainConfig& c) {
-  return {c.leader, c.leader_zeroed, c.root_from_leader, c.velocity_from_leader};
 }
 
 TrainConfig train_config_from_json(const json& j, const std::string& file) {
@@ -94,13 +88,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   if (j.contains("init") && j["init"].is_string()) c.init = j["init"].get<std::string>();
   c.coords = model::coordinates_from_json(j, file);
   if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
-  if (const auto roles = model::partner_roles_from_json(j, file)) {
-    c.partner = true;
-    c.leader = roles->leader;
-    c.leader_zeroed = roles->leader_zeroed;
-    c.root_from_leader = roles->root_from_leader;
-    c.velocity_from_leader = roles->velocity_from_leader;
-  }
+  c.partner = model::partner_roles_from_json(j, file);
   return c;
 }
 

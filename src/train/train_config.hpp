@@ -3,6 +3,7 @@
 // a model rebuild the run from.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -58,26 +59,15 @@ struct TrainConfig {
   // (motion/augment.hpp), drawn from `seed`; validation stays real. Off by default.
   AugmentOptions augment;
   // A partner model (issue 16, train/partner_frames.hpp): trained on a couple
-  // corpus, it dances the follower beside an observed leader. Off: a solo model.
-  bool partner = false;
-  int leader = 0;              // the dancer who leads: 0 (A) or 1 (B)
-  bool leader_zeroed = false;  // baseline 1: the leader's values are zero, the model never hears it
-  // Where the follower's floor position comes from (root-relative only): off,
-  // integrated from its own velocity, as a solo dancer's; on, its offset from
-  // the leader's root, so errors do not add up into drift and standing still
-  // beside the leader is the easy answer (partner_frames.hpp). With the
-  // leader zeroed the offset is from the leader's first root: it hears nothing after.
-  bool root_from_leader = false;
-  // Its root's velocity relative to the leader's (--follower-velocity leader;
-  // off: its own, as a solo dancer's): it moves with the leader unless it
-  // predicts otherwise (partner_frames.hpp's with_leader_step).
-  bool velocity_from_leader = false;
+  // corpus, it dances the follower beside an observed leader, in these roles
+  // (model/run_config.hpp: who leads, whether it hears the leader, where the
+  // follower's floor position and velocity come from; a follower placed from
+  // or moving with its leader needs root-relative frames). None: a solo model.
+  std::optional<model::PartnerRoles> partner;
   void validate() const;
 };
 
 nlohmann::json to_json(const TrainConfig& config);
-// A partner run's roles (config.partner), as config.json's train.partner holds them.
-model::PartnerRoles partner_roles(const TrainConfig& config);
 TrainConfig train_config_from_json(const nlohmann::json& j, const std::string& file);
 
 }  // namespace chor::train

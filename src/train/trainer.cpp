@@ -58,7 +58,7 @@ void check_config(const TrainConfig& config, const ModelFrames& frames, int rank
 // frames are the corpus itself: only other coordinates need a converted copy.
 ModelFrames run_frames(const Corpus& corpus, const std::string& corpus_path, const TrainConfig& config) {
   if (!config.partner) return model_frames(corpus, FrameCodec(config.coords, corpus.skeleton, corpus_path));
-  return partner_frames(corpus, config.coords, partner_roles(config), corpus_path);
+  return partner_frames(corpus, config.coords, *config.partner, corpus_path);
 }
 
 Sequences training_sequences(const ModelFrames& frames, const std::string& corpus_path) {

@@ -181,7 +181,12 @@ TEST(CliDuet, AFollowerPlacedFromItsLeaderIsARootRelativePartnersSetting) {
   const std::string train = "train " + couples + " --steps 1 -q --follower-root leader -o ";
   const auto solo = run_chor(train + (tmp.path / "solo").string());
   EXPECT_EQ(solo.exit_code, 2);
-  EXPECT_TRUE(contains(solo.output, "--follower-root")) << solo.output;
+  EXPECT_TRUE(contains(solo.output, "--follower-root: is a partner model's setting")) << solo.output;
+  for (const std::string flag : {"--follower-velocity leader", "--leader b", "--leader-input zeroed"}) {
+    const auto alone = run_chor("train " + couples + " --steps 1 -q " + flag + " -o " + (tmp.path / "alone").string());
+    EXPECT_EQ(alone.exit_code, 2) << flag;
+    EXPECT_TRUE(contains(alone.output, "is a partner model's setting (--partner)")) << flag << ": " << alone.output;
+  }
   const auto world = run_chor(train + (tmp.path / "world").string() + " --partner --coords world");
   EXPECT_EQ(world.exit_code, 2);
   EXPECT_TRUE(contains(world.output, "--coords root-relative")) << world.output;

@@ -29,7 +29,7 @@ struct Fixture {
     save_corpus(couples, corpus, false);
     train::TrainConfig c = test::tiny_partner_config({.input = 75, .hidden = 32, .layers = 2, .mixtures = 2}, 60);
     train::train(couples, corpus.string(), c, model, false, [](const train::StepReport&) {});
-    c.leader_zeroed = true;
+    c.partner->leader_zeroed = true;
     train::train(couples, corpus.string(), c, zeroed, false, [](const train::StepReport&) {});
   }
 };

@@ -101,8 +101,8 @@ TEST(ShippedModel, LoadsAndContinuesAHeldOutPhrase) {
 TEST(ShippedModel, TheDuetModelDancesWithAHeldOutLeader) {
   const fs::path run = fs::path(CHOR_SOURCE_DIR) / "models" / "salsa-duet";
   const model::Model model = model::load_run(run);
-  EXPECT_TRUE(model.partner);
-  EXPECT_FALSE(model.leader_zeroed);
+  ASSERT_TRUE(model.partner);
+  EXPECT_FALSE(model.partner->leader_zeroed);
   EXPECT_EQ(read_json_file(run / "config.json").at("kind"), "partner");
   EXPECT_LT(fs::file_size(run / "checkpoints" / "best" / "model.safetensors"), 20u << 20) << "at most 20 MB";
   ImportOptions sixty;  // CMU's salsa files say 120 fps; they hold 60

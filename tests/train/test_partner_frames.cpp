@@ -124,28 +124,29 @@ TEST(PartnerFrames, AFollowerMovingWithItsLeaderHoldsItsVelocityRelativeToIt) {
   for (std::size_t t = 0; t + 1 < couple.frames(); ++t)
     for (std::size_t d = 0; d < 75; ++d) ASSERT_EQ(zeroed[t * 150 + d], own[t * 150 + d]) << t << " " << d;
   TrainConfig c;
-  c.partner = true;
+  c.partner = model::PartnerRoles{.velocity_from_leader = true};
   c.coords = Coordinates::RootRelative;
-  c.velocity_from_leader = true;
   EXPECT_NO_THROW(c.validate());
   const nlohmann::json j = to_json(c);
   EXPECT_EQ(j.at("partner").at("follower_velocity"), "leader");
   EXPECT_FALSE(j.at("partner").contains("follower_root"));
   const TrainConfig read = train_config_from_json(j, "config.json");
-  EXPECT_TRUE(read.velocity_from_leader);
-  EXPECT_FALSE(read.root_from_leader);
-  c.root_from_leader = true;
+  ASSERT_TRUE(read.partner);
+  EXPECT_TRUE(read.partner->velocity_from_leader);
+  EXPECT_FALSE(read.partner->root_from_leader);
+  c.partner->root_from_leader = true;
   EXPECT_NO_THROW(c.validate());  // placed from the leader and moving with it
-  c.root_from_leader = false;
-  c.velocity_from_leader = false;
+  c.partner->root_from_leader = false;
+  c.partner->velocity_from_leader = false;
   EXPECT_FALSE(to_json(c).at("partner").contains("follower_velocity"));  // earlier partner runs' config.json read the same
-  EXPECT_FALSE(train_config_from_json(to_json(c), "config.json").velocity_from_leader);
-  c.velocity_from_leader = true;
+  EXPECT_FALSE(train_config_from_json(to_json(c), "config.json").partner->velocity_from_leader);
+  c.partner->velocity_from_leader = true;
   c.coords = Coordinates::World;
   EXPECT_THROW(c.validate(), ParameterError);
-  c.coords = Coordinates::RootRelative;
-  c.partner = false;
-  EXPECT_THROW(c.validate(), ParameterError);
+  // A solo run has no roles to set (chor train refuses the flags without --partner: CliDuet).
+  c.partner.reset();
+  EXPECT_FALSE(to_json(c).contains("partner"));
+  EXPECT_FALSE(train_config_from_json(to_json(c), "config.json").partner);
 }
 
 // A partner straying beyond its reach is drawn back a hundredth of the excess
@@ -226,24 +227,20 @@ TEST(PartnerFrames, ASoloCorpusIsRefused) {
 // --follower-root: a partner's root-relative setting, in config.json only when placed from the leader.
 TEST(PartnerFrames, AFollowerPlacedFromItsLeaderIsAPartnersRootRelativeSetting) {
   TrainConfig c;
-  c.partner = true;
+  c.partner = model::PartnerRoles{.root_from_leader = true};
   c.coords = Coordinates::RootRelative;
-  c.root_from_leader = true;
   EXPECT_NO_THROW(c.validate());
   nlohmann::json j = to_json(c);
   EXPECT_EQ(j.at("partner").at("follower_root"), "leader");
-  EXPECT_TRUE(train_config_from_json(j, "config.json").root_from_leader);
+  EXPECT_TRUE(train_config_from_json(j, "config.json").partner->root_from_leader);
   j["partner"]["follower_root"] = "floating";
   test::expect_input_error([&] { train_config_from_json(j, "config.json"); }, "config.json", "train.partner.follower_root");
-  c.root_from_leader = false;
+  c.partner->root_from_leader = false;
   j = to_json(c);
   EXPECT_FALSE(j.at("partner").contains("follower_root"));  // earlier partner runs' config.json read the same
-  EXPECT_FALSE(train_config_from_json(j, "config.json").root_from_leader);
-  c.root_from_leader = true;
+  EXPECT_FALSE(train_config_from_json(j, "config.json").partner->root_from_leader);
+  c.partner->root_from_leader = true;
   c.coords = Coordinates::World;
-  EXPECT_THROW(c.validate(), ParameterError);
-  c.coords = Coordinates::RootRelative;
-  c.partner = false;
   EXPECT_THROW(c.validate(), ParameterError);
 }
 

@@ -30,7 +30,7 @@ const Corpus& couples() {
 
 TrainConfig partner_config(long steps, bool zeroed) {
   TrainConfig c = test::tiny_partner_config({.input = 75, .hidden = 64, .layers = 2, .mixtures = 4}, steps);
-  c.leader_zeroed = zeroed;
+  c.partner->leader_zeroed = zeroed;
   c.seq = 32;
   c.batch = 16;
   c.log_every = 50;
@@ -72,7 +72,7 @@ TEST(PartnerTraining, ThePartnerListensToItsLeaderAndBaselineOneDoesNot) {
     const model::Model m = model::load_run(t.dir.path / run);
     const Clip with_one = generate::partners(m, one, start, s)[0];
     const Clip with_other = generate::partners(m, other, start, s)[0];
-    if (m.leader_zeroed) EXPECT_EQ(with_one.positions, with_other.positions) << run;
+    if (m.partner->leader_zeroed) EXPECT_EQ(with_one.positions, with_other.positions) << run;
     else EXPECT_NE(with_one.positions, with_other.positions) << run;
   }
 }
@@ -96,7 +96,7 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
   test::TempDir dir;
   for (const bool zeroed : {false, true}) {
     TrainConfig c = partner_config(150, zeroed);
-    c.root_from_leader = true;
+    c.partner->root_from_leader = true;
     c.model.input = 77;  // the follower's frame and its floor offset from the leader
     train(couples(), "couples", c, dir.path / (zeroed ? "zeroed" : "placed"), false, [](const StepReport&) {});
   }
@@ -118,8 +118,8 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
   EXPECT_LT(placed, 5.0);
   EXPECT_GT(zeroed, 15.0);
   EXPECT_GT(integrated, 15.0);
-  EXPECT_TRUE(model::load_run(dir.path / "placed").root_from_leader);
-  EXPECT_FALSE(model::load_run(trained().dir.path / "partner").root_from_leader);
+  EXPECT_TRUE(model::load_run(dir.path / "placed").partner->root_from_leader);
+  EXPECT_FALSE(model::load_run(trained().dir.path / "partner").partner->root_from_leader);
 }
 
 // --follower-velocity leader: the follower steps as its leader steps unless it
@@ -127,10 +127,10 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
 TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
   test::TempDir dir;
   TrainConfig c = partner_config(150, false);
-  c.velocity_from_leader = true;
+  c.partner->velocity_from_leader = true;
   train(couples(), "couples", c, dir.path / "relative", false, [](const StepReport&) {});
   const model::Model m = model::load_run(dir.path / "relative");
-  EXPECT_TRUE(m.velocity_from_leader);
+  EXPECT_TRUE(m.partner->velocity_from_leader);
   const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
   generate::Settings s;
   s.seed = 3;
@@ -146,8 +146,9 @@ TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
 // percentile distance) is drawn back: a leader moved 20 m at once is followed.
 TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
   const model::Model m = model::load_run(trained().dir.path / "partner");
-  EXPECT_GT(m.reach_m, 0.3);
-  EXPECT_LT(m.reach_m, 1.9);
+  ASSERT_TRUE(m.partner);
+  EXPECT_GT(m.partner->reach_m, 0.3);
+  EXPECT_LT(m.partner->reach_m, 1.9);
   const Clip leader = moved_leader(slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 150), 60, 20.f);
   generate::Settings s;
   s.seed = 3;
@@ -158,7 +159,7 @@ TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
   s.reach = 0;
   const double left = final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
   fmt::print("  from a leader moved 20 m: drawn back within {:.2f} m, {:.2f} m apart; left to stray, {:.2f}\n",
-             m.reach_m, drawn, left);
+             m.partner->reach_m, drawn, left);
   EXPECT_GT(left, 15.0);
   EXPECT_LT(drawn, 12.0);  // 90 frames at a hundredth of the excess each: 19 m -> 8 m beyond reach
   s.reach = -1;
@@ -167,12 +168,12 @@ TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
 
 TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
   const model::Model m = model::load_run(trained().dir.path / "partner");
-  EXPECT_TRUE(m.partner);
-  EXPECT_FALSE(m.leader_zeroed);
+  ASSERT_TRUE(m.partner);
+  EXPECT_FALSE(m.partner->leader_zeroed);
   EXPECT_TRUE(m.skeleton.same_joints(kinect25_skeleton()));
   EXPECT_EQ(m.network.config.at("kind"), "partner");
   EXPECT_EQ(m.normalization.mean.size(), 150u);
-  EXPECT_TRUE(model::load_run(trained().dir.path / "zeroed").leader_zeroed);
+  EXPECT_TRUE(model::load_run(trained().dir.path / "zeroed").partner->leader_zeroed);
 }
 
 TEST(PartnerTraining, APartnerIsDancedForTheLeadersWholeLength) {
@@ -203,7 +204,7 @@ TEST(PartnerTraining, EachKindOfModelRefusesTheOthersGeneration) {
   const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 60);
   EXPECT_THROW(generate::continuations(partner, leader, {}), ParameterError);
   model::Model solo = partner;
-  solo.partner = false;
+  solo.partner.reset();
   EXPECT_THROW(generate::partners(solo, leader, generate::facing_start(leader, 10), {}), ParameterError);
   EXPECT_THROW(generate::partners(partner, leader, slice_frames(leader, 0, 60), {}), ParameterError);
 }

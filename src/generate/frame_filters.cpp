@@ -1,0 +1,87 @@
+#include "generate/frame_filters.hpp"
+
+#include <algorithm>
+#include <cstddef>
+
+#include "motion/bones.hpp"
+#include "motion/foot_plant.hpp"
+#include "motion/pose.hpp"
+
+namespace chor::generate {
+
+namespace {
+
+// Each stream's frame before, the prime's last to start with.
+class PreviousFrames {
+ public:
+  PreviousFrames(const Clip& prime, int streams) : values_(prime.joints() * 3) {
+    const float* last = prime.frame(prime.frames() - 1);
+    for (int k = 0; k < streams; ++k) frames_.insert(frames_.end(), last, last + values_);
+  }
+  float* of(int stream) { return frames_.data() + static_cast<std::size_t>(stream) * values_; }
+  // Stream `stream`'s frame before becomes `frame`.
+  void keep(int stream, const float* frame) { std::copy(frame, frame + values_, of(stream)); }
+
+ private:
+  std::size_t values_;
+  std::vector<float> frames_;  // [streams, values]
+};
+
+// Every bone held to the prime's median length, from the frame before.
+class HoldBones final : public FrameFilter {
+ public:
+  HoldBones(const model::Model& model, const Clip& prime, int streams)
+      : bones_(model.skeleton, median_bone_lengths(prime)), held_(prime, streams) {}
+  void apply(int stream, float* frame) override {
+    bones_.hold(frame, held_.of(stream));
+    held_.keep(stream, frame);
+  }
+
+ private:
+  BoneHolder bones_;
+  PreviousFrames held_;  // the frames before, held to the bones
+};
+
+// The frame solved onto the rigid body: neither bones nor pelvis and shoulders stretch.
+class Rigid final : public FrameFilter {
+ public:
+  Rigid(const model::Model& model, const Clip& prime)
+      : rigid_(model.skeleton, rest_offsets_at_clip_lengths(prime),
+               model.stiff_joints.empty() ? stiff_joints(prime) : model.stiff_joints) {}
+  void apply(int, float* frame) override {
+    rigid_.solve(frame);
+    rigid_.solved_frame(frame);
+  }
+
+ private:
+  PoseSolver rigid_;
+};
+
+// Feet that stay on the floor from one frame to the next kept where they stood.
+class PlantFeet final : public FrameFilter {
+ public:
+  PlantFeet(const Clip& prime, int streams)
+      : plants_(static_cast<std::size_t>(streams), FootPlant(prime)), planted_(prime, streams) {}
+  void apply(int stream, float* frame) override {
+    plants_[static_cast<std::size_t>(stream)].plant(planted_.of(stream), frame);
+    planted_.keep(stream, frame);
+  }
+
+ private:
+  std::vector<FootPlant> plants_;  // per stream: its feet and the floor under them
+  PreviousFrames planted_;         // the frames before, as the network read them
+};
+
+}  // namespace
+
+std::vector<std::unique_ptr<FrameFilter>> settle_filters(const model::Model& model, const Clip& prime,
+                                                         const Settings& settings, int streams) {
+  std::vector<std::unique_ptr<FrameFilter>> filters;
+  if (model.coords == Coordinates::Rotations) return filters;
+  if (settings.hold_bones) filters.push_back(std::make_unique<HoldBones>(model, prime, streams));
+  if (settings.rigid) filters.push_back(std::make_unique<Rigid>(model, prime));
+  if (settings.plant_feet) filters.push_back(std::make_unique<PlantFeet>(prime, streams));
+  return filters;
+}
+
+}  // namespace chor::generate
