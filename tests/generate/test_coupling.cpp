@@ -1,0 +1,114 @@
+// A generation's coupling to a partner's leader (generate/coupling.hpp) and
+// its settle steps (generate/frame_filters.hpp), on the shipped models.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "generate/coupling.hpp"
+#include "generate/frame_filters.hpp"
+#include "generate/generate.hpp"
+#include "generate/partner.hpp"
+#include "motion/bones.hpp"
+#include "motion/foot_plant.hpp"
+#include "motion/pose.hpp"
+#include "test_util.hpp"
+
+namespace chor::generate {
+namespace {
+
+namespace fs = std::filesystem;
+
+const model::Model& solo() {
+  static const model::Model m = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
+  return m;
+}
+const model::Model& duet() {
+  static const model::Model m = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "salsa-duet");
+  return m;
+}
+FrameCodec codec_of(const model::Model& m) { return FrameCodec(m.coords, m.skeleton, m.run.string()); }
+
+Clip solo_prime() { return read_prime(solo(), test::shared_data("cmu-dance/indian/08.bvh"), {0, 120}, {}); }
+Clip duet_leader() {
+  ImportOptions sixty;  // CMU's salsa files say 120 fps; they hold 60
+  sixty.fps_in = {parse_fps_override("60")};
+  return read_prime(duet(), test::shared_data("cmu-dance/salsa/02.bvh"), {0, 120}, sixty);
+}
+
+TEST(Coupling, ASoloModelReadsNothingMoreAndIsNeverPulled) {
+  const Clip prime = solo_prime();
+  const FrameCodec codec = codec_of(solo());
+  const auto alone = coupling_of(solo(), codec, prime, {}, nullptr);
+  const int read = solo().network.layout.config.read_width();
+  std::vector<float> row(static_cast<std::size_t>(read), 0.5f);
+  const std::vector<float> before = row;
+  alone->prime_row(3, prime.frame(3), row.data());
+  EXPECT_FALSE(alone->pull(prime.frames(), StreamState{}, row.data()));
+  alone->reencoded(prime.frames(), prime.frame(0), row.data());
+  EXPECT_FALSE(alone->read_leader(prime.frames() + 1, prime.frame(0), row.data()));
+  EXPECT_EQ(row, before);
+  EXPECT_EQ(alone->frames_left(1000), -1);
+  EXPECT_EQ(partner_reach(solo(), {.reach = 2.0}), 0);
+  EXPECT_THROW(coupling_of(solo(), codec, prime, {}, &prime), std::invalid_argument);
+}
+
+TEST(Coupling, APartnerReadsItsLeaderToItsLastFrameAndIsDrawnBackBeyondReach) {
+  const Clip leader = duet_leader();
+  ASSERT_EQ(leader.frames(), 60u);
+  const Clip start = facing_start(leader, 20);
+  const FrameCodec codec = codec_of(duet());
+  EXPECT_THROW(coupling_of(duet(), codec, start, {}, nullptr), std::invalid_argument);
+  EXPECT_THROW(coupling_of(duet(), codec, leader, {}, &leader), std::invalid_argument);  // not longer than the prime
+  ASSERT_TRUE(duet().partner && duet().partner->velocity_from_leader && !duet().partner->root_from_leader);
+  EXPECT_EQ(partner_reach(duet(), {}), duet().partner->reach_m);
+  const auto near = coupling_of(duet(), codec, start, {.reach = 0.2}, &leader);
+  EXPECT_EQ(near->frames_left(0), 40);
+  EXPECT_EQ(near->frames_left(40), 0);
+  const int own = duet().network.layout.config.input, read = duet().network.layout.config.read_width();
+  ASSERT_GT(read, own);
+  std::vector<float> frame(static_cast<std::size_t>(read), 0.f);
+  ASSERT_TRUE(near->read_leader(59, start.frame(0), frame.data()));
+  EXPECT_TRUE(std::any_of(frame.begin() + own, frame.end(), [](float v) { return v != 0; }));  // the leader, seen
+  EXPECT_FALSE(near->read_leader(60, start.frame(0), frame.data()));  // none after its last frame
+  // A follower 30 m from its leader is drawn back within a reach; with none it strays as sampled.
+  StreamState far{Vec3{30, 0, 30}, 0};
+  std::vector<float> drawn(static_cast<std::size_t>(read), 0.f), left = drawn;
+  EXPECT_TRUE(near->pull(30, far, drawn.data()));
+  EXPECT_FALSE(coupling_of(duet(), codec, start, {.reach = 0}, &leader)->pull(30, far, left.data()));
+  EXPECT_NE(drawn, left);
+}
+
+// The filters run in the order hold bones, rigid, plant feet, each from the
+// frame before (the prime's last at first), as the generator runs them.
+TEST(FrameFilters, TheSettleStepsRunInOrderFromThePrimesLastFrame) {
+  const Clip prime = solo_prime();
+  const model::Model& m = solo();
+  const auto filters = settle_filters(m, prime, {.hold_bones = true, .rigid = true, .plant_feet = true}, 2);
+  ASSERT_EQ(filters.size(), 3u);
+  const std::size_t values = prime.joints() * 3;
+  const float* last = prime.frame(prime.frames() - 1);
+  std::vector<float> frame(prime.frame(prime.frames() - 3), prime.frame(prime.frames() - 3) + values);
+  for (std::size_t i = 0; i < values; ++i) frame[i] *= 1.05f;  // stretched off the body and the floor
+  std::vector<float> expected = frame;
+  BoneHolder(m.skeleton, median_bone_lengths(prime)).hold(expected.data(), last);
+  PoseSolver rigid(m.skeleton, rest_offsets_at_clip_lengths(prime),
+                   m.stiff_joints.empty() ? stiff_joints(prime) : m.stiff_joints);
+  rigid.solve(expected.data());
+  rigid.solved_frame(expected.data());
+  FootPlant(prime).plant(last, expected.data());
+  for (const auto& filter : filters) filter->apply(1, frame.data());
+  EXPECT_EQ(frame, expected);
+  EXPECT_NE(frame, std::vector<float>(prime.frame(prime.frames() - 3), prime.frame(prime.frames() - 3) + values));
+  EXPECT_TRUE(settle_filters(m, prime, {}, 2).empty());
+  EXPECT_EQ(settle_filters(m, prime, {.plant_feet = true}, 2).size(), 1u);
+  model::Model rotations = m;  // decoded on the prime's body already
+  rotations.coords = Coordinates::Rotations;
+  EXPECT_TRUE(settle_filters(rotations, prime, {.hold_bones = true, .rigid = true, .plant_feet = true}, 2).empty());
+}
+
+}  // namespace
+}  // namespace chor::generate
