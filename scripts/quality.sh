@@ -4,7 +4,10 @@
 # corpus if out/corpus is missing, runs chor eval over held-out primes with
 # variations, writes out/quality/quality.json and quality.png and prints every
 # target: the model's figure, real held-out dance's, the target, met or not
-# (overall and in every minute) and the worst minute.
+# (overall and in every minute) and the worst minute; before them, issue 30's
+# realism figures: a classifier two-sample test (generated 2-s windows against
+# real held-out ones, overall and per feature group, beside the training clips
+# against the same windows), a foot on the floor, root height, knee bend, jerk.
 #
 #   scripts/quality.sh
 #
@@ -51,7 +54,8 @@ start=$(date +%s)
 elapsed=$(( $(date +%s) - start ))
 
 echo "chor quality: $model, ${flags:-default sampling}; $primes prime(s) x $variations variation(s) x $seconds s ($(date +%F), ${elapsed} s)"
-# The targets table is the last section of chor eval's report.
-sed -n '/^targets (/,$p' "$out/eval.txt" | grep -v '^wrote '
+# The realism table (issue 30: the classifier test, grounding) and the targets table are the last sections of
+# chor eval's report.
+sed -n '/^realism (/,$p' "$out/eval.txt" | grep -v '^wrote '
 
 echo "wrote $out/quality.json, $out/quality.png (the whole report: $out/eval.txt)"

@@ -63,6 +63,8 @@ add_library(chor_lib
   generate/session_manifest.cpp
   generate/osc_sender.cpp
   eval/metrics.cpp
+  eval/classifier.cpp
+  eval/grounding.cpp
   eval/couple.cpp
   eval/duet.cpp
   eval/frechet.cpp

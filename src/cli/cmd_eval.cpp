@@ -124,6 +124,24 @@ void print_distribution(const eval::Report& r) {
       ref->halves_windows[1], figure(ref->halves_fid_k, 2), figure(ref->halves_fid_g, 2));
 }
 
+// The classifier two-sample test's accuracy, all features and each group; real's column: training clips against it.
+void print_classifier(const eval::Report& r) {
+  const auto& o = r.reference.classifier;
+  print_heading(fmt::format("classifier vs real held-out ({:g}-s windows every {:g} s, {}-fold; 0.5 is chance):",
+                            o.window_s, o.hop_s, o.folds));
+  const auto accuracy = [](const eval::Method& m, int g) {
+    if (!m.motion.classifier) return std::string("-");
+    return figure(g < 0 ? m.motion.classifier->accuracy : m.motion.classifier->group_accuracy[g], 3);
+  };
+  print_row(r, "  windows of each", [](const eval::Method& m) {
+    return m.motion.classifier ? fmt::format("{}", m.motion.classifier->windows) : std::string("-");
+  });
+  print_row(r, "  all features", [&](const eval::Method& m) { return accuracy(m, -1); });
+  for (std::size_t g = 0; g < eval::kFeatureGroups; ++g)
+    print_row(r, fmt::format("  {}", eval::feature_group_name(static_cast<eval::FeatureGroup>(g))),
+              [&](const eval::Method& m) { return accuracy(m, static_cast<int>(g)); });
+}
+
 void print_motion(const eval::Report& r) {
   fmt::print("\n{:<{}}",
              fmt::format("{} prime(s) x {} variation(s), {:g} s each", r.primes.size(), r.settings.generation.variations,
@@ -150,6 +168,12 @@ void print_motion(const eval::Report& r) {
   print_row(r, "foot skating (% of frames)", [](const auto& m) { return figure(m.motion.feet.fraction * 100, 1); });
   print_row(r, "a foot on the floor (% of frames)",
             [](const auto& m) { return figure(m.motion.feet.contact_fraction * 100, 1); });
+  print_row(r, fmt::format("foot on its floor, {:g} cm (% of frames)", eval::kGroundMargin * 100),
+            [](const auto& m) { return figure(m.motion.grounding.on_floor_fraction * 100, 1); });
+  print_row(r, "root above its floor, median (m)",
+            [](const auto& m) { return figure(m.motion.grounding.root_height_m, 3); });
+  print_row(r, "knee angle, median (degrees)",
+            [](const auto& m) { return figure(m.motion.grounding.knee_angle_deg, 1); });
   print_row(r, "diversity across variations (m)",
             [](const auto& m) { return m.motion.diversity ? figure(m.motion.diversity->mean_m, 3) : "-"; });
   print_row(r, "novelty: to nearest training 1 s (m)",
@@ -157,6 +181,7 @@ void print_motion(const eval::Report& r) {
   print_row(r, "novelty: nearest of all (m)",
             [](const auto& m) { return m.motion.novelty ? figure(m.motion.novelty->min_m, 3) : "-"; });
   print_distribution(r);
+  print_classifier(r);
 }
 
 // The model's quality figures minute by minute: where a long generation drifts or freezes.
@@ -202,6 +227,37 @@ void print_targets(const eval::Report& r) {
     if (!t.note.empty()) fmt::print("  {}: {}\n", t.label, t.note);
 }
 
+// Issue 30's figures of the model beside real held-out dance's, and the issue's targets for them.
+void print_realism(const eval::Report& r) {
+  const eval::Method* real = r.find("real");
+  if (!real) return;
+  const eval::Method& model = r.methods.front();
+  fmt::print("\nrealism ({} against real held-out dance; its classifier level: the training clips against it)\n",
+             model.label);
+  fmt::print("  {:<34}{:>10}{:>10}  {:<28}{}\n", "measure", "value", "real", "target (issue 30)", "met");
+  const auto row = [](const std::string& label, double v, double ref, int decimals, const std::string& rule, bool ok) {
+    const bool known = std::isfinite(v) && std::isfinite(ref);
+    fmt::print("  {:<34}{:>10}{:>10}  {:<28}{}\n", label, figure(v, decimals), figure(ref, decimals), rule,
+               rule == "-" ? "-" : !known ? "not measured" : ok ? "yes" : "no");
+  };
+  const auto acc = [](const eval::Method& m, int g) {
+    if (!m.motion.classifier) return eval::Grounding::kNaN;
+    return g < 0 ? m.motion.classifier->accuracy : m.motion.classifier->group_accuracy[g];
+  };
+  row("classifier accuracy, all features", acc(model, -1), acc(*real, -1), 3, "at most 0.85", acc(model, -1) <= 0.85);
+  for (std::size_t g = 0; g < eval::kFeatureGroups; ++g)
+    row(fmt::format("  {}", eval::feature_group_name(static_cast<eval::FeatureGroup>(g))), acc(model, static_cast<int>(g)),
+        acc(*real, static_cast<int>(g)), 3, "-", false);
+  const eval::Grounding &gm = model.motion.grounding, &gr = real->motion.grounding;
+  row("foot on its floor (%)", 100 * gm.on_floor_fraction, 100 * gr.on_floor_fraction, 1, "within 0.7x-1.3x real",
+      gm.on_floor_fraction >= 0.7 * gr.on_floor_fraction && gm.on_floor_fraction <= 1.3 * gr.on_floor_fraction);
+  row("root above its floor, median (m)", gm.root_height_m, gr.root_height_m, 3, "within 3 cm of real",
+      std::abs(gm.root_height_m - gr.root_height_m) <= 0.03);
+  row("knee angle, median (degrees)", gm.knee_angle_deg, gr.knee_angle_deg, 1, "-", false);
+  row("jerk (m/s^3)", model.motion.jerk_mps3, real->motion.jerk_mps3, 0, "at most 1.5x real",
+      model.motion.jerk_mps3 <= 1.5 * real->motion.jerk_mps3);
+}
+
 void print_report(const eval::Report& r) {
   fmt::print("eval   {} ({} checkpoint, step {}) on {}\n", r.model_run, r.checkpoint, r.step, r.corpus);
   fmt::print("primes");
@@ -211,6 +267,7 @@ void print_report(const eval::Report& r) {
   print_motion(r);
   print_minutes(r);
   for (const std::string& n : r.notes) fmt::print("note: {}\n", n);
+  print_realism(r);
   print_targets(r);
 }
 
@@ -239,10 +296,24 @@ void print_duet(const eval::DuetReport& r) {
   row("speed coupling", [](M m) { return m.couple.velocity_coupling; }, 2);
   row("interpenetration (% of frames)", [](M m) { return 100 * m.couple.interpenetration; }, 1);
   row("closest joints median (m)", [](M m) { return m.couple.closest_joint_median; }, 2);
+  row("hands: closest median (m)", [](M m) { return m.couple.hands_median; }, 2);
+  row("hands: closest 5th pct (m)", [](M m) { return m.couple.hands_p5; }, 2);
+  row("hands meet, < 10 cm (% of frames)", [](M m) { return 100 * m.couple.hands_meet_fraction; }, 1);
   row("follower: rigid stretch (cm)", [](M m) { return 100 * m.follower.stretch_m; }, 1);
   row("follower: joint speed (m/s)", [](M m) { return m.follower.speed_mps; }, 2);
   row("follower: jerk (m/s^3)", [](M m) { return m.follower.jerk_mps3; }, 0);
   row("follower: foot skating (%)", [](M m) { return 100 * m.follower.skating; }, 1);
+  row("follower: foot on its floor (%)", [](M m) { return 100 * m.follower.ground.on_floor_fraction; }, 1);
+  row("follower: root above floor (m)", [](M m) { return m.follower.ground.root_height_m; }, 3);
+  row("follower: knee angle (degrees)", [](M m) { return m.follower.ground.knee_angle_deg; }, 1);
+  const auto accuracy = [](M m, int g) {
+    if (!m.follower.classifier) return eval::Grounding::kNaN;
+    return g < 0 ? m.follower.classifier->accuracy : m.follower.classifier->group_accuracy[g];
+  };
+  row("follower: classifier (0.5 chance)", [&](M m) { return accuracy(m, -1); }, 3);
+  for (int g = 0; g < static_cast<int>(eval::kFeatureGroups); ++g)
+    row(fmt::format("  {}", eval::feature_group_name(static_cast<eval::FeatureGroup>(g))).c_str(),
+        [&](M m) { return accuracy(m, g); }, 3);
   fmt::print("targets (issue 16: the model's partners against real couples)\n");
   fmt::print("  {:<40}{:>10}{:>10}  {:<24}{}\n", "measure", "value", "limit", "target", "met");
   for (const eval::DuetTarget& t : eval::duet_targets(r))

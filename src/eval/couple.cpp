@@ -53,12 +53,25 @@ bool limb_in_torso(const Clip& limbs, const Clip& torso, std::size_t t, const st
                      [&](std::size_t j) { return to_segment(at(limbs, t, j), base, top) < kTorsoRadius; });
 }
 
-double closest_joint(const Clip& a, const Clip& b, std::size_t t) {
+// The closest distance in frame t between joints `of_a` of a and `of_b` of b (all joints where empty).
+double closest_joint(const Clip& a, const Clip& b, std::size_t t, const std::vector<std::size_t>& of_a = {},
+                     const std::vector<std::size_t>& of_b = {}) {
   double best = std::numeric_limits<double>::max();
-  for (std::size_t i = 0; i < a.joints(); ++i)
-    for (std::size_t j = 0; j < b.joints(); ++j)
-      best = std::min(best, point_distance(a.frame(t) + i * 3, b.frame(t) + j * 3));
+  const auto each = [](const std::vector<std::size_t>& some, std::size_t all, auto visit) {
+    if (some.empty())
+      for (std::size_t j = 0; j < all; ++j) visit(j);
+    for (std::size_t j : some) visit(j);
+  };
+  each(of_a, a.joints(), [&](std::size_t i) {
+    each(of_b, b.joints(), [&](std::size_t j) { best = std::min(best, point_distance(a.frame(t) + i * 3, b.frame(t) + j * 3)); });
+  });
   return best;
+}
+
+std::vector<std::size_t> hand_joints(const Skeleton& s) {
+  std::vector<std::size_t> out;
+  for (const char* name : kHandJoints) out.push_back(joint(s, name));
+  return out;
 }
 
 double correlation(const std::vector<double>& x, const std::vector<double>& y) {
@@ -87,12 +100,14 @@ CoupleStats couple_stats(const Clip& a, const Clip& b, const std::string& what) 
   const std::vector<std::size_t> limbs = limb_joints(a.skeleton);
   // Travel over half a second, not frame to frame, where each root's own sway dominates.
   const std::size_t step = std::min(n - 1, window_frames(a.fps, kTravelSeconds));
-  std::vector<double> apart, closest, va, vb;
+  const std::vector<std::size_t> hands = hand_joints(a.skeleton);
+  std::vector<double> apart, closest, held, va, vb;
   std::size_t through = 0;
   for (std::size_t t = 0; t < n; ++t) {
     const P3 ra = at(a, t, root), rb = at(b, t, root);
     apart.push_back(std::hypot(ra.x - rb.x, ra.z - rb.z));
     closest.push_back(closest_joint(a, b, t));
+    held.push_back(closest_joint(a, b, t, hands, hands));
     if (apart.back() < kRootsTooClose || limb_in_torso(a, b, t, limbs) || limb_in_torso(b, a, t, limbs)) ++through;
     if (t < step) continue;
     const P3 pa = at(a, t - step, root), pb = at(b, t - step, root);
@@ -108,6 +123,10 @@ CoupleStats couple_stats(const Clip& a, const Clip& b, const std::string& what) 
   s.interpenetration = static_cast<double>(through) / static_cast<double>(n);
   s.closest_joint_median = percentile(closest, 0.5);
   s.closest_joint_p5 = percentile(closest, 0.05);
+  s.hands_median = percentile(held, 0.5);
+  s.hands_p5 = percentile(held, 0.05);
+  s.hands_meet_fraction = static_cast<double>(std::count_if(held.begin(), held.end(), [](double d) { return d < kHandsMeet; })) /
+                          static_cast<double>(n);
   return s;
 }
 

@@ -25,7 +25,17 @@ struct CoupleStats {
   // The closest distance between any joint of one and any of the other, per
   // frame: its median and 5th percentile, metres.
   double closest_joint_median = 0, closest_joint_p5 = 0;
+  // Do their hands meet (issue 30)? Per frame, the closest distance between
+  // a hand joint of one (kHandJoints: wrist, hand, hand tip, thumb) and one
+  // of the other's: its median and 5th percentile, metres, and the share of
+  // frames it is under kHandsMeet.
+  double hands_median = 0, hands_p5 = 0, hands_meet_fraction = 0;
 };
+
+// The hand joints of Kinect25 whose distance says whether a couple holds hands.
+constexpr const char* kHandJoints[] = {"WristLeft",  "HandLeft",  "HandTipLeft",  "ThumbLeft",
+                                       "WristRight", "HandRight", "HandTipRight", "ThumbRight"};
+constexpr double kHandsMeet = 0.10;  // metres
 
 constexpr double kRootsTooClose = 0.15;  // metres
 constexpr double kTravelSeconds = 0.5;

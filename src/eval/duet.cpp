@@ -64,20 +64,37 @@ CoupleStats pooled(const std::vector<CoupleStats>& all) {
     p.interpenetration += w * c.interpenetration;
     p.closest_joint_median += w * c.closest_joint_median;
     p.closest_joint_p5 += w * c.closest_joint_p5;
+    p.hands_median += w * c.hands_median;
+    p.hands_p5 += w * c.hands_p5;
+    p.hands_meet_fraction += w * c.hands_meet_fraction;
   }
   return p;
 }
 
-// What the followers are measured against: the real followers' rigid distances and floor.
+// What the followers are measured against: the real followers' rigid distances and floor, the real
+// held-out followers from the partner's start on, and the training takes' followers.
 struct Reference {
   RigidPairs rigid;
   FootContact feet;
+  std::vector<Clip> held_out, training;
 };
 
-SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref) {
+SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref, bool real) {
   const ClipSet set(followers);
-  return {distance_deviation(set, ref.rigid.pairs, ref.rigid.length_m).mean_m, mean_joint_speed(set), mean_jerk(set),
-          foot_skating(set, ref.feet).fraction};
+  SoloFigures f{distance_deviation(set, ref.rigid.pairs, ref.rigid.length_m).mean_m, mean_joint_speed(set),
+                mean_jerk(set), foot_skating(set, ref.feet).fraction, grounding(set), std::nullopt};
+  f.classifier = real ? two_sample_test(ClipSet(ref.training), set) : two_sample_test(set, ClipSet(ref.held_out));
+  return f;
+}
+
+// The followers of the corpus's training takes, each cut to the most measured.
+std::vector<Clip> training_followers(const Corpus& corpus, int leads, const DuetSettings& s) {
+  std::vector<Clip> followers;
+  const std::size_t most = static_cast<std::size_t>(std::lround(s.max_seconds * corpus.fps));
+  for (const CorpusClip& cc : corpus.clips)
+    if (cc.split == Split::Train)
+      followers.push_back(dancer_of(slice_frames(cc.clip, 0, std::min(most, cc.clip.frames())), 1 - leads));
+  return followers;
 }
 
 // Couples from `start` on: what the partner danced, not the start it was given.
@@ -91,7 +108,7 @@ DuetMethod measure(const std::string& name, const std::vector<std::pair<Clip, Cl
     stats.push_back(couple_stats(l, f, name));
     followers.push_back(f);
   }
-  return {name, couples.size(), pooled(stats), solo_figures(followers, ref)};
+  return {name, couples.size(), pooled(stats), solo_figures(followers, ref, name == "real")};
 }
 
 // Each take's leader with K partners danced by `run`.
@@ -147,8 +164,10 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
     followers.push_back(t.follower);
   }
   const ClipSet reference(followers);
-  const Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton))};
+  Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton)), {}, {}};
   const std::size_t start = takes[0].start.frames();
+  for (const Clip& f : followers) ref.held_out.push_back(slice_frames(f, start, f.frames()));
+  ref.training = training_followers(corpus, m.leader, settings);
   r.methods.push_back(measure("real", real, start, ref));
   r.methods.push_back(measure("model", danced(m, takes, settings), start, ref));
   if (zeroed)
@@ -209,9 +228,12 @@ json to_json(const DuetReport& r) {
         {"velocity_coupling", c.velocity_coupling},
         {"interpenetration", c.interpenetration},
         {"closest_joint_m", {{"median", c.closest_joint_median}, {"p5", c.closest_joint_p5}}},
+        {"hands_m", {{"median", c.hands_median}, {"p5", c.hands_p5}, {"meet_fraction", c.hands_meet_fraction}}},
         {"follower",
          {{"stretch_m", m.follower.stretch_m}, {"speed_mps", m.follower.speed_mps},
-          {"jerk_mps3", m.follower.jerk_mps3}, {"foot_skating", m.follower.skating}}}};
+          {"jerk_mps3", m.follower.jerk_mps3}, {"foot_skating", m.follower.skating},
+          {"grounding", to_json(m.follower.ground)},
+          {"classifier", m.follower.classifier ? to_json(*m.follower.classifier) : json(nullptr)}}}};
   }
   json targets = json::array();
   for (const DuetTarget& t : duet_targets(r))

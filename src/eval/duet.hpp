@@ -13,7 +13,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "eval/classifier.hpp"
 #include "eval/couple.hpp"
+#include "eval/grounding.hpp"
 #include "generate/settings.hpp"
 
 namespace chor::eval {
@@ -37,6 +39,12 @@ struct SoloFigures {
   double speed_mps = 0;       // mean joint speed
   double jerk_mps3 = 0;
   double skating = 0;         // share of frame steps a planted foot slides
+  Grounding ground;           // on the floor, root height, knee bend (grounding.hpp)
+  // The classifier two-sample test (classifier.hpp): these followers against
+  // the real held-out ones; for the real followers, the corpus's training
+  // takes' followers against them (the level of other real dance). nullopt
+  // when too few windows.
+  std::optional<TwoSampleTest> classifier;
 };
 
 struct DuetMethod {

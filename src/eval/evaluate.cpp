@@ -180,7 +180,7 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
   std::vector<Clip> primes;
   for (const Prime& p : r.primes) primes.push_back(slice_frames(l.corpus.clips[p.index].clip, p.begin, p.end));
 
-  Measurer m(r, l.corpus, l.corpus_file, progress);
+  Measurer m(r, l.corpus, l.corpus_file, frames, progress);
   add_network(m, "model", network_label(l.model, "MDN model", "model (MSE head)"), l.model, l.corpus, primes, s,
               frames);
   add_comparisons(m, l, primes, s, frames, r.notes);
@@ -188,6 +188,9 @@ Report evaluate(const Inputs& in, const Settings& s, const std::function<void(co
         validate_constant_velocity(l.model, l.corpus, *r.methods.front().validation),
         constant_velocity_from(primes, s, frames));
   m.add("real", "real held-out", "", std::nullopt, real_dance(l.corpus, frames), false);
+  r.notes.push_back(
+      "classifier: each method's 2-s windows against the real held-out ones (0.5 is chance); real held-out's "
+      "column holds the training clips against them, the level of other real dance");
   r.notes.push_back("deterministic methods (MSE LSTM, constant velocity) give identical variations: diversity 0");
   r.notes.push_back(
       fmt::format("real held-out: the corpus's {} validation clip(s), each cut to {:g} s; its diversity "

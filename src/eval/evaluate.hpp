@@ -14,7 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "eval/classifier.hpp"
 #include "eval/distribution.hpp"
+#include "eval/grounding.hpp"
 #include "eval/metrics.hpp"
 #include "eval/quality.hpp"
 #include "generate/settings.hpp"
@@ -73,6 +75,11 @@ struct MotionFigures {
   Energy energy;
   double jerk_mps3 = 0;
   FootSkating feet;
+  Grounding grounding;  // on the clip's own floor, root height, knee bend (grounding.hpp)
+  // The classifier two-sample test (classifier.hpp) against the real held-out
+  // dance; for real held-out dance itself, the corpus's training clips against
+  // it (other real takes: the level to reach). nullopt: too few windows.
+  std::optional<TwoSampleTest> classifier;
   std::optional<Diversity> diversity;
   std::optional<Novelty> novelty;
   std::optional<Distribution> distribution;  // absent where the skeleton has no SMPL map, or no window fits
@@ -103,6 +110,7 @@ struct Reference {
   std::size_t novelty_windows = 0;  // training windows searched
   NoveltyOptions novelty;
   std::optional<DistributionReference> distribution;  // absent where the skeleton has no SMPL map
+  ClassifierOptions classifier;                        // how the two-sample tests ran
 };
 
 struct Report {

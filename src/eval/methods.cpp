@@ -78,6 +78,7 @@ MotionFigures measure(const Generated& g, const Reference& ref, const NoveltyInd
   m.energy = motion_energy(all, ref.freeze_below_mps);
   m.jerk_mps3 = mean_jerk(all);
   m.feet = foot_skating(all, ref.feet);
+  m.grounding = grounding(all);
   m.diversity = diversity(g.by_prime());
   m.novelty = novelty(all, index);
   if (ref.distribution) m.distribution = distribution(all, *ref.distribution);
@@ -186,9 +187,9 @@ Clip constant_velocity_continuation(const Clip& prime, std::size_t frames) {
   return c;
 }
 
-Measurer::Measurer(Report& report, const Corpus& corpus, const std::string& file,
+Measurer::Measurer(Report& report, const Corpus& corpus, const std::string& file, long frames,
                    const std::function<void(const std::string&)>& progress)
-    : report_(report), progress_(progress) {
+    : report_(report), progress_(progress), training_(corpus, Split::Train), held_out_(real_dance(corpus, frames)) {
   say("reference: bone lengths, rigid pairs, floor, energy, novelty and feature windows of the training frames");
   index_ = novelty_index(ClipSet(corpus, Split::Train));
   report_.reference = reference_of(corpus, index_, file, report_.notes);
@@ -197,8 +198,12 @@ Measurer::Measurer(Report& report, const Corpus& corpus, const std::string& file
 void Measurer::add(std::string key, std::string label, std::string run, std::optional<Validation> v,
                    const Generated& g, bool per_minute) {
   say(fmt::format("measuring {}", label));
-  report_.methods.push_back(
-      {std::move(key), std::move(label), std::move(run), v, measure(g, report_.reference, index_, per_minute)});
+  MotionFigures figures = measure(g, report_.reference, index_, per_minute);
+  // Real held-out dance is held to other real takes: the training clips against the same windows.
+  const bool real = key == "real";
+  figures.classifier = two_sample_test(real ? training_ : ClipSet(g.clips), ClipSet(held_out_.clips),
+                                       report_.reference.classifier);
+  report_.methods.push_back({std::move(key), std::move(label), std::move(run), v, std::move(figures)});
 }
 
 // A trained run generating from the primes, measured.

@@ -53,7 +53,8 @@ std::string network_label(const model::Model& m, const char* mdn, const char* ms
 // training frames' bones, rigid pairs, floor, energy, novelty windows).
 class Measurer {
  public:
-  Measurer(Report& report, const Corpus& corpus, const std::string& file,
+  // frames: the length real held-out dance is cut to, the windows the classifier tells generated dance from.
+  Measurer(Report& report, const Corpus& corpus, const std::string& file, long frames,
            const std::function<void(const std::string&)>& progress);
   void say(const std::string& line) const {
     if (progress_) progress_(line);
@@ -66,6 +67,8 @@ class Measurer {
   Report& report_;
   const std::function<void(const std::string&)>& progress_;
   NoveltyIndex index_;
+  ClipSet training_;
+  Generated held_out_;
 };
 
 // A trained run validated, then generating from the primes, measured.

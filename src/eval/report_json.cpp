@@ -55,6 +55,8 @@ json to_json(const MotionFigures& m) {
         {"over_time_mps", numbers(m.energy.over_time_mps)}}},
       {"jerk_mps3", number(m.jerk_mps3)},
       {"foot_skating", {{"fraction", number(m.feet.fraction)}, {"contact_fraction", number(m.feet.contact_fraction)}}},
+      {"grounding", to_json(m.grounding)},
+      {"classifier", m.classifier ? to_json(*m.classifier) : json(nullptr)},
       {"diversity", nullptr},
       {"novelty", nullptr},
       {"distribution", m.distribution ? to_json(*m.distribution) : json(nullptr)},
@@ -117,7 +119,8 @@ json to_json(const Reference& r) {
            {{"training_windows", r.novelty_windows},
             {"window_s", r.novelty.window_s},
             {"frame_step", r.novelty.frame_step}}},
-          {"distribution", r.distribution ? to_json(*r.distribution) : json(nullptr)}};
+          {"distribution", r.distribution ? to_json(*r.distribution) : json(nullptr)},
+          {"classifier", to_json(r.classifier)}};
 }
 
 }  // namespace

@@ -243,6 +243,41 @@ std::string sampling_flags(const Reader& r, const json& settings) {
   return flags.empty() ? "unbiased sampling" : fmt::format("{}", fmt::join(flags, " "));
 }
 
+// Issue 30's classifier two-sample test, where the report has it: accuracy on
+// all features (1) and each group (2-6), the model's and real's (the training
+// clips against the held-out windows), chance at 0.5 and the target at most 0.85.
+std::optional<Panel> classifier_panel(const Reader& r, const json& methods) {
+  static constexpr const char* kGroups[] = {"pose", "speed", "acceleration", "jerk", "root_path"};
+  const auto accuracies = [&](const char* key) {
+    std::vector<double> y;
+    if (!methods.contains(key) || !methods[key].contains("classifier") || !methods[key]["classifier"].is_object())
+      return y;
+    const std::string path = std::string("methods.") + key + ".classifier";
+    const json& c = methods[key]["classifier"];
+    y.push_back(r.number(c, path, "accuracy"));
+    for (const char* g : kGroups) y.push_back(r.number(r.member(c, path, "groups"), path + ".groups", g));
+    return y;
+  };
+  const std::vector<double> model = accuracies("model"), real = accuracies("real");
+  if (model.empty()) return std::nullopt;
+  Panel p;
+  p.title = "Classifier: generated vs real held-out 2-s windows";
+  p.x = {"1 all, 2 pose, 3 speed, 4 acceleration, 5 jerk, 6 root path", 0.5, 6.5};
+  p.x.integers = true;
+  p.y = {"accuracy (0.5: chance)", 0.4, 1.02};
+  p.bands.push_back({0.4, 0.85, kTarget});
+  p.legend.push_back({"target (all): at most 0.85", kTarget, false, false, true});
+  const std::vector<double> x = {1, 2, 3, 4, 5, 6};
+  p.lines.push_back({x, model, palette(0), 2.2, false, true});
+  p.legend.push_back({"model", palette(0), false, true});
+  if (!real.empty()) {
+    p.lines.push_back({x, real, kReal, 1.6, true, true});
+    p.legend.push_back({"real: training clips vs held-out", kReal, true, true});
+  }
+  p.note = model[0] <= 0.85 ? "met" : fmt::format("not met ({:.3f})", model[0]);
+  return p;
+}
+
 }  // namespace
 
 Figure quality_figure(const json& eval, const std::string& file) {
@@ -286,6 +321,7 @@ Figure quality_figure(const json& eval, const std::string& file) {
   for (const PanelSpec& spec : kPanels)
     f.panels.push_back(quality_panel(r, spec, series, checks,
                                      spec.measure == std::string("fid_k") ? real_fid_k : real_fid_g, minutes));
+  if (auto p = classifier_panel(r, methods)) f.panels.push_back(std::move(*p));
   return f;
 }
 

@@ -92,7 +92,7 @@ TEST(DuetEval, MethodsStandBesideRealCouplesMeasuredFromThePartnersStart) {
 // meet them all, and a partner that wanders off meets none of the distances.
 TEST(DuetEval, TheTargetsHoldThePartnerToRealCouples) {
   DuetReport r;
-  DuetMethod real{"real", 2, {}, {0.05, 0.8, 250, 0.08}};
+  DuetMethod real{"real", 2, {}, {0.05, 0.8, 250, 0.08, {}, std::nullopt}};
   real.couple = {100, 0.74, 0.47, 2.2, 0.31, 0.022, 0.14, 0.05};
   DuetMethod deaf = real;
   deaf.name = "leader zeroed (baseline 1)";

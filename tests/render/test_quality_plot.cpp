@@ -75,6 +75,31 @@ TEST(PlotQuality, APanelPerMeasureWithRealDanceAndTheTarget) {
   EXPECT_EQ(fid_k.lines.back().y, (std::vector<double>{40, 40})) << "real dance's FID as context";
 }
 
+TEST(PlotQuality, TheClassifierTestGetsAPanelWhereTheReportHasIt) {
+  json eval = small_eval();
+  const auto test = [](double all, double pose) {
+    return json{{"windows", 100}, {"accuracy", all},
+                {"groups", {{"pose", pose}, {"speed", 0.8}, {"acceleration", 0.9}, {"jerk", 0.95}, {"root_path", 0.6}}}};
+  };
+  eval["methods"]["model"]["classifier"] = test(0.97, 0.92);
+  eval["methods"]["real"]["classifier"] = test(0.70, 0.71);
+  const Figure f = quality_figure(eval, "eval.json");
+  ASSERT_EQ(f.panels.size(), 9u);
+  const Panel& p = f.panels[8];
+  ASSERT_EQ(p.lines.size(), 2u);
+  EXPECT_EQ(p.lines[0].y, (std::vector<double>{0.97, 0.92, 0.8, 0.9, 0.95, 0.6}));
+  EXPECT_DOUBLE_EQ(p.lines[1].y[0], 0.70);
+  EXPECT_EQ(p.bands.at(0).hi, 0.85);
+  EXPECT_NE(p.note.find("not met"), std::string::npos);
+  eval["methods"]["model"]["classifier"]["groups"].erase("jerk");
+  EXPECT_THROW(
+      try { quality_figure(eval, "eval.json"); } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("methods.model.classifier.groups.jerk"), std::string::npos) << e.what();
+        throw;
+      },
+      InputError);
+}
+
 TEST(PlotQuality, AMinuteThatDwarfsTheRestTurnsTheAxisLogarithmic) {
   json eval = small_eval();
   eval["methods"]["model"]["over_minutes"][1]["fid_k"] = 5000;  // 100x the other minutes' 51-53
