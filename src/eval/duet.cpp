@@ -79,11 +79,16 @@ struct Reference {
   std::vector<Clip> held_out, training;
 };
 
-SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref, bool real) {
+// Which followers: the real ones (held to the training takes' followers), danced ones (held to the real
+// ones), or the real ones shuffled across takes (no test: they are the real windows themselves).
+enum class Followers { Real, Danced, Shuffled };
+
+SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref, Followers kind) {
   const ClipSet set(followers);
   SoloFigures f{distance_deviation(set, ref.rigid.pairs, ref.rigid.length_m).mean_m, mean_joint_speed(set),
                 mean_jerk(set), foot_skating(set, ref.feet).fraction, grounding(set), std::nullopt};
-  f.classifier = real ? two_sample_test(ClipSet(ref.training), set) : two_sample_test(set, ClipSet(ref.held_out));
+  if (kind == Followers::Real) f.classifier = two_sample_test(ClipSet(ref.training), set);
+  if (kind == Followers::Danced) f.classifier = two_sample_test(set, ClipSet(ref.held_out));
   return f;
 }
 
@@ -108,7 +113,10 @@ DuetMethod measure(const std::string& name, const std::vector<std::pair<Clip, Cl
     stats.push_back(couple_stats(l, f, name));
     followers.push_back(f);
   }
-  return {name, couples.size(), pooled(stats), solo_figures(followers, ref, name == "real")};
+  const Followers kind = name == "real"                   ? Followers::Real
+                         : name.starts_with("shuffled") ? Followers::Shuffled
+                                                        : Followers::Danced;
+  return {name, couples.size(), pooled(stats), solo_figures(followers, ref, kind)};
 }
 
 // Each take's leader with K partners danced by `run`.

@@ -43,7 +43,7 @@ struct SoloFigures {
   // The classifier two-sample test (classifier.hpp): these followers against
   // the real held-out ones; for the real followers, the corpus's training
   // takes' followers against them (the level of other real dance). nullopt
-  // when too few windows.
+  // when too few windows, and for baseline 2 (its followers are the real ones).
   std::optional<TwoSampleTest> classifier;
 };
 

@@ -86,6 +86,18 @@ TEST(DuetEval, MethodsStandBesideRealCouplesMeasuredFromThePartnersStart) {
   EXPECT_EQ(j.at("methods").at("model").at("couples"), 4);
   EXPECT_TRUE(j.at("methods").at("real").at("follower").contains("jerk_mps3"));
   EXPECT_EQ(j.at("targets").size(), 10u);
+  // Issue 30: the hands' closest distance, the followers' grounding and classifier test (none for baseline 2,
+  // whose followers are the real ones).
+  for (const DuetMethod& m : r.methods) {
+    EXPECT_LE(m.couple.closest_joint_median, m.couple.hands_median + 1e-12) << m.name << ": hands are joints";
+    EXPECT_LE(m.couple.hands_p5, m.couple.hands_median) << m.name;
+    EXPECT_TRUE(std::isfinite(m.follower.ground.root_height_m)) << m.name;
+    EXPECT_EQ(m.follower.classifier.has_value(), !m.name.starts_with("shuffled")) << m.name;
+  }
+  EXPECT_TRUE(j.at("methods").at("model").at("hands_m").at("median").is_number());
+  EXPECT_TRUE(j.at("methods").at("model").at("follower").at("classifier").at("groups").at("jerk").is_number());
+  EXPECT_TRUE(j.at("methods").at("shuffled partners (baseline 2)").at("follower").at("classifier").is_null());
+  EXPECT_TRUE(j.at("methods").at("real").at("follower").at("grounding").at("knee_angle_deg").is_number());
 }
 
 // Each target holds the model against the real couples' figure: real couples

@@ -342,7 +342,21 @@ TEST_F(EvalTest, CliPrintsTheTableAndWritesTheJson) {
       EXPECT_TRUE(m["distribution"][field].is_number()) << key << ".distribution." << field;
     EXPECT_EQ(m["bone_deviation"]["over_time_cm"].size(), std::string(key) == "real" ? 1u : 2u)
         << key << ": 20 s in windows of 10 s (the held-out clips are shorter)";
+    // Issue 30: grounding, and the classifier test against the real held-out windows (real: training against them).
+    for (const char* field : {"on_floor_fraction", "root_height_m", "knee_angle_deg"})
+      EXPECT_TRUE(m["grounding"][field].is_number()) << key << ".grounding." << field;
+    ASSERT_TRUE(m["classifier"].is_object()) << key;
+    EXPECT_GE(m["classifier"]["accuracy"].get<double>(), 0.0) << key;
+    EXPECT_LE(m["classifier"]["accuracy"].get<double>(), 1.0) << key;
+    for (const char* g : {"pose", "speed", "acceleration", "jerk", "root_path"})
+      EXPECT_TRUE(m["classifier"]["groups"][g].is_number()) << key << ".classifier.groups." << g;
+    EXPECT_EQ(m["classifier"]["windows"], std::min(m["classifier"]["windows_a"], m["classifier"]["windows_b"])) << key;
   }
+  EXPECT_GT(j["methods"]["constant_velocity"]["classifier"]["accuracy"].get<double>(), 0.9) << "told at once";
+  EXPECT_EQ(j["reference"]["classifier"]["folds"], 5);
+  for (const char* part : {"realism (MDN model", "classifier accuracy, all features", "foot on its floor",
+                           "root above its floor", "knee angle"})
+    EXPECT_TRUE(contains(r.output, part)) << part;
   EXPECT_TRUE(j["methods"]["model"]["validation"]["nll_per_frame"].is_number());
   EXPECT_TRUE(j["methods"]["constant_velocity"]["validation"]["nll_per_frame"].is_null());
   EXPECT_TRUE(j["methods"]["real"]["validation"].is_null());
