@@ -298,7 +298,8 @@ void print_duet(const eval::DuetReport& r) {
   row("closest joints median (m)", [](M m) { return m.couple.closest_joint_median; }, 2);
   row("hands: closest median (m)", [](M m) { return m.couple.hands_median; }, 2);
   row("hands: closest 5th pct (m)", [](M m) { return m.couple.hands_p5; }, 2);
-  row("hands meet, < 10 cm (% of frames)", [](M m) { return 100 * m.couple.hands_meet_fraction; }, 1);
+  const std::string meet = fmt::format("hands meet, < {:g} cm (% of frames)", 100 * eval::kHandsMeet);
+  row(meet.c_str(), [](M m) { return 100 * m.couple.hands_meet_fraction; }, 1);
   row("follower: rigid stretch (cm)", [](M m) { return 100 * m.follower.stretch_m; }, 1);
   row("follower: joint speed (m/s)", [](M m) { return m.follower.speed_mps; }, 2);
   row("follower: jerk (m/s^3)", [](M m) { return m.follower.jerk_mps3; }, 0);

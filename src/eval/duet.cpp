@@ -250,6 +250,7 @@ json to_json(const DuetReport& r) {
   settings.update(generate::to_json(r.settings.generation));  // variations, seed, sampling, ... (settings.hpp)
   settings.erase("frames");  // each take's leader's, not a setting
   settings.erase("include_prime");
+  settings["classifier"] = to_json(ClassifierOptions{});  // how the followers' two-sample tests ran
   // The checkpoint read, not the one asked for: "latest" where a run without a best fell back to it.
   return {{"format", "chor.duet-eval"}, {"version", 1},          {"model", r.model},       {"checkpoint", r.checkpoint},
           {"corpus", r.corpus},         {"baseline", r.baseline}, {"settings", settings}, {"takes", r.takes},

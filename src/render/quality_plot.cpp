@@ -262,7 +262,7 @@ std::optional<Panel> classifier_panel(const Reader& r, const json& methods) {
   if (model.empty()) return std::nullopt;
   Panel p;
   p.title = "Classifier: generated vs real held-out 2-s windows";
-  p.x = {"1 all, 2 pose, 3 speed, 4 acceleration, 5 jerk, 6 root path", 0.5, 6.5};
+  p.x = {"1 all 2 pose 3 speed 4 accel 5 jerk 6 root", 0.5, 6.5};
   p.x.integers = true;
   p.y = {"accuracy (0.5: chance)", 0.4, 1.02};
   p.bands.push_back({0.4, 0.85, kTarget});
