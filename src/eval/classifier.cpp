@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 #include <utility>
 
 #include "motion/coordinates.hpp"
@@ -255,6 +256,7 @@ double cross_validated_accuracy(const std::vector<double>& x, std::size_t dims, 
   for (int label = 0; label < 2; ++label) {
     const auto count = static_cast<std::size_t>(std::count(y.begin(), y.end(), label));
     std::size_t seen = 0;
+    if (count == 0) throw std::invalid_argument("cross_validated_accuracy: needs rows of both labels");
     for (std::size_t i = 0; i < y.size(); ++i)
       if (y[i] == label) fold[i] = static_cast<int>(seen++ * static_cast<std::size_t>(o.folds) / count);
   }

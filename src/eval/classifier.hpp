@@ -66,7 +66,8 @@ ClassifierWindows classifier_windows(const ClipSet& clips, const ClassifierOptio
 // k-fold cross-validated accuracy of logistic regression on rows x (n, d),
 // labels y (0 or 1), the folds stratified and shuffled with the seed; only
 // `columns` of x are read. Standardized with each training fold's mean and
-// std (a column constant in it is left out).
+// std (a column constant in it is left out). std::invalid_argument without
+// rows of both labels.
 double cross_validated_accuracy(const std::vector<double>& x, std::size_t dims, const std::vector<int>& y,
                                 const std::vector<std::size_t>& columns, const ClassifierOptions& options = {});
 

@@ -97,6 +97,7 @@ TEST(Classifier, SeparableRowsAreLearnedAndNoiseIsNot) {
   }
   EXPECT_DOUBLE_EQ(cross_validated_accuracy(x, 2, y, {0}), 1.0);
   EXPECT_NEAR(cross_validated_accuracy(x, 2, y, {1}), 0.5, 0.2);
+  EXPECT_THROW(cross_validated_accuracy({1, 2, 3, 4, 5}, 1, {1, 1, 1, 1, 1}, {0}), std::invalid_argument);
 }
 
 }  // namespace
