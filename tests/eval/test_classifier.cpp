@@ -62,12 +62,14 @@ TEST(Classifier, LiftedTenCentimetresOnlyTheRootPathSeesIt) {
 }
 
 TEST(Classifier, ConstantVelocityIsToldFromDanceAtOnce) {
-  const Clip dance = salsa("01");
-  const std::vector<Clip> real = {dance};
-  const std::vector<Clip> drift = {constant_velocity_continuation(slice_frames(dance, 0, 60), dance.frames())};
+  std::vector<Clip> real, drift;
+  for (const char* take : {"01", "02", "03"}) {
+    real.push_back(salsa(take));
+    drift.push_back(constant_velocity_continuation(slice_frames(real.back(), 0, 60), real.back().frames()));
+  }
   const auto t = two_sample_test(real, drift);
   ASSERT_TRUE(t);
-  EXPECT_GT(t->accuracy, 0.97);
+  EXPECT_GT(t->accuracy, 0.98);  // 1.000 on these three takes
   EXPECT_GT(group(*t, FeatureGroup::Acceleration), 0.95);
   EXPECT_GT(group(*t, FeatureGroup::Jerk), 0.95);
 }
