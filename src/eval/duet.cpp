@@ -175,7 +175,7 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
   Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton)), {}, {}};
   const std::size_t start = takes[0].start.frames();
   for (const Clip& f : followers) ref.held_out.push_back(slice_frames(f, start, f.frames()));
-  ref.training = training_followers(corpus, m.leader, settings);
+  ref.training = training_followers(corpus, m.partner->leader, settings);
   r.methods.push_back(measure("real", real, start, ref));
   r.methods.push_back(measure("model", danced(m, takes, settings), start, ref));
   if (zeroed)
