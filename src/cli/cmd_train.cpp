@@ -13,6 +13,7 @@
 #include "common/errors.hpp"
 #include "motion/corpus.hpp"
 #include "motion/clip_store.hpp"
+#include "model/model.hpp"
 #include "model/partner_encoding.hpp"
 #include "train/collective.hpp"
 #include "train/job.hpp"
@@ -131,6 +132,7 @@ void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConf
     config.model.input = FrameCodec(config.coords, corpus.skeleton, a.corpus).width();
     return;
   }
+  if (config.coords == Coordinates::Rotations) throw ParameterError(model::kRotationsPartner);
   const model::PartnerRoles& roles = config.partner.emplace(
       model::PartnerRoles{.leader = a.leader == "b" ? 1 : 0, .leader_zeroed = a.leader_input == "zeroed",
                           .root_from_leader = a.follower_root == "leader",

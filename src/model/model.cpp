@@ -46,6 +46,7 @@ std::vector<bool> stiff_joints_of(const json& config, const Skeleton& skeleton, 
 void partner_of_config(const json& config, const std::string& file, Model& m) {
   const std::optional<PartnerRoles> roles = partner_roles_from_json(json_field<json>(config, "train", file), file);
   if (roles) {
+    if (m.coords == Coordinates::Rotations) throw InputError(file, 0, "train.coordinates", kRotationsPartner);
     PartnerModel& p = m.partner.emplace(PartnerModel{*roles});
     p.velocity_from_leader = roles->velocity_from_leader && !roles->leader_zeroed;  // baseline 1 hears nothing
     if (config.contains("partner_reach_m")) {

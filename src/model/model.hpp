@@ -41,6 +41,13 @@ struct Model {
   std::optional<PartnerModel> partner;
 };
 
+// A partner's pulls (partner_encoding.hpp) move its root's velocity over the
+// floor in world axes, as world and root-relative frames hold it; a rotation
+// frame holds it in the dancer's own heading, so no partner model has one.
+inline constexpr const char* kRotationsPartner =
+    "--coords rotations: a partner model's root is pulled towards its leader in world axes, which a rotation frame "
+    "does not hold (its root moves in the dancer's heading); train it with --coords root-relative or world";
+
 // `checkpoint` is "best" or "latest" (ParameterError naming --checkpoint
 // otherwise). Throws InputError naming the file and field when the run is unreadable.
 Model load_run(const std::filesystem::path& run, const std::string& checkpoint = "best");

@@ -87,6 +87,29 @@ TEST(CliDuet, APartnersReachIsItsModelsUnlessGiven) {
   EXPECT_TRUE(contains(bad.output, "--reach: -1 m is not between 0 and 100")) << bad.output;
 }
 
+// A partner's pulls move its root in world axes, which a rotation frame does not hold: no rotations partner is
+// trained, and a config.json that says it is one is refused (it failed once the reach pull fired).
+TEST(CliDuet, NoPartnerModelHasRotationFrames) {
+  test::TempDir tmp;
+  const fs::path corpus = tmp.path / "couples";
+  const auto i = run_chor("import --couples " + salsa("02.bvh") + " " + salsa("17.bvh") +
+                          " --fps-in 60 --val-fraction 0 -q -o " + corpus.string());
+  ASSERT_EQ(i.exit_code, 0) << i.output;
+  const auto t = run_chor("train " + corpus.string() + " -o " + (tmp.path / "rotations").string() +
+                          " --partner --coords rotations --steps 1 -q");
+  EXPECT_EQ(t.exit_code, 2) << t.output;
+  EXPECT_TRUE(contains(t.output, "--coords rotations: a partner model's root")) << t.output;
+  const fs::path run = tmp.path / "edited";
+  fs::copy(partner_run(), run, fs::copy_options::recursive);
+  nlohmann::json config = nlohmann::json::parse(std::ifstream(run / "config.json"));
+  config["train"]["coordinates"] = "rotations";
+  std::ofstream(run / "config.json") << config.dump();
+  const auto g = run_chor("generate --model " + run.string() + " --partner-of " + salsa("03.bvh") + ":0-120 --fps-in 60 -o " +
+                          (tmp.path / "out").string());
+  EXPECT_EQ(g.exit_code, 1) << g.output;
+  EXPECT_TRUE(contains(g.output, "config.json: train.coordinates: --coords rotations")) << g.output;
+}
+
 // A model of both bodies: trained on the couples without --partner, it continues a couple given as two recordings.
 TEST(CliDuet, AModelOfBothDancersContinuesACouple) {
   test::TempDir tmp;
