@@ -1,5 +1,6 @@
 #include "motion/bvh.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -225,15 +226,22 @@ void parse_motion(Tokenizer& tok, const std::string& text, BvhFile& bvh) {
     tok.fail("Frames", fmt::format("the header says {} frames, the file has {} (truncated?)", bvh.frames, frame));
 }
 
+bool has_position_channel(const BvhJoint& j) {
+  return std::any_of(j.channels.begin(), j.channels.end(), [](BvhChannel c) { return c <= BvhChannel::Zposition; });
+}
+
 // A joint's local transform from its channel values: rotations compose in the
-// order the file lists them (R = R1 R2 R3); position channels add to the offset.
+// order the file lists them (R = R1 R2 R3). A joint with position channels is
+// where they put it, and its OFFSET is its rest pose only (an axis without a
+// channel is 0), as Blender's importer reads it: Mixamo's root has the hip
+// height in both, and adding them floated its dancers a hip height up.
 void local_transform(const BvhJoint& j, const double* values, Vec3& translation, Mat3& rotation) {
-  translation = j.offset;
+  translation = has_position_channel(j) ? Vec3{0, 0, 0} : j.offset;
   rotation = kIdentity3;
   for (std::size_t k = 0; k < j.channels.size(); ++k) {
     const BvhChannel c = j.channels[k];
     const double v = values[j.first_channel + k];
-    if (c <= BvhChannel::Zposition) translation[static_cast<int>(c)] += v;
+    if (c <= BvhChannel::Zposition) translation[static_cast<int>(c)] = v;
     else rotation = multiply(rotation, axis_rotation(static_cast<int>(c) - static_cast<int>(BvhChannel::Xrotation),
                                                        v * std::numbers::pi / 180.0));
   }

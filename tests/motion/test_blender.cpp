@@ -2,7 +2,8 @@
 // generate wrote, imported by Blender's BVH importer, and the FBX that
 // scripts/bvh-to-fbx.sh makes of it through Blender's FBX exporter, imported
 // back by Blender's FBX importer, put every joint of every frame where
-// read_bvh does, within 1 mm. Blender runs headless (tests/blender/
+// read_bvh does, within 1 mm; so does a BVH as Mixamo exports it (a root
+// OFFSET beside position channels). Blender runs headless (tests/blender/
 // joint_positions.py dumps its bones' world positions). Without Blender these
 // tests skip, saying so; CI sets CHOR_REQUIRE_BLENDER=1, which fails them instead.
 #include <algorithm>
@@ -16,6 +17,7 @@
 
 #include "common/atomic_file.hpp"
 #include "motion/bvh.hpp"
+#include "exporter_bvh.hpp"
 #include "test_util.hpp"
 #include "tiny_run.hpp"
 
@@ -137,6 +139,25 @@ TEST_F(Blender, FbxFromBvhToFbxHasChorsJointPositions) {
   EXPECT_EQ(dump["first_frame"], 1);
   const double worst = max_difference(bvh, dump, EndSites::LeafBoneHead);
   std::cout << fmt::format("bvh-to-fbx.sh, FBX import vs chor: largest joint difference {:.4f} mm\n", worst * 1000);
+}
+
+// Issue 29: a root with an OFFSET and position channels that both hold the
+// hip height (a Mixamo export), and a joint with a Yposition channel alone.
+// Blender's importer takes the channels as the joint's position and the
+// OFFSET as its rest pose only; chor's reader puts every joint where it does.
+TEST_F(Blender, ReadsARootsOffsetAndPositionChannelsAsBlendersImporterDoes) {
+  const fs::path file = tmp->file("mixamo.bvh", test::exporter_bvh({.root_offset_y = 99.79,
+                                                                      .channel_y = 87,
+                                                                      .frames = 30,
+                                                                      .partial_position_channels = true}));
+  const json dump = blender_positions(blender, file, tmp->path / "mixamo.json");
+  ASSERT_TRUE(dump.contains("heads"));
+  const double worst = max_difference(file, dump, EndSites::ParentTail);
+  const Clip chor = read_bvh(file, {.metres_per_unit = kMetresPerUnit});
+  EXPECT_NEAR(chor.frame(0)[1], 0.87, 0.001) << "the root where its channels put it, not 0.87 + 0.9979";
+  std::cout << fmt::format("Blender's BVH import vs chor, a root OFFSET with position channels: largest joint "
+                           "difference {:.4f} mm over {} joints x {} frames\n",
+                           worst * 1000, chor.joints(), chor.frames());
 }
 
 TEST_F(Blender, BvhToFbxReportsBlendersFailureAndLeavesNoFile) {

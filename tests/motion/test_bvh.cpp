@@ -94,26 +94,43 @@ Frame Time: 0.1
   expect_near3(position(c, 0, 1), {1, 0, 0});
 }
 
-TEST(Bvh, PositionChannelsOnAChildJointAddToItsOffset) {
+// As Blender's importer (io_anim_bvh) reads them: a joint with position
+// channels is where they put it in its parent's frame, its OFFSET only its
+// rest pose; an axis without a channel is 0 (issue 29: Mixamo's root has its
+// hip height in both, and adding them floated the dancer a hip height up).
+TEST(Bvh, PositionChannelsReplaceTheOffsetAsBlendersImporterReadsThem) {
   const std::string text = R"(HIERARCHY
 ROOT a
 {
-  OFFSET 1 0 0
-  CHANNELS 1 Yrotation
+  OFFSET 1 90 0
+  CHANNELS 4 Xposition Yposition Zposition Yrotation
   JOINT b
   {
     OFFSET 0 2 0
     CHANNELS 4 Xrotation Yposition Xposition Zposition
+    JOINT c
+    {
+      OFFSET 7 8 9
+      CHANNELS 1 Yposition
+    }
+  }
+  JOINT d
+  {
+    OFFSET 0 -10 0
+    CHANNELS 1 Xrotation
   }
 }
 MOTION
 Frames: 1
 Frame Time: 0.1
-0 0 3 4 5
+2 88 -1 0 0 3 4 5 6 0
 )";
   const Clip c = bvh_to_clip(parse_bvh(text, "pos.bvh"), {.metres_per_unit = 1}, "pos.bvh");
-  expect_near3(position(c, 0, 0), {1, 0, 0});
-  expect_near3(position(c, 0, 1), {1 + 4, 2 + 3, 5});
+  expect_near3(position(c, 0, 0), {2, 88, -1});              // the channels, not 1 + 2, 90 + 88
+  expect_near3(position(c, 0, 1), {2 + 4, 88 + 3, -1 + 5});  // the channels, not the offset (0, 2, 0) + them
+  expect_near3(position(c, 0, 2), {6, 91 + 6, 4});           // Yposition alone: X and Z are 0, not 7 and 9
+  expect_near3(position(c, 0, 3), {2, 78, -1});              // no position channels: the offset
+  EXPECT_NEAR(c.skeleton.rest_offsets[0][1], 90, 1e-12) << "the OFFSET stays the rest pose";
 }
 
 TEST(Bvh, CrlfAndLfGiveTheSameClipAndLineNumbers) {
