@@ -10,6 +10,7 @@ add_library(chor_motion OBJECT
   motion/skeleton.cpp
   motion/bones.cpp
   motion/foot_plant.cpp
+  motion/floor.cpp
   motion/pose.cpp
   motion/coordinates.cpp
   motion/clip.cpp

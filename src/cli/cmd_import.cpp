@@ -1,4 +1,5 @@
 // chor import: recordings -> clips on one skeleton and rate -> a corpus on disk.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -13,6 +14,7 @@
 #include "motion/corpus.hpp"
 #include "motion/bvh.hpp"
 #include "motion/couple_import.hpp"
+#include "motion/floor.hpp"
 #include "motion/import.hpp"
 
 namespace chor::cli {
@@ -35,6 +37,7 @@ struct ImportArgs {
   bool force = false;
   bool quiet = false;
   bool show_map = false;
+  bool keep_height = false;  // the files' own heights, not stood on the floor
   bool couples = false;  // pairs of files, each a dancer, as couple clips
   int couple_offset = kDefaultCoupleOffset;
   std::string pair_map;
@@ -62,6 +65,7 @@ ImportOptions to_options(const ImportArgs& a) {
   o.skeleton = parse_skeleton_mode(a.skeleton);
   if (!a.joint_map.empty()) o.joint_map = load_joint_map(a.joint_map);
   o.metres_per_unit = chor::metres_per_unit(a.units);
+  o.keep_height = a.keep_height;
   if (a.inputs.empty() && a.pair_map.empty())
     throw ParameterError("no inputs: give the files or folders to import (or, with --couples, a --pair-map)");
   if (a.couples && a.split == "chunks")
@@ -84,6 +88,15 @@ std::vector<fs::path> found_files(const ImportArgs& a) {
   const std::vector<fs::path> files = collect_motion_files(std::vector<fs::path>(a.inputs.begin(), a.inputs.end()));
   if (files.empty()) throw ParameterError("no motion files (.bvh, .csv, chor clip .json) found in the inputs");
   return files;
+}
+
+// The table's note of how far a recording was moved onto the floor (floor.hpp):
+// none under kFloorReportM, or with --keep-height, or for a chor clip.
+std::string floor_note(const Clip& c, const fs::path& file, const ImportOptions& options) {
+  if (options.keep_height || is_chor_clip_file(file)) return "";
+  if (!c.source.floor_shift_m) return ", no foot joints: heights kept as in the file";
+  const double shift = *c.source.floor_shift_m;
+  return std::abs(shift) > kFloorReportM ? fmt::format(", stood on the floor: y {:+.3f} m", shift) : "";
 }
 
 // ---------------------------------------------------------------- couples
@@ -142,8 +155,9 @@ std::vector<Clip> import_couples(const ImportArgs& a, const ImportOptions& optio
                                 : fmt::format(", {} and {} frames cut to their overlap", report.frames[0],
                                               report.frames[1]);
     if (!a.quiet)
-      fmt::print(stderr, "  {:<40} {:>6} frames at {:g} fps (from {:g} fps): {} + {}{}\n", c.name, c.frames(), c.fps,
-                 c.source.fps, pair.a.filename().string(), pair.b.filename().string(), cut);
+      fmt::print(stderr, "  {:<40} {:>6} frames at {:g} fps (from {:g} fps): {} + {}{}{}\n", c.name, c.frames(), c.fps,
+                 c.source.fps, pair.a.filename().string(), pair.b.filename().string(), cut,
+                 floor_note(c, pair.a, options));
     if (c.frames() < 2) {
       fmt::print(stderr, "  skipping {}: fewer than 2 frames\n", c.name);
       continue;
@@ -165,8 +179,8 @@ std::vector<Clip> import_files(const ImportArgs& a, const ImportOptions& options
     report_map(map, a, maps_shown);
     c.name = clip_name(f, a.inputs);
     if (!a.quiet)
-      fmt::print(stderr, "  {:<40} {:>6} frames at {:g} fps (from {:g} fps)\n", c.name, c.frames(), c.fps,
-                 c.source.fps);
+      fmt::print(stderr, "  {:<40} {:>6} frames at {:g} fps (from {:g} fps){}\n", c.name, c.frames(), c.fps,
+                 c.source.fps, floor_note(c, f, options));
     if (c.frames() < 2) {
       fmt::print(stderr, "  skipping {}: fewer than 2 frames\n", c.name);
       continue;
@@ -208,6 +222,9 @@ void add_import_command(CLI::App& app) {
                   "(default: the naming convention the joints fit)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--units", args->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_flag("--keep-height", args->keep_height,
+                "Keep the files' own heights (by default each recording is moved up or down so that its floor, the "
+                "5th percentile of its lowest foot joint's height, is at y = 0; a couple's by one amount)");
   cmd->add_option("--val-fraction", args->val_fraction, "Share of frames held out for validation")->capture_default_str();
   cmd->add_option("--split", args->split, "auto, clips (whole clips) or chunks (the end of every clip)")
       ->capture_default_str()

@@ -21,6 +21,7 @@ struct InfoArgs {
   std::string file;
   std::vector<std::string> fps_in;
   std::string units = "cm";
+  bool keep_height = false;
 };
 
 BoundingBox merge(BoundingBox a, const BoundingBox& b) {
@@ -48,6 +49,7 @@ void info_clip(const InfoArgs& a) {
   ImportOptions options;
   for (const std::string& f : a.fps_in) options.fps_in.push_back(parse_fps_override(f));
   options.metres_per_unit = chor::metres_per_unit(a.units);
+  options.keep_height = a.keep_height;
   const Clip clip = read_motion_file(a.file, options);
   fmt::print("file         {}\n", a.file);
   fmt::print("format       {}\n", clip.source.format);
@@ -62,6 +64,11 @@ void info_clip(const InfoArgs& a) {
     for (std::uint8_t c : clip.confidence) ++counts[std::min<std::uint8_t>(c, 2)];
     fmt::print("tracking     {} tracked, {} inferred, {} not tracked (joint-frames)\n", counts[2], counts[1], counts[0]);
   }
+  if (clip.source.floor_shift_m)
+    fmt::print("floor        moved {:+.3f} m onto y = 0 (--keep-height: the file's own heights)\n",
+               *clip.source.floor_shift_m);
+  else if (!a.keep_height && !is_chor_clip_file(a.file))
+    fmt::print("floor        not found (no foot joints): heights as in the file\n");
   print_bounding_box(bounding_box(clip));
   print_skeleton(clip.skeleton);
 }
@@ -74,6 +81,9 @@ void add_info_command(CLI::App& app) {
   cmd->add_option("file", args->file, "A .bvh, Kinect .csv, chor clip (.json/.npy) or corpus folder")->required();
   cmd->add_option("--fps-in", args->fps_in, "Override a BVH or Kinect CSV file's frame rate (N or PATTERN=N); a chor clip keeps its own");
   cmd->add_option("--units", args->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_flag("--keep-height", args->keep_height,
+                "The file's own heights (by default a BVH or Kinect CSV recording stands on the floor, as chor import "
+                "puts it)");
   cmd->callback([args] {
     if (is_corpus(args->file)) info_corpus(args->file);
     else info_clip(*args);

@@ -28,7 +28,7 @@ struct Common {
   std::string output, size, title;
   std::vector<std::string> fps_in;
   std::string units = "cm";
-  bool quiet = false;
+  bool quiet = false, keep_height = false;
 };
 
 void add_common(CLI::App* cmd, Common& c, bool reads_motion) {
@@ -40,6 +40,8 @@ void add_common(CLI::App* cmd, Common& c, bool reads_motion) {
   cmd->add_option("--fps-in", c.fps_in, "A BVH or Kinect CSV recording's frame rate (N or PATTERN=N), as chor import "
                   "(CMU salsa: 60); a chor clip keeps its own");
   cmd->add_option("--units", c.units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_flag("--keep-height", c.keep_height,
+                "A BVH or Kinect CSV recording's own heights (by default it stands on the floor, as chor import puts it)");
 }
 
 // "1200x800" into the figure; ParameterError naming --size.
@@ -61,7 +63,7 @@ void finish(const Common& c, render::Figure f) {
   fmt::print("wrote {} ({}x{})\n", c.output, f.width, f.height);
 }
 
-ImportOptions motion_options(const Common& c) { return generate::import_options({{}, {}, c.fps_in, c.units, {}}); }
+ImportOptions motion_options(const Common& c) { return generate::import_options({{}, {}, c.fps_in, c.units, {}, c.keep_height}); }
 
 Clip read_clip(const Common& c, const std::string& file) {
   if (!fs::exists(file)) throw InputError(file, 0, "", "no such file");

@@ -35,7 +35,7 @@ struct RenderArgs {
   std::string units = "cm";
   double yaw = 30, elevation = 15, trail_seconds = 1, start = 0;
   std::optional<double> end;  // none: to the end of the longest input
-  bool orthographic = false, world_yaw = false, trails = false, quiet = false;
+  bool orthographic = false, world_yaw = false, trails = false, quiet = false, keep_height = false;
   int sheet = 12;
   std::string camera = "auto";
   bool follow = false;
@@ -79,7 +79,7 @@ render::Scene read_scene(const RenderArgs& a) {
     inputs.push_back({spec.file, spec.range});
   }
   std::vector<std::string> notes;
-  render::Scene scene = render::load_scene(inputs, generate::import_options({{}, {}, a.fps_in, a.units, {}}), notes);
+  render::Scene scene = render::load_scene(inputs, generate::import_options({{}, {}, a.fps_in, a.units, {}, a.keep_height}), notes);
   const auto begin = static_cast<std::size_t>(std::llround(a.start * scene.fps));
   const std::size_t end = a.end ? static_cast<std::size_t>(std::llround(*a.end * scene.fps)) : scene.frames();
   if (begin > 0 || end < scene.frames()) render::cut_scene(scene, begin, std::max(end, begin + 1));
@@ -164,6 +164,8 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--fps-in", a->fps_in, "A BVH or Kinect CSV file's frame rate (N or PATTERN=N), as chor import; a chor clip keeps "
                   "its own");
   cmd->add_option("--units", a->units, "BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_flag("--keep-height", a->keep_height,
+                "BVH and Kinect CSV files' own heights (by default each stands on the floor, as chor import puts it)");
   cmd->add_flag("-q,--quiet", a->quiet, "No scene and note lines on stderr");
   cmd->callback([a] { run_render(*a); });
 }

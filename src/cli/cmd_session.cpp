@@ -35,6 +35,7 @@ constexpr int kDoesNotReproduce = 5;
 struct PhraseArgs {
   std::string phrase, units = "cm", joint_map;
   std::vector<std::string> fps_in;
+  bool keep_height = false;
 };
 
 void add_phrase_options(CLI::App* cmd, PhraseArgs& a) {
@@ -45,12 +46,15 @@ void add_phrase_options(CLI::App* cmd, PhraseArgs& a) {
                   "clip keeps its own");
   cmd->add_option("--units", a.units, "The phrase's BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--joint-map", a.joint_map, "JSON map onto Kinect25 for a BVH phrase, as chor import");
+  cmd->add_flag("--keep-height", a.keep_height,
+                "The phrase file's own heights (by default a BVH or Kinect CSV phrase stands on the floor, as chor "
+                "import puts it)");
 }
 
 generate::PhraseSource phrase_source(const PhraseArgs& a) {
   if (a.phrase.empty()) throw ParameterError("--phrase: give the artist's phrase, FILE[:START-END]");
   const PrimeSpec spec = parse_prime(a.phrase, "--phrase");
-  return {spec.file, spec.range, a.fps_in, a.units, a.joint_map};
+  return {spec.file, spec.range, a.fps_in, a.units, a.joint_map, a.keep_height};
 }
 
 CLI::App* add_verb(CLI::App* session, const char* name, const char* what, std::string& dir) {

@@ -86,6 +86,7 @@ ImportOptions import_options(const PhraseSource& phrase) {
   for (const std::string& f : phrase.fps_in) o.fps_in.push_back(parse_fps_override(f));
   if (!phrase.joint_map.empty()) o.joint_map = load_joint_map(phrase.joint_map);
   o.metres_per_unit = chor::metres_per_unit(phrase.units);
+  o.keep_height = phrase.keep_height;
   return o;
 }
 

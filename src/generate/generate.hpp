@@ -49,6 +49,7 @@ struct PhraseSource {
   std::vector<std::string> fps_in;  // as chor import's --fps-in: N or PATTERN=N
   std::string units = "cm";         // BVH length unit
   std::filesystem::path joint_map;  // empty: the naming convention the joints fit
+  bool keep_height = false;         // --keep-height: the file's own heights, not stood on the floor
 };
 // ParameterError for a bad rate or unit, InputError for an unreadable joint map.
 ImportOptions import_options(const PhraseSource& phrase);

@@ -34,7 +34,8 @@ json phrase_to_json(const PhraseSource& p) {
           {"import",
            {{"fps_in", p.fps_in},
             {"units", p.units},
-            {"joint_map", p.joint_map.empty() ? json(nullptr) : json(p.joint_map.string())}}}};
+            {"joint_map", p.joint_map.empty() ? json(nullptr) : json(p.joint_map.string())},
+            {"keep_height", p.keep_height}}}};
 }
 
 json generation_to_json(const GenerationRecord& g) {
@@ -92,6 +93,8 @@ PhraseSource read_phrase(const ManifestReader& r, const json& j, const std::stri
   p.units = r.get<std::string>(import, at, "units");
   if (import.contains("joint_map") && !import["joint_map"].is_null())
     p.joint_map = r.get<std::string>(import, at, "joint_map");
+  // Sessions from before recordings stood on the floor (issue 29) read their phrases at the files' heights.
+  p.keep_height = import.contains("keep_height") ? r.get<bool>(import, at, "keep_height") : true;
   try {  // the options must still mean something (the joint map is read only to replay)
     for (const std::string& f : p.fps_in) parse_fps_override(f);
     metres_per_unit(p.units);

@@ -2,6 +2,7 @@
 // Positions are metres, Y up, right-handed, stored frames x joints x 3.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,9 @@ struct ClipSource {
   double fps = 0;           // the rate it was read at (the file's, or the user's override)
   double declared_fps = 0;  // the rate the file itself states (0 if it states none)
   std::string partner_path{};  // a couple's (couple_import.hpp): dancer B's file; path is A's. Else empty
+  // How far it was moved up to stand on the floor as it was read (floor.hpp): none where it was not
+  // (--keep-height, a chor clip, a dancer without foot joints).
+  std::optional<double> floor_shift_m{};
 };
 
 struct Clip {

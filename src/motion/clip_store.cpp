@@ -37,6 +37,7 @@ Skeleton skeleton_from_json(const json& j, const std::string& file) {
 json source_to_json(const ClipSource& s) {
   json j = {{"path", s.path}, {"format", s.format}, {"fps", s.fps}, {"declared_fps", s.declared_fps}};
   if (!s.partner_path.empty()) j["partner"] = s.partner_path;  // only a couple's source has one
+  if (s.floor_shift_m) j["floor_shift_m"] = *s.floor_shift_m;   // only a recording stood on the floor
   return j;
 }
 
@@ -45,6 +46,7 @@ ClipSource source_from_json(const json& j, const std::string& file) {
   ClipSource s{json_field<std::string>(j, "path", file), json_field<std::string>(j, "format", file),
                json_field<double>(j, "fps", file), j.value("declared_fps", 0.0)};
   if (j.contains("partner")) s.partner_path = json_value<std::string>(j["partner"], file, "source.partner");
+  if (j.contains("floor_shift_m")) s.floor_shift_m = json_value<double>(j["floor_shift_m"], file, "source.floor_shift_m");
   return s;
 }
 

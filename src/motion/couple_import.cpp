@@ -14,6 +14,7 @@
 #include "common/json_field.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_clip.hpp"
+#include "motion/floor.hpp"
 
 namespace chor {
 
@@ -179,8 +180,13 @@ Clip import_couple(const CouplePaths& files, const ImportOptions& options, const
                    CoupleReport* report) {
   CoupleReport local;
   CoupleReport& r = report ? *report : local;
-  Clip a = import_clip(files.a, options, &r.maps[0]);
-  Clip b = import_clip(files.b, options, &r.maps[1]);
+  // Read at their own heights, then stood on one floor: the partners of a take share it.
+  ImportOptions own_heights = options;
+  own_heights.keep_height = true;
+  Clip a = read_motion_file(files.a, own_heights), b = read_motion_file(files.b, own_heights);
+  if (!options.keep_height && !is_chor_clip_file(files.a) && !is_chor_clip_file(files.b)) stand_on_floor({&a, &b});
+  a = import_read_clip(std::move(a), files.a, options, &r.maps[0]);
+  b = import_read_clip(std::move(b), files.b, options, &r.maps[1]);
   r.frames = {a.frames(), b.frames()};
   return couple_of(std::move(a), std::move(b), files.a, files.b, name);
 }

@@ -9,6 +9,7 @@
 #include "common/errors.hpp"
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/floor.hpp"
 #include "motion/kinect_csv.hpp"
 #include "motion/resample.hpp"
 
@@ -102,6 +103,7 @@ Clip read_motion_file(const fs::path& file, const ImportOptions& options) {
     throw InputError(file.string(), 0, "", "unknown file type (expected .bvh, .csv, or a chor clip .json/.npy)");
   }
   check_finite(clip, file.string());
+  if (!options.keep_height && !is_chor_clip_file(file)) stand_on_floor(clip);
   return clip;
 }
 
@@ -111,7 +113,10 @@ MapChoice kinect25_map_of(const Clip& clip, const ImportOptions& options) {
 }
 
 Clip import_clip(const fs::path& file, const ImportOptions& options, MapChoice* chosen) {
-  Clip clip = read_motion_file(file, options);
+  return import_read_clip(read_motion_file(file, options), file, options, chosen);
+}
+
+Clip import_read_clip(Clip clip, const fs::path& file, const ImportOptions& options, MapChoice* chosen) {
   // Retargeting a couple would map one body and drop the other; corpora of couples come from their partners' files.
   if (clip.skeleton.dancers() != 1)
     throw InputError(file.string(), 0, "skeleton",

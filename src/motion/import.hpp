@@ -32,6 +32,7 @@ struct ImportOptions {
   SkeletonMode skeleton = SkeletonMode::Kinect25;
   std::optional<JointMap> joint_map;   // for BVH to Kinect25; default: the naming convention the joints fit
   double metres_per_unit = 0.01;       // BVH length unit
+  bool keep_height = false;            // --keep-height: the file's own heights, not stood on the floor (floor.hpp)
 };
 
 // Files under `inputs` (folders are searched recursively) that chor can read,
@@ -49,7 +50,12 @@ double fps_override_for(const std::filesystem::path& file, const ImportOptions& 
 // A chor clip: .json (its sidecar) or .npy.
 bool is_chor_clip_file(const std::filesystem::path& file);
 
-// Reads one file without changing skeleton or rate.
+// Reads one file without changing skeleton or rate. A BVH or Kinect CSV
+// recording is stood on the floor (floor.hpp: its lowest feet at y = 0, the
+// move in source.floor_shift_m) unless options.keep_height; a chor clip
+// (.json/.npy: imported, or generated) keeps its heights, on the floor chor
+// stood it on, so that a generated partner and its leader's file stay
+// together.
 Clip read_motion_file(const std::filesystem::path& file, const ImportOptions& options = {});
 
 // The map that puts `clip` on Kinect25: the options' map file, else the
@@ -60,5 +66,8 @@ MapChoice kinect25_map_of(const Clip& clip, const ImportOptions& options);
 // if given, receives the map that put it on Kinect25 (left alone if none did).
 // One dancer a file: a couple clip is an InputError (couple_import.hpp builds couples).
 Clip import_clip(const std::filesystem::path& file, const ImportOptions& options, MapChoice* chosen = nullptr);
+// The same for a clip read already (read_motion_file) from `file`.
+Clip import_read_clip(Clip clip, const std::filesystem::path& file, const ImportOptions& options,
+                      MapChoice* chosen = nullptr);
 
 }  // namespace chor

@@ -109,6 +109,7 @@ Clip read_export_clip(const fs::path& dir, const json& files, double fps, const 
       if (f.is_string() && fs::path(f.get<std::string>()).extension() == ext) {
         ImportOptions o;
         o.fps_in = {{"", fps}};
+        o.keep_height = true;  // chor's own output, on the floor its generation danced on
         return read_motion_file(dir / f.get<std::string>(), o);
       }
   throw InputError(manifest, 0, field, "names no clip chor reads (.json, .bvh or .csv)");

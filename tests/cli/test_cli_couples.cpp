@@ -1,5 +1,6 @@
 // chor import --couples as a user runs it: the CMU salsa takes as a couple
 // corpus, pair maps, and the errors that name both partners.
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -61,13 +62,26 @@ TEST(CliCouples, ImportsTheSalsaTakesAsACoupleCorpus) {
   }
   EXPECT_GE(validation.size(), 1u);
   for (const std::string& v : validation) EXPECT_EQ(train.count(v), 0u) << v;
-  // The first take's figures are those of its two files imported alone.
+  // The first take's figures are those of its two files imported alone, at
+  // their own heights (--keep-height: alone, each would stand on its own floor).
   ASSERT_EQ(c.clips[0].clip.name, "salsa/01+16");
+  const fs::path kept_out = tmp.path / "kept";
+  const auto kept = run_chor("import --couples " + salsa() + " --fps-in 60 --keep-height -o " + kept_out.string());
+  ASSERT_EQ(kept.exit_code, 0) << kept.output;
+  const Clip kept_couple = load_corpus(kept_out).clips[0].clip;
   ImportOptions o;
   o.fps_in = {parse_fps_override("60")};
+  o.keep_height = true;
   const Clip a = import_clip(salsa() + "/01.bvh", o), b = import_clip(salsa() + "/16.bvh", o);
-  expect_same_stats(eval::couple_stats(dancer_of(c.clips[0].clip, 0), dancer_of(c.clips[0].clip, 1), "corpus"),
+  expect_same_stats(eval::couple_stats(dancer_of(kept_couple, 0), dancer_of(kept_couple, 1), "corpus"),
                     eval::couple_stats(a, b, "files"));
+  // Stood on the floor, both dancers move by one amount (issue 29): every joint's height by the same.
+  const Clip& stood = c.clips[0].clip;
+  ASSERT_EQ(stood.positions.size(), kept_couple.positions.size());
+  const double shift = stood.positions[1] - kept_couple.positions[1];
+  EXPECT_GT(std::abs(shift), 0.02) << "CMU's 01+16 stands 2.9 cm lower";
+  for (std::size_t i = 0; i < stood.positions.size(); ++i)
+    ASSERT_NEAR(stood.positions[i] - kept_couple.positions[i], i % 3 == 1 ? shift : 0.0, 2e-5) << "value " << i;
   EXPECT_EQ(c.clips[0].clip.source.partner_path, salsa() + "/16.bvh");
   // chor info says what it is.
   const auto info = run_chor("info " + out.string());

@@ -161,12 +161,16 @@ TEST(CoupleImport, PartnersOnDifferentSkeletonsAreRefused) {
   EXPECT_TRUE(contains(what, "a.bvh (25 joints) and b.bvh (25 joints) are on different skeletons")) << what;
 }
 
-// The real take 01: each partner as chor import imports it alone, and together.
+// The real take 01: each partner as chor import imports it alone, and
+// together, at the files' heights (alone, each would stand on its own floor;
+// together they stand on one: Floor.ACoupleIsMovedByOneAmount).
 TEST(CoupleImport, ARealTakeHoldsBothPartnersAsImportedAlone) {
   const fs::path salsa = test::shared_data("cmu-dance/salsa");
   CoupleReport report;
-  const Clip couple = import_couple({salsa / "01.bvh", salsa / "16.bvh"}, salsa_options(), "salsa/01+16", &report);
-  const Clip a = import_clip(salsa / "01.bvh", salsa_options()), b = import_clip(salsa / "16.bvh", salsa_options());
+  ImportOptions kept = salsa_options();
+  kept.keep_height = true;
+  const Clip couple = import_couple({salsa / "01.bvh", salsa / "16.bvh"}, kept, "salsa/01+16", &report);
+  const Clip a = import_clip(salsa / "01.bvh", kept), b = import_clip(salsa / "16.bvh", kept);
   EXPECT_EQ(report.frames[0], a.frames());
   EXPECT_EQ(report.frames[1], b.frames());
   ASSERT_EQ(a.frames(), b.frames()) << "the salsa partners have equal frame counts";

@@ -120,6 +120,7 @@ Imported import_rig(const test::TempDir& dir, const Rig& rig, bool six_channels 
   out.source = read_bvh(file);
   ImportOptions keep_rate;
   keep_rate.fps = 0;
+  keep_rate.keep_height = true;  // the map's joints against read_bvh's, not stood on the floor
   out.kinect = import_clip(file, keep_rate, &out.map);
   return out;
 }
