@@ -21,6 +21,7 @@
 #include "generate/partner.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_clip.hpp"
+#include "motion/floor.hpp"
 
 namespace chor::cli {
 
@@ -39,12 +40,12 @@ struct GenerateArgs {
   std::vector<std::string> fps_in;
   std::string units = "cm", joint_map, osc;
   generate::Settings settings;
-  bool stream = false, quiet = false;
+  bool stream = false, quiet = false, keep_height = false;
   double rate = 30;
 };
 
 ImportOptions prime_options(const GenerateArgs& a) {
-  return generate::import_options({{}, {}, a.fps_in, a.units, a.joint_map});
+  return generate::import_options({{}, {}, a.fps_in, a.units, a.joint_map, a.keep_height});
 }
 
 // generate.json but its variations: the settings (settings.hpp's one JSON
@@ -102,7 +103,12 @@ void stream_frames(const GenerateArgs& a, const model::Model& model, const Clip&
   checked.frames = 1;  // a stream may be endless; the other settings are checked as for files
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
-  generate::Generator generator(model, prime, a.settings, leader);
+  // The model dances on the floor, as generate::continuations and partners: the frames come out at the prime's height.
+  const double lift = floor_height(prime).value_or(0);
+  Clip floored = prime, floored_leader = leader ? *leader : Clip{};
+  raise(floored, -lift);
+  raise(floored_leader, -lift);
+  generate::Generator generator(model, floored, a.settings, leader ? &floored_leader : nullptr);
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
@@ -114,26 +120,28 @@ void stream_frames(const GenerateArgs& a, const model::Model& model, const Clip&
   const auto pace = [&](long t) {
     if (a.rate > 0) std::this_thread::sleep_until(start + std::chrono::duration<double>(t / a.rate));
   };
-  std::vector<float> starting(prime.positions.size() / prime.frames() * generator.streams());
+  std::vector<float> shown(prime.positions.size() / prime.frames() * generator.streams());
   for (long t = 0; t < first; ++t) {
     pace(t);
     for (int k = 0; k < generator.streams(); ++k)
-      std::copy_n(prime.frame(t), prime.joints() * 3, starting.data() + k * prime.joints() * 3);
-    if (!emit_frame(t, model, starting, generator.streams(), osc, line)) return;
+      std::copy_n(prime.frame(t), prime.joints() * 3, shown.data() + k * prime.joints() * 3);
+    if (!emit_frame(t, model, shown, generator.streams(), osc, line)) return;
   }
   for (long t = first; a.settings.frames == 0 || t < first + a.settings.frames; ++t) {
     if (leader && generator.frames_left() == 0) return;
     pace(t);
-    if (!emit_frame(t, model, generator.next(), generator.streams(), osc, line)) return;
+    shown = generator.next();
+    for (std::size_t i = 1; i < shown.size(); i += 3) shown[i] = static_cast<float>(shown[i] + lift);
+    if (!emit_frame(t, model, shown, generator.streams(), osc, line)) return;
   }
 }
 
 // The partner's first frames: --partner-start's recording, or the leader's first second turned to face it.
-Clip partner_start(const GenerateArgs& a, const model::Model& model, const Clip& leader) {
+Clip partner_start(const GenerateArgs& a, const model::Model& model, const Clip& leader, const ImportOptions& options) {
   if (a.partner_start.empty())
     return generate::facing_start(leader, static_cast<std::size_t>(generate::kPartnerStartSeconds * model.fps));
   const PrimeSpec spec = parse_prime(a.partner_start, "--partner-start");
-  Clip start = generate::read_prime(model, spec.file, spec.range, prime_options(a));
+  Clip start = generate::read_prime(model, spec.file, spec.range, options);
   if (start.frames() >= leader.frames())
     throw ParameterError(fmt::format("--partner-start: its {} frames are not shorter than the leader's {}",
                                      start.frames(), leader.frames()));
@@ -149,8 +157,15 @@ void run_partner(const GenerateArgs& a, const model::Model& model, generate::Osc
     if (a.output.empty()) throw ParameterError("-o/--output: give a folder to write to (or --stream)");
     formats = parse_formats(a.formats, model.skeleton, model.run.string());
   }
-  const Clip leader = generate::read_prime(model, spec.file, spec.range, prime_options(a));
-  const Clip start = partner_start(a, model, leader);
+  // A leader and --partner-start's recording are a couple: read at their files'
+  // heights, then stood on one floor (floor.hpp), unless --keep-height.
+  ImportOptions options = prime_options(a);
+  const bool one_floor = !a.partner_start.empty() && !a.keep_height &&
+                         !(is_chor_clip_file(spec.file) && is_chor_clip_file(parse_prime(a.partner_start).file));
+  options.keep_height = options.keep_height || one_floor;
+  Clip leader = generate::read_prime(model, spec.file, spec.range, options);
+  Clip start = partner_start(a, model, leader, options);
+  if (one_floor) stand_on_floor({&leader, &start});
   if (!a.quiet) {
     print_model(model);
     fmt::print(stderr, "leader {} frames {}-{} -> {} frames at {:g} fps; the partner starts {}\n",
@@ -290,6 +305,10 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--units", a->units, "The prime's BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--joint-map", a->joint_map, "JSON map onto Kinect25 for a BVH prime, as chor import")
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--keep-height", a->keep_height,
+                "The prime's (leader's, partner's) own heights: by default a BVH or Kinect CSV file stands on the "
+                "floor, as chor import puts it. The model dances on the floor either way; its frames are moved to "
+                "the prime's height");
   cmd->add_flag("-q,--quiet", a->quiet, "No model and prime lines on stderr");
   cmd->callback([a] { run_generate(*a); });
 }

@@ -12,6 +12,7 @@
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_clip.hpp"
+#include "motion/floor.hpp"
 #include "motion/resample.hpp"
 #include "motion/retarget.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -308,11 +309,16 @@ std::vector<Clip> continuations(const model::Model& model, const Clip& prime, co
     throw ParameterError(fmt::format("{} is a partner model: it dances with a leader (--partner-of FILE), it does not "
                                      "continue a phrase (--prime)",
                                      model.run.string()));
-  Generator generator(model, prime, settings);
+  // The model dances on the floor: the prime goes in stood on it, the frames come out at its height.
+  const double lift = floor_height(prime).value_or(0);
+  Clip floored = prime;
+  raise(floored, -lift);
+  Generator generator(model, floored, settings);
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips = generated_clips(model, prime.name + "-var", settings.variations,
                                             settings.include_prime ? &prime : nullptr, frames);
   generate_into(generator, settings.frames, clips, progress);
+  for (Clip& c : clips) raise(c, lift, settings.include_prime ? prime.frames() : 0);
   return clips;
 }
 

@@ -8,6 +8,7 @@
 
 #include "common/errors.hpp"
 #include "motion/couple_clip.hpp"
+#include "motion/floor.hpp"
 
 namespace chor::generate {
 
@@ -99,10 +100,18 @@ std::vector<Clip> partners(const model::Model& model, const Clip& leader, const 
   Settings checked = settings;
   checked.frames = static_cast<long>(leader.frames() - start.frames());
   checked.validate();
-  Generator generator(model, start, settings, &leader);
+  // Both on the floor the model danced on, by one amount, the start's (the
+  // follower's prime: the leader's later frames must not change what it
+  // dances); the partners come out at their height.
+  const double lift = floor_height(start).value_or(0);
+  Clip floored_leader = leader, floored_start = start;
+  raise(floored_leader, -lift);
+  raise(floored_start, -lift);
+  Generator generator(model, floored_start, settings, &floored_leader);
   std::vector<Clip> clips =
       generated_clips(model, leader.name + "-partner", settings.variations, &start, leader.frames());
   generate_into(generator, checked.frames, clips, progress);
+  for (Clip& c : clips) raise(c, lift, start.frames());
   return clips;
 }
 

@@ -21,6 +21,7 @@
 #include "motion/bvh.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "motion/clip_store.hpp"
+#include "motion/floor.hpp"
 #include "motion/foot_plant.hpp"
 #include "motion/import.hpp"
 #include "motion/kinect_csv.hpp"
@@ -497,9 +498,14 @@ TEST_F(GenerateTest, DeltaSamplesMoveFromTheCurrentFrameAbsoluteOnesReplaceIt) {
   const model::Model relative_delta = model::load_run(train_tiny_run(tmp->path, true, Coordinates::RootRelative));
   EXPECT_EQ(relative.coords, Coordinates::RootRelative);
   EXPECT_EQ(model->coords, Coordinates::World);
+  // The network reads the prime stood on its own floor, and its frame comes back up by as much (issue 29).
+  const double lift = *floor_height(*prime);
+  Clip floored = *prime;
+  raise(floored, -lift);
   for (const model::Model* m : {static_cast<const model::Model*>(model), &absolute, &relative, &relative_delta}) {
     const auto clips = continuations(*m, *prime, {.frames = 1, .sampling = {.most_likely = true}});
-    const std::vector<float> want = first_frame_by_hand(*m, *prime);
+    std::vector<float> want = first_frame_by_hand(*m, floored);
+    for (int d = 1; d < 75; d += 3) want[d] = static_cast<float>(want[d] + lift);
     for (int d = 0; d < 75; ++d)
       ASSERT_NEAR(clips[0].positions[d], want[d], 1e-4)
           << (m->network.layout.config.delta ? "delta " : "absolute ") << to_string(m->coords);
