@@ -58,12 +58,16 @@ add_library(chor_lib
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp
+  generate/coupling.cpp
+  generate/frame_filters.cpp
   generate/settings.cpp
   generate/partner.cpp
   generate/session.cpp
   generate/session_manifest.cpp
   generate/osc_sender.cpp
   eval/metrics.cpp
+  eval/classifier.cpp
+  eval/grounding.cpp
   eval/couple.cpp
   eval/duet.cpp
   eval/frechet.cpp

@@ -64,20 +64,42 @@ CoupleStats pooled(const std::vector<CoupleStats>& all) {
     p.interpenetration += w * c.interpenetration;
     p.closest_joint_median += w * c.closest_joint_median;
     p.closest_joint_p5 += w * c.closest_joint_p5;
+    p.hands_median += w * c.hands_median;
+    p.hands_p5 += w * c.hands_p5;
+    p.hands_meet_fraction += w * c.hands_meet_fraction;
   }
   return p;
 }
 
-// What the followers are measured against: the real followers' rigid distances and floor.
+// What the followers are measured against: the real followers' rigid distances and floor, the real
+// held-out followers from the partner's start on, and the training takes' followers.
 struct Reference {
   RigidPairs rigid;
   FootContact feet;
+  std::vector<Clip> held_out, training;
 };
 
-SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref) {
+// Which followers: the real ones (held to the training takes' followers), danced ones (held to the real
+// ones), or the real ones shuffled across takes (no test: they are the real windows themselves).
+enum class Followers { Real, Danced, Shuffled };
+
+SoloFigures solo_figures(const std::vector<Clip>& followers, const Reference& ref, Followers kind) {
   const ClipSet set(followers);
-  return {distance_deviation(set, ref.rigid.pairs, ref.rigid.length_m).mean_m, mean_joint_speed(set), mean_jerk(set),
-          foot_skating(set, ref.feet).fraction};
+  SoloFigures f{distance_deviation(set, ref.rigid.pairs, ref.rigid.length_m).mean_m, mean_joint_speed(set),
+                mean_jerk(set), foot_skating(set, ref.feet).fraction, grounding(set), std::nullopt};
+  if (kind == Followers::Real) f.classifier = two_sample_test(ClipSet(ref.training), set);
+  if (kind == Followers::Danced) f.classifier = two_sample_test(set, ClipSet(ref.held_out));
+  return f;
+}
+
+// The followers of the corpus's training takes, each cut to the most measured.
+std::vector<Clip> training_followers(const Corpus& corpus, int leads, const DuetSettings& s) {
+  std::vector<Clip> followers;
+  const std::size_t most = static_cast<std::size_t>(std::lround(s.max_seconds * corpus.fps));
+  for (const CorpusClip& cc : corpus.clips)
+    if (cc.split == Split::Train)
+      followers.push_back(dancer_of(slice_frames(cc.clip, 0, std::min(most, cc.clip.frames())), 1 - leads));
+  return followers;
 }
 
 // Couples from `start` on: what the partner danced, not the start it was given.
@@ -91,7 +113,10 @@ DuetMethod measure(const std::string& name, const std::vector<std::pair<Clip, Cl
     stats.push_back(couple_stats(l, f, name));
     followers.push_back(f);
   }
-  return {name, couples.size(), pooled(stats), solo_figures(followers, ref)};
+  const Followers kind = name == "real"                   ? Followers::Real
+                         : name.starts_with("shuffled") ? Followers::Shuffled
+                                                        : Followers::Danced;
+  return {name, couples.size(), pooled(stats), solo_figures(followers, ref, kind)};
 }
 
 // Each take's leader with K partners danced by `run`.
@@ -137,7 +162,7 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
   settings.validate();
   const Corpus corpus = load_corpus(corpus_path);
   const model::Model m = partner_run(model, settings.checkpoint);
-  const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.leader, settings);
+  const std::vector<Take> takes = held_out_takes(corpus, corpus_path.string(), m.partner->leader, settings);
   DuetReport r{model.string(), corpus_path.string(), zeroed ? zeroed->string() : "", settings, m.checkpoint, {}, {}};
   std::vector<std::pair<Clip, Clip>> real;
   std::vector<Clip> followers;
@@ -147,8 +172,10 @@ DuetReport evaluate_duet(const fs::path& model, const std::optional<fs::path>& z
     followers.push_back(t.follower);
   }
   const ClipSet reference(followers);
-  const Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton))};
+  Reference ref{rigid_pairs(reference), floor_contact(reference, foot_joints(m.skeleton)), {}, {}};
   const std::size_t start = takes[0].start.frames();
+  for (const Clip& f : followers) ref.held_out.push_back(slice_frames(f, start, f.frames()));
+  ref.training = training_followers(corpus, m.partner->leader, settings);
   r.methods.push_back(measure("real", real, start, ref));
   r.methods.push_back(measure("model", danced(m, takes, settings), start, ref));
   if (zeroed)
@@ -209,9 +236,12 @@ json to_json(const DuetReport& r) {
         {"velocity_coupling", c.velocity_coupling},
         {"interpenetration", c.interpenetration},
         {"closest_joint_m", {{"median", c.closest_joint_median}, {"p5", c.closest_joint_p5}}},
+        {"hands_m", {{"median", c.hands_median}, {"p5", c.hands_p5}, {"meet_fraction", c.hands_meet_fraction}}},
         {"follower",
          {{"stretch_m", m.follower.stretch_m}, {"speed_mps", m.follower.speed_mps},
-          {"jerk_mps3", m.follower.jerk_mps3}, {"foot_skating", m.follower.skating}}}};
+          {"jerk_mps3", m.follower.jerk_mps3}, {"foot_skating", m.follower.skating},
+          {"grounding", to_json(m.follower.ground)},
+          {"classifier", m.follower.classifier ? to_json(*m.follower.classifier) : json(nullptr)}}}};
   }
   json targets = json::array();
   for (const DuetTarget& t : duet_targets(r))
@@ -220,6 +250,7 @@ json to_json(const DuetReport& r) {
   settings.update(generate::to_json(r.settings.generation));  // variations, seed, sampling, ... (settings.hpp)
   settings.erase("frames");  // each take's leader's, not a setting
   settings.erase("include_prime");
+  settings["classifier"] = to_json(ClassifierOptions{});  // how the followers' two-sample tests ran
   // The checkpoint read, not the one asked for: "latest" where a run without a best fell back to it.
   return {{"format", "chor.duet-eval"}, {"version", 1},          {"model", r.model},       {"checkpoint", r.checkpoint},
           {"corpus", r.corpus},         {"baseline", r.baseline}, {"settings", settings}, {"takes", r.takes},
