@@ -12,6 +12,7 @@
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_clip.hpp"
+#include "motion/floor.hpp"
 #include "motion/resample.hpp"
 #include "motion/retarget.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -86,6 +87,7 @@ ImportOptions import_options(const PhraseSource& phrase) {
   for (const std::string& f : phrase.fps_in) o.fps_in.push_back(parse_fps_override(f));
   if (!phrase.joint_map.empty()) o.joint_map = load_joint_map(phrase.joint_map);
   o.metres_per_unit = chor::metres_per_unit(phrase.units);
+  o.keep_height = phrase.keep_height;
   return o;
 }
 
@@ -238,11 +240,16 @@ std::vector<Clip> continuations(const model::Model& model, const Clip& prime, co
     throw ParameterError(fmt::format("{} is a partner model: it dances with a leader (--partner-of FILE), it does not "
                                      "continue a phrase (--prime)",
                                      model.run.string()));
-  Generator generator(model, prime, settings);
+  // The model dances on the floor: the prime goes in stood on it, the frames come out at its height.
+  const double lift = floor_height(prime).value_or(0);
+  Clip floored = prime;
+  raise(floored, -lift);
+  Generator generator(model, floored, settings);
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips = generated_clips(model, prime.name + "-var", settings.variations,
                                             settings.include_prime ? &prime : nullptr, frames);
   generate_into(generator, settings.frames, clips, progress);
+  for (Clip& c : clips) raise(c, lift, settings.include_prime ? prime.frames() : 0);
   return clips;
 }
 
