@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "motion/coordinates.hpp"
+#include "motion/floor.hpp"
 
 namespace chor::eval {
 
@@ -34,17 +35,13 @@ double knee_angle(const float* frame, const Leg& leg) {
   return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
 }
 
-// Per frame, the lowest height of the feet (of any joint where there are no feet).
+// Per frame, the lowest height of the feet, as the floor a recording is stood on (motion/floor.hpp); of any joint
+// where there are no feet.
 std::vector<double> lowest_feet(const Clip& c, const std::vector<int>& feet) {
-  std::vector<double> lowest(c.frames());
-  for (std::size_t t = 0; t < c.frames(); ++t) {
-    double low = INFINITY;
-    const float* f = c.frame(t);
-    if (feet.empty())
-      for (std::size_t j = 0; j < c.joints(); ++j) low = std::min(low, static_cast<double>(f[3 * j + 1]));
-    for (int j : feet) low = std::min(low, static_cast<double>(f[3 * j + 1]));
-    lowest[t] = low;
-  }
+  if (!feet.empty()) return lowest_foot_heights({&c});
+  std::vector<double> lowest(c.frames(), INFINITY);
+  for (std::size_t t = 0; t < c.frames(); ++t)
+    for (std::size_t j = 0; j < c.joints(); ++j) lowest[t] = std::min(lowest[t], static_cast<double>(c.frame(t)[3 * j + 1]));
   return lowest;
 }
 
@@ -59,7 +56,7 @@ Grounding grounding(const ClipSet& clips, double margin_m) {
     const std::vector<int> feet = foot_joints(c->skeleton);
     const std::vector<Leg> clip_legs = legs(c->skeleton, feet);
     const std::vector<double> lowest = lowest_feet(*c, feet);
-    const double floor = percentile(lowest, kFloorQuantile);
+    const double floor = percentile(lowest, kFloorPercentile);
     const int root = root_joint(c->skeleton);
     for (std::size_t t = 0; t < c->frames(); ++t) {
       on_floor += lowest[t] <= floor + margin_m;

@@ -17,7 +17,6 @@ namespace chor::eval {
 
 // A foot joint this close above the clip's floor (or below it) is on it.
 constexpr double kGroundMargin = 0.03;  // metres
-constexpr double kFloorQuantile = 0.05;
 
 struct Grounding {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -8,18 +8,16 @@
 
 namespace chor {
 
-std::optional<double> floor_height(const std::vector<const Clip*>& dancers) {
+std::vector<double> lowest_foot_heights(const std::vector<const Clip*>& dancers) {
   std::size_t frames = 0;
   std::vector<std::vector<int>> feet;
   for (const Clip* c : dancers) {
     frames = std::max(frames, c->frames());
     feet.push_back(foot_joints(c->skeleton));
   }
-  std::vector<double> lowest;  // per frame with a foot joint
-  lowest.reserve(frames);
-  constexpr double kNone = std::numeric_limits<double>::infinity();
+  std::vector<double> lowest(frames);
   for (std::size_t t = 0; t < frames; ++t) {
-    double low = kNone;
+    double low = std::numeric_limits<double>::infinity();
     for (std::size_t d = 0; d < dancers.size(); ++d) {
       const Clip& c = *dancers[d];
       if (t >= c.frames()) continue;
@@ -29,8 +27,14 @@ std::optional<double> floor_height(const std::vector<const Clip*>& dancers) {
         low = std::min(low, static_cast<double>(c.frame(t)[3 * j + 1]));
       }
     }
-    if (low != kNone) lowest.push_back(low);
+    lowest[t] = low;
   }
+  return lowest;
+}
+
+std::optional<double> floor_height(const std::vector<const Clip*>& dancers) {
+  std::vector<double> lowest = lowest_foot_heights(dancers);
+  std::erase_if(lowest, [](double h) { return std::isinf(h); });  // frames without a foot joint
   if (lowest.empty()) return std::nullopt;
   // The percentile between the two nearest ranks, as eval's percentile.
   std::sort(lowest.begin(), lowest.end());
