@@ -103,12 +103,7 @@ void stream_frames(const GenerateArgs& a, const model::Model& model, const Clip&
   checked.frames = 1;  // a stream may be endless; the other settings are checked as for files
   checked.validate();
   std::signal(SIGPIPE, SIG_IGN);  // a reader that goes away ends the stream, not the process
-  // The model dances on the floor, as generate::continuations and partners: the frames come out at the prime's height.
-  const double lift = floor_height(prime).value_or(0);
-  Clip floored = prime, floored_leader = leader ? *leader : Clip{};
-  raise(floored, -lift);
-  raise(floored_leader, -lift);
-  generate::Generator generator(model, floored, a.settings, leader ? &floored_leader : nullptr);
+  generate::Generator generator(model, prime, a.settings, leader);  // its frames come out at the prime's height
   json header = {{"format", "chor.stream"},       {"version", 1},
                  {"fps", model.fps},              {"rate", a.rate},
                  {"variations", generator.streams()}, {"units", "m"},
@@ -131,7 +126,6 @@ void stream_frames(const GenerateArgs& a, const model::Model& model, const Clip&
     if (leader && generator.frames_left() == 0) return;
     pace(t);
     shown = generator.next();
-    for (std::size_t i = 1; i < shown.size(); i += 3) shown[i] = static_cast<float>(shown[i] + lift);
     if (!emit_frame(t, model, shown, generator.streams(), osc, line)) return;
   }
 }

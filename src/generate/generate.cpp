@@ -37,6 +37,13 @@ std::uint64_t mix(std::uint64_t z) {
   return z ^ (z >> 31);
 }
 
+// `clip` moved down by `floor`, onto y = 0.
+Clip on_floor(const Clip& clip, double floor) {
+  Clip floored = clip;
+  raise(floored, -floor);
+  return floored;
+}
+
 template <typename V>
 void repeat_rows(const V* row, std::size_t size, int times, std::vector<V>& out) {
   out.resize(size * static_cast<std::size_t>(times));
@@ -104,12 +111,15 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
       sampling_(settings.sampling), sigma_scale_(settings.sampling.sigma_scale), streams_(settings.variations),
       width_(model.network.layout.config.input), values_(static_cast<int>(model.skeleton.size() * 3)),
       read_(model.network.layout.config.read_width()), prime_frames_(prime.frames()),
+      lift_m_(floor_height(prime).value_or(0)),
       packed_(model.network.layout, model.network.params.data(), precision_asked(settings.bf16)) {
   const nn::SamplingControls& sampling = settings.sampling;
   if (streams_ < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
-  coupling_ = coupling_of(model, codec_, prime, settings, leader);
+  const Clip floored = on_floor(prime, lift_m_);  // what the network reads, and the filters and coupling see
+  if (leader) leader_ = std::make_unique<const Clip>(on_floor(*leader, lift_m_));
+  coupling_ = coupling_of(model, codec_, floored, settings, leader_.get());
   for (int k = 0; k < streams_; ++k) rngs_.emplace_back(variation_seed(settings.seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams_; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
@@ -117,12 +127,13 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
   model_frame_.resize(read_);  // a partner's leader after its own values
   // Rotation frames are posed on the prime's body (InputError if a bone of
   // it is too short to solve); other frames have none.
-  body_ = codec_.body_of(prime, where(prime));
+  body_ = codec_.body_of(floored, where(prime));
   // Frames are decoded from the stream's previous root and heading: the prime's last.
-  streams_state_.assign(streams_, codec_.last_state(prime, body_));
+  streams_state_.assign(streams_, codec_.last_state(floored, body_));
   frame_.resize(static_cast<std::size_t>(streams_) * values_);
-  settle_ = settle_filters(model, prime, settings, streams_);
-  prime_network(prime);
+  lifted_.resize(frame_.size());
+  settle_ = settle_filters(model, floored, settings, streams_);
+  prime_network(floored);
 }
 
 // The network reads the prime but its last frame in one stream; every stream
@@ -203,7 +214,9 @@ const std::vector<float>& Generator::next() {
       for (int d = width_; d < read_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
   }
   ++generated_;
-  return frame_;
+  for (std::size_t i = 0; i < frame_.size(); ++i)
+    lifted_[i] = i % 3 == 1 ? static_cast<float>(frame_[i] + lift_m_) : frame_[i];  // as motion/floor's raise
+  return lifted_;
 }
 
 std::vector<Clip> generated_clips(const model::Model& model, const std::string& name, int variations, const Clip* start,
@@ -240,16 +253,11 @@ std::vector<Clip> continuations(const model::Model& model, const Clip& prime, co
     throw ParameterError(fmt::format("{} is a partner model: it dances with a leader (--partner-of FILE), it does not "
                                      "continue a phrase (--prime)",
                                      model.run.string()));
-  // The model dances on the floor: the prime goes in stood on it, the frames come out at its height.
-  const double lift = floor_height(prime).value_or(0);
-  Clip floored = prime;
-  raise(floored, -lift);
-  Generator generator(model, floored, settings);
+  Generator generator(model, prime, settings);  // the frames come out at the prime's height
   const std::size_t frames = static_cast<std::size_t>(settings.frames) + (settings.include_prime ? prime.frames() : 0);
   std::vector<Clip> clips = generated_clips(model, prime.name + "-var", settings.variations,
                                             settings.include_prime ? &prime : nullptr, frames);
   generate_into(generator, settings.frames, clips, progress);
-  for (Clip& c : clips) raise(c, lift, settings.include_prime ? prime.frames() : 0);
   return clips;
 }
 

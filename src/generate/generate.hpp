@@ -74,13 +74,21 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 // coupling.hpp): it dances the follower up to the leader's last frame,
 // frames_left() more. std::invalid_argument for a partner model without a
 // leader, a solo model with one, or a leader not longer than the prime.
+//
+// The model dances on the floor it learnt (issue 29): the prime and the
+// leader are given at their own heights, the Generator reads them stood on
+// the floor by one amount, the prime's floor_height (motion/floor.hpp; a
+// partner's start's, so that the leader's later frames do not change what it
+// dances), and every frame it hands out is lifted back by it.
 class Generator {
  public:
   // Streams: settings.variations, drawn from settings.seed; settings.frames and include_prime are the caller's.
   Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader = nullptr);
 
-  // The next frame of every stream, [streams][joints * 3] in metres.
+  // The next frame of every stream, [streams][joints * 3] in metres, at the prime's height.
   const std::vector<float>& next();
+  // How far the frames are lifted from the floor the model dances on: the prime's floor height (0 without feet).
+  double lift_m() const { return lift_m_; }
 
   int streams() const { return streams_; }
   long frames_generated() const { return generated_; }
@@ -100,6 +108,8 @@ class Generator {
   int streams_, width_, values_;   // streams; values in a model frame; positions in a frame (joints * 3)
   int read_;                       // values the network reads a frame: width_, and a partner's leader after them
   std::size_t prime_frames_ = 0;
+  double lift_m_;                  // the prime's floor height: frames_ + this are handed out
+  std::unique_ptr<const Clip> leader_;  // a partner's leader stood on the prime's floor, or none
   std::unique_ptr<Coupling> coupling_;  // to a partner's leader, or none (a solo model's)
   std::vector<std::unique_ptr<FrameFilter>> settle_;  // run in order on every decoded frame
   std::vector<std::mt19937_64> rngs_;
@@ -109,7 +119,8 @@ class Generator {
   nn::RecurrentState<float> state_;
   std::vector<float> current_;     // [streams, read] the latest model frame of each stream, normalized
   std::vector<float> draw_;        // [width] one sample of the MDN
-  std::vector<float> frame_;       // [streams, values] the latest frames in metres
+  std::vector<float> frame_;       // [streams, values] the latest frames in metres, on the floor
+  std::vector<float> lifted_;      // frame_ at the prime's height: what next() hands out
   std::vector<float> model_frame_; // [read] one frame in the model's coordinates, unnormalized
   std::vector<Vec3> body_;         // rotations: the prime's rest offsets at its bone lengths, decoded on
   std::vector<StreamState> streams_state_;  // per stream: the root and heading its next frame moves from

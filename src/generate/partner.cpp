@@ -9,7 +9,6 @@
 #include "common/errors.hpp"
 #include "model/partner_encoding.hpp"
 #include "motion/couple_clip.hpp"
-#include "motion/floor.hpp"
 
 namespace chor::generate {
 
@@ -101,18 +100,11 @@ std::vector<Clip> partners(const model::Model& model, const Clip& leader, const 
   Settings checked = settings;
   checked.frames = static_cast<long>(leader.frames() - start.frames());
   checked.validate();
-  // Both on the floor the model danced on, by one amount, the start's (the
-  // follower's prime: the leader's later frames must not change what it
-  // dances); the partners come out at their height.
-  const double lift = floor_height(start).value_or(0);
-  Clip floored_leader = leader, floored_start = start;
-  raise(floored_leader, -lift);
-  raise(floored_start, -lift);
-  Generator generator(model, floored_start, settings, &floored_leader);
+  // The Generator stands both on the floor by the start's floor and lifts the partners back to it.
+  Generator generator(model, start, settings, &leader);
   std::vector<Clip> clips =
       generated_clips(model, leader.name + "-partner", settings.variations, &start, leader.frames());
   generate_into(generator, checked.frames, clips, progress);
-  for (Clip& c : clips) raise(c, lift, start.frames());
   return clips;
 }
 

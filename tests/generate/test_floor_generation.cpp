@@ -48,6 +48,28 @@ TEST(FloorGeneration, AContinuationFromALiftedPrimeHasNoSeamJump) {
     EXPECT_LT(largest_difference(low[k], high[k], 0, 30, 1.0), 1e-3) << "the same dance, a metre up";
 }
 
+// The Generator itself stands a prime on the floor and hands its frames out
+// at the prime's height (chor generate --stream reads it so): lifted by the
+// prime's floor, a metre more for a prime a metre up.
+TEST(FloorGeneration, TheGeneratorHandsOutFramesAtThePrimesHeight) {
+  const model::Model model = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
+  const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 600}, {});
+  Clip lifted = prime;
+  raise(lifted, 1.0);
+  const Settings drawn{.variations = 2, .seed = 5};
+  Generator low(model, prime, drawn), high(model, lifted, drawn);
+  EXPECT_NEAR(low.lift_m(), floor_height(prime).value(), 1e-9);
+  EXPECT_NEAR(high.lift_m() - low.lift_m(), 1.0, 1e-5);
+  double worst = 0;
+  for (int t = 0; t < 20; ++t) {
+    const std::vector<float> a = low.next(), &b = high.next();
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i)
+      worst = std::max(worst, std::abs(double(a[i]) - (b[i] - (i % 3 == 1 ? 1.0 : 0))));
+  }
+  EXPECT_LT(worst, 1e-3) << "the same frames, a metre up";
+}
+
 // A partner model's leader and the partner's start, a metre up, by one amount.
 TEST(FloorGeneration, APartnerOfALiftedLeaderDancesAtItsHeight) {
   const model::Model model = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "salsa-duet");
