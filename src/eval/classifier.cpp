@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/splitmix.hpp"
+#include "model/partner_encoding.hpp"
 #include "motion/coordinates.hpp"
 #include "motion/foot_plant.hpp"
 
@@ -32,21 +34,12 @@ struct Moments {
   }
 };
 
-// The hips' joints, where the skeleton has them by one of the usual names.
-std::optional<std::pair<int, int>> hip_joints(const Skeleton& s) {
-  for (auto [l, r] : {std::pair{"HipLeft", "HipRight"}, {"lThigh", "rThigh"}, {"LeftUpLeg", "RightUpLeg"}}) {
-    const auto a = s.find(l), b = s.find(r);
-    if (a && b) return std::pair{static_cast<int>(*a), static_cast<int>(*b)};
-  }
-  return std::nullopt;
-}
-
 struct Window {
   const Clip& clip;
   std::size_t start, frames;
   int root;
   std::optional<std::pair<int, int>> hips;
-  std::vector<int> feet;  // foot_joints, or every joint on a skeleton without feet
+  std::vector<int> feet;  // foot_joints_or_all
   const float* at(std::size_t t, int joint) const { return clip.frame(start + t) + 3 * joint; }
 };
 
@@ -106,30 +99,13 @@ void root_features(const Window& w, std::vector<double>& out) {
   out.push_back(feet.mean());
 }
 
-std::vector<int> feet_of(const Skeleton& s) {
-  std::vector<int> feet = foot_joints(s);
-  if (feet.empty())
-    for (std::size_t j = 0; j < s.size(); ++j) feet.push_back(static_cast<int>(j));
-  return feet;
-}
-
-// Deterministic shuffling everywhere: splitmix64.
-struct Random {
-  std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-};
-
-// `keep` of 0..n-1, chosen with the seed, in increasing order (so the folds stay blocks of time).
+// `keep` of 0..n-1, chosen with the seed (splitmix64: the same everywhere), in increasing order (so the folds stay
+// blocks of time).
 std::vector<std::size_t> subsample(std::size_t n, std::size_t keep, std::uint64_t seed) {
   std::vector<std::size_t> all(n);
   std::iota(all.begin(), all.end(), 0);
-  Random random{seed};
-  for (std::size_t i = 0; i < keep && i + 1 < n; ++i) std::swap(all[i], all[i + random.next() % (n - i)]);
+  std::uint64_t state = seed;
+  for (std::size_t i = 0; i < keep && i + 1 < n; ++i) std::swap(all[i], all[i + splitmix64(state) % (n - i)]);
   all.resize(std::min(keep, n));
   std::sort(all.begin(), all.end());
   return all;
@@ -148,7 +124,8 @@ ClassifierWindows classifier_windows(const ClipSet& clips, const ClassifierOptio
   for (const Clip* c : clips.clips) {
     const std::size_t frames = std::max<std::size_t>(4, window_frames(c->fps, o.window_s));
     const std::size_t hop = window_frames(c->fps, o.hop_s);
-    const Window first{*c, 0, frames, root_joint(c->skeleton), hip_joints(c->skeleton), feet_of(c->skeleton)};
+    const Window first{*c, 0, frames, root_joint(c->skeleton), model::hip_joints(c->skeleton),
+                       foot_joints_or_all(c->skeleton)};
     for (std::size_t start = 0; start + frames <= c->frames(); start += hop) {
       Window w = first;
       w.start = start;

@@ -7,6 +7,7 @@
 
 #include "motion/coordinates.hpp"
 #include "motion/floor.hpp"
+#include "motion/foot_plant.hpp"
 
 namespace chor::eval {
 
@@ -35,16 +36,6 @@ double knee_angle(const float* frame, const Leg& leg) {
   return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
 }
 
-// Per frame, the lowest height of the feet, as the floor a recording is stood on (motion/floor.hpp); of any joint
-// where there are no feet.
-std::vector<double> lowest_feet(const Clip& c, const std::vector<int>& feet) {
-  if (!feet.empty()) return lowest_foot_heights({&c});
-  std::vector<double> lowest(c.frames(), INFINITY);
-  for (std::size_t t = 0; t < c.frames(); ++t)
-    for (std::size_t j = 0; j < c.joints(); ++j) lowest[t] = std::min(lowest[t], static_cast<double>(c.frame(t)[3 * j + 1]));
-  return lowest;
-}
-
 }  // namespace
 
 Grounding grounding(const ClipSet& clips, double margin_m) {
@@ -55,7 +46,8 @@ Grounding grounding(const ClipSet& clips, double margin_m) {
     if (c->frames() == 0) continue;
     const std::vector<int> feet = foot_joints(c->skeleton);
     const std::vector<Leg> clip_legs = legs(c->skeleton, feet);
-    const std::vector<double> lowest = lowest_feet(*c, feet);
+    // Per frame, the lowest foot, as the floor a recording is stood on; the lowest joint where there are no feet.
+    const std::vector<double> lowest = lowest_foot_heights({c}, true);
     const double floor = percentile(lowest, kFloorPercentile);
     const int root = root_joint(c->skeleton);
     for (std::size_t t = 0; t < c->frames(); ++t) {

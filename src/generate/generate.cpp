@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
+#include "common/splitmix.hpp"
 #include "common/text.hpp"
 #include "common/json_field.hpp"
 #include "motion/bvh.hpp"
@@ -29,13 +30,6 @@ namespace {
 constexpr int kPrimeChunk = 256;
 
 std::string where(const Clip& clip) { return clip.source.path.empty() ? clip.name : clip.source.path; }
-
-// splitmix64's finalizer: nearby seeds give unrelated streams.
-std::uint64_t mix(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 // `clip` moved down by `floor`, onto y = 0.
 Clip on_floor(const Clip& clip, double floor) {
@@ -103,7 +97,8 @@ std::string precision_used(const model::Model& model, bool bf16) {
 }
 
 std::uint64_t variation_seed(std::uint64_t seed, int variation) {
-  return mix(mix(seed) + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(variation + 1));
+  // splitmix64's finalizer: nearby seeds give unrelated streams.
+  return splitmix64_mix(splitmix64_mix(seed) + kSplitmixGamma * static_cast<std::uint64_t>(variation + 1));
 }
 
 Generator::Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader)

@@ -20,8 +20,8 @@ constexpr double kPartnerStartSeconds = 1.0;
 // `frames` frames turned half round about the vertical line `distance` / 2
 // in front of the leader's first root (forward from its hips), so the
 // partner faces the leader `distance` away and moves as it does.
-// InputError naming the leader for a skeleton without HipLeft and HipRight
-// (model::viewpoint_of).
+// InputError naming the leader for a skeleton without hips
+// (model::viewpoint_of, model::hip_joints).
 Clip facing_start(const Clip& leader, std::size_t frames, double distance = kPartnerStartDistance);
 
 // A start for a partner that has danced before, with another leader: the

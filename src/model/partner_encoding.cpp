@@ -7,11 +7,21 @@
 
 namespace chor::model {
 
+std::optional<std::pair<int, int>> hip_joints(const Skeleton& body) {
+  for (auto [l, r] : {std::pair{"HipLeft", "HipRight"}, {"lThigh", "rThigh"}, {"LeftUpLeg", "RightUpLeg"}}) {
+    const auto left = body.find(l), right = body.find(r);
+    if (left && right) return std::pair{static_cast<int>(*left), static_cast<int>(*right)};
+  }
+  return std::nullopt;
+}
+
 Viewpoint viewpoint_of(const Skeleton& body, const std::string& where) {
-  const auto left = body.find("HipLeft"), right = body.find("HipRight");
-  if (!left || !right)
-    throw InputError(where, 0, "skeleton", "a partner model sees its leader from its hips: it needs HipLeft and HipRight");
-  return {body.size(), root_joint(body), static_cast<int>(*left), static_cast<int>(*right)};
+  const auto hips = hip_joints(body);
+  if (!hips)
+    throw InputError(where, 0, "skeleton",
+                     "a partner model sees its leader from its hips: it needs HipLeft and HipRight (or lThigh and "
+                     "rThigh, LeftUpLeg and RightUpLeg)");
+  return {body.size(), root_joint(body), hips->first, hips->second};
 }
 
 void leader_as_seen(const Viewpoint& view, const float* leader, const float* follower, float* out) {

@@ -6,7 +6,9 @@
 // [follower frame t | leader frame t+1 relative to the follower's root at t].
 #pragma once
 #include <cstddef>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "motion/clip.hpp"
 #include "motion/coordinates.hpp"
@@ -20,7 +22,11 @@ struct Viewpoint {
   std::size_t joints = 0;
   int root = 0, hip_left = -1, hip_right = -1;
 };
-// The viewpoint of a body: InputError naming `where` unless it has HipLeft and HipRight.
+// A body's hips (left, right) by one of the usual names: HipLeft and HipRight
+// (Kinect25), lThigh and rThigh (CMU), LeftUpLeg and RightUpLeg (Mixamo);
+// none without them. Their line gives the way the body faces (eval's classifier reads its turning so).
+std::optional<std::pair<int, int>> hip_joints(const Skeleton& body);
+// The viewpoint of a body: InputError naming `where` unless it has hips (hip_joints).
 Viewpoint viewpoint_of(const Skeleton& body, const std::string& where);
 
 // What the follower reads of its leader: `leader`'s joints [joints * 3]

@@ -10,6 +10,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
+#include "common/splitmix.hpp"
 #include "common/npy.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/couple_clip.hpp"
@@ -20,15 +21,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-// splitmix64: a tiny, fully specified generator, so that a split is the same
-// on every platform and standard library (std::shuffle is not).
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 
 std::vector<std::size_t> shuffled_indices(std::size_t n, std::uint64_t seed) {
   std::vector<std::size_t> order(n);

@@ -8,12 +8,12 @@
 
 namespace chor {
 
-std::vector<double> lowest_foot_heights(const std::vector<const Clip*>& dancers) {
+std::vector<double> lowest_foot_heights(const std::vector<const Clip*>& dancers, bool or_all) {
   std::size_t frames = 0;
   std::vector<std::vector<int>> feet;
   for (const Clip* c : dancers) {
     frames = std::max(frames, c->frames());
-    feet.push_back(foot_joints(c->skeleton));
+    feet.push_back(or_all ? foot_joints_or_all(c->skeleton) : foot_joints(c->skeleton));
   }
   std::vector<double> lowest(frames);
   for (std::size_t t = 0; t < frames; ++t) {

@@ -26,8 +26,10 @@ constexpr double kFloorReportM = 0.02;
 // None when no frame has a foot joint.
 std::optional<double> floor_height(const std::vector<const Clip*>& dancers);
 // What it takes the percentile of: per frame (the longest dancer's), the
-// lowest of the dancers' foot joints; infinity in a frame with none (eval's grounding reads it too).
-std::vector<double> lowest_foot_heights(const std::vector<const Clip*>& dancers);
+// lowest of the dancers' foot joints; infinity in a frame with none. With
+// `or_all`, a skeleton naming no feet gives all its joints (foot_joints_or_all:
+// eval's grounding reads it so).
+std::vector<double> lowest_foot_heights(const std::vector<const Clip*>& dancers, bool or_all = false);
 inline std::optional<double> floor_height(const Clip& clip) { return floor_height(std::vector<const Clip*>{&clip}); }
 
 // Every joint's height + dy, from frame `first` on.

@@ -22,6 +22,13 @@ std::vector<int> foot_joints(const Skeleton& skeleton) {
   return feet;
 }
 
+std::vector<int> foot_joints_or_all(const Skeleton& skeleton) {
+  std::vector<int> feet = foot_joints(skeleton);
+  if (feet.empty())
+    for (std::size_t j = 0; j < skeleton.size(); ++j) feet.push_back(static_cast<int>(j));
+  return feet;
+}
+
 namespace {
 
 struct V3 {

@@ -20,6 +20,9 @@ namespace chor {
 // FootRight, AnkleLeft, AnkleRight on Kinect25; lFoot, rFoot and their End
 // Sites on the CMU skeleton.
 std::vector<int> foot_joints(const Skeleton& skeleton);
+// foot_joints, or every joint of a skeleton that names no feet: where a body
+// comes down to the floor, for eval's measures of it (classifier, grounding).
+std::vector<int> foot_joints_or_all(const Skeleton& skeleton);
 
 // One dancer's feet through a stream of frames (one FootPlant per stream).
 class FootPlant {
