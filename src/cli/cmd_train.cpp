@@ -234,10 +234,11 @@ void add_model_options(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--coords", a.coords,
                   "What a frame holds: world (joint positions, the paper's), root-relative (the pose relative to "
                   "the root, with the root's height and floor velocity), which cannot drift apart in long generation, "
-                  "or rotations (each joint's rotation and the root's motion, decoded by forward kinematics), which "
+                  "grounded (root-relative, with the lowest foot's height in place of the root's: the feet stay on "
+                  "the floor and the pose sets the root's height), or rotations (each joint's rotation and the root's motion, decoded by forward kinematics), which "
                   "cannot stretch the body either (needs a skeleton with rest offsets: BVH); preset chor: "
                   "root-relative, paper: world")
-      ->check(CLI::IsMember({"world", "root-relative", "rotations"}));
+      ->check(CLI::IsMember({"world", "root-relative", "grounded", "rotations"}));
 }
 
 // Windows, steps and the optimizer; returns --steps (a resumed run may be given more).

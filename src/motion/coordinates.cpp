@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -9,6 +10,7 @@
 
 #include "common/errors.hpp"
 #include "motion/bones.hpp"
+#include "motion/foot_plant.hpp"
 #include "motion/pose.hpp"
 
 namespace chor {
@@ -36,6 +38,7 @@ std::string to_string(Coordinates coords) {
   switch (coords) {
     case Coordinates::World: return "world";
     case Coordinates::RootRelative: return "root-relative";
+    case Coordinates::Grounded: return "grounded";
     case Coordinates::Rotations: return "rotations";
   }
   throw std::logic_error("to_string: unknown Coordinates");
@@ -44,6 +47,7 @@ std::string to_string(Coordinates coords) {
 std::optional<Coordinates> parse_coordinates(std::string_view text) {
   if (text == "world") return Coordinates::World;
   if (text == "root-relative") return Coordinates::RootRelative;
+  if (text == "grounded") return Coordinates::Grounded;
   if (text == "rotations") return Coordinates::Rotations;
   return std::nullopt;
 }
@@ -54,8 +58,28 @@ int root_joint(const Skeleton& skeleton) {
   throw std::logic_error("root_joint: the skeleton has no root");
 }
 
+std::vector<int> grounding_joints(const Skeleton& skeleton) {
+  std::vector<int> feet = foot_joints(skeleton);
+  if (feet.empty())
+    for (std::size_t j = 0; j < skeleton.size(); ++j) feet.push_back(static_cast<int>(j));
+  return feet;
+}
+
+namespace {
+
+// The lowest of the feet's heights in a frame of values a joint: world
+// positions (the root's own slot counted as offset 0 in a model frame).
+float lowest_height(const float* values, int root, bool relative, std::span<const int> feet) {
+  if (feet.empty()) throw std::logic_error("grounded coordinates: no joints to stand on");
+  float low = std::numeric_limits<float>::infinity();
+  for (int j : feet) low = std::min(low, relative && j == root ? 0.f : values[3 * j + 1]);
+  return low;
+}
+
+}  // namespace
+
 void encode_frame(Coordinates coords, int root, std::size_t joints, const float* p, const float* previous_root,
-                  float* f) {
+                  float* f, std::span<const int> feet) {
   if (coords == Coordinates::World) {
     std::copy(p, p + joints * 3, f);
     return;
@@ -66,18 +90,20 @@ void encode_frame(Coordinates coords, int root, std::size_t joints, const float*
       for (int a = 0; a < 3; ++a) f[3 * j + a] = p[3 * j + a] - r[a];
   float* slot = f + 3 * root;
   slot[0] = r[0] - previous_root[0];
-  slot[1] = r[1];
+  slot[1] = coords == Coordinates::Grounded ? lowest_height(p, root, false, feet) : r[1];
   slot[2] = r[2] - previous_root[2];
 }
 
 void decode_frame(Coordinates coords, int root, std::size_t joints, const float* f, const float* previous_root,
-                  float* p) {
+                  float* p, std::span<const int> feet) {
   if (coords == Coordinates::World) {
     std::copy(f, f + joints * 3, p);
     return;
   }
   const float* slot = f + 3 * root;
-  const float r[3] = {previous_root[0] + slot[0], slot[1], previous_root[2] + slot[2]};
+  // Grounded: the root stands as high above the lowest foot as the pose holds it.
+  const float height = coords == Coordinates::Grounded ? slot[1] - lowest_height(f, root, true, feet) : slot[1];
+  const float r[3] = {previous_root[0] + slot[0], height, previous_root[2] + slot[2]};
   for (std::size_t j = 0; j < joints; ++j)
     for (int a = 0; a < 3; ++a) p[3 * j + a] = static_cast<int>(j) == root ? r[a] : r[a] + f[3 * j + a];
 }
@@ -88,13 +114,14 @@ std::vector<float> encode_clip(Coordinates coords, const Clip& clip) {
   std::vector<float> out(clip.positions.size());
   if (frames == 0) return out;
   const int root = root_joint(clip.skeleton);
+  const std::vector<int> feet = coords == Coordinates::Grounded ? grounding_joints(clip.skeleton) : std::vector<int>{};
   float before[3];
   const float* r0 = clip.frame(0) + 3 * root;
   const float* r1 = clip.frame(frames > 1 ? 1 : 0) + 3 * root;
   for (int a = 0; a < 3; ++a) before[a] = 2 * r0[a] - r1[a];  // frame 0 moves as frame 1 does
   for (std::size_t t = 0; t < frames; ++t) {
     encode_frame(coords, root, joints, clip.frame(t), t == 0 ? before : clip.frame(t - 1) + 3 * root,
-                 out.data() + t * values);
+                 out.data() + t * values, feet);
   }
   return out;
 }
@@ -105,6 +132,7 @@ FrameCodec::FrameCodec(Coordinates coords, const Skeleton& skeleton, const std::
     : coords_(coords), skeleton_(skeleton), width_(static_cast<int>(skeleton.size() * 3)) {
   if (coords_ != Coordinates::Rotations) {
     root_ = skeleton_.size() ? root_joint(skeleton_) : 0;
+    if (coords_ == Coordinates::Grounded) feet_ = grounding_joints(skeleton_);
     return;
   }
   try {
@@ -199,7 +227,7 @@ void FrameCodec::decode(const float* f, const std::vector<Vec3>& body, StreamSta
   if (coords_ != Coordinates::Rotations) {
     const float before[3] = {static_cast<float>(state.root[0]), static_cast<float>(state.root[1]),
                              static_cast<float>(state.root[2])};
-    decode_frame(coords_, root_, skeleton_.size(), f, before, positions);
+    decode_frame(coords_, root_, skeleton_.size(), f, before, positions, feet_);
     state.root = {positions[3 * root_], positions[3 * root_ + 1], positions[3 * root_ + 2]};
     return;
   }
@@ -221,7 +249,7 @@ void FrameCodec::encode(const float* positions, StreamState& state, float* model
     throw std::logic_error("FrameCodec::encode: rotation frames are encoded a clip at a time");
   const float before[3] = {static_cast<float>(state.root[0]), static_cast<float>(state.root[1]),
                            static_cast<float>(state.root[2])};
-  encode_frame(coords_, root_, skeleton_.size(), positions, before, model_frame);
+  encode_frame(coords_, root_, skeleton_.size(), positions, before, model_frame, feet_);
   state.root = {positions[3 * root_], positions[3 * root_ + 1], positions[3 * root_ + 2]};
 }
 

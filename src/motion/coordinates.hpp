@@ -7,11 +7,16 @@
 //   the root's own slot holds its horizontal velocity (X and Z, metres per
 //   frame) and its height (Y), so the floor position is integrated while the
 //   pose and height stay bounded.
+// Grounded: root-relative, but the root's slot holds the height of the lowest
+//   foot joint instead of the root's: sampled noise in it moves the feet over
+//   the floor by as much as the recorded feet leave it (a centimetre or two),
+//   and the pose alone sets how high the root stands on them.
 // Rotations: 4 + 6 x (joints with children) values, decoded by forward
 //   kinematics on a body's rest offsets, so a decoded frame is on the skeleton
 //   whatever the numbers (FrameCodec below has the layout).
 #pragma once
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,25 +26,35 @@
 
 namespace chor {
 
-enum class Coordinates { World, RootRelative, Rotations };
+enum class Coordinates { World, RootRelative, Grounded, Rotations };
 std::string to_string(Coordinates coords);
-// "world", "root-relative" or "rotations".
+// "world", "root-relative", "grounded" or "rotations".
 std::optional<Coordinates> parse_coordinates(std::string_view text);
 // The names parse_coordinates accepts, for error messages.
-constexpr const char* kCoordinateNames = "world, root-relative or rotations";
+constexpr const char* kCoordinateNames = "world, root-relative, grounded or rotations";
+// Whether every joint but the root is held relative to the root and the
+// root's slot holds its floor velocity (root-relative and grounded frames).
+inline bool root_relative(Coordinates coords) {
+  return coords == Coordinates::RootRelative || coords == Coordinates::Grounded;
+}
 
 // The skeleton's root joint.
 int root_joint(const Skeleton& skeleton);
 
-// One frame [joints * 3] of positions to world or root-relative coordinates.
-// `previous_root` (3 values) is the root of the frame before, for the root's velocity.
+// The joints whose lowest a grounded frame's height is: the foot joints
+// (foot_plant.hpp), or every joint of a skeleton that names no feet.
+std::vector<int> grounding_joints(const Skeleton& skeleton);
+
+// One frame [joints * 3] of positions to world, root-relative or grounded
+// coordinates. `previous_root` (3 values) is the root of the frame before, for
+// the root's velocity; `feet` are grounding_joints (grounded frames only).
 void encode_frame(Coordinates coords, int root, std::size_t joints, const float* positions, const float* previous_root,
-                  float* model_frame);
+                  float* model_frame, std::span<const int> feet = {});
 // The inverse: positions from a model frame and the previous frame's root.
 void decode_frame(Coordinates coords, int root, std::size_t joints, const float* model_frame,
-                  const float* previous_root, float* positions);
+                  const float* previous_root, float* positions, std::span<const int> feet = {});
 
-// A clip's frames in world or root-relative coordinates [frames, joints * 3].
+// A clip's frames in world, root-relative or grounded coordinates [frames, joints * 3].
 // The first frame's root velocity is the second's (a clip has no frame before it).
 std::vector<float> encode_clip(Coordinates coords, const Clip& clip);
 
@@ -100,7 +115,7 @@ class FrameCodec {
   // distances between siblings (hips, shoulders) are the body's, to float
   // rounding. Allocates nothing after a thread's first call.
   void decode(const float* model_frame, const std::vector<Vec3>& body, StreamState& state, float* positions) const;
-  // Positions back to a world or root-relative model frame, from the state
+  // Positions back to a world, root-relative or grounded model frame, from the state
   // before them; the state moves on to them. Rotation frames are not
   // re-encoded one at a time: nothing needs to (decoded frames are already on
   // the skeleton), and a clip is encoded whole (encode_clip).
@@ -112,6 +127,7 @@ class FrameCodec {
   Coordinates coords_;
   Skeleton skeleton_;
   int root_ = 0, width_ = 0;
+  std::vector<int> feet_;   // grounded: grounding_joints
   std::vector<int> order_;  // parents first (depth first from the root)
   std::vector<int> slot_;   // per joint: where its 6D starts in a rotation frame, or -1 (a leaf)
 };

@@ -68,7 +68,7 @@ Skeleton partner_body(const Corpus& couples, const std::string& corpus_path) {
 ModelFrames partner_frames(const Corpus& couples, Coordinates coords, PartnerRoles roles,
                            const std::string& corpus_path) {
   const FrameCodec codec(coords, partner_body(couples, corpus_path), corpus_path);
-  if ((roles.root_from_leader || roles.velocity_from_leader) && coords != Coordinates::RootRelative)
+  if ((roles.root_from_leader || roles.velocity_from_leader) && !root_relative(coords))
     throw std::logic_error("partner_frames: a follower placed from or moving with its leader needs root-relative "
                            "coordinates");
   ModelFrames out;

@@ -31,10 +31,10 @@ void TrainConfig::validate() const {
   augment.validate();
   if (!partner) return;
   need(partner->leader == 0 || partner->leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
-  need(!partner->velocity_from_leader || coords == Coordinates::RootRelative, "--follower-velocity",
-       "leader needs --coords root-relative (the root's slot holds its velocity)");
-  need(!partner->root_from_leader || coords == Coordinates::RootRelative, "--follower-root",
-       "leader needs --coords root-relative (the root's slot holds its floor offset from the leader)");
+  need(!partner->velocity_from_leader || root_relative(coords), "--follower-velocity",
+       "leader needs --coords root-relative or grounded (the root's slot holds its velocity)");
+  need(!partner->root_from_leader || root_relative(coords), "--follower-root",
+       "leader needs --coords root-relative or grounded (the root's slot holds its floor offset from the leader)");
 }
 
 // Every setting but the augmentation's.
