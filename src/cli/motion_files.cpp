@@ -48,6 +48,10 @@ void add_settings_options(CLI::App* cmd, generate::Settings& settings, const Set
                   "Frames over which the random draws are correlated: a stream keeps its mixture component and moves "
                   "smoothly, each frame still drawn from the MDN (0: independent draws, the paper's)")
       ->capture_default_str();
+  cmd->add_option("--blend-frames", sampling.blend_frames,
+                  "With --noise-frames: frames over which a switch of mixture component is faded in, so a stream "
+                  "that flickers to another component does not jump (0: the new component's mean at once)")
+      ->capture_default_str();
   cmd->add_option("--component-temperature", sampling.component_temperature,
                   "Temperature of each mixture component's whole density: below 1 the confident, narrow components "
                   "gain weight and every width shrinks by its square root; above 1 the wide ones gain")

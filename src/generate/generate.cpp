@@ -118,6 +118,7 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
   for (int k = 0; k < streams_; ++k) rngs_.emplace_back(variation_seed(settings.seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams_; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);
+  if (sampling.noise_frames > 0 && sampling.blend_frames > 0) blend_.assign(streams_, {width_, sampling.blend_frames});
   draw_.resize(width_);
   model_frame_.resize(read_);  // a partner's leader after its own values
   // Rotation frames are posed on the prime's body (InputError if a bone of
@@ -167,7 +168,8 @@ void Generator::sample(int b, std::size_t outputs) {
     nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, rngs_[b], draw_.data());
   } else {
     noise_[b].advance(rngs_[b]);
-    nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, noise_[b], draw_.data());
+    nn::sample_frame(L.head, ws_.z.data() + b * outputs, sampling_, noise_[b], draw_.data(),
+                     blend_.empty() ? nullptr : &blend_[b]);
   }
   float* x = current_.data() + static_cast<std::size_t>(b) * read_;
   for (int d = 0; d < width_; ++d) {

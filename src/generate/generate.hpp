@@ -114,6 +114,7 @@ class Generator {
   std::vector<std::unique_ptr<FrameFilter>> settle_;  // run in order on every decoded frame
   std::vector<std::mt19937_64> rngs_;
   std::vector<nn::SamplingNoise> noise_;  // per stream, with sampling.noise_frames > 0
+  std::vector<nn::ComponentBlend> blend_; // per stream, with noise_ and sampling.blend_frames > 0
   nn::PackedModel packed_;         // the model's weights packed once for every frame
   nn::ModelWorkspace<float> ws_;
   nn::RecurrentState<float> state_;

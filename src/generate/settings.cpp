@@ -23,6 +23,8 @@ void Settings::validate() const {
     throw ParameterError(fmt::format("--sigma-scale: {} must be 0 or more", sampling.sigma_scale));
   if (!(sampling.noise_frames >= 0) || !(sampling.noise_frames <= 1000))
     throw ParameterError(fmt::format("--noise-frames: {} is not between 0 and 1000", sampling.noise_frames));
+  if (!(sampling.blend_frames >= 0) || !(sampling.blend_frames <= 1000))
+    throw ParameterError(fmt::format("--blend-frames: {} is not between 0 and 1000", sampling.blend_frames));
   if (!(sampling.component_temperature >= 0.05) || !(sampling.component_temperature <= 20))
     throw ParameterError(
         fmt::format("--component-temperature: {} is not between 0.05 and 20", sampling.component_temperature));
@@ -84,7 +86,9 @@ SigmaSchedule default_sigma_schedule() { return {{{0, 0.95}, {15, 1.1}, {30, 0.9
 
 nn::SamplingControls verb_sampling() {
   const SigmaSchedule breathing = default_sigma_schedule();
-  return {.noise_frames = kDefaultNoiseFrames, .sigma_schedule = breathing.keys, .sigma_repeat = breathing.repeat};
+  return {.noise_frames = kDefaultNoiseFrames,
+          .sigma_schedule = breathing.keys, .sigma_repeat = breathing.repeat,
+          .blend_frames = kDefaultBlendFrames};
 }
 
 json sampling_to_json(const nn::SamplingControls& sampling) {
@@ -92,6 +96,7 @@ json sampling_to_json(const nn::SamplingControls& sampling) {
           {"sigma_scale", sampling.sigma_scale},
           {"most_likely", sampling.most_likely},
           {"noise_frames", sampling.noise_frames},
+          {"blend_frames", sampling.blend_frames},
           {"component_temperature", sampling.component_temperature},
           {"sigma_schedule", sigma_schedule_to_json(sampling.sigma_schedule)},
           {"sigma_repeat", sampling.sigma_repeat}};
@@ -126,6 +131,7 @@ nn::SamplingControls read_sampling(const JsonPathReader& r, const json& j, const
   // Files made before correlated noise sampled independently; before these, with neither.
   s.noise_frames = r.get_or<double>(j, path, "noise_frames", s.noise_frames);
   s.component_temperature = r.get_or<double>(j, path, "component_temperature", s.component_temperature);
+  s.blend_frames = r.get_or<double>(j, path, "blend_frames", s.blend_frames);  // before issue 30: unblended
   for (const auto& [seconds, factor] :
        r.get_or<std::vector<std::pair<double, double>>>(j, path, "sigma_schedule", {}))
     s.sigma_schedule.push_back({seconds, factor});

@@ -24,6 +24,10 @@ constexpr bool kDefaultRigid = true;
 // Nor slide their planted feet (Settings::plant_feet): the verbs plant them unless told --no-plant-feet.
 constexpr bool kDefaultPlantFeet = true;
 constexpr double kDefaultNoiseFrames = 12;
+// Frames over which the verbs fade in a switch of mixture component (nn::ComponentBlend): a
+// flicker between components moved the root 4-9 cm in one frame; faded over 8 frames, the
+// shipped model's jerk fell from 1.5x real dance's to 0.6x (issue 30).
+constexpr double kDefaultBlendFrames = 8;
 
 // Widths over time: "SECONDS:FACTOR,...[,repeat]" (for example
 // "0:0.8,10:1,600:1.1"; "repeat" last loops it). ParameterError naming `name`

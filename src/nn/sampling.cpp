@@ -85,7 +85,8 @@ void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, s
 }
 
 template <typename T>
-void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, const SamplingNoise& noise, T* out) {
+void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, const SamplingNoise& noise, T* out,
+                  ComponentBlend* blend) {
   if (s.kind == HeadKind::Mse) {
     std::copy(z, z + s.dims, out);
     return;
@@ -93,6 +94,32 @@ void sample_frame(const HeadShape& s, const T* z, const SamplingControls& ctl, c
   const int k = pick_component(s, z, ctl, [&](double sum) { return noise.component_uniform() * sum; });
   const double* normals = noise.normals();
   draw_component(s, z, k, ctl, [&](int d) { return normals[d]; }, out);
+  if (blend) blend->apply(s, z, ctl, normals, k, out);
+}
+
+ComponentBlend::ComponentBlend(int dims, double frames) : decay_(std::exp(-1 / frames)), carry_(dims, 0.0) {
+  if (!(frames > 0) || !std::isfinite(frames)) throw std::invalid_argument("ComponentBlend: frames must be positive");
+}
+
+template <typename T>
+void ComponentBlend::apply(const HeadShape& s, const T* z, const SamplingControls& ctl, const double* normals, int k,
+                           T* out) {
+  if (static_cast<std::size_t>(s.dims) != carry_.size()) throw std::invalid_argument("ComponentBlend: wrong width");
+  const int from = last_ >= 0 ? last_ : k;
+  last_ = k;
+  for (double& c : carry_) c *= decay_;
+  if (from == k) {
+    for (int d = 0; d < s.dims; ++d) out[d] = static_cast<T>(out[d] + carry_[d]);
+    return;
+  }
+  // What the component drawn before would have drawn now with the same numbers, less this draw.
+  const T* mu = z + s.mixtures + s.mixtures * s.sigma_values() + from * s.dims;
+  const double scale = ctl.most_likely ? 0 : ctl.sigma_scale * std::sqrt(ctl.component_temperature);
+  for (int d = 0; d < s.dims; ++d) {
+    const double before = mu[d] + scale * std::exp(log_sigma(s, z, from, d)) * normals[d];
+    carry_[d] += before - out[d];
+    out[d] = static_cast<T>(out[d] + carry_[d]);
+  }
 }
 
 double sigma_factor_at(const std::vector<SigmaKey>& schedule, double seconds, bool repeat) {
@@ -135,8 +162,12 @@ template void sample_frame<float>(const HeadShape&, const float*, const Sampling
 template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, std::mt19937_64&,
                                    double*);
 template void sample_frame<float>(const HeadShape&, const float*, const SamplingControls&, const SamplingNoise&,
-                                  float*);
+                                  float*, ComponentBlend*);
+template void ComponentBlend::apply<float>(const HeadShape&, const float*, const SamplingControls&, const double*, int,
+                                           float*);
+template void ComponentBlend::apply<double>(const HeadShape&, const double*, const SamplingControls&, const double*,
+                                            int, double*);
 template void sample_frame<double>(const HeadShape&, const double*, const SamplingControls&, const SamplingNoise&,
-                                   double*);
+                                   double*, ComponentBlend*);
 
 }  // namespace chor::nn

@@ -43,6 +43,13 @@ struct SamplingControls {
   // (sigma_factor_at); sample_frame reads sigma_scale only.
   std::vector<SigmaKey> sigma_schedule{};
   bool sigma_repeat = false;  // the schedule loops, its period its last key's time
+  // 0: a stream that switches mixture component jumps to the new one's mean
+  // in one frame (the paper's). N > 0 (with noise_frames > 0): the switch is
+  // faded in over about N frames (ComponentBlend): correlated draws flicker
+  // between components near a boundary of the weights, and each flicker moved
+  // the root 4-9 cm up or down for one frame (issue 30: jerk spikes of 5-10x
+  // real dance's in 1 % of frames, and a dancer that bobs off the floor).
+  double blend_frames = 0;
 };
 template <typename T>
 void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, std::mt19937_64& rng, T* out);
@@ -64,9 +71,34 @@ class SamplingNoise {
   double rho_, drive_, scale_;
   std::vector<double> first_, second_, out_;  // [1 + dims]: the component's, then each dimension's
 };
-// Draws as above, with the numbers of `noise` instead of fresh ones.
+// A stream's switches of mixture component, faded in: when the drawn
+// component changes, what the old one would have drawn minus what the new one
+// drew (the same frame's output, the same numbers: its mean and its width)
+// joins a carry that is added to every draw and decays by exp(-1/N) a frame.
+// So the draw leaves the old component over about N frames,
+// and a one-frame flicker to another component and back moves nothing. The
+// draws then lag the MDN's distribution for those frames. Allocates only when
+// constructed.
+class ComponentBlend {
+ public:
+  ComponentBlend(int dims, double frames);
+  // Component k was drawn from z into `out` [dims] with `normals`: update the carry and add it.
+  template <typename T>
+  void apply(const HeadShape& head, const T* z, const SamplingControls& controls, const double* normals, int k,
+             T* out);
+  int component() const { return last_; }  // the latest frame's, -1 before the first
+  const std::vector<double>& carry() const { return carry_; }
+
+ private:
+  double decay_;
+  int last_ = -1;
+  std::vector<double> carry_;  // [dims]
+};
+
+// Draws as above, with the numbers of `noise` instead of fresh ones, and
+// component switches faded in by `blend` when given.
 template <typename T>
 void sample_frame(const HeadShape& head, const T* z, const SamplingControls& controls, const SamplingNoise& noise,
-                  T* out);
+                  T* out, ComponentBlend* blend = nullptr);
 
 }  // namespace chor::nn

@@ -81,6 +81,7 @@ generate::Settings read_settings(const json& body, const Limits& l) {
   s.sampling.sigma_scale = number_field(body, "sigma_scale", 1, 0, 10);
   s.sampling.most_likely = bool_field(body, "most_likely", false);
   s.sampling.noise_frames = number_field(body, "noise_frames", s.sampling.noise_frames, 0, 1000);
+  s.sampling.blend_frames = number_field(body, "blend_frames", s.sampling.blend_frames, 0, 1000);
   s.sampling.component_temperature = number_field(body, "component_temperature", 1, 0.05, 20);
   if (const json* schedule = field(body, "sigma_schedule"); schedule && !schedule->is_null()) {
     if (!schedule->is_string())

@@ -85,6 +85,70 @@ TEST(Sampling, CorrelatedNoiseKeepsTheMixtureAndSmoothsTheDraws) {
   }
 }
 
+// ComponentBlend by hand on kZ (means (5, 5) and (-5, 1), sigmas e^-1 and 1),
+// drawn with the normals (1, -1): a switch from component 0 to 1 starts
+// exactly where component 0 would have drawn, fades by exp(-1/8) a frame, and
+// a one-frame flicker and back moves the draw (1 - e^-1/8) of the jump.
+TEST(Sampling, ComponentBlendFadesASwitchInAndAFlickerMovesLittle) {
+  const double n[2] = {1, -1}, decay = std::exp(-1.0 / 8), e1 = std::exp(-1.0);
+  const SamplingControls ctl{.noise_frames = 12, .blend_frames = 8};
+  auto drawn = [&](int k) {  // what component k draws with the normals
+    return k == 0 ? std::vector<double>{5 + e1, 5 - e1} : std::vector<double>{-5 + 1, 1 - 1};
+  };
+  ComponentBlend blend(2, 8);
+  std::vector<double> out = drawn(0);
+  blend.apply(kShape, kZ.data(), ctl, n, 0, out.data());
+  EXPECT_EQ(out, drawn(0)) << "no switch: nothing carried";
+  out = drawn(1);
+  blend.apply(kShape, kZ.data(), ctl, n, 1, out.data());
+  EXPECT_NEAR(out[0], 5 + e1, 1e-12) << "the switch starts where component 0 would have drawn";
+  EXPECT_NEAR(out[1], 5 - e1, 1e-12);
+  EXPECT_EQ(blend.component(), 1);
+  for (int t = 1; t <= 40; ++t) {
+    out = drawn(1);
+    blend.apply(kShape, kZ.data(), ctl, n, 1, out.data());
+    EXPECT_NEAR(out[0], -4 + (9 + e1) * std::pow(decay, t), 1e-9) << "frame " << t << " after the switch";
+    EXPECT_NEAR(out[1], 0 + (5 - e1) * std::pow(decay, t), 1e-9);
+  }
+  ComponentBlend flicker(2, 8);
+  std::vector<double> steps;
+  for (int k : {0, 1, 0}) {
+    out = drawn(k);
+    flicker.apply(kShape, kZ.data(), ctl, n, k, out.data());
+    steps.push_back(out[0]);
+  }
+  EXPECT_NEAR(steps[1], steps[0], 1e-12);
+  EXPECT_NEAR(steps[2] - steps[0], -(9 + e1) * (1 - decay), 1e-9) << "unblended: 0, then 9.4 and back";
+}
+
+// Through sample_frame with correlated noise: without a blend a switch jumps
+// the 10.8 between the means in one frame; with one no frame moves far.
+TEST(Sampling, BlendedSwitchesNeverJump) {
+  for (double blend_frames : {0.0, 8.0}) {
+    std::mt19937_64 rng(3);
+    SamplingNoise noise(2, 12, rng);
+    ComponentBlend blend(2, 8);
+    const SamplingControls ctl{.noise_frames = 12, .blend_frames = blend_frames};
+    std::vector<double> out(2), before(2);
+    double largest = 0;
+    int switches = 0;
+    for (int i = 0; i < 20000; ++i) {
+      noise.advance(rng);
+      const int was = blend.component();
+      sample_frame(kShape, kZ.data(), ctl, noise, out.data(), blend_frames > 0 ? &blend : nullptr);
+      if (i > 0) largest = std::max(largest, std::hypot(out[0] - before[0], out[1] - before[1]));
+      if (blend_frames > 0 && i > 0 && blend.component() != was) ++switches;
+      before = out;
+    }
+    if (blend_frames == 0) {
+      EXPECT_GT(largest, 8) << "a switch jumps between the means";
+    } else {
+      EXPECT_GT(switches, 10) << "the components still switch";
+      EXPECT_LT(largest, 3) << "but the draw moves smoothly through each switch";
+    }
+  }
+}
+
 TEST(Sampling, ControlsBiasTheDraw) {
   std::mt19937_64 rng(2);
   std::vector<double> out(2);
