@@ -72,6 +72,34 @@ class PlantFeet final : public FrameFilter {
   PreviousFrames planted_;         // the frames before, as the network read them
 };
 
+// A grounded model's frame leaves the filters with its lowest foot where it
+// was sampled: the rigid projection re-poses the legs from the root and plant
+// feet lifts the body onto its prime's floor, and either left the feet of a
+// grounded model floating (a foot on the floor in 9-11 % of frames, against
+// 69 % unfiltered). The whole frame moves up or down, so the filters' poses,
+// bones and planted feet's places on the floor hold.
+class KeepSampledGround final : public FrameFilter {
+ public:
+  KeepSampledGround(const Skeleton& skeleton, std::vector<std::unique_ptr<FrameFilter>> inner)
+      : feet_(foot_joints_or_all(skeleton)), joints_(skeleton.size()), inner_(std::move(inner)) {}
+  void apply(int stream, float* frame) override {
+    const float sampled = lowest(frame);
+    for (const auto& filter : inner_) filter->apply(stream, frame);
+    const float shift = sampled - lowest(frame);
+    for (std::size_t j = 0; j < joints_; ++j) frame[3 * j + 1] += shift;
+  }
+
+ private:
+  float lowest(const float* frame) const {
+    float low = frame[3 * feet_[0] + 1];
+    for (int j : feet_) low = std::min(low, frame[3 * j + 1]);
+    return low;
+  }
+  std::vector<int> feet_;
+  std::size_t joints_;
+  std::vector<std::unique_ptr<FrameFilter>> inner_;
+};
+
 }  // namespace
 
 std::vector<std::unique_ptr<FrameFilter>> settle_filters(const model::Model& model, const Clip& prime,
@@ -81,7 +109,10 @@ std::vector<std::unique_ptr<FrameFilter>> settle_filters(const model::Model& mod
   if (settings.hold_bones) filters.push_back(std::make_unique<HoldBones>(model, prime, streams));
   if (settings.rigid) filters.push_back(std::make_unique<Rigid>(model, prime));
   if (settings.plant_feet) filters.push_back(std::make_unique<PlantFeet>(prime, streams));
-  return filters;
+  if (model.coords != Coordinates::Grounded || filters.empty()) return filters;
+  std::vector<std::unique_ptr<FrameFilter>> grounded;
+  grounded.push_back(std::make_unique<KeepSampledGround>(model.skeleton, std::move(filters)));
+  return grounded;
 }
 
 }  // namespace chor::generate
