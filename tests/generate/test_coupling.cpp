@@ -110,5 +110,35 @@ TEST(FrameFilters, TheSettleStepsRunInOrderFromThePrimesLastFrame) {
   EXPECT_TRUE(settle_filters(rotations, prime, {.hold_bones = true, .rigid = true, .plant_feet = true}, 2).empty());
 }
 
+// A grounded model's frame runs through the same filters, then moves up or
+// down as a whole until its lowest foot is back at the height it was sampled at.
+TEST(FrameFilters, AGroundedFrameKeepsItsSampledLowestFoot) {
+  const Clip prime = solo_prime();
+  model::Model m = solo();
+  const std::size_t values = prime.joints() * 3;
+  std::vector<float> sampled(prime.frame(prime.frames() - 3), prime.frame(prime.frames() - 3) + values);
+  for (std::size_t i = 0; i < values; ++i) sampled[i] *= 1.05f;
+  const std::vector<int> feet = foot_joints_or_all(m.skeleton);
+  auto lowest = [&](const std::vector<float>& f) {
+    float low = f[3 * feet[0] + 1];
+    for (int j : feet) low = std::min(low, f[3 * j + 1]);
+    return low;
+  };
+  std::vector<float> root_relative = sampled, grounded = sampled;
+  for (const auto& filter : settle_filters(m, prime, {.rigid = true, .plant_feet = true}, 1))
+    filter->apply(0, root_relative.data());
+  m.coords = Coordinates::Grounded;
+  const auto filters = settle_filters(m, prime, {.rigid = true, .plant_feet = true}, 1);
+  ASSERT_EQ(filters.size(), 1u) << "the filters inside one that keeps the ground";
+  filters[0]->apply(0, grounded.data());
+  EXPECT_GT(std::abs(lowest(root_relative) - lowest(sampled)), 1e-3f) << "the filters move the feet";
+  EXPECT_NEAR(lowest(grounded), lowest(sampled), 1e-6);
+  for (std::size_t j = 0; j < prime.joints(); ++j) {
+    EXPECT_NEAR(grounded[3 * j], root_relative[3 * j], 1e-6) << "the same filtered frame, joint " << j;
+    EXPECT_NEAR(grounded[3 * j + 1] - root_relative[3 * j + 1], lowest(sampled) - lowest(root_relative), 1e-5);
+    EXPECT_NEAR(grounded[3 * j + 2], root_relative[3 * j + 2], 1e-6);
+  }
+}
+
 }  // namespace
 }  // namespace chor::generate
