@@ -60,8 +60,9 @@ class Rigid final : public FrameFilter {
 // Feet that stay on the floor from one frame to the next kept where they stood.
 class PlantFeet final : public FrameFilter {
  public:
-  PlantFeet(const Clip& prime, int streams)
-      : plants_(static_cast<std::size_t>(streams), FootPlant(prime)), planted_(prime, streams) {}
+  PlantFeet(const Clip& prime, int streams, bool lift)
+      : plants_(static_cast<std::size_t>(streams), FootPlant(prime, 150, FootPlant::kFloorMargin, lift)),
+        planted_(prime, streams) {}
   void apply(int stream, float* frame) override {
     plants_[static_cast<std::size_t>(stream)].plant(planted_.of(stream), frame);
     planted_.keep(stream, frame);
@@ -74,10 +75,12 @@ class PlantFeet final : public FrameFilter {
 
 // A grounded model's frame leaves the filters with its lowest foot where it
 // was sampled: the rigid projection re-poses the legs from the root and plant
-// feet lifts the body onto its prime's floor, and either left the feet of a
-// grounded model floating (a foot on the floor in 9-11 % of frames, against
-// 69 % unfiltered). The whole frame moves up or down, so the filters' poses,
-// bones and planted feet's places on the floor hold.
+// feet's lift raised the body onto its prime's floor, and both left the feet
+// of a grounded model floating (a foot on the floor in 9-11 % of frames,
+// against 69 % unfiltered). The whole frame moves up or down, so the pose,
+// bones and the planted feet's places on the floor hold. Plant feet runs
+// inside it without its lift (which, undone after it, left feet on the floor
+// unplanted: 15 % skating).
 class KeepSampledGround final : public FrameFilter {
  public:
   KeepSampledGround(const Skeleton& skeleton, std::vector<std::unique_ptr<FrameFilter>> inner)
@@ -108,11 +111,13 @@ std::vector<std::unique_ptr<FrameFilter>> settle_filters(const model::Model& mod
   if (model.coords == Coordinates::Rotations) return filters;
   if (settings.hold_bones) filters.push_back(std::make_unique<HoldBones>(model, prime, streams));
   if (settings.rigid) filters.push_back(std::make_unique<Rigid>(model, prime));
-  if (settings.plant_feet) filters.push_back(std::make_unique<PlantFeet>(prime, streams));
-  if (model.coords != Coordinates::Grounded || filters.empty()) return filters;
-  std::vector<std::unique_ptr<FrameFilter>> grounded;
-  grounded.push_back(std::make_unique<KeepSampledGround>(model.skeleton, std::move(filters)));
-  return grounded;
+  const bool grounded = model.coords == Coordinates::Grounded;
+  if (settings.plant_feet) filters.push_back(std::make_unique<PlantFeet>(prime, streams, !grounded));
+  if (!grounded || filters.empty()) return filters;
+  std::vector<std::unique_ptr<FrameFilter>> inner = std::move(filters);
+  filters.clear();
+  filters.push_back(std::make_unique<KeepSampledGround>(model.skeleton, std::move(inner)));
+  return filters;
 }
 
 }  // namespace chor::generate

@@ -24,8 +24,9 @@ class FrameFilter {
 // prime's bone lengths, the model's stiff joints or else the prime's), plant
 // feet (on the floor under the prime's). Each stream's frame before is the
 // prime's last. None for a rotations model: its frames are decoded on the
-// prime's body already (and its feet are not planted). A grounded model's
-// frame then moves up or down until its lowest foot is where it was sampled.
+// prime's body already (and its feet are not planted). For a grounded model
+// they run inside one filter that then moves the frame up or down until its
+// lowest foot is where it was sampled, and plant feet does not lift it.
 std::vector<std::unique_ptr<FrameFilter>> settle_filters(const model::Model& model, const Clip& prime,
                                                          const Settings& settings, int streams);
 

@@ -54,8 +54,8 @@ bool descends_from(const Skeleton& s, int j, int ancestor) {
 
 }  // namespace
 
-FootPlant::FootPlant(const Clip& reference, std::size_t window, double margin_m)
-    : feet_(foot_joints(reference.skeleton)), joints_(reference.joints()), margin_(margin_m),
+FootPlant::FootPlant(const Clip& reference, std::size_t window, double margin_m, bool lift)
+    : feet_(foot_joints(reference.skeleton)), joints_(reference.joints()), margin_(margin_m), lifts_(lift),
       floor_(feet_.size(), 0.0), ground_(feet_.size(), 0.0), window_(window), heights_(window * feet_.size()),
       scratch_(window) {
   if (reference.frames() == 0 || window == 0)
@@ -106,7 +106,7 @@ void FootPlant::keep_on_ground(float* frame) {
 
 bool FootPlant::plant(const float* previous, float* frame) {
   remember(frame);
-  keep_on_ground(frame);
+  if (lifts_) keep_on_ground(frame);
   bool any = false;
   for (const Leg& leg : legs_) {
     double dx = 0, dz = 0;

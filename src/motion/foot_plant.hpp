@@ -37,7 +37,9 @@ class FootPlant {
   // Each leg is a foot's top joint (the ankle: a foot joint whose parent is
   // none), its parent (the knee) and grandparent (the hip).
   // std::invalid_argument for a reference without frames or a window of none.
-  FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = kFloorMargin);
+  // `lift`: the body is kept on the ground (below); false leaves its height as it comes (a grounded
+  // model's frames, whose lowest foot is sampled on the floor).
+  FootPlant(const Clip& reference, std::size_t window = 150, double margin_m = kFloorMargin, bool lift = true);
   static constexpr double kFloorMargin = 0.05;
 
   // The frame [joints * 3] joins the window, which gives the body's own floor
@@ -71,6 +73,7 @@ class FootPlant {
   std::size_t joints_;
   std::vector<Leg> legs_;
   double margin_;
+  bool lifts_;
   std::vector<double> floor_;   // each foot joint's floor under the body's latest frames, as they came
   std::vector<double> ground_;  // and under the reference's: where the feet stand
   double lift_ = 0;             // how far the latest frame was raised onto the ground
