@@ -2,10 +2,10 @@
 # Reproduces the small models shipped in the repository, bit for bit on this
 # machine kind (same BLAS, 2 threads); elsewhere equal up to rounding. Each is
 # the run's config, metrics, log and best checkpoint, copied into models/NAME.
-#   scripts/ship-model.sh        models/cmu-dance, the default model: root-relative coordinates,
+#   scripts/ship-model.sh        models/cmu-dance, the default model: grounded coordinates,
 #                                absolute target, 6,000 steps, then 1,000 steps of auto-conditioning
 #                                (N = 4, lr 3e-4) from its best weights. Teacher-forced NLL per frame:
-#                                -112.4 on training windows, -39.0 on held-out ones (gap 73.4)
+#                                -112.9 on training windows, -47.4 on held-out ones (gap 65.5)
 #   scripts/ship-model.sh augmented  out/ship-aug-run only (not shipped): the same with augmented
 #                                training clips (mirror, yaw, tempo; 3,000 + 500 steps). Its validation
 #                                NLL is far better (-69.6 against -39.0), but it moves at 1.8x real
@@ -62,9 +62,9 @@ duet() {
 case "$which" in
   default)
     ./build/chor train "$out/corpus" -o "$out/ship-base" --force --quiet "${model[@]}" --preset chor \
-      --steps 6000 --target absolute --coords root-relative --augment none --val-every 500
+      --steps 6000 --target absolute --coords grounded --augment none --val-every 500
     ./build/chor train "$out/corpus" -o "$out/ship-run" --force --quiet "${model[@]}" --preset chor \
-      --steps 1000 --target absolute --coords root-relative --augment none --val-every 250 \
+      --steps 1000 --target absolute --coords grounded --augment none --val-every 250 \
       --init "$out/ship-base" --auto-condition 4 --lr 3e-4
     ship "$out/ship-run" cmu-dance ;;
   augmented)

@@ -77,7 +77,8 @@ class Progress {
 
 // A preset is a whole recipe; options given on the command line win over it.
 // chor: what measures best on the shared CMU dance (scripts/quality.sh):
-// root-relative coordinates, absolute target, a 3x256 LSTM with 8
+// grounded coordinates (root-relative, the lowest foot's height in the
+// root's slot: issue 30's feet on the floor), absolute target, a 3x256 LSTM with 8
 // components. Augmented clips (--augment) gave a far better validation NLL
 // but faster, skating generation, so the preset leaves them out. paper: the paper's exact setup (world
 // positions, 3x1024, 20 components, windows of 1024 frames, batches of 512).
@@ -86,7 +87,7 @@ void apply_preset(TrainArgs& a, const CLI::App& cmd) {
   train::TrainConfig& c = a.config;
   const bool paper = a.preset == "paper";
   if (!paper && a.preset != "chor") throw ParameterError(fmt::format("--preset: '{}' is not chor or paper", a.preset));
-  if (unset("--coords")) a.coords = paper ? "world" : "root-relative";
+  if (unset("--coords")) a.coords = paper ? "world" : "grounded";
   if (unset("--hidden")) c.model.hidden = paper ? 1024 : 256;
   if (unset("--mixtures")) c.model.mixtures = paper ? 20 : 8;
   if (unset("--seq")) c.seq = paper ? 1024 : 64;
@@ -237,7 +238,7 @@ void add_model_options(CLI::App* cmd, TrainArgs& a) {
                   "grounded (root-relative, with the lowest foot's height in place of the root's: the feet stay on "
                   "the floor and the pose sets the root's height), or rotations (each joint's rotation and the root's motion, decoded by forward kinematics), which "
                   "cannot stretch the body either (needs a skeleton with rest offsets: BVH); preset chor: "
-                  "root-relative, paper: world")
+                  "grounded, paper: world")
       ->check(CLI::IsMember({"world", "root-relative", "grounded", "rotations"}));
 }
 
@@ -329,7 +330,7 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("corpus", a->corpus, "Corpus folder (from chor import)")->required();
   cmd->add_option("-o,--output", a->run, "Run folder to write")->required();
   cmd->add_option("--preset", a->preset,
-                  "A whole recipe, which the options given beside it override: chor (root-relative coordinates, "
+                  "A whole recipe, which the options given beside it override: chor (grounded coordinates, "
                   "3x256, 8 components, windows of 64 x 16: what measures best) or paper (the paper's setup: world "
                   "positions, 3x1024, 20 components, windows of 1024 x 512)")
       ->capture_default_str();

@@ -222,7 +222,7 @@ TEST(Cli, TrainPresetsSetTheRecipeAndGivenOptionsWin) {
     return read_json_file(fs::path(run) / "config.json").at("train");
   };
   const auto chor = config_of("chor", "");
-  EXPECT_EQ(chor["coordinates"], "root-relative");
+  EXPECT_EQ(chor["coordinates"], "grounded");
   EXPECT_EQ(chor["model"]["mixtures"], 8);
   EXPECT_EQ(chor["model"]["hidden"], 8) << "--hidden given: it wins over the preset";
   const auto paper = config_of("paper", " --preset paper");

@@ -86,7 +86,8 @@ TEST(Coupling, APartnerReadsItsLeaderToItsLastFrameAndIsDrawnBackBeyondReach) {
 // frame before (the prime's last at first), as the generator runs them.
 TEST(FrameFilters, TheSettleStepsRunInOrderFromThePrimesLastFrame) {
   const Clip prime = solo_prime();
-  const model::Model& m = solo();
+  model::Model m = solo();
+  m.coords = Coordinates::RootRelative;  // a grounded model's run inside one more (below)
   const auto filters = settle_filters(m, prime, {.hold_bones = true, .rigid = true, .plant_feet = true}, 2);
   ASSERT_EQ(filters.size(), 3u);
   const std::size_t values = prime.joints() * 3;
@@ -115,6 +116,7 @@ TEST(FrameFilters, TheSettleStepsRunInOrderFromThePrimesLastFrame) {
 TEST(FrameFilters, AGroundedFrameKeepsItsSampledLowestFoot) {
   const Clip prime = solo_prime();
   model::Model m = solo();
+  m.coords = Coordinates::RootRelative;
   const std::size_t values = prime.joints() * 3;
   std::vector<float> sampled(prime.frame(prime.frames() - 3), prime.frame(prime.frames() - 3) + values);
   for (std::size_t i = 0; i < values; ++i) sampled[i] *= 1.05f;

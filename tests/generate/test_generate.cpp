@@ -156,12 +156,12 @@ Minute measure_minute(const model::Model& model, const Clip& prime, const Clip& 
   return m;
 }
 
-// The default model (root-relative, auto-conditioned) keeps a standing,
+// The default model (grounded, auto-conditioned) keeps a standing,
 // moving dancer even with the paper's plain sampling: a minute from a
 // held-out phrase, checked every frame.
 TEST(ShippedModel, PlainSamplingStaysUprightAndMoving) {
   const model::Model model = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models" / "cmu-dance");
-  EXPECT_EQ(model.coords, Coordinates::RootRelative);
+  EXPECT_EQ(model.coords, Coordinates::Grounded);
   const Clip prime = read_prime(model, test::shared_data("cmu-dance/indian/08.bvh"), {0, 1200}, {});
   const Minute m = measure_minute(model, prime, continuations(model, prime, {.frames = 1800, .seed = 1})[0]);
   EXPECT_GT(m.lowest_head_m, 0.3) << "the head sank";
