@@ -57,16 +57,17 @@ int pick_component(const HeadShape& s, const T* z, const SamplingControls& ctl, 
 }
 
 // Component k's mean plus its sigma (scaled) times normal(d) in every dimension d.
+// Component k's draw in dimension d: its mean plus its sigma (scaled) times the normal number.
+template <typename T>
+double drawn_value(const HeadShape& s, const T* z, int k, const SamplingControls& ctl, double normal, int d) {
+  const double mu = z[s.mixtures + s.mixtures * s.sigma_values() + k * s.dims + d];
+  if (ctl.most_likely) return mu;
+  return mu + ctl.sigma_scale * std::sqrt(ctl.component_temperature) * std::exp(log_sigma(s, z, k, d)) * normal;
+}
+
 template <typename T, typename Normal>
 void draw_component(const HeadShape& s, const T* z, int k, const SamplingControls& ctl, Normal normal, T* out) {
-  const int m = s.mixtures, c = s.dims;
-  const T* mu = z + m + m * s.sigma_values() + k * c;
-  if (ctl.most_likely) {
-    std::copy(mu, mu + c, out);
-    return;
-  }
-  const double scale = ctl.sigma_scale * std::sqrt(ctl.component_temperature);
-  for (int d = 0; d < c; ++d) out[d] = static_cast<T>(mu[d] + scale * std::exp(log_sigma(s, z, k, d)) * normal(d));
+  for (int d = 0; d < s.dims; ++d) out[d] = static_cast<T>(drawn_value(s, z, k, ctl, ctl.most_likely ? 0.0 : normal(d), d));
 }
 
 }  // namespace
@@ -113,11 +114,8 @@ void ComponentBlend::apply(const HeadShape& s, const T* z, const SamplingControl
     return;
   }
   // What the component drawn before would have drawn now with the same numbers, less this draw.
-  const T* mu = z + s.mixtures + s.mixtures * s.sigma_values() + from * s.dims;
-  const double scale = ctl.most_likely ? 0 : ctl.sigma_scale * std::sqrt(ctl.component_temperature);
   for (int d = 0; d < s.dims; ++d) {
-    const double before = mu[d] + scale * std::exp(log_sigma(s, z, from, d)) * normals[d];
-    carry_[d] += before - out[d];
+    carry_[d] += drawn_value(s, z, from, ctl, normals[d], d) - out[d];
     out[d] = static_cast<T>(out[d] + carry_[d]);
   }
 }

@@ -75,8 +75,8 @@ class SamplingNoise {
 // component changes, what the old one would have drawn minus what the new one
 // drew (the same frame's output, the same numbers: its mean and its width)
 // joins a carry that is added to every draw and decays by exp(-1/N) a frame.
-// So the draw leaves the old component over about N frames,
-// and a one-frame flicker to another component and back moves nothing. The
+// So the draw leaves the old component over about N frames, and a one-frame
+// flicker to another component and back moves it (1 - exp(-1/N)) of the jump. The
 // draws then lag the MDN's distribution for those frames. Allocates only when
 // constructed.
 class ComponentBlend {
@@ -87,7 +87,6 @@ class ComponentBlend {
   void apply(const HeadShape& head, const T* z, const SamplingControls& controls, const double* normals, int k,
              T* out);
   int component() const { return last_; }  // the latest frame's, -1 before the first
-  const std::vector<double>& carry() const { return carry_; }
 
  private:
   double decay_;
