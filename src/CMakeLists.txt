@@ -10,6 +10,7 @@ add_library(chor_motion OBJECT
   motion/skeleton.cpp
   motion/bones.cpp
   motion/foot_plant.cpp
+  motion/limb_reach.cpp
   motion/floor.cpp
   motion/pose.cpp
   motion/coordinates.cpp
@@ -59,6 +60,7 @@ add_library(chor_lib
   train/gradient_reducer.cpp
   generate/generate.cpp
   generate/coupling.cpp
+  generate/partner_contact.cpp
   generate/frame_filters.cpp
   generate/settings.cpp
   generate/partner.cpp

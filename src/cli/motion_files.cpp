@@ -37,6 +37,7 @@ void add_settings_options(CLI::App* cmd, generate::Settings& settings, const Set
   nn::SamplingControls& sampling = settings.sampling;
   settings.rigid = generate::kDefaultRigid;
   settings.plant_feet = generate::kDefaultPlantFeet;
+  settings.hold_hands = generate::kDefaultHoldHands;
   sampling = generate::verb_sampling();
   cmd->add_option("--variations", settings.variations, help.variations)->capture_default_str();
   cmd->add_option("--seed", settings.seed, help.seed)->capture_default_str();
@@ -86,6 +87,9 @@ void add_settings_options(CLI::App* cmd, generate::Settings& settings, const Set
                   "a hundredth of the excess a frame (default: the model's, its training couples' 75th percentile "
                   "distance; 0: never)")
       ->type_name("M");
+  cmd->add_flag("--hold-hands,!--no-hold-hands", settings.hold_hands,
+                help.partner + ": the partner takes its leader's hands where its arms reach them, and keeps its body "
+                "out of the leader's (default; --no-hold-hands: it stands and moves as sampled)");
 }
 
 std::set<std::string> parse_formats(const std::string& text, const Skeleton& skeleton, const std::string& owner) {

@@ -13,7 +13,8 @@ namespace {
 class Solo final : public Coupling {
  public:
   void prime_row(std::size_t, const float*, float*) const override {}
-  bool pull(std::size_t, const StreamState&, float*) const override { return false; }
+  bool pull(std::size_t, int, const StreamState&, float*) const override { return false; }
+  bool touch(std::size_t, int, float*) override { return false; }
   void reencoded(std::size_t, const float*, float*) const override {}
   bool read_leader(std::size_t, const float*, float*) const override { return false; }
   long frames_left(long) const override { return -1; }
@@ -23,11 +24,13 @@ class Solo final : public Coupling {
 class Partner final : public Coupling {
  public:
   Partner(const model::Model& model, const FrameCodec& codec, const Clip& leader, std::size_t prime_frames,
-          double reach)
+          double reach, bool hold_hands, int streams)
       : roles_(*model.partner), root_(codec.root()), codec_width_(codec.width()),
         own_(model.network.layout.config.input), read_(model.network.layout.config.read_width()),
         leader_(leader), view_(model::viewpoint_of(model.skeleton, (model.run / "config.json").string())),
-        prime_frames_(prime_frames), reach_(reach) {}
+        prime_frames_(prime_frames), reach_(reach) {
+    if (hold_hands && PartnerContact(model.skeleton).usable()) contact_.assign(streams, PartnerContact(model.skeleton));
+  }
 
   void prime_row(std::size_t t, const float* follower, float* row) const override {
     see_leader(t + 1, follower, row);
@@ -35,12 +38,24 @@ class Partner final : public Coupling {
     if (roles_.velocity_from_leader) model::with_leader_step(root_, leader_, t, -1.f, row);
   }
 
-  bool pull(std::size_t t, const StreamState& before, float* f) const override {
+  bool pull(std::size_t t, int stream, const StreamState& before, float* f) const override {
     if (roles_.velocity_from_leader) model::with_leader_step(root_, leader_, t, 1.f, f);
     if (roles_.root_from_leader) model::pull_to_offset(root_, before.root, anchor(t), f + codec_width_, f);
     const bool drawn_back = reach_ > 0 && model::pull_within_reach(root_, before.root, anchor(t), reach_, f);
+    bool stepped = false;
+    if (!contact_.empty() && t < leader_.frames()) {
+      // Out of the leader's body and toward the hands it holds: a step of the root, as the reach's.
+      const std::array<double, 2> step = contact_[stream].step(leader_.frame(t));
+      stepped = step[0] != 0 || step[1] != 0;
+      f[3 * root_] += static_cast<float>(step[0]);
+      f[3 * root_ + 2] += static_cast<float>(step[1]);
+    }
     // A follower placed from its leader, or drawn back to it, reads where the pull put it.
-    return roles_.root_from_leader || drawn_back;
+    return roles_.root_from_leader || drawn_back || stepped;
+  }
+
+  bool touch(std::size_t t, int stream, float* frame) override {
+    return !contact_.empty() && t < leader_.frames() && contact_[stream].hold(leader_.frame(t), frame);
   }
 
   void reencoded(std::size_t t, const float* frame, float* f) const override {
@@ -75,6 +90,7 @@ class Partner final : public Coupling {
   model::Viewpoint view_;   // where the follower sees the leader from
   std::size_t prime_frames_;
   double reach_;            // 0: it strays as it samples
+  std::vector<PartnerContact> contact_;  // per stream, with Settings::hold_hands
 };
 
 }  // namespace
@@ -92,7 +108,8 @@ std::unique_ptr<Coupling> coupling_of(const model::Model& model, const FrameCode
   if (!leader) return std::make_unique<Solo>();
   if (!leader->skeleton.same_joints(model.skeleton) || leader->frames() <= prime.frames())
     throw std::invalid_argument("Generator: the leader must be on the model's skeleton and longer than the prime");
-  return std::make_unique<Partner>(model, codec, *leader, prime.frames(), partner_reach(model, settings));
+  return std::make_unique<Partner>(model, codec, *leader, prime.frames(), partner_reach(model, settings),
+                                   settings.hold_hands, settings.variations);
 }
 
 }  // namespace chor::generate

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <memory>
 
+#include "generate/partner_contact.hpp"
 #include "generate/settings.hpp"
 #include "model/model.hpp"
 #include "motion/clip.hpp"
@@ -31,10 +32,14 @@ class Coupling {
   // Prime row t, its own values (the codec's) at its start, the follower
   // standing at `follower` (positions): the rest of what the network reads.
   virtual void prime_row(std::size_t t, const float* follower, float* row) const = 0;
-  // The frame sampled for time t, to be decoded from `before`, pulled as the
-  // coupling asks; true when the network must read it as the pull put it
-  // (decoded, settled and re-encoded) rather than as sampled.
-  virtual bool pull(std::size_t t, const StreamState& before, float* model_frame) const = 0;
+  // Stream `stream`'s frame sampled for time t, to be decoded from `before`,
+  // pulled as the coupling asks; true when the network must read it as the
+  // pull put it (decoded, settled and re-encoded) rather than as sampled.
+  virtual bool pull(std::size_t t, int stream, const StreamState& before, float* model_frame) const = 0;
+  // Stream `stream`'s settled frame for time t (positions), its hands on the
+  // leader's where it holds them (Settings::hold_hands, PartnerContact);
+  // true when it moved a joint.
+  virtual bool touch(std::size_t t, int stream, float* frame) = 0;
   // A frame for time t re-encoded from its decoded positions `frame`: the
   // coupling's own values put back as the network reads them.
   virtual void reencoded(std::size_t t, const float* frame, float* model_frame) const = 0;

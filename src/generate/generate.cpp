@@ -196,11 +196,12 @@ const std::vector<float>& Generator::next() {
     float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
     StreamState& stream = streams_state_[b];
     const StreamState before = stream;
-    const bool pulled = coupling_->pull(now, before, f);
+    const bool pulled = coupling_->pull(now, b, before, f);
     codec_.decode(f, body_, stream, out);
     // The network reads the frame as settled, so its next step starts on the skeleton and the floor.
     for (const auto& filter : settle_) filter->apply(b, out);
-    if (!settle_.empty() || pulled) {
+    const bool touched = coupling_->touch(now, b, out);
+    if (!settle_.empty() || pulled || touched) {
       stream = before;
       codec_.encode(out, stream, f);
       coupling_->reencoded(now, out, f);

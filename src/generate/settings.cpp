@@ -118,7 +118,8 @@ json to_json(const Settings& s) {
           {"hold_bones", s.hold_bones},
           {"rigid", s.rigid},
           {"plant_feet", s.plant_feet},
-          {"reach_m", s.reach ? json(*s.reach) : json(nullptr)}};
+          {"reach_m", s.reach ? json(*s.reach) : json(nullptr)},
+          {"hold_hands", s.hold_hands}};
 }
 
 namespace {
@@ -154,6 +155,7 @@ Settings settings_from_json(const json& j, const std::string& file, const std::s
   s.rigid = r.get_or<bool>(j, path, "rigid", false);
   s.plant_feet = r.get_or<bool>(j, path, "plant_feet", false);
   if (j.contains("reach_m") && !j.at("reach_m").is_null()) s.reach = r.get<double>(j, path, "reach_m");
+  s.hold_hands = r.get_or<bool>(j, path, "hold_hands", false);
   try {
     s.validate();
   } catch (const ParameterError& e) {

@@ -23,6 +23,8 @@ namespace chor::generate {
 constexpr bool kDefaultRigid = true;
 // Nor slide their planted feet (Settings::plant_feet): the verbs plant them unless told --no-plant-feet.
 constexpr bool kDefaultPlantFeet = true;
+// And partners hold their leaders' hands (Settings::hold_hands): --no-hold-hands lets them go.
+constexpr bool kDefaultHoldHands = true;
 constexpr double kDefaultNoiseFrames = 12;
 // Frames over which the verbs fade in a switch of mixture component (nn::ComponentBlend): a
 // flicker between components moved the root 4-9 cm in one frame; faded over 8 frames, the
@@ -64,6 +66,9 @@ struct Settings {
   // A partner straying farther from its leader over the floor is drawn back
   // (model::pull_within_reach), metres; none: the model's reach_m; 0: never.
   std::optional<double> reach{};
+  // A partner holds its leader's hands where its arms reach them and keeps
+  // its body out of the leader's (generate/partner_contact.hpp).
+  bool hold_hands = false;
   void validate() const;          // ParameterError naming the option
 };
 
@@ -75,7 +80,7 @@ void check_reach(const std::optional<double>& reach);
 // "settings"): frames, variations, seed, sampling {temperature, sigma_scale,
 // most_likely, noise_frames, component_temperature, sigma_schedule
 // [[seconds, factor], ...], sigma_repeat}, include_prime, bf16, hold_bones,
-// rigid, plant_feet, reach_m (null: the model's).
+// rigid, plant_feet, reach_m (null: the model's), hold_hands.
 nlohmann::json to_json(const Settings& settings);
 nlohmann::json sampling_to_json(const nn::SamplingControls& sampling);
 nlohmann::json sigma_schedule_to_json(const std::vector<nn::SigmaKey>& schedule);  // [[seconds, factor], ...]

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "motion/limb_reach.hpp"
+
 namespace chor {
 
 std::vector<int> foot_joints(const Skeleton& skeleton) {
@@ -31,21 +33,6 @@ std::vector<int> foot_joints_or_all(const Skeleton& skeleton) {
 
 namespace {
 
-struct V3 {
-  double x, y, z;
-  V3 operator+(V3 o) const { return {x + o.x, y + o.y, z + o.z}; }
-  V3 operator-(V3 o) const { return {x - o.x, y - o.y, z - o.z}; }
-  V3 operator*(double s) const { return {x * s, y * s, z * s}; }
-  double dot(V3 o) const { return x * o.x + y * o.y + z * o.z; }
-  double norm() const { return std::sqrt(dot(*this)); }
-};
-
-V3 at(const float* frame, int j) { return {frame[3 * j], frame[3 * j + 1], frame[3 * j + 2]}; }
-void put(float* frame, int j, V3 v) {
-  frame[3 * j] = static_cast<float>(v.x), frame[3 * j + 1] = static_cast<float>(v.y);
-  frame[3 * j + 2] = static_cast<float>(v.z);
-}
-
 bool descends_from(const Skeleton& s, int j, int ancestor) {
   for (int p = s.parents[j]; p >= 0; p = s.parents[p])
     if (p == ancestor) return true;
@@ -64,9 +51,9 @@ FootPlant::FootPlant(const Clip& reference, std::size_t window, double margin_m,
   for (std::size_t i = 0; i < feet_.size(); ++i) {
     const int ankle = feet_[i], knee = s.parents[ankle];
     if (knee < 0 || s.parents[knee] < 0 || std::find(feet_.begin(), feet_.end(), knee) != feet_.end()) continue;
-    Leg leg{s.parents[knee], knee, {i}};
+    Leg leg{s.parents[knee], knee, {i}, {}};
     for (std::size_t k = 0; k < feet_.size(); ++k)
-      if (descends_from(s, feet_[k], ankle)) leg.feet.push_back(k);
+      if (descends_from(s, feet_[k], ankle)) leg.feet.push_back(k), leg.below.push_back(feet_[k]);
     legs_.push_back(std::move(leg));
   }
   const std::size_t first = reference.frames() > window ? reference.frames() - window : 0;
@@ -129,24 +116,8 @@ bool FootPlant::plant(const float* previous, float* frame) {
 // for them comes as near as they reach.
 void FootPlant::reach(const Leg& leg, double dx, double dz, float* frame) const {
   const int ankle = feet_[leg.feet[0]];
-  const V3 hip = at(frame, leg.hip), knee = at(frame, leg.knee), old_ankle = at(frame, ankle);
-  const double thigh = (knee - hip).norm(), shin = (old_ankle - knee).norm();
-  V3 target = old_ankle - V3{dx, 0, dz};
-  V3 reach = target - hip;
-  double d = reach.norm();
-  if (!(d > 1e-6) || !(thigh > 1e-6) || !(shin > 1e-6)) return;
-  const V3 u = reach * (1 / d);
-  d = std::clamp(d, std::abs(thigh - shin) + 1e-6, thigh + shin - 1e-6);
-  target = hip + u * d;
-  // The knee's side of the hip-to-foot line, as it was.
-  V3 side = (knee - hip) - u * (knee - hip).dot(u);
-  if (!(side.norm() > 1e-9)) return;
-  side = side * (1 / side.norm());
-  const double along = (thigh * thigh - shin * shin + d * d) / (2 * d);
-  const double out = std::sqrt(std::max(0.0, thigh * thigh - along * along));
-  put(frame, leg.knee, hip + u * along + side * out);
-  const V3 moved = target - old_ankle;  // the foot below the ankle moves with it
-  for (std::size_t i : leg.feet) put(frame, feet_[i], at(frame, feet_[i]) + moved);
+  const double target[3] = {frame[3 * ankle] - dx, frame[3 * ankle + 1], frame[3 * ankle + 2] - dz};
+  reach_two_bone(frame, leg.hip, leg.knee, ankle, leg.below, target);
 }
 
 }  // namespace chor

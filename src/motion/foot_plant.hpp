@@ -63,6 +63,7 @@ class FootPlant {
   struct Leg {
     int hip, knee;
     std::vector<std::size_t> feet;  // indices into feet_: the ankle first, then the joints below it
+    std::vector<int> below;         // those below it, as joints
   };
   bool on_floor(std::size_t i, const float* frame) const;
   void reach(const Leg& leg, double dx, double dz, float* frame) const;

@@ -93,6 +93,7 @@ generate::Settings read_settings(const json& body, const Limits& l) {
   }
   s.rigid = bool_field(body, "rigid", generate::kDefaultRigid);
   s.plant_feet = bool_field(body, "plant_feet", generate::kDefaultPlantFeet);
+  s.hold_hands = bool_field(body, "hold_hands", generate::kDefaultHoldHands);
   // A partner's reach (generate::Settings::reach); absent or null: the model's.
   if (const json* reach = field(body, "reach_m"); reach && !reach->is_null())
     s.reach = number_field(body, "reach_m", 0, 0, 100);

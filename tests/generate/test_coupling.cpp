@@ -47,7 +47,7 @@ TEST(Coupling, ASoloModelReadsNothingMoreAndIsNeverPulled) {
   std::vector<float> row(static_cast<std::size_t>(read), 0.5f);
   const std::vector<float> before = row;
   alone->prime_row(3, prime.frame(3), row.data());
-  EXPECT_FALSE(alone->pull(prime.frames(), StreamState{}, row.data()));
+  EXPECT_FALSE(alone->pull(prime.frames(), 0, StreamState{}, row.data()));
   alone->reencoded(prime.frames(), prime.frame(0), row.data());
   EXPECT_FALSE(alone->read_leader(prime.frames() + 1, prime.frame(0), row.data()));
   EXPECT_EQ(row, before);
@@ -77,13 +77,57 @@ TEST(Coupling, APartnerReadsItsLeaderToItsLastFrameAndIsDrawnBackBeyondReach) {
   // A follower 30 m from its leader is drawn back within a reach; with none it strays as sampled.
   StreamState far{Vec3{30, 0, 30}, 0};
   std::vector<float> drawn(static_cast<std::size_t>(read), 0.f), left = drawn;
-  EXPECT_TRUE(near->pull(30, far, drawn.data()));
-  EXPECT_FALSE(coupling_of(duet(), codec, start, {.reach = 0}, &leader)->pull(30, far, left.data()));
+  EXPECT_TRUE(near->pull(30, 0, far, drawn.data()));
+  EXPECT_FALSE(coupling_of(duet(), codec, start, {.reach = 0}, &leader)->pull(30, 0, far, left.data()));
   EXPECT_NE(drawn, left);
 }
 
 // The filters run in the order hold bones, rigid, plant feet, each from the
 // frame before (the prime's last at first), as the generator runs them.
+// The closest of the two dancers' hand joints, each frame.
+std::vector<double> hands_apart(const Clip& a, const Clip& b) {
+  std::vector<int> hands;
+  for (const char* name : {"WristLeft", "HandLeft", "HandTipLeft", "ThumbLeft", "WristRight", "HandRight",
+                           "HandTipRight", "ThumbRight"})
+    hands.push_back(static_cast<int>(*a.skeleton.find(name)));
+  std::vector<double> out;
+  for (std::size_t t = 0; t < std::min(a.frames(), b.frames()); ++t) {
+    double best = INFINITY;
+    for (int i : hands)
+      for (int j : hands) {
+        const float *p = a.frame(t) + 3 * i, *q = b.frame(t) + 3 * j;
+        best = std::min(best, std::hypot(double(p[0] - q[0]), double(p[1] - q[1]), double(p[2] - q[2])));
+      }
+    out.push_back(best);
+  }
+  return out;
+}
+
+double median_of(std::vector<double> v) {  // the upper median
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// The shipped partner's hands stay apart as it samples them; held, they meet (issue 30).
+TEST(Coupling, APartnerHoldsItsLeadersHands) {
+  ImportOptions sixty;
+  sixty.fps_in = {parse_fps_override("60")};
+  const Clip leader = read_prime(duet(), test::shared_data("cmu-dance/salsa/05.bvh"), {0, 1200}, sixty);
+  Settings free{.variations = 2, .sampling = verb_sampling(), .rigid = true, .plant_feet = true};
+  Settings holding = free;
+  holding.hold_hands = true;
+  const Clip start = facing_start(leader, 30);
+  const std::vector<Clip> apart = partners(duet(), leader, start, free), held = partners(duet(), leader, start, holding);
+  for (int k = 0; k < 2; ++k) {
+    const std::vector<double> a = hands_apart(leader, apart[k]), h = hands_apart(leader, held[k]);
+    const auto meet = [](const std::vector<double>& d) {
+      return static_cast<double>(std::count_if(d.begin(), d.end(), [](double x) { return x < 0.10; })) / d.size();
+    };
+    EXPECT_GT(median_of(a), 0.35) << k;  // as sampled: apart (real partners: 0.16 m), meeting in 2 % of frames
+    EXPECT_GT(meet(h), meet(a) + 0.15) << k;  // held: in 21-41 % (real partners: 38 %)
+  }
+}
+
 TEST(FrameFilters, TheSettleStepsRunInOrderFromThePrimesLastFrame) {
   const Clip prime = solo_prime();
   model::Model m = solo();

@@ -28,6 +28,7 @@ Settings asked() {
   s.rigid = true;
   s.plant_feet = true;
   s.reach = 1.5;
+  s.hold_hands = true;
   return s;
 }
 
@@ -48,6 +49,7 @@ void expect_same(const Settings& a, const Settings& b) {
   EXPECT_EQ(a.rigid, b.rigid);
   EXPECT_EQ(a.plant_feet, b.plant_feet);
   EXPECT_EQ(a.reach, b.reach);
+  EXPECT_EQ(a.hold_hands, b.hold_hands);
 }
 
 TEST(SettingsJson, ReadsBackWhatItWrote) {
@@ -68,7 +70,7 @@ TEST(SettingsJson, AnOlderFileReadsAsItSampled) {
   EXPECT_EQ(s.frames, 30);
   EXPECT_EQ(s.sampling.noise_frames, 0);
   EXPECT_TRUE(s.sampling.sigma_schedule.empty());
-  EXPECT_FALSE(s.rigid || s.hold_bones || s.plant_feet || s.include_prime);
+  EXPECT_FALSE(s.rigid || s.hold_bones || s.plant_feet || s.include_prime || s.hold_hands);
   EXPECT_FALSE(s.reach);
 }
 
