@@ -338,6 +338,7 @@ function settings() {
     rigid: $('rigid').checked, plant_feet: $('plant-feet').checked,  // both on by default, as in chor generate
     // A partner's reach; empty: the model's own (the studio sends none).
     ...(partnerModel() && $('reach').value.trim() !== '' ? { reach_m: Number($('reach').value) } : {}),
+    ...(partnerModel() ? { hold_hands: $('hold-hands').checked } : {}),  // on by default, as in chor generate
     sigma_schedule: $('sigma-schedule').value.trim(),  // empty: constant widths
     // Send OSC: the studio plays the first variation to HOST:PORT at the model's rate.
     ...($('osc-on').checked ? { osc: $('osc-target').value.trim() } : {}),
@@ -495,6 +496,7 @@ async function start() {
     $('frames').title = 'A partner dances for the whole leader: the phrase sets its length';
     $('session-open').title = $('session-new').title = 'Sessions continue phrases with a solo model';
     $('reach-label').hidden = false;
+    $('hold-hands-label').hidden = false;
     $('reach').placeholder = `the model's, ${status.model.reach_m.toFixed(2)}`;
   }
   $('frames').max = status.limits.max_frames;

@@ -130,10 +130,13 @@ async function checkDuet(page, errors) {
   const reach = await page.getAttribute('#reach', 'placeholder');
   if (!/the model's, \d+\.\d\d/.test(reach)) fail(`the Reach setting does not say the model's own: ${reach}`);
   await page.fill('#reach', '1.5');
+  if (await page.locator('#hold-hands-label').isHidden()) fail('a partner model shows no Hold hands switch');
+  await page.uncheck('#hold-hands');
   const [sent] = await Promise.all([
     page.waitForRequest((r) => r.url().endsWith('/api/generate') && r.method() === 'POST'), page.click('#generate')]);
   console.log(`partners asked reach_m ${JSON.parse(sent.postData()).reach_m} (placeholder: ${reach})`);
   if (JSON.parse(sent.postData()).reach_m !== 1.5) fail(`the request does not carry the reach: ${sent.postData()}`);
+  if (JSON.parse(sent.postData()).hold_hands !== false) fail(`the request does not carry hold hands off: ${sent.postData()}`);
   await page.locator('#results .result.duet canvas').waitFor({ timeout: 180000 });
   if ((await page.locator('#play').textContent()).includes('▶')) await page.locator('#play').click();
   const duet = async () => (await page.evaluate(() => window.chorStudio.duet()))[0];
@@ -220,6 +223,7 @@ try {
   if (!(await page.isChecked('#rigid')) || !(await page.isChecked('#plant-feet'))) fail('rigid body and planted feet are not on by default');
   await page.uncheck('#plant-feet');
   if (!(await page.locator('#reach-label').isHidden())) fail('a solo model shows the partner Reach setting');
+  if (!(await page.locator('#hold-hands-label').isHidden())) fail('a solo model shows the partner Hold hands switch');
   const [sent] = await Promise.all([
     page.waitForRequest((r) => r.url().endsWith('/api/generate') && r.method() === 'POST'), page.click('#generate')]);
   const asked = JSON.parse(sent.postData());
