@@ -121,6 +121,7 @@ add_executable(chor
   cli/cmd_eval.cpp
   cli/cmd_studio.cpp
   cli/cmd_render.cpp
+  cli/cmd_replay.cpp
   cli/summary.cpp
   cli/cmd_plot.cpp
 )

@@ -27,5 +27,6 @@ void add_eval_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_studio_command(CLI::App& app);
 void add_render_command(CLI::App& app);
+void add_replay_command(CLI::App& app);
 
 }  // namespace chor::cli

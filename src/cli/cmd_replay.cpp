@@ -1,0 +1,100 @@
+// chor replay: a recording played over OSC in real time, in the format chor
+// generate --stream --osc sends (generate/osc_sender.hpp), on Kinect25 as
+// chor import puts it. A test source for a live rig (chor live, a patch in
+// Max or Pure Data) and a way to drive one from any take.
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/motion_files.hpp"
+#include "common/errors.hpp"
+#include "generate/generate.hpp"
+#include "generate/osc_sender.hpp"
+#include "motion/import.hpp"
+
+namespace chor::cli {
+
+namespace {
+
+constexpr double kMaxRate = 1000;  // frames per second: far past any tracker, well inside a UDP socket
+
+struct ReplayArgs {
+  std::string input, osc, units = "cm", joint_map;
+  std::vector<std::string> fps_in;
+  double rate = 0;                 // 0: the recording's own
+  std::optional<double> seconds;   // none: once through (or forever with --loop)
+  int variation = 1;
+  bool loop = false, keep_height = false, quiet = false;
+};
+
+// The recording on Kinect25 at its own rate, stood on the floor as chor import stands it, the range taken.
+Clip recording(const ReplayArgs& a) {
+  const PrimeSpec spec = parse_prime(a.input, "FILE");
+  ImportOptions options = generate::import_options({spec.file, spec.range, a.fps_in, a.units, a.joint_map, a.keep_height});
+  options.fps = 0;  // its own rate: --rate paces it
+  const Clip whole = import_clip(spec.file, options);
+  const std::size_t end = spec.range.end.value_or(whole.frames());
+  if (spec.range.begin >= end || end > whole.frames())
+    throw ParameterError(fmt::format("{}: frames {}-{} are not within the file's {} frames (0-{})", spec.file.string(),
+                                     spec.range.begin, end, whole.frames(), whole.frames()));
+  return slice_frames(whole, spec.range.begin, end);
+}
+
+void check(const ReplayArgs& a) {
+  if (!(a.rate >= 0) || a.rate > kMaxRate)
+    throw ParameterError(fmt::format("--rate: {} is not between 0 (the recording's own) and {:g} fps", a.rate, kMaxRate));
+  if (a.seconds && !(*a.seconds > 0 && *a.seconds <= 1e7))
+    throw ParameterError(fmt::format("--seconds: {} is not above 0 (and at most 10,000,000)", *a.seconds));
+  if (a.variation < 1 || a.variation > 999)
+    throw ParameterError(fmt::format("--variation: {} is not from 1 to 999", a.variation));
+}
+
+void run_replay(const ReplayArgs& a) {
+  check(a);
+  generate::OscSender sender(a.osc, "--osc");  // a bad target is refused before the file is read
+  const Clip clip = recording(a);
+  const double fps = a.rate > 0 ? a.rate : clip.fps;
+  // Frame i goes out i / fps after the first: the index and time run on through every loop.
+  const long once = static_cast<long>(clip.frames());
+  const long frames = a.seconds ? static_cast<long>(std::floor(*a.seconds * fps)) : (a.loop ? -1 : once);
+  if (!a.quiet)
+    fmt::print(stderr, "replay {} ({} frames at {:g} fps{}) to {} as /chor/v{}, {}\n", clip.name, once, fps,
+               a.rate > 0 ? fmt::format(", recorded at {:g}", clip.fps) : "", sender.target(), a.variation,
+               frames < 0 ? "looped until stopped" : fmt::format("{} frames", frames));
+  const auto start = std::chrono::steady_clock::now();
+  for (long i = 0; frames < 0 || i < frames; ++i) {
+    if (!a.loop && i == once) break;
+    std::this_thread::sleep_until(start + std::chrono::duration<double>(static_cast<double>(i) / fps));
+    sender.send_frame(i, static_cast<double>(i) / fps, a.variation, clip.skeleton, clip.frame(static_cast<std::size_t>(i % once)));
+  }
+}
+
+}  // namespace
+
+void add_replay_command(CLI::App& app) {
+  auto a = std::make_shared<ReplayArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "replay", "Play a recording over OSC in real time, as chor generate --stream --osc sends frames (a live rig's test source)");
+  cmd->add_option("FILE", a->input,
+                  "FILE[:START-END]: the recording (BVH, Kinect CSV or chor clip), put on Kinect25 as chor import "
+                  "puts it, frames START to END-1 of the file")
+      ->required();
+  cmd->add_option("--osc", a->osc, "HOST:PORT to send to (/chor/vK/frame, /chor/vK/joint/NAME)")->required();
+  cmd->add_option("--rate", a->rate, "Frames per second (0: the recording's own)")->capture_default_str();
+  cmd->add_flag("--loop", a->loop, "Start again after the last frame, until stopped (or --seconds)");
+  cmd->add_option("--seconds", a->seconds, "Stop after this many seconds (with --loop, or to play a part)");
+  cmd->add_option("--variation", a->variation, "K in the addresses /chor/vK/...")->capture_default_str();
+  cmd->add_option("--fps-in", a->fps_in, "The frame rate of a BVH or Kinect CSV file (N or PATTERN=N), as chor import");
+  cmd->add_option("--units", a->units, "The BVH length unit: m, cm, mm, in or ft")->capture_default_str();
+  cmd->add_option("--joint-map", a->joint_map, "JSON map onto Kinect25 for a BVH file, as chor import")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--keep-height", a->keep_height, "The file's own heights (by default it stands on the floor, as chor import puts it)");
+  cmd->add_flag("-q,--quiet", a->quiet, "No line on stderr");
+  cmd->callback([a] { run_replay(*a); });
+}
+
+}  // namespace chor::cli
