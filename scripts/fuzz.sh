@@ -9,7 +9,7 @@ seconds=${1:-60}
 data=${CHOR_DATA:-../shared/data}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/bvh" "$work/csv" "$work/npy" "$work/safetensors" "$work/studio" "$work/tmp" build-fuzz/artifacts
+mkdir -p "$work/bvh" "$work/csv" "$work/npy" "$work/safetensors" "$work/studio" "$work/osc" "$work/tmp" build-fuzz/artifacts
 cp "$data/cmu-dance/standard.bvh" "$work/bvh/"
 # Heads of real dance files: the full files are megabytes, beyond -max_len.
 for f in "$data"/cmu-dance/salsa/01.bvh "$data"/cmu-dance/indian/04.bvh; do
@@ -31,6 +31,29 @@ header = json.dumps({"w": {"dtype": "F32", "shape": [2, 3], "data_offsets": [0, 
 header += " " * (-len(header) % 8)
 data = struct.pack("<6f", 0, 1, 2, 3, 4, 5) + bytes([0, 1, 2, 3])
 open(sys.argv[1], "wb").write(struct.pack("<Q", len(header)) + header.encode() + data)
+PY
+# OSC as fuzz_osc reads it: records of [sender][size, 2 bytes LE][datagram]; the datagrams are Kinect25 frames
+# as chor's sender bundles them (generate/osc_sender.hpp), two in order, one repeated, one from another sender.
+python3 - "$work/osc" <<'PY'
+import struct, sys
+JOINTS = ["SpineBase", "SpineMid", "Neck", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
+          "ShoulderRight", "ElbowRight", "WristRight", "HandRight", "HipLeft", "KneeLeft", "AnkleLeft", "FootLeft",
+          "HipRight", "KneeRight", "AnkleRight", "FootRight", "SpineShoulder", "HandTipLeft", "ThumbLeft",
+          "HandTipRight", "ThumbRight"]
+def s(text):
+    b = text.encode() + b"\0"
+    return b + b"\0" * (-len(b) % 4)
+def message(path, types, *args):
+    body = b"".join(struct.pack(">i" if t == "i" else ">f", a) for t, a in zip(types, args))
+    return s(path) + s("," + types) + body
+def frame(index):
+    parts = [message("/chor/v1/frame", "ifi", index, index / 30, 1)]
+    parts += [message("/chor/v1/joint/" + j, "fff", 0.1 * k, 1.0, 0.01 * index) for k, j in enumerate(JOINTS)]
+    return b"#bundle\0" + struct.pack(">II", 0, 1) + b"".join(struct.pack(">i", len(p)) + p for p in parts)
+def record(sender, datagram):
+    return bytes([sender]) + struct.pack("<H", len(datagram)) + datagram
+open(sys.argv[1] + "/stream", "wb").write(record(0, frame(0)) + record(0, frame(1)) + record(0, frame(1)) + record(1, frame(2)))
+open(sys.argv[1] + "/one", "wb").write(record(0, frame(7)))
 PY
 # Requests as fuzz_studio reads them: a method byte (0 GET, 1 POST, 2 DELETE), the path, the query, the body.
 seed_request() { printf "\\x$1%s\n%s\n%s" "$3" "$4" "$5" > "$work/studio/$2"; }
@@ -65,4 +88,6 @@ fuzz fuzz_npy "$work/npy" 4096 & a=$!
 fuzz fuzz_safetensors "$work/safetensors" 4096 & b=$!
 wait $a; wait $b
 # The studio writes its sessions and its outside file under $work.
-OMP_NUM_THREADS=1 TMPDIR="$work/tmp" fuzz fuzz_studio "$work/studio" 8192
+OMP_NUM_THREADS=1 TMPDIR="$work/tmp" fuzz fuzz_studio "$work/studio" 8192 & a=$!
+fuzz fuzz_osc "$work/osc" 8192 & b=$!
+wait $a; wait $b

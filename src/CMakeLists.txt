@@ -61,6 +61,7 @@ add_library(chor_lib
   generate/generate.cpp
   generate/coupling.cpp
   generate/partner_contact.cpp
+  generate/osc_receiver.cpp
   generate/frame_filters.cpp
   generate/settings.cpp
   generate/partner.cpp
@@ -84,6 +85,7 @@ add_library(chor_lib
   serve/exports.cpp
   serve/fields.cpp
   serve/generation.cpp
+  serve/live.cpp
   serve/jobs.cpp
   serve/partners.cpp
   serve/paths.cpp
@@ -122,6 +124,7 @@ add_executable(chor
   cli/cmd_studio.cpp
   cli/cmd_render.cpp
   cli/cmd_replay.cpp
+  cli/cmd_live.cpp
   cli/summary.cpp
   cli/cmd_plot.cpp
 )

@@ -28,5 +28,6 @@ void add_plot_command(CLI::App& app);
 void add_studio_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_replay_command(CLI::App& app);
+void add_live_command(CLI::App& app);
 
 }  // namespace chor::cli

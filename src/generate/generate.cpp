@@ -113,7 +113,7 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
   const Clip floored = on_floor(prime, lift_m_);  // what the network reads, and the filters and coupling see
-  if (leader) leader_ = std::make_unique<const Clip>(on_floor(*leader, lift_m_));
+  if (leader) leader_ = std::make_unique<Clip>(on_floor(*leader, lift_m_));
   coupling_ = coupling_of(model, codec_, floored, settings, leader_.get());
   for (int k = 0; k < streams_; ++k) rngs_.emplace_back(variation_seed(settings.seed, k));
   if (sampling.noise_frames > 0)
@@ -177,6 +177,13 @@ void Generator::sample(int b, std::size_t outputs) {
     x[d] = L.config.delta ? x[d] + draw_[d] : draw_[d];
     model_frame_[d] = x[d] * model_.normalization.std[d] + model_.normalization.mean[d];
   }
+}
+
+void Generator::extend_leader(const float* frame) {
+  if (!leader_) throw std::logic_error("Generator::extend_leader: a solo model has no leader");
+  const std::size_t values = leader_->joints() * 3;
+  for (std::size_t i = 0; i < values; ++i)
+    leader_->positions.push_back(i % 3 == 1 ? static_cast<float>(frame[i] - lift_m_) : frame[i]);  // as on_floor
 }
 
 const std::vector<float>& Generator::next() {

@@ -94,6 +94,10 @@ class Generator {
   long frames_generated() const { return generated_; }
   // Frames a partner can still dance (the leader's frames after them); -1: no limit (a solo model).
   long frames_left() const { return coupling_->frames_left(generated_); }
+  // A partner's leader one frame longer (chor live: the leader comes as it
+  // dances): `frame` [joints * 3] at the prime's height, as the leader given
+  // was. std::logic_error for a solo model.
+  void extend_leader(const float* frame);
 
  private:
   void prime_network(const Clip& prime);
@@ -109,7 +113,7 @@ class Generator {
   int read_;                       // values the network reads a frame: width_, and a partner's leader after them
   std::size_t prime_frames_ = 0;
   double lift_m_;                  // the prime's floor height: frames_ + this are handed out
-  std::unique_ptr<const Clip> leader_;  // a partner's leader stood on the prime's floor, or none
+  std::unique_ptr<Clip> leader_;   // a partner's leader stood on the prime's floor, or none (the coupling reads it)
   std::unique_ptr<Coupling> coupling_;  // to a partner's leader, or none (a solo model's)
   std::vector<std::unique_ptr<FrameFilter>> settle_;  // run in order on every decoded frame
   std::vector<std::mt19937_64> rngs_;

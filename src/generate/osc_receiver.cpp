@@ -1,0 +1,219 @@
+// chor's OSC frames received over UDP (osc_receiver.hpp). The socket is our
+// own, so that the receiver binds the host asked for and knows each
+// datagram's sender; liblo parses the datagram (lo_server_dispatch_data)
+// and hands each message of its bundle to one handler.
+#include "generate/osc_receiver.hpp"
+
+#include <netdb.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <string_view>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <lo/lo.h>
+
+#include "common/errors.hpp"
+
+namespace chor::generate {
+
+namespace {
+
+void quiet_errors(int, const char*, const char*) {}  // counted as malformed instead
+
+constexpr std::chrono::seconds kReleaseAfter{2};
+
+}  // namespace
+
+struct OscFrameParser::Impl {
+  lo_server server = nullptr;  // dispatches only: its own socket stays unread
+  std::unordered_map<std::string, std::size_t> joint;  // name -> index
+  std::string prefix;          // "/chor/vK/"
+  std::size_t joints = 0;
+  std::string sender;          // whose frames are taken: the stream's (none yet)
+  Clock::time_point last_taken;  // when its latest frame was
+  // The frame being filled, from its /frame message to its last joint.
+  bool open = false, bad = false;
+  ReceivedFrame pending;
+  std::vector<char> have;
+  std::size_t filled = 0;
+  bool taken_any = false;
+  long last = 0;
+  // What the handler writes to, during one datagram.
+  OscInputCounts* counts = nullptr;
+  std::vector<ReceivedFrame>* out = nullptr;
+
+  void close_frame() {
+    if (!open) return;
+    open = false;
+    if (bad || filled != joints) {
+      ++counts->malformed;
+    } else if (taken_any && pending.index <= last) {
+      ++counts->dropped;
+    } else {
+      taken_any = true;
+      last = pending.index;
+      ++counts->frames;
+      out->push_back(pending);
+    }
+  }
+
+  void message(std::string_view path, std::string_view types, lo_arg** argv) {
+    if (path.substr(0, 7) != "/chor/v") return void(++counts->malformed);
+    if (path.substr(0, prefix.size()) != prefix) return;  // another variation
+    const std::string_view rest = path.substr(prefix.size());
+    if (rest == "frame") {
+      if (open) close_frame();  // a frame cut short is malformed
+      open = true;
+      bad = types != "ifi";
+      pending.index = bad ? 0 : argv[0]->i;
+      pending.seconds = bad ? 0 : argv[1]->f;
+      bad = bad || !std::isfinite(pending.seconds) || std::abs(pending.seconds) > 1e9;
+      std::fill(have.begin(), have.end(), 0);
+      filled = 0;
+      return;
+    }
+    if (!open) return void(++counts->malformed);  // a joint without its frame
+    const auto j = rest.substr(0, 6) == "joint/" ? joint.find(std::string(rest.substr(6))) : joint.end();
+    if (j == joint.end() || types != "fff" || have[j->second]) {
+      bad = true;
+      return;
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+      const float v = argv[axis]->f;
+      if (!std::isfinite(v)) bad = true;
+      pending.positions[j->second * 3 + static_cast<std::size_t>(axis)] = v;
+    }
+    have[j->second] = 1;
+    if (++filled == joints) close_frame();
+  }
+
+  static int on_message(const char* path, const char* types, lo_arg** argv, int, lo_message, void* user) {
+    static_cast<Impl*>(user)->message(path ? path : "", types ? types : "", argv);
+    return 0;
+  }
+};
+
+OscFrameParser::OscFrameParser(const Skeleton& skeleton, int variation) : impl_(std::make_unique<Impl>()) {
+  Impl& p = *impl_;
+  p.server = lo_server_new_with_proto(nullptr, LO_UDP, quiet_errors);
+  if (!p.server) throw std::runtime_error("OscFrameParser: liblo could not make a server to parse with");
+  lo_server_enable_queue(p.server, 0, 1);  // a bundle's timetag does not hold its messages back
+  lo_server_add_method(p.server, nullptr, nullptr, Impl::on_message, &p);
+  for (std::size_t j = 0; j < skeleton.size(); ++j) p.joint[skeleton.names[j]] = j;
+  p.joints = skeleton.size();
+  p.prefix = fmt::format("/chor/v{}/", variation);
+  p.pending.positions.assign(p.joints * 3, 0.f);
+  p.have.assign(p.joints, 0);
+}
+
+OscFrameParser::~OscFrameParser() {
+  if (impl_ && impl_->server) lo_server_free(impl_->server);
+}
+
+void OscFrameParser::datagram(const void* data, std::size_t size, const std::string& sender, Clock::time_point when,
+                              std::vector<ReceivedFrame>& out) {
+  Impl& p = *impl_;
+  // The sender of the frames taken holds the stream while it sends; another is heard once it has been quiet a while.
+  if (!p.sender.empty() && sender != p.sender) {
+    if (when - p.last_taken < kReleaseAfter) return void(++counts_.foreign);
+    p.sender.clear();
+    p.taken_any = false;  // a new stream counts its frames from its own start
+  }
+  const long before = counts_.frames;
+  p.counts = &counts_;
+  p.out = &out;
+  p.pending.arrived = when;
+  // liblo swaps the bytes in place: a copy keeps the caller's buffer as it was.
+  std::vector<unsigned char> copy(static_cast<const unsigned char*>(data), static_cast<const unsigned char*>(data) + size);
+  const int used = size > 0 ? lo_server_dispatch_data(p.server, copy.data(), copy.size()) : -1;
+  if (used < 0 && !p.open) ++counts_.malformed;
+  if (used < 0) p.bad = true;
+  p.close_frame();  // a frame is one datagram: what is left open is cut short
+  if (counts_.frames > before) p.sender = sender, p.last_taken = when;
+}
+
+namespace {
+
+struct Bound {
+  int fd, port;
+};
+
+// [HOST:]PORT -> a bound, non-blocking UDP socket.
+Bound bind_listener(const std::string& listen, const std::string& option) {
+  const auto bad = [&](const std::string& why) { return ParameterError(fmt::format("{}: '{}' {}", option, listen, why)); };
+  const std::size_t colon = listen.rfind(':');
+  std::string host = colon == std::string::npos ? "" : listen.substr(0, colon);
+  const std::string port = colon == std::string::npos ? listen : listen.substr(colon + 1);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  long number = -1;
+  const auto [ptr, ec] = std::from_chars(port.data(), port.data() + port.size(), number);
+  if (port.empty() || ec != std::errc() || ptr != port.data() + port.size() || number < 0 || number > 65535)
+    throw bad(fmt::format("has port '{}': give [HOST:]PORT, PORT a number from 0 (a free one) to 65535", port));
+  addrinfo hints{};
+  hints.ai_family = host.empty() ? AF_INET : AF_UNSPEC;
+  hints.ai_socktype = SOCK_DGRAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  if (const int rc = getaddrinfo(host.empty() ? nullptr : host.c_str(), port.c_str(), &hints, &found); rc != 0)
+    throw bad(fmt::format("has a host that does not resolve ({})", gai_strerror(rc)));
+  const int fd = socket(found->ai_family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0 || bind(fd, found->ai_addr, found->ai_addrlen) != 0) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    freeaddrinfo(found);
+    throw bad(fmt::format("cannot be listened on ({})", why));
+  }
+  freeaddrinfo(found);
+  sockaddr_storage a{};
+  socklen_t size = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
+  char service[NI_MAXSERV] = "";
+  getnameinfo(reinterpret_cast<sockaddr*>(&a), size, nullptr, 0, service, sizeof service, NI_NUMERICSERV);
+  return {fd, std::atoi(service)};
+}
+
+std::string sender_name(const sockaddr_storage& from, socklen_t size) {
+  char host[NI_MAXHOST] = "", service[NI_MAXSERV] = "";
+  getnameinfo(reinterpret_cast<const sockaddr*>(&from), size, host, sizeof host, service, sizeof service,
+              NI_NUMERICHOST | NI_NUMERICSERV);
+  return fmt::format("{}:{}", host, service);
+}
+
+constexpr std::size_t kMaxDatagram = 65536;
+
+}  // namespace
+
+OscListener::OscListener(const std::string& listen, const Skeleton& skeleton, std::string option)
+    : parser_(skeleton), buffer_(kMaxDatagram) {
+  const Bound b = bind_listener(listen, option);
+  fd_ = b.fd;
+  port_ = b.port;
+}
+
+OscListener::~OscListener() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::vector<ReceivedFrame> OscListener::receive(double timeout_s) {
+  std::vector<ReceivedFrame> frames;
+  pollfd p{fd_, POLLIN, 0};
+  if (poll(&p, 1, static_cast<int>(std::max(0.0, timeout_s) * 1000)) <= 0) return frames;
+  for (;;) {
+    sockaddr_storage from{};
+    socklen_t size = sizeof from;
+    const ssize_t n = recvfrom(fd_, buffer_.data(), buffer_.size(), 0, reinterpret_cast<sockaddr*>(&from), &size);
+    if (n < 0) break;  // nothing more waiting (EAGAIN), or an error UDP reports for an earlier send
+    parser_.datagram(buffer_.data(), static_cast<std::size_t>(n), sender_name(from, size), Clock::now(), frames);
+  }
+  return frames;
+}
+
+}  // namespace chor::generate
