@@ -4,7 +4,9 @@
 // Max or Pure Data) and a way to drive one from any take.
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <optional>
+#include <random>
 #include <thread>
 
 #include <fmt/format.h>
@@ -28,7 +30,39 @@ struct ReplayArgs {
   double rate = 0;                 // 0: the recording's own
   std::optional<double> seconds;   // none: once through (or forever with --loop)
   int variation = 1;
+  double faults = 0;               // the share of frames a bad network would spoil
+  std::uint64_t seed = 1;
   bool loop = false, keep_height = false, quiet = false;
+};
+
+// A bad network between replay and its receiver (--faults P): of every frame,
+// a share P/4 each is lost, sent twice, held back behind the next one, or has
+// a few of its bytes overwritten; the rest go as they are. Seeded: the same
+// faults every time.
+class FaultyLink {
+ public:
+  FaultyLink(generate::OscSender& sender, double share, std::uint64_t seed) : sender_(sender), share_(share), rng_(seed) {}
+  void send(std::vector<unsigned char> datagram) {
+    const double r = std::uniform_real_distribution<double>(0, 1)(rng_);
+    const int fault = r < share_ ? static_cast<int>(r / share_ * 4) : -1;
+    if (fault == 1) sender_.send_datagram(datagram);  // twice
+    if (fault == 3)
+      for (int k = 0; k < 4; ++k) datagram[std::uniform_int_distribution<std::size_t>(0, datagram.size() - 1)(rng_)] ^= 0x5a;
+    if (fault == 2) {  // held back: goes after the next frame
+      if (held_.empty()) return void(held_ = std::move(datagram));
+    }
+    if (fault != 0) sender_.send_datagram(datagram);
+    if (!held_.empty() && fault != 2) {
+      sender_.send_datagram(held_);
+      held_.clear();
+    }
+  }
+
+ private:
+  generate::OscSender& sender_;
+  double share_;
+  std::mt19937_64 rng_;
+  std::vector<unsigned char> held_;
 };
 
 // The recording on Kinect25 at its own rate, stood on the floor as chor import stands it, the range taken.
@@ -49,6 +83,8 @@ void check(const ReplayArgs& a) {
     throw ParameterError(fmt::format("--rate: {} is not between 0 (the recording's own) and {:g} fps", a.rate, kMaxRate));
   if (a.seconds && !(*a.seconds > 0 && *a.seconds <= 1e7))
     throw ParameterError(fmt::format("--seconds: {} is not above 0 (and at most 10,000,000)", *a.seconds));
+  if (!(a.faults >= 0 && a.faults <= 1))
+    throw ParameterError(fmt::format("--faults: {} is not a share from 0 to 1", a.faults));
   if (a.variation < 1 || a.variation > 999)
     throw ParameterError(fmt::format("--variation: {} is not from 1 to 999", a.variation));
 }
@@ -65,11 +101,15 @@ void run_replay(const ReplayArgs& a) {
     fmt::print(stderr, "replay {} ({} frames at {:g} fps{}) to {} as /chor/v{}, {}\n", clip.name, once, fps,
                a.rate > 0 ? fmt::format(", recorded at {:g}", clip.fps) : "", sender.target(), a.variation,
                frames < 0 ? "looped until stopped" : fmt::format("{} frames", frames));
+  FaultyLink faulty(sender, a.faults, a.seed);
   const auto start = std::chrono::steady_clock::now();
   for (long i = 0; frames < 0 || i < frames; ++i) {
     if (!a.loop && i == once) break;
     std::this_thread::sleep_until(start + std::chrono::duration<double>(static_cast<double>(i) / fps));
-    sender.send_frame(i, static_cast<double>(i) / fps, a.variation, clip.skeleton, clip.frame(static_cast<std::size_t>(i % once)));
+    const double t = static_cast<double>(i) / fps;
+    const float* frame = clip.frame(static_cast<std::size_t>(i % once));
+    if (a.faults > 0) faulty.send(generate::frame_datagram(i, t, a.variation, clip.skeleton, frame));
+    else sender.send_frame(i, t, a.variation, clip.skeleton, frame);
   }
 }
 
@@ -88,6 +128,11 @@ void add_replay_command(CLI::App& app) {
   cmd->add_flag("--loop", a->loop, "Start again after the last frame, until stopped (or --seconds)");
   cmd->add_option("--seconds", a->seconds, "Stop after this many seconds (with --loop, or to play a part)");
   cmd->add_option("--variation", a->variation, "K in the addresses /chor/vK/...")->capture_default_str();
+  cmd->add_option("--faults", a->faults,
+                  "A bad network, for testing a receiver: this share of the frames is lost, duplicated, sent late "
+                  "(after the next) or corrupted, a quarter each")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Seed of --faults: the same faults every time")->capture_default_str();
   cmd->add_option("--fps-in", a->fps_in, "The frame rate of a BVH or Kinect CSV file (N or PATTERN=N), as chor import");
   cmd->add_option("--units", a->units, "The BVH length unit: m, cm, mm, in or ft")->capture_default_str();
   cmd->add_option("--joint-map", a->joint_map, "JSON map onto Kinect25 for a BVH file, as chor import")

@@ -29,6 +29,7 @@ namespace {
 void quiet_errors(int, const char*, const char*) {}  // counted as malformed instead
 
 constexpr std::chrono::seconds kReleaseAfter{2};
+constexpr float kMaxMetres = 1000;  // a joint farther than this from the origin is no dancer's
 
 }  // namespace
 
@@ -88,7 +89,7 @@ struct OscFrameParser::Impl {
     }
     for (int axis = 0; axis < 3; ++axis) {
       const float v = argv[axis]->f;
-      if (!std::isfinite(v)) bad = true;
+      if (!(std::abs(v) <= kMaxMetres)) bad = true;  // not finite, or no body's (a corrupted float)
       pending.positions[j->second * 3 + static_cast<std::size_t>(axis)] = v;
     }
     have[j->second] = 1;

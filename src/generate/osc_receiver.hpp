@@ -1,8 +1,8 @@
 // Frames in chor's OSC format (generate/osc_sender.hpp: one bundle a frame,
 // /chor/vK/frame ifi then /chor/vK/joint/NAME fff per joint) received over
 // UDP, for chor live. What a real network does to them is counted, never
-// thrown: a datagram that is not OSC, a frame with a joint missing, unknown
-// or not finite is malformed; a frame not newer than the last one taken
+// thrown: a datagram that is not OSC, a frame with a joint missing, unknown,
+// not finite or over 1 km out is malformed; a frame not newer than the last one taken
 // (late, duplicated, out of order) is dropped; datagrams from a second
 // sender are ignored while the sender whose frames are taken keeps sending
 // (a sender holds the stream from its first whole frame until it has been

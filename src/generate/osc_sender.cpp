@@ -3,12 +3,14 @@
 
 #include <netdb.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include <fmt/format.h>
@@ -68,11 +70,61 @@ lo_address as_address(void* address) { return static_cast<lo_address>(address); 
 OscSender::OscSender(const std::string& target, std::string option) : target_(target), option_(std::move(option)) {
   const HostPort hp = split_target(target_, option_);
   check_resolves(hp, target_, option_);
+  host_ = hp.host, port_ = hp.port;
   address_ = lo_address_new(hp.host.c_str(), hp.port.c_str());
   if (!address_) throw ParameterError(fmt::format("{}: '{}' is not an address liblo can send to", option_, target_));
 }
 
-OscSender::~OscSender() { lo_address_free(as_address(address_)); }
+OscSender::~OscSender() {
+  lo_address_free(as_address(address_));
+  if (raw_ >= 0) ::close(raw_);
+}
+
+void OscSender::send_datagram(const std::vector<unsigned char>& bytes) {
+  if (raw_ < 0) {
+    addrinfo hints{};
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_DGRAM;
+    hints.ai_flags = AI_NUMERICSERV;
+    addrinfo* found = nullptr;
+    if (getaddrinfo(host_.c_str(), port_.c_str(), &hints, &found) == 0) {
+      raw_ = socket(found->ai_family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+      if (raw_ >= 0 && connect(raw_, found->ai_addr, found->ai_addrlen) != 0) ::close(raw_), raw_ = -1;
+      freeaddrinfo(found);
+    }
+  }
+  if ((raw_ < 0 || ::send(raw_, bytes.data(), bytes.size(), 0) < 0) && !warned_) {
+    warned_ = true;
+    fmt::print(stderr, "chor: warning: {} {}: sending OSC failed; going on, not saying so again\n", option_, target_);
+  }
+}
+
+namespace {
+
+// The bundle of one frame: /chor/vK/frame, then each joint's message (`paths`: those addresses).
+lo_bundle frame_bundle(long index, double seconds, int variation, const std::vector<std::string>& paths,
+                       std::size_t joints, const float* positions) {
+  lo_bundle bundle = lo_bundle_new(LO_TT_IMMEDIATE);
+  lo_message frame = lo_message_new();
+  lo_message_add_int32(frame, static_cast<std::int32_t>(index));
+  lo_message_add_float(frame, static_cast<float>(seconds));
+  lo_message_add_int32(frame, variation);
+  lo_bundle_add_message(bundle, paths[0].c_str(), frame);
+  for (std::size_t j = 0; j < joints; ++j) {
+    lo_message joint = lo_message_new();
+    for (int axis = 0; axis < 3; ++axis) lo_message_add_float(joint, positions[j * 3 + axis]);
+    lo_bundle_add_message(bundle, paths[j + 1].c_str(), joint);
+  }
+  return bundle;
+}
+
+std::vector<std::string> paths_of(int variation, const Skeleton& skeleton) {
+  std::vector<std::string> paths = {fmt::format("/chor/v{}/frame", variation)};
+  for (const std::string& name : skeleton.names) paths.push_back(fmt::format("/chor/v{}/joint/{}", variation, name));
+  return paths;
+}
+
+}  // namespace
 
 // The addresses of one variation, made once: "/chor/vK/frame", then "/chor/vK/joint/NAME" per joint.
 const std::vector<std::string>& OscSender::joint_paths(int variation, const Skeleton& skeleton) {
@@ -80,26 +132,25 @@ const std::vector<std::string>& OscSender::joint_paths(int variation, const Skel
   if (paths_.size() <= k) paths_.resize(k + 1);
   std::vector<std::string>& paths = paths_[k];
   if (paths.size() != skeleton.size() + 1) {
-    paths = {fmt::format("/chor/v{}/frame", variation)};
-    for (const std::string& name : skeleton.names) paths.push_back(fmt::format("/chor/v{}/joint/{}", variation, name));
+    paths = paths_of(variation, skeleton);
   }
   return paths;
 }
 
+std::vector<unsigned char> frame_datagram(long index, double seconds, int variation, const Skeleton& skeleton,
+                                          const float* positions) {
+  lo_bundle bundle = frame_bundle(index, seconds, variation, paths_of(variation, skeleton), skeleton.size(), positions);
+  std::size_t size = 0;
+  void* bytes = lo_bundle_serialise(bundle, nullptr, &size);
+  std::vector<unsigned char> out(static_cast<unsigned char*>(bytes), static_cast<unsigned char*>(bytes) + size);
+  std::free(bytes);
+  lo_bundle_free_recursive(bundle);
+  return out;
+}
+
 void OscSender::send_frame(long index, double seconds, int variation, const Skeleton& skeleton,
                            const float* positions) {
-  const std::vector<std::string>& paths = joint_paths(variation, skeleton);
-  lo_bundle bundle = lo_bundle_new(LO_TT_IMMEDIATE);
-  lo_message frame = lo_message_new();
-  lo_message_add_int32(frame, static_cast<std::int32_t>(index));
-  lo_message_add_float(frame, static_cast<float>(seconds));
-  lo_message_add_int32(frame, variation);
-  lo_bundle_add_message(bundle, paths[0].c_str(), frame);
-  for (std::size_t j = 0; j < skeleton.size(); ++j) {
-    lo_message joint = lo_message_new();
-    for (int axis = 0; axis < 3; ++axis) lo_message_add_float(joint, positions[j * 3 + axis]);
-    lo_bundle_add_message(bundle, paths[j + 1].c_str(), joint);
-  }
+  lo_bundle bundle = frame_bundle(index, seconds, variation, joint_paths(variation, skeleton), skeleton.size(), positions);
   const int sent = lo_send_bundle(as_address(address_), bundle);
   lo_bundle_free_recursive(bundle);
   if (sent < 0 && !warned_) {

@@ -22,7 +22,7 @@ class OscSender {
   // [::1]:9000). A malformed target, a port outside 1-65535 or a host that does
   // not resolve is a ParameterError naming `option` and the value.
   explicit OscSender(const std::string& target, std::string option = "--osc");
-  ~OscSender();
+  ~OscSender();  // closes its sockets
   OscSender(const OscSender&) = delete;
   OscSender& operator=(const OscSender&) = delete;
 
@@ -32,6 +32,10 @@ class OscSender {
   // for, and the dance goes on whether anyone listens.
   void send_frame(long index, double seconds, int variation, const Skeleton& skeleton, const float* positions);
 
+  // Bytes as one datagram to the target (frame_datagram's, as they are or
+  // touched); a failed send is warned about as send_frame's.
+  void send_datagram(const std::vector<unsigned char>& bytes);
+
   const std::string& target() const { return target_; }
 
  private:
@@ -39,9 +43,16 @@ class OscSender {
 
   std::string target_, option_;
   void* address_ = nullptr;  // lo_address (lo.h stays out of this header)
+  std::string host_, port_;
+  int raw_ = -1;             // send_datagram's socket, connected to the target when first used
   std::vector<std::vector<std::string>> paths_;  // [variation - 1]: "/chor/vK/frame", then each joint's
   bool warned_ = false;
 };
+
+// One frame as the datagram send_frame sends (the OSC bundle's bytes), for
+// a sender that must touch them (chor replay --faults corrupts some).
+std::vector<unsigned char> frame_datagram(long index, double seconds, int variation, const Skeleton& skeleton,
+                                          const float* positions);
 
 // Plays clips (variations 1..K) over OSC at `fps`, frame t of every clip due
 // t / fps after the first; frames past a shorter clip's end are not sent.

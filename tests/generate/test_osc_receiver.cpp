@@ -113,6 +113,9 @@ TEST(OscReceiver, CutUnknownOrNonFiniteFramesAndGarbageAreMalformed) {
   std::vector<Joint> twice = whole();
   twice.push_back(twice[0]);
   feed(bundle(4, 0.f, twice));  // a joint given twice: the frame is taken when whole, the repeat is a stray
+  std::vector<Joint> far = whole();
+  far[0].x = 3e30f;  // a corrupted float
+  feed(bundle(5, 0.f, far));
   feed(bundle(5, std::nanf(""), whole()));  // no time
   feed(bundle(6, 0.f, whole(), 1, "s"));    // a frame message of the wrong types
   const std::vector<unsigned char> garbage = {'#', 'b', 'u', 'n', 0, 1, 2, 3, 0xff};
@@ -121,7 +124,8 @@ TEST(OscReceiver, CutUnknownOrNonFiniteFramesAndGarbageAreMalformed) {
   const std::vector<unsigned char> other = bundle(9, 0.f, whole());
   feed(std::vector<unsigned char>(other.begin(), other.begin() + static_cast<std::ptrdiff_t>(other.size() / 2)));  // truncated
   EXPECT_EQ(feed.frames.size(), 1u) << "only frame 4 was whole";
-  EXPECT_EQ(feed.parser.counts().malformed, 9) << "1, 2, 3, 4's stray joint, 5, 6, the garbage, the empty and the truncated";
+  EXPECT_EQ(feed.parser.counts().malformed, 10)
+      << "1, 2, 3, 4's stray joint, the far 5, the timeless 5, 6, the garbage, the empty and the truncated";
   feed(bundle(10, 0.3f, whole()));
   EXPECT_EQ(feed.frames.size(), 2u) << "the stream goes on";
 }

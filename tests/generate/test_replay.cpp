@@ -64,6 +64,7 @@ TEST(Replay, BadParametersAreRefusedNamingThem) {
       {file + " --osc 127.0.0.1:9000 --rate 5000", "--rate: 5000 is not between 0"},
       {file + " --osc 127.0.0.1:9000 --seconds 0", "--seconds: 0 is not above 0"},
       {file + " --osc 127.0.0.1:9000 --variation 0", "--variation: 0 is not from 1 to 999"},
+      {file + " --osc 127.0.0.1:9000 --faults 1.5", "--faults: 1.5 is not a share from 0 to 1"},
       {file + ":50-20 --osc 127.0.0.1:9000", "the range START-END needs START < END"},
       {file + ":0-999999 --osc 127.0.0.1:9000", "are not within the file's"},
   };

@@ -125,6 +125,27 @@ TEST(Live, MalformedPacketsAreCountedAndTheStreamGoesOn) {
   EXPECT_GE(s["frames_out"].get<long>(), 120 - 62) << s.dump();
 }
 
+// Issue 31's bad network: 5 % of the frames lost, duplicated, late or corrupted (chor replay --faults).
+TEST(Live, ALossyStreamIsCountedAndAnsweredWithoutACrash) {
+  test::TempDir tmp;
+  test::OscDump dump;
+  const int port = test::free_udp_port();
+  const fs::path stats = tmp.path / "stats.json";
+  const auto r = test::run_shell(fmt::format(
+      "{0} live --model {1} --listen 127.0.0.1:{2} --osc {3} --seconds 7 --stats {4} -q & live=$!; sleep 1; "
+      "{0} replay {5} --fps-in 60 --loop --seconds 5 --faults 0.05 --seed 3 --osc 127.0.0.1:{2} -q; wait $live",
+      CHOR_BINARY, kDuet, port, dump.target(), stats.string(), test::salsa("02.bvh")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  dump.stop();
+  const json s = read_json(stats);
+  const long in = s["frames_in"], dropped = s["dropped_in"], malformed = s["malformed_in"];
+  EXPECT_GT(dropped, 0) << "duplicated and late frames\n" << s.dump();
+  EXPECT_GT(malformed, 0) << "corrupted frames\n" << s.dump();
+  EXPECT_GE(in, 300 - 30) << s.dump();  // of 300 sent, about 15 spoiled
+  EXPECT_LE(in, 300) << s.dump();
+  EXPECT_GE(s["frames_out"].get<long>(), in - 62) << "every frame taken after the start is answered\n" << s.dump();
+}
+
 TEST(Live, ASoloModelOrABadAddressIsRefused) {
   const auto solo = test::run_chor(fmt::format("live --model {}/models/cmu-dance --osc 127.0.0.1:9000 --listen 0 --seconds 1",
                                                CHOR_SOURCE_DIR));
