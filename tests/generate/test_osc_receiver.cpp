@@ -53,10 +53,9 @@ std::vector<unsigned char> bundle(long index, float seconds, const std::vector<J
     lo_message_add_float(m, joints[i].z);
     lo_bundle_add_message(b, paths[i].c_str(), m);
   }
-  std::size_t size = 0;
-  void* data = lo_bundle_serialise(b, nullptr, &size);
-  std::vector<unsigned char> out(static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
-  std::free(data);
+  std::vector<unsigned char> out(lo_bundle_length(b));
+  std::size_t size = out.size();
+  lo_bundle_serialise(b, out.data(), &size);  // into our buffer
   lo_bundle_free_recursive(b);
   return out;
 }

@@ -46,19 +46,35 @@ Clip leader() {
   return slice_frames(import_clip(test::salsa("02.bvh"), o), 0, 300);
 }
 
-TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
+// chor live with the shipped partner for `seconds`, answering to `dump`, while `feed` (shell commands
+// given {chor} and {port}, the port live listens on) sends to it; returns live's --stats.
+struct LiveRun {
+  test::CliResult result;
+  json stats;
+  std::vector<test::OscMessage> received;
+};
+LiveRun run_live(int seconds, const std::string& feed) {
   test::TempDir tmp;
   test::OscDump dump;
-  ASSERT_TRUE(dump.running());
+  EXPECT_TRUE(dump.running());
   const int port = test::free_udp_port();
   const fs::path stats = tmp.path / "stats.json";
-  const auto r = test::run_shell(fmt::format(
-      "{0} live --model {1} --listen 127.0.0.1:{2} --osc {3} --seconds 7 --stats {4} -q & live=$!; sleep 1; "
-      "{0} replay {5}:0-300 --fps-in 60 --osc 127.0.0.1:{2} -q; wait $live",
-      CHOR_BINARY, kDuet, port, dump.target(), stats.string(), test::salsa("02.bvh")));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const std::vector<test::OscMessage> received = dump.stop();
-  const json s = read_json(stats);
+  const std::string sends = fmt::format(fmt::runtime(feed), fmt::arg("chor", CHOR_BINARY), fmt::arg("port", port));
+  LiveRun run;
+  run.result = test::run_shell(fmt::format("{} live --model {} --listen 127.0.0.1:{} --osc {} --seconds {} --stats {} -q "
+                                           "& live=$!; sleep 1; {}; wait $live",
+                                           CHOR_BINARY, kDuet, port, dump.target(), seconds, stats.string(), sends));
+  run.received = dump.stop();
+  if (fs::exists(stats)) run.stats = read_json(stats);
+  return run;
+}
+
+TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
+  const LiveRun run =
+      run_live(7, "{chor} replay " + test::salsa("02.bvh") + ":0-300 --fps-in 60 --osc 127.0.0.1:{port} -q");
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  const std::vector<test::OscMessage>& received = run.received;
+  const json& s = run.stats;
   EXPECT_EQ(s["frames_in"], 300);
   EXPECT_EQ(s["dropped_in"], 0);
   EXPECT_EQ(s["malformed_in"], 0);
@@ -88,6 +104,7 @@ TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
     apart.push_back(std::hypot(root[0] - l[0], root[2] - l[2]));
   }
   // The same leader danced with by chor generate --partner-of: the live partner keeps to it as that one does.
+  test::TempDir tmp;
   const fs::path out = tmp.path / "partner";
   const auto g = test::run_chor(fmt::format("generate --model {} --partner-of {}:0-300 --fps-in 60 -o {} --format npy -q",
                                             kDuet, test::salsa("02.bvh"), out.string()));
@@ -105,19 +122,12 @@ TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
 }
 
 TEST(Live, MalformedPacketsAreCountedAndTheStreamGoesOn) {
-  test::TempDir tmp;
-  test::OscDump dump;
-  const int port = test::free_udp_port();
-  const fs::path stats = tmp.path / "stats.json";
-  const std::string send = fmt::format("/usr/bin/oscsend 127.0.0.1 {} ", port);
-  const auto r = test::run_shell(fmt::format(
-      "{0} live --model {1} --listen 127.0.0.1:{2} --osc {3} --seconds 4 --stats {4} -q & live=$!; sleep 1; "
-      "{5}/chor/v1/joint/Head fff 1 2 3; {5}/chor/v1/frame s oops; {5}/somewhere/else i 4; "
-      "{0} replay {6}:0-120 --fps-in 60 --osc 127.0.0.1:{2} -q; wait $live",
-      CHOR_BINARY, kDuet, port, dump.target(), stats.string(), send, test::salsa("02.bvh")));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  dump.stop();
-  const json s = read_json(stats);
+  const std::string send = "/usr/bin/oscsend 127.0.0.1 {port} ";
+  const LiveRun run = run_live(4, send + "/chor/v1/joint/Head fff 1 2 3; " + send + "/chor/v1/frame s oops; " + send +
+                                      "/somewhere/else i 4; {chor} replay " + test::salsa("02.bvh") +
+                                      ":0-120 --fps-in 60 --osc 127.0.0.1:{port} -q");
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  const json& s = run.stats;
   // A joint without its frame, a frame of the wrong types, an address not chor's: each counted, none a crash.
   EXPECT_EQ(s["malformed_in"], 3) << s.dump();
   EXPECT_EQ(s["foreign_in"], 0) << "none of them held the stream\n" << s.dump();
@@ -127,17 +137,10 @@ TEST(Live, MalformedPacketsAreCountedAndTheStreamGoesOn) {
 
 // Issue 31's bad network: 5 % of the frames lost, duplicated, late or corrupted (chor replay --faults).
 TEST(Live, ALossyStreamIsCountedAndAnsweredWithoutACrash) {
-  test::TempDir tmp;
-  test::OscDump dump;
-  const int port = test::free_udp_port();
-  const fs::path stats = tmp.path / "stats.json";
-  const auto r = test::run_shell(fmt::format(
-      "{0} live --model {1} --listen 127.0.0.1:{2} --osc {3} --seconds 7 --stats {4} -q & live=$!; sleep 1; "
-      "{0} replay {5} --fps-in 60 --loop --seconds 5 --faults 0.05 --seed 3 --osc 127.0.0.1:{2} -q; wait $live",
-      CHOR_BINARY, kDuet, port, dump.target(), stats.string(), test::salsa("02.bvh")));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  dump.stop();
-  const json s = read_json(stats);
+  const LiveRun run = run_live(7, "{chor} replay " + test::salsa("02.bvh") +
+                                      " --fps-in 60 --loop --seconds 5 --faults 0.05 --seed 3 --osc 127.0.0.1:{port} -q");
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  const json& s = run.stats;
   const long in = s["frames_in"], dropped = s["dropped_in"], malformed = s["malformed_in"];
   EXPECT_GT(dropped, 0) << "duplicated and late frames\n" << s.dump();
   EXPECT_GT(malformed, 0) << "corrupted frames\n" << s.dump();
