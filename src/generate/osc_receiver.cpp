@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string_view>
 #include <unordered_map>
@@ -27,6 +28,15 @@ namespace chor::generate {
 namespace {
 
 void quiet_errors(int, const char*, const char*) {}  // counted as malformed instead
+
+// An argument's value: liblo's lo_arg sits at 4-byte alignment inside the
+// datagram, so it is copied out rather than read through the 8-byte union.
+template <typename T>
+T arg_value(const lo_arg* arg) {
+  T v;
+  std::memcpy(&v, static_cast<const void*>(arg), sizeof v);
+  return v;
+}
 
 constexpr std::chrono::seconds kReleaseAfter{2};
 constexpr float kMaxMetres = 1000;  // a joint farther than this from the origin is no dancer's
@@ -74,8 +84,8 @@ struct OscFrameParser::Impl {
       if (open) close_frame();  // a frame cut short is malformed
       open = true;
       bad = types != "ifi";
-      pending.index = bad ? 0 : argv[0]->i;
-      pending.seconds = bad ? 0 : argv[1]->f;
+      pending.index = bad ? 0 : arg_value<std::int32_t>(argv[0]);
+      pending.seconds = bad ? 0 : arg_value<float>(argv[1]);
       bad = bad || !std::isfinite(pending.seconds) || std::abs(pending.seconds) > 1e9;
       std::fill(have.begin(), have.end(), 0);
       filled = 0;
@@ -88,7 +98,7 @@ struct OscFrameParser::Impl {
       return;
     }
     for (int axis = 0; axis < 3; ++axis) {
-      const float v = argv[axis]->f;
+      const float v = arg_value<float>(argv[axis]);
       if (!(std::abs(v) <= kMaxMetres)) bad = true;  // not finite, or no body's (a corrupted float)
       pending.positions[j->second * 3 + static_cast<std::size_t>(axis)] = v;
     }
