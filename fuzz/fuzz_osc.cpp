@@ -1,7 +1,8 @@
 // libFuzzer: chor live's OSC input (generate/osc_receiver.hpp) must count
 // any datagram it cannot take, never crash or grow. An input is records of
 // [sender: 1 byte][size: 2 bytes, little-endian][datagram], so that frames
-// from two senders, late, cut and repeated, reach one parser in turn.
+// from two senders, late, cut and repeated, reach one parser in turn. The
+// input's first byte picks the layout: chor's frames or KinectV2-OSC's joints.
 #include <chrono>
 #include <cstdint>
 #include <string>
@@ -11,7 +12,11 @@
 #include "motion/skeleton.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  chor::generate::OscFrameParser parser(chor::kinect25_skeleton());
+  using chor::generate::OscLayout;
+  if (size == 0) return 0;
+  const OscLayout layout = data[0] % 2 ? OscLayout::kinect_v2_osc : OscLayout::chor;
+  ++data, --size;
+  chor::generate::OscFrameParser parser(chor::kinect25_skeleton(), 1, layout);
   std::vector<chor::generate::ReceivedFrame> frames;
   auto when = chor::generate::Clock::now();
   for (std::size_t at = 0; at + 3 <= size;) {

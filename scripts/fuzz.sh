@@ -32,8 +32,9 @@ header += " " * (-len(header) % 8)
 data = struct.pack("<6f", 0, 1, 2, 3, 4, 5) + bytes([0, 1, 2, 3])
 open(sys.argv[1], "wb").write(struct.pack("<Q", len(header)) + header.encode() + data)
 PY
-# OSC as fuzz_osc reads it: records of [sender][size, 2 bytes LE][datagram]; the datagrams are Kinect25 frames
-# as chor's sender bundles them (generate/osc_sender.hpp), two in order, one repeated, one from another sender.
+# OSC as fuzz_osc reads it: a layout byte (0 chor, 1 KinectV2-OSC), then records of [sender][size, 2 bytes
+# LE][datagram]; the datagrams are Kinect25 frames as chor's sender bundles them (generate/osc_sender.hpp),
+# two in order, one repeated, one from another sender; or KinectV2-OSC's joints, a datagram each, two bodies.
 python3 - "$work/osc" <<'PY'
 import struct, sys
 JOINTS = ["SpineBase", "SpineMid", "Neck", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
@@ -52,8 +53,12 @@ def frame(index):
     return b"#bundle\0" + struct.pack(">II", 0, 1) + b"".join(struct.pack(">i", len(p)) + p for p in parts)
 def record(sender, datagram):
     return bytes([sender]) + struct.pack("<H", len(datagram)) + datagram
-open(sys.argv[1] + "/stream", "wb").write(record(0, frame(0)) + record(0, frame(1)) + record(0, frame(1)) + record(1, frame(2)))
-open(sys.argv[1] + "/one", "wb").write(record(0, frame(7)))
+open(sys.argv[1] + "/stream", "wb").write(b"\0" + record(0, frame(0)) + record(0, frame(1)) + record(0, frame(1)) + record(1, frame(2)))
+open(sys.argv[1] + "/one", "wb").write(b"\0" + record(0, frame(7)))
+def kinect(body, k):
+    return b"".join(record(0, message("/bodies/%d/joints/%s" % (body, j), "fff", 0.1 * n, 1.0, 2.0 + 0.01 * k))
+                    for n, j in enumerate(JOINTS)) + record(0, s("/bodies/%d/hands/Left" % body) + s(",ss") + s("Open") + s("High"))
+open(sys.argv[1] + "/kinect", "wb").write(b"\1" + kinect(72057594037930000, 0) + kinect(72057594037930000, 1) + kinect(5, 2))
 PY
 # Requests as fuzz_studio reads them: a method byte (0 GET, 1 POST, 2 DELETE), the path, the query, the body.
 seed_request() { printf "\\x$1%s\n%s\n%s" "$3" "$4" "$5" > "$work/studio/$2"; }

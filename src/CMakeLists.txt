@@ -86,6 +86,7 @@ add_library(chor_lib
   serve/fields.cpp
   serve/generation.cpp
   serve/live.cpp
+  serve/live_modes.cpp
   serve/jobs.cpp
   serve/partners.cpp
   serve/paths.cpp

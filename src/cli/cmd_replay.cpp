@@ -25,7 +25,7 @@ namespace {
 constexpr double kMaxRate = 1000;  // frames per second: far past any tracker, well inside a UDP socket
 
 struct ReplayArgs {
-  std::string input, osc, units = "cm", joint_map;
+  std::string input, osc, units = "cm", joint_map, as = "chor", body = "72057594037927936";
   std::vector<std::string> fps_in;
   double rate = 0;                 // 0: the recording's own
   std::optional<double> seconds;   // none: once through (or forever with --loop)
@@ -85,6 +85,8 @@ void check(const ReplayArgs& a) {
     throw ParameterError(fmt::format("--seconds: {} is not above 0 (and at most 10,000,000)", *a.seconds));
   if (!(a.faults >= 0 && a.faults <= 1))
     throw ParameterError(fmt::format("--faults: {} is not a share from 0 to 1", a.faults));
+  if (a.body.empty() || a.body.size() > 20 || a.body.find_first_not_of("0123456789") != std::string::npos)
+    throw ParameterError(fmt::format("--body: '{}' is not a tracking ID (1 to 20 digits)", a.body));
   if (a.variation < 1 || a.variation > 999)
     throw ParameterError(fmt::format("--variation: {} is not from 1 to 999", a.variation));
 }
@@ -98,8 +100,9 @@ void run_replay(const ReplayArgs& a) {
   const long once = static_cast<long>(clip.frames());
   const long frames = a.seconds ? static_cast<long>(std::floor(*a.seconds * fps)) : (a.loop ? -1 : once);
   if (!a.quiet)
-    fmt::print(stderr, "replay {} ({} frames at {:g} fps{}) to {} as /chor/v{}, {}\n", clip.name, once, fps,
-               a.rate > 0 ? fmt::format(", recorded at {:g}", clip.fps) : "", sender.target(), a.variation,
+    fmt::print(stderr, "replay {} ({} frames at {:g} fps{}) to {} as {}, {}\n", clip.name, once, fps,
+               a.rate > 0 ? fmt::format(", recorded at {:g}", clip.fps) : "", sender.target(),
+               a.as == "kinectv2-osc" ? fmt::format("KinectV2-OSC's body {}", a.body) : fmt::format("/chor/v{}", a.variation),
                frames < 0 ? "looped until stopped" : fmt::format("{} frames", frames));
   FaultyLink faulty(sender, a.faults, a.seed);
   const auto start = std::chrono::steady_clock::now();
@@ -108,8 +111,14 @@ void run_replay(const ReplayArgs& a) {
     std::this_thread::sleep_until(start + std::chrono::duration<double>(static_cast<double>(i) / fps));
     const double t = static_cast<double>(i) / fps;
     const float* frame = clip.frame(static_cast<std::size_t>(i % once));
-    if (a.faults > 0) faulty.send(generate::frame_datagram(i, t, a.variation, clip.skeleton, frame));
-    else sender.send_frame(i, t, a.variation, clip.skeleton, frame);
+    if (a.as == "kinectv2-osc") {
+      for (auto& datagram : generate::kinect_v2_osc_datagrams(a.body, clip.skeleton, frame))
+        a.faults > 0 ? faulty.send(std::move(datagram)) : sender.send_datagram(datagram);
+    } else if (a.faults > 0) {
+      faulty.send(generate::frame_datagram(i, t, a.variation, clip.skeleton, frame));
+    } else {
+      sender.send_frame(i, t, a.variation, clip.skeleton, frame);
+    }
   }
 }
 
@@ -128,6 +137,12 @@ void add_replay_command(CLI::App& app) {
   cmd->add_flag("--loop", a->loop, "Start again after the last frame, until stopped (or --seconds)");
   cmd->add_option("--seconds", a->seconds, "Stop after this many seconds (with --loop, or to play a part)");
   cmd->add_option("--variation", a->variation, "K in the addresses /chor/vK/...")->capture_default_str();
+  cmd->add_option("--as", a->as,
+                  "The layout sent: chor (a bundle a frame) or kinectv2-osc (the KinectV2-OSC bridge's: a message a "
+                  "joint, /bodies/ID/joints/NAME x y z \"Tracked\"), for chor live --input")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"chor", "kinectv2-osc"}));
+  cmd->add_option("--body", a->body, "kinectv2-osc: the body's tracking ID in the addresses")->capture_default_str();
   cmd->add_option("--faults", a->faults,
                   "A bad network, for testing a receiver: this share of the frames is lost, duplicated, sent late "
                   "(after the next) or corrupted, a quarter each")

@@ -126,6 +126,7 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
   body_ = codec_.body_of(floored, where(prime));
   // Frames are decoded from the stream's previous root and heading: the prime's last.
   streams_state_.assign(streams_, codec_.last_state(floored, body_));
+  before_state_ = streams_state_;
   frame_.resize(static_cast<std::size_t>(streams_) * values_);
   lifted_.resize(frame_.size());
   settle_ = settle_filters(model, floored, settings, streams_);
@@ -186,6 +187,29 @@ void Generator::extend_leader(const float* frame) {
     leader_->positions.push_back(i % 3 == 1 ? static_cast<float>(frame[i] - lift_m_) : frame[i]);  // as on_floor
 }
 
+void Generator::observe(const float* frame, double follow) {
+  if (leader_) throw std::logic_error("Generator::observe: a partner model reads its leader, not a dancer beside it");
+  if (generated_ == 0) throw std::logic_error("Generator::observe: the stream has no frame of its own yet");
+  const auto& mean = model_.normalization.mean;
+  const auto& spread = model_.normalization.std;
+  const float w = static_cast<float>(std::clamp(follow, 0.0, 1.0));
+  float* f = model_frame_.data();
+  for (int b = 0; b < streams_; ++b) {
+    float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
+    for (int i = 0; i < values_; ++i) {
+      const float seen = i % 3 == 1 ? static_cast<float>(frame[i] - lift_m_) : frame[i];  // as on_floor
+      out[i] += w * (seen - out[i]);
+    }
+    StreamState& stream = streams_state_[b];
+    stream = before_state_[b];
+    codec_.encode(out, stream, f);
+    float* x = current_.data() + static_cast<std::size_t>(b) * read_;
+    for (int d = 0; d < width_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
+  }
+  for (std::size_t i = 0; i < frame_.size(); ++i)
+    lifted_[i] = i % 3 == 1 ? static_cast<float>(frame_[i] + lift_m_) : frame_[i];
+}
+
 const std::vector<float>& Generator::next() {
   if (frames_left() == 0) throw std::logic_error("Generator: the partner has danced to the leader's last frame");
   // Every stream reads its latest frame; the head gives the distribution of the next.
@@ -203,6 +227,7 @@ const std::vector<float>& Generator::next() {
     float* out = frame_.data() + static_cast<std::size_t>(b) * values_;
     StreamState& stream = streams_state_[b];
     const StreamState before = stream;
+    before_state_[b] = before;
     const bool pulled = coupling_->pull(now, b, before, f);
     codec_.decode(f, body_, stream, out);
     // The network reads the frame as settled, so its next step starts on the skeleton and the floor.

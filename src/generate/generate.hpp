@@ -98,6 +98,12 @@ class Generator {
   // dances): `frame` [joints * 3] at the prime's height, as the leader given
   // was. std::logic_error for a solo model.
   void extend_leader(const float* frame);
+  // A solo model danced beside someone (chor live --mode shadow): every
+  // stream's latest frame becomes `follow` (0-1) of the way to `frame`
+  // [joints * 3] (at the prime's height), as if it had been drawn so; the
+  // next frame is drawn from there. Called after next(), never before the
+  // first: std::logic_error then, or for a partner model.
+  void observe(const float* frame, double follow);
 
  private:
   void prime_network(const Clip& prime);
@@ -129,6 +135,7 @@ class Generator {
   std::vector<float> model_frame_; // [read] one frame in the model's coordinates, unnormalized
   std::vector<Vec3> body_;         // rotations: the prime's rest offsets at its bone lengths, decoded on
   std::vector<StreamState> streams_state_;  // per stream: the root and heading its next frame moves from
+  std::vector<StreamState> before_state_;   // per stream: those its latest frame moved from (observe re-encodes it)
   long generated_ = 0;
 };
 

@@ -44,6 +44,7 @@ constexpr float kMaxMetres = 1000;  // a joint farther than this from the origin
 }  // namespace
 
 struct OscFrameParser::Impl {
+  OscLayout layout = OscLayout::chor;
   lo_server server = nullptr;  // dispatches only: its own socket stays unread
   std::unordered_map<std::string, std::size_t> joint;  // name -> index
   std::string prefix;          // "/chor/vK/"
@@ -57,9 +58,14 @@ struct OscFrameParser::Impl {
   std::size_t filled = 0;
   bool taken_any = false;
   long last = 0;
+  // KinectV2-OSC: the body whose joints are taken, and when the bridge's first frame came.
+  std::string body;
+  Clock::time_point body_seen, first_arrival;
+  Clock::time_point now;  // the datagram being parsed arrived
   // What the handler writes to, during one datagram.
   OscInputCounts* counts = nullptr;
   std::vector<ReceivedFrame>* out = nullptr;
+  std::vector<unsigned char> copy;  // the datagram being parsed (liblo swaps its bytes in place)
 
   void close_frame() {
     if (!open) return;
@@ -76,7 +82,61 @@ struct OscFrameParser::Impl {
     }
   }
 
+  // Joint `j`'s x y z from argv, into the frame being filled.
+  void fill(std::size_t j, lo_arg** argv) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const float v = arg_value<float>(argv[axis]);
+      if (!(std::abs(v) <= kMaxMetres)) bad = true;  // not finite, or no body's (a corrupted float)
+      pending.positions[j * 3 + static_cast<std::size_t>(axis)] = v;
+    }
+    have[j] = 1;
+  }
+
+  void open_frame() {
+    open = true;
+    bad = false;
+    std::fill(have.begin(), have.end(), 0);
+    filled = 0;
+  }
+
+  // /bodies/{id}/joints/{name} fff[s], a datagram each; frames numbered and timed as they come.
+  void kinect_message(std::string_view path, std::string_view types, lo_arg** argv) {
+    constexpr std::string_view kBodies = "/bodies/";
+    const std::size_t slash = path.find('/', kBodies.size());
+    if (path.substr(0, kBodies.size()) != kBodies || slash == std::string_view::npos)
+      return void(++counts->malformed);
+    const std::string_view id = path.substr(kBodies.size(), slash - kBodies.size());
+    const std::string_view rest = path.substr(slash + 1);
+    if (rest.substr(0, 6) == "hands/") return;  // the hands' open or closed state: not a position
+    const auto j = rest.substr(0, 7) == "joints/" ? joint.find(std::string(rest.substr(7))) : joint.end();
+    if (j == joint.end() || types.substr(0, 3) != "fff" || (types.size() > 3 && types.substr(3) != "s"))
+      return void(++counts->malformed);
+    if (!body.empty() && id != body) {
+      if (now - body_seen < kReleaseAfter) return void(++counts->foreign);
+      body.clear();  // its body has left: this one is heard
+      open = false;
+    }
+    if (body.empty()) body = id;
+    body_seen = now;
+    if (!open) open_frame();
+    if (have[j->second]) {  // a joint again before the frame was whole: it was cut short
+      ++counts->malformed;
+      open_frame();
+    }
+    fill(j->second, argv);
+    if (++filled < joints) return;
+    open = false;
+    if (bad) return void(++counts->malformed);
+    if (counts->frames == 0) first_arrival = now;
+    pending.index = counts->frames;
+    pending.seconds = std::chrono::duration<double>(now - first_arrival).count();
+    pending.arrived = now;
+    ++counts->frames;
+    out->push_back(pending);
+  }
+
   void message(std::string_view path, std::string_view types, lo_arg** argv) {
+    if (layout == OscLayout::kinect_v2_osc) return kinect_message(path, types, argv);
     if (path.substr(0, 7) != "/chor/v") return void(++counts->malformed);
     if (path.substr(0, prefix.size()) != prefix) return;  // another variation
     const std::string_view rest = path.substr(prefix.size());
@@ -97,12 +157,7 @@ struct OscFrameParser::Impl {
       bad = true;
       return;
     }
-    for (int axis = 0; axis < 3; ++axis) {
-      const float v = arg_value<float>(argv[axis]);
-      if (!(std::abs(v) <= kMaxMetres)) bad = true;  // not finite, or no body's (a corrupted float)
-      pending.positions[j->second * 3 + static_cast<std::size_t>(axis)] = v;
-    }
-    have[j->second] = 1;
+    fill(j->second, argv);
     if (++filled == joints) close_frame();
   }
 
@@ -112,8 +167,16 @@ struct OscFrameParser::Impl {
   }
 };
 
-OscFrameParser::OscFrameParser(const Skeleton& skeleton, int variation) : impl_(std::make_unique<Impl>()) {
+OscLayout osc_layout_from_name(const std::string& name, const std::string& option) {
+  if (name == "chor") return OscLayout::chor;
+  if (name == "kinectv2-osc") return OscLayout::kinect_v2_osc;
+  throw ParameterError(fmt::format("{}: '{}' is not an input layout: give chor or kinectv2-osc", option, name));
+}
+
+OscFrameParser::OscFrameParser(const Skeleton& skeleton, int variation, OscLayout layout)
+    : impl_(std::make_unique<Impl>()) {
   Impl& p = *impl_;
+  p.layout = layout;
   p.server = lo_server_new_with_proto(nullptr, LO_UDP, quiet_errors);
   if (!p.server) throw std::runtime_error("OscFrameParser: liblo could not make a server to parse with");
   lo_server_enable_queue(p.server, 0, 1);  // a bundle's timetag does not hold its messages back
@@ -142,12 +205,17 @@ void OscFrameParser::datagram(const void* data, std::size_t size, const std::str
   p.counts = &counts_;
   p.out = &out;
   p.pending.arrived = when;
+  p.now = when;
   // liblo swaps the bytes in place: a copy keeps the caller's buffer as it was.
-  std::vector<unsigned char> copy(static_cast<const unsigned char*>(data), static_cast<const unsigned char*>(data) + size);
-  const int used = size > 0 ? lo_server_dispatch_data(p.server, copy.data(), copy.size()) : -1;
-  if (used < 0 && !p.open) ++counts_.malformed;
-  if (used < 0) p.bad = true;
-  p.close_frame();  // a frame is one datagram: what is left open is cut short
+  p.copy.assign(static_cast<const unsigned char*>(data), static_cast<const unsigned char*>(data) + size);
+  const int used = size > 0 ? lo_server_dispatch_data(p.server, p.copy.data(), p.copy.size()) : -1;
+  if (p.layout == OscLayout::kinect_v2_osc) {  // a frame spans datagrams
+    if (used < 0) ++counts_.malformed;
+  } else {
+    if (used < 0 && !p.open) ++counts_.malformed;
+    if (used < 0) p.bad = true;
+    p.close_frame();  // a frame is one datagram: what is left open is cut short
+  }
   if (counts_.frames > before) p.sender = sender, p.last_taken = when;
 }
 
@@ -202,8 +270,8 @@ constexpr std::size_t kMaxDatagram = 65536;
 
 }  // namespace
 
-OscListener::OscListener(const std::string& listen, const Skeleton& skeleton, std::string option)
-    : parser_(skeleton), buffer_(kMaxDatagram) {
+OscListener::OscListener(const std::string& listen, const Skeleton& skeleton, std::string option, OscLayout layout)
+    : parser_(skeleton, 1, layout), buffer_(kMaxDatagram) {
   const Bound b = bind_listener(listen, option);
   fd_ = b.fd;
   port_ = b.port;

@@ -148,6 +148,26 @@ std::vector<unsigned char> frame_datagram(long index, double seconds, int variat
   return out;
 }
 
+std::vector<std::vector<unsigned char>> kinect_v2_osc_datagrams(const std::string& body, const Skeleton& skeleton,
+                                                                const float* positions) {
+  std::vector<std::vector<unsigned char>> out;
+  out.reserve(skeleton.size());
+  for (std::size_t j = 0; j < skeleton.size(); ++j) {
+    lo_message m = lo_message_new();
+    lo_message_add_float(m, positions[3 * j]);
+    lo_message_add_float(m, positions[3 * j + 1]);
+    lo_message_add_float(m, positions[3 * j + 2]);
+    lo_message_add_string(m, "Tracked");
+    const std::string path = fmt::format("/bodies/{}/joints/{}", body, skeleton.names[j]);
+    std::size_t size = 0;
+    void* bytes = lo_message_serialise(m, path.c_str(), nullptr, &size);
+    out.emplace_back(static_cast<unsigned char*>(bytes), static_cast<unsigned char*>(bytes) + size);
+    std::free(bytes);
+    lo_message_free(m);
+  }
+  return out;
+}
+
 void OscSender::send_frame(long index, double seconds, int variation, const Skeleton& skeleton,
                            const float* positions) {
   lo_bundle bundle = frame_bundle(index, seconds, variation, joint_paths(variation, skeleton), skeleton.size(), positions);

@@ -54,6 +54,12 @@ class OscSender {
 std::vector<unsigned char> frame_datagram(long index, double seconds, int variation, const Skeleton& skeleton,
                                           const float* positions);
 
+// One frame as the KinectV2-OSC bridge sends a tracked body's joints (the
+// layout chor live --input kinectv2-osc reads, osc_receiver.hpp): a
+// datagram a joint, /bodies/{body}/joints/{name} with x y z and "Tracked".
+std::vector<std::vector<unsigned char>> kinect_v2_osc_datagrams(const std::string& body, const Skeleton& skeleton,
+                                                                const float* positions);
+
 // Plays clips (variations 1..K) over OSC at `fps`, frame t of every clip due
 // t / fps after the first; frames past a shorter clip's end are not sent.
 // `progress` is told after every frame (frames sent, frames in all) and may

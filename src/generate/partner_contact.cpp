@@ -64,12 +64,12 @@ PartnerContact::PartnerContact(const Skeleton& s) {
   last_.assign(s.size() * 3, 0.f);
 }
 
-bool PartnerContact::reachable(const Arm& arm, const float* follower, const float* leader, int hand) const {
+bool PartnerContact::reachable(const Arm& arm, double arm_m, const float* follower, const float* leader, int hand) const {
   const P h = at(leader, hands_[hand]);
   // A hand the leader holds against its own body is not the follower's to take.
   if ((h - nearest_on(h, at(leader, root_), at(leader, spine_top_))).norm() < kRoom) return false;
   const double span = (wrist_target(follower, arm.wrist, arm.hand, h) - at(follower, arm.shoulder)).norm();
-  return span < (arm.held == hand ? kKeepReach : kTakeReach) * arm_length(follower, arm.shoulder, arm.elbow, arm.wrist);
+  return span < (arm.held == hand ? kKeepReach : kTakeReach) * arm_m;
 }
 
 std::array<double, 2> PartnerContact::step(const float* leader) const {
@@ -106,15 +106,16 @@ bool PartnerContact::hold(const float* leader, float* follower) {
   for (int k = 0; k < 2; ++k) {
     Arm& a = arms_[k];
     const int other = arms_[1 - k].held;
+    const double arm_m = arm_length(follower, a.shoulder, a.elbow, a.wrist);
     if (a.held < 0) {  // take the nearest free hand in reach
       double best = INFINITY;
       for (int h = 0; h < 2; ++h) {
         const double d = (at(leader, hands_[h]) - at(follower, a.hand)).norm();
-        if (h != other && d < best && reachable(a, follower, leader, h)) best = d, a.held = h;
+        if (h != other && d < best && reachable(a, arm_m, follower, leader, h)) best = d, a.held = h;
       }
     }
     if (a.held < 0) continue;
-    const double toward = reachable(a, follower, leader, a.held) ? 1 : -1;
+    const double toward = reachable(a, arm_m, follower, leader, a.held) ? 1 : -1;
     a.grip = std::clamp(a.grip + toward / kGripFrames, 0.0, 1.0);
     if (a.grip <= 0) {
       a.held = -1;

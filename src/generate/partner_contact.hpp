@@ -53,7 +53,8 @@ class PartnerContact {
     int held = -1;           // the leader's hand it holds (an index into hands_), or none
     double grip = 0;         // 0-1, eased
   };
-  bool reachable(const Arm& arm, const float* follower, const float* leader, int hand) const;
+  // Whether the arm (`arm_m` long, shoulder to wrist) can take or keep the leader's hand `hand`.
+  bool reachable(const Arm& arm, double arm_m, const float* follower, const float* leader, int hand) const;
 
   bool usable_ = false;
   int root_ = -1, spine_top_ = -1;

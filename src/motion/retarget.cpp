@@ -12,12 +12,6 @@ namespace chor {
 
 namespace {
 
-// A target joint as a weighted sum of source joints.
-struct Blend {
-  std::vector<std::size_t> joints;
-  std::vector<double> weights;
-};
-
 std::vector<double> weights_of(const MappedJoint& m, const std::string& map_name) {
   if (m.weights.empty()) return std::vector<double>(m.sources.size(), 1.0 / static_cast<double>(m.sources.size()));
   if (m.weights.size() != m.sources.size())
@@ -26,7 +20,8 @@ std::vector<double> weights_of(const MappedJoint& m, const std::string& map_name
 }
 
 // For each target joint, the source joints and weights it blends.
-std::vector<Blend> resolve(const Clip& source, const Skeleton& target, const JointMap& map) {
+std::vector<Blend> resolve(const Skeleton& source, const std::string& source_name, const Skeleton& target,
+                           const JointMap& map) {
   std::vector<Blend> sources(target.size());
   std::vector<bool> mapped(target.size(), false);
   for (const MappedJoint& m : map.targets) {
@@ -36,9 +31,9 @@ std::vector<Blend> resolve(const Clip& source, const Skeleton& target, const Joi
     if (!t) throw InputError(map.name, 0, target_name, "is not a joint of the target skeleton");
     if (source_names.empty()) throw InputError(map.name, 0, target_name, "maps to no source joint");
     for (const std::string& s : source_names) {
-      const auto j = source.skeleton.find(s);
+      const auto j = source.find(s);
       if (!j)
-        throw InputError(source.source.path.empty() ? source.name : source.source.path, 0, s,
+        throw InputError(source_name, 0, s,
                          fmt::format("joint map '{}' needs this joint (for {}), the file's skeleton has none; "
                                      "give --joint-map FILE.json or --skeleton native",
                                      map.name, target_name));
@@ -120,8 +115,23 @@ JointMap load_joint_map(const std::filesystem::path& path) {
   return parse_joint_map(read_file(path), path.string());
 }
 
+FrameRetarget::FrameRetarget(const Skeleton& source, const std::string& source_name, const Skeleton& target,
+                             const JointMap& map)
+    : blends_(resolve(source, source_name, target, map)), source_joints_(source.size()) {}
+
+void FrameRetarget::apply(const float* in, float* out) const {
+  for (std::size_t t = 0; t < blends_.size(); ++t) {
+    const Blend& b = blends_[t];
+    for (int k = 0; k < 3; ++k) {
+      double sum = 0;
+      for (std::size_t i = 0; i < b.joints.size(); ++i) sum += in[b.joints[i] * 3 + k] * b.weights[i];
+      out[t * 3 + k] = static_cast<float>(sum);
+    }
+  }
+}
+
 Clip retarget(const Clip& source, const Skeleton& target, const JointMap& map) {
-  const auto sources = resolve(source, target, map);
+  const auto sources = resolve(source.skeleton, source.source.path.empty() ? source.name : source.source.path, target, map);
   Clip out;
   out.name = source.name;
   out.fps = source.fps;

@@ -35,4 +35,25 @@ JointMap parse_joint_map(const std::string& json_text, const std::string& name);
 // InputError naming the map and joint when the map does not fit either skeleton.
 Clip retarget(const Clip& source, const Skeleton& target, const JointMap& map);
 
+// A target joint as a weighted sum of source joints.
+struct Blend {
+  std::vector<std::size_t> joints;
+  std::vector<double> weights;
+};
+
+// retarget's arithmetic one frame at a time, the map resolved once (chor
+// live maps each frame of a stream as it comes). The InputErrors are
+// retarget's, naming `source_name` for a source joint the map needs.
+class FrameRetarget {
+ public:
+  FrameRetarget(const Skeleton& source, const std::string& source_name, const Skeleton& target, const JointMap& map);
+  // `in` [source joints * 3] -> `out` [target joints * 3].
+  void apply(const float* in, float* out) const;
+  std::size_t source_joints() const { return source_joints_; }
+
+ private:
+  std::vector<Blend> blends_;
+  std::size_t source_joints_;
+};
+
 }  // namespace chor

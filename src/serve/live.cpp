@@ -6,7 +6,6 @@
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
-#include "generate/partner.hpp"
 
 namespace chor::serve {
 
@@ -17,10 +16,36 @@ double percentile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(std::lround(q * static_cast<double>(v.size() - 1)))];
 }
 
-constexpr double kPoll = 0.02;  // seconds a receive waits before the stop flag is looked at again
-constexpr double kMaxGap = 0.5;  // seconds of leader missing that are not filled in, frame by frame
+constexpr double kPoll = 0.02;    // seconds a receive waits at most before the clock and the stop flag are looked at
+constexpr double kMaxGap = 0.5;   // seconds of dancer missing that are not filled in, frame by frame
+constexpr double kMaxLate = 0.25; // seconds the clock's own frames may fall behind before they skip ahead
+
+double seconds_between(generate::Clock::time_point a, generate::Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+std::optional<JointMap> joint_map_of(const LiveOptions& o) {
+  if (o.joint_map.empty()) return std::nullopt;
+  return load_joint_map(o.joint_map);
+}
 
 }  // namespace
+
+Skeleton live_input_skeleton(const model::Model& model, generate::OscLayout input, const JointMap* map) {
+  if (map) {
+    Skeleton s;
+    for (const MappedJoint& m : map->targets)
+      for (const std::string& name : m.sources)
+        if (!s.find(name)) s.names.push_back(name), s.parents.push_back(s.names.size() == 1 ? -1 : 0);
+    return s;
+  }
+  if (input == generate::OscLayout::chor) return model.skeleton;
+  if (!model.skeleton.same_joints(kinect25_skeleton()) && model.skeleton.names != kinect25_skeleton().names)
+    throw ParameterError(fmt::format("--input kinectv2-osc: {} dances on {} joints, not Kinect25's: give --joint-map "
+                                     "FILE.json from the bridge's joint names (SpineBase ... ThumbRight) to the model's",
+                                     model.run.string(), model.skeleton.size()));
+  return kinect25_skeleton();
+}
 
 nlohmann::json LiveReport::to_json() const {
   nlohmann::json latency = {{"frames", latency_ms.size()}, {"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}};
@@ -29,92 +54,112 @@ nlohmann::json LiveReport::to_json() const {
     latency["p99"] = percentile(latency_ms, 0.99);
     latency["max"] = *std::max_element(latency_ms.begin(), latency_ms.end());
   }
-  return {{"format", "chor.live-stats"}, {"version", 1},         {"frames_in", in.frames},
-          {"frames_out", frames_out},    {"dropped_in", in.dropped}, {"malformed_in", in.malformed},
-          {"foreign_in", in.foreign},    {"seconds", seconds},   {"latency_ms", latency}};
+  return {{"format", "chor.live-stats"}, {"version", 2},          {"mode", live_mode_name(mode)},
+          {"frames_in", in.frames},      {"frames_out", frames_out}, {"frames_own", frames_own},
+          {"spells", spells},            {"dropped_in", in.dropped}, {"malformed_in", in.malformed},
+          {"foreign_in", in.foreign},    {"seconds", seconds},     {"latency_ms", latency}};
 }
 
-LivePartner::LivePartner(const model::Model& model, const generate::Settings& settings, const LiveOptions& options)
-    : model_(model), settings_(settings), options_(options), listener_(options.listen, model.skeleton),
-      sender_(options.osc, "--osc"),
-      start_frames_(std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(options.start_seconds * model.fps)))) {
-  if (!model.partner)
-    throw ParameterError(fmt::format("{} is a solo model: chor live dances with a partner model (chor train --partner)",
-                                     model.run.string()));
-  settings_.validate();
+LiveSession::LiveSession(const model::Model& model, const generate::Settings& settings, const LiveOptions& options)
+    : LiveSession(model, settings, options, joint_map_of(options)) {}
+
+LiveSession::LiveSession(const model::Model& model, const generate::Settings& settings, const LiveOptions& options,
+                         const std::optional<JointMap>& map)
+    : model_(model), mode_(options.mode.value_or(model.partner ? LiveMode::partner : LiveMode::respond)),
+      options_(options),
+      listener_(options.listen, live_input_skeleton(model, options.input, map ? &*map : nullptr), "--listen",
+                options.input),
+      sender_(options.osc, "--osc"), values_(model.skeleton.size() * 3) {
+  settings.validate();
   if (options.seconds && !(*options.seconds > 0))
     throw ParameterError(fmt::format("--seconds: {} is not above 0", *options.seconds));
-  if (!(options.start_seconds > 0 && options.start_seconds <= 60))
-    throw ParameterError(fmt::format("--start-seconds: {} is not above 0 and at most 60", options.start_seconds));
-  leader_.name = "live";
-  leader_.skeleton = model.skeleton;
-  leader_.fps = model.fps;
+  answer_ = make_live_answer(model, settings, mode_, options.modes);
+  const Skeleton input = live_input_skeleton(model, options.input, map ? &*map : nullptr);
+  if (map) retarget_.emplace(input, options.joint_map, model.skeleton, *map);
+  mapped_.resize(values_);
+  before_.resize(values_);
+  at_.resize(values_);
+  report_.mode = mode_;
 }
 
-LivePartner::~LivePartner() = default;
+LiveSession::~LiveSession() = default;
 
-// One leader frame on the model's rate: the partner starts once the first
-// second is in, then steps once for each.
-void LivePartner::leader_frame(const float* positions) {
-  const std::size_t values = model_.skeleton.size() * 3;
-  ++leader_frames_;
-  if (generator_) {
-    generator_->extend_leader(positions);
-  } else {
-    leader_.positions.insert(leader_.positions.end(), positions, positions + values);
-    if (leader_.frames() <= start_frames_) return;
-    const Clip start = generate::facing_start(slice_frames(leader_, 0, start_frames_), start_frames_);
-    generator_ = std::make_unique<generate::Generator>(model_, start, settings_, &leader_);
-  }
-  while (generator_->frames_left() > 0) {
-    const std::vector<float>& next = generator_->next();
-    latest_.assign(next.begin(), next.end());
-  }
+void LiveSession::send(long index, double seconds, const float* frames) {
+  for (int k = 0; k < answer_->streams(); ++k)
+    sender_.send_frame(index, seconds, k + 1, model_.skeleton, frames + static_cast<std::size_t>(k) * values_);
+  last_index_ = std::max(last_index_, index);
+  last_seconds_ = seconds;
 }
 
-// An input frame at the sender's rate: the leader's frames on the model's
-// rate it passes, each between it and the one before (linear), then its answer.
-void LivePartner::take(const generate::ReceivedFrame& frame) {
-  const std::size_t values = frame.positions.size();
-  if (!before_) first_seconds_ = frame.seconds;
-  const double fps = model_.fps;
-  std::vector<float> at(values);
-  for (;;) {
-    double due = first_seconds_ + static_cast<double>(leader_frames_) / fps;  // the next leader frame's time
-    if (due > frame.seconds + 1e-9) break;
-    if (frame.seconds - due > kMaxGap) {  // a gap in the stream (or a clock that jumped): go on from here
-      first_seconds_ += frame.seconds - due;
-      due = frame.seconds;
+// An input frame: the model's frames it passes, each between it and the one
+// before (linear), go to the mode; then the mode's answer, if it has one.
+void LiveSession::take(const generate::ReceivedFrame& frame) {
+  if (retarget_) retarget_->apply(frame.positions.data(), mapped_.data());
+  else std::copy(frame.positions.begin(), frame.positions.end(), mapped_.begin());
+  // A gap (the dancer left, a sender started again, a clock that jumped) is not filled in: the stream goes on from here.
+  const bool gap = have_before_ && (seconds_between(last_arrival_, frame.arrived) > kMaxGap ||
+                                    frame.seconds <= before_seconds_ || frame.seconds - next_due_ > kMaxGap);
+  if (gap) answer_->resumed();
+  if (!have_before_ || gap) next_due_ = frame.seconds, have_before_ = false;
+  const double step = 1.0 / model_.fps;
+  for (; next_due_ <= frame.seconds + 1e-9; next_due_ += step) {
+    if (!have_before_) {
+      answer_->dancer_frame(mapped_.data());
+      continue;
     }
-    const bool between = before_ && frame.seconds > before_->seconds && due > before_->seconds;
-    const double w = between ? (due - before_->seconds) / (frame.seconds - before_->seconds) : 1.0;
-    for (std::size_t i = 0; i < values; ++i)
-      at[i] = static_cast<float>((1 - w) * (between ? before_->positions[i] : frame.positions[i]) + w * frame.positions[i]);
-    leader_frame(at.data());
+    const float w = static_cast<float>((next_due_ - before_seconds_) / (frame.seconds - before_seconds_));
+    for (std::size_t i = 0; i < values_; ++i) at_[i] = before_[i] + w * (mapped_[i] - before_[i]);
+    answer_->dancer_frame(at_.data());
   }
-  before_ = frame;
-  if (latest_.empty()) return;  // the partner has not started
-  const int streams = generator_->streams();
-  for (int k = 0; k < streams; ++k)
-    sender_.send_frame(frame.index, frame.seconds, k + 1, model_.skeleton, latest_.data() + k * values);
-  ++report_.frames_out;
-  report_.latency_ms.push_back(std::chrono::duration<double, std::milli>(generate::Clock::now() - frame.arrived).count());
+  std::swap(before_, mapped_);
+  have_before_ = true;
+  before_seconds_ = frame.seconds;
+  last_arrival_ = frame.arrived;
+  const float* answer = answer_->answer();
+  if (answer) {
+    send(frame.index, frame.seconds, answer);
+    ++report_.frames_out;
+    report_.latency_ms.push_back(std::chrono::duration<double, std::milli>(generate::Clock::now() - frame.arrived).count());
+  }
+  if (watcher_) watcher_({frame.index, frame.seconds, before_.data(), answer, answer_->streams()});
 }
 
-LiveReport LivePartner::run(const std::atomic<bool>& stop, const std::function<void(const std::string&)>& say) {
+// The model's clock: a frame of its own, if the mode dances one now.
+void LiveSession::tick() {
+  const double gone = have_before_ ? seconds_between(last_arrival_, generate::Clock::now()) : INFINITY;
+  const float* own = answer_->tick(gone);
+  if (!own) return;
+  const long index = last_index_ + 1;
+  const double seconds = last_seconds_ + 1.0 / model_.fps;
+  send(index, seconds, own);
+  ++report_.frames_own;
+  if (watcher_) watcher_({index, seconds, nullptr, own, answer_->streams()});
+}
+
+LiveReport LiveSession::run(const std::atomic<bool>& stop, const std::function<void(const std::string&)>& say) {
   const auto began = generate::Clock::now();
-  const auto elapsed = [&] { return std::chrono::duration<double>(generate::Clock::now() - began).count(); };
+  const auto step = std::chrono::duration_cast<generate::Clock::duration>(std::chrono::duration<double>(1.0 / model_.fps));
+  next_tick_ = began + step;
   bool said = false;
-  while (!stop.load() && !(options_.seconds && elapsed() >= *options_.seconds)) {
-    for (const generate::ReceivedFrame& f : listener_.receive(kPoll)) take(f);
-    if (!said && generator_ && say) {
+  for (;;) {
+    const auto now = generate::Clock::now();
+    if (stop.load() || (options_.seconds && seconds_between(began, now) >= *options_.seconds)) break;
+    const double wait = std::clamp(seconds_between(now, next_tick_), 0.0, kPoll);
+    for (const generate::ReceivedFrame& f : listener_.receive(wait)) take(f);
+    if (seconds_between(next_tick_, generate::Clock::now()) > kMaxLate) next_tick_ = generate::Clock::now();
+    while (generate::Clock::now() >= next_tick_) {
+      tick();
+      next_tick_ += step;
+    }
+    if (!said && answer_->started() && say) {
       said = true;
-      say(fmt::format("the partner dances: {} leader frame(s) in, answering to {}", listener_.counts().frames,
-                      sender_.target()));
+      say(fmt::format("the model dances ({}): {} frame(s) in, sending to {}", live_mode_name(mode_),
+                      listener_.counts().frames, sender_.target()));
     }
   }
   report_.in = listener_.counts();
-  report_.seconds = elapsed();
+  report_.spells = answer_->spells();
+  report_.seconds = seconds_between(began, generate::Clock::now());
   return report_;
 }
 

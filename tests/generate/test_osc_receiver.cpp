@@ -152,6 +152,70 @@ TEST(OscReceiver, ASecondSenderIsIgnoredWhileTheFirstSendsAndAnotherVariationPas
   EXPECT_EQ(parser.counts().dropped, 0);
 }
 
+// One KinectV2-OSC message: /bodies/{body}/joints/{name} fff, with the tracking state when `state` is given.
+std::vector<unsigned char> kinect_joint(const std::string& body, const Joint& j, const char* state = "Tracked") {
+  lo_message m = lo_message_new();
+  lo_message_add_float(m, j.x);
+  lo_message_add_float(m, j.y);
+  lo_message_add_float(m, j.z);
+  if (state) lo_message_add_string(m, state);
+  const std::string path = "/bodies/" + body + "/joints/" + j.name;
+  std::vector<unsigned char> out(lo_message_length(m, path.c_str()));
+  std::size_t size = out.size();
+  lo_message_serialise(m, path.c_str(), out.data(), &size);
+  lo_message_free(m);
+  return out;
+}
+
+TEST(OscReceiver, KinectV2OscJointsMakeFramesNumberedAsTheyComeOneBodyHeld) {
+  OscFrameParser parser(body(), 1, OscLayout::kinect_v2_osc);
+  std::vector<ReceivedFrame> frames;
+  const Clock::time_point t0 = Clock::now();
+  double at = 0;
+  const auto feed = [&](const std::vector<unsigned char>& d, double step = 0.001) {
+    at += step;
+    parser.datagram(d.data(), d.size(), "10.0.0.5:12345", t0 + std::chrono::microseconds(static_cast<long>(at * 1e6)), frames);
+  };
+  const auto frame = [&](const std::string& id, float shift, double first_step = 0.001) {
+    bool first = true;
+    for (const Joint& j : whole(shift)) feed(kinect_joint(id, j, first ? "Tracked" : nullptr), first ? first_step : 0.001), first = false;
+  };
+  frame("72057594037930000", 0.f);
+  frame("72057594037930000", 0.1f, 0.030);  // 33 ms on: the bridge's next frame
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].index, 0);
+  EXPECT_EQ(frames[1].index, 1);
+  EXPECT_NEAR(frames[1].seconds - frames[0].seconds, 0.032, 1e-6) << "timed by the arrival of their last joints";
+  EXPECT_FLOAT_EQ(frames[1].positions[6], 0.4f) << "HandLeft's x, shifted";
+  // The hands' state passes by; a joint again before the frame is whole cuts it short.
+  lo_message hands = lo_message_new();
+  lo_message_add_string(hands, "Open");
+  lo_message_add_string(hands, "High");
+  std::vector<unsigned char> h(lo_message_length(hands, "/bodies/72057594037930000/hands/Left"));
+  std::size_t size = h.size();
+  lo_message_serialise(hands, "/bodies/72057594037930000/hands/Left", h.data(), &size);
+  lo_message_free(hands);
+  feed(h);
+  feed(kinect_joint("72057594037930000", whole()[0]));
+  feed(kinect_joint("72057594037930000", whole()[0]));
+  EXPECT_EQ(parser.counts().malformed, 1) << "the frame cut short";
+  feed(kinect_joint("72057594037930000", whole()[1]));
+  feed(kinect_joint("72057594037930000", whole()[2]));
+  EXPECT_EQ(frames.size(), 3u) << "the frame begun again is whole";
+  // Another body, while this one is seen: foreign; once it has been gone 2 s, the other is heard.
+  feed(kinect_joint("5", whole()[0]));
+  EXPECT_EQ(parser.counts().foreign, 1);
+  feed(kinect_joint("5", whole()[0]), 2.5);
+  feed(kinect_joint("5", whole()[1]));
+  feed(kinect_joint("5", whole()[2]));
+  EXPECT_EQ(frames.size(), 4u);
+  // Not the bridge's: an unknown joint, the wrong types, another address.
+  feed(kinect_joint("5", {"Tail", 0, 0, 0}));
+  feed(bundle(9, 0.f, whole()));
+  EXPECT_EQ(parser.counts().malformed, 1 + 1 + 4) << "the unknown joint, and the chor bundle's four messages";
+  EXPECT_EQ(frames.size(), 4u);
+}
+
 TEST(OscReceiver, AListenerRefusesABadAddressNamingIt) {
   for (const std::string bad : {"70000", "x", "127.0.0.1:", "no-such-host.invalid:9000"}) {
     try {

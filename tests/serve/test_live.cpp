@@ -3,8 +3,12 @@
 // answers: every leader frame after the partner's start, on Kinect25, under
 // the leader frame's index; the partner keeps to its leader as chor generate
 // --partner-of does on the same recording; the stats say what came and went.
-// Malformed packets from liblo's oscsend are counted, not fatal; a solo
-// model is refused.
+// A leader who leaves is waited for, then the partner dances alone, and
+// answers again when the leader is back. The shipped solo model responds to
+// a dancer's pause and stops when the dancer moves again, and shadows a
+// dancer. KinectV2-OSC's joints (chor replay --as, and liblo's oscsend) are
+// a leader too. Malformed packets from liblo's oscsend are counted, not
+// fatal; a mode the model cannot dance is refused.
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -28,6 +32,7 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 const std::string kDuet = std::string(CHOR_SOURCE_DIR) + "/models/salsa-duet";
+const std::string kSolo = std::string(CHOR_SOURCE_DIR) + "/models/cmu-dance";
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);
@@ -53,7 +58,7 @@ struct LiveRun {
   json stats;
   std::vector<test::OscMessage> received;
 };
-LiveRun run_live(int seconds, const std::string& feed) {
+LiveRun run_live(double seconds, const std::string& feed, const std::string& flags = "", const std::string& model = kDuet) {
   test::TempDir tmp;
   test::OscDump dump;
   EXPECT_TRUE(dump.running());
@@ -61,12 +66,57 @@ LiveRun run_live(int seconds, const std::string& feed) {
   const fs::path stats = tmp.path / "stats.json";
   const std::string sends = fmt::format(fmt::runtime(feed), fmt::arg("chor", CHOR_BINARY), fmt::arg("port", port));
   LiveRun run;
-  run.result = test::run_shell(fmt::format("{} live --model {} --listen 127.0.0.1:{} --osc {} --seconds {} --stats {} -q "
+  run.result = test::run_shell(fmt::format("{} live --model {} --listen 127.0.0.1:{} --osc {} --seconds {} --stats {} -q {} "
                                            "& live=$!; sleep 1; {}; wait $live",
-                                           CHOR_BINARY, kDuet, port, dump.target(), seconds, stats.string(), sends));
+                                           CHOR_BINARY, model, port, dump.target(), seconds, stats.string(), flags, sends));
   run.received = dump.stop();
   if (fs::exists(stats)) run.stats = read_json(stats);
   return run;
+}
+
+// The frames received, [frames][joints * 3] with their indices (bundles of /chor/v1/frame and Kinect25's joints).
+struct Received {
+  std::vector<long> index;
+  std::vector<std::vector<float>> frames;
+};
+Received frames_of(const std::vector<test::OscMessage>& messages) {
+  Received r;
+  const std::size_t joints = kinect25_skeleton().size();
+  for (std::size_t i = 0; i + joints < messages.size() + 1; i += 1 + joints) {
+    EXPECT_EQ(messages[i].address, "/chor/v1/frame");
+    r.index.push_back(std::lround(messages[i].values[0]));
+    std::vector<float> f;
+    for (std::size_t j = 0; j < joints; ++j)
+      for (double v : messages[i + 1 + j].values) f.push_back(static_cast<float>(v));
+    r.frames.push_back(f);
+  }
+  return r;
+}
+
+// The joints' mean speed (m/s at 30 fps) from frame `begin` of `r` to its end.
+double mean_speed(const Received& r, std::size_t begin) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t t = begin + 1; t < r.frames.size(); ++t, ++n)
+    for (std::size_t j = 0; j < r.frames[t].size(); j += 3)
+      sum += std::hypot(r.frames[t][j] - r.frames[t - 1][j], r.frames[t][j + 1] - r.frames[t - 1][j + 1],
+                        r.frames[t][j + 2] - r.frames[t - 1][j + 2]) * 30 / 25;
+  return n ? sum / static_cast<double>(n) : 0;
+}
+
+// Indian dance (CMU 04) on Kinect25 at 30 fps: `moving` seconds of it, `still` seconds of its last frame held, then
+// `again` seconds more of it, saved as a chor clip (which chor replay plays at 30 fps).
+fs::path dance_with_a_pause(const fs::path& dir, double moving, double still, double again) {
+  const Clip dance = import_clip(test::shared_data("cmu-dance/indian/04.bvh"), ImportOptions{});
+  const auto m = static_cast<std::size_t>(moving * 30), h = static_cast<std::size_t>(still * 30),
+             a = static_cast<std::size_t>(again * 30);
+  Clip c = slice_frames(dance, 0, m);
+  c.name = "paused";
+  for (std::size_t t = 0; t < h; ++t) c.positions.insert(c.positions.end(), dance.frame(m - 1), dance.frame(m - 1) + 75);
+  const Clip rest = slice_frames(dance, m, m + a);
+  c.positions.insert(c.positions.end(), rest.positions.begin(), rest.positions.end());
+  save_clip(c, dir);
+  return dir / "paused.json";
 }
 
 TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
@@ -149,11 +199,121 @@ TEST(Live, ALossyStreamIsCountedAndAnsweredWithoutACrash) {
   EXPECT_GE(s["frames_out"].get<long>(), in - 62) << "every frame taken after the start is answered\n" << s.dump();
 }
 
-TEST(Live, ASoloModelOrABadAddressIsRefused) {
-  const auto solo = test::run_chor(fmt::format("live --model {}/models/cmu-dance --osc 127.0.0.1:9000 --listen 0 --seconds 1",
-                                               CHOR_SOURCE_DIR));
+TEST(Live, APartnerWaitsForALeaderWhoLeavesThenDancesAloneAndAnswersWhenTheLeaderIsBack) {
+  const std::string replay = "{chor} replay " + test::salsa("02.bvh") + ":{range} --fps-in 60 --osc 127.0.0.1:{port} -q";
+  const auto part = [&](const char* range) { return fmt::format(fmt::runtime(replay), fmt::arg("chor", "{chor}"),
+                                                                fmt::arg("range", range), fmt::arg("port", "{port}")); };
+  // 3 s of the leader, 3.5 s gone (held 1.5 s, then alone), 3 s more from another sender (a tracker started
+  // again); live ends before the leader has been gone 1.5 s again.
+  const LiveRun run = run_live(11.6, part("0-180") + "; sleep 3.5; " + part("180-360"), "--hold 1.5");
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  const json& s = run.stats;
+  EXPECT_EQ(s["frames_in"], 360) << s.dump();
+  EXPECT_EQ(s["spells"], 1) << "one spell alone\n" << s.dump();
+  // 2 s alone at 30 fps, less what a loaded machine's timers take from it.
+  EXPECT_GE(s["frames_own"].get<long>(), 40) << s.dump();
+  EXPECT_LE(s["frames_own"].get<long>(), 75) << s.dump();
+  EXPECT_GE(s["frames_out"].get<long>(), 360 - 62) << "the leader back is answered at once\n" << s.dump();
+  const Received r = frames_of(run.received);
+  ASSERT_EQ(r.frames.size(), s["frames_out"].get<std::size_t>() + s["frames_own"].get<std::size_t>());
+  // The frames alone come after the first part's answers, numbered on from them; then the second part's, from 0.
+  std::size_t alone = 0;
+  while (alone + 1 < r.index.size() && r.index[alone + 1] > r.index[alone]) ++alone;
+  ++alone;
+  EXPECT_GE(alone, 180 - 62 + 40u) << "the first part's answers and the frames alone, in order";
+  EXPECT_LT(r.index[alone], 10) << "the second part starts from its own frame 0";
+  EXPECT_GT(mean_speed(r, 180 - 62), 0.1) << "alone, it dances on";
+}
+
+TEST(Live, ASoloModelRespondsToAPauseAndStopsWhenTheDancerMovesAgain) {
+  test::TempDir tmp;
+  const fs::path clip = dance_with_a_pause(tmp.path, 3, 3, 2);
+  // 8 s of dance: it responds 1.5 s into the stillness and stops when the dancer moves again; live ends before a
+  // second pause (the stream's end) has passed.
+  const LiveRun run = run_live(10, "{chor} replay " + clip.string() + " --osc 127.0.0.1:{port} -q",
+                               "--mode respond --pause 1.5", kSolo);
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  const json& s = run.stats;
+  EXPECT_EQ(s["mode"], "respond");
+  EXPECT_EQ(s["frames_in"], 240) << s.dump();
+  EXPECT_EQ(s["frames_out"], 0) << "it listens while the dancer dances\n" << s.dump();
+  EXPECT_EQ(s["spells"], 1) << s.dump();
+  // About 1.25 s of response: the still 3 s less the pause and the quarter second stillness is measured over.
+  EXPECT_GE(s["frames_own"].get<long>(), 20) << s.dump();
+  EXPECT_LE(s["frames_own"].get<long>(), 60) << "it stopped when the dancer moved\n" << s.dump();
+  const Received r = frames_of(run.received);
+  ASSERT_EQ(r.frames.size(), s["frames_own"].get<std::size_t>());
+  for (std::size_t t = 1; t < r.index.size(); ++t) EXPECT_EQ(r.index[t], r.index[0] + static_cast<long>(t));
+  EXPECT_GT(mean_speed(r, 0), 0.1) << "it dances, where the dancer stands still";
+  // It continues the phrase from where the dancer stopped.
+  const Clip paused = load_clip(clip);
+  const float* stood = paused.frame(100);
+  EXPECT_LT(std::hypot(r.frames[0][0] - stood[0], r.frames[0][2] - stood[2]), 0.3);
+}
+
+TEST(Live, AShadowDancesBesideTheDancerAndOnAloneWhenTheDancerLeaves) {
+  test::TempDir tmp;
+  const fs::path clip = dance_with_a_pause(tmp.path, 4, 0, 0);
+  const LiveRun run = run_live(7, "{chor} replay " + clip.string() + " --osc 127.0.0.1:{port} -q",
+                               "--mode shadow --hold 1", kSolo);
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  const json& s = run.stats;
+  EXPECT_EQ(s["mode"], "shadow");
+  EXPECT_EQ(s["frames_in"], 120) << s.dump();
+  EXPECT_GE(s["frames_out"].get<long>(), 120 - 31) << "every frame after its first second\n" << s.dump();
+  EXPECT_GE(s["frames_own"].get<long>(), 25) << "1 s alone\n" << s.dump();
+  EXPECT_EQ(s["spells"], 1) << s.dump();
+  const Received r = frames_of(run.received);
+  const Clip dancer = load_clip(clip);
+  std::vector<double> apart;
+  for (std::size_t t = 0; t < static_cast<std::size_t>(s["frames_out"].get<long>()); ++t) {
+    const float* d = dancer.frame(static_cast<std::size_t>(r.index[t]));
+    apart.push_back(std::hypot(r.frames[t][0] - d[0], r.frames[t][2] - d[2]));
+  }
+  EXPECT_LT(median(apart), 0.3) << "it keeps to the dancer";
+  EXPECT_GT(mean_speed(r, s["frames_out"].get<std::size_t>()), 0.1) << "alone, it dances on";
+}
+
+// The KinectV2-OSC bridge's layout, from chor replay --as and from liblo's oscsend (a message a joint, with the
+// tracking state): frames of a body, a second body foreign, the hands' state passed by.
+TEST(Live, KinectV2OscJointsAreALeader) {
+  const LiveRun run = run_live(5, "{chor} replay " + test::salsa("02.bvh") +
+                                      ":0-180 --fps-in 60 --as kinectv2-osc --osc 127.0.0.1:{port} -q",
+                               "--input kinectv2-osc");
+  ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
+  EXPECT_EQ(run.stats["frames_in"], 180) << run.stats.dump();
+  EXPECT_EQ(run.stats["malformed_in"], 0) << run.stats.dump();
+  EXPECT_GE(run.stats["frames_out"].get<long>(), 180 - 62) << run.stats.dump();
+
+  // Each oscsend is a sender of its own: none holds the stream until a frame is whole, so the hands' state and a
+  // second body's joint sent halfway through body 7's frame meet only the body's rule.
+  std::string sends;
+  const std::vector<std::string>& names = kinect25_skeleton().names;
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    if (j == 12) {
+      sends += "/usr/bin/oscsend 127.0.0.1 {port} /bodies/7/hands/Left ss Open High; ";
+      sends += "/usr/bin/oscsend 127.0.0.1 {port} /bodies/9/joints/Head fffs 0 1 2 Tracked; ";
+    }
+    sends += fmt::format("/usr/bin/oscsend 127.0.0.1 {{port}} /bodies/7/joints/{} fffs 0.1 1.0 2.0 Tracked; ", names[j]);
+  }
+  sends += "true";
+  const LiveRun one = run_live(3, sends, "--input kinectv2-osc");
+  ASSERT_EQ(one.result.exit_code, 0) << one.result.output;
+  EXPECT_EQ(one.stats["frames_in"], 1) << one.stats.dump();
+  EXPECT_EQ(one.stats["malformed_in"], 0) << one.stats.dump();
+  EXPECT_EQ(one.stats["foreign_in"], 1) << one.stats.dump();
+}
+
+TEST(Live, AModeTheModelCannotDanceOrABadAddressIsRefused) {
+  const auto solo = test::run_chor(fmt::format("live --model {} --mode partner --osc 127.0.0.1:9000 --listen 0 --seconds 1", kSolo));
   EXPECT_EQ(solo.exit_code, 2) << solo.output;
   EXPECT_NE(solo.output.find("is a solo model: chor live dances with a partner model"), std::string::npos) << solo.output;
+  const auto duet = test::run_chor(fmt::format("live --model {} --mode shadow --osc 127.0.0.1:9000 --listen 0", kDuet));
+  EXPECT_EQ(duet.exit_code, 2) << duet.output;
+  EXPECT_NE(duet.output.find("is a partner model: it dances --mode partner"), std::string::npos) << duet.output;
+  const auto follow = test::run_chor(fmt::format("live --model {} --mode shadow --follow 2 --osc 127.0.0.1:9000 --listen 0", kSolo));
+  EXPECT_EQ(follow.exit_code, 2) << follow.output;
+  EXPECT_NE(follow.output.find("--follow: 2 is not from 0 to 1"), std::string::npos) << follow.output;
   const auto listen = test::run_chor(fmt::format("live --model {} --osc 127.0.0.1:9000 --listen 99999", kDuet));
   EXPECT_EQ(listen.exit_code, 2) << listen.output;
   EXPECT_NE(listen.output.find("--listen: '99999' has port '99999'"), std::string::npos) << listen.output;
