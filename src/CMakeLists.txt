@@ -87,6 +87,7 @@ add_library(chor_lib
   serve/generation.cpp
   serve/live.cpp
   serve/live_modes.cpp
+  serve/live_panel.cpp
   serve/jobs.cpp
   serve/partners.cpp
   serve/paths.cpp

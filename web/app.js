@@ -1,4 +1,5 @@
 // chor studio's front end: plain ES modules, three.js from the studio itself.
+import { setupLive } from './live.js';
 import { COLORS, View, fpsText } from './view.js';
 
 const $ = (id) => document.getElementById(id);
@@ -198,6 +199,7 @@ function updateTransport() {
   drawTimeline();
 }
 
+let live = null;  // the Live panel (live.js), once the status is in
 let last = performance.now();
 function tick(now) {
   const dt = (now - last) / 1000;
@@ -205,6 +207,7 @@ function tick(now) {
   if (state.playing) state.time += dt;
   updateTransport();
   renderViews();
+  if (live) live.render();
   requestAnimationFrame(tick);
 }
 
@@ -502,6 +505,7 @@ async function start() {
   $('frames').max = status.limits.max_frames;
   $('variations').max = status.limits.max_variations;
   $('generate').disabled = !status.model;
+  live = setupLive({ api, attempt, say, status });
   await attempt(loadFiles);
   requestAnimationFrame(tick);
 }
@@ -509,6 +513,8 @@ start();
 
 // For the browser test: how far each result's figure reaches towards its canvas's edges, over all its frames.
 window.chorStudio = {
+  // The Live panel: events heard, whether a dancer and how many model figures were drawn, the port, the stats.
+  live: () => (live ? live.state() : null),
   resultExtents: () => state.results.map((r) => r.view.projectedExtent()),
   // The duet's figures: which are drawn and the frame each shows (one clock: the same frame).
   duet: () => state.results.filter((r) => r.job !== undefined).map((r) => ({

@@ -111,6 +111,12 @@ export class View {
     const f = this.figures[index].figure;
     f.lines.visible = f.joints.visible = visible;
   }
+  // Frames a sphere of `radius` metres around (x, y, z): the live view, whose dancer moves about.
+  frameAround(x, y, z, radius) {
+    this.bounds = { centre: new THREE.Vector3(x, y, z), radius, body: radius };
+    this.following = false;
+    this.fit();
+  }
   // Camera back along a slightly raised line until the sphere around every
   // joint of every frame fits the narrower of the two fields of view.
   fit() {

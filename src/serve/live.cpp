@@ -69,7 +69,8 @@ LiveSession::LiveSession(const model::Model& model, const generate::Settings& se
       options_(options),
       listener_(options.listen, live_input_skeleton(model, options.input, map ? &*map : nullptr), "--listen",
                 options.input),
-      sender_(options.osc, "--osc"), values_(model.skeleton.size() * 3) {
+      values_(model.skeleton.size() * 3) {
+  if (!options.osc.empty()) sender_.emplace(options.osc, "--osc");
   settings.validate();
   if (options.seconds && !(*options.seconds > 0))
     throw ParameterError(fmt::format("--seconds: {} is not above 0", *options.seconds));
@@ -85,8 +86,8 @@ LiveSession::LiveSession(const model::Model& model, const generate::Settings& se
 LiveSession::~LiveSession() = default;
 
 void LiveSession::send(long index, double seconds, const float* frames) {
-  for (int k = 0; k < answer_->streams(); ++k)
-    sender_.send_frame(index, seconds, k + 1, model_.skeleton, frames + static_cast<std::size_t>(k) * values_);
+  for (int k = 0; sender_ && k < answer_->streams(); ++k)
+    sender_->send_frame(index, seconds, k + 1, model_.skeleton, frames + static_cast<std::size_t>(k) * values_);
   last_index_ = std::max(last_index_, index);
   last_seconds_ = seconds;
 }
@@ -154,7 +155,7 @@ LiveReport LiveSession::run(const std::atomic<bool>& stop, const std::function<v
     if (!said && answer_->started() && say) {
       said = true;
       say(fmt::format("the model dances ({}): {} frame(s) in, sending to {}", live_mode_name(mode_),
-                      listener_.counts().frames, sender_.target()));
+                      listener_.counts().frames, sender_ ? sender_->target() : "nowhere"));
     }
   }
   report_.in = listener_.counts();

@@ -29,7 +29,7 @@ namespace chor::serve {
 
 struct LiveOptions {
   std::string listen = "9000";    // [HOST:]PORT
-  std::string osc;                // HOST:PORT the answers go to
+  std::string osc;                // HOST:PORT the answers go to; empty: none sent (a watcher sees them)
   std::optional<double> seconds;  // none: until stopped
   std::optional<LiveMode> mode;   // none: partner for a partner model, respond for a solo one
   ModeOptions modes;
@@ -89,7 +89,7 @@ class LiveSession {
   LiveOptions options_;
   std::optional<FrameRetarget> retarget_;  // the input's joints onto the model's, unless they are its own
   generate::OscListener listener_;
-  generate::OscSender sender_;
+  std::optional<generate::OscSender> sender_;
   std::unique_ptr<LiveAnswer> answer_;
   std::size_t values_;
   // The resampling onto the model's rate: the input frame before (mapped), and the next model frame's time.

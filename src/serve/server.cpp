@@ -25,10 +25,24 @@ void answer(Studio& studio, const httplib::Request& in, httplib::Response& out) 
   out.set_content(a.body, a.content_type);
 }
 
+// The Live panel's moments as server-sent events: each new one as it comes
+// (a slow page gets the latest, not a backlog), a comment every second
+// between them, until the page goes or the server stops.
+void live_events(LiveHandlers& live, httplib::Response& out) {
+  out.set_header("Cache-Control", "no-store");
+  out.set_chunked_content_provider("text/event-stream", [&live, seen = -1L](std::size_t, httplib::DataSink& sink) mutable {
+    const auto event = live.next_event(seen, std::chrono::milliseconds(1000));
+    const std::string text = event ? fmt::format("data: {}\n\n", event->second) : std::string(": waiting\n\n");
+    if (event) seen = event->first;
+    return sink.is_writable() && sink.write(text.data(), text.size());
+  });
+}
+
 }  // namespace
 
 Server::Server(Studio& studio) : studio_(studio), http_(std::make_unique<httplib::Server>()) {
   auto handler = [this](const httplib::Request& in, httplib::Response& out) { answer(studio_, in, out); };
+  http_->Get("/api/live/events", [this](const httplib::Request&, httplib::Response& out) { live_events(studio_.live(), out); });
   http_->Get(".*", handler);
   http_->Post(".*", handler);
   http_->Delete(".*", handler);

@@ -34,7 +34,8 @@ Studio::Studio(StudioConfig config)
       generation_(primes_, model_, config_.limits, jobs_),
       job_handlers_(jobs_),
       sessions_(data_.sessions(), primes_, model_, config_.limits, jobs_),
-      exports_(data_.sessions(), model_, config_.limits, jobs_) {
+      exports_(data_.sessions(), model_, config_.limits, jobs_),
+      live_(model_, config_.limits) {
   // Every endpoint, in this order. A session's actions are routes like any
   // other: an unknown action is a 404, a known one with another method a 405.
   views_.add_routes(api_routes_);
@@ -42,6 +43,7 @@ Studio::Studio(StudioConfig config)
   job_handlers_.add_routes(api_routes_);
   sessions_.add_routes(api_routes_);
   exports_.add_routes(api_routes_);
+  live_.add_routes(api_routes_);
   assets_.add_routes(asset_routes_);
 }
 

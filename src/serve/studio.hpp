@@ -29,6 +29,7 @@
 #include "serve/generation.hpp"
 #include "serve/http.hpp"
 #include "serve/jobs.hpp"
+#include "serve/live_panel.hpp"
 #include "serve/paths.hpp"
 #include "serve/routes.hpp"
 #include "serve/sessions.hpp"
@@ -65,6 +66,8 @@ class Studio {
   const std::optional<model::Model>& model() const { return model_; }
   const Limits& limits() const { return config_.limits; }
   Jobs& jobs() { return jobs_; }
+  // The Live panel's work, whose moments the server streams (GET /api/live/events).
+  LiveHandlers& live() { return live_; }
 
  private:
   Response route(const Request& request) const;
@@ -84,6 +87,7 @@ class Studio {
   JobHandlers job_handlers_;
   SessionHandlers sessions_;
   ExportHandlers exports_;
+  LiveHandlers live_;  // after the model: its work stops before the model goes
 
   RouteTable api_routes_;    // paths under /api/
   RouteTable asset_routes_;  // every other path: the front end

@@ -187,6 +187,34 @@ async function checkDuet(page, errors) {
   if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
 }
 
+// The Live panel (issue 31): shadow mode started from the page on a free port, a salsa dancer replayed to it,
+// the dancer and the model drawn in their colours as the frames come, then stopped from the page, with its stats.
+async function checkLive(page, errors) {
+  await page.selectOption('#live-mode', 'shadow');
+  await page.fill('#live-listen', '127.0.0.1:0');
+  const [sent] = await Promise.all([
+    page.waitForRequest((r) => r.url().endsWith('/api/live') && r.method() === 'POST'), page.click('#live-start')]);
+  if (JSON.parse(sent.postData()).mode !== 'shadow') fail(`the Live request does not carry the mode: ${sent.postData()}`);
+  await page.waitForFunction(() => window.chorStudio.live() && window.chorStudio.live().port > 0, null, { timeout: 30000 });
+  const { port } = await page.evaluate(() => window.chorStudio.live());
+  const replay = spawn(chor, ['replay', `${join(salsa, '02.bvh')}:0-300`, '--fps-in', '60', '--osc', `127.0.0.1:${port}`, '-q'],
+    { stdio: 'ignore' });
+  const replayed = new Promise((r) => replay.on('exit', r));
+  await page.waitForFunction(() => { const l = window.chorStudio.live(); return l.dancer && l.streams === 1 && l.events > 60; },
+    null, { timeout: 60000 }).catch(() => fail(`the Live panel drew no dancer and model: ${JSON.stringify(0)}`));
+  await page.waitForTimeout(200);
+  const [dancer, model] = colourCounts(await pixels(page, '#live-view canvas'), [0x7fd1ff, 0xffb36b]);
+  console.log(`live view: dancer ${dancer}, model ${model} pixels; ${JSON.stringify(await page.evaluate(() => window.chorStudio.live()))}`);
+  if (dancer < 30 || model < 30) fail('the Live view does not draw the dancer and the model in their colours');
+  await replayed;
+  await page.click('#live-stop');
+  await page.waitForFunction(() => /answered/.test(document.querySelector('#live-line').textContent), null, { timeout: 30000 });
+  const { report } = await page.evaluate(() => window.chorStudio.live());
+  console.log(`live stopped: ${await page.locator('#live-line').textContent()}`);
+  if (report.frames_in !== 300 || report.frames_out < 300 - 62) fail(`the stats do not count the dancer: ${JSON.stringify(report)}`);
+  if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
+}
+
 const scratch = mkdtempSync(join(tmpdir(), 'chor-browser-'));
 const work = join(scratch, 'work'), profile = join(scratch, 'profile');  // a fresh user-data dir
 mkdirSync(work);
@@ -262,6 +290,7 @@ try {
   if (!/A1/.test(parts) || !/B1/.test(parts)) fail(`the session's parts are not A1 and B1: ${parts}`);
   if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
 
+  await checkLive(page, errors);
   await checkDuet(page, errors);
   if (process.env.CHOR_BROWSER_SCREENSHOT) await page.screenshot({ path: process.env.CHOR_BROWSER_SCREENSHOT, fullPage: true });
   if (errors.length) fail(`the page threw: ${errors.join('; ')}`);

@@ -11,6 +11,7 @@
 // fatal; a mode the model cannot dance is refused.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 
@@ -18,6 +19,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "eval/couple.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/import.hpp"
 #include "motion/skeleton.hpp"
@@ -44,11 +46,12 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Leader frames 0-299 of salsa/02 at 60 fps, as replay sends them.
+// Leader frames 0-1199 of salsa/02 at 60 fps (20 s: enough for a coupling to say something), as replay sends them.
+constexpr long kLeaderFrames = 1200;
 Clip leader() {
   ImportOptions o = test::salsa_options();
   o.fps = 0;
-  return slice_frames(import_clip(test::salsa("02.bvh"), o), 0, 300);
+  return slice_frames(import_clip(test::salsa("02.bvh"), o), 0, kLeaderFrames);
 }
 
 // chor live with the shipped partner for `seconds`, answering to `dump`, while `feed` (shell commands
@@ -121,15 +124,15 @@ fs::path dance_with_a_pause(const fs::path& dir, double moving, double still, do
 
 TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
   const LiveRun run =
-      run_live(7, "{chor} replay " + test::salsa("02.bvh") + ":0-300 --fps-in 60 --osc 127.0.0.1:{port} -q");
+      run_live(22.5, "{chor} replay " + test::salsa("02.bvh") + ":0-1200 --fps-in 60 --osc 127.0.0.1:{port} -q");
   ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
   const std::vector<test::OscMessage>& received = run.received;
   const json& s = run.stats;
-  EXPECT_EQ(s["frames_in"], 300);
+  EXPECT_EQ(s["frames_in"], kLeaderFrames);
   EXPECT_EQ(s["dropped_in"], 0);
   EXPECT_EQ(s["malformed_in"], 0);
   // The partner starts after the leader's first second (30 frames at the model's 30 fps: 61 at 60 fps).
-  EXPECT_GE(s["frames_out"].get<long>(), 300 - 62);
+  EXPECT_GE(s["frames_out"].get<long>(), kLeaderFrames - 62);
   const json& latency = s["latency_ms"];
   EXPECT_EQ(latency["frames"], s["frames_out"]);
   EXPECT_GT(latency["p50"].get<double>(), 0);
@@ -146,7 +149,7 @@ TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
     ASSERT_EQ(received[i].address, "/chor/v1/frame");
     const long index = std::lround(received[i].values[0]);
     EXPECT_GT(index, before) << "answers in the leader's order";
-    ASSERT_LT(index, 300);
+    ASSERT_LT(index, kLeaderFrames);
     before = index;
     for (std::size_t j = 0; j < k25.size(); ++j) ASSERT_EQ(received[i + 1 + j].address, "/chor/v1/joint/" + k25.names[j]);
     const std::vector<double>& root = received[i + 1].values;  // SpineBase
@@ -156,7 +159,7 @@ TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
   // The same leader danced with by chor generate --partner-of: the live partner keeps to it as that one does.
   test::TempDir tmp;
   const fs::path out = tmp.path / "partner";
-  const auto g = test::run_chor(fmt::format("generate --model {} --partner-of {}:0-300 --fps-in 60 -o {} --format npy -q",
+  const auto g = test::run_chor(fmt::format("generate --model {} --partner-of {}:0-1200 --fps-in 60 -o {} --format npy -q",
                                             kDuet, test::salsa("02.bvh"), out.string()));
   ASSERT_EQ(g.exit_code, 0) << g.output;
   const Clip partner = load_clip(out / "02-partner1.json");
@@ -169,6 +172,27 @@ TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
   EXPECT_GT(live_m, 0.5 * offline_m) << "live " << live_m << " m, --partner-of " << offline_m << " m";
   EXPECT_LT(live_m, 2.0 * offline_m) << "live " << live_m << " m, --partner-of " << offline_m << " m";
   EXPECT_LT(live_m, 2.0) << "it stays with its leader";
+
+  // And it travels with its leader as that one does: the couple's speed coupling (eval/couple.hpp) on the
+  // model's rate, the answers to the even leader frames (60 fps) being the partner's frames at 30 fps.
+  const Received r = frames_of(received);
+  Clip live_partner = slice_frames(lead30, 0, 0);
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < r.index.size(); ++i) {
+    if (r.index[i] % 2) continue;
+    if (live_partner.frames() == 0) first = static_cast<std::size_t>(r.index[i] / 2);
+    if (static_cast<std::size_t>(r.index[i] / 2) != first + live_partner.frames()) continue;
+    live_partner.positions.insert(live_partner.positions.end(), r.frames[i].begin(), r.frames[i].end());
+  }
+  ASSERT_GE(live_partner.frames(), 500u);
+  const eval::CoupleStats live_couple = eval::couple_stats(
+      slice_frames(lead30, first, first + live_partner.frames()), live_partner, "live");
+  const eval::CoupleStats offline_couple = eval::couple_stats(
+      slice_frames(lead30, 30, partner.frames()), slice_frames(partner, 30, partner.frames()), "--partner-of");
+  std::printf("speed coupling: live %.3f, --partner-of %.3f\n", live_couple.velocity_coupling,
+              offline_couple.velocity_coupling);
+  EXPECT_NEAR(live_couple.velocity_coupling, offline_couple.velocity_coupling, 0.25);
+  EXPECT_GT(live_couple.velocity_coupling, 0) << "it travels with its leader";
 }
 
 TEST(Live, MalformedPacketsAreCountedAndTheStreamGoesOn) {
