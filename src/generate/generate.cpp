@@ -180,11 +180,32 @@ void Generator::sample(int b, std::size_t outputs) {
   }
 }
 
+void Generator::reread_leader(std::size_t now) {
+  const auto& mean = model_.normalization.mean;
+  const auto& spread = model_.normalization.std;
+  float* f = model_frame_.data();
+  for (int b = 0; b < streams_; ++b) {
+    float* x = current_.data() + static_cast<std::size_t>(b) * read_;
+    if (coupling_->read_leader(now, frame_.data() + static_cast<std::size_t>(b) * values_, f))
+      for (int d = width_; d < read_; ++d) x[d] = (f[d] - mean[d]) / spread[d];
+  }
+}
+
 void Generator::extend_leader(const float* frame) {
   if (!leader_) throw std::logic_error("Generator::extend_leader: a solo model has no leader");
   const std::size_t values = leader_->joints() * 3;
   for (std::size_t i = 0; i < values; ++i)
     leader_->positions.push_back(i % 3 == 1 ? static_cast<float>(frame[i] - lift_m_) : frame[i]);  // as on_floor
+  // The next frame's time: its rows read the leader there, which the last step found missing if it is this
+  // frame. They read it now, as they would have had the whole leader been given (the follower's frames as
+  // they settled).
+  const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_) - leader_dropped_;
+  if (generated_ > 0 && now + 1 == leader_->frames()) reread_leader(now);
+  // Let go of what the partner has danced past, but kLeaderKept frames, once there are twice that many.
+  if (model_.partner->leader_zeroed || now < 2 * kLeaderKept) return;
+  const std::size_t drop = now - kLeaderKept;
+  leader_->positions.erase(leader_->positions.begin(), leader_->positions.begin() + static_cast<std::ptrdiff_t>(drop * values));
+  leader_dropped_ += drop;
 }
 
 void Generator::observe(const float* frame, double follow) {
@@ -220,7 +241,8 @@ const std::vector<float>& Generator::next() {
   if (!sampling_.sigma_schedule.empty())
     sampling_.sigma_scale =
         sigma_scale_ * nn::sigma_factor_at(sampling_.sigma_schedule, generated_ / model_.fps, sampling_.sigma_repeat);
-  const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_);  // the time of the frames drawn
+  // The time of the frames drawn, in the leader's frames as held (the first let go of are not).
+  const std::size_t now = prime_frames_ + static_cast<std::size_t>(generated_) - leader_dropped_;
   for (int b = 0; b < streams_; ++b) {
     sample(b, model_.network.layout.head.outputs());
     float* x = current_.data() + static_cast<std::size_t>(b) * read_;

@@ -28,6 +28,8 @@ namespace chor::generate {
 
 // The fewest prime frames accepted: a phrase, not a pose.
 constexpr std::size_t kMinPrimeFrames = 2;
+// A streamed leader's frames kept behind the partner (Generator::extend_leader): 20 s at 30 fps.
+constexpr std::size_t kLeaderKept = 600;
 
 // A recording brought to the model's skeleton and rate, as chor import does
 // (retargeted onto Kinect25 by `options.joint_map` or the naming convention its joints fit, resampled).
@@ -93,11 +95,16 @@ class Generator {
   int streams() const { return streams_; }
   long frames_generated() const { return generated_; }
   // Frames a partner can still dance (the leader's frames after them); -1: no limit (a solo model).
-  long frames_left() const { return coupling_->frames_left(generated_); }
+  long frames_left() const { return coupling_->frames_left(generated_ - static_cast<long>(leader_dropped_)); }
   // A partner's leader one frame longer (chor live: the leader comes as it
   // dances): `frame` [joints * 3] at the prime's height, as the leader given
-  // was. std::logic_error for a solo model.
+  // was. Frames the partner has danced past are let go now and then, so a
+  // leader streamed for hours holds kLeaderKept frames or so, not all of
+  // them (never for baseline 1, whose anchor is the first frame). std::logic_error
+  // for a solo model.
   void extend_leader(const float* frame);
+  // The leader's frames held now (a streamed leader's are let go of behind the partner).
+  std::size_t leader_frames_held() const { return leader_ ? leader_->frames() : 0; }
   // A solo model danced beside someone (chor live --mode shadow): every
   // stream's latest frame becomes `follow` (0-1) of the way to `frame`
   // [joints * 3] (at the prime's height), as if it had been drawn so; the
@@ -110,6 +117,8 @@ class Generator {
   // Stream b's next model frame drawn from the head: normalized into its
   // current row's own values, and unnormalized into model_frame_.
   void sample(int b, std::size_t outputs);
+  // Every stream's next row reads the leader's frame `now` (from the stream's latest frame).
+  void reread_leader(std::size_t now);
 
   const model::Model& model_;
   FrameCodec codec_;               // the model's frames, both ways
@@ -120,6 +129,7 @@ class Generator {
   std::size_t prime_frames_ = 0;
   double lift_m_;                  // the prime's floor height: frames_ + this are handed out
   std::unique_ptr<Clip> leader_;   // a partner's leader stood on the prime's floor, or none (the coupling reads it)
+  std::size_t leader_dropped_ = 0;  // the leader's first frames let go (extend_leader): the coupling's times are less these
   std::unique_ptr<Coupling> coupling_;  // to a partner's leader, or none (a solo model's)
   std::vector<std::unique_ptr<FrameFilter>> settle_;  // run in order on every decoded frame
   std::vector<std::mt19937_64> rngs_;

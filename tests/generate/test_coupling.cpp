@@ -109,6 +109,38 @@ double median_of(std::vector<double> v) {  // the upper median
 }
 
 // The shipped partner's hands stay apart as it samples them; held, they meet (issue 30).
+// chor live's partner: a leader given a frame at a time (Generator::extend_leader) is let go of behind the
+// partner, so that hours of it hold a bounded number of frames; the partner dances exactly as it does for the
+// whole leader given at once.
+TEST(Coupling, AStreamedLeaderIsLetGoOfBehindThePartnerWhoDancesAsForTheWholeOne) {
+  ImportOptions sixty;
+  sixty.fps_in = {parse_fps_override("60")};
+  Clip leader = read_prime(duet(), test::shared_data("cmu-dance/salsa/02.bvh"), {0, 2100}, sixty);
+  leader.positions.insert(leader.positions.end(), leader.positions.begin(), leader.positions.end());  // twice over
+  ASSERT_EQ(leader.frames(), 2100u);  // 70 s at 30 fps: 3.5 times kLeaderKept
+  const Clip start = facing_start(slice_frames(leader, 0, 30), 30);
+  Settings settings;
+  settings.variations = 2;
+  Generator whole(duet(), start, settings, &leader);
+  const Clip first = slice_frames(leader, 0, 31);
+  Generator streamed(duet(), start, settings, &first);
+  std::size_t most_held = 0;
+  long frames = 0;
+  for (std::size_t t = 31; t <= leader.frames(); ++t) {
+    while (streamed.frames_left() > 0) {
+      const std::vector<float> a = streamed.next(), b = whole.next();
+      ASSERT_EQ(a, b) << "frame " << frames;
+      ++frames;
+    }
+    if (t < leader.frames()) streamed.extend_leader(leader.frame(t));
+    most_held = std::max(most_held, streamed.leader_frames_held());
+  }
+  EXPECT_EQ(frames, 2100 - 30);
+  EXPECT_EQ(whole.frames_left(), 0);
+  EXPECT_LE(most_held, 2 * kLeaderKept + 1);
+  EXPECT_GE(most_held, kLeaderKept);
+}
+
 TEST(Coupling, APartnerHoldsItsLeadersHands) {
   ImportOptions sixty;
   sixty.fps_in = {parse_fps_override("60")};

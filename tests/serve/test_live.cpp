@@ -191,7 +191,7 @@ TEST(Live, APartnerAnswersAReplayedLeaderFrameByFrame) {
       slice_frames(lead30, 30, partner.frames()), slice_frames(partner, 30, partner.frames()), "--partner-of");
   std::printf("speed coupling: live %.3f, --partner-of %.3f\n", live_couple.velocity_coupling,
               offline_couple.velocity_coupling);
-  EXPECT_NEAR(live_couple.velocity_coupling, offline_couple.velocity_coupling, 0.25);
+  EXPECT_NEAR(live_couple.velocity_coupling, offline_couple.velocity_coupling, 0.15);
   EXPECT_GT(live_couple.velocity_coupling, 0) << "it travels with its leader";
 }
 
