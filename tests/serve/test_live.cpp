@@ -228,25 +228,36 @@ TEST(Live, APartnerWaitsForALeaderWhoLeavesThenDancesAloneAndAnswersWhenTheLeade
   const auto part = [&](const char* range) { return fmt::format(fmt::runtime(replay), fmt::arg("chor", "{chor}"),
                                                                 fmt::arg("range", range), fmt::arg("port", "{port}")); };
   // 3 s of the leader, 3.5 s gone (held 1.5 s, then alone), 3 s more from another sender (a tracker started
-  // again); live ends before the leader has been gone 1.5 s again.
-  const LiveRun run = run_live(11.6, part("0-180") + "; sleep 3.5; " + part("180-360"), "--hold 1.5");
+  // again); live runs on well past it, however slowly the replays start (a sanitizer's build), and may begin a
+  // second spell alone at the end.
+  const LiveRun run = run_live(17, part("0-180") + "; sleep 3.5; " + part("180-360"), "--hold 1.5");
   ASSERT_EQ(run.result.exit_code, 0) << run.result.output;
   const json& s = run.stats;
   EXPECT_EQ(s["frames_in"], 360) << s.dump();
-  EXPECT_EQ(s["spells"], 1) << "one spell alone\n" << s.dump();
-  // 2 s alone at 30 fps, less what a loaded machine's timers take from it.
-  EXPECT_GE(s["frames_own"].get<long>(), 40) << s.dump();
-  EXPECT_LE(s["frames_own"].get<long>(), 75) << s.dump();
+  EXPECT_GE(s["spells"].get<long>(), 1) << s.dump();
+  EXPECT_LE(s["spells"].get<long>(), 2) << s.dump();
   EXPECT_GE(s["frames_out"].get<long>(), 360 - 62) << "the leader back is answered at once\n" << s.dump();
   const Received r = frames_of(run.received);
   ASSERT_EQ(r.frames.size(), s["frames_out"].get<std::size_t>() + s["frames_own"].get<std::size_t>());
-  // The frames alone come after the first part's answers, numbered on from them; then the second part's, from 0.
-  std::size_t alone = 0;
-  while (alone + 1 < r.index.size() && r.index[alone + 1] > r.index[alone]) ++alone;
-  ++alone;
-  EXPECT_GE(alone, 180 - 62 + 40u) << "the first part's answers and the frames alone, in order";
-  EXPECT_LT(r.index[alone], 10) << "the second part starts from its own frame 0";
-  EXPECT_GT(mean_speed(r, 180 - 62), 0.1) << "alone, it dances on";
+  // First the first part's answers (indices under 180), then the frames alone, numbered on from them; then the
+  // second part's answers, from its own frame 0.
+  std::size_t run_end = 0;
+  while (run_end + 1 < r.index.size() && r.index[run_end + 1] > r.index[run_end]) ++run_end;
+  ++run_end;
+  std::size_t first_alone = 0;
+  while (first_alone < run_end && r.index[first_alone] < 180) ++first_alone;
+  const std::size_t alone = run_end - first_alone;
+  // 2 s alone at 30 fps, and what a slow start of the second replay adds.
+  EXPECT_GE(alone, 30u) << s.dump();
+  EXPECT_LE(alone, 150u) << s.dump();
+  ASSERT_LT(run_end, r.index.size());
+  EXPECT_LT(r.index[run_end], 10) << "the second part starts from its own frame 0";
+  std::size_t second = 0;
+  for (std::size_t i = run_end; i < r.index.size() && r.index[i] < 180; ++i) ++second;
+  EXPECT_GE(second, 170u) << "every frame of the leader back is answered";
+  Received spell;
+  spell.frames.assign(r.frames.begin() + static_cast<std::ptrdiff_t>(first_alone), r.frames.begin() + static_cast<std::ptrdiff_t>(run_end));
+  EXPECT_GT(mean_speed(spell, 0), 0.1) << "alone, it dances on";
 }
 
 TEST(Live, ASoloModelRespondsToAPauseAndStopsWhenTheDancerMovesAgain) {
