@@ -14,7 +14,8 @@ endif()
 target_compile_definitions(chor_tests PRIVATE
   CHOR_SHARED_DATA="${CHOR_SHARED_DATA}"
   CHOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  CHOR_BINARY="$<TARGET_FILE:chor>")
+  CHOR_BINARY="$<TARGET_FILE:chor>"
+  CHOR_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache")
 add_dependencies(chor_tests chor)
 # Whole data-parallel jobs under mpirun, on loopback.
 if(CHOR_MPI AND MPIEXEC_EXECUTABLE)

@@ -11,11 +11,6 @@ namespace chor::serve {
 
 namespace {
 
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(std::lround(q * static_cast<double>(v.size() - 1)))];
-}
-
 constexpr double kPoll = 0.02;    // seconds a receive waits at most before the clock and the stop flag are looked at
 constexpr double kMaxGap = 0.5;   // seconds of dancer missing that are not filled in, frame by frame
 constexpr double kMaxLate = 0.25; // seconds the clock's own frames may fall behind before they skip ahead
@@ -40,7 +35,7 @@ Skeleton live_input_skeleton(const model::Model& model, generate::OscLayout inpu
     return s;
   }
   if (input == generate::OscLayout::chor) return model.skeleton;
-  if (!model.skeleton.same_joints(kinect25_skeleton()) && model.skeleton.names != kinect25_skeleton().names)
+  if (model.skeleton.names != kinect25_skeleton().names)
     throw ParameterError(fmt::format("--input kinectv2-osc: {} dances on {} joints, not Kinect25's: give --joint-map "
                                      "FILE.json from the bridge's joint names (SpineBase ... ThumbRight) to the model's",
                                      model.run.string(), model.skeleton.size()));
@@ -48,11 +43,11 @@ Skeleton live_input_skeleton(const model::Model& model, generate::OscLayout inpu
 }
 
 nlohmann::json LiveReport::to_json() const {
-  nlohmann::json latency = {{"frames", latency_ms.size()}, {"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}};
-  if (!latency_ms.empty()) {
-    latency["p50"] = percentile(latency_ms, 0.5);
-    latency["p99"] = percentile(latency_ms, 0.99);
-    latency["max"] = *std::max_element(latency_ms.begin(), latency_ms.end());
+  nlohmann::json latency = {{"frames", latency_ms.count()}, {"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}};
+  if (latency_ms.count() > 0) {
+    latency["p50"] = latency_ms.percentile(0.5);
+    latency["p99"] = latency_ms.percentile(0.99);
+    latency["max"] = latency_ms.max();
   }
   return {{"format", "chor.live-stats"}, {"version", 2},          {"mode", live_mode_name(mode)},
           {"frames_in", in.frames},      {"frames_out", frames_out}, {"frames_own", frames_own},
@@ -66,17 +61,15 @@ LiveSession::LiveSession(const model::Model& model, const generate::Settings& se
 LiveSession::LiveSession(const model::Model& model, const generate::Settings& settings, const LiveOptions& options,
                          const std::optional<JointMap>& map)
     : model_(model), mode_(options.mode.value_or(model.partner ? LiveMode::partner : LiveMode::respond)),
-      options_(options),
-      listener_(options.listen, live_input_skeleton(model, options.input, map ? &*map : nullptr), "--listen",
-                options.input),
+      options_(options), input_(live_input_skeleton(model, options.input, map ? &*map : nullptr)),
+      listener_(options.listen, input_, "--listen", options.input),
       values_(model.skeleton.size() * 3) {
   if (!options.osc.empty()) sender_.emplace(options.osc, "--osc");
   settings.validate();
   if (options.seconds && !(*options.seconds > 0))
     throw ParameterError(fmt::format("--seconds: {} is not above 0", *options.seconds));
   answer_ = make_live_answer(model, settings, mode_, options.modes);
-  const Skeleton input = live_input_skeleton(model, options.input, map ? &*map : nullptr);
-  if (map) retarget_.emplace(input, options.joint_map, model.skeleton, *map);
+  if (map) retarget_.emplace(input_, options.joint_map, model.skeleton, *map);
   mapped_.resize(values_);
   before_.resize(values_);
   at_.resize(values_);
@@ -120,7 +113,7 @@ void LiveSession::take(const generate::ReceivedFrame& frame) {
   if (answer) {
     send(frame.index, frame.seconds, answer);
     ++report_.frames_out;
-    report_.latency_ms.push_back(std::chrono::duration<double, std::milli>(generate::Clock::now() - frame.arrived).count());
+    report_.latency_ms.add(std::chrono::duration<double, std::milli>(generate::Clock::now() - frame.arrived).count());
   }
   if (watcher_) watcher_({frame.index, frame.seconds, before_.data(), answer, answer_->streams()});
 }

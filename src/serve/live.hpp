@@ -23,6 +23,7 @@
 #include "generate/settings.hpp"
 #include "model/model.hpp"
 #include "motion/retarget.hpp"
+#include "serve/latency_histogram.hpp"
 #include "serve/live_modes.hpp"
 
 namespace chor::serve {
@@ -53,7 +54,7 @@ struct LiveReport {
   long frames_out = 0;             // input frames answered
   long frames_own = 0;             // frames the model danced on its own: alone, or responding
   long spells = 0;                 // respond: responses; partner and shadow: spells alone
-  std::vector<double> latency_ms;  // per answered frame
+  LatencyHistogram latency_ms;     // per answered frame, from its arrival to its answer sent
   double seconds = 0;              // how long it ran
   // {"format": "chor.live-stats", "version": 2, "mode", "frames_in", "frames_out", "frames_own", "spells",
   //  "dropped_in", "malformed_in", "foreign_in", "seconds", "latency_ms": {"p50", "p99", "max", "frames"}}
@@ -87,6 +88,7 @@ class LiveSession {
   const model::Model& model_;
   LiveMode mode_;
   LiveOptions options_;
+  Skeleton input_;                          // the skeleton the input's frames come on (live_input_skeleton)
   std::optional<FrameRetarget> retarget_;  // the input's joints onto the model's, unless they are its own
   generate::OscListener listener_;
   std::optional<generate::OscSender> sender_;

@@ -28,33 +28,22 @@ std::string live_mode_name(LiveMode mode) {
 
 namespace {
 
-// Frames kept as they come, [frames][values], with a clip of any stretch of them.
-class Frames {
- public:
-  Frames(const model::Model& model) : model_(model), values_(model.skeleton.size() * 3) {}
-  void push(const float* p) { data_.insert(data_.end(), p, p + values_); }
-  std::size_t size() const { return data_.size() / values_; }
-  const float* at(std::size_t t) const { return data_.data() + t * values_; }
-  // Keeps the last `frames`, now and then (so that a push costs what it did).
-  void keep_last(std::size_t frames) {
-    if (size() > 2 * frames) data_.erase(data_.begin(), data_.end() - static_cast<std::ptrdiff_t>(frames * values_));
-  }
-  void clear() { data_.clear(); }
-  Clip clip(std::size_t begin, std::size_t end) const {
-    Clip c;
-    c.name = "live";
-    c.skeleton = model_.skeleton;
-    c.fps = model_.fps;
-    c.positions.assign(data_.begin() + static_cast<std::ptrdiff_t>(begin * values_),
-                       data_.begin() + static_cast<std::ptrdiff_t>(end * values_));
-    return c;
-  }
+// The dancer's frames as they come: a clip on the model's skeleton, at its rate.
+Clip live_clip(const model::Model& model) {
+  Clip c;
+  c.name = "live";
+  c.skeleton = model.skeleton;
+  c.fps = model.fps;
+  return c;
+}
 
- private:
-  const model::Model& model_;
-  std::size_t values_;
-  std::vector<float> data_;
-};
+void push_frame(Clip& clip, const float* p) { clip.positions.insert(clip.positions.end(), p, p + clip.joints() * 3); }
+
+// Keeps the last `frames`, now and then (so that a push costs what it did).
+void keep_last(Clip& clip, std::size_t frames) {
+  if (clip.frames() > 2 * frames)
+    clip.positions.erase(clip.positions.begin(), clip.positions.end() - static_cast<std::ptrdiff_t>(frames * clip.joints() * 3));
+}
 
 std::size_t frames_of(double seconds, double fps) {
   return std::max<std::size_t>(generate::kMinPrimeFrames, static_cast<std::size_t>(std::lround(seconds * fps)));
@@ -63,7 +52,7 @@ std::size_t frames_of(double seconds, double fps) {
 class PartnerAnswer final : public LiveAnswer {
  public:
   PartnerAnswer(const model::Model& model, const generate::Settings& settings, const ModeOptions& o)
-      : model_(model), settings_(settings), options_(o), start_(model), start_frames_(frames_of(o.start_seconds, model.fps)) {}
+      : model_(model), settings_(settings), options_(o), start_(live_clip(model)), start_frames_(frames_of(o.start_seconds, model.fps)) {}
 
   void dancer_frame(const float* p) override {
     last_.assign(p, p + model_.skeleton.size() * 3);
@@ -72,12 +61,11 @@ class PartnerAnswer final : public LiveAnswer {
       generator_->extend_leader(p);
       return step();
     }
-    start_.push(p);
-    if (start_.size() <= start_frames_) return;
-    const Clip leader = start_.clip(0, start_.size());
-    const Clip start = generate::facing_start(slice_frames(leader, 0, start_frames_), start_frames_);
-    generator_ = std::make_unique<generate::Generator>(model_, start, settings_, &leader);
-    start_.clear();
+    push_frame(start_, p);
+    if (start_.frames() <= start_frames_) return;
+    const Clip start = generate::facing_start(slice_frames(start_, 0, start_frames_), start_frames_);
+    generator_ = std::make_unique<generate::Generator>(model_, start, settings_, &start_);
+    start_.positions.clear();
     step();
   }
   const float* answer() override { return latest_.empty() ? nullptr : latest_.data(); }
@@ -103,7 +91,7 @@ class PartnerAnswer final : public LiveAnswer {
   const model::Model& model_;
   generate::Settings settings_;
   ModeOptions options_;
-  Frames start_;  // the leader's first frames, until the partner starts
+  Clip start_;  // the leader's first frames, until the partner starts
   std::size_t start_frames_;
   std::unique_ptr<generate::Generator> generator_;
   std::vector<float> latest_, last_;  // the partners' latest frames; the leader's last
@@ -113,7 +101,7 @@ class PartnerAnswer final : public LiveAnswer {
 class ShadowAnswer final : public LiveAnswer {
  public:
   ShadowAnswer(const model::Model& model, const generate::Settings& settings, const ModeOptions& o)
-      : model_(model), settings_(settings), options_(o), start_(model), start_frames_(frames_of(o.start_seconds, model.fps)) {}
+      : model_(model), settings_(settings), options_(o), start_(live_clip(model)), start_frames_(frames_of(o.start_seconds, model.fps)) {}
 
   void dancer_frame(const float* p) override {
     alone_ = false;
@@ -122,10 +110,10 @@ class ShadowAnswer final : public LiveAnswer {
       latest_ = &generator_->next();
       return;
     }
-    start_.push(p);
-    if (start_.size() < start_frames_) return;
-    generator_ = std::make_unique<generate::Generator>(model_, start_.clip(0, start_.size()), settings_);
-    start_.clear();
+    push_frame(start_, p);
+    if (start_.frames() < start_frames_) return;
+    generator_ = std::make_unique<generate::Generator>(model_, start_, settings_);
+    start_.positions.clear();
     latest_ = &generator_->next();
   }
   const float* answer() override { return latest_ ? latest_->data() : nullptr; }
@@ -142,7 +130,7 @@ class ShadowAnswer final : public LiveAnswer {
   const model::Model& model_;
   generate::Settings settings_;
   ModeOptions options_;
-  Frames start_;
+  Clip start_;
   std::size_t start_frames_;
   std::unique_ptr<generate::Generator> generator_;
   const std::vector<float>* latest_ = nullptr;  // the generator's latest frames
@@ -152,27 +140,27 @@ class ShadowAnswer final : public LiveAnswer {
 class RespondAnswer final : public LiveAnswer {
  public:
   RespondAnswer(const model::Model& model, const generate::Settings& settings, const ModeOptions& o)
-      : model_(model), settings_(settings), options_(o), history_(model),
+      : model_(model), settings_(settings), options_(o), history_(live_clip(model)),
         pause_frames_(frames_of(o.pause_seconds, model.fps)),
         span_(std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(model.fps / 4)))),
         keep_(frames_of(kRespondPrimeSeconds + o.pause_seconds + 1, model.fps)) {}
 
   void dancer_frame(const float* p) override {
-    history_.push(p);
-    history_.keep_last(keep_);
+    push_frame(history_, p);
+    keep_last(history_, keep_);
     const double speed = recent_speed();
     if (speed > kMovingSpeed) generator_.reset();  // the dancer dances again: the model listens
     still_ = speed < kStillSpeed ? still_ + 1 : 0;
-    if (!generator_ && still_ >= pause_frames_) respond(history_.size() - still_);
+    if (!generator_ && still_ >= pause_frames_) respond(history_.frames() - still_);
   }
   void resumed() override {
     generator_.reset();
-    history_.clear();
+    history_.positions.clear();
     still_ = 0;
   }
   const float* answer() override { return nullptr; }  // silent while the dancer dances
   const float* tick(double gone_s) override {
-    if (!generator_ && gone_s >= options_.pause_seconds) respond(history_.size() - std::min(still_, history_.size()));
+    if (!generator_ && gone_s >= options_.pause_seconds) respond(history_.frames() - std::min(still_, history_.frames()));
     if (!generator_) return nullptr;
     return generator_->next().data();
   }
@@ -182,9 +170,9 @@ class RespondAnswer final : public LiveAnswer {
  private:
   // The joints' mean speed over the last span_ frames (m/s); 0 before there are that many.
   double recent_speed() const {
-    const std::size_t n = history_.size();
+    const std::size_t n = history_.frames();
     if (n <= span_) return 0;
-    const float *now = history_.at(n - 1), *then = history_.at(n - 1 - span_);
+    const float *now = history_.frame(n - 1), *then = history_.frame(n - 1 - span_);
     const std::size_t joints = model_.skeleton.size();
     double sum = 0;
     for (std::size_t j = 0; j < joints; ++j)
@@ -193,17 +181,17 @@ class RespondAnswer final : public LiveAnswer {
   }
   // The model continues the phrase that ends at frame `end` of the history (the whole history if that is too short).
   void respond(std::size_t end) {
-    if (end < generate::kMinPrimeFrames) end = history_.size();
+    if (end < generate::kMinPrimeFrames) end = history_.frames();
     if (end < generate::kMinPrimeFrames) return;
     const std::size_t cap = frames_of(kRespondPrimeSeconds, model_.fps);
-    generator_ = std::make_unique<generate::Generator>(model_, history_.clip(end > cap ? end - cap : 0, end), settings_);
+    generator_ = std::make_unique<generate::Generator>(model_, slice_frames(history_, end > cap ? end - cap : 0, end), settings_);
     ++spells_;
   }
 
   const model::Model& model_;
   generate::Settings settings_;
   ModeOptions options_;
-  Frames history_;  // the dancer's latest frames, enough for a phrase and its pause
+  Clip history_;  // the dancer's latest frames, enough for a phrase and its pause
   std::size_t pause_frames_, span_, keep_;
   std::size_t still_ = 0;  // frames the dancer has been still for
   std::unique_ptr<generate::Generator> generator_;  // while it responds

@@ -15,6 +15,7 @@
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
 #include "render/scene.hpp"
+#include "shared_fixture.hpp"
 #include "test_util.hpp"
 
 namespace chor {
@@ -29,19 +30,18 @@ bool same_colour(const render::Color& a, const render::Color& b) { return a.r ==
 
 std::string salsa(const std::string& file) { return test::shared_data("cmu-dance/salsa/" + file).string(); }
 
-// One small partner run for every test here: 200 steps on the salsa couples.
+// One small partner run for every test here, trained once a build: 200 steps on the salsa couples.
 const fs::path& partner_run() {
-  static test::TempDir dir;
-  static const fs::path run = [] {
-    const fs::path corpus = dir.path / "couples", out = dir.path / "partner";
+  static const fs::path run = test::shared_fixture("cli-duet-partner", [](const fs::path& dir) {
+    const fs::path corpus = dir / "couples", out = dir / "partner";
     const auto i = run_chor("import --couples " + test::shared_data("cmu-dance/salsa").string() +
                             " --fps-in 60 -q -o " + corpus.string());
     EXPECT_EQ(i.exit_code, 0) << i.output;
     const auto t = run_chor("train " + corpus.string() + " -o " + out.string() +
                             " --partner --augment swap --hidden 32 --layers 2 --steps 200 --val-every 100 -q");
     EXPECT_EQ(t.exit_code, 0) << t.output;
-    return out;
-  }();
+    return i.exit_code == 0 && t.exit_code == 0;
+  }) / "partner";
   return run;
 }
 

@@ -3,30 +3,27 @@
 // for the leader's whole length.
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "common/errors.hpp"
 #include "eval/couple.hpp"
 #include "generate/partner.hpp"
+#include "motion/corpus.hpp"
 #include "motion/couple_clip.hpp"
 #include "motion/import.hpp"
 #include "train/trainer.hpp"
 #include "salsa_couples.hpp"
+#include "shared_fixture.hpp"
 #include "tiny_run.hpp"
 
 namespace chor::train {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Four real takes as couples; whole takes are held out.
-const Corpus& couples() {
-  static const Corpus corpus =
-      test::salsa_couples({{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}}, SIZE_MAX, 0.25);
-  return corpus;
-}
 
 TrainConfig partner_config(long steps, bool zeroed) {
   TrainConfig c = test::tiny_partner_config({.input = 75, .hidden = 64, .layers = 2, .mixtures = 4}, steps);
@@ -38,27 +35,36 @@ TrainConfig partner_config(long steps, bool zeroed) {
   return c;
 }
 
-struct TrainedPair {
-  test::TempDir dir;
-  RunMetrics observed, zeroed;
-};
+// Four real takes as couples (whole takes are held out), the partner and its
+// baseline 1 (the same model never hearing the leader), trained alike: built
+// once a build, shared by every test here.
+const fs::path& fixture() {
+  static const fs::path dir = test::shared_fixture("partner-training", [](const fs::path& d) {
+    const Corpus corpus = test::salsa_couples({{"01", "16"}, {"02", "17"}, {"03", "18"}, {"04", "19"}}, SIZE_MAX, 0.25);
+    save_corpus(corpus, d / "couples", false);
+    train(corpus, "couples", partner_config(300, false), d / "partner", false, [](const StepReport&) {});
+    train(corpus, "couples", partner_config(300, true), d / "zeroed", false, [](const StepReport&) {});
+    return true;
+  });
+  return dir;
+}
 
-// The partner and its baseline 1, the same model never hearing the leader, trained alike.
-const TrainedPair& trained() {
-  static const TrainedPair* pair = [] {
-    auto* p = new TrainedPair;
-    p->observed = train(couples(), "couples", partner_config(300, false), p->dir.path / "partner", false, [](const StepReport&) {});
-    p->zeroed = train(couples(), "couples", partner_config(300, true), p->dir.path / "zeroed", false, [](const StepReport&) {});
-    return p;
-  }();
-  return *pair;
+const Corpus& couples() {
+  static const Corpus corpus = load_corpus(fixture() / "couples");
+  return corpus;
+}
+
+// The trained runs: "partner" and "zeroed".
+fs::path trained(const std::string& run) { return fixture() / run; }
+
+double validation_nll(const std::string& run) {
+  return nlohmann::json::parse(std::ifstream(trained(run) / "metrics.json")).at("model").at("val_nll").get<double>();
 }
 
 // The partner dances differently with another leader; baseline 1, which never hears it, does not.
 TEST(PartnerTraining, ThePartnerListensToItsLeaderAndBaselineOneDoesNot) {
-  const TrainedPair& t = trained();
   fmt::print("  validation NLL/frame after 300 steps: leader observed {:.2f}, zeroed (baseline 1) {:.2f}\n",
-             t.observed.model.nll, t.zeroed.model.nll);
+             validation_nll("partner"), validation_nll("zeroed"));
   const Clip one = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 120);
   // The same leader up to the partner's start, another take's leader after it.
   Clip other = one;
@@ -69,7 +75,7 @@ TEST(PartnerTraining, ThePartnerListensToItsLeaderAndBaselineOneDoesNot) {
   generate::Settings s;
   s.seed = 7;
   for (const char* run : {"partner", "zeroed"}) {
-    const model::Model m = model::load_run(t.dir.path / run);
+    const model::Model m = model::load_run(trained(run));
     const Clip with_one = generate::partners(m, one, start, s)[0];
     const Clip with_other = generate::partners(m, other, start, s)[0];
     if (m.partner->leader_zeroed) EXPECT_EQ(with_one.positions, with_other.positions) << run;
@@ -112,14 +118,14 @@ TEST(PartnerTraining, AFollowerPlacedFromItsLeaderGoesWhereTheLeaderGoes) {
     return final_root_distance(leader, generate::partners(m, leader, start, s)[0]);
   };
   const double placed = distance(dir.path / "placed"), zeroed = distance(dir.path / "zeroed");
-  const double integrated = distance(trained().dir.path / "partner");
+  const double integrated = distance(trained("partner"));
   fmt::print("  from a leader moved 20 m: placed {:.2f} m, placed from its first root {:.2f}, integrated {:.2f}\n",
              placed, zeroed, integrated);
   EXPECT_LT(placed, 5.0);
   EXPECT_GT(zeroed, 15.0);
   EXPECT_GT(integrated, 15.0);
   EXPECT_TRUE(model::load_run(dir.path / "placed").partner->root_from_leader);
-  EXPECT_FALSE(model::load_run(trained().dir.path / "partner").partner->root_from_leader);
+  EXPECT_FALSE(model::load_run(trained("partner")).partner->root_from_leader);
 }
 
 // --follower-velocity leader: the follower steps as its leader steps unless it
@@ -145,7 +151,7 @@ TEST(PartnerTraining, AFollowerMovingWithItsLeaderIsTakenAlongByIt) {
 // A partner that strays beyond its model's reach (the training couples' 75th
 // percentile distance) is drawn back: a leader moved 20 m at once is followed.
 TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
-  const model::Model m = model::load_run(trained().dir.path / "partner");
+  const model::Model m = model::load_run(trained("partner"));
   ASSERT_TRUE(m.partner);
   EXPECT_GT(m.partner->reach_m, 0.3);
   EXPECT_LT(m.partner->reach_m, 1.9);
@@ -167,17 +173,17 @@ TEST(PartnerTraining, APartnerLeftBehindIsDrawnBackToItsLeader) {
 }
 
 TEST(PartnerTraining, TheRunSaysItIsAPartnerOnOneDancersBody) {
-  const model::Model m = model::load_run(trained().dir.path / "partner");
+  const model::Model m = model::load_run(trained("partner"));
   ASSERT_TRUE(m.partner);
   EXPECT_FALSE(m.partner->leader_zeroed);
   EXPECT_TRUE(m.skeleton.same_joints(kinect25_skeleton()));
   EXPECT_EQ(m.network.config.at("kind"), "partner");
   EXPECT_EQ(m.normalization.mean.size(), 150u);
-  EXPECT_TRUE(model::load_run(trained().dir.path / "zeroed").partner->leader_zeroed);
+  EXPECT_TRUE(model::load_run(trained("zeroed")).partner->leader_zeroed);
 }
 
 TEST(PartnerTraining, APartnerIsDancedForTheLeadersWholeLength) {
-  const model::Model m = model::load_run(trained().dir.path / "partner");
+  const model::Model m = model::load_run(trained("partner"));
   const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 300);
   const Clip start = generate::facing_start(leader, 30);
   generate::Settings s;
@@ -200,7 +206,7 @@ TEST(PartnerTraining, APartnerIsDancedForTheLeadersWholeLength) {
 }
 
 TEST(PartnerTraining, EachKindOfModelRefusesTheOthersGeneration) {
-  const model::Model partner = model::load_run(trained().dir.path / "partner");
+  const model::Model partner = model::load_run(trained("partner"));
   const Clip leader = slice_frames(dancer_of(couples().clips[0].clip, 0), 0, 60);
   EXPECT_THROW(generate::continuations(partner, leader, {}), ParameterError);
   model::Model solo = partner;
