@@ -40,6 +40,7 @@ add_library(chor_lib
   nn/sampling.cpp
   nn/head.cpp
   nn/model.cpp
+  nn/vae.cpp
   model/run_config.cpp
   model/run_folder.cpp
   model/partner_encoding.cpp

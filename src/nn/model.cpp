@@ -277,7 +277,7 @@ double model_loss(const PackedModel& P, const float* x, int steps, int batch, Mo
 template <typename T>
 double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
                   T* grads, RecurrentState<T>* state, const T* input, const LayerDropout<T>* dropout,
-                  const GradientsReady& gradients_ready) {
+                  const GradientsReady& gradients_ready, T* dread) {
   const int layers = static_cast<int>(L.lstm.size()), H = L.config.hidden, rows = steps * batch;
   const T* read = input ? input : x;  // what the network reads: x[0..T-1] or its noisy copy
   const bool dropped = forward(L, params, read, steps, batch, ws, state, dropout);
@@ -291,7 +291,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   if (gradients_ready) gradients_ready(L.head_offset());
   for (int l = layers - 1; l >= 0; --l) {
     LstmWeights<T> g = L.lstm[l].weights(grads + L.lstm_offset(l));
-    T* dx = nullptr;
+    T* dx = l == 0 ? dread : nullptr;
     if (l > 0) {
       ws.dlayer.resize(static_cast<std::size_t>(rows) * H);
       dx = ws.dlayer.data();
@@ -302,7 +302,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
                      ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr, nullptr, ws.scratch[0],
                      panel.empty() ? nullptr : panel.data());
     if (gradients_ready) gradients_ready(L.lstm_offset(l));
-    if (!dx) continue;
+    if (l == 0) continue;
     // dx is the gradient of what layer l read: through the mask to the outputs of the layer below.
     if (dropped) mask_values(dx, dropout->masks[l - 1], dx);
     std::swap(ws.dtop, ws.dlayer);
@@ -333,9 +333,9 @@ template void init_parameters<float>(const ModelLayout&, std::uint64_t, std::vec
 template void init_parameters<double>(const ModelLayout&, std::uint64_t, std::vector<double>&);
 template double model_loss<float>(const ModelLayout&, const float*, const float*, int, int, ModelWorkspace<float>&,
                                   float*, RecurrentState<float>*, const float*, const LayerDropout<float>*,
-                                  const GradientsReady&);
+                                  const GradientsReady&, float*);
 template double model_loss<double>(const ModelLayout&, const double*, const double*, int, int,
                                    ModelWorkspace<double>&, double*, RecurrentState<double>*, const double*,
-                                   const LayerDropout<double>*, const GradientsReady&);
+                                   const LayerDropout<double>*, const GradientsReady&, double*);
 
 }  // namespace chor::nn

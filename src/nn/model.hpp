@@ -125,11 +125,16 @@ using GradientsReady = std::function<void(std::size_t offset)>;
 // `dropout` (may be null or empty: none) masks the outputs between layers in
 // the forward and the backward pass (std::invalid_argument unless every mask
 // is [T, B, H]).
+// `dread` (may be null) [T, B, w] gets the gradient of the loss with respect to
+// what layer 0 read, through the network (a delta target's own dependence on
+// the frame read is not in it): how a VAE's decoder passes its gradient to the
+// latent code in each frame's condition values (nn/vae.hpp).
 // This is training's pass: it packs W_hh for the AVX-512 loops every time.
 template <typename T>
 double model_loss(const ModelLayout& layout, const T* params, const T* x, int steps, int batch,
                   ModelWorkspace<T>& ws, T* grads, RecurrentState<T>* state = nullptr, const T* input = nullptr,
-                  const LayerDropout<T>* dropout = nullptr, const GradientsReady& gradients_ready = {});
+                  const LayerDropout<T>* dropout = nullptr, const GradientsReady& gradients_ready = {},
+                  T* dread = nullptr);
 
 // Forward only: the head's outputs for x [T, B, w] in ws.z [T*B, outputs],
 // from and into `state` (null: from zeros, not kept). Never with dropout: it
