@@ -35,35 +35,38 @@ void ModelConfig::validate() const {
        "layer 0's W_ih [4 hidden, input + condition] too large");
 }
 
+void append_tensor(std::vector<TensorInfo>& tensors, std::size_t& offset, std::string name,
+                   std::vector<std::size_t> shape) {
+  std::size_t size = 1;
+  for (std::size_t d : shape) size *= d;
+  tensors.push_back({std::move(name), std::move(shape), offset, size});
+  offset += size;
+}
+
+void append_lstm_tensors(std::vector<TensorInfo>& tensors, std::size_t& offset, const std::string& prefix,
+                         const LstmShape& s) {
+  const std::size_t H = s.hidden;
+  append_tensor(tensors, offset, prefix + "weight_ih", {4 * H, static_cast<std::size_t>(s.input)});
+  append_tensor(tensors, offset, prefix + "weight_hh", {4 * H, H});
+  append_tensor(tensors, offset, prefix + "bias", {4 * H});
+  for (const char* peephole : {"w_ci", "w_cf", "w_co"}) append_tensor(tensors, offset, prefix + peephole, {H});
+}
+
 ModelLayout make_layout(const ModelConfig& config) {
   config.validate();
   ModelLayout L;
   L.config = config;
   std::size_t offset = 0;
-  auto add = [&](std::string name, std::vector<std::size_t> shape) {
-    std::size_t size = 1;
-    for (std::size_t d : shape) size *= d;
-    L.tensors.push_back({std::move(name), std::move(shape), offset, size});
-    offset += size;
-  };
-  const std::size_t H = config.hidden;
   for (int l = 0; l < config.layers; ++l) {
-    const LstmShape s{l == 0 ? config.read_width() : config.hidden, config.hidden};
-    L.lstm.push_back(s);
-    const std::string p = fmt::format("rnn.layers.{}.", l);
-    // The order LstmShape::weights lays them out in.
-    add(p + "weight_ih", {4 * H, static_cast<std::size_t>(s.input)});
-    add(p + "weight_hh", {4 * H, H});
-    add(p + "bias", {4 * H});
-    add(p + "w_ci", {H});
-    add(p + "w_cf", {H});
-    add(p + "w_co", {H});
+    L.lstm.push_back(LstmShape{l == 0 ? config.read_width() : config.hidden, config.hidden});
+    append_lstm_tensors(L.tensors, offset, fmt::format("rnn.layers.{}.", l), L.lstm.back());
   }
   // The head predicts the frame's own values only: never the condition.
   L.head = HeadShape{config.hidden, config.input, config.mixtures, config.diagonal_sigma, std::log(config.sigma_min),
                      config.head};
-  add("head.lin.weight", {static_cast<std::size_t>(L.head.outputs()), H});
-  add("head.lin.bias", {static_cast<std::size_t>(L.head.outputs())});
+  const std::size_t H = config.hidden, outputs = L.head.outputs();
+  append_tensor(L.tensors, offset, "head.lin.weight", {outputs, H});
+  append_tensor(L.tensors, offset, "head.lin.bias", {outputs});
   L.parameters = offset;
   return L;
 }

@@ -59,6 +59,13 @@ struct ModelLayout {
 
 ModelLayout make_layout(const ModelConfig& config);
 
+// Appends a tensor at `offset` and moves `offset` past it.
+void append_tensor(std::vector<TensorInfo>& tensors, std::size_t& offset, std::string name,
+                   std::vector<std::size_t> shape);
+// An LSTM layer's six tensors, PREFIX + "weight_ih" ... "w_co", in the order LstmShape::weights lays them out.
+void append_lstm_tensors(std::vector<TensorInfo>& tensors, std::size_t& offset, const std::string& prefix,
+                         const LstmShape& shape);
+
 // Uniform(-1/sqrt(H), 1/sqrt(H)) for every parameter, as PyTorch's LSTM does.
 template <typename T>
 void init_parameters(const ModelLayout& layout, std::uint64_t seed, std::vector<T>& params);

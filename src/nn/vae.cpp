@@ -28,26 +28,13 @@ VaeLayout make_vae_layout(const VaeConfig& config) {
   L.decoder = make_layout(config.decoder);
   L.tensors = L.decoder.tensors;
   std::size_t offset = L.decoder.parameters;
-  auto add = [&](std::string name, std::vector<std::size_t> shape) {
-    std::size_t size = 1;
-    for (std::size_t d : shape) size *= d;
-    L.tensors.push_back({std::move(name), std::move(shape), offset, size});
-    offset += size;
-  };
-  const std::size_t H = config.encoder_hidden;
   L.encoder = LstmShape{config.decoder.input, config.encoder_hidden};
-  for (int d = 0; d < config.directions(); ++d) {
-    const std::string p = d == 0 ? "encoder.fwd." : "encoder.bwd.";
-    add(p + "weight_ih", {4 * H, static_cast<std::size_t>(config.decoder.input)});
-    add(p + "weight_hh", {4 * H, H});
-    add(p + "bias", {4 * H});
-    add(p + "w_ci", {H});
-    add(p + "w_cf", {H});
-    add(p + "w_co", {H});
-  }
+  for (int d = 0; d < config.directions(); ++d)
+    append_lstm_tensors(L.tensors, offset, d == 0 ? "encoder.fwd." : "encoder.bwd.", L.encoder);
   L.posterior = HeadShape{config.directions() * config.encoder_hidden, 2 * config.latent(), 1, false, 0, HeadKind::Mse};
-  add("posterior.lin.weight", {static_cast<std::size_t>(L.posterior.outputs()), H * config.directions()});
-  add("posterior.lin.bias", {static_cast<std::size_t>(L.posterior.outputs())});
+  const std::size_t outputs = L.posterior.outputs();
+  append_tensor(L.tensors, offset, "posterior.lin.weight", {outputs, static_cast<std::size_t>(L.posterior.hidden)});
+  append_tensor(L.tensors, offset, "posterior.lin.bias", {outputs});
   L.parameters = offset;
   return L;
 }
