@@ -55,6 +55,7 @@ add_library(chor_lib
   train/training_input.cpp
   train/step.cpp
   train/trainer.cpp
+  train/vocabulary_objective.cpp
   train/dropout.cpp
   train/job.cpp
   train/collective.cpp

@@ -34,9 +34,13 @@ struct TrainArgs {
   std::string leader = "a", leader_input = "observed";
   std::string follower_root = "integrated";              // and where its floor position comes from
   std::string follower_velocity = "own";                 // and its velocity
+  bool vocabulary = false;                               // --vocabulary: a recurrent VAE (issue 32), in this shape
+  model::VocabularyShape vocab;
+  double phrase_seconds = 1.0;
+  bool unidirectional = false;
   train::TrainConfig config;
   bool resume = false, force = false, quiet = false;
-  bool steps_given = false;
+  bool steps_given = false, seq_given = false;
   int bucket_mb = 4;  // data-parallel: gradients per sum
 };
 
@@ -90,6 +94,7 @@ void apply_preset(TrainArgs& a, const CLI::App& cmd) {
   if (unset("--coords")) a.coords = paper ? "world" : "grounded";
   if (unset("--hidden")) c.model.hidden = paper ? 1024 : 256;
   if (unset("--mixtures")) c.model.mixtures = paper ? 20 : 8;
+  a.seq_given = !unset("--seq");
   if (unset("--seq")) c.seq = paper ? 1024 : 64;
   if (unset("--batch")) c.batch = paper ? 512 : 16;
 }
@@ -105,6 +110,20 @@ void print_metrics(const train::RunMetrics& m, int seq, const std::string& model
                figure(m.model_on_training.mse));
   fmt::print("  {:<40} {:>10} {:>10}\n", "constant velocity (eq. 7)", "-", figure(m.constant_velocity_mse));
   fmt::print("  {:<40} {:>10} {:>10}\n", "Gaussian on the previous frame", figure(m.previous_frame_nll), "-");
+}
+
+// Whether the decoder uses its codes: held-out NLL with each phrase's own, another's and none.
+void print_vocabulary_metrics(const train::RunMetrics& m, const std::string& run, const model::VocabularyShape& v) {
+  const nlohmann::json j = read_json_file(fs::path(run) / "metrics.json").at("vocabulary");
+  auto value = [&](const char* key) { return j.at(key).is_null() ? NAN : j.at(key).get<double>(); };
+  fmt::print("\nvalidation: {} phrases of {} frames in {} windows      NLL/frame\n", j.at("phrases").get<long>(),
+             v.phrase_frames, m.model.windows);
+  fmt::print("  {:<46} {:>10}\n", fmt::format("each phrase's own code (step {})", m.step), figure(value("val_nll")));
+  fmt::print("  {:<46} {:>10}\n", "another phrase's code", figure(value("val_nll_shuffled_z")));
+  fmt::print("  {:<46} {:>10}\n", "a zero code", figure(value("val_nll_zero_z")));
+  fmt::print("  {:<46} {:>10}\n", "the same on training windows", figure(m.model_on_training.nll));
+  fmt::print("KL {} nats a phrase; {} of {} latent values active\n", figure(value("val_kl_per_phrase")),
+             j.at("active_units").get<int>(), v.latent);
 }
 
 // The paper's eq. (7) needs no training: measure it and write its metrics.
@@ -143,6 +162,16 @@ void set_frame_widths(const TrainArgs& a, const Corpus& corpus, train::TrainConf
   config.model.condition = static_cast<int>(body.size() * 3);
 }
 
+// A vocabulary's VAE: phrases of --phrase-seconds at the corpus's rate, windows of 4 phrases unless --seq says.
+void set_vocabulary(const TrainArgs& a, const Corpus& corpus, train::TrainConfig& config) {
+  if (!(a.phrase_seconds > 0 && a.phrase_seconds <= 60))
+    throw ParameterError(fmt::format("--phrase-seconds: {} is not above 0 and at most 60", a.phrase_seconds));
+  model::VocabularyShape& v = config.vocabulary.emplace(a.vocab);
+  v.phrase_frames = std::max(2, static_cast<int>(std::lround(a.phrase_seconds * corpus.fps)));
+  v.bidirectional = !a.unidirectional;
+  if (!a.seq_given) config.seq = 4 * v.phrase_frames;
+}
+
 // The run's configuration: the flags for a new run (replacing an old one
 // with --force), or the run's config.json when resuming. Reads and changes
 // the run folder: rank 0 only.
@@ -165,6 +194,7 @@ train::TrainConfig resolve_config(const TrainArgs& a, const Corpus& corpus) {
     set_frame_widths(a, corpus, config);
     config.augment = parse_augment(a.augment, "--augment");
     config.augment.mirror_map = a.mirror_map;
+    if (a.vocabulary) set_vocabulary(a, corpus, config);
   }
   config.validate();
   return config;
@@ -211,6 +241,7 @@ void run_train(TrainArgs& a, train::Collective& job) {
                                            [&](const train::StepReport& r) { progress(r); }, parallel);
   if (!lead) return;
   fmt::print("run {}\n", a.run);
+  if (config.vocabulary) return print_vocabulary_metrics(m, a.run, *config.vocabulary);
   print_metrics(m, config.seq,
                 fmt::format("this model ({}, step {})", config.model.head == nn::HeadKind::Mdn ? "MDN" : "MSE", m.step));
 }
@@ -308,6 +339,26 @@ void add_partner_options(CLI::App* cmd, TrainArgs& a) {
       ->check(CLI::IsMember({"own", "leader"}));
 }
 
+// A movement vocabulary (issue 32): a recurrent VAE around the model.
+void add_vocabulary_options(CLI::App* cmd, TrainArgs& a) {
+  model::VocabularyShape& v = a.vocab;
+  cmd->add_flag("--vocabulary", a.vocabulary,
+                "A movement vocabulary: a recurrent VAE whose LSTM encoder gives each phrase a latent code and whose "
+                "decoder, this LSTM + MDN, dances the phrase from it (config.json kind: vocabulary)");
+  cmd->add_option("--phrase-seconds", a.phrase_seconds, "With --vocabulary: a phrase's length")->capture_default_str();
+  cmd->add_option("--latent", v.latent, "With --vocabulary: a phrase's code's values")->capture_default_str();
+  cmd->add_option("--encoder-hidden", v.encoder_hidden, "With --vocabulary: cells of each encoder direction")
+      ->capture_default_str();
+  cmd->add_flag("--unidirectional", a.unidirectional, "With --vocabulary: the encoder reads each phrase forwards only");
+  cmd->add_option("--beta", v.beta, "With --vocabulary: the KL term's weight")->capture_default_str();
+  cmd->add_option("--free-bits", v.free_bits,
+                  "With --vocabulary: nats per latent value under which its KL is not pushed down (against "
+                  "posterior collapse)")
+      ->capture_default_str();
+  cmd->add_option("--kl-anneal", v.kl_anneal_steps, "With --vocabulary: steps over which the KL weight rises to --beta")
+      ->capture_default_str();
+}
+
 // How often to validate, checkpoint and log; the seed; the data-parallel buckets.
 void add_schedule_options(CLI::App* cmd, TrainArgs& a) {
   train::TrainConfig& c = a.config;
@@ -338,6 +389,7 @@ void add_train_command(CLI::App& app) {
   CLI::Option* steps = add_optimization_options(cmd, *a);
   add_long_generation_options(cmd, *a);
   add_partner_options(cmd, *a);
+  add_vocabulary_options(cmd, *a);
   add_schedule_options(cmd, *a);
   cmd->add_flag("--resume", a->resume, "Continue the run in --output from its latest checkpoint");
   cmd->add_flag("--force", a->force, "Replace an existing run");

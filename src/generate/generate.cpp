@@ -109,6 +109,10 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
       lift_m_(floor_height(prime).value_or(0)),
       packed_(model.network.layout, model.network.params.data(), precision_asked(settings.bf16)) {
   const nn::SamplingControls& sampling = settings.sampling;
+  if (model.vocabulary)
+    throw ParameterError(fmt::format("--model {}: is a movement vocabulary (chor train --vocabulary), whose decoder "
+                                     "dances from phrase codes: generation takes a solo or partner model",
+                                     model.run.string()));
   if (streams_ < 1) throw ParameterError("generation needs at least one stream");
   if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");

@@ -55,7 +55,8 @@ void partner_of_config(const json& config, const std::string& file, Model& m) {
         throw InputError(file, 0, "partner_reach_m", "must be a distance of 0 m or more");
     }
   }
-  const int condition = m.network.layout.config.condition;
+  // A vocabulary's decoder reads its phrase's code, not a leader.
+  const int condition = m.vocabulary ? 0 : m.network.layout.config.condition;
   const bool partner = m.partner.has_value();
   if (partner != (condition > 0) || (partner && condition != static_cast<int>(m.skeleton.size() * 3)))
     throw InputError(file, 0, "train.model.condition",
@@ -83,8 +84,9 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   const json skeleton = json_field<json>(config, "skeleton", file);
   m.skeleton = skeleton_from_json(skeleton, file);
   m.skeleton_name = skeleton.value("name", "native");
+  m.vocabulary = vocabulary_from_json(json_field<json>(config, "train", file), file);
   const std::size_t values = static_cast<std::size_t>(m.network.layout.config.input);
-  const std::size_t reads = static_cast<std::size_t>(m.network.layout.config.read_width());
+  const std::size_t reads = m.vocabulary ? values : static_cast<std::size_t>(m.network.layout.config.read_width());
   m.coords = coordinates_from_json(json_field<json>(config, "train", file), file);
   const FrameCodec codec(m.coords, m.skeleton, file);
   partner_of_config(config, file, m);

@@ -39,6 +39,9 @@ struct Model {
   // A partner model (config.json "kind": "partner", train/partner_frames.hpp)
   // dances beside a leader it reads and never generates; none: a solo model.
   std::optional<PartnerModel> partner;
+  // A movement vocabulary (config.json "kind": "vocabulary", issue 32): its
+  // network is the VAE's whole layout, its decoder reading a phrase's code.
+  std::optional<VocabularyShape> vocabulary;
 };
 
 // A partner's pulls (partner_encoding.hpp) move its root's velocity over the

@@ -70,4 +70,37 @@ json to_json(const PartnerRoles& r) {
   return out;
 }
 
+nn::VaeConfig vae_config(const nn::ModelConfig& frame, const VocabularyShape& shape) {
+  nn::VaeConfig v;
+  v.decoder = frame;
+  v.decoder.condition = shape.latent;
+  v.encoder_hidden = shape.encoder_hidden;
+  v.phrase = shape.phrase_frames;
+  v.bidirectional = shape.bidirectional;
+  return v;
+}
+
+std::optional<VocabularyShape> vocabulary_from_json(const json& train, const std::string& file) {
+  if (!train.contains("vocabulary")) return std::nullopt;
+  const json v = json_field<json>(train, "vocabulary", file);
+  VocabularyShape s;
+  s.latent = json_field<int>(v, "latent", file);
+  s.encoder_hidden = json_field<int>(v, "encoder_hidden", file);
+  s.phrase_frames = json_field<int>(v, "phrase_frames", file);
+  s.bidirectional = json_field<bool>(v, "bidirectional", file);
+  s.beta = json_field<double>(v, "beta", file);
+  s.free_bits = json_field<double>(v, "free_bits", file);
+  s.kl_anneal_steps = json_field<long>(v, "kl_anneal_steps", file);
+  if (s.latent <= 0) throw InputError(file, 0, "train.vocabulary.latent", "must be at least 1");
+  if (s.phrase_frames < 2) throw InputError(file, 0, "train.vocabulary.phrase_frames", "must be at least 2");
+  if (s.encoder_hidden <= 0) throw InputError(file, 0, "train.vocabulary.encoder_hidden", "must be at least 1");
+  return s;
+}
+
+json to_json(const VocabularyShape& s) {
+  return {{"latent", s.latent},       {"encoder_hidden", s.encoder_hidden}, {"phrase_frames", s.phrase_frames},
+          {"bidirectional", s.bidirectional}, {"beta", s.beta},           {"free_bits", s.free_bits},
+          {"kl_anneal_steps", s.kl_anneal_steps}};
+}
+
 }  // namespace chor::model

@@ -5,6 +5,7 @@
 //   train.model        the network's shape: nn::ModelConfig
 //   train.coordinates  what its frames hold: world, root-relative or rotations
 //   train.partner      a partner model's roles (absent: a solo model)
+//   train.vocabulary   a vocabulary's VAE and its loss terms (absent: not a vocabulary)
 #pragma once
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 
 #include "motion/coordinates.hpp"
 #include "nn/model.hpp"
+#include "nn/vae.hpp"
 
 namespace chor::model {
 
@@ -23,6 +25,25 @@ struct PartnerRoles {
   bool root_from_leader = false;  // the follower's frame also holds its floor offset from anchor_of (partner_encoding.hpp)
   bool velocity_from_leader = false;  // its root's velocity is relative to the leader's (with_leader_step)
 };
+
+// A movement vocabulary (issue 32): a recurrent VAE whose decoder is the run's
+// model reading a latent code beside every frame of a phrase (nn/vae.hpp).
+struct VocabularyShape {
+  int latent = 32;             // z's values
+  int encoder_hidden = 256;
+  int phrase_frames = 30;      // P, at the run's rate
+  bool bidirectional = true;
+  double beta = 1;             // the KL term's weight, reached after kl_anneal_steps
+  double free_bits = 0.25;     // nats per latent dimension, under which KL is not pushed down
+  long kl_anneal_steps = 1000;  // beta rises linearly from 0 over these steps (0: at once)
+};
+
+// The VAE of a run whose frames the model `frame` reads (its condition 0): its decoder reads z beside them.
+nn::VaeConfig vae_config(const nn::ModelConfig& frame, const VocabularyShape& shape);
+
+// train.vocabulary: none unless the run is a vocabulary; InputError naming the field.
+std::optional<VocabularyShape> vocabulary_from_json(const nlohmann::json& train, const std::string& file);
+nlohmann::json to_json(const VocabularyShape& shape);
 
 // train.model; InputError naming `file` and the field.
 nn::ModelConfig model_config_from_json(const nlohmann::json& train, const std::string& file);

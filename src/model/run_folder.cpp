@@ -31,7 +31,11 @@ LoadedModel load_model(const fs::path& run, const std::string& which) {
   m.config = read_json_file(cfg);
   if (json_field<std::string>(m.config, "format", cfg.string()) != "chor.run")
     throw InputError(cfg.string(), 0, "format", "is not 'chor.run'");
-  m.layout = nn::make_layout(model_config_from_json(json_field<json>(m.config, "train", cfg.string()), cfg.string()));
+  const json& train = json_field<json>(m.config, "train", cfg.string());
+  const nn::ModelConfig model = model_config_from_json(train, cfg.string());
+  // A vocabulary's file holds its encoder beside the decoder (nn/vae.hpp's whole layout).
+  const std::optional<VocabularyShape> vocabulary = vocabulary_from_json(train, cfg.string());
+  m.layout = vocabulary ? nn::make_vae_layout(vae_config(model, *vocabulary)).whole : nn::make_layout(model);
   m.checkpoint = which;
   fs::path weights = run / "checkpoints" / which / "model.safetensors";
   // A run stopped (or still training) before its first validation has no best

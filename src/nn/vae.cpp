@@ -36,6 +36,9 @@ VaeLayout make_vae_layout(const VaeConfig& config) {
   append_tensor(L.tensors, offset, "posterior.lin.weight", {outputs, static_cast<std::size_t>(L.posterior.hidden)});
   append_tensor(L.tensors, offset, "posterior.lin.bias", {outputs});
   L.parameters = offset;
+  L.whole = L.decoder;
+  L.whole.tensors = L.tensors;
+  L.whole.parameters = L.parameters;
   return L;
 }
 

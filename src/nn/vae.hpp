@@ -45,6 +45,9 @@ struct VaeLayout {
   HeadShape posterior;    // linear [2 latent, directions * encoder_hidden]: mu | logvar
   std::vector<TensorInfo> tensors;  // the decoder's, then "encoder.fwd.*", "encoder.bwd.*", "posterior.lin.*"
   std::size_t parameters = 0;
+  // The decoder's shape holding every tensor of the VAE: what run folders
+  // store and load (the decoder's tensors first, so its offsets hold).
+  ModelLayout whole;
   std::size_t encoder_offset(int direction) const;
   std::size_t posterior_offset() const;
 };

@@ -65,7 +65,7 @@ json run_config(const Corpus& corpus, const Corpus& recorded, const Normalizatio
           {"skeleton", skeleton},
           {"normalization", {{"mean", normalization.mean}, {"std", normalization.std}}},
           {"stiff_joints", stiff_joint_names(recorded)},
-          {"kind", config.partner ? "partner" : "solo"},
+          {"kind", config.vocabulary ? "vocabulary" : config.partner ? "partner" : "solo"},
           {"train", to_json(config)}};
 }
 

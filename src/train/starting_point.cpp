@@ -27,6 +27,10 @@ bool solo_to_partner(const nn::ModelConfig& ours, const json& theirs) {
 std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config,
                                       const Normalization& normalization) {
   std::vector<float> params;
+  if (config.init.empty() && config.vocabulary) {  // the encoder and posterior at their own widths' scale
+    nn::init_vae_parameters(nn::make_vae_layout(model::vae_config(config.model, *config.vocabulary)), config.seed, params);
+    return params;
+  }
   if (config.init.empty()) {
     nn::init_parameters(layout, config.seed, params);
     return params;

@@ -11,8 +11,9 @@ StepResult training_step(StepState& s, const OptimizerConfig& optimizer, const S
   std::fill(s.grads.begin(), s.grads.end(), 0.f);
   reducer.begin(s.grads.data());
   StepResult r;
-  r.loss = nn::model_loss<float>(s.layout, s.params.data(), in.batch, in.seq, in.windows, s.ws, s.grads.data(),
-                                 in.carried, in.read, in.dropout, ready);
+  r.loss = in.objective ? (*in.objective)(s.params.data(), s.grads.data())
+                        : nn::model_loss<float>(s.layout, s.params.data(), in.batch, in.seq, in.windows, s.ws,
+                                                s.grads.data(), in.carried, in.read, in.dropout, ready);
   if (comm.size() > 1) {  // wait for the gradient sums; the rank's loss, weighted by its share, into the batch's
     const auto w0 = std::chrono::steady_clock::now();
     reducer.finish();

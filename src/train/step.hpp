@@ -31,6 +31,9 @@ struct StepInput {
   nn::RecurrentState<float>* carried = nullptr;     // truncated BPTT: from and into the lanes' state
   const float* read = nullptr;   // what the network reads, when not `batch` (auto-conditioning, denoising)
   const nn::LayerDropout<float>* dropout = nullptr;
+  // Another loss than chor-rnn's over the same windows (a vocabulary's VAE,
+  // vocabulary_objective.hpp): the loss from (params, grads += its gradient).
+  const std::function<double(const float*, float*)>* objective = nullptr;
 };
 
 struct StepResult {

@@ -29,12 +29,34 @@ void TrainConfig::validate() const {
   need(dropout >= 0 && dropout < 1, "--dropout", "must be a probability at least 0 and below 1");
   need(dropout == 0 || model.layers > 1, "--dropout", "acts between LSTM layers: needs --layers 2 or more");
   augment.validate();
+  if (vocabulary) validate_vocabulary();
   if (!partner) return;
   need(partner->leader == 0 || partner->leader == 1, "--leader", "must be a or b (the couple's first or second dancer)");
   need(!partner->velocity_from_leader || root_relative(coords), "--follower-velocity",
        "leader needs --coords root-relative or grounded (the root's slot holds its velocity)");
   need(!partner->root_from_leader || root_relative(coords), "--follower-root",
        "leader needs --coords root-relative or grounded (the root's slot holds its floor offset from the leader)");
+}
+
+// What a vocabulary's VAE trains with and without (each refusal names the flag).
+void TrainConfig::validate_vocabulary() const {
+  auto need = [](bool ok, const char* field, const std::string& what) {
+    if (!ok) throw ParameterError(fmt::format("{}: {}", field, what));
+  };
+  const model::VocabularyShape& v = *vocabulary;
+  nn::make_vae_layout(model::vae_config(model, v));  // the VAE's own checks
+  need(!partner, "--vocabulary", "a vocabulary is of one dancer: not with --partner");
+  need(model.head == nn::HeadKind::Mdn, "--vocabulary", "its decoder is an MDN: not with --loss mse");
+  need(seq % v.phrase_frames == 0, "--seq",
+       fmt::format("{} frames is not a whole number of {}-frame phrases", seq, v.phrase_frames));
+  need(!tbptt, "--tbptt", "does not combine with --vocabulary (each window's phrases are encoded whole)");
+  need(auto_condition == 0, "--auto-condition", "does not combine with --vocabulary");
+  need(input_noise == 0, "--input-noise", "does not combine with --vocabulary");
+  need(dropout == 0, "--dropout", "does not combine with --vocabulary");
+  need(init.empty(), "--init", "does not combine with --vocabulary (its weights start fresh)");
+  need(v.beta >= 0 && v.beta <= 100, "--beta", "must be between 0 and 100");
+  need(v.free_bits >= 0 && v.free_bits <= 100, "--free-bits", "must be between 0 and 100 nats");
+  need(v.kl_anneal_steps >= 0, "--kl-anneal", "must be 0 or more steps");
 }
 
 // Every setting but the augmentation's.
@@ -58,6 +80,7 @@ json to_json(const TrainConfig& c) {
   if (c.augment.any()) out["augment"] = augment_to_json(c.augment);
   // Only a partner run says so, likewise.
   if (c.partner) out["partner"] = model::to_json(*c.partner);
+  if (c.vocabulary) out["vocabulary"] = model::to_json(*c.vocabulary);
   return out;
 }
 
@@ -89,6 +112,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   c.coords = model::coordinates_from_json(j, file);
   if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
   c.partner = model::partner_roles_from_json(j, file);
+  c.vocabulary = model::vocabulary_from_json(j, file);
   return c;
 }
 

@@ -64,7 +64,14 @@ struct TrainConfig {
   // follower's floor position and velocity come from; a follower placed from
   // or moving with its leader needs root-relative frames). None: a solo model.
   std::optional<model::PartnerRoles> partner;
+  // A movement vocabulary (issue 32, train/vocabulary_objective.hpp): a
+  // recurrent VAE whose decoder is `model` reading each phrase's latent code;
+  // windows of seq frames hold seq / phrase_frames phrases. None: chor-rnn.
+  std::optional<model::VocabularyShape> vocabulary;
   void validate() const;
+
+ private:
+  void validate_vocabulary() const;
 };
 
 nlohmann::json to_json(const TrainConfig& config);

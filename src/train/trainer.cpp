@@ -18,6 +18,7 @@
 #include "train/run_folder.hpp"
 #include "train/starting_point.hpp"
 #include "train/training_input.hpp"
+#include "train/vocabulary_objective.hpp"
 #include "train/windows.hpp"
 
 namespace chor::train {
@@ -88,6 +89,9 @@ json log_line(const StepReport& r, int dims, double lr, int ranks) {
     line["val_nll_per_dim"] = *r.val_nll / dims;
   }
   if (r.val_mse) line["val_mse"] = *r.val_mse;
+  if (r.kl) line["kl"] = *r.kl;
+  if (r.beta) line["beta"] = *r.beta;
+  if (r.val_kl) line["val_kl"] = *r.val_kl;
   if (ranks > 1) {
     line["ranks"] = ranks;
     line["exchange_wait_s"] = r.exchange_wait_s;
@@ -133,6 +137,7 @@ struct TrainingLoop {
   const Shard shard;
   WindowSampler& sampler;
   const WindowSet& val_set;
+  VocabularyObjective* vocabulary;  // a vocabulary's VAE; null: chor-rnn's loss
   std::vector<float> params;
   OptimizerState opt;
   RunState state;
@@ -148,8 +153,8 @@ struct TrainingLoop {
   std::ofstream log;
 
   TrainingLoop(Collective& comm, const TrainConfig& config, const fs::path& run, const nn::ModelLayout& layout,
-               WindowSampler& sampler, const WindowSet& val_set, StartingPoint start, bool resume,
-               std::size_t bucket_bytes);
+               WindowSampler& sampler, const WindowSet& val_set, VocabularyObjective* vocabulary, StartingPoint start,
+               bool resume, std::size_t bucket_bytes);
   TrainingLoop(const TrainingLoop&) = delete;
   TrainingLoop& operator=(const TrainingLoop&) = delete;
 
@@ -162,11 +167,13 @@ struct TrainingLoop {
   StepReport train_step(long step, std::chrono::steady_clock::time_point t0);
   void validate(long step, StepReport& r);
   void checkpoint(long step);
+  RunMetrics finish_vocabulary(RunMetrics metrics, const Sequences& train_seqs);
+  void write_final(const nlohmann::json& metrics);
 };
 
 TrainingLoop::TrainingLoop(Collective& comm, const TrainConfig& config, const fs::path& run,
                            const nn::ModelLayout& layout, WindowSampler& sampler, const WindowSet& val_set,
-                           StartingPoint start, bool resume, std::size_t bucket_bytes)
+                           VocabularyObjective* vocabulary, StartingPoint start, bool resume, std::size_t bucket_bytes)
     : comm(comm),
       lead(comm.rank() == 0),
       config(config),
@@ -175,6 +182,7 @@ TrainingLoop::TrainingLoop(Collective& comm, const TrainConfig& config, const fs
       shard(shard_of(config.batch, comm.rank(), comm.size())),
       sampler(sampler),
       val_set(val_set),
+      vocabulary(vocabulary),
       params(std::move(start.params)),
       opt(std::move(start.opt)),
       state(std::move(start.state)),
@@ -216,8 +224,13 @@ StepReport TrainingLoop::train_step(long step, std::chrono::steady_clock::time_p
   const float* read = network_input(layout, params, batch, config, step, shard, ws, conditioned, noisy);
   draw_dropout_masks(config, step, shard, dropout);
   StepState now{layout, params, grads, opt, ws};
+  nn::VaeLoss vae;
+  const std::function<double(const float*, float*)> objective = [&](const float* p, float* g) {
+    vae = vocabulary->loss(p, batch.data(), shard, step, g);
+    return vae.loss;
+  };
   const StepInput in{batch.data(), config.seq, shard.count, static_cast<double>(shard.count) / config.batch,
-                     config.tbptt ? &carried : nullptr, read, &dropout};
+                     config.tbptt ? &carried : nullptr, read, &dropout, vocabulary ? &objective : nullptr};
   auto stop_on_nan = [&](const StepResult& s) {
     if (std::isfinite(s.loss) && std::isfinite(s.grad_norm)) return;
     // Every rank has the same sums, so every rank stops here: rank 0 says why.
@@ -237,17 +250,27 @@ StepReport TrainingLoop::train_step(long step, std::chrono::steady_clock::time_p
   r.frames_per_s = config.batch * config.seq / std::chrono::duration<double>(s1 - s0).count();
   r.elapsed_s = std::chrono::duration<double>(s1 - t0).count();
   r.exchange_wait_s = done.exchange_s;
+  if (vocabulary) r.kl = vae.kl, r.beta = vocabulary->beta_at(step);
   return r;
 }
 
 // The held-out windows' NLL and MSE into `r`; a new best is saved.
 void TrainingLoop::validate(long step, StepReport& r) {
-  const ValidationMetrics vm = metrics_on(layout, params, val_set, shard.count, false, comm);
-  // The MDN is judged by its NLL, the regression baseline by its MSE.
-  const double val = layout.head.kind == nn::HeadKind::Mdn ? vm.nll : vm.mse;
-  if (vm.windows > 0) r.val_mse = vm.mse;
+  ValidationMetrics vm;
+  double val = NAN;
+  if (vocabulary) {  // judged by its bound, NLL + KL / P, with each phrase's posterior mean
+    const VocabularyMetrics m = vocabulary->metrics(params, val_set, shard.count, false, comm);
+    vm.nll = m.nll;
+    val = m.bound(vocabulary->layout().config.phrase);
+    if (m.windows > 0) r.val_kl = m.kl;
+  } else {
+    vm = metrics_on(layout, params, val_set, shard.count, false, comm);
+    // The MDN is judged by its NLL, the regression baseline by its MSE.
+    val = layout.head.kind == nn::HeadKind::Mdn ? vm.nll : vm.mse;
+    if (vm.windows > 0) r.val_mse = vm.mse;
+  }
   if (std::isfinite(val)) {
-    if (layout.head.kind == nn::HeadKind::Mdn) r.val_nll = val;
+    if (layout.head.kind == nn::HeadKind::Mdn) r.val_nll = vocabulary ? vm.nll : val;
     if (val < state.best_val) {
       state.best_val = val;
       state.best_step = step;
@@ -276,17 +299,39 @@ void TrainingLoop::checkpoint(long step) {
 RunMetrics TrainingLoop::finish(const Sequences& train_seqs) {
   RunMetrics metrics = baselines_on(train_seqs, val_set);
   metrics.step = state.step;
+  if (vocabulary) return finish_vocabulary(metrics, train_seqs);
   metrics.model = metrics_on(layout, params, val_set, shard.count, false, comm);
   // As many training windows: the train/validation gap.
   metrics.model_on_training =
       metrics_on(layout, params, window_set(train_seqs, config.seq, config.val_windows), shard.count, false, comm);
+  write_final(to_json(metrics));
+  return metrics;
+}
+
+// A vocabulary's final figures: its held-out NLL with each phrase's own code, a shuffled one and zero, KL and
+// the active units, and the same NLL and KL on as many training windows, in metrics.json's "vocabulary".
+RunMetrics TrainingLoop::finish_vocabulary(RunMetrics metrics, const Sequences& train_seqs) {
+  const VocabularyMetrics held_out = vocabulary->metrics(params, val_set, shard.count, true, comm);
+  const VocabularyMetrics training = vocabulary->metrics(
+      params, window_set(train_seqs, config.seq, config.val_windows), shard.count, false, comm);
+  metrics.model.nll = held_out.nll;
+  metrics.model.windows = held_out.windows;
+  metrics.model_on_training.nll = training.nll;
+  metrics.model_on_training.windows = training.windows;
+  json out = to_json(metrics);
+  out["vocabulary"] = to_json(held_out);
+  out["vocabulary"]["training"] = {{"nll", training.nll}, {"kl_per_phrase", training.kl}};
+  write_final(out);
+  return metrics;
+}
+
+void TrainingLoop::write_final(const json& metrics) {
   on_every_rank(comm, [&] {
     if (!lead) return;
     // Without held-out windows, the last weights are the best we know.
     if (!fs::exists(run / "checkpoints" / "best")) save_best(run, layout, params, state.step, state.best_val);
-    write_file_atomic(run / "metrics.json", to_json(metrics).dump(1) + "\n");
+    write_file_atomic(run / "metrics.json", metrics.dump(1) + "\n");
   });
-  return metrics;
 }
 
 }  // namespace
@@ -299,7 +344,9 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   ModelFrames frames = run_frames(imported, corpus_path, config);
   init_normalization(comm, config, run, resume, frames.normalization);
   check_config(config, frames, comm.size());
-  const nn::ModelLayout layout = nn::make_layout(config.model);
+  std::optional<VocabularyObjective> vocabulary;
+  if (config.vocabulary) vocabulary.emplace(config);
+  const nn::ModelLayout layout = vocabulary ? vocabulary->layout().whole : nn::make_layout(config.model);
   const Sequences train_seqs = training_sequences(frames, corpus_path);
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);
   const WindowSet val_set = validation_set(frames, config.seq, config.val_windows);
@@ -313,7 +360,8 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
     }
     return run_config(imported, recorded, frames.normalization, corpus_path, config);
   });
-  TrainingLoop loop(comm, config, run, layout, sampler, val_set, std::move(start), resume, parallel.bucket_bytes);
+  TrainingLoop loop(comm, config, run, layout, sampler, val_set, vocabulary ? &*vocabulary : nullptr, std::move(start),
+                    resume, parallel.bucket_bytes);
   loop.run_steps(report);
   return loop.finish(train_seqs);
 }

@@ -30,6 +30,8 @@ struct StepReport {
   double elapsed_s = 0;
   std::optional<double> val_nll;  // when validated at this step (MDN)
   std::optional<double> val_mse;  // when validated at this step
+  // A vocabulary (issue 32): the step's KL per phrase and its weight; the held-out KL when validated.
+  std::optional<double> kl, beta, val_kl;
   bool best = false;
   double exchange_wait_s = 0;  // data-parallel: waiting for the gradient sums after the backward pass
 };

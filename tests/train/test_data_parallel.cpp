@@ -277,6 +277,23 @@ TEST(DataParallel, TwoRanksWithHalfTheBatchEachTrainTheSameWeightsAsOneProcess) 
   EXPECT_NEAR(m2["model"]["val_nll"].get<double>(), m1["model"]["val_nll"].get<double>(), 1e-3);
 }
 
+// A vocabulary's VAE (issue 32) shards as chor-rnn does: each window's sampling
+// noise is drawn from its index in the batch, whichever rank holds it. (Free
+// bits are over each rank's share, so this job trains without them.)
+TEST(DataParallel, AVocabularyShardsToo) {
+  CorpusFolder corpus;
+  const fs::path one = corpus.tmp.path / "one", two = corpus.tmp.path / "two";
+  const std::string vocabulary = "--batch 6 --steps 6 --vocabulary --phrase-seconds 0.25 --latent 3 --encoder-hidden 8 "
+                                 "--free-bits 0 --kl-anneal 3";
+  ASSERT_EQ(test::run_chor(train_args(corpus.path, one, vocabulary)).exit_code, 0);
+  const auto r = test::run_shell(mpirun(2) + CHOR_BINARY + " " + train_args(corpus.path, two, vocabulary));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  expect_same_training(one, two);
+  const auto m1 = read_json_file(one / "metrics.json"), m2 = read_json_file(two / "metrics.json");
+  EXPECT_EQ(m2["vocabulary"]["phrases"], m1["vocabulary"]["phrases"]);
+  EXPECT_NEAR(m2["vocabulary"]["val_nll_zero_z"].get<double>(), m1["vocabulary"]["val_nll_zero_z"].get<double>(), 1e-3);
+}
+
 TEST(DataParallel, TruncatedBpttNoiseAndDropoutShardToo_AndAResumeMayChangeTheRanks) {
   CorpusFolder corpus;
   const fs::path one = corpus.tmp.path / "one", three = corpus.tmp.path / "three";
