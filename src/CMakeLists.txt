@@ -42,6 +42,7 @@ add_library(chor_lib
   nn/model.cpp
   nn/vae.cpp
   model/run_config.cpp
+  model/vocabulary_file.cpp
   model/run_folder.cpp
   model/partner_encoding.cpp
   model/model.cpp
@@ -56,11 +57,13 @@ add_library(chor_lib
   train/step.cpp
   train/trainer.cpp
   train/vocabulary_objective.cpp
+  train/symbols.cpp
   train/dropout.cpp
   train/job.cpp
   train/collective.cpp
   train/gradient_reducer.cpp
   generate/generate.cpp
+  generate/notation.cpp
   generate/coupling.cpp
   generate/partner_contact.cpp
   generate/osc_receiver.cpp
@@ -129,6 +132,7 @@ add_executable(chor
   cli/cmd_render.cpp
   cli/cmd_replay.cpp
   cli/cmd_live.cpp
+  cli/cmd_vocab.cpp
   cli/summary.cpp
   cli/cmd_plot.cpp
 )

@@ -357,6 +357,9 @@ void add_vocabulary_options(CLI::App* cmd, TrainArgs& a) {
       ->capture_default_str();
   cmd->add_option("--kl-anneal", v.kl_anneal_steps, "With --vocabulary: steps over which the KL weight rises to --beta")
       ->capture_default_str();
+  cmd->add_option("--symbols", v.symbols,
+                  "With --vocabulary: symbols learned from the training phrases' codes at the end (k-means)")
+      ->capture_default_str();
 }
 
 // How often to validate, checkpoint and log; the seed; the data-parallel buckets.

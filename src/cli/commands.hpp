@@ -29,5 +29,7 @@ void add_studio_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_replay_command(CLI::App& app);
 void add_live_command(CLI::App& app);
+void add_vocab_command(CLI::App& app);
+void add_notate_command(CLI::App& app);
 
 }  // namespace chor::cli

@@ -91,6 +91,8 @@ std::optional<VocabularyShape> vocabulary_from_json(const json& train, const std
   s.beta = json_field<double>(v, "beta", file);
   s.free_bits = json_field<double>(v, "free_bits", file);
   s.kl_anneal_steps = json_field<long>(v, "kl_anneal_steps", file);
+  s.symbols = json_field<int>(v, "symbols", file);
+  if (s.symbols < 1) throw InputError(file, 0, "train.vocabulary.symbols", "must be at least 1");
   if (s.latent <= 0) throw InputError(file, 0, "train.vocabulary.latent", "must be at least 1");
   if (s.phrase_frames < 2) throw InputError(file, 0, "train.vocabulary.phrase_frames", "must be at least 2");
   if (s.encoder_hidden <= 0) throw InputError(file, 0, "train.vocabulary.encoder_hidden", "must be at least 1");
@@ -100,7 +102,7 @@ std::optional<VocabularyShape> vocabulary_from_json(const json& train, const std
 json to_json(const VocabularyShape& s) {
   return {{"latent", s.latent},       {"encoder_hidden", s.encoder_hidden}, {"phrase_frames", s.phrase_frames},
           {"bidirectional", s.bidirectional}, {"beta", s.beta},           {"free_bits", s.free_bits},
-          {"kl_anneal_steps", s.kl_anneal_steps}};
+          {"kl_anneal_steps", s.kl_anneal_steps}, {"symbols", s.symbols}};
 }
 
 }  // namespace chor::model

@@ -36,6 +36,7 @@ struct VocabularyShape {
   double beta = 1;             // the KL term's weight, reached after kl_anneal_steps
   double free_bits = 0.25;     // nats per latent dimension, under which KL is not pushed down
   long kl_anneal_steps = 1000;  // beta rises linearly from 0 over these steps (0: at once)
+  int symbols = 48;            // K: symbols learned from the training phrases' codes (symbols.hpp)
 };
 
 // The VAE of a run whose frames the model `frame` reads (its condition 0): its decoder reads z beside them.

@@ -222,6 +222,24 @@ VaeLoss vae_loss(const VaeLayout& L, const T* params, const T* x, int phrases, i
   return out;
 }
 
+std::vector<float> vae_phrase_codes(const VaeLayout& L, const float* params, const std::vector<const float*>& phrases,
+                                    int batch) {
+  const std::size_t P = L.config.phrase, c = L.config.decoder.input, Z = L.config.latent();
+  std::vector<float> codes(phrases.size() * Z), x;
+  VaeWorkspace<float> ws;
+  for (std::size_t first = 0; first < phrases.size(); first += static_cast<std::size_t>(batch)) {
+    const std::size_t count = std::min(phrases.size() - first, static_cast<std::size_t>(batch));
+    x.assign((P + 1) * count * c, 0.f);  // frame 0, the decoder's context, is not encoded
+    for (std::size_t b = 0; b < count; ++b)
+      for (std::size_t p = 0; p < P; ++p)
+        std::copy_n(phrases[first + b] + p * c, c, x.data() + ((p + 1) * count + b) * c);
+    vae_encode(L, params, x.data(), 1, static_cast<int>(count), ws);
+    for (std::size_t b = 0; b < count; ++b)
+      std::copy_n(ws.stats.data() + b * 2 * Z, Z, codes.data() + (first + b) * Z);
+  }
+  return codes;
+}
+
 #define CHOR_INSTANTIATE_VAE(T)                                                                                      \
   template void init_vae_parameters<T>(const VaeLayout&, std::uint64_t, std::vector<T>&);                           \
   template void vae_encode<T>(const VaeLayout&, const T*, const T*, int, int, VaeWorkspace<T>&);                    \

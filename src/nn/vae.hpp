@@ -87,6 +87,11 @@ struct VaeTerms {
 template <typename T>
 void vae_encode(const VaeLayout& layout, const T* params, const T* x, int phrases, int batch, VaeWorkspace<T>& ws);
 
+// The posterior means [count, Z] of `count` phrases, each P contiguous frames
+// [P, c] starting at phrases[i], encoded `batch` at a time.
+std::vector<float> vae_phrase_codes(const VaeLayout& layout, const float* params, const std::vector<const float*>& phrases,
+                                    int batch);
+
 // The decoder's mean NLL per frame of phrases 1..K given z [K*B, Z] (row k*B + b).
 template <typename T>
 double vae_decode_nll(const VaeLayout& layout, const T* params, const T* x, int phrases, int batch, const T* z,

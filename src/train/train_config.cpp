@@ -57,6 +57,7 @@ void TrainConfig::validate_vocabulary() const {
   need(v.beta >= 0 && v.beta <= 100, "--beta", "must be between 0 and 100");
   need(v.free_bits >= 0 && v.free_bits <= 100, "--free-bits", "must be between 0 and 100 nats");
   need(v.kl_anneal_steps >= 0, "--kl-anneal", "must be 0 or more steps");
+  need(v.symbols >= 1 && v.symbols <= 100000, "--symbols", "must be between 1 and 100000");
 }
 
 // Every setting but the augmentation's.

@@ -14,6 +14,7 @@
 #include "train/dropout.hpp"
 #include "train/gradient_reducer.hpp"
 #include "train/step.hpp"
+#include "train/symbols.hpp"
 #include "train/partner_frames.hpp"
 #include "train/run_folder.hpp"
 #include "train/starting_point.hpp"
@@ -321,6 +322,14 @@ RunMetrics TrainingLoop::finish_vocabulary(RunMetrics metrics, const Sequences& 
   json out = to_json(metrics);
   out["vocabulary"] = to_json(held_out);
   out["vocabulary"]["training"] = {{"nll", training.nll}, {"kl_per_phrase", training.kl}};
+  on_every_rank(comm, [&] {  // the symbols, from the final weights
+    if (!lead) return;
+    const model::VocabularyShape& shape = *config.vocabulary;
+    const PhraseCodes codes = phrase_codes(vocabulary->layout(), params, train_seqs, config.batch);
+    const model::Vocabulary symbols = learn_symbols(codes, shape.symbols, config.seed, vocabulary->fps(), shape.phrase_frames);
+    write_file_atomic(run / "vocabulary.json", model::to_json(symbols).dump(1) + "\n");
+    out["vocabulary"]["symbols"] = symbols.symbols.size();
+  });
   write_final(out);
   return metrics;
 }
@@ -345,7 +354,7 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   init_normalization(comm, config, run, resume, frames.normalization);
   check_config(config, frames, comm.size());
   std::optional<VocabularyObjective> vocabulary;
-  if (config.vocabulary) vocabulary.emplace(config);
+  if (config.vocabulary) vocabulary.emplace(config, imported.fps);
   const nn::ModelLayout layout = vocabulary ? vocabulary->layout().whole : nn::make_layout(config.model);
   const Sequences train_seqs = training_sequences(frames, corpus_path);
   WindowSampler sampler(train_seqs, config.seq + 1, config.seed);

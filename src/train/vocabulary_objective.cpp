@@ -35,11 +35,12 @@ json to_json(const VocabularyMetrics& m) {
           {"active_units", m.active_units}};
 }
 
-VocabularyObjective::VocabularyObjective(const TrainConfig& config)
+VocabularyObjective::VocabularyObjective(const TrainConfig& config, double fps)
     : layout_(nn::make_vae_layout(model::vae_config(config.model, *config.vocabulary))),
       shape_(*config.vocabulary),
       seq_(config.seq),
-      seed_(config.seed) {}
+      seed_(config.seed),
+      fps_(fps) {}
 
 double VocabularyObjective::beta_at(long step) const {
   if (shape_.kl_anneal_steps <= 0) return shape_.beta;

@@ -36,8 +36,9 @@ nlohmann::json to_json(const VocabularyMetrics& m);
 class VocabularyObjective {
  public:
   // config.vocabulary must be set (config.validate() has checked it).
-  explicit VocabularyObjective(const TrainConfig& config);
+  VocabularyObjective(const TrainConfig& config, double fps);
   const nn::VaeLayout& layout() const { return layout_; }
+  double fps() const { return fps_; }  // the corpus's: the symbols' phrases are at it
   // The weight of KL at `step` (1-based).
   double beta_at(long step) const;
   // This rank's windows [seq + 1, shard.count, c] at `step`: the loss, its gradient into grads (+=).
@@ -54,6 +55,7 @@ class VocabularyObjective {
   model::VocabularyShape shape_;
   int seq_;
   std::uint64_t seed_;
+  double fps_;
   nn::VaeWorkspace<float> ws_;
   std::vector<float> eps_;
 };

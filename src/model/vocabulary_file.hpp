@@ -1,0 +1,47 @@
+// A vocabulary run's symbols (issue 32), run/vocabulary.json: the training
+// phrases' posterior means clustered into K symbols, each with a readable
+// name, its centroid code, how many training phrases it holds, their spread
+// about it and the phrase nearest it (its prototype). chor train writes it at
+// the end of a vocabulary run; chor vocab prints it, chor notate reads with it.
+//   {"format": "chor.vocabulary", "version": 1, "fps", "phrase_frames", "latent", "phrases",
+//    "symbols": [{"name": "M00", "centroid": [Z floats], "count", "frequency", "spread",
+//                 "prototype": {"clip", "start"}}, ...]}
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace chor::model {
+
+struct PhraseRef {
+  std::string clip;  // a training clip's name
+  long start = 0;    // its first frame, at the run's rate
+};
+
+struct Symbol {
+  std::string name;
+  std::vector<float> centroid;  // [latent]
+  long count = 0;               // training phrases nearest it
+  double spread = 0;            // their RMS distance to the centroid
+  PhraseRef prototype;          // the training phrase nearest the centroid
+};
+
+struct Vocabulary {
+  double fps = 0;
+  int phrase_frames = 0, latent = 0;
+  long phrases = 0;  // training phrases clustered
+  std::vector<Symbol> symbols;
+  // The symbol named `name`, or null.
+  const Symbol* find(const std::string& name) const;
+  // The nearest symbol to z [latent] and the two nearest distances (the second infinite with one symbol).
+  std::size_t nearest(const float* z, double& distance, double& second) const;
+};
+
+nlohmann::json to_json(const Vocabulary& v);
+Vocabulary vocabulary_file_from_json(const nlohmann::json& j, const std::string& file);
+// RUN/vocabulary.json; InputError naming it (missing: not a vocabulary run, or one trained before symbols).
+Vocabulary load_vocabulary(const std::filesystem::path& run);
+
+}  // namespace chor::model
