@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <optional>
 #include <cstdio>
 #include <numeric>
 #include <thread>
@@ -29,6 +31,7 @@
 #include "train/gradient_reducer.hpp"
 #include "train/optimizer.hpp"
 #include "train/step.hpp"
+#include "train/vocabulary_objective.hpp"
 #include "train/windows.hpp"
 
 namespace chor::cli {
@@ -51,6 +54,7 @@ struct BenchArgs {
   int repeats = 0;  // 0: by size
   std::vector<int> streams = {1, 16};  // generation
   bool bf16 = false;                    // generation in bfloat16 products
+  bool vocabulary = false;              // training: a vocabulary's VAE around the model (issue 32)
   bool json = false;
 };
 
@@ -89,14 +93,45 @@ nlohmann::json report(const BenchConfig& c, const char* mode, int batch, int seq
           {"batch", batch}, {"seq", seq}, {"frames_per_s", fps}, {"gflops", gflops}, {"peak_rss_mb", peak_rss_mb()}};
 }
 
+// What a timed training step moves: the model, or a vocabulary's VAE around it
+// (phrases of 32 frames, codes of 32, a 256-cell encoder each way), and the
+// multiply-adds x2 of its forward pass a frame.
+struct BenchNetwork {
+  nn::ModelLayout layout;
+  std::vector<float> params;
+  std::optional<train::VocabularyObjective> vocabulary;
+  double flops_per_row = 0;
+};
+
+void make_bench_network(const BenchConfig& c, bool vocabulary, BenchNetwork& n) {
+  train::TrainConfig config;
+  config.model = {.input = 75, .hidden = c.hidden, .layers = c.layers, .mixtures = c.mixtures};
+  config.seq = c.seq;
+  if (!vocabulary) {
+    n.layout = nn::make_layout(config.model);
+    nn::init_parameters(n.layout, 1, n.params);
+    n.flops_per_row = forward_flops(n.layout, 1);
+    return;
+  }
+  config.vocabulary = model::VocabularyShape{.phrase_frames = 32};
+  const train::VocabularyObjective& v = n.vocabulary.emplace(config, 30.0);
+  n.layout = v.layout().whole;
+  nn::init_vae_parameters(v.layout(), 1, n.params);
+  const nn::LstmShape& e = v.layout().encoder;
+  n.flops_per_row = forward_flops(v.layout().decoder, 1) +
+                    v.layout().config.directions() * 2.0 * (e.input + e.hidden) * 4.0 * e.hidden;
+}
+
 // Complete training steps: forward, backward, clipping and the RMSProp update.
 // In a job of several ranks (mpirun) each rank takes its shard of the batch
 // and the gradients are summed over the ranks as in chor train: in buckets
 // during the backward pass, or with `overlap` off all after it.
 nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective& job, const BenchArgs& a) {
-  const nn::ModelLayout L = nn::make_layout({.input = 75, .hidden = c.hidden, .layers = c.layers, .mixtures = c.mixtures});
-  std::vector<float> params, grads(L.parameters);
-  nn::init_parameters(L, 1, params);
+  BenchNetwork n;
+  make_bench_network(c, a.vocabulary, n);
+  const nn::ModelLayout& L = n.layout;
+  std::vector<float>& params = n.params;
+  std::vector<float> grads(L.parameters);
   const int batch = a.batch > 0 ? a.batch : c.batch;
   const train::Shard shard = train::shard_of(batch, job.rank(), job.size());
   std::mt19937_64 rng(2 + static_cast<std::uint64_t>(job.rank()));
@@ -111,7 +146,12 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
   train::OptimizerState os;
   std::vector<double> times, waits;
   train::StepState state{L, params, grads, os, ws};
-  const train::StepInput in{x.data(), c.seq, shard.count, static_cast<double>(shard.count) / batch};
+  long step_number = 0;
+  const std::function<double(const float*, float*)> objective = [&](const float* p, float* g) {
+    return n.vocabulary->loss(p, x.data(), shard, ++step_number, g).loss;
+  };
+  const train::StepInput in{x.data(), c.seq, shard.count, static_cast<double>(shard.count) / batch, nullptr, nullptr,
+                            nullptr, n.vocabulary ? &objective : nullptr};
   for (int i = 0; i < repeats + 2; ++i) {  // two warm-up steps size every buffer
     job.barrier();
     const auto t0 = Clock::now();
@@ -122,7 +162,8 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
     }
   }
   const double t = median(times), rows = static_cast<double>(batch) * c.seq;
-  nlohmann::json r = report(c, "train", batch, c.seq, rows / t, 3 * forward_flops(L, rows) / t / 1e9);
+  nlohmann::json r = report(c, a.vocabulary ? "train-vocab" : "train", batch, c.seq, rows / t,
+                            3 * n.flops_per_row * rows / t / 1e9);
   if (!parallel) return r;
   // The exchange alone: one blocking sum of the whole gradient.
   std::vector<double> sums;
@@ -286,6 +327,8 @@ void print_row(const nlohmann::json& r, bool json) {
 }
 
 void run_bench(const BenchArgs& a, train::Collective& job) {
+  if (a.vocabulary && a.mode != "train")
+    throw ParameterError("--vocabulary: measures a vocabulary's training steps: give --mode train");
   if (job.size() > 1) {
     // Under mpirun: data-parallel training steps only; rank 0 reports.
     if (a.mode != "train") throw ParameterError("--mode: under mpirun only train is measured (data-parallel steps)");
@@ -336,6 +379,9 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--repeats", a->repeats, "Timed steps (0: by model size)");
   cmd->add_option("--streams", a->streams, "Generation streams to measure")->capture_default_str()->check(CLI::Range(1, 4096));
   cmd->add_flag("--json", a->json, "One JSON object per line");
+  cmd->add_flag("--vocabulary", a->vocabulary,
+                "Training: a movement vocabulary's steps (chor train --vocabulary: the VAE around the model, phrases of "
+                "32 frames, codes of 32)");
   cmd->add_flag("--bf16", a->bf16, "Generate with bfloat16 products (float32 sums), where the CPU has AVX512_BF16");
   cmd->add_option("--batch", a->batch, "Training: windows per step (0: the config's; under mpirun, over all ranks)")
       ->check(CLI::Range(0, 100000));

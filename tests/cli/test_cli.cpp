@@ -176,6 +176,19 @@ TEST(Cli, BenchPrintsOneJsonObjectPerMeasurement) {
   EXPECT_NE(test::run_chor("bench --config Q").exit_code, 0);
 }
 
+// A vocabulary's training steps (issue 32) are measured as chor train takes them: the VAE's.
+TEST(Cli, BenchMeasuresAVocabularysTrainingSteps) {
+  const auto r = test::run_chor("bench --config S --mode train --vocabulary --repeats 1 --batch 4 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["mode"], "train-vocab");
+  EXPECT_GT(j["frames_per_s"].get<double>(), 0);
+  EXPECT_GT(j["gflops"].get<double>(), 0);
+  const auto refused = test::run_chor("bench --mode generate --vocabulary");
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("--vocabulary"), std::string::npos) << refused.output;
+}
+
 }  // namespace
 }  // namespace chor
 
