@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <type_traits>
 
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
 #include "nn/blas.hpp"
+#include "nn/lstm_kernels.hpp"
 
 namespace chor::nn {
 
@@ -63,6 +65,19 @@ void init_vae_parameters(const VaeLayout& L, std::uint64_t seed, std::vector<T>&
 }
 
 namespace {
+
+// Direction d's W_hh packed for the AVX-512 time loops of this pass, or null where they do not apply.
+template <typename T>
+const T* encoder_panel(const VaeLayout& L, const T* params, int d, VaeWorkspace<T>& ws) {
+  if constexpr (std::is_same_v<T, float>) {
+    const int H = L.config.encoder_hidden;
+    if (!kernels::applies(H)) return nullptr;
+    ws.panels[d].resize(kernels::packed_size(H));
+    kernels::pack_recurrent(L.encoder.weights(params + L.encoder_offset(d)).w_hh, H, ws.panels[d].data());
+    return ws.panels[d].data();
+  }
+  return nullptr;
+}
 
 // Each phrase's frames as the encoder reads them, [P, K*B, c]: in time order
 // and reversed (row k*B + b: phrase k of window b).
@@ -168,7 +183,8 @@ void encoder_backward(const VaeLayout& L, const T* params, int rows, VaeWorkspac
     LstmWeights<T> g = L.encoder.weights(grads + L.encoder_offset(d));
     lstm_backward<T>(L.encoder, L.encoder.weights(params + L.encoder_offset(d)),
                      d == 0 ? ws.phrases.data() : ws.reversed.data(), d == 0 ? ws.forwards : ws.backwards,
-                     ws.zeros.data(), ws.dlast.data(), nullptr, g, nullptr, nullptr, nullptr, ws.scratch);
+                     ws.zeros.data(), ws.dlast.data(), nullptr, g, nullptr, nullptr, nullptr, ws.scratch,
+                     ws.panels[d].empty() ? nullptr : ws.panels[d].data());
   }
 }
 
@@ -182,7 +198,8 @@ void vae_encode(const VaeLayout& L, const T* params, const T* x, int phrases, in
   for (int d = 0; d < D; ++d) {
     LstmActivations<T>& acts = d == 0 ? ws.forwards : ws.backwards;
     lstm_forward<T>(L.encoder, L.encoder.weights(params + L.encoder_offset(d)),
-                    d == 0 ? ws.phrases.data() : ws.reversed.data(), L.config.phrase, rows, nullptr, nullptr, acts);
+                    d == 0 ? ws.phrases.data() : ws.reversed.data(), L.config.phrase, rows, nullptr, nullptr, acts,
+                    encoder_panel(L, params, d, ws));
     for (int r = 0; r < rows; ++r)
       std::copy_n(acts.last_hidden() + static_cast<std::size_t>(r) * He, He,
                   ws.summary.data() + (static_cast<std::size_t>(r) * D + d) * He);

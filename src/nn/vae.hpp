@@ -70,6 +70,7 @@ struct VaeWorkspace {
   std::vector<T> z;                  // [K*B, Z]: what the decoder read
   std::vector<T> read, dread;        // the decoder's window [K*P + 1, B, c + Z] and its gradient [K*P, B, c + Z]
   std::vector<T> dstats, dsummary, dlast, zeros;
+  std::vector<T> panels[2];  // each direction's W_hh for the AVX-512 time loops (float only), packed each encode
 };
 
 struct VaeLoss {

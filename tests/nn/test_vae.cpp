@@ -160,6 +160,38 @@ TEST(Vae, EachPhrasesCodeIsReadByItsOwnRows) {
   EXPECT_GT(moved, 1e-6);
 }
 
+// In float, the encoder's time loops run on the AVX-512 kernels (where the CPU has them and
+// 32 cells a direction fit their blocks): the loss and every gradient agree with double's.
+TEST(Vae, FloatOnTheKernelsAgreesWithDouble) {
+  VaeConfig c = small_vae();
+  c.encoder_hidden = 32;
+  c.decoder.hidden = 32;
+  const VaeLayout L = make_vae_layout(c);
+  std::vector<double> pd;
+  init_vae_parameters(L, 5, pd);
+  const std::vector<double> xd = window(), ed = normal(static_cast<std::size_t>(kPhrases) * kBatch * kLatent, 6);
+  const std::vector<float> pf(pd.begin(), pd.end()), xf(xd.begin(), xd.end()), ef(ed.begin(), ed.end());
+  VaeWorkspace<double> wd;
+  VaeWorkspace<float> wf;
+  std::vector<double> gd(L.parameters, 0.0);
+  std::vector<float> gf(L.parameters, 0.f);
+  const VaeTerms terms{.beta = 0.5, .free_bits = 0};
+  const VaeLoss ld = vae_loss(L, pd.data(), xd.data(), kPhrases, kBatch, ed.data(), terms, wd, gd.data());
+  const VaeLoss lf = vae_loss(L, pf.data(), xf.data(), kPhrases, kBatch, ef.data(), terms, wf, gf.data());
+  EXPECT_NEAR(lf.loss, ld.loss, 1e-4 * std::max(1.0, std::abs(ld.loss)));
+  EXPECT_NEAR(lf.kl, ld.kl, 1e-4);
+  double worst = 0, largest = 0;
+  for (std::size_t i = 0; i < gd.size(); ++i) {
+    worst = std::max(worst, std::abs(gf[i] - gd[i]));
+    largest = std::max(largest, std::abs(gd[i]));
+  }
+  EXPECT_LT(worst, 1e-4 * std::max(1.0, largest)) << "largest gradient " << largest;
+  // The encoder's part moved: a gradient there that is all zero would pass the rest.
+  double encoder = 0;
+  for (std::size_t i = L.encoder_offset(0); i < L.parameters; ++i) encoder = std::max(encoder, std::abs(gd[i]));
+  EXPECT_GT(encoder, 1e-6);
+}
+
 TEST(Vae, BadShapesAreRefusedNamingTheFlag) {
   VaeConfig c = small_vae();
   c.decoder.condition = 0;
