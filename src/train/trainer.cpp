@@ -322,15 +322,15 @@ RunMetrics TrainingLoop::finish_vocabulary(RunMetrics metrics, const Sequences& 
   json out = to_json(metrics);
   out["vocabulary"] = to_json(held_out);
   out["vocabulary"]["training"] = {{"nll", training.nll}, {"kl_per_phrase", training.kl}};
-  on_every_rank(comm, [&] {  // the symbols, from the final weights
+  write_final(out);
+  on_every_rank(comm, [&] {  // the symbols, from the weights the verbs read: the best
     if (!lead) return;
     const model::VocabularyShape& shape = *config.vocabulary;
-    const PhraseCodes codes = phrase_codes(vocabulary->layout(), params, train_seqs, config.batch);
+    const std::vector<float> best = model::load_model(run, "best").params;
+    const PhraseCodes codes = phrase_codes(vocabulary->layout(), best, train_seqs, config.batch);
     const model::Vocabulary symbols = learn_symbols(codes, shape.symbols, config.seed, vocabulary->fps(), shape.phrase_frames);
     write_file_atomic(run / "vocabulary.json", model::to_json(symbols).dump(1) + "\n");
-    out["vocabulary"]["symbols"] = symbols.symbols.size();
   });
-  write_final(out);
   return metrics;
 }
 

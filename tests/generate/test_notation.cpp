@@ -65,6 +65,24 @@ TEST(Notation, EachWholePhraseGetsItsCodeAndNearestSymbol) {
   EXPECT_EQ(j.at("phrases").at(3).at("z").size(), 4u);
 }
 
+// The symbols were learned with the weights notate reads (the best): each symbol's prototype,
+// a training phrase, notated, is that symbol.
+TEST(Notation, EachPrototypeIsNotatedAsItsOwnSymbol) {
+  const model::Model m = model::load_run(vocabulary_run());
+  const model::Vocabulary v = model::load_vocabulary(vocabulary_run());
+  const CorpusClip& training = test::short_salsa_corpus().clips[0];
+  ASSERT_EQ(training.split, Split::Train);
+  const Score score = notate(m, v, training.clip);
+  int checked = 0;
+  for (const model::Symbol& s : v.symbols) {
+    ASSERT_EQ(s.prototype.clip, training.clip.name);
+    ASSERT_EQ(s.prototype.start % 10, 0);
+    EXPECT_EQ(score.phrases.at(static_cast<std::size_t>(s.prototype.start / 10)).symbol, s.name) << s.prototype.start;
+    ++checked;
+  }
+  EXPECT_GE(checked, 2);
+}
+
 TEST(Notation, ARecordingShorterThanAPhraseAndAModelOfAnotherKindAreRefused) {
   const model::Model m = model::load_run(vocabulary_run());
   const model::Vocabulary v = model::load_vocabulary(vocabulary_run());
