@@ -1,13 +1,13 @@
 #include "model/vocabulary_file.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <limits>
 
 #include <fmt/format.h>
 
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
+#include "motion/clip_store.hpp"
 
 namespace chor::model {
 
@@ -81,15 +81,9 @@ Vocabulary vocabulary_file_from_json(const json& j, const std::string& file) {
 
 Vocabulary load_vocabulary(const std::filesystem::path& run) {
   const std::filesystem::path file = run / "vocabulary.json";
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string(), 0, "", "missing: not a vocabulary run (chor train --vocabulary)");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(file.string(), 0, "", fmt::format("not JSON: {}", e.what()));
-  }
-  return vocabulary_file_from_json(j, file.string());
+  if (!std::filesystem::exists(file))
+    throw InputError(file.string(), 0, "", "missing: not a vocabulary run (chor train --vocabulary)");
+  return vocabulary_file_from_json(read_json_file(file), file.string());
 }
 
 }  // namespace chor::model

@@ -174,7 +174,9 @@ void encoder_backward(const VaeLayout& L, const T* params, int rows, VaeWorkspac
   ws.dsummary.resize(static_cast<std::size_t>(rows) * D * He);
   head_project_backward(L.posterior, head_weights(L.posterior, params + L.posterior_offset()), ws.summary.data(),
                         ws.dstats.data(), rows, pg, ws.dsummary.data());
-  ws.zeros.assign(static_cast<std::size_t>(L.config.phrase) * rows * He, T(0));
+  // The encoder's outputs but the last feed nothing: their gradient is zero (written once, never changed).
+  const std::size_t outputs = static_cast<std::size_t>(L.config.phrase) * rows * He;
+  if (ws.zeros.size() != outputs) ws.zeros.assign(outputs, T(0));
   ws.dlast.resize(static_cast<std::size_t>(rows) * He);
   for (int d = 0; d < D; ++d) {
     for (int r = 0; r < rows; ++r)
