@@ -64,6 +64,7 @@ add_library(chor_lib
   train/gradient_reducer.cpp
   generate/generate.cpp
   generate/notation.cpp
+  generate/compose.cpp
   generate/coupling.cpp
   generate/partner_contact.cpp
   generate/osc_receiver.cpp

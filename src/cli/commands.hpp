@@ -31,5 +31,6 @@ void add_replay_command(CLI::App& app);
 void add_live_command(CLI::App& app);
 void add_vocab_command(CLI::App& app);
 void add_notate_command(CLI::App& app);
+void add_compose_command(CLI::App& app);
 
 }  // namespace chor::cli

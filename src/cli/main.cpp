@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   chor::cli::add_live_command(app);
   chor::cli::add_vocab_command(app);
   chor::cli::add_notate_command(app);
+  chor::cli::add_compose_command(app);
   // Only training (and its benchmark) spreads over the ranks of an mpirun
   // job; every other verb would run N times over the same files.
   const std::string verb = argc > 1 ? argv[1] : "";

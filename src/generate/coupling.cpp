@@ -1,6 +1,7 @@
 #include "generate/coupling.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "model/partner_encoding.hpp"
@@ -18,6 +19,33 @@ class Solo final : public Coupling {
   void reencoded(std::size_t, const float*, float*) const override {}
   bool read_leader(std::size_t, const float*, float*) const override { return false; }
   long frames_left(long) const override { return -1; }
+};
+
+// A vocabulary's decoder reads the code of the phrase it dances, and dances the score's frames.
+class Score final : public Coupling {
+ public:
+  Score(const ScoreCodes& codes, int own, std::size_t prime_frames) : codes_(codes), own_(own), prime_(prime_frames) {}
+  void prime_row(std::size_t t, const float*, float* row) const override { read(t + 1, row); }
+  bool pull(std::size_t, int, const StreamState&, float*) const override { return false; }
+  bool touch(std::size_t, int, float*) override { return false; }
+  void reencoded(std::size_t, const float*, float*) const override {}
+  // Called with the time of the frame predicted next, as a partner's leader's next frame is read.
+  bool read_leader(std::size_t t, const float*, float* model_frame) const override {
+    read(t, model_frame);
+    return true;
+  }
+  long frames_left(long generated) const override {
+    return static_cast<long>(codes_.phrases()) * codes_.phrase_frames - generated;
+  }
+
+ private:
+  // The code that predicts the frame at time t (the prime's frames first): that of the phrase it belongs to.
+  void read(std::size_t t, float* row) const {
+    codes_.code_at(static_cast<long>(t) - static_cast<long>(prime_), row + own_);
+  }
+  const ScoreCodes& codes_;
+  int own_;
+  std::size_t prime_;
 };
 
 // A partner model's follower beside its leader, in the roles it was trained in.
@@ -101,8 +129,32 @@ double partner_reach(const model::Model& model, const Settings& settings) {
   return settings.reach.value_or(model.partner->reach_m);
 }
 
+void ScoreCodes::code_at(long frame, float* out) const {
+  const long n = static_cast<long>(phrases()), P = phrase_frames;
+  const std::size_t Z = static_cast<std::size_t>(latent);
+  const long i = std::clamp(frame, 0L, n * P - 1);
+  const long join = (i + P / 2) / P * P;                 // the nearest join between phrases
+  const double half = 0.5 * join_frames;
+  const float* here = z.data() + static_cast<std::size_t>(std::min(i / P, n - 1)) * Z;
+  if (join <= 0 || join >= n * P || std::abs(static_cast<double>(i - join) + 0.5) >= half) {
+    std::copy_n(here, Z, out);
+    return;
+  }
+  const float* before = z.data() + static_cast<std::size_t>(join / P - 1) * Z;
+  const float* after = before + Z;
+  const float w = static_cast<float>((static_cast<double>(i - join) + 0.5 + half) / (2 * half));
+  for (std::size_t j = 0; j < Z; ++j) out[j] = before[j] + w * (after[j] - before[j]);
+}
+
 std::unique_ptr<Coupling> coupling_of(const model::Model& model, const FrameCodec& codec, const Clip& prime,
-                                      const Settings& settings, const Clip* leader) {
+                                      const Settings& settings, const Clip* leader, const ScoreCodes* codes) {
+  if (model.vocabulary.has_value() != (codes != nullptr))
+    throw std::invalid_argument("Generator: a vocabulary dances a score's codes, and only a vocabulary does");
+  if (codes) {
+    if (leader || codes->latent != model.network.layout.config.condition || codes->phrases() == 0)
+      throw std::invalid_argument("Generator: a score's codes must be the vocabulary's width, and a score no leader");
+    return std::make_unique<Score>(*codes, model.network.layout.config.input, prime.frames());
+  }
   if (model.partner.has_value() != (leader != nullptr))
     throw std::invalid_argument("Generator: a partner model needs a leader, a solo model takes none");
   if (!leader) return std::make_unique<Solo>();

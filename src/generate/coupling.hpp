@@ -10,6 +10,7 @@
 #pragma once
 #include <cstddef>
 #include <memory>
+#include <vector>
 
 #include "generate/partner_contact.hpp"
 #include "generate/settings.hpp"
@@ -51,12 +52,27 @@ class Coupling {
   virtual long frames_left(long generated) const = 0;
 };
 
+// What a movement vocabulary's decoder reads beside each frame (issue 32,
+// compose.hpp): the code of the phrase it is dancing. Phrase k is the frames
+// prime + kP .. prime + kP + P - 1; across each join between phrases the code
+// goes linearly from one phrase's to the next over `join_frames`, centred on it.
+struct ScoreCodes {
+  int latent = 0, phrase_frames = 0, join_frames = 0;
+  std::vector<float> z;  // [phrases, latent]
+  std::size_t phrases() const { return latent > 0 ? z.size() / static_cast<std::size_t>(latent) : 0; }
+  // The code [latent] the network reads to predict the score's frame `frame` (0: the first after the prime;
+  // before it, the first phrase's; after the last, the last's). join_frames at most phrase_frames.
+  void code_at(long frame, float* out) const;
+};
+
 // The coupling of `model` (decoded by `codec`) continuing `prime` beside
-// `leader`, which must outlive it. std::invalid_argument for a partner model
-// without a leader, a solo model with one, or a leader not on the model's
-// skeleton or not longer than the prime; InputError naming config.json for a
+// `leader`, or dancing `codes` (a vocabulary's), which must outlive it.
+// std::invalid_argument for a partner model without a leader, a solo model
+// with one, or a leader not on the model's skeleton or not longer than the
+// prime; for codes given any model but a vocabulary, none given one, or codes
+// of another width than its condition; InputError naming config.json for a
 // partner model's skeleton without hips (model::viewpoint_of).
 std::unique_ptr<Coupling> coupling_of(const model::Model& model, const FrameCodec& codec, const Clip& prime,
-                                      const Settings& settings, const Clip* leader);
+                                      const Settings& settings, const Clip* leader, const ScoreCodes* codes = nullptr);
 
 }  // namespace chor::generate

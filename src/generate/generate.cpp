@@ -101,7 +101,8 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation) {
   return splitmix64_mix(splitmix64_mix(seed) + kSplitmixGamma * static_cast<std::uint64_t>(variation + 1));
 }
 
-Generator::Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader)
+Generator::Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader,
+                     const ScoreCodes* codes)
     : model_(model), codec_(model.coords, model.skeleton, (model.run / "config.json").string()),
       sampling_(settings.sampling), sigma_scale_(settings.sampling.sigma_scale), streams_(settings.variations),
       width_(model.network.layout.config.input), values_(static_cast<int>(model.skeleton.size() * 3)),
@@ -109,16 +110,16 @@ Generator::Generator(const model::Model& model, const Clip& prime, const Setting
       lift_m_(floor_height(prime).value_or(0)),
       packed_(model.network.layout, model.network.params.data(), precision_asked(settings.bf16)) {
   const nn::SamplingControls& sampling = settings.sampling;
-  if (model.vocabulary)
+  if (model.vocabulary && !codes)
     throw ParameterError(fmt::format("--model {}: is a movement vocabulary (chor train --vocabulary), whose decoder "
-                                     "dances from phrase codes: generation takes a solo or partner model",
+                                     "dances from phrase codes (chor compose): generation takes a solo or partner model",
                                      model.run.string()));
   if (streams_ < 1) throw ParameterError("generation needs at least one stream");
-  if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < kMinPrimeFrames)
+  if (!prime.skeleton.same_joints(model.skeleton) || prime.frames() < (codes ? 1 : kMinPrimeFrames))
     throw std::invalid_argument("Generator: the prime must be on the model's skeleton, 2 frames or more (conform_prime)");
   const Clip floored = on_floor(prime, lift_m_);  // what the network reads, and the filters and coupling see
   if (leader) leader_ = std::make_unique<Clip>(on_floor(*leader, lift_m_));
-  coupling_ = coupling_of(model, codec_, floored, settings, leader_.get());
+  coupling_ = coupling_of(model, codec_, floored, settings, leader_.get(), codes);
   for (int k = 0; k < streams_; ++k) rngs_.emplace_back(variation_seed(settings.seed, k));
   if (sampling.noise_frames > 0)
     for (int k = 0; k < streams_; ++k) noise_.emplace_back(width_, sampling.noise_frames, rngs_[k]);

@@ -85,7 +85,9 @@ std::uint64_t variation_seed(std::uint64_t seed, int variation);
 class Generator {
  public:
   // Streams: settings.variations, drawn from settings.seed; settings.frames and include_prime are the caller's.
-  Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader = nullptr);
+  // A vocabulary's generator dances `codes` (compose.hpp) from a prime of one frame or more, and no other does.
+  Generator(const model::Model& model, const Clip& prime, const Settings& settings, const Clip* leader = nullptr,
+            const ScoreCodes* codes = nullptr);
 
   // The next frame of every stream, [streams][joints * 3] in metres, at the prime's height.
   const std::vector<float>& next();

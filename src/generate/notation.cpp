@@ -44,11 +44,16 @@ std::vector<float> network_frames(const model::Model& model, const Clip& recordi
 
 }  // namespace
 
-Score notate(const model::Model& model, const model::Vocabulary& vocabulary, const Clip& recording) {
+void require_vocabulary(const model::Model& model, const std::string& verb) {
   if (!model.vocabulary)
-    throw ParameterError(fmt::format("--model {}: is a {} model; notate takes a movement vocabulary (chor train "
-                                     "--vocabulary)",
-                                     model.run.string(), model.partner ? "partner" : "solo"));
+    throw ParameterError(fmt::format("--model {}: is a {} model; {} takes a movement vocabulary (chor train "
+                                     "--vocabulary), and chor generate {} dances this one",
+                                     model.run.string(), model.partner ? "partner" : "solo", verb,
+                                     model.partner ? "--partner-of" : "--prime"));
+}
+
+Score notate(const model::Model& model, const model::Vocabulary& vocabulary, const Clip& recording) {
+  require_vocabulary(model, "notate");
   const model::VocabularyShape& shape = *model.vocabulary;
   const std::size_t P = static_cast<std::size_t>(shape.phrase_frames);
   if (recording.frames() < P)

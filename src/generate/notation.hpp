@@ -35,6 +35,10 @@ nlohmann::json to_json(const Score& score);
 // One line a phrase: its time (s), symbol and confidence.
 std::string score_text(const Score& score);
 
+// ParameterError naming --model and the verb that dances it unless `model` is a vocabulary; `verb` is what it was
+// given to ("notate").
+void require_vocabulary(const model::Model& model, const std::string& verb);
+
 // ParameterError naming --model unless `model` is a vocabulary; InputError naming
 // the recording when it is shorter than one phrase. `recording` is on the model's
 // skeleton and rate (read_prime).

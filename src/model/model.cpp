@@ -101,6 +101,10 @@ Model load_run(const fs::path& run, const std::string& checkpoint) {
   m.normalization.std = float_list(normalization, "std", reads, file);
   for (float s : m.normalization.std)
     if (!(s > 0)) throw InputError(file, 0, "normalization.std", "holds a value that is not positive");
+  if (m.vocabulary) {  // its decoder reads the codes as they are
+    m.normalization.mean.resize(static_cast<std::size_t>(m.network.layout.config.read_width()), 0.0f);
+    m.normalization.std.resize(static_cast<std::size_t>(m.network.layout.config.read_width()), 1.0f);
+  }
   m.stiff_joints = stiff_joints_of(config, m.skeleton, file);
   return m;
 }

@@ -32,7 +32,7 @@ struct Model {
   double fps = 30;
   Coordinates coords = Coordinates::World;  // what its frames hold (before normalization)
   int root = 0;                 // the skeleton's root joint
-  Normalization normalization;  // the model reads and predicts (x - mean) / std of its frames
+  Normalization normalization;  // the model reads and predicts (x - mean) / std of its frames (a vocabulary's codes: mean 0, std 1)
   // The joints its training dance keeps straight (config.json's stiff_joints),
   // which --rigid keeps straight; empty for runs written before it: then the prime's.
   std::vector<bool> stiff_joints;

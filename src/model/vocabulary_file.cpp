@@ -1,11 +1,14 @@
 #include "model/vocabulary_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include <fmt/format.h>
 
+#include "common/atomic_file.hpp"
 #include "common/errors.hpp"
+#include "common/npy.hpp"
 #include "common/json_field.hpp"
 #include "motion/clip_store.hpp"
 
@@ -48,6 +51,29 @@ json to_json(const Vocabulary& v) {
           {"latent", v.latent},          {"phrases", v.phrases}, {"symbols", symbols}};
 }
 
+namespace {
+
+constexpr const char* kPrototypes = "vocabulary.npy";
+
+// The symbols' prototype phrases from `file` (its shape checked against the vocabulary's).
+void read_prototypes(const std::filesystem::path& file, Vocabulary& v) {
+  const NpyArray<float> a = load_npy_f32(file);
+  const std::size_t P = static_cast<std::size_t>(v.phrase_frames);
+  if (a.shape.size() != 4 || a.shape[0] != v.symbols.size() || a.shape[1] != P || a.shape[3] != 3 || a.shape[2] == 0)
+    throw InputError(file.string(), 0, "shape",
+                     fmt::format("must be [{} symbols, {} frames, joints, 3]", v.symbols.size(), P));
+  v.joints = static_cast<int>(a.shape[2]);
+  const std::size_t each = P * a.shape[2] * 3;
+  for (std::size_t k = 0; k < v.symbols.size(); ++k) {
+    const auto begin = a.data.begin() + static_cast<std::ptrdiff_t>(k * each);
+    v.symbols[k].phrase.assign(begin, begin + static_cast<std::ptrdiff_t>(each));
+    for (float x : v.symbols[k].phrase)
+      if (!std::isfinite(x)) throw InputError(file.string(), 0, v.symbols[k].name, "holds a value that is not finite");
+  }
+}
+
+}  // namespace
+
 Vocabulary vocabulary_file_from_json(const json& j, const std::string& file) {
   if (json_field<std::string>(j, "format", file) != "chor.vocabulary")
     throw InputError(file, 0, "format", "is not chor.vocabulary");
@@ -83,7 +109,32 @@ Vocabulary load_vocabulary(const std::filesystem::path& run) {
   const std::filesystem::path file = run / "vocabulary.json";
   if (!std::filesystem::exists(file))
     throw InputError(file.string(), 0, "", "missing: not a vocabulary run (chor train --vocabulary)");
-  return vocabulary_file_from_json(read_json_file(file), file.string());
+  const json j = read_json_file(file);
+  Vocabulary v = vocabulary_file_from_json(j, file.string());
+  if (j.contains("prototypes")) {
+    const std::string name = json_field<std::string>(j, "prototypes", file.string());
+    if (name != kPrototypes) throw InputError(file.string(), 0, "prototypes", fmt::format("must be {}", kPrototypes));
+    read_prototypes(run / name, v);
+  }
+  return v;
+}
+
+void save_vocabulary(const std::filesystem::path& run, const Vocabulary& v) {
+  json j = to_json(v);
+  const std::size_t each = static_cast<std::size_t>(v.phrase_frames) * v.joints * 3;
+  const bool prototypes = v.joints > 0 && std::all_of(v.symbols.begin(), v.symbols.end(), [&](const Symbol& s) {
+    return s.phrase.size() == each;
+  });
+  if (prototypes) {
+    std::vector<float> all;
+    all.reserve(each * v.symbols.size());
+    for (const Symbol& s : v.symbols) all.insert(all.end(), s.phrase.begin(), s.phrase.end());
+    const std::vector<std::size_t> shape{v.symbols.size(), static_cast<std::size_t>(v.phrase_frames),
+                                         static_cast<std::size_t>(v.joints), 3};
+    write_file_atomic(run / kPrototypes, encode_npy(shape, all.data()));
+    j["prototypes"] = kPrototypes;
+  }
+  write_file_atomic(run / "vocabulary.json", j.dump(1) + "\n");
 }
 
 }  // namespace chor::model

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -114,6 +115,23 @@ model::Vocabulary learn_symbols(const PhraseCodes& codes, int symbols, std::uint
   for (std::size_t m = 0; m < found.size(); ++m) found[m].name = fmt::format("M{:02d}", m);
   v.symbols = std::move(found);
   return v;
+}
+
+void add_prototype_phrases(const Corpus& corpus, model::Vocabulary& v) {
+  const std::size_t P = static_cast<std::size_t>(v.phrase_frames);
+  v.joints = static_cast<int>(corpus.skeleton.size());
+  for (model::Symbol& s : v.symbols) {
+    const auto clip = std::find_if(corpus.clips.begin(), corpus.clips.end(), [&](const CorpusClip& c) {
+      return c.split == Split::Train && c.clip.name == s.prototype.clip;
+    });
+    const std::size_t start = static_cast<std::size_t>(s.prototype.start);
+    if (clip == corpus.clips.end() || start + P > clip->clip.frames())
+      throw std::invalid_argument(fmt::format("add_prototype_phrases: {} frames {}-{} are not a training clip's",
+                                              s.prototype.clip, start, start + P));
+    const std::size_t values = clip->clip.joints() * 3;
+    const auto begin = clip->clip.positions.begin() + static_cast<std::ptrdiff_t>(start * values);
+    s.phrase.assign(begin, begin + static_cast<std::ptrdiff_t>(P * values));
+  }
 }
 
 }  // namespace chor::train

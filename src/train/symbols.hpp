@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "model/vocabulary_file.hpp"
+#include "motion/corpus.hpp"
 #include "nn/vae.hpp"
 #include "train/windows.hpp"
 
@@ -25,5 +26,9 @@ PhraseCodes phrase_codes(const nn::VaeLayout& layout, const std::vector<float>& 
 // K = min(symbols, phrases) clusters of the codes, from `seed`.
 model::Vocabulary learn_symbols(const PhraseCodes& codes, int symbols, std::uint64_t seed, double fps,
                                 int phrase_frames);
+
+// Each symbol's prototype phrase's positions (Symbol::phrase) from the corpus its codes came from.
+// std::invalid_argument when a prototype is not a training clip's.
+void add_prototype_phrases(const Corpus& corpus, model::Vocabulary& vocabulary);
 
 }  // namespace chor::train

@@ -162,13 +162,13 @@ struct TrainingLoop {
   // Steps on to config.steps, `report` after each on rank 0.
   void run_steps(const std::function<void(const StepReport&)>& report);
   // The final weights beside the baselines, written to run/metrics.json.
-  RunMetrics finish(const Sequences& train_seqs);
+  RunMetrics finish(const Sequences& train_seqs, const Corpus& corpus);
 
  private:
   StepReport train_step(long step, std::chrono::steady_clock::time_point t0);
   void validate(long step, StepReport& r);
   void checkpoint(long step);
-  RunMetrics finish_vocabulary(RunMetrics metrics, const Sequences& train_seqs);
+  RunMetrics finish_vocabulary(RunMetrics metrics, const Sequences& train_seqs, const Corpus& corpus);
   void write_final(const nlohmann::json& metrics);
 };
 
@@ -297,10 +297,10 @@ void TrainingLoop::checkpoint(long step) {
                                  step, latest.string(), run.string()));
 }
 
-RunMetrics TrainingLoop::finish(const Sequences& train_seqs) {
+RunMetrics TrainingLoop::finish(const Sequences& train_seqs, const Corpus& corpus) {
   RunMetrics metrics = baselines_on(train_seqs, val_set);
   metrics.step = state.step;
-  if (vocabulary) return finish_vocabulary(metrics, train_seqs);
+  if (vocabulary) return finish_vocabulary(metrics, train_seqs, corpus);
   metrics.model = metrics_on(layout, params, val_set, shard.count, false, comm);
   // As many training windows: the train/validation gap.
   metrics.model_on_training =
@@ -311,7 +311,7 @@ RunMetrics TrainingLoop::finish(const Sequences& train_seqs) {
 
 // A vocabulary's final figures: its held-out NLL with each phrase's own code, a shuffled one and zero, KL and
 // the active units, and the same NLL and KL on as many training windows, in metrics.json's "vocabulary".
-RunMetrics TrainingLoop::finish_vocabulary(RunMetrics metrics, const Sequences& train_seqs) {
+RunMetrics TrainingLoop::finish_vocabulary(RunMetrics metrics, const Sequences& train_seqs, const Corpus& corpus) {
   const VocabularyMetrics held_out = vocabulary->metrics(params, val_set, shard.count, true, comm);
   const VocabularyMetrics training = vocabulary->metrics(
       params, window_set(train_seqs, config.seq, config.val_windows), shard.count, false, comm);
@@ -328,8 +328,9 @@ RunMetrics TrainingLoop::finish_vocabulary(RunMetrics metrics, const Sequences& 
     const model::VocabularyShape& shape = *config.vocabulary;
     const std::vector<float> best = model::load_model(run, "best").params;
     const PhraseCodes codes = phrase_codes(vocabulary->layout(), best, train_seqs, config.batch);
-    const model::Vocabulary symbols = learn_symbols(codes, shape.symbols, config.seed, vocabulary->fps(), shape.phrase_frames);
-    write_file_atomic(run / "vocabulary.json", model::to_json(symbols).dump(1) + "\n");
+    model::Vocabulary symbols = learn_symbols(codes, shape.symbols, config.seed, vocabulary->fps(), shape.phrase_frames);
+    add_prototype_phrases(corpus, symbols);
+    model::save_vocabulary(run, symbols);
   });
   return metrics;
 }
@@ -372,7 +373,7 @@ RunMetrics train(const Corpus& recorded, const std::string& corpus_path, const T
   TrainingLoop loop(comm, config, run, layout, sampler, val_set, vocabulary ? &*vocabulary : nullptr, std::move(start),
                     resume, parallel.bucket_bytes);
   loop.run_steps(report);
-  return loop.finish(train_seqs);
+  return loop.finish(train_seqs, imported);
 }
 
 }  // namespace chor::train

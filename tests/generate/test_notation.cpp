@@ -10,10 +10,9 @@
 #include "generate/notation.hpp"
 #include "model/model.hpp"
 #include "motion/clip_store.hpp"
-#include "shared_fixture.hpp"
 #include "test_util.hpp"
 #include "tiny_run.hpp"
-#include "train/trainer.hpp"
+#include "vocabulary_run.hpp"
 
 namespace chor::generate {
 namespace {
@@ -21,23 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// A small vocabulary on 20 s of salsa: 10-frame phrases, codes of 4, 6 symbols; trained once a build.
-const fs::path& vocabulary_run() {
-  static const fs::path run = test::shared_fixture("notation-vocabulary", [](const fs::path& dir) {
-    train::TrainConfig c = test::tiny_config();
-    c.vocabulary = model::VocabularyShape{.latent = 4, .encoder_hidden = 12, .phrase_frames = 10,
-                                          .kl_anneal_steps = 10, .symbols = 6};
-    c.seq = 20;
-    c.steps = 40;
-    train::train(test::short_salsa_corpus(), "salsa", c, dir / "run", false, [](const train::StepReport&) {});
-    return true;
-  }) / "run";
-  return run;
-}
-
 TEST(Notation, EachWholePhraseGetsItsCodeAndNearestSymbol) {
-  const model::Model m = model::load_run(vocabulary_run());
-  const model::Vocabulary v = model::load_vocabulary(vocabulary_run());
+  const model::Model m = model::load_run(test::vocabulary_run());
+  const model::Vocabulary v = model::load_vocabulary(test::vocabulary_run());
   ASSERT_GE(v.symbols.size(), 2u);
   EXPECT_LE(v.symbols.size(), 6u);
   const Clip recording = slice_frames(test::short_salsa_corpus().clips[0].clip, 0, 95);
@@ -68,8 +53,8 @@ TEST(Notation, EachWholePhraseGetsItsCodeAndNearestSymbol) {
 // The symbols were learned with the weights notate reads (the best): each symbol's prototype,
 // a training phrase, notated, is that symbol.
 TEST(Notation, EachPrototypeIsNotatedAsItsOwnSymbol) {
-  const model::Model m = model::load_run(vocabulary_run());
-  const model::Vocabulary v = model::load_vocabulary(vocabulary_run());
+  const model::Model m = model::load_run(test::vocabulary_run());
+  const model::Vocabulary v = model::load_vocabulary(test::vocabulary_run());
   const CorpusClip& training = test::short_salsa_corpus().clips[0];
   ASSERT_EQ(training.split, Split::Train);
   const Score score = notate(m, v, training.clip);
@@ -78,14 +63,18 @@ TEST(Notation, EachPrototypeIsNotatedAsItsOwnSymbol) {
     ASSERT_EQ(s.prototype.clip, training.clip.name);
     ASSERT_EQ(s.prototype.start % 10, 0);
     EXPECT_EQ(score.phrases.at(static_cast<std::size_t>(s.prototype.start / 10)).symbol, s.name) << s.prototype.start;
+    // vocabulary.npy holds the prototype phrase's own positions.
+    const Clip phrase = slice_frames(training.clip, static_cast<std::size_t>(s.prototype.start),
+                                     static_cast<std::size_t>(s.prototype.start) + 10);
+    EXPECT_EQ(s.phrase, phrase.positions) << s.name;
     ++checked;
   }
   EXPECT_GE(checked, 2);
 }
 
 TEST(Notation, ARecordingShorterThanAPhraseAndAModelOfAnotherKindAreRefused) {
-  const model::Model m = model::load_run(vocabulary_run());
-  const model::Vocabulary v = model::load_vocabulary(vocabulary_run());
+  const model::Model m = model::load_run(test::vocabulary_run());
+  const model::Vocabulary v = model::load_vocabulary(test::vocabulary_run());
   Clip short_one = slice_frames(test::short_salsa_corpus().clips[0].clip, 0, 9);
   short_one.source.path = "short.bvh";
   const std::string message = test::expect_input_error([&] { notate(m, v, short_one); }, "short.bvh", "frames");
@@ -102,12 +91,12 @@ TEST(Notation, ARecordingShorterThanAPhraseAndAModelOfAnotherKindAreRefused) {
 
 TEST(Notation, TheCliPrintsTheVocabularyAndWritesAScore) {
   test::TempDir tmp;
-  const auto vocab = test::run_chor("vocab " + vocabulary_run().string());
+  const auto vocab = test::run_chor("vocab " + test::vocabulary_run().string());
   ASSERT_EQ(vocab.exit_code, 0) << vocab.output;
   EXPECT_NE(vocab.output.find("M00"), std::string::npos) << vocab.output;
   EXPECT_NE(vocab.output.find("prototype"), std::string::npos) << vocab.output;
   const fs::path score = tmp.path / "score.json";
-  const auto r = test::run_chor("notate --model " + vocabulary_run().string() + " " + test::salsa("02.bvh") +
+  const auto r = test::run_chor("notate --model " + test::vocabulary_run().string() + " " + test::salsa("02.bvh") +
                                 ":0-600 --fps-in 60 -o " + score.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("30 phrases of 10 frames at 30 fps"), std::string::npos) << r.output;
@@ -117,7 +106,7 @@ TEST(Notation, TheCliPrintsTheVocabularyAndWritesAScore) {
   for (const char* key : {"start", "symbol", "z", "distance"}) EXPECT_TRUE(j.at("phrases").at(0).contains(key)) << key;
   const auto solo = test::run_chor(std::string("vocab ") + CHOR_SOURCE_DIR + "/models/cmu-dance");
   EXPECT_EQ(solo.exit_code, 2) << solo.output;
-  const auto shorter = test::run_chor("notate --model " + vocabulary_run().string() + " " + test::salsa("02.bvh") +
+  const auto shorter = test::run_chor("notate --model " + test::vocabulary_run().string() + " " + test::salsa("02.bvh") +
                                       ":0-10 --fps-in 60");
   EXPECT_EQ(shorter.exit_code, 1) << shorter.output;
   EXPECT_NE(shorter.output.find("shorter than one phrase"), std::string::npos) << shorter.output;
