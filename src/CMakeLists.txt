@@ -86,6 +86,7 @@ add_library(chor_lib
   eval/report_json.cpp
   eval/quality.cpp
   render/plot.cpp
+  render/vocabulary_sheet.cpp
   render/figures.cpp
   render/quality_plot.cpp
   serve/exports.cpp

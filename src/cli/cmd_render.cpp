@@ -17,6 +17,10 @@
 #include "render/stick_figure.hpp"
 #include "render/render.hpp"
 #include "render/video.hpp"
+#include "render/vocabulary_sheet.hpp"
+#include "generate/notation.hpp"
+#include "model/model.hpp"
+#include "model/vocabulary_file.hpp"
 
 namespace chor::cli {
 
@@ -39,6 +43,8 @@ struct RenderArgs {
   int sheet = 12;
   std::string camera = "auto";
   bool follow = false;
+  std::string vocabulary;  // a vocabulary run to draw as a sheet, in place of the inputs
+  int poses = 5;
 };
 
 std::pair<int, int> parse_size(const std::string& text) {
@@ -92,7 +98,21 @@ render::Scene read_scene(const RenderArgs& a) {
   return scene;
 }
 
+// A vocabulary's symbols, a strip of its prototype's poses each (render/vocabulary_sheet.hpp).
+void render_vocabulary(const RenderArgs& a) {
+  if (!a.inputs.empty()) throw ParameterError("--vocabulary: draws a run's symbols; give it or FILES, not both");
+  if (render::output_kind(a.output) != render::OutputKind::Png)
+    throw ParameterError(fmt::format("-o {}: a vocabulary is drawn as a sheet, a .png", a.output));
+  const model::Model m = model::load_run(a.vocabulary);
+  generate::require_vocabulary(m, "render --vocabulary");
+  const model::Vocabulary v = model::load_vocabulary(a.vocabulary);
+  render::write_vocabulary_sheet(a.output, v, a.vocabulary, m.skeleton, {.poses = a.poses});
+  fmt::print("wrote {} ({} symbols, {} poses each)\n", a.output, v.symbols.size(), a.poses);
+}
+
 void run_render(const RenderArgs& a) {
+  if (!a.vocabulary.empty()) return render_vocabulary(a);
+  if (a.inputs.empty()) throw ParameterError("FILES: give the motion to draw (or --vocabulary RUN)");
   const render::OutputKind kind = render::output_kind(a.output);  // the parameters first: before any reading
   const std::filesystem::path folder = std::filesystem::path(a.output).parent_path();
   if (!folder.empty() && !std::filesystem::is_directory(folder))
@@ -138,8 +158,10 @@ void add_render_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Draw motion as a stick figure: an mp4 or gif video, or a PNG contact sheet");
   cmd->add_option("FILES", a->inputs,
                   "BVH, Kinect CSV or chor clip files (FILE[:START-END] in the file's frames), session folders or "
-                  "session export folders, drawn together in one scene")
-      ->required();
+                  "session export folders, drawn together in one scene");
+  cmd->add_option("--vocabulary", a->vocabulary,
+                  "A vocabulary run (chor train --vocabulary) drawn as a PNG sheet of its symbols, in place of FILES");
+  cmd->add_option("--poses", a->poses, "With --vocabulary: poses in each symbol's strip")->capture_default_str();
   cmd->add_option("-o,--output", a->output, "out.mp4, out.gif or out.png (a contact sheet)")->required();
   cmd->add_option("--size", a->size, "WIDTHxHEIGHT of a frame in pixels (mp4: even)")->capture_default_str();
   cmd->add_option("--yaw", a->yaw,
