@@ -79,6 +79,7 @@ add_library(chor_lib
   eval/grounding.cpp
   eval/couple.cpp
   eval/duet.cpp
+  eval/vocabulary_eval.cpp
   eval/frechet.cpp
   eval/distribution.cpp
   eval/evaluate.cpp

@@ -10,6 +10,7 @@
 #include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "eval/duet.hpp"
+#include "eval/vocabulary_eval.hpp"
 #include "eval/evaluate.hpp"
 #include "generate/generate.hpp"
 #include "cli/motion_files.hpp"
@@ -25,6 +26,7 @@ struct EvalArgs {
   eval::Settings settings;
   bool quiet = false;
   bool duet = false;            // a partner model on a couple corpus (eval/duet.hpp)
+  bool vocabulary = false;      // a movement vocabulary on a corpus (eval/vocabulary_eval.hpp)
   double start_seconds = 1;     // with --duet: the real follower's, before the partner dances
 };
 
@@ -336,8 +338,57 @@ void run_duet(const EvalArgs& a) {
   fmt::print("wrote {}\n", a.output);
 }
 
+// ---------------------------------------------------------------- --vocabulary
+
+void print_vocabulary_report(const eval::VocabularyReport& r) {
+  fmt::print("eval --vocabulary  {} on {}: held-out takes", r.model, r.corpus);
+  for (const std::string& t : r.takes) fmt::print(" {}", t);
+  fmt::print("\n  held-out NLL/frame: own codes {:.3f}, shuffled {:.3f}, zero {:.3f}; {} of {} latent values active\n",
+             r.nll_own, r.nll_shuffled, r.nll_zero, r.active_units, r.latent);
+  const eval::Reconstruction& c = r.reconstruction;
+  fmt::print("  reconstruction, {} phrases (root-relative mean joint error): composed {:.3f} m, nearest training "
+             "phrase {:.3f} m, the phrase's mean pose {:.3f} m\n",
+             c.phrases, c.composed_m, c.nearest_training_m, c.mean_pose_m);
+  const eval::Stability& s = r.stability;
+  fmt::print("  symbols kept: under a {:g} s shift {:.1f}% of {} phrases; mirrored {:.1f}% of {} phrases ({} of {} "
+             "symbols paired with a mirror)\n",
+             r.settings.shift_seconds, 100 * s.shift_kept, s.shift_phrases, 100 * s.mirror_kept, s.mirror_phrases,
+             s.mirror_pairs, r.symbols);
+  fmt::print("  retrieval ({} nearest): same take {:.1f}% (chance {:.1f}%), held-out same style {:.1f}% (chance "
+             "{:.1f}%)\n",
+             r.settings.neighbours, 100 * r.retrieval.same_take, 100 * r.retrieval.same_take_chance,
+             100 * r.retrieval.same_style, 100 * r.retrieval.same_style_chance);
+  fmt::print("  styles ({}): purity {:.3f}, NMI {:.3f}; held-out style from symbol {:.1f}% (most frequent style "
+             "{:.1f}%)\n",
+             fmt::join(r.styles.styles, ", "), r.styles.purity, r.styles.nmi, 100 * r.styles.held_out_accuracy,
+             100 * r.styles.majority_baseline);
+  fmt::print("  composed take          pose own/other     spread own/other   speed own/other\n");
+  for (const eval::TakeMatch& m : r.matches)
+    fmt::print("  {:<20} {:>8.3f} {:>8.3f}  {:>8.3f} {:>8.3f}  {:>8.3f} {:>8.3f}  {}\n", m.take, m.pose_own, m.pose_other,
+               m.spread_own, m.spread_other, m.speed_own, m.speed_other, m.nearer() ? "nearer" : "NOT nearer");
+  fmt::print("  targets\n");
+  for (const eval::VocabularyTarget& t : eval::vocabulary_targets(r))
+    fmt::print("  {:<52}{:>10}  {:<10}{}\n", t.measure, figure(t.value, 3), t.bound, t.met ? "yes" : "NO");
+}
+
+void run_vocabulary(const EvalArgs& a) {
+  if (!a.paper.empty() || !a.baseline.empty())
+    throw ParameterError("--paper and --baseline compare solo models; not with --vocabulary");
+  eval::VocabularyEvalSettings v;
+  v.checkpoint = a.settings.checkpoint;
+  v.generation = a.settings.generation;
+  v.max_seconds = a.settings.seconds;
+  const eval::VocabularyReport report = eval::evaluate_vocabulary(a.model, a.corpus, v);
+  print_vocabulary_report(report);
+  if (a.output.empty()) return;
+  write_file_atomic(a.output, eval::to_json(report).dump(1) + "\n");
+  fmt::print("wrote {}\n", a.output);
+}
+
 void run_eval(const EvalArgs& a) {
+  if (a.duet && a.vocabulary) throw ParameterError("--duet and --vocabulary: one of them");
   if (a.duet) return run_duet(a);
+  if (a.vocabulary) return run_vocabulary(a);
   if (model::load_run(a.model, a.settings.checkpoint).partner)
     throw ParameterError(fmt::format("--model: {} is a partner model: measure it on a couple corpus with --duet", a.model));
   eval::Inputs in{a.model, a.corpus, std::nullopt, std::nullopt};
@@ -383,6 +434,11 @@ void add_eval_command(CLI::App& app) {
                 "couple's figures and the follower's beside real couples, --baseline (a partner run trained with "
                 "--leader-input zeroed: baseline 1) and real followers shuffled across the takes (baseline 2); "
                 "--seconds is the most of each take measured");
+  cmd->add_flag("--vocabulary", a->vocabulary,
+                "A movement vocabulary (chor train --vocabulary) on the corpus's held-out takes: each notated and "
+                "danced back from its score, the reconstruction beside the nearest training phrase and the mean "
+                "pose, symbols kept under a 0.1 s shift and mirroring, retrieval, styles; --seconds is the most of "
+                "each take measured");
   cmd->add_option("--start-seconds", a->start_seconds,
                   "With --duet: seconds of the real follower the partner starts from")
       ->capture_default_str();
