@@ -96,6 +96,7 @@ add_library(chor_lib
   serve/live.cpp
   serve/live_modes.cpp
   serve/live_panel.cpp
+  serve/vocabulary_panel.cpp
   serve/jobs.cpp
   serve/partners.cpp
   serve/paths.cpp

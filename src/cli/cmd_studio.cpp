@@ -25,22 +25,23 @@ namespace fs = std::filesystem;
 namespace {
 
 struct StudioArgs {
-  std::string model, checkpoint = "best", host = "127.0.0.1", assets;
+  std::string model, checkpoint = "best", host = "127.0.0.1", assets, vocabulary;
   std::vector<std::string> data;
   int port = 8080;
   bool no_model = false;
 };
 
-// The shipped model: models/cmu-dance in the working folder or the source tree.
-std::string default_model() {
-  for (const fs::path& p : {fs::path("models/cmu-dance"), fs::path(CHOR_SOURCE_DIR) / "models/cmu-dance"})
+// A shipped model (models/NAME) in the working folder or the source tree; empty when neither has it.
+std::string shipped(const std::string& name) {
+  for (const fs::path& p : {fs::path("models") / name, fs::path(CHOR_SOURCE_DIR) / "models" / name})
     if (fs::exists(p / "config.json")) return p.string();
   return "";
 }
 
 void run_studio(const StudioArgs& a) {
   serve::StudioConfig config;
-  config.model = a.no_model ? "" : (a.model.empty() ? default_model() : a.model);
+  config.model = a.no_model ? "" : (a.model.empty() ? shipped("cmu-dance") : a.model);
+  config.vocabulary = a.no_model ? "" : (a.vocabulary.empty() ? shipped("cmu-vocabulary") : a.vocabulary);
   config.checkpoint = a.checkpoint;
   for (const std::string& d : a.data) config.data.emplace_back(d);
   if (config.data.empty()) config.data.emplace_back("out");
@@ -67,6 +68,9 @@ void run_studio(const StudioArgs& a) {
                studio.model()->network.step);
   else
     fmt::print("model  none: viewing only (give --model RUN to generate)\n");
+  if (studio.vocabulary().model)
+    fmt::print("vocabulary {}: {} symbols\n", studio.vocabulary().model->run.string(),
+               studio.vocabulary().symbols.symbols.size());
   for (std::size_t i = 0; i < config.data.size(); ++i)
     fmt::print("data   {} as {}\n", config.data[i].string(), studio.data_labels()[i]);
   fmt::print("sessions in {}\n", studio.sessions_folder().string());
@@ -92,7 +96,10 @@ void add_studio_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("studio", "A local web studio: view, generate, compare, keep into sessions, export");
   cmd->add_option("--model", a->model, "Run folder to generate with (default: the shipped models/cmu-dance)");
   cmd->add_option("--checkpoint", a->checkpoint, "best or latest")->capture_default_str()->check(CLI::IsMember({"best", "latest"}));
-  cmd->add_flag("--no-model", a->no_model, "Viewing only: load no model");
+  cmd->add_option("--vocabulary", a->vocabulary,
+                  "Vocabulary run for the score strip, the palette and composing (default: the shipped "
+                  "models/cmu-vocabulary, where there is one)");
+  cmd->add_flag("--no-model", a->no_model, "Viewing only: load no model and no vocabulary");
   cmd->add_option("--data", a->data,
                   "Folder of recordings, corpora and sessions the studio may open (repeatable; default out/); "
                   "sessions are made in the first one's sessions/");

@@ -28,6 +28,7 @@ Studio::Studio(StudioConfig config)
     : config_(std::move(config)),
       data_(config_.data, config_.limits.max_path),
       model_(load_model(config_)),
+      vocabulary_(load_studio_vocabulary(config_.vocabulary, config_.checkpoint)),
       primes_(data_, model_, config_.limits),
       assets_(config_.assets, config_.limits.max_path),
       views_(data_, model_, config_.limits),
@@ -35,7 +36,8 @@ Studio::Studio(StudioConfig config)
       job_handlers_(jobs_),
       sessions_(data_.sessions(), primes_, model_, config_.limits, jobs_),
       exports_(data_.sessions(), model_, config_.limits, jobs_),
-      live_(model_, config_.limits) {
+      live_(model_, config_.limits),
+      vocabulary_handlers_(data_, vocabulary_, config_.limits, jobs_) {
   // Every endpoint, in this order. A session's actions are routes like any
   // other: an unknown action is a 404, a known one with another method a 405.
   views_.add_routes(api_routes_);
@@ -44,6 +46,7 @@ Studio::Studio(StudioConfig config)
   sessions_.add_routes(api_routes_);
   exports_.add_routes(api_routes_);
   live_.add_routes(api_routes_);
+  vocabulary_handlers_.add_routes(api_routes_);
   assets_.add_routes(asset_routes_);
 }
 

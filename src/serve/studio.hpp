@@ -15,6 +15,7 @@
 //   SessionHandlers     sessions and their changes    sessions, primes, model,  sessions.hpp
 //                                                     jobs; the session locks
 //   ExportHandlers      BVH and MP4 (a render job)    sessions, model, jobs     exports.hpp
+//   VocabularyHandlers  palette, scores, compose      the vocabulary, jobs      vocabulary_panel.hpp
 //   Assets              the front end's files         the assets folder         paths.hpp
 //
 // Studio only builds them and dispatches.
@@ -34,12 +35,14 @@
 #include "serve/routes.hpp"
 #include "serve/sessions.hpp"
 #include "serve/views.hpp"
+#include "serve/vocabulary_panel.hpp"
 
 namespace chor::serve {
 
 struct StudioConfig {
   std::filesystem::path model;              // a run folder; empty: viewing only, no generation
   std::string checkpoint = "best";
+  std::filesystem::path vocabulary;         // a vocabulary run (chor train --vocabulary); empty: none
   std::vector<std::filesystem::path> data;  // the folders the client sees; sessions go in data[0]/sessions
   std::filesystem::path assets;             // index.html, app.js, view.js, style.css, node_modules/three
   Limits limits;
@@ -47,8 +50,8 @@ struct StudioConfig {
 
 class Studio {
  public:
-  // Makes the data folders and data[0]/sessions, loads the model (InputError
-  // when it is unreadable).
+  // Makes the data folders and data[0]/sessions, loads the model and the
+  // vocabulary (InputError when unreadable, ParameterError for a vocabulary run of another kind).
   explicit Studio(StudioConfig config);
   ~Studio();
   Studio(const Studio&) = delete;
@@ -64,6 +67,7 @@ class Studio {
   std::vector<std::string> data_labels() const { return data_.labels(); }
   std::filesystem::path sessions_folder() const { return data_.sessions(); }
   const std::optional<model::Model>& model() const { return model_; }
+  const StudioVocabulary& vocabulary() const { return vocabulary_; }
   const Limits& limits() const { return config_.limits; }
   Jobs& jobs() { return jobs_; }
   // The Live panel's work, whose moments the server streams (GET /api/live/events).
@@ -77,6 +81,7 @@ class Studio {
   const StudioConfig config_;
   const DataFolders data_;
   const std::optional<model::Model> model_;
+  const StudioVocabulary vocabulary_;
   Jobs jobs_;  // its worker runs the handlers' jobs: ~Studio stops it before anything goes
 
   // The handlers, each given only what it needs.
@@ -88,6 +93,7 @@ class Studio {
   SessionHandlers sessions_;
   ExportHandlers exports_;
   LiveHandlers live_;  // after the model: its work stops before the model goes
+  VocabularyHandlers vocabulary_handlers_;
 
   RouteTable api_routes_;    // paths under /api/
   RouteTable asset_routes_;  // every other path: the front end
