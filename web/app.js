@@ -1,5 +1,6 @@
 // chor studio's front end: plain ES modules, three.js from the studio itself.
 import { setupLive } from './live.js';
+import { setupVocabulary } from './vocabulary.js';
 import { COLORS, View, fpsText } from './view.js';
 
 const $ = (id) => document.getElementById(id);
@@ -75,6 +76,7 @@ const partnerModel = () => Boolean(state.status && state.status.model && state.s
 function resetResults() {
   for (const r of state.results) r.view.dispose();
   state.results = [];
+  $('results').replaceChildren();  // the boxes too, captions and buttons: not only their views
   $('results-title').hidden = true;
 }
 
@@ -115,10 +117,12 @@ function showResults(prime, variations, onKeep, title) {
   resultsTitle(title);
   variations.forEach((v, i) => {
     const { view, caption } = resultBox('result', `variation ${i + 1}`, COLORS[i % COLORS.length]);
-    const keep = document.createElement('button');
-    keep.textContent = 'Keep';
-    keep.onclick = () => onKeep(i + 1);
-    caption.appendChild(keep);
+    if (onKeep) {
+      const keep = document.createElement('button');
+      keep.textContent = 'Keep';
+      keep.onclick = () => onKeep(i + 1);
+      caption.appendChild(keep);
+    }
     const clip = joined(prime, v.positions);
     view.load(clip, COLORS[i % COLORS.length]);
     state.results.push({ view, clip });
@@ -200,6 +204,7 @@ function updateTransport() {
 }
 
 let live = null;  // the Live panel (live.js), once the status is in
+let vocabulary = null;  // the vocabulary panel (vocabulary.js), when the studio has one
 let last = performance.now();
 function tick(now) {
   const dt = (now - last) / 1000;
@@ -329,6 +334,7 @@ async function openRecording(open, li) {
   setFrame(0);
   showPrimeLine();
   say('');
+  if (vocabulary) attempt(() => vocabulary.notate(source, clip));
 }
 
 // ------------------------------------------------------------- generating
@@ -364,6 +370,13 @@ $('generate').onclick = () => attempt(async () => {
     `${result.variations.length} continuations of ${request.prime.path} (prime in the same colour, then the model)`);
   say(`generated ${result.variations.length} × ${result.frames} frames`);
 });
+
+// A composed score (vocabulary.js): its variations, after the phrase they continue when there is one.
+function showComposition(result, prime) {
+  const start = result.prime || { fps: result.variations[0].fps, skeleton: result.variations[0].skeleton, frames: 0, positions: [] };
+  showResults(start, result.variations, null, `${result.variations.length} dance(s) of the score ` +
+    `${result.symbols.join(' ')}${prime ? ` continuing ${prime.path}` : ''}`);
+}
 
 // A partner model: the phrase is the leader; each partner is as long as it.
 async function dancePartners() {
@@ -506,6 +519,7 @@ async function start() {
   $('variations').max = status.limits.max_variations;
   $('generate').disabled = !status.model;
   live = setupLive({ api, attempt, say, status });
+  vocabulary = await setupVocabulary({ api, attempt, say, runJob, showComposition, selectedPhrase: primeSpec });
   await attempt(loadFiles);
   requestAnimationFrame(tick);
 }
@@ -516,7 +530,9 @@ window.chorStudio = {
   // The Live panel: events heard, whether a dancer and how many model figures were drawn, the port, the stats.
   live: () => (live ? live.state() : null),
   resultExtents: () => state.results.map((r) => r.view.projectedExtent()),
+  resultFrames: () => state.results.map((r) => r.clip.frames),
   // The duet's figures: which are drawn and the frame each shows (one clock: the same frame).
+  vocabulary: () => (vocabulary ? vocabulary.state() : null),
   duet: () => state.results.filter((r) => r.job !== undefined).map((r) => ({
     figures: r.view.figures.map((f) => ({ visible: f.figure.lines.visible, frames: f.clip.frames })),
     frame: r.view.shownFrame, shown: r.shown,

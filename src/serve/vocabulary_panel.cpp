@@ -106,13 +106,15 @@ Response VocabularyHandlers::post_compose(const Request& r, const Captures&) {
   json symbols = json::array();
   for (const generate::ScorePhrase& p : score.phrases) symbols.push_back(p.symbol);
   return submitted(jobs_.submit("compose", [this, settings, codes = std::move(codes), start = std::move(start),
-                                            symbols](const JobProgress& progress) {
+                                            symbols, continues = prime != nullptr](const JobProgress& progress) {
     const std::vector<Clip> clips = generate::compose(*vocabulary_.model, codes, start, settings, "composition", progress);
-    return json{{"kind", "composition"},
-                {"symbols", symbols},
-                {"phrase_frames", codes.phrase_frames},
-                {"variations", variations_view(clips, settings.seed)},
-                {"seed", settings.seed}};
+    json result = {{"kind", "composition"},
+                   {"symbols", symbols},
+                   {"phrase_frames", codes.phrase_frames},
+                   {"variations", variations_view(clips, settings.seed)},
+                   {"seed", settings.seed}};
+    if (continues) result["prime"] = clip_view(start);  // the phrase it continues, as a generation's
+    return result;
   }));
 }
 

@@ -1,14 +1,16 @@
 // The studio in a real browser (Debian's chromium, driven by playwright-core):
 // load the page the binary serves, open a recording, check that the 3D view
 // draws a moving figure, generate continuations, check they appear, and keep
-// one into a new session. Then, with a partner model briefly trained on two
+// one into a new session; the vocabulary panel (a briefly trained vocabulary):
+// palette, score strip, a score written and danced, a phrase continued in a
+// symbol's style. Then, with a partner model briefly trained on two
 // salsa couples (issue 16): dance two partners for a recorded leader, check
 // that leader and partner are drawn in their colours in one view on one
 // clock, switch partners, and download one as BVH.
 //   node studio.mjs CHOR MODEL DATA_DIR WEB_DIR CHROMIUM SALSA_DIR
 // playwright-core is a dev dependency of the front end (WEB_DIR/node_modules).
 import { spawn, spawnSync } from 'node:child_process';
-import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
@@ -21,8 +23,8 @@ const FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-background-networking
 function fail(what) { throw new Error(what); }
 
 // chor studio on a free port; resolves with its URL once it says it listens.
-function startStudio(run, recordings) {
-  const server = spawn(chor, ['studio', '--model', run, '--data', work, '--data', recordings, '--port', '0'],
+function startStudio(run, recordings, extra = []) {
+  const server = spawn(chor, ['studio', '--model', run, '--data', work, '--data', recordings, '--port', '0', ...extra],
     { stdio: ['ignore', 'pipe', 'pipe'] });
   let output = '';
   const url = new Promise((resolve, reject) => {
@@ -110,6 +112,81 @@ function trainPartner() {
     if (r.status !== 0) fail(`chor ${args[0]} failed (${r.status}):\n${r.stdout}${r.stderr}`);
   }
   return run;
+}
+
+// A movement vocabulary in seconds (issue 32): salsa 01, phrases of 0.5 s, 6 symbols.
+function trainVocabulary() {
+  const corpus = join(scratch, 'vocabulary-corpus'), run = join(scratch, 'vocabulary');
+  const steps = [
+    ['import', join(salsa, '01.bvh'), '--fps-in', '60', '-q', '-o', corpus],
+    ['train', corpus, '-o', run, '--vocabulary', '--phrase-seconds', '0.5', '--latent', '4', '--encoder-hidden', '8',
+      '--symbols', '6', '--hidden', '16', '--layers', '1', '--steps', '20', '--val-every', '20', '-q']];
+  for (const args of steps) {
+    const r = spawnSync(chor, args, { encoding: 'utf8' });
+    if (r.status !== 0) fail(`chor ${args[0]} failed (${r.status}):\n${r.stdout}${r.stderr}`);
+  }
+  return run;
+}
+
+// The vocabulary panel on the opened recording (08.bvh, its first 3 s selected): the palette's
+// thumbnails, the recording's score as chor notate writes it, a score written by clicking and
+// dragging symbols and danced, and the selected phrase continued in a symbol's style.
+async function checkVocabulary(page, errors) {
+  const symbols = JSON.parse(readFileSync(join(vocabularyRun, 'vocabulary.json'), 'utf8')).symbols.map((s) => s.name);
+  await page.locator('#files li', { hasText: '08.bvh' }).first().click();  // again: keeping opened the session
+  await page.waitForFunction(() => /^\S*08\.bvh/.test(document.querySelector('#viewer-title').textContent), null,
+    { timeout: 60000 });
+  await page.waitForFunction((n) => window.chorStudio.vocabulary() && window.chorStudio.vocabulary().palette === n,
+    symbols.length, { timeout: 30000 }).catch(() => fail('the vocabulary panel shows no palette'));
+  const tiles = await page.locator('#palette .tile').count();
+  const thumbnail = await pixels(page, '#palette .tile canvas');
+  console.log(`palette: ${tiles} tiles for ${symbols.length} symbols; the first thumbnail ${thumbnail.drawn} of ${thumbnail.total} pixels drawn`);
+  if (tiles !== symbols.length) fail('the palette does not hold every symbol');
+  if (thumbnail.drawn < 20) fail('a palette thumbnail is blank');
+  // The recording's score, as chor notate gives it.
+  const notated = spawnSync(chor, ['notate', '--model', vocabularyRun, join(data, '08.bvh'), '-q', '-o', join(scratch, 's.json')],
+    { encoding: 'utf8' });
+  if (notated.status !== 0) fail(`chor notate failed: ${notated.stdout}${notated.stderr}`);
+  const expected = JSON.parse(readFileSync(join(scratch, 's.json'), 'utf8')).phrases.map((p) => p.symbol);
+  await page.waitForFunction((n) => window.chorStudio.vocabulary().score.length === n, expected.length, { timeout: 60000 })
+    .catch(() => fail('the score strip does not show the recording\'s phrases'));
+  const strip = (await page.evaluate(() => window.chorStudio.vocabulary().score));
+  console.log(`score strip: ${strip.length} phrases, ${strip.slice(0, 8).join(' ')} ...`);
+  if (strip.join(' ') !== expected.join(' ')) fail('the score strip is not the recording\'s score as chor notate writes it');
+  // A score: two symbols clicked, a third dragged in.
+  await page.locator('#palette .tile').nth(0).click();
+  await page.locator('#palette .tile').nth(1).click();
+  // Dragged: the drag events a browser sends, one DataTransfer from the tile's dragstart to the strip's drop.
+  await page.evaluate(() => {
+    const data = new DataTransfer();
+    const tile = document.querySelectorAll('#palette .tile')[2], strip = document.querySelector('#compose-strip');
+    tile.dispatchEvent(new DragEvent('dragstart', { dataTransfer: data, bubbles: true }));
+    strip.dispatchEvent(new DragEvent('dragover', { dataTransfer: data, bubbles: true, cancelable: true }));
+    strip.dispatchEvent(new DragEvent('drop', { dataTransfer: data, bubbles: true, cancelable: true }));
+  });
+  const written = (await page.evaluate(() => window.chorStudio.vocabulary().composition));
+  console.log(`composition strip: ${written.join(' ')}`);
+  if (written.join(' ') !== [symbols[0], symbols[1], symbols[2]].join(' ')) fail('clicking and dragging do not write the score');
+  await page.click('#compose-dance');
+  await page.waitForFunction(() => /of the score/.test(document.querySelector('#results-title').textContent)
+    && document.querySelectorAll('#results .result').length === 2, null, { timeout: 120000 })
+    .catch(async () => fail(`the score was not danced: ${await page.locator('#message').textContent()}; ` +
+      `${await page.locator('#results-title').textContent()}; ${await page.locator('#results .result').count()} results`));
+  await page.waitForTimeout(300);
+  const danced = await pixels(page, '#results .result canvas');
+  const phrase = JSON.parse(readFileSync(join(vocabularyRun, 'vocabulary.json'), 'utf8')).phrase_frames;
+  const frames = await page.evaluate(() => window.chorStudio.resultFrames());
+  console.log(`danced: ${await page.locator('#results-title').textContent()}; ${frames.join(', ')} frames; ${danced.drawn} pixels drawn`);
+  if (frames.some((f) => f !== 3 * phrase)) fail(`a dance of 3 phrases is not ${3 * phrase} frames`);
+  if (danced.drawn < 0.002 * danced.total) fail('the composition view is blank');
+  // The selected phrase (3 s of 08.bvh at its 120 fps: 90 frames at the model's 30) continued by 4 phrases of a symbol.
+  await page.locator('#palette .tile').nth(4).dblclick();
+  await page.waitForFunction(() => /continuing/.test(document.querySelector('#results-title').textContent), null,
+    { timeout: 120000 }).catch(async () => fail(`the phrase was not continued: ${await page.locator('#message').textContent()}`));
+  const continued = await page.evaluate(() => window.chorStudio.resultFrames());
+  console.log(`continued: ${await page.locator('#results-title').textContent()}; ${continued.join(', ')} frames`);
+  if (continued.some((f) => f !== 90 + 4 * phrase)) fail(`the continuation is not the phrase and 4 phrases of the symbol`);
+  if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
 }
 
 // The duet: a studio on the partner run, two partners for salsa 03's first
@@ -218,7 +295,8 @@ async function checkLive(page, errors) {
 const scratch = mkdtempSync(join(tmpdir(), 'chor-browser-'));
 const work = join(scratch, 'work'), profile = join(scratch, 'profile');  // a fresh user-data dir
 mkdirSync(work);
-const { server, url } = startStudio(model, data);
+const vocabularyRun = trainVocabulary();
+const { server, url } = startStudio(model, data, ['--vocabulary', vocabularyRun]);
 let context, duetServer;
 try {
   const address = await url;
@@ -290,6 +368,7 @@ try {
   if (!/A1/.test(parts) || !/B1/.test(parts)) fail(`the session's parts are not A1 and B1: ${parts}`);
   if (errors.length) fail(`the page threw: ${errors.join('; ')}`);
 
+  await checkVocabulary(page, errors);
   await checkLive(page, errors);
   await checkDuet(page, errors);
   if (process.env.CHOR_BROWSER_SCREENSHOT) await page.screenshot({ path: process.env.CHOR_BROWSER_SCREENSHOT, fullPage: true });
