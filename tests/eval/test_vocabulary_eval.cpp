@@ -13,6 +13,7 @@
 #include "motion/clip_store.hpp"
 #include "motion/corpus.hpp"
 #include "motion/import.hpp"
+#include "shared_fixture.hpp"
 #include "test_util.hpp"
 #include "tiny_run.hpp"
 #include "vocabulary_run.hpp"
@@ -23,10 +24,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Ten seconds of a take of each style, the last fifth of each held out; saved once.
+// Ten seconds of a take of each style, the last fifth of each held out; saved once a build.
 const fs::path& three_styles() {
-  static const test::TempDir dir;
-  static const fs::path corpus = [] {
+  static const fs::path corpus = test::shared_fixture("three-styles", [](const fs::path& dir) {
     std::vector<Clip> clips;
     for (const std::string file : {"salsa/02.bvh", "indian/08.bvh", "martial/03.bvh"}) {
       const ImportOptions o = file.starts_with("salsa") ? test::salsa_options() : ImportOptions{};
@@ -34,10 +34,10 @@ const fs::path& three_styles() {
       c.name = file.substr(0, file.find('.'));
       clips.push_back(std::move(c));
     }
-    const fs::path out = dir.path / "corpus";
-    save_corpus(build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25"), out, false);
-    return out;
-  }();
+    save_corpus(build_corpus(std::move(clips), {.val_fraction = 0.2, .mode = "chunks", .seed = 1}, "kinect25"),
+                dir / "corpus", false);
+    return true;
+  }) / "corpus";
   return corpus;
 }
 

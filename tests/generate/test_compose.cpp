@@ -136,8 +136,7 @@ TEST(Compose, ACompositionIsItsScoresPhrasesOneAfterAnother) {
 }
 
 TEST(Compose, ASoloModelIsRefusedWithTheVerbThatDancesIt) {
-  test::TempDir tmp;
-  const model::Model solo = model::load_run(test::train_tiny_model(test::short_salsa_corpus(), tmp.path / "solo"));
+  const model::Model solo = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models/cmu-dance");
   const ScoreCodes codes{.latent = 4, .phrase_frames = 10, .join_frames = 0, .z = {0, 0, 0, 0}};
   try {
     compose(solo, codes, slice_frames(test::short_salsa_corpus().clips[0].clip, 0, 1), Settings{}, "c");

@@ -79,8 +79,7 @@ TEST(Notation, ARecordingShorterThanAPhraseAndAModelOfAnotherKindAreRefused) {
   short_one.source.path = "short.bvh";
   const std::string message = test::expect_input_error([&] { notate(m, v, short_one); }, "short.bvh", "frames");
   EXPECT_NE(message.find("shorter than one phrase"), std::string::npos) << message;
-  test::TempDir tmp;
-  const model::Model solo = model::load_run(test::train_tiny_model(test::short_salsa_corpus(), tmp.path / "solo"));
+  const model::Model solo = model::load_run(fs::path(CHOR_SOURCE_DIR) / "models/cmu-dance");
   try {
     notate(solo, v, short_one);
     ADD_FAILURE() << "a solo model notated";

@@ -21,6 +21,9 @@ using nlohmann::json;
 struct StudioVocabulary : StudioFixture {
   std::unique_ptr<serve::Studio> with_vocabulary;
 
+  // No solo run is trained: the fixture's studio has no model (and no vocabulary), this one a vocabulary.
+  static void SetUpTestSuite() {}
+
   void SetUp() override {
     StudioFixture::SetUp();
     serve::StudioConfig c = config();
@@ -126,7 +129,7 @@ TEST_F(StudioVocabulary, BadScoresAreRefusedNamingTheSymbolOrField) {
 
 TEST_F(StudioVocabulary, AStudioGivenARunOfAnotherKindAsItsVocabularyWillNotStart) {
   serve::StudioConfig c = config();
-  c.vocabulary = run;  // the fixture's solo model
+  c.vocabulary = fs::path(CHOR_SOURCE_DIR) / "models/cmu-dance";  // a solo model
   EXPECT_THROW(serve::Studio{c}, ParameterError);
 }
 
