@@ -238,7 +238,7 @@ Retrieval retrieval_of(const Context& ctx, std::size_t k) {
   Retrieval r;
   const std::size_t n = ctx.training.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const auto [take, index] = ctx.training[i];
+    const std::size_t take = ctx.training[i].first, index = ctx.training[i].second;
     const auto skip = [&](std::size_t j) {  // itself and its neighbours in time
       return ctx.training[j].first == take && ctx.training[j].second + 1 >= index && ctx.training[j].second <= index + 1;
     };
