@@ -50,6 +50,27 @@ std::vector<float> facing_frames(const Clip& clip, int root, std::pair<int, int>
 
 namespace {
 
+struct Figures {
+  std::vector<float> pose, spread, speed;
+};
+
+Figures figures_of(const Clip& clip, const std::vector<float>& facing, std::size_t values, double fps) {
+  Figures f{std::vector<float>(values, 0), std::vector<float>(values, 0), std::vector<float>(values / 3, 0)};
+  const std::size_t T = clip.frames();
+  for (std::size_t t = 0; t < T; ++t)
+    for (std::size_t i = 0; i < values; ++i) f.pose[i] += facing[t * values + i] / static_cast<float>(T);
+  for (std::size_t t = 0; t < T; ++t)
+    for (std::size_t i = 0; i < values; ++i) {
+      const float d = facing[t * values + i] - f.pose[i];
+      f.spread[i] += d * d / static_cast<float>(T);
+    }
+  for (float& s : f.spread) s = std::sqrt(s);
+  for (std::size_t t = 1; t < T; ++t)
+    for (std::size_t j = 0; j < values / 3; ++j)
+      f.speed[j] += static_cast<float>(point_distance(clip.frame(t) + j * 3, clip.frame(t - 1) + j * 3) * fps / (T - 1));
+  return f;
+}
+
 // A corpus take as the evaluation reads it: its frames turned to face one way, its score.
 struct Take {
   std::string name, style;
@@ -57,6 +78,7 @@ struct Take {
   Clip clip;                   // at most max_seconds
   std::vector<float> facing;   // [frames, joints * 3] root-relative, hip line along x
   generate::Score score;       // its whole phrases from frame 0
+  Figures figures;             // what a composed take of another style is set beside
 };
 
 struct Context {
@@ -94,9 +116,10 @@ Context read_takes(const model::Model& m, const model::Vocabulary& v, const Corp
   for (const CorpusClip& c : corpus.clips) {
     if (c.clip.frames() < ctx.P + 1) continue;
     Take take{c.clip.name, style_of(c.clip.name), c.split == Split::Validation,
-              slice_frames(c.clip, 0, std::min(most, c.clip.frames())), {}, {}};
+              slice_frames(c.clip, 0, std::min(most, c.clip.frames())), {}, {}, {}};
     take.facing = facing_frames(take.clip, m.root, ctx.hips);
     take.score = generate::notate(m, v, take.clip);
+    take.figures = figures_of(take.clip, take.facing, ctx.values, m.fps);
     if (!take.held_out)
       for (std::size_t k = 0; k < take.score.phrases.size(); ++k) ctx.training.emplace_back(ctx.takes.size(), k);
     ctx.takes.push_back(std::move(take));
@@ -122,27 +145,6 @@ std::vector<std::size_t> nearest_training(const Context& ctx, const std::vector<
 }
 
 // ---------------------------------------------------------------- reconstruction and the take's figures
-
-struct Figures {
-  std::vector<float> pose, spread, speed;
-};
-
-Figures figures_of(const Clip& clip, const std::vector<float>& facing, std::size_t values, double fps) {
-  Figures f{std::vector<float>(values, 0), std::vector<float>(values, 0), std::vector<float>(values / 3, 0)};
-  const std::size_t T = clip.frames();
-  for (std::size_t t = 0; t < T; ++t)
-    for (std::size_t i = 0; i < values; ++i) f.pose[i] += facing[t * values + i] / static_cast<float>(T);
-  for (std::size_t t = 0; t < T; ++t)
-    for (std::size_t i = 0; i < values; ++i) {
-      const float d = facing[t * values + i] - f.pose[i];
-      f.spread[i] += d * d / static_cast<float>(T);
-    }
-  for (float& s : f.spread) s = std::sqrt(s);
-  for (std::size_t t = 1; t < T; ++t)
-    for (std::size_t j = 0; j < values / 3; ++j)
-      f.speed[j] += static_cast<float>(point_distance(clip.frame(t) + j * 3, clip.frame(t - 1) + j * 3) * fps / (T - 1));
-  return f;
-}
 
 double distance(const std::vector<float>& a, const std::vector<float>& b) { return std::sqrt(code_distance(a, b)); }
 
@@ -181,7 +183,7 @@ void compose_take(const Context& ctx, std::size_t t, const VocabularyEvalSetting
            distance(dance.speed, own.speed), 1e300};
   for (const Take& other : ctx.takes) {
     if (other.style == take.style) continue;
-    const Figures f = figures_of(other.clip, other.facing, ctx.values, ctx.model.fps);
+    const Figures& f = other.figures;
     match.pose_other = std::min(match.pose_other, distance(dance.pose, f.pose));
     match.spread_other = std::min(match.spread_other, distance(dance.spread, f.spread));
     match.speed_other = std::min(match.speed_other, distance(dance.speed, f.speed));
@@ -193,13 +195,9 @@ void compose_take(const Context& ctx, std::size_t t, const VocabularyEvalSetting
 // Each symbol's mirror: the symbol its prototype, mirrored, is notated as.
 std::map<std::string, std::string> mirror_symbols(const Context& ctx, const MirrorMap& map) {
   std::map<std::string, std::string> out;
-  for (const model::Symbol& s : ctx.vocabulary.symbols) {
-    Clip phrase;
-    phrase.name = s.name;
-    phrase.skeleton = ctx.model.skeleton;
-    phrase.fps = ctx.model.fps;
-    phrase.positions = s.phrase;
-    out[s.name] = generate::notate(ctx.model, ctx.vocabulary, mirror_clip(phrase, map)).phrases.front().symbol;
+  for (std::size_t k = 0; k < ctx.vocabulary.symbols.size(); ++k) {
+    const Clip phrase = model::prototype_clip(ctx.vocabulary, k, ctx.model.skeleton);
+    out[phrase.name] = generate::notate(ctx.model, ctx.vocabulary, mirror_clip(phrase, map)).phrases.front().symbol;
   }
   return out;
 }

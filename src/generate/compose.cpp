@@ -2,11 +2,11 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include <fmt/format.h>
 
+#include "common/atomic_file.hpp"
 #include "common/errors.hpp"
 #include "common/json_field.hpp"
 #include "common/text.hpp"
@@ -55,15 +55,12 @@ Score score_from_json(const json& j, const std::string& file) {
 Score read_score(const std::string& file_or_text) {
   std::error_code ec;
   if (!fs::is_regular_file(file_or_text, ec)) return score_from_text(file_or_text, "score");
-  std::ifstream in(file_or_text, std::ios::binary);
-  std::stringstream bytes;
-  bytes << in.rdbuf();
-  if (!in) throw InputError(file_or_text, 0, "", "cannot be read");
-  const json j = json::parse(bytes.str(), nullptr, false);
+  const std::string bytes = read_file(file_or_text);
+  const json j = json::parse(bytes, nullptr, false);
   if (j.is_object()) return score_from_json(j, file_or_text);
-  if (!j.is_discarded() || bytes.str().find('{') != std::string::npos)
+  if (!j.is_discarded() || bytes.find('{') != std::string::npos)
     throw InputError(file_or_text, 0, "", "is neither chor.score JSON nor a score of symbols (\"M12 M03 M07\")");
-  return score_from_text(bytes.str(), file_or_text);
+  return score_from_text(bytes, file_or_text);
 }
 
 ScoreCodes score_codes(const Score& score, const model::Vocabulary& v, const ComposeOptions& options,
@@ -102,12 +99,9 @@ Clip composition_start(const model::Model& model, const model::Vocabulary& v, co
     throw InputError(file, 0, "prototypes",
                      "the vocabulary holds no prototype phrases on the model's skeleton (a run before them): give "
                      "--prime FILE to start from");
-  Clip start;
-  start.name = first->name;
-  start.skeleton = model.skeleton;
-  start.fps = model.fps;
+  const Clip phrase = model::prototype_clip(v, static_cast<std::size_t>(first - v.symbols.data()), model.skeleton);
+  Clip start = slice_frames(phrase, 0, 1);
   start.source = {file, "prototype", model.fps, 0};
-  start.positions.assign(first->phrase.begin(), first->phrase.begin() + static_cast<std::ptrdiff_t>(v.joints * 3));
   return start;
 }
 

@@ -119,6 +119,15 @@ Vocabulary load_vocabulary(const std::filesystem::path& run) {
   return v;
 }
 
+Clip prototype_clip(const Vocabulary& v, std::size_t k, const Skeleton& skeleton) {
+  Clip clip;
+  clip.name = v.symbols[k].name;
+  clip.skeleton = skeleton;
+  clip.fps = v.fps;
+  clip.positions = v.symbols[k].phrase;
+  return clip;
+}
+
 void save_vocabulary(const std::filesystem::path& run, const Vocabulary& v) {
   json j = to_json(v);
   const std::size_t each = static_cast<std::size_t>(v.phrase_frames) * v.joints * 3;

@@ -17,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "motion/clip.hpp"
+
 namespace chor::model {
 
 struct PhraseRef {
@@ -47,6 +49,10 @@ struct Vocabulary {
 
 nlohmann::json to_json(const Vocabulary& v);
 Vocabulary vocabulary_file_from_json(const nlohmann::json& j, const std::string& file);
+// Symbol k's prototype phrase as a clip on `skeleton` at the vocabulary's rate, named by the symbol
+// (empty when the run has no prototypes).
+Clip prototype_clip(const Vocabulary& vocabulary, std::size_t k, const Skeleton& skeleton);
+
 // RUN/vocabulary.json and its prototypes; InputError naming the file (missing: not a vocabulary run, or
 // one trained before symbols; a prototypes array of another shape).
 Vocabulary load_vocabulary(const std::filesystem::path& run);

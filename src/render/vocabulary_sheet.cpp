@@ -16,10 +16,7 @@ constexpr int kLabelHeight = 20;  // pixels above a strip for its symbol's name
 // Symbol k's prototype as a one-figure scene.
 Scene prototype_scene(const model::Vocabulary& v, std::size_t k, const Skeleton& skeleton) {
   StickFigure figure;
-  figure.clip.name = v.symbols[k].name;
-  figure.clip.skeleton = skeleton;
-  figure.clip.fps = v.fps;
-  figure.clip.positions = v.symbols[k].phrase;
+  figure.clip = model::prototype_clip(v, k, skeleton);
   figure.colours.assign(figure.clip.frames(), palette(0));
   Scene scene;
   scene.fps = v.fps;

@@ -38,9 +38,8 @@ json palette_poses(const model::Symbol& s, std::size_t values, std::size_t frame
   json poses = json::array();
   if (s.phrase.empty()) return poses;
   for (std::size_t t : render::sheet_frames(frames, kPalettePoses)) {
-    json pose = json::array();
-    for (std::size_t i = 0; i < values; ++i) pose.push_back(std::round(s.phrase[t * values + i] * 1e4) / 1e4);
-    poses.push_back(std::move(pose));
+    const auto begin = s.phrase.begin() + static_cast<std::ptrdiff_t>(t * values);
+    poses.push_back(positions_json(std::vector<float>(begin, begin + static_cast<std::ptrdiff_t>(values))));
   }
   return poses;
 }
