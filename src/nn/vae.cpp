@@ -220,15 +220,16 @@ double vae_decode_nll(const VaeLayout& L, const T* params, const T* x, int phras
 
 template <typename T>
 VaeLoss vae_loss(const VaeLayout& L, const T* params, const T* x, int phrases, int batch, const T* eps,
-                 const VaeTerms& terms, VaeWorkspace<T>& ws, T* grads) {
+                 const VaeTerms& terms, VaeWorkspace<T>& ws, T* grads, const DecoderRead<T>& decoder_read) {
   const int rows = phrases * batch, steps = L.config.phrase * phrases;
   vae_encode(L, params, x, phrases, batch, ws);
   sample_latent(L, static_cast<std::size_t>(rows), eps, ws);
   decoder_window(L, x, phrases, batch, ws.z.data(), ws);
   if (grads) ws.dread.resize(static_cast<std::size_t>(steps) * batch * L.decoder.config.read_width());
+  const T* read = decoder_read ? decoder_read(ws.read) : nullptr;
   VaeLoss out;
-  out.nll = model_loss<T>(L.decoder, params, ws.read.data(), steps, batch, ws.decoder, grads, nullptr, nullptr,
-                          nullptr, {}, grads ? ws.dread.data() : nullptr);
+  out.nll = model_loss<T>(L.decoder, params, ws.read.data(), steps, batch, ws.decoder, grads, nullptr, read, nullptr,
+                          {}, grads ? ws.dread.data() : nullptr);
   const double scale = terms.beta / L.config.phrase;
   if (grads) ws.dstats.assign(ws.stats.size(), T(0));
   const auto [raw, kept] = kl_term(L, static_cast<std::size_t>(rows), terms.free_bits, scale,
@@ -264,7 +265,7 @@ std::vector<float> vae_phrase_codes(const VaeLayout& L, const float* params, con
   template void vae_encode<T>(const VaeLayout&, const T*, const T*, int, int, VaeWorkspace<T>&);                    \
   template double vae_decode_nll<T>(const VaeLayout&, const T*, const T*, int, int, const T*, VaeWorkspace<T>&);    \
   template VaeLoss vae_loss<T>(const VaeLayout&, const T*, const T*, int, int, const T*, const VaeTerms&,           \
-                               VaeWorkspace<T>&, T*);
+                               VaeWorkspace<T>&, T*, const DecoderRead<T>&);
 CHOR_INSTANTIATE_VAE(float)
 CHOR_INSTANTIATE_VAE(double)
 

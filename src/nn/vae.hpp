@@ -19,6 +19,7 @@
 // a VAE's decoder is a chor-rnn model (ModelLayout) at offset 0.
 #pragma once
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -98,11 +99,19 @@ template <typename T>
 double vae_decode_nll(const VaeLayout& layout, const T* params, const T* x, int phrases, int batch, const T* z,
                       VaeWorkspace<T>& ws);
 
+// What the decoder reads in place of its window [K*P + 1, B, c + Z] (each
+// frame's values, then its phrase's z): a copy of the first K*P frames
+// [K*P, B, c + Z] with other values, held constant in the backward pass
+// (training's denoising and auto-conditioning, train/training_input.hpp), or
+// null for the window itself. The encoder always reads the phrases as they are.
+template <typename T>
+using DecoderRead = std::function<const T*(const std::vector<T>& window)>;
+
 // The whole loss, with z = mu + exp(logvar / 2) * eps, eps [K*B, Z] (null:
 // z = mu, the posterior mean). With grads (accumulated +=), the backward pass
 // through decoder, sample, posterior and encoder.
 template <typename T>
 VaeLoss vae_loss(const VaeLayout& layout, const T* params, const T* x, int phrases, int batch, const T* eps,
-                 const VaeTerms& terms, VaeWorkspace<T>& ws, T* grads);
+                 const VaeTerms& terms, VaeWorkspace<T>& ws, T* grads, const DecoderRead<T>& decoder_read = {});
 
 }  // namespace chor::nn

@@ -23,6 +23,20 @@ bool solo_to_partner(const nn::ModelConfig& ours, const json& theirs) {
   return ours.condition > 0 && theirs.value("condition", 0) == 0;
 }
 
+// A vocabulary fine-tunes a vocabulary of its shape only, and a chor-rnn model a chor-rnn model.
+void check_vocabulary_shape(const TrainConfig& config, const json& from_train) {
+  const json theirs = from_train.value("vocabulary", json());
+  if (theirs.is_null() != !config.vocabulary)
+    throw ParameterError(fmt::format("--init {}: {} a vocabulary run (chor train --vocabulary), this run {}", config.init,
+                                     theirs.is_null() ? "is not" : "is", config.vocabulary ? "is" : "is not"));
+  if (!config.vocabulary) return;
+  const json ours = model::to_json(*config.vocabulary);
+  for (const char* key : {"latent", "encoder_hidden", "phrase_frames", "bidirectional"})
+    if (theirs.value(key, json()) != ours.at(key))
+      throw ParameterError(fmt::format("--init {}: its vocabulary's {} is {}, this run's {}", config.init, key,
+                                       theirs.value(key, json()).dump(), ours.at(key).dump()));
+}
+
 // The weights a fresh run starts from: config.init's best, or new ones.
 std::vector<float> initial_parameters(const nn::ModelLayout& layout, const TrainConfig& config,
                                       const Normalization& normalization) {
@@ -50,6 +64,7 @@ std::vector<float> initial_parameters(const nn::ModelLayout& layout, const Train
       throw ParameterError(
           fmt::format("--init {}: its {} is {}, this run's {} ({})", config.init, key, theirs, ours, option));
   }
+  check_vocabulary_shape(config, from.config.at("train"));
   json ours = this_run.at("model");
   const json& theirs = from.config.at("train").at("model");
   const bool solo = solo_to_partner(config.model, theirs);

@@ -50,10 +50,7 @@ void TrainConfig::validate_vocabulary() const {
   need(seq % v.phrase_frames == 0, "--seq",
        fmt::format("{} frames is not a whole number of {}-frame phrases", seq, v.phrase_frames));
   need(!tbptt, "--tbptt", "does not combine with --vocabulary (each window's phrases are encoded whole)");
-  need(auto_condition == 0, "--auto-condition", "does not combine with --vocabulary");
-  need(input_noise == 0, "--input-noise", "does not combine with --vocabulary");
   need(dropout == 0, "--dropout", "does not combine with --vocabulary");
-  need(init.empty(), "--init", "does not combine with --vocabulary (its weights start fresh)");
   need(v.beta >= 0 && v.beta <= 100, "--beta", "must be between 0 and 100");
   need(v.free_bits >= 0 && v.free_bits <= 100, "--free-bits", "must be between 0 and 100 nats");
   need(v.kl_anneal_steps >= 0, "--kl-anneal", "must be 0 or more steps");

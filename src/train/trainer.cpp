@@ -221,8 +221,10 @@ StepReport TrainingLoop::train_step(long step, std::chrono::steady_clock::time_p
   } else {
     sampler.sample(config.batch, batch, shard);
   }
-  // Auto-conditioning's feedback passes are inference: they read the network undropped.
-  const float* read = network_input(layout, params, batch, config, step, shard, ws, conditioned, noisy);
+  // Auto-conditioning's feedback passes are inference: they read the network undropped. (A vocabulary's decoder
+  // gets its own, in its objective.)
+  const float* read =
+      vocabulary ? nullptr : network_input(layout, params.data(), batch, config, step, shard, ws, conditioned, noisy);
   draw_dropout_masks(config, step, shard, dropout);
   StepState now{layout, params, grads, opt, ws};
   nn::VaeLoss vae;

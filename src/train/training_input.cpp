@@ -14,7 +14,7 @@ namespace chor::train {
 // exactly what a most-likely generation would read. Feeding back unbiased
 // samples instead blew up: the network learned wide sigmas on its own
 // segments and generation then diverged to kilometres within a minute.
-void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float>& params,
+void auto_condition_input(const nn::ModelLayout& layout, const float* params,
                           const std::vector<float>& batch, const TrainConfig& config, nn::ModelWorkspace<float>& ws,
                           std::vector<float>& input) {
   // A frame is `width` values; the network predicts and feeds back the first
@@ -26,7 +26,7 @@ void auto_condition_input(const nn::ModelLayout& layout, const std::vector<float
   std::vector<float> mean(c);
   std::mt19937_64 unused;  // the most likely mean draws nothing
   for (int pass = 0; pass < N && N < T; ++pass) {
-    nn::model_forward<float>(layout, params.data(), input.data(), T, B, ws, nullptr);
+    nn::model_forward<float>(layout, params, input.data(), T, B, ws, nullptr);
     for (int t = N; t < T; ++t) {
       if ((t / N) % 2 == 0) continue;
       for (int b = 0; b < B; ++b) {
@@ -77,7 +77,7 @@ void add_input_noise(const std::vector<float>& batch, const TrainConfig& config,
 
 // ---------------------------------------------------------------- the step's input
 
-const float* network_input(const nn::ModelLayout& layout, const std::vector<float>& params,
+const float* network_input(const nn::ModelLayout& layout, const float* params,
                            const std::vector<float>& batch, const TrainConfig& config, long step, Shard shard,
                            nn::ModelWorkspace<float>& ws, std::vector<float>& conditioned, std::vector<float>& noisy) {
   const float* read = nullptr;

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "common/splitmix.hpp"
+#include "train/training_input.hpp"
 
 namespace chor::train {
 
@@ -38,9 +39,13 @@ json to_json(const VocabularyMetrics& m) {
 VocabularyObjective::VocabularyObjective(const TrainConfig& config, double fps)
     : layout_(nn::make_vae_layout(model::vae_config(config.model, *config.vocabulary))),
       shape_(*config.vocabulary),
+      decoder_training_(config),
       seq_(config.seq),
       seed_(config.seed),
-      fps_(fps) {}
+      fps_(fps) {
+  decoder_training_.model = layout_.decoder.config;
+  decoder_training_.seq = phrases_in(seq_) * layout_.config.phrase;
+}
 
 double VocabularyObjective::beta_at(long step) const {
   if (shape_.kl_anneal_steps <= 0) return shape_.beta;
@@ -62,7 +67,13 @@ void VocabularyObjective::draw_noise(Shard shard, long step) {
 nn::VaeLoss VocabularyObjective::loss(const float* params, const float* batch, Shard shard, long step, float* grads) {
   draw_noise(shard, step);
   const nn::VaeTerms terms{.beta = beta_at(step), .free_bits = shape_.free_bits};
-  return nn::vae_loss(layout_, params, batch, phrases_in(seq_), shard.count, eps_.data(), terms, ws_, grads);
+  const nn::DecoderRead<float> read = [&](const std::vector<float>& window) {
+    return network_input(layout_.decoder, params, window,
+                         decoder_training_, step, shard, feedback_, conditioned_, noisy_);
+  };
+  const bool plain = decoder_training_.auto_condition == 0 && decoder_training_.input_noise == 0;
+  return nn::vae_loss(layout_, params, batch, phrases_in(seq_), shard.count, eps_.data(), terms, ws_, grads,
+                      plain ? nn::DecoderRead<float>{} : read);
 }
 
 VocabularyMetrics VocabularyObjective::metrics(const std::vector<float>& params, const WindowSet& v, int batch,

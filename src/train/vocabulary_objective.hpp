@@ -6,7 +6,10 @@
 // KL's weight rises from 0 to beta over the first kl_anneal_steps (KL
 // annealing, Bowman et al. 2016) and free bits hold each dimension's KL under
 // its allowance, against posterior collapse. In a job, each rank's free bits
-// are over its share of the batch.
+// are over its share of the batch. With --auto-condition or --input-noise the
+// decoder reads its window as a chor-rnn model reads its own (partly its own
+// predictions, and/or noisy: train/training_input.hpp), with z as it is; the
+// encoder reads the phrases as they are.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -53,11 +56,14 @@ class VocabularyObjective {
   void draw_noise(Shard shard, long step);
   nn::VaeLayout layout_;
   model::VocabularyShape shape_;
+  TrainConfig decoder_training_;  // the run's settings, as the decoder's own: its model, K*P frames a window
   int seq_;
   std::uint64_t seed_;
   double fps_;
   nn::VaeWorkspace<float> ws_;
   std::vector<float> eps_;
+  nn::ModelWorkspace<float> feedback_;        // auto-conditioning's forward passes
+  std::vector<float> conditioned_, noisy_;  // what the decoder reads, when not its window
 };
 
 }  // namespace chor::train

@@ -35,28 +35,30 @@ std::vector<double> normal(std::size_t n, std::uint64_t seed, double scale = 1) 
 std::vector<double> window() { return normal(static_cast<std::size_t>(kPhrases * kPhrase + 1) * kBatch * kFrame, 5); }
 
 double loss_at(const VaeLayout& L, const std::vector<double>& params, const std::vector<double>& x,
-               const std::vector<double>& eps, const VaeTerms& terms) {
+               const std::vector<double>& eps, const VaeTerms& terms, const DecoderRead<double>& read = {}) {
   VaeWorkspace<double> ws;
-  return vae_loss(L, params.data(), x.data(), kPhrases, kBatch, eps.data(), terms, ws, static_cast<double*>(nullptr)).loss;
+  return vae_loss(L, params.data(), x.data(), kPhrases, kBatch, eps.data(), terms, ws, static_cast<double*>(nullptr),
+                  read)
+      .loss;
 }
 
 // Every parameter's gradient against (L(p + h) - L(p - h)) / 2h.
-void expect_gradients_match(const VaeConfig& config, const VaeTerms& terms) {
+void expect_gradients_match(const VaeConfig& config, const VaeTerms& terms, const DecoderRead<double>& read = {}) {
   const VaeLayout L = make_vae_layout(config);
   std::vector<double> params;
   init_vae_parameters(L, 11, params);
   const std::vector<double> x = window(), eps = normal(static_cast<std::size_t>(kPhrases) * kBatch * kLatent, 6);
   VaeWorkspace<double> ws;
   std::vector<double> grads(L.parameters, 0.0);
-  vae_loss(L, params.data(), x.data(), kPhrases, kBatch, eps.data(), terms, ws, grads.data());
+  vae_loss(L, params.data(), x.data(), kPhrases, kBatch, eps.data(), terms, ws, grads.data(), read);
   const double h = 1e-6;
   double worst = 0;
   for (std::size_t i = 0; i < L.parameters; ++i) {
     std::vector<double> p = params;
     p[i] += h;
-    const double up = loss_at(L, p, x, eps, terms);
+    const double up = loss_at(L, p, x, eps, terms, read);
     p[i] -= 2 * h;
-    const double down = loss_at(L, p, x, eps, terms);
+    const double down = loss_at(L, p, x, eps, terms, read);
     const double numeric = (up - down) / (2 * h);
     const double err = std::abs(numeric - grads[i]) / std::max(1.0, std::abs(numeric));
     worst = std::max(worst, err);
@@ -72,6 +74,49 @@ TEST(Vae, GradientsMatchFiniteDifferencesBidirectional) {
 TEST(Vae, GradientsMatchFiniteDifferencesOneDirectionWithFreeBits) {
   // Free bits of 0.05 nats: some dimensions above it (gradient), any below get none.
   expect_gradients_match(small_vae(false), {.beta = 1.3, .free_bits = 0.05});
+}
+
+// Denoising's read: the window's first K*P frames with noise on each frame's own values, z as it is.
+DecoderRead<double> noisy_read(std::vector<double>& copy) {
+  return [&copy](const std::vector<double>& window) {
+    const std::size_t w = kFrame + kLatent, rows = static_cast<std::size_t>(kPhrases * kPhrase) * kBatch;
+    const std::vector<double> noise = normal(rows * kFrame, 9, 0.5);
+    copy.assign(window.begin(), window.begin() + static_cast<std::ptrdiff_t>(rows * w));
+    for (std::size_t r = 0; r < rows; ++r)
+      for (std::size_t d = 0; d < kFrame; ++d) copy[r * w + d] += noise[r * kFrame + d];
+    return copy.data();
+  };
+}
+
+TEST(Vae, GradientsMatchFiniteDifferencesWhenTheDecoderReadsANoisyWindow) {
+  std::vector<double> copy;
+  expect_gradients_match(small_vae(true), {.beta = 0.7, .free_bits = 0}, noisy_read(copy));
+}
+
+TEST(Vae, ANoisyDecoderReadChangesTheNllButNotTheEncodersCodes) {
+  const VaeLayout L = make_vae_layout(small_vae(true));
+  std::vector<double> params, copy;
+  init_vae_parameters(L, 11, params);
+  const std::vector<double> x = window();
+  VaeWorkspace<double> plain, noisy;
+  const VaeLoss a = vae_loss(L, params.data(), x.data(), kPhrases, kBatch, static_cast<const double*>(nullptr), {},
+                             plain, static_cast<double*>(nullptr));
+  const VaeLoss b = vae_loss(L, params.data(), x.data(), kPhrases, kBatch, static_cast<const double*>(nullptr), {},
+                             noisy, static_cast<double*>(nullptr), noisy_read(copy));
+  EXPECT_EQ(plain.stats, noisy.stats) << "the encoder read the decoder's noisy frames";
+  EXPECT_EQ(a.kl, b.kl);
+  EXPECT_GT(std::abs(a.nll - b.nll), 1e-6) << "the decoder did not read the noisy frames";
+  // A read returning the window's own frames is the plain loss.
+  std::vector<double> same;
+  const DecoderRead<double> identity = [&same](const std::vector<double>& window) {
+    same.assign(window.begin(), window.end() - static_cast<std::ptrdiff_t>(kBatch * (kFrame + kLatent)));
+    return same.data();
+  };
+  VaeWorkspace<double> ws;
+  EXPECT_EQ(vae_loss(L, params.data(), x.data(), kPhrases, kBatch, static_cast<const double*>(nullptr), {}, ws,
+                     static_cast<double*>(nullptr), identity)
+                .nll,
+            a.nll);
 }
 
 TEST(Vae, TheKlTermIsItsClosedForm) {

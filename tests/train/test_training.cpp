@@ -369,7 +369,7 @@ TEST(Training, AutoConditionedFramesAreTheNetworksOwnSamplesFedBack) {
     for (std::size_t i = 0; i < batch.size(); ++i) batch[i] = std::sin(0.11 * static_cast<double>(i));
     nn::ModelWorkspace<float> ws;
     std::vector<float> input;
-    auto_condition_input(layout, params, batch, c, ws, input);
+    auto_condition_input(layout, params.data(), batch, c, ws, input);
     const std::size_t frame = static_cast<std::size_t>(c.batch) * 75;
     ASSERT_EQ(input.size(), c.seq * frame);
     // Data segments [0, 3), [6, 9) are the window's frames; own segments [3, 6), [9, 12) are not.

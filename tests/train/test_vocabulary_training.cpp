@@ -109,8 +109,9 @@ TEST(VocabularyTraining, WhatAVocabularyCannotTrainWithIsRefusedNamingTheFlag) {
   c.tbptt = true;
   refused(c, "--tbptt");
   c = vocabulary_config(10);
-  c.auto_condition = 4;
-  refused(c, "--auto-condition");
+  c.model.layers = 2;
+  c.dropout = 0.1;
+  refused(c, "--dropout");
   c = vocabulary_config(10);
   c.partner = model::PartnerRoles{};
   refused(c, "--vocabulary");
@@ -121,6 +122,50 @@ TEST(VocabularyTraining, WhatAVocabularyCannotTrainWithIsRefusedNamingTheFlag) {
   c = vocabulary_config(10);
   c.vocabulary->free_bits = -1;
   refused(c, "--free-bits");
+}
+
+// The default model's recipe for long generation, on a vocabulary's decoder: fine-tuned from a vocabulary
+// (--init) with auto-conditioning and input noise, it starts from that run's weights, trains and resumes exactly.
+TEST(VocabularyTraining, FineTunesAVocabularyWithAutoConditioningAndNoiseAndResumesExactly) {
+  test::TempDir tmp;
+  const Corpus& corpus = test::short_salsa_corpus();
+  train(corpus, "salsa", vocabulary_config(10), tmp.path / "base", false, quiet);
+  TrainConfig tune = vocabulary_config(16);
+  tune.init = (tmp.path / "base").string();
+  tune.auto_condition = 3;
+  tune.input_noise = 0.05;
+  tune.vocabulary->kl_anneal_steps = 0;
+  TrainConfig plain = tune;
+  plain.auto_condition = 0;
+  plain.input_noise = 0;
+  plain.steps = 1;
+  tune.validate();
+  train(corpus, "salsa", tune, tmp.path / "tuned", false, quiet);
+  train(corpus, "salsa", plain, tmp.path / "plain", false, quiet);
+  TrainConfig half = tune;
+  half.steps = 8;
+  train(corpus, "salsa", half, tmp.path / "resumed", false, quiet);
+  train(corpus, "salsa", tune, tmp.path / "resumed", true, quiet);
+  EXPECT_EQ(model::load_model(tmp.path / "tuned", "latest").params,
+            model::load_model(tmp.path / "resumed", "latest").params);
+  // Its first step read other frames than the plain fine-tuning's; that one started from the base run's weights,
+  // below a fresh run's first loss.
+  train(corpus, "salsa", vocabulary_config(1), tmp.path / "fresh", false, quiet);
+  const double tuned = log_of(tmp.path / "tuned")[0].at("loss").get<double>(),
+               from_base = log_of(tmp.path / "plain")[0].at("loss").get<double>(),
+               fresh = log_of(tmp.path / "fresh")[0].at("loss").get<double>();
+  EXPECT_NE(tuned, from_base) << "the decoder read its window as it is";
+  EXPECT_LT(from_base, fresh) << "--init did not start from the base run";
+  for (const json& line : log_of(tmp.path / "tuned")) EXPECT_TRUE(std::isfinite(line.at("loss").get<double>()));
+  // A vocabulary fine-tunes only a vocabulary of its shape.
+  TrainConfig other = tune;
+  other.vocabulary->latent = 5;
+  try {
+    train(corpus, "salsa", other, tmp.path / "other", false, quiet);
+    ADD_FAILURE() << "fine-tuned a vocabulary of another latent size";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("latent"), std::string::npos) << e.what();
+  }
 }
 
 TEST(VocabularyTraining, GenerationRefusesAVocabularyNamingIt) {
