@@ -23,6 +23,11 @@
 #   scripts/ship-model.sh paper  models/cmu-dance-paper: the paper's plain setup at this machine's size
 #                                (world coordinates, absolute target, no augmentation, 3x256, m 8,
 #                                1,500 steps), for scripts/quality.sh
+#   scripts/ship-model.sh vocabulary  models/cmu-vocabulary: issue 32's movement vocabulary (chor train
+#                                --vocabulary: 1-s phrases, codes of 16, a 2x128 decoder, m 8, beta 0.5,
+#                                free bits 1; a delta target; the decoder reads noisy frames, --input-noise 1, so that it
+#                                must read its codes; 4,000 steps, 48 symbols), then chor eval --vocabulary,
+#                                out/vocabulary-eval.json
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${CHOR_DATA:-../shared/data}
@@ -39,6 +44,7 @@ ship() {  # ship RUN NAME
   rm -rf "models/$2.tmp" && mkdir -p "models/$2.tmp/checkpoints"
   cp "$1/config.json" "$1/metrics.json" "$1/log.jsonl" "models/$2.tmp/"
   cp -r "$1/checkpoints/best" "models/$2.tmp/checkpoints/best"
+  for f in vocabulary.json vocabulary.npy; do [ ! -f "$1/$f" ] || cp "$1/$f" "models/$2.tmp/"; done
   rm -rf "models/$2" && mv "models/$2.tmp" "models/$2"
   du -sh "models/$2"
 }
@@ -85,5 +91,11 @@ case "$which" in
       --steps 1500 --val-every 250
     ship "$out/ship-paper" cmu-dance-paper ;;
   duet) duet ;;
-  *) echo "usage: scripts/ship-model.sh [default|augmented|delta|mse|paper|duet]" >&2; exit 2 ;;
+  vocabulary)
+    ./build/chor train "$out/corpus" -o "$out/ship-vocabulary" --force --quiet --vocabulary --layers 2 --hidden 128 \
+      --mixtures 8 --batch 16 --seed 1 --latent 16 --beta 0.5 --free-bits 1 --target delta --input-noise 1 --steps 4000 \
+      --val-every 500 --checkpoint-every 500
+    ship "$out/ship-vocabulary" cmu-vocabulary
+    ./build/chor eval --vocabulary --model models/cmu-vocabulary --corpus "$out/corpus" -o "$out/vocabulary-eval.json" ;;
+  *) echo "usage: scripts/ship-model.sh [default|augmented|delta|mse|paper|duet|vocabulary]" >&2; exit 2 ;;
 esac

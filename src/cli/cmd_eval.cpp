@@ -362,10 +362,13 @@ void print_vocabulary_report(const eval::VocabularyReport& r) {
              "{:.1f}%)\n",
              fmt::join(r.styles.styles, ", "), r.styles.purity, r.styles.nmi, 100 * r.styles.held_out_accuracy,
              100 * r.styles.majority_baseline);
-  fmt::print("  composed take          pose own/other     spread own/other   speed own/other\n");
+  fmt::print("  composed take          pose own/other     spread own/other   speed own/other               "
+             "a recorded take of its style\n");
   for (const eval::TakeMatch& m : r.matches)
-    fmt::print("  {:<20} {:>8.3f} {:>8.3f}  {:>8.3f} {:>8.3f}  {:>8.3f} {:>8.3f}  {}\n", m.take, m.pose_own, m.pose_other,
-               m.spread_own, m.spread_other, m.speed_own, m.speed_other, m.nearer() ? "nearer" : "NOT nearer");
+    fmt::print("  {:<20} {:>8.3f} {:>8.3f}  {:>8.3f} {:>8.3f}  {:>8.3f} {:>8.3f}  {:<12}  {}\n", m.take, m.pose_own,
+               m.pose_other, m.spread_own, m.spread_other, m.speed_own, m.speed_other,
+               m.nearer() ? "nearer" : "NOT nearer",
+               !m.recorded_nearer ? "(none)" : *m.recorded_nearer ? "nearer" : "NOT nearer");
   fmt::print("  targets\n");
   for (const eval::VocabularyTarget& t : eval::vocabulary_targets(r))
     fmt::print("  {:<52}{:>10}  {:<10}{}\n", t.measure, figure(t.value, 3), t.bound, t.met ? "yes" : "NO");

@@ -98,7 +98,7 @@ void add_studio_command(CLI::App& app) {
   cmd->add_option("--checkpoint", a->checkpoint, "best or latest")->capture_default_str()->check(CLI::IsMember({"best", "latest"}));
   cmd->add_option("--vocabulary", a->vocabulary,
                   "Vocabulary run for the score strip, the palette and composing (default: the shipped "
-                  "models/cmu-vocabulary, where there is one)");
+                  "models/cmu-vocabulary)");
   cmd->add_flag("--no-model", a->no_model, "Viewing only: load no model and no vocabulary");
   cmd->add_option("--data", a->data,
                   "Folder of recordings, corpora and sessions the studio may open (repeatable; default out/); "

@@ -148,6 +148,24 @@ std::vector<std::size_t> nearest_training(const Context& ctx, const std::vector<
 
 double distance(const std::vector<float>& a, const std::vector<float>& b) { return std::sqrt(code_distance(a, b)); }
 
+// A take's recording: its name less a split's suffix ("salsa/02#val" is a part of salsa/02).
+std::string recording_of(const std::string& take) { return take.substr(0, take.find('#')); }
+
+// See TakeMatch::recorded_nearer.
+std::optional<bool> recorded_nearer(const Context& ctx, const Take& take) {
+  constexpr double far = 1e300;
+  double same[3] = {far, far, far}, other[3] = {far, far, far};
+  for (const Take& o : ctx.takes) {
+    if (recording_of(o.name) == recording_of(take.name)) continue;
+    double* best = o.style == take.style ? same : other;
+    best[0] = std::min(best[0], distance(take.figures.pose, o.figures.pose));
+    best[1] = std::min(best[1], distance(take.figures.spread, o.figures.spread));
+    best[2] = std::min(best[2], distance(take.figures.speed, o.figures.speed));
+  }
+  if (same[0] == far) return std::nullopt;
+  return same[0] < other[0] && same[1] < other[1] && same[2] < other[2];
+}
+
 // Take `t` composed from its own score (from frame 1, its frame 0 the start) and measured against itself.
 void compose_take(const Context& ctx, std::size_t t, const VocabularyEvalSettings& s, Reconstruction& r,
                   TakeMatch& match) {
@@ -180,7 +198,7 @@ void compose_take(const Context& ctx, std::size_t t, const VocabularyEvalSetting
   const Figures own = figures_of(real_clip, std::vector<float>(real, real + n * ctx.values), ctx.values, ctx.model.fps);
   const Figures dance = figures_of(composed, mine, ctx.values, ctx.model.fps);
   match = {take.name, distance(dance.pose, own.pose), 1e300, distance(dance.spread, own.spread), 1e300,
-           distance(dance.speed, own.speed), 1e300};
+           distance(dance.speed, own.speed), 1e300, std::nullopt};
   for (const Take& other : ctx.takes) {
     if (other.style == take.style) continue;
     const Figures& f = other.figures;
@@ -188,6 +206,7 @@ void compose_take(const Context& ctx, std::size_t t, const VocabularyEvalSetting
     match.spread_other = std::min(match.spread_other, distance(dance.spread, f.spread));
     match.speed_other = std::min(match.speed_other, distance(dance.speed, f.speed));
   }
+  match.recorded_nearer = recorded_nearer(ctx, take);
 }
 
 // ---------------------------------------------------------------- stability
@@ -388,7 +407,8 @@ json to_json(const VocabularyReport& r) {
                        {"pose_m", {{"own", m.pose_own}, {"other_style", m.pose_other}}},
                        {"spread_m", {{"own", m.spread_own}, {"other_style", m.spread_other}}},
                        {"speed_mps", {{"own", m.speed_own}, {"other_style", m.speed_other}}},
-                       {"nearer", m.nearer()}});
+                       {"nearer", m.nearer()},
+                       {"recorded_nearer", m.recorded_nearer ? json(*m.recorded_nearer) : json(nullptr)}});
   json targets = json::array();
   for (const VocabularyTarget& t : vocabulary_targets(r))
     targets.push_back({{"measure", t.measure}, {"bound", t.bound}, {"value", t.value}, {"met", t.met}});

@@ -6,6 +6,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -65,6 +66,9 @@ struct StyleSeparation {
 struct TakeMatch {
   std::string take;
   double pose_own = 0, pose_other = 0, spread_own = 0, spread_other = 0, speed_own = 0, speed_other = 0;
+  // What recorded dance reaches: whether another recorded take of its style (not a part of the same
+  // recording) is nearer the take than every take of another style, in all three; none without one.
+  std::optional<bool> recorded_nearer;
   bool nearer() const { return pose_own < pose_other && spread_own < spread_other && speed_own < speed_other; }
 };
 

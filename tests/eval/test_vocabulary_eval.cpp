@@ -90,12 +90,16 @@ TEST(VocabularyEval, TheReportCountsTheHeldOutPhrasesAndSaysWhatTheSymbolsSepara
   EXPECT_NEAR(r.retrieval.same_take_chance, (22 * 21.0 / 69 + 2 * 22.0 / 70) / 24, 1e-9);
   EXPECT_NEAR(r.retrieval.same_style_chance, 1.0 / 3, 1e-9);
   ASSERT_EQ(r.matches.size(), 3u);
-  for (const TakeMatch& m : r.matches) EXPECT_LT(m.pose_own, 10) << m.take;
+  for (const TakeMatch& m : r.matches) {
+    EXPECT_LT(m.pose_own, 10) << m.take;
+    EXPECT_FALSE(m.recorded_nearer) << m.take << ": one recording a style, its held-out tail not another take";
+  }
   EXPECT_GE(r.distinct_held_out, 1u);
   EXPECT_LE(r.distinct_held_out, r.symbols);
   const json j = to_json(r);
   EXPECT_EQ(j.at("format"), "chor.eval.vocabulary");
   EXPECT_EQ(j.at("targets").size(), 4u);
+  EXPECT_TRUE(j.at("matches").at(0).at("recorded_nearer").is_null());
   EXPECT_EQ(j.at("nll_per_frame").at("own"), r.nll_own);
   EXPECT_LT(r.nll_own, r.nll_zero);
   const std::vector<VocabularyTarget> t = vocabulary_targets(r);
