@@ -1,6 +1,7 @@
 #include "eval/vocabulary_eval.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -148,21 +149,29 @@ std::vector<std::size_t> nearest_training(const Context& ctx, const std::vector<
 
 double distance(const std::vector<float>& a, const std::vector<float>& b) { return std::sqrt(code_distance(a, b)); }
 
-// A take's recording: its name less a split's suffix ("salsa/02#val" is a part of salsa/02).
-std::string recording_of(const std::string& take) { return take.substr(0, take.find('#')); }
+constexpr double kFar = 1e300;  // no take to be near
+
+// The least distance from `f` to a take that `counts`, in each figure: pose, spread, speed (kFar: none).
+template <typename Counts>
+std::array<double, 3> nearest_figures(const Context& ctx, const Figures& f, Counts counts) {
+  std::array<double, 3> best{kFar, kFar, kFar};
+  for (const Take& o : ctx.takes) {
+    if (!counts(o)) continue;
+    best[0] = std::min(best[0], distance(f.pose, o.figures.pose));
+    best[1] = std::min(best[1], distance(f.spread, o.figures.spread));
+    best[2] = std::min(best[2], distance(f.speed, o.figures.speed));
+  }
+  return best;
+}
 
 // See TakeMatch::recorded_nearer.
 std::optional<bool> recorded_nearer(const Context& ctx, const Take& take) {
-  constexpr double far = 1e300;
-  double same[3] = {far, far, far}, other[3] = {far, far, far};
-  for (const Take& o : ctx.takes) {
-    if (recording_of(o.name) == recording_of(take.name)) continue;
-    double* best = o.style == take.style ? same : other;
-    best[0] = std::min(best[0], distance(take.figures.pose, o.figures.pose));
-    best[1] = std::min(best[1], distance(take.figures.spread, o.figures.spread));
-    best[2] = std::min(best[2], distance(take.figures.speed, o.figures.speed));
-  }
-  if (same[0] == far) return std::nullopt;
+  const std::string recording = recording_name(take.name);
+  const auto same = nearest_figures(ctx, take.figures, [&](const Take& o) {
+    return o.style == take.style && recording_name(o.name) != recording;
+  });
+  if (same[0] == kFar) return std::nullopt;
+  const auto other = nearest_figures(ctx, take.figures, [&](const Take& o) { return o.style != take.style; });
   return same[0] < other[0] && same[1] < other[1] && same[2] < other[2];
 }
 
@@ -197,15 +206,9 @@ void compose_take(const Context& ctx, std::size_t t, const VocabularyEvalSetting
   const Clip real_clip = slice_frames(take.clip, 1, 1 + n);
   const Figures own = figures_of(real_clip, std::vector<float>(real, real + n * ctx.values), ctx.values, ctx.model.fps);
   const Figures dance = figures_of(composed, mine, ctx.values, ctx.model.fps);
-  match = {take.name, distance(dance.pose, own.pose), 1e300, distance(dance.spread, own.spread), 1e300,
-           distance(dance.speed, own.speed), 1e300, std::nullopt};
-  for (const Take& other : ctx.takes) {
-    if (other.style == take.style) continue;
-    const Figures& f = other.figures;
-    match.pose_other = std::min(match.pose_other, distance(dance.pose, f.pose));
-    match.spread_other = std::min(match.spread_other, distance(dance.spread, f.spread));
-    match.speed_other = std::min(match.speed_other, distance(dance.speed, f.speed));
-  }
+  const auto other = nearest_figures(ctx, dance, [&](const Take& o) { return o.style != take.style; });
+  match = {take.name, distance(dance.pose, own.pose), other[0], distance(dance.spread, own.spread), other[1],
+           distance(dance.speed, own.speed), other[2], std::nullopt};
   match.recorded_nearer = recorded_nearer(ctx, take);
 }
 

@@ -71,7 +71,7 @@ void split_by_chunks(Corpus& corpus, std::vector<Clip>& clips, double fraction) 
     }
     if (cut < n) {
       Clip v = slice_frames(c, cut, n);
-      v.name += "#val";
+      v.name += kValidationSuffix;
       corpus.clips.push_back({std::move(v), Split::Validation, cut, n});
     }
   }
@@ -122,6 +122,11 @@ CorpusClip load_corpus_clip(const json& entry, const Corpus& corpus, const fs::p
 }
 
 }  // namespace
+
+std::string recording_name(const std::string& clip_name) {
+  return clip_name.ends_with(kValidationSuffix) ? clip_name.substr(0, clip_name.size() - kValidationSuffix.size())
+                                                : clip_name;
+}
 
 std::string to_string(Split split) { return split == Split::Train ? "train" : "validation"; }
 

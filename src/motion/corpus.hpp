@@ -58,6 +58,11 @@ constexpr float kMinStd = 1e-3f;
 // are couples (couple_clip.hpp), its validation whole takes.
 inline constexpr std::string_view kCoupleSuffix = "-couple";
 
+// A chunk split's held-out part is named after its clip with this suffix ("salsa/02#val").
+inline constexpr std::string_view kValidationSuffix = "#val";
+// The recording a corpus clip comes from: its name less kValidationSuffix.
+std::string recording_name(const std::string& clip_name);
+
 // All clips must share skeleton joints and rate (InputError naming the clip
 // otherwise). Clips of couples split by whole clips (whole takes) only:
 // mode "chunks" is a ParameterError for them, and "auto" means "clips".

@@ -67,13 +67,12 @@ void VocabularyObjective::draw_noise(Shard shard, long step) {
 nn::VaeLoss VocabularyObjective::loss(const float* params, const float* batch, Shard shard, long step, float* grads) {
   draw_noise(shard, step);
   const nn::VaeTerms terms{.beta = beta_at(step), .free_bits = shape_.free_bits};
+  // Null (the window itself) unless the run auto-conditions or adds noise.
   const nn::DecoderRead<float> read = [&](const std::vector<float>& window) {
-    return network_input(layout_.decoder, params, window,
-                         decoder_training_, step, shard, feedback_, conditioned_, noisy_);
+    return network_input(layout_.decoder, params, window, decoder_training_, step, shard, feedback_, conditioned_,
+                         noisy_);
   };
-  const bool plain = decoder_training_.auto_condition == 0 && decoder_training_.input_noise == 0;
-  return nn::vae_loss(layout_, params, batch, phrases_in(seq_), shard.count, eps_.data(), terms, ws_, grads,
-                      plain ? nn::DecoderRead<float>{} : read);
+  return nn::vae_loss(layout_, params, batch, phrases_in(seq_), shard.count, eps_.data(), terms, ws_, grads, read);
 }
 
 VocabularyMetrics VocabularyObjective::metrics(const std::vector<float>& params, const WindowSet& v, int batch,
