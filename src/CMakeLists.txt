@@ -20,6 +20,8 @@ add_library(chor_motion OBJECT
   motion/bvh_write.cpp
   motion/kinect_csv.cpp
   motion/retarget.cpp
+  motion/joint_names.cpp
+  motion/rig_reading.cpp
   motion/joint_conventions.cpp
   motion/couple_clip.cpp
   motion/resample.cpp

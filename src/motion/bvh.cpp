@@ -78,6 +78,14 @@ class Tokenizer {
     return v;
   }
 
+  // A joint's name: the rest of its line, so that "Bip01 L Thigh" is one name (as Blender reads it).
+  std::string_view joint_name() {
+    if (at_end()) fail("", "file ends where a joint name was expected (truncated?)");
+    std::string_view n = rest_of_line();
+    while (!n.empty() && is_space(n.back())) n.remove_suffix(1);
+    return n;
+  }
+
   // Words of the current line from the current position (motion data are line-based).
   std::string_view rest_of_line() {
     while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t')) ++pos_;
@@ -158,14 +166,14 @@ void parse_hierarchy(Tokenizer& tok, BvhFile& bvh) {
     bvh.joints.push_back(std::move(j));
     open.push_back(static_cast<int>(bvh.joints.size()) - 1);
   };
-  begin_joint(std::string(tok.next("the root's name")), false);
+  begin_joint(std::string(tok.joint_name()), false);
   while (!open.empty()) {
     const std::string_view w = tok.next("'}' or a child joint");
     const bool in_end_site = bvh.joints[open.back()].end_site;
     if (w == "}") {
       open.pop_back();
     } else if (w == "JOINT" && !in_end_site) {
-      begin_joint(std::string(tok.next("a joint name")), false);
+      begin_joint(std::string(tok.joint_name()), false);
     } else if (w == "End" && !in_end_site) {
       tok.expect("Site");
       begin_joint(bvh.joints[open.back()].name + "_End", true);

@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "common/errors.hpp"
+#include "motion/rig_reading.hpp"
 
 namespace chor {
 
@@ -160,18 +161,10 @@ const std::vector<Convention>& conventions() {
   return all;
 }
 
-using Blend = std::map<std::size_t, double>;  // source joint -> weight
-
-struct Placement {
-  Blend blend;
-  std::string rule;
-  bool by_name = false;
-};
-
 // One convention's placement of every Kinect joint it could place.
 struct Match {
   std::string_view convention;
-  std::vector<std::optional<Placement>> placed;  // by Kinect joint
+  Placements placed;  // by Kinect joint
   int by_name = 0, structure = 0;
 };
 
@@ -214,7 +207,7 @@ class NameIndex {
 std::optional<Placement> place_by_name(const Convention& c, const Rule& rule, std::string_view side,
                                        const NameIndex& index) {
   for (const auto& alternative : rule.alternatives) {
-    Blend blend;
+    JointBlend blend;
     std::vector<std::string> names;
     for (std::string_view pattern : alternative) {
       const std::string name = with_side(pattern, side);
@@ -232,7 +225,7 @@ std::optional<Placement> place_by_name(const Convention& c, const Rule& rule, st
 std::size_t kinect_joint(std::string_view name) { return *kinect25_skeleton().find(name); }
 
 Match match_by_name(const Convention& c, const NameIndex& index) {
-  Match m{c.name, std::vector<std::optional<Placement>>(kinect25_skeleton().size()), 0, 0};
+  Match m{c.name, Placements(kinect25_skeleton().size()), 0, 0};
   for (const Rule& rule : c.rules) {
     const bool sided = rule.target.find('*') != std::string_view::npos;
     for (const char* kinect_side : sided ? std::vector<const char*>{"Left", "Right"} : std::vector<const char*>{""}) {
@@ -248,8 +241,8 @@ Match match_by_name(const Convention& c, const NameIndex& index) {
 }
 
 // sum of coefficient x placement, over the placements named.
-Blend combine(const Match& m, std::initializer_list<std::pair<std::string_view, double>> terms) {
-  Blend out;
+JointBlend combine(const Match& m, std::initializer_list<std::pair<std::string_view, double>> terms) {
+  JointBlend out;
   for (const auto& [joint, coefficient] : terms)
     for (const auto& [j, w] : m.placed[kinect_joint(joint)]->blend) out[j] += coefficient * w;
   return out;
@@ -258,7 +251,7 @@ Blend combine(const Match& m, std::initializer_list<std::pair<std::string_view, 
 void synthesise(Match& m, std::string_view joint, std::string_view why,
                 std::initializer_list<std::pair<std::string_view, double>> terms) {
   std::optional<Placement>& p = m.placed[kinect_joint(joint)];
-  if (!p) p = Placement{combine(m, terms), fmt::format("synthesised: {}", why), false};
+  if (!p) p = Placement{combine(m, terms), fmt::format("synthesised: {}", why), false, 0.5};
 }
 
 // Kinect joints the rig lacks, from the joints around them, in an order
@@ -344,7 +337,8 @@ std::string nearest_name(const Convention& c, const std::string& target, const M
   return nearest;
 }
 
-[[noreturn]] void throw_no_convention(const Match& nearest, const Skeleton& source, const std::string& file) {
+[[noreturn]] void throw_no_convention(const Match& nearest, const Skeleton& source, const std::string& file,
+                                     const std::vector<std::string>& by_meaning) {
   const Convention& c = *std::find_if(conventions().begin(), conventions().end(),
                                       [&](const Convention& x) { return x.name == nearest.convention; });
   std::vector<std::string> missing = missing_required(nearest), seen;
@@ -354,9 +348,11 @@ std::string nearest_name(const Convention& c, const std::string& target, const M
   throw InputError(
       file, 0, "skeleton",
       fmt::format("cannot be put on the kinect25 skeleton: no joint-naming convention fits its {} joints; the "
-                  "nearest, '{}', cannot place {}{}; give --joint-map FILE.json or --skeleton native",
+                  "nearest, '{}', cannot place {}{}; read by meaning, {}; give --joint-map FILE.json or --skeleton "
+                  "native",
                   source.size(), c.name, fmt::join(missing, ", "),
-                  seen.empty() ? "" : fmt::format(" (nearest names seen: {})", fmt::join(seen, ", "))));
+                  seen.empty() ? "" : fmt::format(" (nearest names seen: {})", fmt::join(seen, ", ")),
+                  fmt::join(by_meaning, "; ")));
 }
 
 bool same_map(const Match& a, const Match& b) {
@@ -369,7 +365,7 @@ JointMap to_joint_map(const Match& m, const Skeleton& source) {
   JointMap map{std::string(m.convention), {}};
   const Skeleton& k = kinect25_skeleton();
   for (std::size_t t = 0; t < k.size(); ++t) {
-    MappedJoint joint{k.names[t], {}, {}, m.placed[t]->rule};
+    MappedJoint joint{k.names[t], {}, {}, m.placed[t]->rule, m.placed[t]->confidence};
     for (const auto& [j, w] : m.placed[t]->blend) {
       joint.sources.push_back(source.names[j]);
       joint.weights.push_back(w);
@@ -404,7 +400,16 @@ MapChoice kinect25_map_for(const Skeleton& source, const std::string& file) {
     synthesise_missing(m);
     fits.push_back(std::move(m));
   }
-  if (fits.empty()) throw_no_convention(*nearest, source, file);
+  if (fits.empty()) {
+    RigReading reading = read_rig_by_meaning(source);
+    Match m{"by meaning", std::move(reading.placed), 0, 0};
+    m.by_name = static_cast<int>(std::count_if(m.placed.begin(), m.placed.end(), [](auto& p) { return p && p->by_name; }));
+    if (reading.problems.empty())
+      for (const std::string& joint : missing_required(m)) reading.problems.push_back(joint + " is not placed");
+    if (!reading.problems.empty()) throw_no_convention(*nearest, source, file, reading.problems);
+    synthesise_missing(m);
+    fits.push_back(std::move(m));
+  }
   std::stable_sort(fits.begin(), fits.end(), [](const Match& a, const Match& b) {
     return std::tie(a.by_name, a.structure) > std::tie(b.by_name, b.structure);
   });
@@ -415,6 +420,10 @@ MapChoice kinect25_map_for(const Skeleton& source, const std::string& file) {
                                  "each) with different maps; give --joint-map FILE.json",
                                  fits[0].convention, fits[1].convention, fits[0].by_name));
   const Match& best = fits.front();
+  if (const auto wrong = side_contradictions(source, best.placed); !wrong.empty())
+    throw InputError(file, 0, "skeleton",
+                     fmt::format("its joint names contradict its structure ('{}' map): {}; give --joint-map FILE.json",
+                                 best.convention, fmt::join(wrong, "; ")));
   MapChoice choice{to_joint_map(best, source), best.by_name, {}};
   for (std::size_t t = 0; t < best.placed.size(); ++t)
     if (!best.placed[t]->by_name) choice.synthesised.push_back(kinect25_skeleton().names[t]);
@@ -434,7 +443,7 @@ std::string describe(const MapChoice& choice) {
       sources +=
           fmt::format("{}{:g} {}", i == 0 ? (w < 0 ? "-" : "") : (w < 0 ? " - " : " + "), std::abs(w), m.sources[i]);
     }
-    out += fmt::format("  {:<14} <- {:<44} ({})\n", m.target, sources, m.rule);
+    out += fmt::format("  {:<14} <- {:<44} {:.2f} ({})\n", m.target, sources, m.confidence, m.rule);
   }
   return out;
 }

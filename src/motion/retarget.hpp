@@ -19,6 +19,7 @@ struct MappedJoint {
   std::vector<std::string> sources;
   std::vector<double> weights;  // empty: the mean
   std::string rule;             // how it was chosen, for chor import --show-map
+  double confidence = 1;        // how sure that choice is (rig_reading.hpp's Placement)
 };
 
 struct JointMap {
