@@ -22,6 +22,7 @@ add_library(chor_motion OBJECT
   motion/retarget.cpp
   motion/joint_names.cpp
   motion/rig_reading.cpp
+  motion/rig_structure.cpp
   motion/joint_conventions.cpp
   motion/couple_clip.cpp
   motion/resample.cpp

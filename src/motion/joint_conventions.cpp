@@ -11,7 +11,9 @@
 #include <tuple>
 
 #include "common/errors.hpp"
+#include "motion/joint_names.hpp"
 #include "motion/rig_reading.hpp"
+#include "motion/rig_structure.hpp"
 
 namespace chor {
 
@@ -285,15 +287,36 @@ int structure_score(const Match& m, const NameIndex& index) {
   return score;
 }
 
-std::vector<std::string> missing_required(const Match& m) {
+std::vector<std::string> required_joints() {
   std::vector<std::string> out;
   for (std::string_view r : kRequired)
     for (const char* side : r.find('*') == std::string_view::npos ? std::vector<const char*>{""}
-                                                                  : std::vector<const char*>{"Left", "Right"}) {
-      const std::string name = with_side(r, side);
-      if (!m.placed[kinect_joint(name)]) out.push_back(name);
-    }
+                                                                  : std::vector<const char*>{"Left", "Right"})
+      out.push_back(with_side(r, side));
   return out;
+}
+
+std::vector<std::string> missing_required(const Match& m) {
+  std::vector<std::string> out;
+  for (const std::string& name : required_joints())
+    if (!m.placed[kinect_joint(name)]) out.push_back(name);
+  return out;
+}
+
+// The core joints as a --joint-map to write: what `placed` put them on, "?" where it could not.
+std::string map_to_write(const Placements& placed, const Skeleton& source) {
+  std::vector<std::string> entries;
+  for (const std::string& name : required_joints()) {
+    const auto& p = placed[kinect_joint(name)];
+    std::vector<std::string> sources;
+    if (p && p->by_name)
+      for (const auto& [j, w] : p->blend) sources.push_back(fmt::format("\"{}\"", source.names[j]));
+    const std::string value = sources.empty()       ? "\"?\""
+                              : sources.size() == 1 ? sources[0]
+                                                    : fmt::format("[{}]", fmt::join(sources, ", "));
+    entries.push_back(fmt::format("\"{}\": {}", name, value));
+  }
+  return fmt::format("{{{}}}", fmt::join(entries, ", "));
 }
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -338,7 +361,7 @@ std::string nearest_name(const Convention& c, const std::string& target, const M
 }
 
 [[noreturn]] void throw_no_convention(const Match& nearest, const Skeleton& source, const std::string& file,
-                                     const std::vector<std::string>& by_meaning) {
+                                     const std::string& by_meaning, const std::string& map) {
   const Convention& c = *std::find_if(conventions().begin(), conventions().end(),
                                       [&](const Convention& x) { return x.name == nearest.convention; });
   std::vector<std::string> missing = missing_required(nearest), seen;
@@ -348,11 +371,11 @@ std::string nearest_name(const Convention& c, const std::string& target, const M
   throw InputError(
       file, 0, "skeleton",
       fmt::format("cannot be put on the kinect25 skeleton: no joint-naming convention fits its {} joints; the "
-                  "nearest, '{}', cannot place {}{}; read by meaning, {}; give --joint-map FILE.json or --skeleton "
-                  "native",
+                  "nearest, '{}', cannot place {}{}; read {}; give --joint-map FILE.json (for this rig: {}, each ? one "
+                  "of its joints) or --skeleton native",
                   source.size(), c.name, fmt::join(missing, ", "),
                   seen.empty() ? "" : fmt::format(" (nearest names seen: {})", fmt::join(seen, ", ")),
-                  fmt::join(by_meaning, "; ")));
+                  by_meaning, map));
 }
 
 bool same_map(const Match& a, const Match& b) {
@@ -373,6 +396,42 @@ JointMap to_joint_map(const Match& m, const Skeleton& source) {
     map.targets.push_back(std::move(joint));
   }
   return map;
+}
+
+// A reading as a convention's match, its missing joints synthesised where it placed the core joints
+// (`problems` says why not).
+Match as_match(std::string_view name, RigReading reading, std::vector<std::string>& problems) {
+  Match m{name, std::move(reading.placed), 0, 0};
+  m.by_name = static_cast<int>(std::count_if(m.placed.begin(), m.placed.end(), [](auto& p) { return p && p->by_name; }));
+  if (reading.problems.empty())
+    for (const std::string& joint : missing_required(m)) reading.problems.push_back(joint + " is not placed");
+  problems = std::move(reading.problems);
+  if (problems.empty()) synthesise_missing(m);
+  return m;
+}
+
+// Where the names put a key joint on another source joint than the structure alone would, the names'
+// choice stands, less sure, and the map says what the structure said.
+void check_against_structure(Match& m, const Skeleton& source) {
+  const RigReading structure = read_rig_by_structure(source);
+  if (!structure.problems.empty()) return;
+  for (const char* joint : {"Shoulder", "Elbow", "Wrist", "Hip", "Knee", "Ankle"})
+    for (const char* side : {"Left", "Right"}) {
+      const std::size_t t = kinect_joint(std::string(joint) + side);
+      auto& named = m.placed[t];
+      const auto& built = structure.placed[t];
+      if (!named || !built || !named->by_name || named->blend.size() != 1 || built->blend.size() != 1) continue;
+      if (named->blend.begin()->first == built->blend.begin()->first) continue;
+      named->confidence = std::min(named->confidence, 0.6);
+      named->rule += fmt::format("; the structure says {}", source.names[built->blend.begin()->first]);
+    }
+}
+
+// Fewer than four joints whose names name a body part ("b001", "b002" ...): the structure alone must say.
+bool names_say_nothing(const Skeleton& source) {
+  int parts = 0;
+  for (const std::string& name : source.names) parts += read_joint_name(name).part != BodyPart::Unknown;
+  return parts < 4;
 }
 
 }  // namespace
@@ -401,14 +460,15 @@ MapChoice kinect25_map_for(const Skeleton& source, const std::string& file) {
     fits.push_back(std::move(m));
   }
   if (fits.empty()) {
-    RigReading reading = read_rig_by_meaning(source);
-    Match m{"by meaning", std::move(reading.placed), 0, 0};
-    m.by_name = static_cast<int>(std::count_if(m.placed.begin(), m.placed.end(), [](auto& p) { return p && p->by_name; }));
-    if (reading.problems.empty())
-      for (const std::string& joint : missing_required(m)) reading.problems.push_back(joint + " is not placed");
-    if (!reading.problems.empty()) throw_no_convention(*nearest, source, file, reading.problems);
-    synthesise_missing(m);
-    fits.push_back(std::move(m));
+    const bool nameless = names_say_nothing(source);
+    std::vector<std::string> problems;
+    Match read = nameless ? as_match("by structure", read_rig_by_structure(source), problems)
+                          : as_match("by meaning", read_rig_by_meaning(source), problems);
+    if (!problems.empty())
+      throw_no_convention(*nearest, source, file,
+                          fmt::format("by {}, {}", nameless ? "structure" : "meaning", fmt::join(problems, "; ")),
+                          map_to_write(read.placed, source));
+    fits.push_back(std::move(read));
   }
   std::stable_sort(fits.begin(), fits.end(), [](const Match& a, const Match& b) {
     return std::tie(a.by_name, a.structure) > std::tie(b.by_name, b.structure);
@@ -419,7 +479,8 @@ MapChoice kinect25_map_for(const Skeleton& source, const std::string& file) {
                      fmt::format("its joint names fit the '{}' and '{}' conventions equally ({} Kinect joints "
                                  "each) with different maps; give --joint-map FILE.json",
                                  fits[0].convention, fits[1].convention, fits[0].by_name));
-  const Match& best = fits.front();
+  Match& best = fits.front();
+  if (best.convention != "by structure") check_against_structure(best, source);
   if (const auto wrong = side_contradictions(source, best.placed); !wrong.empty())
     throw InputError(file, 0, "skeleton",
                      fmt::format("its joint names contradict its structure ('{}' map): {}; give --joint-map FILE.json",
@@ -431,8 +492,8 @@ MapChoice kinect25_map_for(const Skeleton& source, const std::string& file) {
 }
 
 std::string describe(const MapChoice& choice) {
-  std::string out = fmt::format("joint map '{}': {} of {} Kinect joints by name", choice.map.name, choice.by_name,
-                                choice.map.targets.size());
+  std::string out = fmt::format("joint map '{}': {} of {} Kinect joints {}", choice.map.name, choice.by_name,
+                                choice.map.targets.size(), choice.map.name == "by structure" ? "by structure" : "by name");
   if (!choice.synthesised.empty()) out += fmt::format(", synthesised {}", fmt::join(choice.synthesised, ", "));
   out += "\n";
   for (const MappedJoint& m : choice.map.targets) {

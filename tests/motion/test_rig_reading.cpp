@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cctype>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 #include "common/errors.hpp"
 #include "motion/joint_names.hpp"
@@ -135,28 +137,32 @@ TEST(RigReading, ReallusionCharacterCreator) {
   expect_on(im, "Head", {"CC_Base_Head"});
 }
 
+Rig max_biped() {
+  return with_sides({{"hips", "Bip01"},
+                     {"pelvis", "Bip01 Pelvis"},
+                     {"spine", "Bip01 Spine"},
+                     {"spine2", "Bip01 Spine1"},
+                     {"chest", "Bip01 Spine2"},
+                     {"neck", "Bip01 Neck"},
+                     {"head", "Bip01 Head"},
+                     {"head_top", "Bip01 HeadNub"}},
+                    {{"clavicle", "Bip01 * Clavicle"},
+                     {"upperarm", "Bip01 * UpperArm"},
+                     {"forearm", "Bip01 * Forearm"},
+                     {"hand", "Bip01 * Hand"},
+                     {"middle1", "Bip01 * Finger2"},
+                     {"middle_tip", "Bip01 * Finger2Nub"},
+                     {"thigh", "Bip01 * Thigh"},
+                     {"shin", "Bip01 * Calf"},
+                     {"foot", "Bip01 * Foot"},
+                     {"toe", "Bip01 * Toe0"},
+                     {"toe_tip", "Bip01 * Toe0Nub"}},
+                    "L", "R");
+}
+
 TEST(RigReading, MaxBipedNamesWithSpaces) {
   const test::TempDir dir;
-  const Rig rig = with_sides({{"hips", "Bip01"},
-                              {"pelvis", "Bip01 Pelvis"},
-                              {"spine", "Bip01 Spine"},
-                              {"spine2", "Bip01 Spine1"},
-                              {"chest", "Bip01 Spine2"},
-                              {"neck", "Bip01 Neck"},
-                              {"head", "Bip01 Head"},
-                              {"head_top", "Bip01 HeadNub"}},
-                             {{"clavicle", "Bip01 * Clavicle"},
-                              {"upperarm", "Bip01 * UpperArm"},
-                              {"forearm", "Bip01 * Forearm"},
-                              {"hand", "Bip01 * Hand"},
-                              {"middle1", "Bip01 * Finger2"},
-                              {"middle_tip", "Bip01 * Finger2Nub"},
-                              {"thigh", "Bip01 * Thigh"},
-                              {"shin", "Bip01 * Calf"},
-                              {"foot", "Bip01 * Foot"},
-                              {"toe", "Bip01 * Toe0"},
-                              {"toe_tip", "Bip01 * Toe0Nub"}},
-                             "L", "R");
+  const Rig rig = max_biped();
   const Imported im = import_rig(dir, rig);
   EXPECT_EQ(im.map.map.name, "by meaning");
   // Biped numbers its fingers: the palm and thumb come from the forearm's line.
@@ -173,32 +179,36 @@ TEST(RigReading, MaxBipedNamesWithSpaces) {
   expect_on(im, "Head", {"Bip01 Head", "Bip01 HeadNub"});
 }
 
+Rig daz_genesis() {
+  return with_sides({{"hips", "hip"},
+                     {"pelvis", "pelvis"},
+                     {"spine", "abdomenLower"},
+                     {"spine2", "abdomenUpper"},
+                     {"chest", "chestLower"},
+                     {"neck", "neckLower"},
+                     {"neck2", "neckUpper"},
+                     {"head", "head"},
+                     {"head_top", "end!"}},
+                    {{"clavicle", "*Collar"},
+                     {"upperarm", "*ShldrBend"},
+                     {"shldr_twist", "*ShldrTwist"},
+                     {"forearm", "*ForearmBend"},
+                     {"forearm_twist_in", "*ForearmTwist"},
+                     {"hand", "*Hand"},
+                     {"middle1", "*Mid1"},
+                     {"middle_tip", "*Mid3"},
+                     {"thumb_tip", "*Thumb1"},
+                     {"thigh", "*ThighBend"},
+                     {"thigh_twist", "*ThighTwist"},
+                     {"shin", "*Shin"},
+                     {"foot", "*Foot"},
+                     {"toe", "*Toe"}},
+                    "l", "r");
+}
+
 TEST(RigReading, DazGenesisTwistBonesOnTheChain) {
   const test::TempDir dir;
-  const Rig rig = with_sides({{"hips", "hip"},
-                              {"pelvis", "pelvis"},
-                              {"spine", "abdomenLower"},
-                              {"spine2", "abdomenUpper"},
-                              {"chest", "chestLower"},
-                              {"neck", "neckLower"},
-                              {"neck2", "neckUpper"},
-                              {"head", "head"},
-                              {"head_top", "end!"}},
-                             {{"clavicle", "*Collar"},
-                              {"upperarm", "*ShldrBend"},
-                              {"shldr_twist", "*ShldrTwist"},
-                              {"forearm", "*ForearmBend"},
-                              {"forearm_twist_in", "*ForearmTwist"},
-                              {"hand", "*Hand"},
-                              {"middle1", "*Mid1"},
-                              {"middle_tip", "*Mid3"},
-                              {"thumb_tip", "*Thumb1"},
-                              {"thigh", "*ThighBend"},
-                              {"thigh_twist", "*ThighTwist"},
-                              {"shin", "*Shin"},
-                              {"foot", "*Foot"},
-                              {"toe", "*Toe"}},
-                             "l", "r");
+  const Rig rig = daz_genesis();
   const Imported im = import_rig(dir, rig);
   EXPECT_EQ(im.map.map.name, "by meaning");
   expect_synthesised(im, {});
@@ -216,26 +226,30 @@ TEST(RigReading, DazGenesisTwistBonesOnTheChain) {
   expect_on(im, "SpineShoulder", {"lCollar", "rCollar"});
 }
 
+Rig vrm() {
+  return with_sides({{"hips", "J_Bip_C_Hips"},
+                     {"spine", "J_Bip_C_Spine"},
+                     {"spine2", "J_Bip_C_Chest"},
+                     {"chest", "J_Bip_C_UpperChest"},
+                     {"neck", "J_Bip_C_Neck"},
+                     {"head", "J_Bip_C_Head"}},
+                    {{"clavicle", "J_Bip_*_Shoulder"},
+                     {"upperarm", "J_Bip_*_UpperArm"},
+                     {"forearm", "J_Bip_*_LowerArm"},
+                     {"hand", "J_Bip_*_Hand"},
+                     {"middle1", "J_Bip_*_Middle1"},
+                     {"middle_tip", "J_Bip_*_Middle3"},
+                     {"thumb_tip", "J_Bip_*_Thumb3"},
+                     {"thigh", "J_Bip_*_UpperLeg"},
+                     {"shin", "J_Bip_*_LowerLeg"},
+                     {"foot", "J_Bip_*_Foot"},
+                     {"toe", "J_Bip_*_ToeBase"}},
+                    "L", "R");
+}
+
 TEST(RigReading, Vrm) {
   const test::TempDir dir;
-  const Rig rig = with_sides({{"hips", "J_Bip_C_Hips"},
-                              {"spine", "J_Bip_C_Spine"},
-                              {"spine2", "J_Bip_C_Chest"},
-                              {"chest", "J_Bip_C_UpperChest"},
-                              {"neck", "J_Bip_C_Neck"},
-                              {"head", "J_Bip_C_Head"}},
-                             {{"clavicle", "J_Bip_*_Shoulder"},
-                              {"upperarm", "J_Bip_*_UpperArm"},
-                              {"forearm", "J_Bip_*_LowerArm"},
-                              {"hand", "J_Bip_*_Hand"},
-                              {"middle1", "J_Bip_*_Middle1"},
-                              {"middle_tip", "J_Bip_*_Middle3"},
-                              {"thumb_tip", "J_Bip_*_Thumb3"},
-                              {"thigh", "J_Bip_*_UpperLeg"},
-                              {"shin", "J_Bip_*_LowerLeg"},
-                              {"foot", "J_Bip_*_Foot"},
-                              {"toe", "J_Bip_*_ToeBase"}},
-                             "L", "R");
+  const Rig rig = vrm();
   const Imported im = import_rig(dir, rig);
   EXPECT_EQ(im.map.map.name, "by meaning");
   expect_synthesised(im, {});
@@ -250,33 +264,37 @@ TEST(RigReading, Vrm) {
   expect_on(im, "SpineShoulder", {"J_Bip_L_Shoulder", "J_Bip_R_Shoulder"});
 }
 
+Rig unreal_mannequin() {
+  return with_sides({{"floor", "root"},
+                     {"hips", "pelvis"},
+                     {"spine", "spine_01"},
+                     {"spine2", "spine_02"},
+                     {"chest", "spine_03"},
+                     {"neck", "neck_01"},
+                     {"head", "head"},
+                     {"ik_foot_root", "ik_foot_root"}},
+                    {{"clavicle", "clavicle_*"},
+                     {"upperarm", "upperarm_*"},
+                     {"upperarm_twist", "upperarm_twist_01_*"},
+                     {"forearm", "lowerarm_*"},
+                     {"forearm_twist", "lowerarm_twist_01_*"},
+                     {"hand", "hand_*"},
+                     {"middle1", "middle_01_*"},
+                     {"middle_tip", "middle_03_*"},
+                     {"thumb_tip", "thumb_01_*"},
+                     {"thigh", "thigh_*"},
+                     {"thigh_twist", "thigh_twist_01_*"},
+                     {"shin", "calf_*"},
+                     {"calf_twist", "calf_twist_01_*"},
+                     {"foot", "foot_*"},
+                     {"toe", "ball_*"},
+                     {"ik_foot", "ik_foot_*"}},
+                    "l", "r");
+}
+
 TEST(RigReading, UnrealMannequinWithTwistAndIkBones) {
   const test::TempDir dir;
-  const Rig rig = with_sides({{"floor", "root"},
-                              {"hips", "pelvis"},
-                              {"spine", "spine_01"},
-                              {"spine2", "spine_02"},
-                              {"chest", "spine_03"},
-                              {"neck", "neck_01"},
-                              {"head", "head"},
-                              {"ik_foot_root", "ik_foot_root"}},
-                             {{"clavicle", "clavicle_*"},
-                              {"upperarm", "upperarm_*"},
-                              {"upperarm_twist", "upperarm_twist_01_*"},
-                              {"forearm", "lowerarm_*"},
-                              {"forearm_twist", "lowerarm_twist_01_*"},
-                              {"hand", "hand_*"},
-                              {"middle1", "middle_01_*"},
-                              {"middle_tip", "middle_03_*"},
-                              {"thumb_tip", "thumb_01_*"},
-                              {"thigh", "thigh_*"},
-                              {"thigh_twist", "thigh_twist_01_*"},
-                              {"shin", "calf_*"},
-                              {"calf_twist", "calf_twist_01_*"},
-                              {"foot", "foot_*"},
-                              {"toe", "ball_*"},
-                              {"ik_foot", "ik_foot_*"}},
-                             "l", "r");
+  const Rig rig = unreal_mannequin();
   const Imported im = import_rig(dir, rig);
   expect_limbs_on(im, limbs({{"Shoulder", "upperarm_*"},
                              {"Elbow", "lowerarm_*"},
@@ -426,6 +444,179 @@ TEST(RigReading, RandomRenamingsAndHelperBonesMapRightOrSayWhy) {
   EXPECT_GT(without_forearms, 5);
   EXPECT_EQ(refused, without_forearms);
   EXPECT_EQ(mapped, 150 - without_forearms);
+}
+
+// ---------------------------------------------------------------- rigs whose names say nothing
+
+// `rig` with each joint named by its number in the body's order ("b001" ...).
+Rig numbered(const Rig& rig) {
+  Rig out;
+  int n = 0;
+  for (const RigPart& p : body())
+    if (rig.count(p.key)) out[p.key] = rig.at(p.key).ends_with("!") ? rig.at(p.key) : fmt::format("b{:03d}", ++n);
+  return out;
+}
+
+// Every key joint of `a` within `metres` of `b`'s, in every frame.
+void expect_key_joints_within(const Clip& a, const Clip& b, double metres, const std::string& map) {
+  ASSERT_EQ(a.frames(), b.frames());
+  for (const char* joint : {"Shoulder", "Elbow", "Wrist", "Hip", "Knee", "Ankle"})
+    for (const char* side : {"Left", "Right"}) {
+      const std::size_t k = *kinect25_skeleton().find(std::string(joint) + side);
+      double worst = 0;
+      for (std::size_t f = 0; f < a.frames(); ++f) {
+        double d = 0;
+        for (int c = 0; c < 3; ++c) d += std::pow(a.frame(f)[k * 3 + c] - b.frame(f)[k * 3 + c], 2);
+        worst = std::max(worst, std::sqrt(d));
+      }
+      EXPECT_LT(worst, metres) << joint << side << "\n" << map;
+    }
+}
+
+// The numbered rig's key joints within 3 cm of the named rig's, in every frame.
+void expect_numbered_as_named(const Rig& rig) {
+  const test::TempDir dir;
+  const Imported named = import_rig(dir, rig), plain = import_rig(dir, numbered(rig));
+  EXPECT_EQ(plain.map.map.name, "by structure") << describe(plain.map);
+  expect_key_joints_within(plain.kinect, named.kinect, 0.03, describe(plain.map));
+}
+
+Rig mixamo_full() {
+  return with_sides({{"hips", "Hips"}, {"spine", "Spine"}, {"spine2", "Spine1"}, {"chest", "Spine2"},
+                     {"neck", "Neck"}, {"head", "Head"}, {"head_top", "HeadTop_End"}},
+                    {{"clavicle", "*Shoulder"}, {"upperarm", "*Arm"}, {"forearm", "*ForeArm"}, {"hand", "*Hand"},
+                     {"middle1", "*HandMiddle1"}, {"middle_tip", "*HandMiddle4"}, {"thumb_tip", "*HandThumb4"},
+                     {"thigh", "*UpLeg"}, {"shin", "*Leg"}, {"foot", "*Foot"}, {"toe", "*ToeBase"},
+                     {"toe_tip", "*Toe_End"}},
+                    "Left", "Right");
+}
+
+TEST(RigStructure, ANumberedRigMapsAsItsNamedSelf) { expect_numbered_as_named(mixamo_full()); }
+
+TEST(RigStructure, ANumberedRigWithTwistBonesBesideItsLimbs) { expect_numbered_as_named(reallusion_cc()); }
+
+TEST(RigStructure, ANumberedRigWithTwistBonesOnItsChains) {
+  Rig rig = mixamo_full();
+  for (const char* side : {"_l", "_r"}) {
+    rig[std::string("shldr_twist") + side] = std::string("ArmTwist") + side;
+    rig[std::string("forearm_twist_in") + side] = std::string("ForeArmTwist") + side;
+  }
+  expect_numbered_as_named(rig);
+}
+
+TEST(RigStructure, NoToesNoFacing) {
+  const test::TempDir dir;
+  Rig rig = numbered(mixamo_full());
+  rig.erase("toe_l"), rig.erase("toe_r"), rig.erase("toe_tip_l"), rig.erase("toe_tip_r");
+  BvhWriter w(rig);
+  const auto file = dir.file("numbered.bvh", w.write());
+  const std::string message = test::expect_input_error([&] { import_clip(file, {}); }, file.string(), "skeleton");
+  EXPECT_NE(message.find("its feet have no toe joints"), std::string::npos) << message;
+}
+
+// A recording's own file with every joint renamed by number ("b001" ...): what the names said must come back
+// from the structure alone.
+TEST(RigStructure, ACmuRecordingWithNumberedJointsMapsAsItsNamedSelf) {
+  const test::TempDir dir;
+  const auto original = test::shared_data("cmu-dance/standard.bvh");
+  std::ifstream in(original);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string bvh = text.str(), renamed;
+  std::istringstream lines(bvh.substr(0, bvh.find("MOTION")));
+  int n = 0;
+  for (std::string line; std::getline(lines, line);) {
+    const auto at = line.find_first_not_of(" \t");
+    const bool joint = at != std::string::npos && (line.compare(at, 5, "ROOT ") == 0 || line.compare(at, 6, "JOINT ") == 0);
+    renamed += joint ? line.substr(0, line.find(' ', at) + 1) + fmt::format("b{:03d}", ++n) : line;
+    renamed += "\n";
+  }
+  ASSERT_GT(n, 30);
+  const auto numbered_file = dir.file("numbered.bvh", renamed + bvh.substr(bvh.find("MOTION")));
+  ImportOptions keep;
+  keep.fps = 0;
+  MapChoice named_map, plain_map;
+  const Clip named = import_clip(original, keep, &named_map), plain = import_clip(numbered_file, keep, &plain_map);
+  EXPECT_EQ(plain_map.map.name, "by structure");
+  expect_key_joints_within(plain, named, 0.03, describe(plain_map));
+}
+
+TEST(RigStructure, RandomHelperBonesOnNumberedRigsMapAsTheirNamedSelves) {
+  std::mt19937 rng(34);
+  const std::vector<std::string> optional = {"floor", "pelvis", "neck2", "jaw", "upperarm_twist", "shldr_twist",
+                                             "forearm_twist", "forearm_twist_in", "thigh_twist", "calf_twist"};
+  for (int trial = 0; trial < 40; ++trial) {
+    Rig rig = mixamo_full();
+    for (const std::string& key : optional) {
+      if (std::uniform_int_distribution<int>(0, 1)(rng) == 0) continue;
+      if (key == "floor" || key == "pelvis" || key == "neck2" || key == "jaw")
+        rig[key] = "Extra" + key;
+      else
+        for (const char* side : {"_l", "_r"}) rig[key + side] = "Twist" + key + side;
+    }
+    SCOPED_TRACE(fmt::format("trial {}", trial));
+    expect_numbered_as_named(rig);
+    if (::testing::Test::HasFailure()) return;
+  }
+}
+
+// What a newcomer does with such a file: continue it with the shipped model and draw it, with no map.
+TEST(RigStructure, EachRigGeneratesAndRendersWithNoMap) {
+  const test::TempDir dir;
+  const std::vector<std::pair<std::string, Rig>> rigs = {
+      {"reallusion", reallusion_cc()}, {"biped", max_biped()},        {"daz", daz_genesis()},
+      {"vrm", vrm()},                  {"unreal", unreal_mannequin()}, {"numbered", numbered(mixamo_full())}};
+  for (const auto& [name, rig] : rigs) {
+    BvhWriter w(rig);
+    const auto prime = dir.file(name + ".bvh", w.write(12));
+    const auto out = dir.path / name;
+    const test::CliResult g = test::run_chor(fmt::format("generate --model {}/models/cmu-dance --prime {} --frames 10 -o {}",
+                                                         CHOR_SOURCE_DIR, prime.string(), out.string()));
+    ASSERT_EQ(g.exit_code, 0) << name << ": " << g.output;
+    EXPECT_TRUE(std::filesystem::exists(out / "generate.json")) << g.output;
+    // The prime on Kinect25 as import puts it, then the continuation, drawn side by side.
+    const test::CliResult i = test::run_chor(fmt::format("import {} -o {} --fps 0", prime.string(), (out / "corpus").string()));
+    ASSERT_EQ(i.exit_code, 0) << name << ": " << i.output;
+    const test::CliResult r = test::run_chor(fmt::format("render {} {} -o {} --sheet 4 --size 320x240",
+                                                         (out / (name + "-var1.json")).string(), prime.string(),
+                                                         (out / "sheet.png").string()));
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.output;
+    EXPECT_GT(std::filesystem::file_size(out / "sheet.png"), 1000u) << r.output;
+  }
+}
+
+TEST(RigReading, AnUndecidedRigGetsTheMapToWrite) {
+  const test::TempDir dir;
+  Rig rig = reallusion_cc();
+  rig.erase("forearm_l"), rig.erase("forearm_r"), rig.erase("forearm_twist_l"), rig.erase("forearm_twist_r");
+  BvhWriter w(rig);
+  const auto file = dir.file("no-forearms.bvh", w.write());
+  const std::string message = test::expect_input_error([&] { import_clip(file, {}); }, file.string(), "skeleton");
+  EXPECT_NE(message.find("no joint reads as a left forearm or elbow"), std::string::npos) << message;
+  EXPECT_NE(message.find("\"ShoulderLeft\": \"CC_Base_L_Upperarm\", \"ShoulderRight\": \"CC_Base_R_Upperarm\", "
+                         "\"ElbowLeft\": \"?\", \"ElbowRight\": \"?\""),
+            std::string::npos)
+      << message;
+  EXPECT_NE(message.find("give --joint-map FILE.json (for this rig: {\"SpineBase\": \"CC_Base_Pelvis\""),
+            std::string::npos)
+      << message;
+}
+
+TEST(RigReading, TheStructureChecksTheNames) {
+  // "lForearm" names the twist bone 9 cm past the elbow; the elbow itself has a name that says nothing.
+  const test::TempDir dir;
+  Rig rig = with_sides({{"hips", "hip"}, {"pelvis", "pelvis"}, {"spine", "abdomenLower"}, {"chest", "chestLower"},
+                        {"neck", "neck"}, {"head", "head"}},
+                       {{"clavicle", "*Collar"}, {"upperarm", "*ShldrBend"}, {"forearm", "*Joint7"},
+                        {"forearm_twist_in", "*Forearm"}, {"hand", "*Hand"}, {"middle1", "*Mid1"},
+                        {"middle_tip", "*Mid3"}, {"thigh", "*ThighBend"}, {"shin", "*Shin"}, {"foot", "*Foot"},
+                        {"toe", "*Toe"}},
+                       "l", "r");
+  const Imported im = import_rig(dir, rig);
+  expect_on(im, "ElbowLeft", {"lForearm"});  // the names' choice stands ...
+  const std::string map = describe(im.map);
+  EXPECT_NE(map.find("0.60 (synonym 'forearm'; the structure says lJoint7)"), std::string::npos) << map;  // ... less sure
+  EXPECT_NE(map.find("0.90 (synonym 'shldr')"), std::string::npos) << map;
 }
 
 }  // namespace

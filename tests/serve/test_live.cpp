@@ -322,7 +322,7 @@ TEST(Live, KinectV2OscJointsAreALeader) {
 
   // Each oscsend is a sender of its own: none holds the stream until a frame is whole, so the hands' state and a
   // second body's joint sent halfway through body 7's frame meet only the body's rule.
-  std::string sends;
+  std::string sends = "sleep 1; ";  // a second more for chor live to listen: a lost first joint loses the frame
   const std::vector<std::string>& names = kinect25_skeleton().names;
   for (std::size_t j = 0; j < names.size(); ++j) {
     if (j == 12) {
@@ -332,7 +332,7 @@ TEST(Live, KinectV2OscJointsAreALeader) {
     sends += fmt::format("/usr/bin/oscsend 127.0.0.1 {{port}} /bodies/7/joints/{} fffs 0.1 1.0 2.0 Tracked; ", names[j]);
   }
   sends += "true";
-  const LiveRun one = run_live(3, sends, "--input kinectv2-osc");
+  const LiveRun one = run_live(4, sends, "--input kinectv2-osc");
   ASSERT_EQ(one.result.exit_code, 0) << one.result.output;
   EXPECT_EQ(one.stats["frames_in"], 1) << one.stats.dump();
   EXPECT_EQ(one.stats["malformed_in"], 0) << one.stats.dump();
