@@ -189,16 +189,8 @@ class NameIndex {
     const auto it = by_name_.find(normalized);
     return it == by_name_.end() ? std::nullopt : std::optional(it->second.front());
   }
-  int depth(std::size_t j) const {
-    int d = 0;
-    for (int p = skeleton_.parents[j]; p >= 0; p = skeleton_.parents[p]) ++d;
-    return d;
-  }
-  bool descends(std::size_t child, std::size_t ancestor) const {
-    for (int p = skeleton_.parents[child]; p >= 0; p = skeleton_.parents[p])
-      if (static_cast<std::size_t>(p) == ancestor) return true;
-    return false;
-  }
+  int depth(std::size_t j) const { return joint_depth(skeleton_, j); }
+  bool descends(std::size_t child, std::size_t ancestor) const { return chor::descends(skeleton_, child, ancestor); }
 
  private:
   const Skeleton& skeleton_;
@@ -224,14 +216,12 @@ std::optional<Placement> place_by_name(const Convention& c, const Rule& rule, st
   return std::nullopt;
 }
 
-std::size_t kinect_joint(std::string_view name) { return *kinect25_skeleton().find(name); }
-
 Match match_by_name(const Convention& c, const NameIndex& index) {
   Match m{c.name, Placements(kinect25_skeleton().size()), 0, 0};
   for (const Rule& rule : c.rules) {
     const bool sided = rule.target.find('*') != std::string_view::npos;
     for (const char* kinect_side : sided ? std::vector<const char*>{"Left", "Right"} : std::vector<const char*>{""}) {
-      const std::size_t t = kinect_joint(with_side(rule.target, kinect_side));
+      const std::size_t t = kinect25_joint(with_side(rule.target, kinect_side));
       for (const auto& [left, right] : c.sides) {
         const std::string_view side = std::string_view(kinect_side) == "Right" ? right : left;
         if ((m.placed[t] = place_by_name(c, rule, side, index))) break;
@@ -246,14 +236,14 @@ Match match_by_name(const Convention& c, const NameIndex& index) {
 JointBlend combine(const Match& m, std::initializer_list<std::pair<std::string_view, double>> terms) {
   JointBlend out;
   for (const auto& [joint, coefficient] : terms)
-    for (const auto& [j, w] : m.placed[kinect_joint(joint)]->blend) out[j] += coefficient * w;
+    for (const auto& [j, w] : m.placed[kinect25_joint(joint)]->blend) out[j] += coefficient * w;
   return out;
 }
 
 void synthesise(Match& m, std::string_view joint, std::string_view why,
                 std::initializer_list<std::pair<std::string_view, double>> terms) {
-  std::optional<Placement>& p = m.placed[kinect_joint(joint)];
-  if (!p) p = Placement{combine(m, terms), fmt::format("synthesised: {}", why), false, 0.5};
+  std::optional<Placement>& p = m.placed[kinect25_joint(joint)];
+  if (!p) p = Placement{combine(m, terms), fmt::format("synthesised: {}", why), false, kSynthesised};
 }
 
 // Kinect joints the rig lacks, from the joints around them, in an order
@@ -299,7 +289,7 @@ std::vector<std::string> required_joints() {
 std::vector<std::string> missing_required(const Match& m) {
   std::vector<std::string> out;
   for (const std::string& name : required_joints())
-    if (!m.placed[kinect_joint(name)]) out.push_back(name);
+    if (!m.placed[kinect25_joint(name)]) out.push_back(name);
   return out;
 }
 
@@ -307,7 +297,7 @@ std::vector<std::string> missing_required(const Match& m) {
 std::string map_to_write(const Placements& placed, const Skeleton& source) {
   std::vector<std::string> entries;
   for (const std::string& name : required_joints()) {
-    const auto& p = placed[kinect_joint(name)];
+    const auto& p = placed[kinect25_joint(name)];
     std::vector<std::string> sources;
     if (p && p->by_name)
       for (const auto& [j, w] : p->blend) sources.push_back(fmt::format("\"{}\"", source.names[j]));
@@ -417,12 +407,12 @@ void check_against_structure(Match& m, const Skeleton& source) {
   if (!structure.problems.empty()) return;
   for (const char* joint : {"Shoulder", "Elbow", "Wrist", "Hip", "Knee", "Ankle"})
     for (const char* side : {"Left", "Right"}) {
-      const std::size_t t = kinect_joint(std::string(joint) + side);
+      const std::size_t t = kinect25_joint(std::string(joint) + side);
       auto& named = m.placed[t];
       const auto& built = structure.placed[t];
       if (!named || !built || !named->by_name || named->blend.size() != 1 || built->blend.size() != 1) continue;
       if (named->blend.begin()->first == built->blend.begin()->first) continue;
-      named->confidence = std::min(named->confidence, 0.6);
+      named->confidence = std::min(named->confidence, kDisputed);
       named->rule += fmt::format("; the structure says {}", source.names[built->blend.begin()->first]);
     }
 }

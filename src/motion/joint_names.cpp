@@ -4,6 +4,7 @@
 #include <cctype>
 #include <map>
 #include <optional>
+#include <span>
 
 namespace chor {
 
@@ -41,22 +42,46 @@ std::vector<std::string> split_words(std::string_view n) {
   return out;
 }
 
-// Words the glued forms are split by ("leftupleg", "upperarml", "lshldr").
-const std::vector<std::string_view>& dictionary() {
-  static const std::vector<std::string_view> words = {
-      "left",   "right",  "upper",  "up",      "lower",    "fore",   "arm",    "leg",    "thigh",    "calf",
-      "shin",   "knee",   "foot",   "ankle",   "toe",      "toes",   "ball",   "base",   "clavicle", "collar",
-      "shoulder", "shldr", "elbow", "hand",    "wrist",    "pelvis", "hip",    "hips",   "root",     "spine",
-      "waist",  "abdomen", "chest", "torso",   "ribs",     "neck",   "head",   "twist",  "roll",     "share",
-      "bone",   "bend",   "helper", "bulge",   "end",      "nub",    "tip",    "top",    "index",    "middle",
-      "mid",    "ring",   "pinky",  "little",  "thumb",    "finger", "eye",    "jaw",    "femur",    "tibia",
-      "heel",   "belly",  "lumbar", "thorax",  "metatarsals"};
-  return words;
+using Words = std::span<const std::string_view>;
+
+// Words that mark a helper bone, an end site, and joints that are no body joint (face, hair, clothes, props).
+constexpr std::string_view kHelperWords[] = {"twist", "roll", "share", "helper", "bulge", "ik",
+                                             "pole", "target", "ctrl", "control", "mch", "adj",
+                                             "sec", "corrective", "aux", "fix", "offset"};
+constexpr std::string_view kEndWords[] = {"end", "nub", "tip", "site"};
+constexpr std::string_view kNotBodyWords[] = {"jaw", "eye", "tongue", "teeth", "facial", "face", "hair",
+                                              "breast", "bust", "skirt", "cloth", "weapon", "prop", "camera",
+                                              "light", "nose", "lip", "brow", "cheek", "ear"};
+// What else the glued forms are split by, beside the part words and those above.
+constexpr std::string_view kOtherWords[] = {"left", "right", "l", "r", "upper", "up", "lower",
+                                            "fore", "base", "bone", "bend", "top", "heel", "metatarsals"};
+
+bool in(std::string_view w, Words set) { return std::find(set.begin(), set.end(), w) != set.end(); }
+
+// The part each part word names on its own ("arm", "leg" and "hip" as read with no word before them).
+const std::map<std::string_view, BodyPart>& part_words() {
+  static const std::map<std::string_view, BodyPart> parts = {
+      {"thigh", BodyPart::Thigh},       {"femur", BodyPart::Thigh},     {"calf", BodyPart::Shin},
+      {"shin", BodyPart::Shin},         {"knee", BodyPart::Shin},       {"tibia", BodyPart::Shin},
+      {"foot", BodyPart::Foot},         {"ankle", BodyPart::Foot},      {"toe", BodyPart::Toe},
+      {"toes", BodyPart::Toe},          {"ball", BodyPart::Toe},        {"clavicle", BodyPart::Clavicle},
+      {"collar", BodyPart::Clavicle},   {"shoulder", BodyPart::Clavicle}, {"shldr", BodyPart::UpperArm},
+      {"elbow", BodyPart::ForeArm},     {"hand", BodyPart::Hand},       {"wrist", BodyPart::Hand},
+      {"pelvis", BodyPart::Pelvis},     {"hips", BodyPart::Pelvis},     {"root", BodyPart::Pelvis},
+      {"spine", BodyPart::Spine},       {"waist", BodyPart::Spine},     {"abdomen", BodyPart::Spine},
+      {"chest", BodyPart::Spine},       {"torso", BodyPart::Spine},     {"ribs", BodyPart::Spine},
+      {"belly", BodyPart::Spine},       {"lumbar", BodyPart::Spine},    {"thorax", BodyPart::Spine},
+      {"neck", BodyPart::Neck},         {"head", BodyPart::Head},       {"thumb", BodyPart::Thumb},
+      {"middle", BodyPart::MiddleFinger}, {"mid", BodyPart::MiddleFinger}, {"index", BodyPart::Finger},
+      {"ring", BodyPart::Finger},       {"pinky", BodyPart::Finger},    {"little", BodyPart::Finger},
+      {"finger", BodyPart::Finger},     {"arm", BodyPart::UpperArm},    {"leg", BodyPart::Shin},
+      {"hip", BodyPart::Pelvis}};
+  return parts;
 }
 
 bool known(std::string_view w) {
-  const auto& d = dictionary();
-  return w == "l" || w == "r" || std::find(d.begin(), d.end(), w) != d.end();
+  return part_words().count(w) || in(w, kOtherWords) || in(w, kHelperWords) || in(w, kEndWords) ||
+         in(w, kNotBodyWords);
 }
 
 // `word` as dictionary words, fewest first (a side letter only at either
@@ -79,33 +104,17 @@ std::optional<std::vector<std::string>> segment(const std::string& word) {
   return best[n];
 }
 
-bool any_of(const std::vector<std::string>& words, std::initializer_list<std::string_view> set) {
-  return std::any_of(words.begin(), words.end(),
-                     [&](const std::string& w) { return std::find(set.begin(), set.end(), w) != set.end(); });
+bool any_of(const std::vector<std::string>& words, Words set) {
+  return std::any_of(words.begin(), words.end(), [&](const std::string& w) { return in(w, set); });
 }
 
-// The part a word names on its own, given the word before it and the side.
+// The part a word names, given the word before it and the side.
 BodyPart part_of(const std::string& word, const std::string& before, Side side) {
-  static const std::map<std::string_view, BodyPart> parts = {
-      {"thigh", BodyPart::Thigh},       {"femur", BodyPart::Thigh},     {"calf", BodyPart::Shin},
-      {"shin", BodyPart::Shin},         {"knee", BodyPart::Shin},       {"tibia", BodyPart::Shin},
-      {"foot", BodyPart::Foot},         {"ankle", BodyPart::Foot},      {"toe", BodyPart::Toe},
-      {"toes", BodyPart::Toe},          {"ball", BodyPart::Toe},        {"clavicle", BodyPart::Clavicle},
-      {"collar", BodyPart::Clavicle},   {"shoulder", BodyPart::Clavicle}, {"shldr", BodyPart::UpperArm},
-      {"elbow", BodyPart::ForeArm},     {"hand", BodyPart::Hand},       {"wrist", BodyPart::Hand},
-      {"pelvis", BodyPart::Pelvis},     {"hips", BodyPart::Pelvis},     {"root", BodyPart::Pelvis},
-      {"spine", BodyPart::Spine},       {"waist", BodyPart::Spine},     {"abdomen", BodyPart::Spine},
-      {"chest", BodyPart::Spine},       {"torso", BodyPart::Spine},     {"ribs", BodyPart::Spine},
-      {"belly", BodyPart::Spine},       {"lumbar", BodyPart::Spine},    {"thorax", BodyPart::Spine},
-      {"neck", BodyPart::Neck},         {"head", BodyPart::Head},       {"thumb", BodyPart::Thumb},
-      {"middle", BodyPart::MiddleFinger}, {"mid", BodyPart::MiddleFinger}, {"index", BodyPart::Finger},
-      {"ring", BodyPart::Finger},       {"pinky", BodyPart::Finger},    {"little", BodyPart::Finger},
-      {"finger", BodyPart::Finger}};
   if (word == "arm") return before == "lower" || before == "fore" ? BodyPart::ForeArm : BodyPart::UpperArm;
   if (word == "leg") return before == "upper" || before == "up" ? BodyPart::Thigh : BodyPart::Shin;
   if (word == "hip") return side == Side::Centre ? BodyPart::Pelvis : BodyPart::Thigh;  // Kinect's HipLeft is the thigh
-  const auto it = parts.find(word);
-  return it == parts.end() ? BodyPart::Unknown : it->second;
+  const auto it = part_words().find(word);
+  return it == part_words().end() ? BodyPart::Unknown : it->second;
 }
 
 bool is_torso(BodyPart p) { return p == BodyPart::Spine || p == BodyPart::Pelvis; }
@@ -131,13 +140,11 @@ JointMeaning read_joint_name(std::string_view name) {
   for (const std::string& w : words)
     if (m.side == Side::Centre && (w == "l" || w == "left")) m.side = Side::Left;
     else if (m.side == Side::Centre && (w == "r" || w == "right")) m.side = Side::Right;
-  m.helper = any_of(words, {"twist", "roll", "share", "helper", "bulge", "ik", "pole", "target", "ctrl", "control",
-                            "mch", "adj", "sec", "corrective", "aux", "fix", "offset"});
-  m.end = any_of(words, {"end", "nub", "tip", "site"}) || (any_of(words, {"head"}) && any_of(words, {"top"}));
-  // Parts of the face, hair, clothes and props are no body joint, whatever else they say ("JawRoot").
-  if (any_of(words, {"jaw", "eye", "tongue", "teeth", "facial", "face", "hair", "breast", "bust", "skirt", "cloth",
-                     "weapon", "prop", "camera", "light", "nose", "lip", "brow", "cheek", "ear"}))
-    return m;
+  m.helper = any_of(words, kHelperWords);
+  const bool head_top = std::find(words.begin(), words.end(), "head") != words.end() &&
+                        std::find(words.begin(), words.end(), "top") != words.end();
+  m.end = any_of(words, kEndWords) || head_top;
+  if (any_of(words, kNotBodyWords)) return m;  // whatever else it says ("JawRoot")
   // The last part word names the joint ("HandThumb1" a thumb, "ForearmTwist" a forearm), but a torso word
   // outweighs a finger's ("SpineMid").
   const bool torso = std::any_of(words.begin(), words.end(), [&](const std::string& w) {

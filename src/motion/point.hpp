@@ -1,6 +1,7 @@
 // A point in space for the geometry of a frame's joints ([joints * 3] floats,
-// metres): limb reach (motion/limb_reach) and partners' contact
-// (generate/partner_contact) do their sums in double with it.
+// metres): limb reach (motion/limb_reach), partners' contact
+// (generate/partner_contact) and reading a rig's rest pose (motion/rig_reading)
+// do their sums in double with it.
 #pragma once
 #include <cmath>
 
@@ -13,6 +14,7 @@ struct Point3 {
   Point3 operator*(double s) const { return {x * s, y * s, z * s}; }
   double dot(Point3 o) const { return x * o.x + y * o.y + z * o.z; }
   double norm() const { return std::sqrt(dot(*this)); }
+  Point3 cross(Point3 o) const { return {y * o.z - z * o.y, z * o.x - x * o.z, x * o.y - y * o.x}; }
 };
 
 inline Point3 joint_at(const float* frame, int j) { return {frame[3 * j], frame[3 * j + 1], frame[3 * j + 2]}; }

@@ -11,29 +11,19 @@ namespace chor {
 
 namespace {
 
-constexpr double kNamed = 0.9;        // a synonym, its side where the structure says
-constexpr double kNamedUnchecked = 0.8;  // a synonym, or a chain's order read for it, no toes to face by
-constexpr double kStructure = 0.7;    // where the tree puts it (the pelvis where the legs meet)
-
 struct Rig {
   const Skeleton& s;
   std::vector<JointMeaning> meaning;
   std::vector<int> depth;
-  std::vector<Vec3> rest;
+  std::vector<Point3> rest;
 
   explicit Rig(const Skeleton& skeleton) : s(skeleton), rest(rest_positions(skeleton)) {
     for (std::size_t j = 0; j < s.size(); ++j) {
       meaning.push_back(read_joint_name(s.names[j]));
-      int d = 0;
-      for (int p = s.parents[j]; p >= 0; p = s.parents[p]) ++d;
-      depth.push_back(d);
+      depth.push_back(joint_depth(s, j));
     }
   }
-  bool descends(std::size_t child, std::size_t ancestor) const {
-    for (int p = s.parents[child]; p >= 0; p = s.parents[p])
-      if (static_cast<std::size_t>(p) == ancestor) return true;
-    return false;
-  }
+  bool descends(std::size_t child, std::size_t ancestor) const { return chor::descends(s, child, ancestor); }
   // The shallowest joint that `want` accepts, non-helpers before helpers.
   template <typename Want>
   std::optional<std::size_t> shallowest(Want want) const {
@@ -53,19 +43,22 @@ struct Rig {
   std::string said(std::size_t j) const { return fmt::format("'{}'", s.names[j]); }
 };
 
-std::size_t kinect(std::string_view name) { return *kinect25_skeleton().find(name); }
-
 struct Reader {
   const Rig& rig;
   RigReading out;
 
-  void place(std::string_view target, JointBlend blend, std::string rule, double confidence = kNamed) {
-    out.placed[kinect(target)] = Placement{std::move(blend), std::move(rule), true, confidence};
+  void place(std::string_view target, JointBlend blend, std::string rule, double confidence = kSynonym) {
+    out.placed[kinect25_joint(target)] = Placement{std::move(blend), std::move(rule), true, confidence};
   }
-  void place_named(std::string_view target, std::size_t j, double confidence = kNamed) {
+  void place_named(std::string_view target, std::size_t j, double confidence = kSynonym) {
     place(target, {{j, 1.0}}, fmt::format("synonym '{}'", rig.meaning[j].word), confidence);
   }
   void problem(std::string text) { out.problems.push_back(std::move(text)); }
+  // The source joint a Kinect joint was placed on (its first, for a blend).
+  std::optional<std::size_t> source_of(std::string_view target) const {
+    const auto& p = out.placed[kinect25_joint(target)];
+    return p ? std::optional(p->blend.begin()->first) : std::nullopt;
+  }
   // `child` must hang below `parent` ("a forearm below its upper arm").
   bool below(std::optional<std::size_t> child, std::optional<std::size_t> parent) {
     if (!child || !parent || rig.descends(*child, *parent)) return true;
@@ -79,14 +72,14 @@ struct Reader {
     const char* word = side == Side::Left ? "left" : "right";
     auto upper = rig.main(BodyPart::UpperArm, side);
     const auto fore = rig.main(BodyPart::ForeArm, side), hand = rig.main(BodyPart::Hand, side);
-    double upper_confidence = kNamed;
+    double upper_confidence = kSynonym;
     if (!upper && (fore || hand)) {  // "shoulder" where the rig has no upper arm word: Kinect's and SMPL's upper arm
       std::optional<std::size_t> deepest;
       for (std::size_t j = 0; j < rig.s.size(); ++j)
         if (rig.meaning[j].part == BodyPart::Clavicle && rig.meaning[j].side == side && !rig.meaning[j].helper &&
             rig.descends(fore ? *fore : *hand, j) && (!deepest || rig.depth[j] > rig.depth[*deepest]))
           deepest = j;
-      upper = deepest, upper_confidence = kNamedUnchecked;
+      upper = deepest, upper_confidence = kUnchecked;
     }
     if (upper && !fore && hand)
       for (std::size_t j = 0; j < rig.s.size(); ++j)
@@ -123,7 +116,7 @@ struct Reader {
     if (const auto middle = first(BodyPart::MiddleFinger)) {
       place_named("Hand" + kinect_side, *middle);
       if (const std::size_t t = tip(*middle); t != *middle)
-        place("HandTip" + kinect_side, {{t, 1.0}}, fmt::format("the middle finger's tip"));
+        place("HandTip" + kinect_side, {{t, 1.0}}, "the middle finger's tip");
     }
     if (const auto thumb = first(BodyPart::Thumb))
       place("Thumb" + kinect_side, {{tip(*thumb), 1.0}}, "the thumb's tip");
@@ -147,12 +140,11 @@ struct Reader {
     if (toe) place_named("Foot" + kinect_side, *toe);
   }
 
-  void spine(std::optional<std::size_t> hip_left, std::optional<std::size_t> hip_right) {
+  void spine() {
+    const auto hip_left = source_of("HipLeft"), hip_right = source_of("HipRight");
     std::optional<std::size_t> pelvis;
     if (hip_left && hip_right) {
-      std::size_t meet = *hip_left;  // where the legs meet
-      while (!rig.descends(*hip_right, meet) && rig.s.parents[meet] >= 0)
-        meet = static_cast<std::size_t>(rig.s.parents[meet]);
+      const std::size_t meet = common_ancestor(rig.s, *hip_left, *hip_right);
       // The deepest pelvis word at or above the legs' meeting ("CC_Base_Pelvis", not the floor's "BoneRoot").
       for (std::size_t j = 0; j < rig.s.size(); ++j)
         if (rig.meaning[j].part == BodyPart::Pelvis && (j == meet || rig.descends(meet, j)) &&
@@ -168,66 +160,50 @@ struct Reader {
       const auto end = rig.shallowest([&](std::size_t j) {
         return rig.meaning[j].part == BodyPart::Head && rig.meaning[j].end && rig.descends(j, *head);
       });
-      if (end) place("Head", {{*head, 0.5}, {*end, 0.5}}, fmt::format("synonym 'head' and its end"));
+      if (end) place("Head", {{*head, 0.5}, {*end, 0.5}}, "synonym 'head' and its end");
       else place_named("Head", *head);
     }
     const auto cl = rig.main(BodyPart::Clavicle, Side::Left), cr = rig.main(BodyPart::Clavicle, Side::Right);
-    const auto& placed = out.placed;
-    auto on = [&](std::string_view k, std::optional<std::size_t> j) {
-      return j && placed[kinect(k)] && placed[kinect(k)]->blend.count(*j) && placed[kinect(k)]->blend.size() == 1;
-    };
-    if (cl && cr && !on("ShoulderLeft", cl) && !on("ShoulderRight", cr))
+    // Not where a "shoulder" word was read as the upper arm (Kinect's, SMPL's).
+    if (cl && cr && cl != source_of("ShoulderLeft") && cr != source_of("ShoulderRight"))
       place("SpineShoulder", {{*cl, 0.5}, {*cr, 0.5}}, "between the clavicles");
     spine_mid(pelvis, neck ? neck : head);
   }
 
   // The spine joint halfway between the pelvis and the shoulders' line, below the neck and not above the pelvis.
   void spine_mid(std::optional<std::size_t> pelvis, std::optional<std::size_t> top) {
-    const auto& sl = out.placed[kinect("ShoulderLeft")];
-    const auto& sr = out.placed[kinect("ShoulderRight")];
+    const auto sl = source_of("ShoulderLeft"), sr = source_of("ShoulderRight");
     if (!pelvis || !top || !sl || !sr) return;
-    Vec3 mid{};
-    for (int k = 0; k < 3; ++k)
-      mid[k] = 0.5 * rig.rest[*pelvis][k] +
-               0.25 * (rig.rest[sl->blend.begin()->first][k] + rig.rest[sr->blend.begin()->first][k]);
+    const Point3 mid = rig.rest[*pelvis] * 0.5 + (rig.rest[*sl] + rig.rest[*sr]) * 0.25;
     std::optional<std::size_t> best;
     double nearest = 1e300;
     for (std::size_t j = 0; j < rig.s.size(); ++j) {
       if (rig.meaning[j].part != BodyPart::Spine || rig.meaning[j].side != Side::Centre || rig.meaning[j].helper ||
           !rig.descends(*top, j) || j == *pelvis || rig.descends(*pelvis, j))
         continue;
-      double d = 0;
-      for (int k = 0; k < 3; ++k) d += (rig.rest[j][k] - mid[k]) * (rig.rest[j][k] - mid[k]);
-      if (d < nearest) nearest = d, best = j;
+      if (const double d = (rig.rest[j] - mid).norm(); d < nearest) nearest = d, best = j;
     }
     if (best) place("SpineMid", {{*best, 1.0}}, fmt::format("synonym '{}', halfway up", rig.meaning[*best].word));
   }
 };
 
-Vec3 minus(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-
 // A placed Kinect joint's rest position (its blend's).
-std::optional<Vec3> at(const std::vector<Vec3>& rest, const Placements& placed, std::string_view target) {
-  const auto& p = placed[kinect(target)];
+std::optional<Point3> at(const std::vector<Point3>& rest, const Placements& placed, std::string_view target) {
+  const auto& p = placed[kinect25_joint(target)];
   if (!p || !p->by_name) return std::nullopt;
-  Vec3 out{};
-  for (const auto& [j, w] : p->blend)
-    for (int k = 0; k < 3; ++k) out[k] += w * rest[j][k];
+  Point3 out{0, 0, 0};
+  for (const auto& [j, w] : p->blend) out = out + rest[j] * w;
   return out;
 }
 
 }  // namespace
 
-std::vector<Vec3> rest_positions(const Skeleton& s) {
-  std::vector<Vec3> out(s.size(), Vec3{0, 0, 0});
+std::vector<Point3> rest_positions(const Skeleton& s) {
+  std::vector<Point3> out(s.size(), Point3{0, 0, 0});
   if (s.rest_offsets.size() != s.size()) return out;
   for (std::size_t j = 0; j < s.size(); ++j)
     for (int p = static_cast<int>(j); p >= 0; p = s.parents[p])
-      for (int k = 0; k < 3; ++k) out[j][k] += s.rest_offsets[p][k];
+      out[j] = out[j] + Point3{s.rest_offsets[p][0], s.rest_offsets[p][1], s.rest_offsets[p][2]};
   return out;
 }
 
@@ -238,35 +214,29 @@ RigReading read_rig_by_meaning(const Skeleton& source) {
   r.arm(Side::Right, "Right");
   r.leg(Side::Left, "Left");
   r.leg(Side::Right, "Right");
-  auto main_source = [&](std::string_view k) -> std::optional<std::size_t> {
-    const auto& p = r.out.placed[kinect(k)];
-    return p ? std::optional(p->blend.begin()->first) : std::nullopt;
-  };
-  r.spine(main_source("HipLeft"), main_source("HipRight"));
-  for (std::string& message : side_contradictions(source, r.out.placed)) r.problem(std::move(message));
+  r.spine();
   // Without toes the body has no facing to check the sides by.
   const bool faced = at(rig.rest, r.out.placed, "FootLeft") && at(rig.rest, r.out.placed, "FootRight");
   for (auto& p : r.out.placed)
-    if (p && !faced) p->confidence = std::min(p->confidence, kNamedUnchecked);
+    if (p && !faced) p->confidence = std::min(p->confidence, kUnchecked);
   return r.out;
 }
 
 std::vector<std::string> side_contradictions(const Skeleton& source, const Placements& placed) {
-  const std::vector<Vec3> rest = rest_positions(source);
+  const std::vector<Point3> rest = rest_positions(source);
   const auto base = at(rest, placed, "SpineBase"), head = at(rest, placed, "Head");
   if (!base || !head) return {};
-  const Vec3 up = minus(*head, *base);
-  Vec3 forward{};
+  const Point3 up = *head - *base;
+  Point3 forward{0, 0, 0};  // the toes' way, level
   for (const char* side : {"Left", "Right"}) {
     const auto ankle = at(rest, placed, std::string("Ankle") + side);
     const auto toe = at(rest, placed, std::string("Foot") + side);
     if (!ankle || !toe) return {};
-    const Vec3 d = minus(*toe, *ankle);
-    const double along = dot(d, up) / std::max(dot(up, up), 1e-12);
-    for (int k = 0; k < 3; ++k) forward[k] += d[k] - along * up[k];
+    const Point3 d = *toe - *ankle;
+    forward = forward + d - up * (d.dot(up) / std::max(up.dot(up), 1e-12));
   }
-  const Vec3 left = cross(up, forward);
-  const double scale = std::sqrt(dot(left, left));
+  const Point3 left = up.cross(forward);
+  const double scale = left.norm();
   if (scale < 1e-9) return {};
   std::vector<std::string> out;
   for (const char* joint : {"Shoulder", "Elbow", "Wrist", "Hip", "Knee", "Ankle"})
@@ -274,9 +244,9 @@ std::vector<std::string> side_contradictions(const Skeleton& source, const Place
       const std::string target = std::string(joint) + side;
       const auto p = at(rest, placed, target);
       if (!p) continue;
-      const double lateral = dot(minus(*p, *base), left) / scale;  // metres toward the body's left
+      const double lateral = (*p - *base).dot(left) / scale;  // metres toward the body's left
       if ((side[0] == 'L' ? lateral : -lateral) >= -0.01) continue;
-      const auto& where = placed[kinect(target)];
+      const auto& where = placed[kinect25_joint(target)];
       std::vector<std::string> names;
       for (const auto& [j, w] : where->blend) names.push_back(source.names[j]);
       out.push_back(fmt::format("'{}' is named for the {} side ({}) but lies {:.0f} cm to the body's {} (the body "

@@ -11,18 +11,27 @@
 #include <string>
 #include <vector>
 
+#include "motion/point.hpp"
 #include "motion/skeleton.hpp"
 
 namespace chor {
 
 using JointBlend = std::map<std::size_t, double>;  // source joint -> weight
 
+// How sure a placement is (chor import --show-map).
+constexpr double kConventionName = 1.0;  // a convention table's name
+constexpr double kSynonym = 0.9;         // a synonym whose side the toes confirm
+constexpr double kUnchecked = 0.8;       // a synonym with no toes to face by, or a chain's order read for it
+constexpr double kStructure = 0.7;       // where the tree alone puts it
+constexpr double kDisputed = 0.6;        // a name the structure would have put elsewhere
+constexpr double kSynthesised = 0.5;     // from placed Kinect joints around it
+
 // How one Kinect joint is placed on a source rig.
 struct Placement {
   JointBlend blend;
   std::string rule;       // for chor import --show-map
   bool by_name = false;   // placed on source joints (not synthesised from placed Kinect joints)
-  double confidence = 1;  // see docs/guide/import.md: 1 a convention's name ... 0.5 synthesised
+  double confidence = kConventionName;
 };
 using Placements = std::vector<std::optional<Placement>>;  // by Kinect25 joint
 
@@ -38,6 +47,6 @@ RigReading read_rig_by_meaning(const Skeleton& source);
 std::vector<std::string> side_contradictions(const Skeleton& source, const Placements& placed);
 
 // Each joint's rest position (metres), from the root's along the rest offsets.
-std::vector<Vec3> rest_positions(const Skeleton& s);
+std::vector<Point3> rest_positions(const Skeleton& s);
 
 }  // namespace chor

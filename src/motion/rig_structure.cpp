@@ -9,34 +9,22 @@ namespace chor {
 
 namespace {
 
-constexpr double kStructure = 0.7;  // rig_reading.hpp's scale: where the tree puts it
-
-double dist(const Vec3& a, const Vec3& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
-}
-double horizontal(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[2] - b[2]); }
+double dist(Point3 a, Point3 b) { return (a - b).norm(); }
+double horizontal(Point3 a, Point3 b) { return std::hypot(a.x - b.x, a.z - b.z); }
 
 struct Tree {
   const Skeleton& s;
-  std::vector<Vec3> rest;
+  std::vector<Point3> rest;
   std::vector<std::vector<std::size_t>> children;
 
   explicit Tree(const Skeleton& skeleton) : s(skeleton), rest(rest_positions(skeleton)), children(skeleton.size()) {
     for (std::size_t j = 0; j < s.size(); ++j)
       if (s.parents[j] >= 0) children[static_cast<std::size_t>(s.parents[j])].push_back(j);
   }
-  double y(std::size_t j) const { return rest[j][1]; }
-  bool descends(std::size_t child, std::size_t ancestor) const {
-    for (int p = s.parents[child]; p >= 0; p = s.parents[p])
-      if (static_cast<std::size_t>(p) == ancestor) return true;
-    return false;
-  }
+  double y(std::size_t j) const { return rest[j].y; }
+  bool descends(std::size_t child, std::size_t ancestor) const { return chor::descends(s, child, ancestor); }
   bool at_or_below(std::size_t j, std::size_t ancestor) const { return j == ancestor || descends(j, ancestor); }
-  std::size_t meet(std::size_t a, std::size_t b) const {
-    std::size_t m = a;
-    while (!at_or_below(b, m) && s.parents[m] >= 0) m = static_cast<std::size_t>(s.parents[m]);
-    return m;
-  }
+  std::size_t meet(std::size_t a, std::size_t b) const { return common_ancestor(s, a, b); }
   // The joints from below `top` down to `bottom`, top first.
   std::vector<std::size_t> path(std::size_t top, std::size_t bottom) const {
     std::vector<std::size_t> out;
@@ -64,8 +52,6 @@ struct Arm {
   std::optional<std::size_t> palm, tip, thumb;
 };
 
-std::size_t kinect(std::string_view name) { return *kinect25_skeleton().find(name); }
-
 struct StructureReader {
   const Tree& t;
   RigReading out;
@@ -73,7 +59,7 @@ struct StructureReader {
 
   void problem(std::string text) { out.problems.push_back(std::move(text)); }
   void place(std::string_view target, JointBlend blend, std::string rule) {
-    out.placed[kinect(target)] = Placement{std::move(blend), "structure: " + std::move(rule), true, kStructure};
+    out.placed[kinect25_joint(target)] = Placement{std::move(blend), "structure: " + std::move(rule), true, kStructure};
   }
   void place(std::string_view target, std::size_t j, std::string rule) { place(target, {{j, 1.0}}, std::move(rule)); }
   std::string named(std::size_t j) const { return fmt::format("'{}'", t.s.names[j]); }
@@ -84,7 +70,7 @@ struct StructureReader {
     const std::vector<std::size_t> c = t.path(hub, foot_leaf);
     auto from = [&](std::size_t i) { return i == 0 ? t.rest[hub] : t.rest[c[i - 1]]; };
     auto downward = [&](std::size_t i) {
-      return from(i)[1] - t.rest[c[i]][1] > horizontal(from(i), t.rest[c[i]]);
+      return from(i).y - t.rest[c[i]].y > horizontal(from(i), t.rest[c[i]]);
     };
     std::optional<std::size_t> ankle, hip;
     for (std::size_t i = 0; i < c.size(); ++i)
@@ -104,7 +90,7 @@ struct StructureReader {
 
   // Out along an arm from the spine: the wrist is where the fingers part (or the chain's end), and the
   // shoulder and elbow are the pair that splits the rest as an upper arm and forearm do (about 1.08 to 1).
-  std::optional<Arm> arm(std::size_t branch, std::size_t hand_leaf, const Vec3& forward) {
+  std::optional<Arm> arm(std::size_t branch, std::size_t hand_leaf, Point3 forward) {
     const std::vector<std::size_t> c = t.path(branch, hand_leaf);
     std::vector<double> d(c.size(), 0);
     for (std::size_t i = 1; i < c.size(); ++i) d[i] = d[i - 1] + dist(t.rest[c[i - 1]], t.rest[c[i]]);
@@ -136,8 +122,7 @@ struct StructureReader {
     double most = -1e300;  // the thumb: the finger that points most forward
     for (std::size_t j = 0; j < t.s.size(); ++j)
       if (t.children[j].empty() && t.descends(j, a.wrist) && !t.at_or_below(hand_leaf, j) && j != hand_leaf) {
-        const Vec3& p = t.rest[j];
-        const double ahead = (p[0] - t.rest[a.wrist][0]) * forward[0] + (p[2] - t.rest[a.wrist][2]) * forward[2];
+        const double ahead = (t.rest[j] - t.rest[a.wrist]).dot(forward);
         if (ahead > most) most = ahead, a.thumb = j;
       }
     return a;
@@ -180,14 +165,10 @@ void StructureReader::read() {
   const auto a = leg(hub, low), b = leg(hub, *other);
   if (!a || !b) return;
   if (!a->toe || !b->toe) return problem("its feet have no toe joints, so which way it faces (and its left) is unknown");
-  Vec3 forward{};
-  for (const Leg* l : {&*a, &*b})
-    for (int k : {0, 2}) forward[k] += t.rest[*l->toe][k] - t.rest[l->ankle][k];
-  const Vec3 left{forward[2], 0, -forward[0]};  // up (Y) x forward
-  auto lateral = [&](std::size_t j) {
-    return ((t.rest[j][0] - t.rest[hub][0]) * left[0] + (t.rest[j][2] - t.rest[hub][2]) * left[2]) /
-           std::max(std::hypot(left[0], left[2]), 1e-12);
-  };
+  Point3 forward = t.rest[*a->toe] - t.rest[a->ankle] + t.rest[*b->toe] - t.rest[b->ankle];
+  forward.y = 0;  // level
+  const Point3 left = Point3{0, 1, 0}.cross(forward);
+  auto lateral = [&](std::size_t j) { return (t.rest[j] - t.rest[hub]).dot(left) / std::max(left.norm(), 1e-12); };
   if ((lateral(a->hip) > 0) == (lateral(b->hip) > 0)) return problem("both legs lie on one side of the body");
   const Leg& leg_left = lateral(a->hip) > 0 ? *a : *b;
   const Leg& leg_right = lateral(a->hip) > 0 ? *b : *a;

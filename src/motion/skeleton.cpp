@@ -43,6 +43,26 @@ void Skeleton::validate() const {
   if (roots > 2) throw std::logic_error("skeleton: more than two roots (one a dancer, a couple at most)");
 }
 
+int joint_depth(const Skeleton& s, std::size_t j) {
+  int d = 0;
+  for (int p = s.parents[j]; p >= 0; p = s.parents[p]) ++d;
+  return d;
+}
+
+bool descends(const Skeleton& s, std::size_t child, std::size_t ancestor) {
+  for (int p = s.parents[child]; p >= 0; p = s.parents[p])
+    if (static_cast<std::size_t>(p) == ancestor) return true;
+  return false;
+}
+
+std::size_t common_ancestor(const Skeleton& s, std::size_t a, std::size_t b) {
+  std::size_t m = a;
+  while (m != b && !descends(s, b, m) && s.parents[m] >= 0) m = static_cast<std::size_t>(s.parents[m]);
+  return m;
+}
+
+std::size_t kinect25_joint(std::string_view name) { return *kinect25_skeleton().find(name); }
+
 const Skeleton& kinect25_skeleton() {
   static const Skeleton s = [] {
     Skeleton k;

@@ -29,8 +29,17 @@ struct Skeleton {
   bool same_joints(const Skeleton& other) const { return names == other.names && parents == other.parents; }
 };
 
+// Joints above `j` on the way to its root.
+int joint_depth(const Skeleton& s, std::size_t j);
+// Whether `child` lies below `ancestor` (not itself).
+bool descends(const Skeleton& s, std::size_t child, std::size_t ancestor);
+// The deepest joint at or above both `a` and `b` (where two limbs meet).
+std::size_t common_ancestor(const Skeleton& s, std::size_t a, std::size_t b);
+
 // The canonical skeleton: Kinect v2's 25 joints in SDK JointType order (the
 // paper's 75-value frame). No rest offsets: the sensor does not report any.
 const Skeleton& kinect25_skeleton();
+// A Kinect25 joint's index by its name, which must be one of them.
+std::size_t kinect25_joint(std::string_view name);
 
 }  // namespace chor
