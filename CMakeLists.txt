@@ -14,6 +14,7 @@ option(CHOR_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" 
 option(CHOR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(CHOR_TESTS "Build the tests" ON)
 option(CHOR_MPI "Data-parallel training under mpirun (OpenMPI); MPI is initialized only when a launcher starts chor" ON)
+option(CHOR_PYTHON "The Python module, import chor (pybind11), on the library the CLI runs" ON)
 
 add_compile_options(-Wall -Wextra)
 if(CHOR_WERROR)
@@ -68,6 +69,19 @@ set(CHOR_WEB_ASSETS "${CMAKE_SOURCE_DIR}/web" CACHE PATH "Folder of chor studio'
 if(CHOR_MPI)
   set(MPI_CXX_SKIP_MPICXX ON)
   find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
+
+# import chor: the Python module (src/python), built with Debian's pybind11
+# for Debian's python3 (whose numpy it hands arrays to), on chor_lib itself:
+# the library is then position-independent code, without semantic
+# interposition so that its calls inline as they did.
+if(CHOR_PYTHON)
+  set(CHOR_PYTHON_EXECUTABLE "/usr/bin/python3" CACHE FILEPATH "The python3 the module is built for")
+  set(Python_EXECUTABLE ${CHOR_PYTHON_EXECUTABLE})
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
 endif()
 
 # Where the shared recordings live; tests read them by path, never copy them.

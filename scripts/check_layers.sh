@@ -20,6 +20,7 @@ declare -A below=(
   [render]="common motion nn model train generate eval"
   [serve]="common motion nn model train generate eval render"
   [cli]="common motion nn model train generate eval render serve"
+  [python]="common motion nn model train generate eval render"
 )
 
 status=0

@@ -5,6 +5,7 @@
 #   CHOR_BUILD_TYPE=Debug scripts/setup.sh
 #   CHOR_DEBUG_INFO=-g1 scripts/setup.sh   line tables only (CI: a quarter faster build)
 #   CHOR_MPI=OFF scripts/setup.sh     without data-parallel training (no OpenMPI)
+#   CHOR_PYTHON=OFF scripts/setup.sh  without the Python module (import chor)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,6 +19,8 @@ packages=(
   nlohmann-json3-dev             # JSON sidecars, manifests, joint maps
   libfmt-dev                     # formatting of messages and tables
   python3-numpy                  # the test that Python users can load our files with numpy alone
+  python3-dev pybind11-dev python3-pybind11  # import chor: the Python module (pybind11 bindings on the library)
+  python3-pytest                 # the Python module's tests
   libcairo2-dev                  # 2D drawing of stick figures and plots (PNG, SVG)
   ffmpeg                         # the encoder chor render pipes its frames to (MP4, GIF), and ffprobe for its tests
   libcpp-httplib-dev             # chor studio's local HTTP server (cpp-httplib; Debian's build, found by pkg-config)
@@ -50,6 +53,16 @@ fi
 cmake -S . -B build -G Ninja \
   -DCMAKE_BUILD_TYPE="${CHOR_BUILD_TYPE:-RelWithDebInfo}" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 ${CHOR_DEBUG_INFO:--g} -DNDEBUG" \
-  -DCHOR_WERROR="${CHOR_WERROR:-OFF}" -DCHOR_MPI="${CHOR_MPI:-ON}" >/dev/null
+  -DCHOR_WERROR="${CHOR_WERROR:-OFF}" -DCHOR_MPI="${CHOR_MPI:-ON}" -DCHOR_PYTHON="${CHOR_PYTHON:-ON}" >/dev/null
 cmake --build build
 echo "setup: built ./build/chor"
+
+# import chor for Debian's python3 (the one the module is built for) from any
+# folder: a .pth file in its user site-packages naming build/python. With
+# CHOR_PYTHON=OFF there is no module, and no .pth.
+if [ -d build/python/chor ]; then
+  site=$(/usr/bin/python3 -m site --user-site)
+  mkdir -p "$site"
+  echo "$PWD/build/python" > "$site/chor.pth"
+  echo "setup: import chor finds $PWD/build/python (through $site/chor.pth)"
+fi

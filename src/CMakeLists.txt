@@ -28,6 +28,7 @@ add_library(chor_motion OBJECT
   motion/resample.cpp
   motion/clip_store.cpp
   motion/corpus.cpp
+  motion/corpus_import.cpp
   motion/import.cpp
   motion/couple_import.cpp
   motion/augment.cpp
@@ -148,3 +149,22 @@ target_link_libraries(chor PRIVATE chor_lib CLI11::CLI11)
 target_compile_definitions(chor PRIVATE CHOR_WEB_ASSETS="${CHOR_WEB_ASSETS}" CHOR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # build/chor: the path the README and scripts use.
 set_target_properties(chor PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# import chor (src/python): the module _chor beside its package's Python files
+# in build/python/chor, which PYTHONPATH=build/python (or the .pth file
+# scripts/setup.sh writes) finds.
+if(CHOR_PYTHON)
+  pybind11_add_module(chor_python MODULE
+    python/module.cpp
+    python/arrays.cpp
+    python/models.cpp
+    python/files.cpp
+  )
+  target_link_libraries(chor_python PRIVATE chor_lib)
+  set_target_properties(chor_python PROPERTIES OUTPUT_NAME _chor LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/chor)
+  file(GLOB CHOR_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/chor/*.py)
+  foreach(py IN LISTS CHOR_PYTHON_FILES)
+    get_filename_component(py_name ${py} NAME)
+    configure_file(${py} ${CMAKE_BINARY_DIR}/python/chor/${py_name} COPYONLY)
+  endforeach()
+endif()

@@ -43,6 +43,33 @@ if(CHOR_SYSTEM_PYTHON)
                    $<TARGET_FILE:chor> ${CHOR_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
+# import chor (src/python), under pytest with Debian's python3, the one it is built for.
+if(CHOR_PYTHON)
+  foreach(suite IN ITEMS module parity)
+    if(suite STREQUAL "module")
+      set(name Python.ModuleReadsWritesAndRefuses)
+    else()
+      set(name Python.ModuleDancesWhatChorGenerateWrites)
+    endif()
+    add_test(NAME ${name}
+             COMMAND ${CHOR_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${suite}.py)
+    set_tests_properties(${name} PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHOR_BINARY=$<TARGET_FILE:chor>;CHOR_SHARED_DATA=${CHOR_SHARED_DATA};CHOR_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  endforeach()
+  # The Blender add-on (blender/chor_addon), headless in Debian's Blender: skipped,
+  # and said so, without Blender; CI sets CHOR_REQUIRE_BLENDER=1, which fails it instead.
+  add_test(NAME Blender.AddonDancesABvhArmatureAsChorGenerateDoes
+           COMMAND ${CHOR_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/blender/check_addon.py ${CMAKE_SOURCE_DIR}
+                   ${CMAKE_BINARY_DIR} ${CHOR_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(Blender.AddonDancesABvhArmatureAsChorGenerateDoes PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+  # Its panel in Blender's UI under Xvfb: the guide's screenshot.
+  add_test(NAME Blender.AddonPanelScreenshot
+           COMMAND ${CHOR_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/blender/check_panel_screenshot.py
+                   ${CMAKE_SOURCE_DIR} ${CHOR_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(Blender.AddonPanelScreenshot PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()
+
 # The studio in a real browser: Debian's chromium (CI installs it) driven by
 # playwright-core, the front end's dev dependency (npm ci --prefix web).
 # browser/run.sh skips it, naming what is missing, without chromium, node or

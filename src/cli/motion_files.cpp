@@ -35,10 +35,13 @@ PrimeSpec parse_prime(const std::string& text, const std::string& flag) {
 
 void add_settings_options(CLI::App* cmd, generate::Settings& settings, const SettingsHelp& help) {
   nn::SamplingControls& sampling = settings.sampling;
-  settings.rigid = generate::kDefaultRigid;
-  settings.plant_feet = generate::kDefaultPlantFeet;
-  settings.hold_hands = generate::kDefaultHoldHands;
-  sampling = generate::verb_sampling();
+  {
+    const generate::Settings defaults = generate::verb_settings();
+    settings.rigid = defaults.rigid;
+    settings.plant_feet = defaults.plant_feet;
+    settings.hold_hands = defaults.hold_hands;
+    sampling = defaults.sampling;
+  }
   cmd->add_option("--variations", settings.variations, help.variations)->capture_default_str();
   cmd->add_option("--seed", settings.seed, help.seed)->capture_default_str();
   cmd->add_option("--temperature", sampling.temperature, "Temperature of the mixture weights (below 1: safer choices)")

@@ -1,9 +1,11 @@
 #include "generate/settings.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "common/errors.hpp"
 #include "common/json_reader.hpp"
@@ -89,6 +91,94 @@ nn::SamplingControls verb_sampling() {
   return {.noise_frames = kDefaultNoiseFrames,
           .sigma_schedule = breathing.keys, .sigma_repeat = breathing.repeat,
           .blend_frames = kDefaultBlendFrames};
+}
+
+Settings verb_settings() {
+  Settings s;
+  s.sampling = verb_sampling();
+  s.rigid = kDefaultRigid;
+  s.plant_feet = kDefaultPlantFeet;
+  s.hold_hands = kDefaultHoldHands;
+  return s;
+}
+
+namespace {
+
+double number_option(const json& v, const std::string& name) {
+  if (!v.is_number()) throw ParameterError(fmt::format("{}: {} is not a number", name, v.dump()));
+  return v.get<double>();
+}
+
+bool flag_option(const json& v, const std::string& name) {
+  if (!v.is_boolean()) throw ParameterError(fmt::format("{}: {} is not True or False", name, v.dump()));
+  return v.get<bool>();
+}
+
+long count_option(const json& v, const std::string& name) {
+  if (!v.is_number_integer()) throw ParameterError(fmt::format("{}: {} is not a whole number", name, v.dump()));
+  if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<long>::max()))
+    throw ParameterError(fmt::format("{}: {} is too large", name, v.dump()));
+  return v.get<long>();
+}
+
+struct Option {
+  const char* name;
+  void (*set)(Settings&, const json&, const std::string&);
+};
+
+// In the order add_settings_options (cli/motion_files.cpp) lists the flags.
+constexpr Option kOptions[] = {
+    {"frames", [](Settings& s, const json& v, const std::string& n) { s.frames = count_option(v, n); }},
+    {"variations",
+     [](Settings& s, const json& v, const std::string& n) {
+       const long k = count_option(v, n);
+       if (k < 1 || k > 1024) throw ParameterError(fmt::format("{}: {} is not between 1 and 1024", n, k));
+       s.variations = static_cast<int>(k);
+     }},
+    {"seed",
+     [](Settings& s, const json& v, const std::string& n) {
+       if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long>() < 0))
+         throw ParameterError(fmt::format("{}: {} is not a whole number of 0 or more", n, v.dump()));
+       s.seed = v.get<std::uint64_t>();
+     }},
+    {"temperature", [](Settings& s, const json& v, const std::string& n) { s.sampling.temperature = number_option(v, n); }},
+    {"sigma_scale", [](Settings& s, const json& v, const std::string& n) { s.sampling.sigma_scale = number_option(v, n); }},
+    {"noise_frames", [](Settings& s, const json& v, const std::string& n) { s.sampling.noise_frames = number_option(v, n); }},
+    {"blend_frames", [](Settings& s, const json& v, const std::string& n) { s.sampling.blend_frames = number_option(v, n); }},
+    {"component_temperature",
+     [](Settings& s, const json& v, const std::string& n) { s.sampling.component_temperature = number_option(v, n); }},
+    {"sigma_schedule",
+     [](Settings& s, const json& v, const std::string& n) {
+       if (!v.is_string()) throw ParameterError(fmt::format("{}: {} is not a text like \"0:1,60:1.1\"", n, v.dump()));
+       const SigmaSchedule schedule = parse_sigma_schedule(v.get<std::string>(), n);
+       s.sampling.sigma_schedule = schedule.keys;
+       s.sampling.sigma_repeat = schedule.repeat;
+     }},
+    {"most_likely", [](Settings& s, const json& v, const std::string& n) { s.sampling.most_likely = flag_option(v, n); }},
+    {"rigid", [](Settings& s, const json& v, const std::string& n) { s.rigid = flag_option(v, n); }},
+    {"plant_feet", [](Settings& s, const json& v, const std::string& n) { s.plant_feet = flag_option(v, n); }},
+    {"hold_bones", [](Settings& s, const json& v, const std::string& n) { s.hold_bones = flag_option(v, n); }},
+    {"bf16", [](Settings& s, const json& v, const std::string& n) { s.bf16 = flag_option(v, n); }},
+    {"reach",
+     [](Settings& s, const json& v, const std::string& n) {
+       s.reach = v.is_null() ? std::nullopt : std::optional<double>(number_option(v, n));
+     }},
+    {"hold_hands", [](Settings& s, const json& v, const std::string& n) { s.hold_hands = flag_option(v, n); }},
+    {"include_prime", [](Settings& s, const json& v, const std::string& n) { s.include_prime = flag_option(v, n); }},
+};
+
+}  // namespace
+
+void set_option(Settings& settings, const std::string& name, const json& value) {
+  for (const Option& option : kOptions)
+    if (name == option.name) return option.set(settings, value, name);
+  throw ParameterError(fmt::format("{}: not a generation setting (they are {})", name, fmt::join(option_names(), ", ")));
+}
+
+std::vector<std::string> option_names() {
+  std::vector<std::string> names;
+  for (const Option& option : kOptions) names.emplace_back(option.name);
+  return names;
 }
 
 json sampling_to_json(const nn::SamplingControls& sampling) {

@@ -72,6 +72,22 @@ struct Settings {
   void validate() const;          // ParameterError naming the option
 };
 
+// What the verbs start from before their options: the Settings above with
+// the verbs' defaults (kDefaultRigid, kDefaultPlantFeet, kDefaultHoldHands,
+// verb_sampling()). chor generate, session, eval and chor's Python module.
+Settings verb_settings();
+
+// One setting by its option's name, the verbs' flag without its dashes and
+// with underscores (temperature, sigma_scale, noise_frames, ..., rigid,
+// plant_feet, reach): what chor's Python keyword arguments set, so that they
+// have chor generate's names. `value` is a number, a bool (the flags), a
+// string (sigma_schedule, as the flag's text) or null (reach: the model's).
+// ParameterError naming `name` for an unknown setting or a value of the wrong
+// type; the values themselves are checked by validate().
+void set_option(Settings& settings, const std::string& name, const nlohmann::json& value);
+// The names set_option knows, in the flags' order.
+std::vector<std::string> option_names();
+
 // ParameterError naming --reach unless it is none or 0-100 m.
 void check_reach(const std::optional<double>& reach);
 

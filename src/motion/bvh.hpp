@@ -46,9 +46,12 @@ Clip read_bvh(const std::filesystem::path& path, const BvhOptions& options = {})
 
 // Writing: the inverse of bvh_to_clip. Each joint's rotation is solved from
 // the positions so that its bones point where the clip's joints are (a joint
-// with several children: the best fit of all of them); bone lengths are the
-// skeleton's rest offsets, or the clip's mean bone lengths when it has none
-// (Kinect). The root's position channels carry the clip's root. Channels are
+// with several children: the best fit of all of them) on the skeleton's rest
+// shape (its rest offsets, or without them, Kinect's, the first frame's
+// bones) at the clip's median bone lengths: one body for the file, the
+// clip's own, so that a clip on a rigid body (chor generate's, --rigid) is
+// written as its positions are, and a frame that stretches is put back on
+// it. The root's position channels carry the clip's root. Channels are
 // CMU's: the root "Xposition Yposition Zposition Zrotation Yrotation
 // Xrotation", every other joint "Zrotation Xrotation Yrotation". Leaves named
 // "<parent>_End" become End Sites; other leaves get an End Site of their own.

@@ -92,7 +92,7 @@ BvhFile clip_to_bvh(const Clip& clip, const BvhWriteOptions& options) {
   if (!(options.metres_per_unit > 0)) throw ParameterError("BVH units: metres per unit must be positive");
   if (!(clip.fps > 0)) throw ParameterError(fmt::format("clip {}: fps must be positive to write BVH", clip.name));
   const double units_per_metre = 1 / options.metres_per_unit;
-  PoseSolver solver(clip.skeleton, rest_offsets_for(clip));
+  PoseSolver solver(clip.skeleton, rest_offsets_at_clip_lengths(clip));
   BvhFile bvh;
   std::vector<int> bvh_index;
   build_hierarchy(clip, solver, units_per_metre, bvh, bvh_index);

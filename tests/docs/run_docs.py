@@ -4,9 +4,10 @@
     run_docs.py --source SRC --build BUILD --shared SHARED PAGE.md
 
 A scratch folder is made to look like the repository root (build/, scripts/,
-models/, web/ and tests/ are links into SRC and BUILD, ../shared beside it is
+models/, web/, blender/ and tests/ are links into SRC and BUILD, ../shared beside it is
 a link to SHARED), so the commands run as printed. Blocks tagged sh, bash,
-shell or untagged run; text, json, python and the rest are read only. A block
+shell or untagged run, and python blocks annotated `python` (under python3,
+as a reader pastes them); text, json, other python and the rest are read only. A block
 may be preceded by an annotation, `<!-- docs-test: CHECK; CHECK ... -->`, that
 says what to check after it ran (see docs/guide/README.md, "How these pages are
 tested", for the checks and the substitutions made to keep sizes tiny).
@@ -163,7 +164,7 @@ def apply_checks(annotation, out, cwd, build, env):
             m = re.search(r"Total Tests: (\d+)", open(os.path.join(cwd, ".ctest-list")).read())
             if not m or int(m.group(1)) < int(rest):
                 raise Failure(f"ctest lists {m.group(1) if m else 'no'} tests, expected at least {rest}")
-        elif word in ("timeout", "osc", "needs", "studio", "fixture"):
+        elif word in ("timeout", "osc", "needs", "studio", "fixture", "python"):
             pass
         else:
             raise Failure(f"unknown docs-test check '{word}'")
@@ -219,7 +220,7 @@ def run_block(tag, body, annotation, cwd, env, build):
         name, _, target = spec.partition("=")
         os.makedirs(os.path.dirname(os.path.join(cwd, name)) or cwd, exist_ok=True)
         shutil.copyfile(os.path.join(cwd, target), os.path.join(cwd, name))
-    script = shrink(body)
+    script = shrink(body) if tag != "python" else f"python3 - <<'CHOR_DOCS_PYTHON'\n{body}\nCHOR_DOCS_PYTHON"
     dump = None
     if "osc" in opts:
         port = free_port()
@@ -254,9 +255,11 @@ def make_scratch(source, build, shared):
     top = tempfile.mkdtemp(prefix="chor-docs-")
     root = os.path.join(top, "chor")
     os.mkdir(root)
-    for name in ("scripts", "models", "web", "tests", "src", "docs"):
+    for name in ("scripts", "models", "web", "tests", "src", "docs", "blender"):
         os.symlink(os.path.join(source, name), os.path.join(root, name))
     os.symlink(build, os.path.join(root, "build"))
+    # pyenv's python3 is Debian's in the repository (the one whose numpy and chor module setup.sh installs)
+    os.symlink(os.path.join(source, ".python-version"), os.path.join(root, ".python-version"))
     os.symlink(shared, os.path.join(top, "shared"))
     return top, root
 
@@ -279,7 +282,7 @@ def main():
     ran = skipped = failed = 0
     try:
         for line, tag, body, annotation in parse_blocks(open(page).read()):
-            if tag not in RUN_TAGS:
+            if tag not in RUN_TAGS and not (tag == "python" and "python" in options(annotation)):
                 continue
             t0 = time.time()
             try:

@@ -530,17 +530,16 @@ TEST_F(GenerateTest, RootRelativeFramesComeOutAsPositionsWhereThePrimeEnds) {
   }
 }
 
-TEST_F(GenerateTest, GeneratedPositionsExportToBvhWithTheModelsBones) {
-  const Clip clip = make(5, 1)[0];
+TEST_F(GenerateTest, GeneratedPositionsExportToBvhOnTheirOwnMedianBones) {
+  const Clip clip = make(5, 1)[0];  // sampled raw: its bones stretch from frame to frame
   const std::string text = format_bvh(clip_to_bvh(clip));
   const Clip once = bvh_to_clip(parse_bvh(text, "gen.bvh"), {}, "gen.bvh");
-  // The model's bone lengths, whatever the sampled frames say.
+  // One body for the whole file: each bone its median length over the clip, whatever one frame says.
+  const std::vector<double> lengths = median_bone_lengths(clip);
   for (auto [p, c] : clip.skeleton.bones()) {
-    const Vec3& o = clip.skeleton.rest_offsets[c];
-    const double rest = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
     const auto bp = once.skeleton.find(clip.skeleton.names[p]), bc = once.skeleton.find(clip.skeleton.names[c]);
     for (std::size_t t = 0; t < once.frames(); ++t)
-      ASSERT_NEAR(joint_distance(once, t, static_cast<int>(*bp), static_cast<int>(*bc)), rest, 1e-4);
+      ASSERT_NEAR(joint_distance(once, t, static_cast<int>(*bp), static_cast<int>(*bc)), lengths[c], 1e-4);
   }
   // Read back, the positions are consistent: a second pass moves no joint by 1 cm.
   const Clip twice =
@@ -555,8 +554,24 @@ TEST_F(GenerateTest, GeneratedPositionsExportToBvhWithTheModelsBones) {
       }
   }
   EXPECT_LT(worst, 0.01);
-  std::cout << "generated -> BVH: max joint move " << first * 100 << " cm (bones set to the model's); again: "
+  std::cout << "generated -> BVH: max joint move " << first * 100 << " cm (bones set to their medians); again: "
             << worst * 100 << " cm\n";
+}
+
+// A generation on the prime's rigid body (--rigid, the verbs' default) is its
+// BVH: the file's bones are the clip's, so Blender and chor read back the
+// positions the numpy file holds.
+TEST_F(GenerateTest, ARigidGenerationsBvhHoldsItsPositions) {
+  const Clip clip = continuations(*model, *prime, {.frames = 60, .variations = 1, .seed = 5, .rigid = true})[0];
+  const Clip back = bvh_to_clip(parse_bvh(format_bvh(clip_to_bvh(clip)), "gen.bvh"), {}, "gen.bvh");
+  double worst = 0;
+  for (std::size_t j = 0; j < clip.joints(); ++j) {
+    const std::size_t i = *back.skeleton.find(clip.skeleton.names[j]);
+    for (std::size_t t = 0; t < clip.frames(); ++t)
+      worst = std::max(worst, point_distance(clip.frame(t) + j * 3, back.frame(t) + i * 3));
+  }
+  EXPECT_LT(worst, 1e-5) << "metres";
+  std::cout << fmt::format("rigid generation -> BVH -> positions: largest joint move {:.4f} mm\n", worst * 1000);
 }
 
 TEST_F(GenerateTest, RefusesShortPrimesForeignSkeletonsAndRangesOutsideTheFile) {

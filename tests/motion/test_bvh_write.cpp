@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "common/errors.hpp"
+#include "motion/bones.hpp"
 #include "motion/bvh.hpp"
 #include "motion/import.hpp"
 #include "motion/kinect_csv.hpp"
@@ -146,16 +147,20 @@ TEST(BvhWrite, ConsistentKinect25PositionsRoundTripWithAndWithoutRestOffsets) {
             << bare_error * 100 << " cm (mean bone lengths)\n";
 }
 
-TEST(BvhWrite, BonesKeepTheRestLengths) {
-  // Stretch every bone of one frame: the written skeleton keeps its lengths.
+TEST(BvhWrite, BonesKeepTheClipsMedianLengths) {
+  // Stretch every bone of one frame of ten: the written skeleton keeps the clip's lengths, and that frame is put back on them.
   Clip stretched = slice_frames(salsa_kinect25(), 0, 10);
-  for (std::size_t i = 0; i < stretched.positions.size(); ++i) stretched.positions[i] *= 1.1f;
+  const std::vector<double> lengths = median_bone_lengths(stretched);
+  for (std::size_t i = 0; i < stretched.joints() * 3; ++i) stretched.frame(4)[i] *= 1.1f;
+  const std::vector<double> medians = median_bone_lengths(stretched);
   const Clip back = on_joints(through_bvh_text(stretched), stretched.skeleton);
-  for (auto [p, c] : stretched.skeleton.bones()) {
-    const Vec3& o = stretched.skeleton.rest_offsets[c];
-    const double rest = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
-    for (std::size_t t = 0; t < back.frames(); ++t) ASSERT_NEAR(joint_distance(back, t, p, c), rest, 1e-4);
-  }
+  for (auto [p, c] : stretched.skeleton.bones())
+    for (std::size_t t = 0; t < back.frames(); ++t) ASSERT_NEAR(joint_distance(back, t, p, c), medians[c], 1e-4);
+  // A body a tenth larger in every frame is written a tenth larger: the clip's bones, not its skeleton's rest offsets.
+  Clip larger = slice_frames(salsa_kinect25(), 0, 10);
+  for (float& v : larger.positions) v *= 1.1f;
+  const Clip large_back = on_joints(through_bvh_text(larger), larger.skeleton);
+  for (auto [p, c] : larger.skeleton.bones()) EXPECT_NEAR(joint_distance(large_back, 0, p, c), 1.1 * lengths[c], 1e-4);
 }
 
 TEST(BvhWrite, WritesFilesAtomically) {
