@@ -66,15 +66,15 @@ def prime_of(context, arm, settings):
     if last <= first:
         raise ValueError("the frame range %d-%d holds no movement" % (first, last))
     names, parents, frames = rig.sample_positions(scene, arm, first, last)
-    return (names, parents, frames, rig.frame_rate(scene), bpy.path.clean_name(arm.name)), last
+    return (names, parents, frames, rig.frame_rate(scene), bpy.path.clean_name(arm.name)), first, last
 
 
-def keyed_armatures(context, job, source, last):
-    """Each continuation's BVH as a new armature, keyed from the frame after
-    the prime at the scene's rate, beside the source in the scene."""
+def keyed_armatures(context, job, source, first_frame):
+    """Each result's BVH as a new armature, keyed from first_frame at the
+    scene's rate, beside the source in the scene."""
     made = []
     for path in job.bvh_files:
-        new = rig.import_bvh(path, last + 1)
+        new = rig.import_bvh(path, first_frame)
         new.name = "%s.%s" % (source.name, os.path.splitext(os.path.basename(path))[0].split("-")[-1])
         made.append(new)
     context.view_layer.objects.active = source
@@ -98,7 +98,7 @@ class CHOR_OT_generate(bpy.types.Operator):
         settings = context.scene.chor
         prefs = preferences(context)
         self._source = context.active_object
-        prime, self._last = prime_of(context, self._source, settings)
+        prime, self._first, self._last = prime_of(context, self._source, settings)
         self._folder = tempfile.mkdtemp(prefix="chor-blender-")
         self._job = runner.Job(bpy.path.abspath(prefs.root), bpy.path.abspath(settings.model), prime,
                                settings.frames, settings.variations, settings.seed, self._folder, prefs.use_module)
@@ -109,11 +109,13 @@ class CHOR_OT_generate(bpy.types.Operator):
             settings.status = "chor: " + self._job.error
             self.report({"ERROR"}, settings.status)
             return {"CANCELLED"}
-        made = keyed_armatures(context, self._job, self._source, self._last)
+        # A continuation follows the phrase; a partner dances beside it, from its first frame.
+        partner = self._job.kind == "partner"
+        first = self._first if partner else self._last + 1
+        made = keyed_armatures(context, self._job, self._source, first)
         settings.progress = 1
         settings.status = "%d %s from frame %d (chor %s)" % (
-            len(made), "partner(s)" if self._job.kind == "partner" else "continuation(s)", self._last + 1,
-            self._job.via)
+            len(made), "partner(s)" if partner else "continuation(s)", first, self._job.via)
         self.report({"INFO"}, settings.status)
         return {"FINISHED"}
 

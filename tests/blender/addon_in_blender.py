@@ -4,10 +4,11 @@ primes the model with frames 1..LAST of that armature and generates, first
 through chor's Python module, then through the chor program; writes what it
 saw as JSON for check_addon.py.
 
-  ARGS: ADDON.zip BVH MODEL LAST FRAMES VARIATIONS SEED OUT_DIR
+  ARGS: ADDON.zip BVH MODEL PARTNER_MODEL LAST FRAMES VARIATIONS SEED OUT_DIR
+(and with PARTNER_MODEL, partners for that armature through the module).
 OUT_DIR/prime.json + prime.npy: the prime as the add-on sampled it (a chor clip);
 OUT_DIR/blender.json: {"fps", "module": {...}, "cli": {...}}, each
-{"status", "first_frame", "step", "armatures": {name: {joint: [[x, y, z] per key]}}}.
+"partner": {...}, each {"result", "status", "ranges", "armatures": {name: {joint: [[x, y, z] per key]}}}.
 """
 import json
 import os
@@ -16,7 +17,7 @@ import sys
 import bpy
 
 args = sys.argv[sys.argv.index("--") + 1:]
-zip_path, bvh, model, last, frames, variations, seed, out = args
+zip_path, bvh, model, partner_model, last, frames, variations, seed, out = args
 last, frames, variations, seed = int(last), int(frames), int(variations), int(seed)
 
 for obj in list(bpy.data.objects):
@@ -45,13 +46,14 @@ runner.write_prime_clip(out, "prime", names, parents, positions, rig.frame_rate(
 step = scene.render.fps / scene.render.fps_base / 30  # the model's rate: a key every `step` scene frames
 
 
-def dances(made):
+def dances(made, first):
+    """Each new armature's joints at its keys: from scene frame first, `step` apart, to its action's end."""
     axes = rig.to_chor_axes()
     seen = {}
     for arm in made:
         joints = {b.name: [] for b in arm.pose.bones}
-        for k in range(frames):
-            scene.frame_set(round(last + 1 + k * step))
+        for k in range(round((arm.animation_data.action.frame_range[1] - first) / step) + 1):
+            scene.frame_set(round(first + k * step))
             world = axes @ arm.matrix_world
             for b in arm.pose.bones:
                 joints[b.name].append(list(world @ b.head))
@@ -59,13 +61,20 @@ def dances(made):
     return seen
 
 
-report = {"fps": rig.frame_rate(scene), "step": step, "first_frame": last + 1}
-for via, use_module in (("module", True), ("cli", False)):
+def generate(model_dir, use_module, first):
+    settings.model = model_dir
     bpy.context.preferences.addons["chor_addon"].preferences.use_module = use_module
     before = set(bpy.data.objects)
     result = bpy.ops.chor.generate()
     made = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
     ranges = [list(o.animation_data.action.frame_range) for o in made]
-    report[via] = {"result": sorted(result), "status": settings.status, "ranges": ranges, "armatures": dances(made)}
+    return {"result": sorted(result), "status": settings.status, "ranges": ranges,
+            "armatures": dances(made, first)}
+
+
+report = {"fps": rig.frame_rate(scene), "step": step, "first_frame": last + 1}
+report["module"] = generate(model, True, last + 1)
+report["cli"] = generate(model, False, last + 1)
+report["partner"] = generate(partner_model, True, 1)  # a partner is as long as its leader, from its first frame
 with open(os.path.join(out, "blender.json"), "w") as f:
     json.dump(report, f)

@@ -2,7 +2,8 @@
 zip scripts/blender-addon.sh builds, generates from a BVH-imported armature
 through chor's Python module and through the chor program, and each resulting
 action's joint positions match what chor generate writes for the same prime
-and seed to 0.1 mm.
+and seed to 0.1 mm; so do the partners a partner model dances for that
+armature (through the module).
 
   check_addon.py SOURCE_DIR BUILD_DIR SHARED_DATA SCRATCH
 Exit 77 (ctest: skipped, and said so) without Blender, unless CHOR_REQUIRE_BLENDER=1.
@@ -33,39 +34,58 @@ shutil.rmtree(work, ignore_errors=True)
 addon = work / "chor_addon.zip"
 subprocess.run(["bash", source / "scripts/blender-addon.sh", addon], check=True)
 bvh = data / "cmu-dance/indian/08.bvh"
-model = source / "models/cmu-dance"
+model, duet = source / "models/cmu-dance", source / "models/salsa-duet"
 env = dict(os.environ, BLENDER_USER_SCRIPTS=str(work / "scripts"),  # the add-on installs here, not in ~/.config
            BLENDER_USER_CONFIG=str(work / "config"))
 done = subprocess.run([blender, "-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python",
-                       source / "tests/blender/addon_in_blender.py", "--", addon, bvh, model, str(LAST), str(FRAMES),
+                       source / "tests/blender/addon_in_blender.py", "--", addon, bvh, model, duet, str(LAST), str(FRAMES),
                        str(VARIATIONS), str(SEED), work], env=env, capture_output=True, text=True)
 assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
 seen = json.loads((work / "blender.json").read_text())
 
-# chor generate on the prime the add-on sampled from the armature, the same seed.
-subprocess.run([build / "chor", "generate", "--model", model, "--prime", work / "prime.json", "--frames", str(FRAMES),
-                "--variations", str(VARIATIONS), "--seed", str(SEED), "--format", "npy", "-o", work / "cli", "-q"],
-               check=True)
-manifest = json.loads((work / "cli/generate.json").read_text())
-expected = [np.load(work / "cli" / (v["name"] + ".npy")) for v in manifest["variations"]]
-joints = json.loads((work / "cli" / (manifest["variations"][0]["name"] + ".json")).read_text())["skeleton"]["joints"]
 
-worst = 0.0
-for via in ("module", "cli"):
-    run = seen[via]
+
+def chor_generate(folder, *phrase):
+    """chor generate on the prime the add-on sampled from the armature, the same seed: each variation and its joints."""
+    subprocess.run([build / "chor", "generate", *map(str, phrase), "--variations", str(VARIATIONS), "--seed",
+                    str(SEED), "--format", "npy", "-o", folder, "-q"], check=True)
+    manifest = json.loads((folder / "generate.json").read_text())
+    first = manifest["variations"][0]["name"]
+    joints = json.loads((folder / (first + ".json")).read_text())["skeleton"]["joints"]
+    return [np.load(folder / (v["name"] + ".npy")) for v in manifest["variations"]], joints
+
+
+def largest_difference(via, run, expected, joints, first_frame, danced_from=0):
+    """The largest joint distance between Blender's keyed armatures and chor generate's clips from frame
+    danced_from on, checked < 0.1 mm."""
     assert run["result"] == ["FINISHED"], (via, run["status"])
-    assert "(chor %s)" % via in run["status"], run["status"]
     assert len(run["armatures"]) == VARIATIONS, (via, list(run["armatures"]))
+    worst = 0.0
     for (name, dance), want in zip(sorted(run["armatures"].items()), expected):
         got = np.stack([np.asarray(dance[j]) for j in joints], axis=1)  # (frames, joints, 3)
         assert got.shape == want.shape, (via, name, got.shape, want.shape)
-        diff = np.linalg.norm(got - want, axis=2)
+        diff = np.linalg.norm(got - want, axis=2)[danced_from:]
         t, j = np.unravel_index(diff.argmax(), diff.shape)
         assert diff.max() < TOLERANCE_M, "%s %s: joint %s frame %d is %.3f mm from chor generate's" % (
-            via, name, joints[j], t, diff.max() * 1000)
+            via, name, joints[j], t + danced_from, diff.max() * 1000)
         worst = max(worst, diff.max())
-    for first, last in run["ranges"]:
-        assert round(first) == seen["first_frame"], run["ranges"]
-        assert abs(last - (seen["first_frame"] + (FRAMES - 1) * seen["step"])) < 0.01, run["ranges"]
-print("add-on vs chor generate: %d continuations x %d frames each way, largest joint difference %.4f mm" % (
-    VARIATIONS, FRAMES, worst * 1000))
+    for first, _ in run["ranges"]:
+        assert round(first) == first_frame, (via, run["ranges"])
+    return worst
+
+
+prime = work / "prime.json"
+solo, joints = chor_generate(work / "cli", "--model", model, "--prime", prime, "--frames", FRAMES)
+worst = {}
+for via in ("module", "cli"):
+    assert "(chor %s)" % via in seen[via]["status"], seen[via]["status"]
+    worst[via] = largest_difference(via, seen[via], solo, joints, seen["first_frame"])
+    assert all(len(dance[joints[0]]) == FRAMES for dance in seen[via]["armatures"].values())
+partners, joints = chor_generate(work / "partners", "--model", duet, "--partner-of", prime)
+assert "partner(s) from frame 1" in seen["partner"]["status"], seen["partner"]["status"]
+# A partner's first second is its start, the leader's own frames turned to face it, not danced: a BVH
+# holds one body, and that start's bones stretch where the leader's first frames do (a CMU take's
+# T-pose blended into its dance by the resampling), so only the danced frames are the BVH's exactly.
+worst["partner"] = largest_difference("partner", seen["partner"], partners, joints, 1, danced_from=30)
+print("add-on vs chor generate, largest joint difference: " +
+      ", ".join("%s %.4f mm" % (via, w * 1000) for via, w in worst.items()))

@@ -5,6 +5,7 @@ of the one this writes to SCRATCH/blender-panel/panel.png).
   check_panel_screenshot.py SOURCE_DIR SHARED_DATA SCRATCH
 Exit 77 (ctest: skipped, and said so) without Blender or xvfb-run, unless CHOR_REQUIRE_BLENDER=1.
 """
+import json
 import os
 import pathlib
 import shutil
@@ -35,10 +36,13 @@ subprocess.run([blender, "-b", "--factory-startup", "--python-expr",
 done = subprocess.run([xvfb, "-a", "-s", "-screen 0 1280x800x24", blender, empty, "-noaudio", "--python-exit-code", "1",
                        "--python", source / "tests/blender/panel_screenshot.py", "--", addon,
                        data / "cmu-dance/indian/08.bvh", source / "models/cmu-dance", png],
-                      env=env, capture_output=True, text=True, timeout=300)
+                      env=env, capture_output=True, text=True, timeout=240)
 assert done.returncode == 0 and png.exists(), done.stdout[-3000:] + done.stderr[-3000:]
 header = png.read_bytes()[:24]
 assert header[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
 width, height = struct.unpack(">II", header[16:24])
 assert (width, height) == (1280, 800), (width, height)
-print("wrote %s (%d x %d, %d kB)" % (png, width, height, png.stat().st_size // 1024))
+ui = json.loads(pathlib.Path(str(png) + ".json").read_text())
+print("wrote %s (%d x %d, %d kB); while chor generated, the UI's timer ticked %d times and saw the progress bar at %s" % (
+    png, width, height, png.stat().st_size // 1024, ui["ui_ticks_while_generating"],
+    ", ".join("%.2f" % p for p in ui["progress_seen"])))

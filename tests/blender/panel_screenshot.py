@@ -3,9 +3,11 @@
   xvfb-run blender EMPTY.blend --python panel_screenshot.py -- ADDON.zip BVH MODEL OUT.png
 (EMPTY.blend: a file with nothing in it, so that no splash screen covers the view.)
 The add-on installs, a BVH comes in through Blender's importer, frames 1-300
-prime the model, two continuations are generated (the operator, as the button
-runs it), and the 3D view with the sidebar's chor tab is saved.
+prime the model, four continuations are generated as the button runs them
+(chor on a thread, the operator modal; the UI's own timer must tick meanwhile,
+OUT.png.json says how often), and the 3D view with the chor panel is saved.
 """
+import json
 import os
 import sys
 
@@ -33,15 +35,43 @@ def setup():
     source.select_set(True)
     settings = bpy.context.scene.chor
     settings.model, settings.use_range, settings.first, settings.last = model, True, 1, 300
-    settings.frames, settings.variations, settings.seed = 120, 2, 7
+    settings.frames, settings.variations, settings.seed = 3000, 4, 7
     win, area, region = view3d()
     with bpy.context.temp_override(window=win, area=area, region=region):
-        assert bpy.ops.chor.generate() == {"FINISHED"}, settings.status
-        bpy.context.scene.frame_set(360)
+        # As the button runs it: chor on a thread, the operator modal on a timer.
+        assert bpy.ops.chor.generate("INVOKE_DEFAULT") == {"RUNNING_MODAL"}, settings.status
+    bpy.app.timers.register(failing_fast(wait), first_interval=0.02)
+
+
+ticks, started, midway = 0, None, []
+
+
+def wait():
+    """The UI's own timer, ticking while chor generates: the interface stays live."""
+    global ticks, started
+    import time
+    settings = bpy.context.scene.chor
+    if settings.status == "generating...":
+        started = started or time.perf_counter()
+        ticks += 1
+        if 0 < settings.progress < 1:
+            midway.append(settings.progress)  # the panel's bar moving while chor generates
+        return 0.02
+    seconds = time.perf_counter() - started
+    assert "4 continuation(s) from frame 301 (chor module)" in settings.status, settings.status
+    with open(out + ".json", "w") as f:
+        json.dump({"ui_ticks_while_generating": ticks, "seconds": seconds, "progress_seen": midway,
+                   "status": settings.status}, f)
+    assert ticks >= 2 and midway, "the UI's timer ran %d times in the %.2f s chor generated, seeing progress %s" % (
+        ticks, seconds, midway)
+    win, area, region = view3d()
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        bpy.context.scene.frame_set(400)
         bpy.ops.view3d.view_all()
         # The panel as the sidebar's chor tab draws it, held open over the view.
         bpy.ops.wm.call_panel(name="CHOR_PT_panel", keep_open=True)
-    bpy.app.timers.register(shoot, first_interval=1.5)
+    bpy.app.timers.register(failing_fast(shoot), first_interval=1.5)
+    return None
 
 
 def shoot():
@@ -51,4 +81,17 @@ def shoot():
     bpy.ops.wm.quit_blender()
 
 
-bpy.app.timers.register(setup, first_interval=1)
+def failing_fast(step):
+    """A timer's step that quits Blender with exit 1 if it raises (a timer's error is only logged)."""
+    def run():
+        try:
+            return step()
+        except BaseException:
+            import traceback
+            traceback.print_exc()
+            sys.stdout.flush()
+            os._exit(1)
+    return run
+
+
+bpy.app.timers.register(failing_fast(setup), first_interval=1)
