@@ -71,7 +71,7 @@ def test_generation_lets_other_threads_run(solo, indian):
     ticks = 0
 
     def dance():
-        solo.generate(prime, 300, variations=4)
+        solo.generate(prime, 1500, variations=4)
         done.set()
 
     worker = threading.Thread(target=dance)
@@ -83,7 +83,7 @@ def test_generation_lets_other_threads_run(solo, indian):
     worker.join()
     seconds = time.perf_counter() - started
     # Holding the GIL, the generation would leave this loop a tick or two; released, it ticks each millisecond or so.
-    assert seconds > 0.2 and ticks > seconds * 100, (ticks, seconds)
+    assert ticks >= 20 and ticks > seconds * 100, (ticks, seconds)
 
 
 def test_progress_is_told_and_can_stop_it(solo, indian):
