@@ -10,6 +10,7 @@ import tempfile
 import bpy
 
 from . import armature as rig
+from . import retarget
 from . import runner
 
 bl_info = {
@@ -51,6 +52,12 @@ class ChorSettings(bpy.types.PropertyGroup):
                                   description="Frames to generate, at the model's rate")
     variations: bpy.props.IntProperty(name="Variations", default=1, min=1, max=64)
     seed: bpy.props.IntProperty(name="Seed", default=1, min=0)
+    onto: bpy.props.EnumProperty(
+        name="Onto", default="COPY",
+        items=[("COPY", "A copy of the armature", "Each result on a copy of the selected armature, its bones turned "
+                "to chor's joints (needs chor's Python module in Blender)"),
+               ("MODEL", "The model's skeleton", "Each result as chor's own BVH of the model's skeleton, through "
+                "Blender's BVH importer: chor's joints exactly")])
     progress: bpy.props.FloatProperty(name="Progress", default=0, min=0, max=1, subtype="FACTOR")
     status: bpy.props.StringProperty(name="Status", default="")
 
@@ -67,6 +74,30 @@ def prime_of(context, arm, settings):
         raise ValueError("the frame range %d-%d holds no movement" % (first, last))
     names, parents, frames = rig.sample_positions(scene, arm, first, last)
     return (names, parents, frames, rig.frame_rate(scene), bpy.path.clean_name(arm.name)), first, last
+
+
+def keyed_copies(context, job, source, first_frame):
+    """Each result on a copy of the source armature, keyed from first_frame at the scene's rate."""
+    scene = context.scene
+    pairs = retarget.joint_pairs(job.mapping, job.prime[0])
+    step = rig.frame_rate(scene) / job.model_fps
+    from_chor = rig.to_chor_axes().inverted()
+    made = []
+    for k, dance in enumerate(job.dances):
+        copy = source.copy()
+        copy.data = source.data.copy()
+        copy.animation_data_clear()
+        copy.name = "%s.%s%d" % (source.name, "partner" if job.kind == "partner" else "var", k + 1)
+        for collection in source.users_collection:
+            collection.objects.link(copy)
+        copy.select_set(False)
+        into = copy.matrix_world.inverted() @ from_chor
+        metres = scene.unit_settings.scale_length
+        frames = [[into @ (rig.Vector(p) / metres) for p in frame] for frame in dance.tolist()]
+        retarget.key_copy(copy, retarget.Retarget(copy, pairs, job.kinect_joints), frames, first_frame, step)
+        made.append(copy)
+    context.view_layer.objects.active = source
+    return made
 
 
 def keyed_armatures(context, job, source, first_frame):
@@ -112,10 +143,12 @@ class CHOR_OT_generate(bpy.types.Operator):
         # A continuation follows the phrase; a partner dances beside it, from its first frame.
         partner = self._job.kind == "partner"
         first = self._first if partner else self._last + 1
-        made = keyed_armatures(context, self._job, self._source, first)
+        onto_copy = settings.onto == "COPY" and self._job.mapping is not None
+        made = (keyed_copies if onto_copy else keyed_armatures)(context, self._job, self._source, first)
         settings.progress = 1
-        settings.status = "%d %s from frame %d (chor %s)" % (
-            len(made), "partner(s)" if partner else "continuation(s)", first, self._job.via)
+        settings.status = "%d %s from frame %d (chor %s%s)" % (
+            len(made), "partner(s)" if partner else "continuation(s)", first, self._job.via,
+            "" if onto_copy or settings.onto == "MODEL" else "; on the model's skeleton: a copy needs chor's module")
         self.report({"INFO"}, settings.status)
         return {"FINISHED"}
 
@@ -182,6 +215,7 @@ class CHOR_PT_panel(bpy.types.Panel):
             layout.prop(settings, "frames")
         layout.prop(settings, "variations")
         layout.prop(settings, "seed")
+        layout.prop(settings, "onto")
         label = "Dance a partner for this armature" if kind == "partner" else "Generate"
         layout.operator(CHOR_OT_generate.bl_idname, text=label, icon="ARMATURE_DATA")
         if settings.status:

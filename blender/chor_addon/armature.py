@@ -7,6 +7,7 @@ conventions look for (hand and foot tips).
 """
 import bpy
 from bpy_extras.io_utils import axis_conversion
+from mathutils import Vector  # noqa: F401  (the add-on builds its points with it)
 
 # BVH's axes as Blender's BVH importer names them: Y up, -Z forward.
 BVH_FORWARD, BVH_UP = "-Z", "Y"

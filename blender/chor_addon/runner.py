@@ -59,6 +59,10 @@ class Job:
         self.progress = 0.0  # 0-1
         self.error = None
         self.bvh_files = []
+        self.dances = None      # through the module: each result's positions (frames, joints, 3), metres, Y up
+        self.kinect_joints = None
+        self.model_fps = None
+        self.mapping = None     # chor.kinect25_map of the prime's skeleton
         self.via = None  # "module" or "cli"
         self.done = threading.Event()
 
@@ -95,6 +99,9 @@ class Job:
         else:
             dance = model.generate(clip, self.frames, self.variations, self.seed, progress=told)
         dances = dance if self.variations > 1 else [dance]
+        self.dances, self.kinect_joints, self.model_fps = list(dances), model.skeleton.joints, model.fps
+        if model.skeleton_name == "kinect25":
+            self.mapping = chor.kinect25_map(clip.skeleton)
         files = []
         for k, positions in enumerate(dances):
             path = os.path.join(self.folder, "%s-%s%d.bvh" % (name, "partner" if self.kind == "partner" else "var",

@@ -12,6 +12,7 @@
 #include "motion/bvh.hpp"
 #include "motion/clip_store.hpp"
 #include "motion/corpus_import.hpp"
+#include "motion/joint_conventions.hpp"
 #include "motion/kinect_csv.hpp"
 #include "motion/resample.hpp"
 #include "python/arrays.hpp"
@@ -126,6 +127,17 @@ void bind_clip(py::module_& m) {
       });
 }
 
+// The map chor puts a skeleton on Kinect25 with (joint_conventions.hpp, rig_reading.hpp):
+// {"name", "joints": {kinect joint: {"sources": [...], "weights": [...] (empty: the mean), "rule",
+// "confidence"}}, "synthesised": [...]}; InputError naming the skeleton's joints when none fits.
+py::object kinect25_map(const Skeleton& skeleton) {
+  const MapChoice choice = kinect25_map_for(skeleton, "skeleton");
+  json joints = json::object();
+  for (const MappedJoint& j : choice.map.targets)
+    joints[j.target] = {{"sources", j.sources}, {"weights", j.weights}, {"rule", j.rule}, {"confidence", j.confidence}};
+  return to_python({{"name", choice.map.name}, {"joints", joints}, {"synthesised", choice.synthesised}});
+}
+
 // chor import: the recordings in `inputs` as a corpus in `output`; corpus.json as a dict.
 py::object import_recordings(const std::vector<std::string>& inputs, const fs::path& output, const py::object& fps_in,
                              double fps, const std::string& skeleton, const py::object& joint_map,
@@ -174,6 +186,9 @@ void bind_files(py::module_& m) {
   m.def("write", &write_clip, py::arg("path"), py::arg("clip"), py::arg("units") = "cm",
         "Writes a clip atomically (its folder made if missing) by the path's extension: .bvh (in units), .csv (Kinect v2, a kinect25 clip), "
         ".npy/.json (a chor clip)");
+  m.def("kinect25_map", &kinect25_map, py::arg("skeleton"),
+        "How chor puts a skeleton on Kinect25 (chor import --show-map's table): its convention, and for each "
+        "Kinect joint its source joints and weights");
   m.def("import_corpus", &import_recordings, py::arg("inputs"), py::arg("output"), py::kw_only(),
         py::arg("fps_in") = py::none(), py::arg("fps") = 30.0, py::arg("skeleton") = "kinect25",
         py::arg("joint_map") = py::none(), py::arg("units") = "cm", py::arg("keep_height") = false,

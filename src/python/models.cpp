@@ -4,6 +4,7 @@
 // the GIL; its frames come back as arrays over the clips' own buffers.
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 #include <pybind11/functional.h>
@@ -105,44 +106,69 @@ py::array_t<float> partner_from(const ModelPtr& m, const py::handle& leader, int
 }
 
 // model.stream(prime): frame after frame, (joints, 3), or (variations, joints, 3); endless when frames is 0.
+// A partner model's stream (model.stream(leader)) starts with its start's frames, so that frame t
+// is the leader's frame t, and ends with the leader's last unless extend_leader gives it more.
 class FrameStream {
  public:
-  FrameStream(ModelPtr model, Clip prime, const generate::Settings& settings)
-      : model_(std::move(model)), prime_(std::move(prime)), frames_(settings.frames),
-        generator_(std::make_unique<generate::Generator>(*model_, prime_, settings)) {}
+  FrameStream(ModelPtr model, Clip prime, const generate::Settings& settings, std::optional<Clip> leader = {})
+      : model_(std::move(model)), prime_(std::move(prime)), leader_(std::move(leader)), frames_(settings.frames),
+        generator_(std::make_unique<generate::Generator>(*model_, prime_, settings, leader_ ? &*leader_ : nullptr)) {}
 
   py::array_t<float> next() {
-    if (frames_ > 0 && generator_->frames_generated() >= frames_) throw py::stop_iteration();
+    const std::size_t values = model_->skeleton.size() * 3;
+    const int streams = generator_->streams();
     std::vector<float> frame;
-    {
+    if (leader_ && shown_start_ < prime_.frames()) {  // the partner's start, the same in every stream
+      for (int k = 0; k < streams; ++k) frame.insert(frame.end(), prime_.frame(shown_start_), prime_.frame(shown_start_) + values);
+      ++shown_start_;
+    } else {
+      if (frames_ > 0 && generator_->frames_generated() >= frames_) throw py::stop_iteration();
+      if (leader_ && generator_->frames_left() == 0) throw py::stop_iteration();
       py::gil_scoped_release released;
       frame = generator_->next();
     }
     const auto joints = static_cast<py::ssize_t>(model_->skeleton.size());
-    const int streams = generator_->streams();
     if (streams == 1) return array_owning(std::move(frame), {joints, 3});
     return array_owning(std::move(frame), {static_cast<py::ssize_t>(streams), joints, 3});
+  }
+
+  // One more leader frame (joints, 3), at the height the leader was given at: the partner dances on with it.
+  void extend_leader(const py::handle& frame) {
+    if (!leader_) throw ParameterError("extend_leader: a solo model's stream has no leader");
+    const auto array = positions_argument(py::module_::import("numpy").attr("expand_dims")(frame, 0), "frame",
+                                          model_->skeleton.size());
+    generator_->extend_leader(array.data());
   }
   long frames_generated() const { return generator_->frames_generated(); }
 
  private:
   ModelPtr model_;
-  Clip prime_;
+  Clip prime_;                 // a partner's: its start
+  std::optional<Clip> leader_;
   long frames_;
-  std::unique_ptr<generate::Generator> generator_;  // reads model_ and prime_, held here as long
+  std::size_t shown_start_ = 0;
+  std::unique_ptr<generate::Generator> generator_;  // reads model_, prime_ and leader_, held here as long
 };
 
-FrameStream stream_from(const ModelPtr& m, const py::handle& prime, long frames, int variations, std::uint64_t seed,
-                        const py::object& joint_map, const py::kwargs& settings) {
+FrameStream stream_from(const ModelPtr& m, const py::handle& phrase, long frames, int variations, std::uint64_t seed,
+                        const py::object& start, const py::object& joint_map, const py::kwargs& settings) {
   generate::Settings s = settings_of(frames, variations, seed, settings);
   if (frames < 0) throw ParameterError(fmt::format("frames: {} (0: stream until stopped, or more)", frames));
   generate::Settings checked = s;
   checked.frames = 1;  // an endless stream's other settings are checked as for a clip
   checked.validate();
-  if (m->partner)
-    throw ParameterError(fmt::format("{} is a partner model: model.partner_of(leader) dances with a leader",
-                                     m->run.string()));
-  return FrameStream(m, phrase_of(*m, prime, "prime", joint_map), s);
+  if (!m->partner) {
+    if (!start.is_none()) throw ParameterError("start: a partner model's follower's first frames; this is a solo model");
+    return FrameStream(m, phrase_of(*m, phrase, "prime", joint_map), s);
+  }
+  Clip leader = phrase_of(*m, phrase, "leader", joint_map);
+  Clip first = start.is_none() ? generate::facing_start(leader, static_cast<std::size_t>(
+                                                                   generate::kPartnerStartSeconds * m->fps))
+                               : phrase_of(*m, start, "start", joint_map);
+  if (first.frames() >= leader.frames())
+    throw ParameterError(fmt::format("start: its {} frames are not shorter than the leader's {}", first.frames(),
+                                     leader.frames()));
+  return FrameStream(m, std::move(first), s, std::move(leader));
 }
 
 void bind_model(py::module_& m) {
@@ -162,8 +188,9 @@ void bind_model(py::module_& m) {
       .def("partner_of", &partner_from, py::arg("leader"), py::arg("variations") = 1, py::arg("seed") = 1,
            py::kw_only(), py::arg("start") = py::none(), py::arg("joint_map") = py::none(),
            py::arg("progress") = py::none())
-      .def("stream", &stream_from, py::arg("prime"), py::arg("frames") = 0, py::arg("variations") = 1,
-           py::arg("seed") = 1, py::kw_only(), py::arg("joint_map") = py::none())
+      .def("stream", &stream_from, py::arg("phrase"), py::arg("frames") = 0, py::arg("variations") = 1,
+           py::arg("seed") = 1, py::kw_only(), py::arg("start") = py::none(), py::arg("joint_map") = py::none(),
+           "A solo model continues the phrase frame by frame; a partner model dances beside it as its leader")
       .def("__repr__", [](const model::Model& x) {
         return fmt::format("chor.Model('{}', {}, {} at {:g} fps, {} checkpoint step {})", x.run.string(), kind_of(x),
                            x.skeleton_name, x.fps, x.checkpoint, x.network.step);
@@ -171,6 +198,8 @@ void bind_model(py::module_& m) {
   py::class_<FrameStream>(m, "FrameStream", "model.stream(prime)'s frames, one a next()")
       .def("__iter__", [](py::object self) { return self; })
       .def("__next__", &FrameStream::next)
+      .def("extend_leader", &FrameStream::extend_leader, py::arg("frame"),
+           "A partner's leader one frame (joints, 3) longer, as it comes")
       .def_property_readonly("frames_generated", &FrameStream::frames_generated);
 }
 

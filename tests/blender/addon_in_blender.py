@@ -25,7 +25,7 @@ for obj in list(bpy.data.objects):
 assert bpy.ops.preferences.addon_install(filepath=zip_path) == {"FINISHED"}, "the add-on did not install"
 assert bpy.ops.preferences.addon_enable(module="chor_addon") == {"FINISHED"}, "the add-on did not enable"
 import chor_addon  # noqa: E402  (installed now)
-from chor_addon import armature as rig, runner  # noqa: E402
+from chor_addon import armature as rig, retarget, runner  # noqa: E402
 
 # A BVH as an animator brings it in: Blender's importer, centimetres to metres, the scene at the file's rate
 # (scripts/blender/chor_blender.py, as the other Blender tests import).
@@ -61,20 +61,41 @@ def dances(made, first):
     return seen
 
 
-def generate(model_dir, use_module, first):
-    settings.model = model_dir
+def copies(made, first):
+    """Each copy's joints that chor places on one bone alone, at its keys: {copy: {kinect joint: [[x, y, z]]}}."""
+    import chor
+    pairs = retarget.joint_pairs(chor.kinect25_map(chor.Skeleton(names, parents)), names)
+    axes = rig.to_chor_axes()
+    seen = {}
+    for arm in made:
+        joints = {kinect: [] for kinect in pairs.values()}
+        for k in range(round((arm.animation_data.action.frame_range[1] - first) / step) + 1):
+            scene.frame_set(round(first + k * step))
+            world = axes @ arm.matrix_world
+            for joint, kinect in pairs.items():
+                bone = arm.pose.bones[joint[:-4] if joint.endswith("_End") else joint]
+                joints[kinect].append(list(world @ (bone.tail if joint.endswith("_End") else bone.head)))
+        seen[arm.name] = joints
+    return seen
+
+
+def generate(model_dir, use_module, first, onto="MODEL"):
+    settings.model, settings.onto = model_dir, onto
     bpy.context.preferences.addons["chor_addon"].preferences.use_module = use_module
     before = set(bpy.data.objects)
     result = bpy.ops.chor.generate()
     made = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
     ranges = [list(o.animation_data.action.frame_range) for o in made]
     return {"result": sorted(result), "status": settings.status, "ranges": ranges,
-            "armatures": dances(made, first)}
+            "armatures": (copies if onto == "COPY" else dances)(made, first),
+            "bones": [len(o.pose.bones) for o in made]}
 
 
 report = {"fps": rig.frame_rate(scene), "step": step, "first_frame": last + 1}
 report["module"] = generate(model, True, last + 1)
 report["cli"] = generate(model, False, last + 1)
 report["partner"] = generate(partner_model, True, 1)  # a partner is as long as its leader, from its first frame
+report["copy"] = generate(model, True, last + 1, onto="COPY")
+report["source_bones"] = len(source.pose.bones)
 with open(os.path.join(out, "blender.json"), "w") as f:
     json.dump(report, f)

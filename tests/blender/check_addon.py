@@ -76,6 +76,7 @@ def largest_difference(via, run, expected, joints, first_frame, danced_from=0):
 
 prime = work / "prime.json"
 solo, joints = chor_generate(work / "cli", "--model", model, "--prime", prime, "--frames", FRAMES)
+joints_solo = joints
 worst = {}
 for via in ("module", "cli"):
     assert "(chor %s)" % via in seen[via]["status"], seen[via]["status"]
@@ -87,5 +88,26 @@ assert "partner(s) from frame 1" in seen["partner"]["status"], seen["partner"]["
 # holds one body, and that start's bones stretch where the leader's first frames do (a CMU take's
 # T-pose blended into its dance by the resampling), so only the danced frames are the BVH's exactly.
 worst["partner"] = largest_difference("partner", seen["partner"], partners, joints, 1, danced_from=30)
+# On copies of the armature: each Kinect joint chor places on one of its bones alone, where chor's dance has it.
+copy = seen["copy"]
+assert copy["result"] == ["FINISHED"] and "(chor module)" in copy["status"], copy["status"]
+assert copy["bones"] == [seen["source_bones"]] * VARIATIONS, (copy["bones"], seen["source_bones"])
+index = {j: i for i, j in enumerate(joints_solo)}
+per_joint = {}
+for (name, placed), want in zip(sorted(copy["armatures"].items()), solo):
+    assert len(placed) >= 15, sorted(placed)  # most of Kinect's 25 joints sit on one CMU joint
+    for kinect, track in placed.items():
+        d = np.linalg.norm(np.asarray(track) - want[:, index[kinect]], axis=1).max()
+        per_joint[kinect] = max(per_joint.get(kinect, 0), d)
+print("on a copy of the armature, per joint (mm): " +
+      ", ".join("%s %.2f" % (k, v * 1000) for k, v in sorted(per_joint.items(), key=lambda kv: -kv[1])))
+# Along chains of bones chor places (the legs from the pelvis) the copy holds chor's joints exactly;
+# above the spine, chor's body keeps its model's rest shape between neck and shoulders, the copy
+# its own, so there it may part by a few millimetres.
+legs = ["SpineBase"] + [p + s for p in ("Hip", "Knee", "Ankle", "Foot") for s in ("Left", "Right")]
+for kinect in legs:
+    assert per_joint[kinect] < TOLERANCE_M, (kinect, per_joint[kinect])
+worst_joint = max(per_joint, key=per_joint.get)
+assert per_joint[worst_joint] < 0.01, (worst_joint, per_joint[worst_joint])
 print("add-on vs chor generate, largest joint difference: " +
       ", ".join("%s %.4f mm" % (via, w * 1000) for via, w in worst.items()))

@@ -36,6 +36,7 @@ def setup():
     settings = bpy.context.scene.chor
     settings.model, settings.use_range, settings.first, settings.last = model, True, 1, 300
     settings.frames, settings.variations, settings.seed = 3000, 4, 7
+    settings.onto = "COPY"  # the default: copies of the armature
     win, area, region = view3d()
     with bpy.context.temp_override(window=win, area=area, region=region):
         # As the button runs it: chor on a thread, the operator modal on a timer.

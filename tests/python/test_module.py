@@ -144,3 +144,12 @@ def test_evaluate_is_chor_evals_report(tmp_path):
         report.pop(key, None), cli.pop(key, None)
     assert set(report["methods"]) == {"model", "constant_velocity", "real"}
     assert report["methods"]["model"]["label"] and report == cli
+
+
+def test_kinect25_map_is_chor_imports(indian):
+    chosen = chor.kinect25_map(indian.skeleton)
+    assert chosen["name"] == "cmu" and len(chosen["joints"]) == 25
+    assert chosen["joints"]["ElbowRight"]["sources"] == ["rForeArm"] and chosen["joints"]["ElbowRight"]["weights"] in ([], [1.0])
+    assert chosen["joints"]["SpineShoulder"]["sources"] == ["rCollar", "lCollar"]
+    with pytest.raises(chor.InputError, match="skeleton"):
+        chor.kinect25_map(chor.Skeleton(["a", "b", "c"], [-1, 0, 1]))

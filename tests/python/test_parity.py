@@ -3,6 +3,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 import chor
 from conftest import DATA, INDIAN, generated, run_chor
@@ -100,3 +101,23 @@ def test_progress_is_told_and_can_stop_it(solo, indian):
         raise AssertionError("the generation went on")
     except KeyboardInterrupt:
         pass
+
+
+def test_a_partners_stream_is_partner_of_frame_by_frame(duet, solo, indian):
+    leader = solo.generate(indian[:300], 200, seed=3)  # 200 frames on the models' skeleton, at their rate
+    whole = duet.partner_of(leader, variations=2, seed=5)
+    assert np.array_equal(np.stack(list(duet.stream(leader, variations=2, seed=5)), axis=1), whole)
+    # The leader as it comes: half of it, then a frame at a time, each answered before the next arrives.
+    live = duet.stream(leader[:100], variations=2, seed=5)
+    frames = list(live)
+    assert len(frames) == 100
+    for t in range(100, 200):
+        live.extend_leader(leader[t])
+        frames.append(next(live))
+    assert np.array_equal(np.stack(frames, axis=1), whole)
+    with pytest.raises(chor.ParameterError, match="frame: frame 0, joint 3, axis x is nan"):
+        spoilt = leader[0].copy()
+        spoilt[3, 0] = np.nan
+        live.extend_leader(spoilt)
+    with pytest.raises(chor.ParameterError, match="solo model's stream has no leader"):
+        solo.stream(indian[:300]).extend_leader(leader[0])

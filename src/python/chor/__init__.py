@@ -24,7 +24,7 @@ chor eval, each returning its JSON (corpus.json, the report) as a dict. Errors a
 CLI's messages. Generation releases the GIL.
 """
 from ._chor import (Clip, FrameStream, InputError, Model, ParameterError, Skeleton, evaluate, import_corpus, kinect25,
-                    load, read, write)
+                    kinect25_map, load, read, write)
 
 __all__ = ["Clip", "FrameStream", "InputError", "Model", "ParameterError", "Skeleton", "evaluate", "import_corpus",
-           "kinect25", "load", "read", "write"]
+           "kinect25", "kinect25_map", "load", "read", "write"]
