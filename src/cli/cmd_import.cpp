@@ -48,7 +48,6 @@ CorpusSources to_sources(const ImportArgs& a) {
   CorpusSources s;
   ImportOptions& o = s.options;
   for (const std::string& f : a.fps_in) o.fps_in.push_back(parse_fps_override(f));
-  if (a.fps < 0) throw ParameterError("--fps must be positive (or 0 to keep each file's rate)");
   o.fps = a.fps;
   o.skeleton = parse_skeleton_mode(a.skeleton);
   if (!a.joint_map.empty()) o.joint_map = load_joint_map(a.joint_map);

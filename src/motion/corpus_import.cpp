@@ -12,6 +12,9 @@ namespace chor {
 namespace fs = std::filesystem;
 
 void check_sources(const CorpusSources& s) {
+  if (!(s.options.fps >= 0)) throw ParameterError("--fps must be positive (or 0 to keep each file's rate)");
+  if (s.split.mode != "auto" && s.split.mode != "clips" && s.split.mode != "chunks")
+    throw ParameterError(fmt::format("--split: '{}' is not auto, clips or chunks", s.split.mode));
   if (s.inputs.empty() && s.pair_map.empty())
     throw ParameterError("no inputs: give the files or folders to import (or, with --couples, a --pair-map)");
   if (s.couples && s.split.mode == "chunks")

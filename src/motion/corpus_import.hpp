@@ -26,7 +26,8 @@ struct CorpusSources {
   std::filesystem::path pair_map;   // couples: {"pairs": [[A, B], ...]}; empty: paired by number
 };
 
-// ParameterError for no inputs, or a couple corpus split by chunks (it holds out whole takes).
+// ParameterError for no inputs, a negative rate, a split mode other than auto, clips or chunks, or a
+// couple corpus split by chunks (it holds out whole takes).
 void check_sources(const CorpusSources& sources);
 
 // One clip as it was imported, told to the caller before the next is read.

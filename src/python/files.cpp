@@ -153,11 +153,8 @@ py::object import_recordings(const std::vector<std::string>& inputs, const fs::p
   for (const py::handle rate : rates)
     s.options.fps_in.push_back(parse_fps_override(py::isinstance<py::str>(rate) ? rate.cast<std::string>()
                                                                                  : fmt::format("{}", rate.cast<double>())));
-  if (!(fps >= 0)) throw ParameterError(fmt::format("fps: {} must be positive (or 0 to keep each file's rate)", fps));
-  s.options.fps = fps;
+  s.options.fps = fps;  // checked, with the split, by import_corpus (check_sources) as for chor import
   s.options.skeleton = parse_skeleton_mode(skeleton);
-  if (split != "auto" && split != "clips" && split != "chunks")
-    throw ParameterError(fmt::format("split: '{}' is not auto, clips or chunks", split));
   s.split = {val_fraction, split, seed};
   s.couples = couples;
   s.couple_offset = couple_offset;

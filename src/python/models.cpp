@@ -54,6 +54,14 @@ Clip phrase_of(const model::Model& model, const py::handle& phrase, const std::s
   return generate::conform_prime(model, clip_of(phrase, model.skeleton, model.fps, argument, argument), options);
 }
 
+// A follower's first frames: `start` on the model's skeleton, or by default (None) the leader's
+// first second turned to face it, as chor generate --partner-of starts it.
+Clip partner_start(const model::Model& model, const Clip& leader, const py::object& start,
+                   const py::object& joint_map) {
+  if (!start.is_none()) return phrase_of(model, start, "start", joint_map);
+  return generate::facing_start(leader, static_cast<std::size_t>(generate::kPartnerStartSeconds * model.fps));
+}
+
 // Stream k's clip as (frames, joints, 3), or all of them as (variations, frames, joints, 3).
 py::array_t<float> dance_arrays(std::vector<Clip>&& clips) {
   const auto frames = static_cast<py::ssize_t>(clips.front().frames());
@@ -94,9 +102,7 @@ py::array_t<float> partner_from(const ModelPtr& m, const py::handle& leader, int
   const generate::Settings s = settings_of(1, variations, seed, settings);
   s.validate();
   const Clip lead = phrase_of(*m, leader, "leader", joint_map);
-  const Clip first = start.is_none() ? generate::facing_start(lead, static_cast<std::size_t>(
-                                                                        generate::kPartnerStartSeconds * m->fps))
-                                     : phrase_of(*m, start, "start", joint_map);
+  const Clip first = partner_start(*m, lead, start, joint_map);
   std::vector<Clip> clips;
   {
     py::gil_scoped_release released;
@@ -162,9 +168,7 @@ FrameStream stream_from(const ModelPtr& m, const py::handle& phrase, long frames
     return FrameStream(m, phrase_of(*m, phrase, "prime", joint_map), s);
   }
   Clip leader = phrase_of(*m, phrase, "leader", joint_map);
-  Clip first = start.is_none() ? generate::facing_start(leader, static_cast<std::size_t>(
-                                                                   generate::kPartnerStartSeconds * m->fps))
-                               : phrase_of(*m, start, "start", joint_map);
+  Clip first = partner_start(*m, leader, start, joint_map);
   if (first.frames() >= leader.frames())
     throw ParameterError(fmt::format("start: its {} frames are not shorter than the leader's {}", first.frames(),
                                      leader.frames()));
