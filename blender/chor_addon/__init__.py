@@ -60,6 +60,7 @@ class ChorSettings(bpy.types.PropertyGroup):
                 "Blender's BVH importer: chor's joints exactly")])
     progress: bpy.props.FloatProperty(name="Progress", default=0, min=0, max=1, subtype="FACTOR")
     status: bpy.props.StringProperty(name="Status", default="")
+    fit: bpy.props.StringProperty(name="Fit", default="")  # how the copies' bones moved to hold chor's joints
 
 
 def preferences(context):
@@ -77,12 +78,14 @@ def prime_of(context, arm, settings):
 
 
 def keyed_copies(context, job, source, first_frame):
-    """Each result on a copy of the source armature, keyed from first_frame at the scene's rate."""
+    """Each result on a copy of the source armature, keyed from first_frame at the scene's rate, and a note of
+    how far its bones slid and stretched to hold chor's joints."""
     scene = context.scene
     pairs = retarget.joint_pairs(job.mapping, job.prime[0])
+    blends = retarget.joint_blends(job.mapping, job.prime[0])
     step = rig.frame_rate(scene) / job.model_fps
     from_chor = rig.to_chor_axes().inverted()
-    made = []
+    made, fits = [], [(0.0, 0.0)]
     for k, dance in enumerate(job.dances):
         copy = source.copy()
         copy.data = source.data.copy()
@@ -94,10 +97,14 @@ def keyed_copies(context, job, source, first_frame):
         into = copy.matrix_world.inverted() @ from_chor
         metres = scene.unit_settings.scale_length
         frames = [[into @ (rig.Vector(p) / metres) for p in frame] for frame in dance.tolist()]
-        retarget.key_copy(copy, retarget.Retarget(copy, pairs, job.kinect_joints), frames, first_frame, step)
+        onto = retarget.Retarget(copy, pairs, job.kinect_joints, blends)
+        retarget.key_copy(copy, onto, frames, first_frame, step)
         made.append(copy)
+        fits.append(onto.largest_slide())
     context.view_layer.objects.active = source
-    return made
+    slide, stretch = (max(each) for each in zip(*fits))
+    return made, "bones slide %.1f mm, ends stretch %.1f %% at most" % (
+        slide * scene.unit_settings.scale_length * 1000, stretch * 100)
 
 
 def keyed_armatures(context, job, source, first_frame):
@@ -109,7 +116,7 @@ def keyed_armatures(context, job, source, first_frame):
         new.name = "%s.%s" % (source.name, os.path.splitext(os.path.basename(path))[0].split("-")[-1])
         made.append(new)
     context.view_layer.objects.active = source
-    return made
+    return made, ""
 
 
 class CHOR_OT_generate(bpy.types.Operator):
@@ -127,6 +134,7 @@ class CHOR_OT_generate(bpy.types.Operator):
 
     def _start(self, context):
         settings = context.scene.chor
+        settings.fit = ""
         prefs = preferences(context)
         self._source = context.active_object
         prime, self._first, self._last = prime_of(context, self._source, settings)
@@ -144,12 +152,13 @@ class CHOR_OT_generate(bpy.types.Operator):
         partner = self._job.kind == "partner"
         first = self._first if partner else self._last + 1
         onto_copy = settings.onto == "COPY" and self._job.mapping is not None
-        made = (keyed_copies if onto_copy else keyed_armatures)(context, self._job, self._source, first)
+        made, fitted = (keyed_copies if onto_copy else keyed_armatures)(context, self._job, self._source, first)
         settings.progress = 1
         settings.status = "%d %s from frame %d (chor %s%s)" % (
             len(made), "partner(s)" if partner else "continuation(s)", first, self._job.via,
             "" if onto_copy or settings.onto == "MODEL" else "; on the model's skeleton: a copy needs chor's module")
-        self.report({"INFO"}, settings.status)
+        settings.fit = fitted
+        self.report({"INFO"}, settings.status + (": " + fitted if fitted else ""))
         return {"FINISHED"}
 
     def execute(self, context):  # blocking: blender -b, scripts
@@ -221,6 +230,8 @@ class CHOR_PT_panel(bpy.types.Panel):
         if settings.status:
             layout.prop(settings, "progress", text="")
             layout.label(text=settings.status)
+            if settings.fit:
+                layout.label(text=settings.fit)
 
 
 classes = (ChorPreferences, ChorSettings, CHOR_OT_generate, CHOR_PT_panel)

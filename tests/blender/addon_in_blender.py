@@ -62,19 +62,24 @@ def dances(made, first):
 
 
 def copies(made, first):
-    """Each copy's joints that chor places on one bone alone, at its keys: {copy: {kinect joint: [[x, y, z]]}}."""
+    """Each copy's Kinect joints as chor's map places them on its bones (a bone's head or end, or a blend of
+    several), at its keys: {copy: {kinect joint: [[x, y, z]]}}."""
     import chor
-    pairs = retarget.joint_pairs(chor.kinect25_map(chor.Skeleton(names, parents)), names)
+    from mathutils import Vector
+    placed = retarget.joint_sources(chor.kinect25_map(chor.Skeleton(names, parents)), names)
     axes = rig.to_chor_axes()
     seen = {}
     for arm in made:
-        joints = {kinect: [] for kinect in pairs.values()}
+        joints = {kinect: [] for kinect in placed}
         for k in range(round((arm.animation_data.action.frame_range[1] - first) / step) + 1):
             scene.frame_set(round(first + k * step))
             world = axes @ arm.matrix_world
-            for joint, kinect in pairs.items():
-                bone = arm.pose.bones[joint[:-4] if joint.endswith("_End") else joint]
-                joints[kinect].append(list(world @ (bone.tail if joint.endswith("_End") else bone.head)))
+            for kinect, sources in placed.items():
+                at = Vector((0, 0, 0))
+                for joint, weight in sources:
+                    bone = arm.pose.bones[joint[:-4] if joint.endswith("_End") else joint]
+                    at += weight * (bone.tail if joint.endswith("_End") else bone.head)
+                joints[kinect].append(list(world @ at))
         seen[arm.name] = joints
     return seen
 
@@ -86,7 +91,7 @@ def generate(model_dir, use_module, first, onto="MODEL"):
     result = bpy.ops.chor.generate()
     made = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
     ranges = [list(o.animation_data.action.frame_range) for o in made]
-    return {"result": sorted(result), "status": settings.status, "ranges": ranges,
+    return {"result": sorted(result), "status": settings.status, "fit": settings.fit, "ranges": ranges,
             "armatures": (copies if onto == "COPY" else dances)(made, first),
             "bones": [len(o.pose.bones) for o in made]}
 

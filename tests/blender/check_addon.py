@@ -88,26 +88,25 @@ assert "partner(s) from frame 1" in seen["partner"]["status"], seen["partner"]["
 # holds one body, and that start's bones stretch where the leader's first frames do (a CMU take's
 # T-pose blended into its dance by the resampling), so only the danced frames are the BVH's exactly.
 worst["partner"] = largest_difference("partner", seen["partner"], partners, joints, 1, danced_from=30)
-# On copies of the armature: each Kinect joint chor places on one of its bones alone, where chor's dance has it.
+# On copies of the armature: each Kinect joint as chor's map places it on the copy's bones (one bone's head or
+# end, or the mid point of two: the eyes, the collars), where chor's dance has it.
 copy = seen["copy"]
 assert copy["result"] == ["FINISHED"] and "(chor module)" in copy["status"], copy["status"]
 assert copy["bones"] == [seen["source_bones"]] * VARIATIONS, (copy["bones"], seen["source_bones"])
 index = {j: i for i, j in enumerate(joints_solo)}
 per_joint = {}
 for (name, placed), want in zip(sorted(copy["armatures"].items()), solo):
-    assert len(placed) >= 15, sorted(placed)  # most of Kinect's 25 joints sit on one CMU joint
+    assert len(placed) == len(joints_solo), sorted(placed)  # chor's map places all 25 on a CMU armature
     for kinect, track in placed.items():
         d = np.linalg.norm(np.asarray(track) - want[:, index[kinect]], axis=1).max()
         per_joint[kinect] = max(per_joint.get(kinect, 0), d)
 print("on a copy of the armature, per joint (mm): " +
-      ", ".join("%s %.2f" % (k, v * 1000) for k, v in sorted(per_joint.items(), key=lambda kv: -kv[1])))
-# Along chains of bones chor places (the legs from the pelvis) the copy holds chor's joints exactly;
-# above the spine, chor's body keeps its model's rest shape between neck and shoulders, the copy
-# its own, so there it may part by a few millimetres.
-legs = ["SpineBase"] + [p + s for p in ("Hip", "Knee", "Ankle", "Foot") for s in ("Left", "Right")]
-for kinect in legs:
-    assert per_joint[kinect] < TOLERANCE_M, (kinect, per_joint[kinect])
-worst_joint = max(per_joint, key=per_joint.get)
-assert per_joint[worst_joint] < 0.01, (worst_joint, per_joint[worst_joint])
+      ", ".join("%s %.4f" % (k, v * 1000) for k, v in sorted(per_joint.items(), key=lambda kv: -kv[1])))
+# Every one lies where chor's dance has it: a bone slides (or an end stretches) where chor's body keeps its
+# own length between two of them (neck to shoulder, hand to tip).
+for kinect, d in per_joint.items():
+    assert d < TOLERANCE_M, "on a copy: %s is %.3f mm from chor generate's" % (kinect, d * 1000)
+assert copy["fit"].startswith("bones slide "), copy["fit"]
+print("on a copy: " + copy["fit"])
 print("add-on vs chor generate, largest joint difference: " +
       ", ".join("%s %.4f mm" % (via, w * 1000) for via, w in worst.items()))

@@ -60,6 +60,7 @@ def wait():
         return 0.02
     seconds = time.perf_counter() - started
     assert "4 continuation(s) from frame 301 (chor module)" in settings.status, settings.status
+    assert settings.fit.startswith("bones slide "), settings.fit  # the copies: how their bones moved
     with open(out + ".json", "w") as f:
         json.dump({"ui_ticks_while_generating": ticks, "seconds": seconds, "progress_seen": midway,
                    "status": settings.status}, f)
