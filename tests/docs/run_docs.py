@@ -6,8 +6,10 @@
 A scratch folder is made to look like the repository root (build/, scripts/,
 models/, web/, blender/ and tests/ are links into SRC and BUILD, ../shared beside it is
 a link to SHARED), so the commands run as printed. Blocks tagged sh, bash,
-shell or untagged run, and python blocks annotated `python` (under python3,
-as a reader pastes them); text, json, other python and the rest are read only. A block
+shell or untagged run, python blocks annotated `python` (under python3, as a
+reader pastes them) and python blocks annotated `blender` (in Debian's Blender,
+`blender -b --factory-startup --python`, its user scripts and config in the
+scratch folder); text, json, other python and the rest are read only. A block
 may be preceded by an annotation, `<!-- docs-test: CHECK; CHECK ... -->`, that
 says what to check after it ran (see docs/guide/README.md, "How these pages are
 tested", for the checks and the substitutions made to keep sizes tiny).
@@ -164,7 +166,7 @@ def apply_checks(annotation, out, cwd, build, env):
             m = re.search(r"Total Tests: (\d+)", open(os.path.join(cwd, ".ctest-list")).read())
             if not m or int(m.group(1)) < int(rest):
                 raise Failure(f"ctest lists {m.group(1) if m else 'no'} tests, expected at least {rest}")
-        elif word in ("timeout", "osc", "needs", "studio", "fixture", "python"):
+        elif word in ("timeout", "osc", "needs", "studio", "fixture", "python", "blender"):
             pass
         else:
             raise Failure(f"unknown docs-test check '{word}'")
@@ -208,6 +210,19 @@ def run_studio(script, cwd, env, kind):
         proc.wait()
 
 
+def blender_script(body, cwd, env):
+    """A shell line that runs body in Blender's Python, add-ons installed into the scratch folder."""
+    blender = env.get("CHOR_BLENDER") or shutil.which("blender")
+    if not blender:
+        raise Failure("a blender block needs Blender (apt-get install blender); annotate it `needs blender`")
+    fd, path = tempfile.mkstemp(suffix=".py", dir=cwd)
+    with os.fdopen(fd, "w") as f:
+        f.write(body)
+    user = os.path.join(cwd, ".blender-user")
+    return (f"BLENDER_USER_SCRIPTS={user}/scripts BLENDER_USER_CONFIG={user}/config {blender} -b "
+            f"--factory-startup -noaudio --python-exit-code 1 --python {path}")
+
+
 def run_block(tag, body, annotation, cwd, env, build):
     opts = options(annotation)
     if "needs" in opts and "blender" in opts["needs"]:
@@ -220,7 +235,12 @@ def run_block(tag, body, annotation, cwd, env, build):
         name, _, target = spec.partition("=")
         os.makedirs(os.path.dirname(os.path.join(cwd, name)) or cwd, exist_ok=True)
         shutil.copyfile(os.path.join(cwd, target), os.path.join(cwd, name))
-    script = shrink(body) if tag != "python" else f"python3 - <<'CHOR_DOCS_PYTHON'\n{body}\nCHOR_DOCS_PYTHON"
+    if tag != "python":
+        script = shrink(body)
+    elif "blender" in opts:
+        script = blender_script(body, cwd, env)
+    else:
+        script = f"python3 - <<'CHOR_DOCS_PYTHON'\n{body}\nCHOR_DOCS_PYTHON"
     dump = None
     if "osc" in opts:
         port = free_port()
@@ -282,7 +302,7 @@ def main():
     ran = skipped = failed = 0
     try:
         for line, tag, body, annotation in parse_blocks(open(page).read()):
-            if tag not in RUN_TAGS and not (tag == "python" and "python" in options(annotation)):
+            if tag not in RUN_TAGS and not (tag == "python" and {"python", "blender"} & set(options(annotation))):
                 continue
             t0 = time.time()
             try:

@@ -2,6 +2,7 @@
 """The docs runner fails a block that fails or whose outcome is not what its annotation says, names the
 page and the line, and leaves text blocks alone.   test_runner.py SOURCE BUILD SHARED"""
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -33,6 +34,16 @@ cases = [  # (page, expected exit, text the output must hold)
      "<!-- docs-test: output --steps 30$ -->\n```sh\necho --steps 3000\n```\n", 0, "2 block(s) ran"),
     ("```json\n{}\n```\n", 1, "no shell block"),
 ]
+if shutil.which("blender") or os.environ.get("CHOR_REQUIRE_BLENDER") == "1":  # else said below, not hidden
+    cases += [
+        ("<!-- docs-test: blender; output version [0-9]+[.] -->\n```python\nimport bpy\nprint('version', bpy.app.version_string)\n```\n",
+         0, "1 block(s) ran"),
+        ("<!-- docs-test: blender -->\n```python\nimport bpy\nraise RuntimeError('no armature')\n```\n", 1,
+         "RuntimeError: no armature"),
+        ("```python\nraise SystemExit(3)\n```\n\n```sh\ntrue\n```\n", 0, "1 block(s) ran"),
+    ]
+else:
+    print("the blender-block cases did not run: no Blender here (CHOR_REQUIRE_BLENDER=1 makes that a failure)")
 failed = 0
 for page, want_rc, want_text in cases:
     rc, out = run(page)
