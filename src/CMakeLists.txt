@@ -40,6 +40,7 @@ add_library(chor_lib
   nn/lstm.cpp
   nn/lstm_kernels.cpp
   nn/lstm_kernels_bf16.cpp
+  nn/gemm_bf16.cpp
   nn/packed_model.cpp
   nn/sampling.cpp
   nn/head.cpp

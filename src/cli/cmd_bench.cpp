@@ -24,6 +24,7 @@
 #include "cli/commands.hpp"
 #include "common/errors.hpp"
 #include "nn/blas.hpp"
+#include "nn/gemm_bf16.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/model.hpp"
 #include "nn/packed_model.hpp"
@@ -297,25 +298,28 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, boo
   return r;
 }
 
-nlohmann::json bench_gemm() {
+// A 2048^3 product: the float32 peak the training figures are read against, or the bfloat16 one.
+nlohmann::json bench_gemm(bool bf16) {
   const int n = 2048;
   std::vector<float> a(static_cast<std::size_t>(n) * n, 0.5f), b(a), c(a.size());
-  nn::gemm(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+  const auto product = bf16 ? nn::gemm_bf16 : static_cast<void (*)(bool, bool, int, int, int, float, const float*, int,
+                                                                    const float*, int, float, float*, int)>(nn::gemm);
+  product(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
   std::vector<double> times;
   for (int i = 0; i < 5; ++i) {
     const auto t0 = Clock::now();
-    nn::gemm(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+    product(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
     times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
   }
-  return {{"config", "gemm2048"}, {"mode", "gemm"}, {"frames_per_s", nullptr},
+  return {{"config", "gemm2048"}, {"mode", bf16 ? "gemm-bf16" : "gemm"}, {"frames_per_s", nullptr},
           {"gflops", 2.0 * n * n * n / median(times) / 1e9}, {"peak_rss_mb", peak_rss_mb()}};
 }
 
 void print_row(const nlohmann::json& r, bool json) {
   if (json) {
     fmt::print("{}\n", r.dump());
-  } else if (r["mode"] == "gemm") {
-    fmt::print("  {:<10} {:<11} {:>12} {:>9.1f} {:>9.0f}\n", r["config"].get<std::string>(), "gemm", "-",
+  } else if (r["frames_per_s"].is_null()) {
+    fmt::print("  {:<10} {:<11} {:>12} {:>9.1f} {:>9.0f}\n", r["config"].get<std::string>(), r["mode"].get<std::string>(), "-",
                r["gflops"].get<double>(), r["peak_rss_mb"].get<double>());
   } else {
     fmt::print("  {:<10} {:<11} {:>12.0f} {:>9.1f} {:>9.0f}\n",
@@ -352,7 +356,10 @@ void run_bench(const BenchArgs& a, train::Collective& job) {
     return;
   }
   if (!a.json) fmt::print("  {:<10} {:<11} {:>12} {:>9} {:>9}\n", "config", "mode", "frames/s", "GFLOP/s", "peak MB");
-  if (a.mode == "all" || a.mode == "gemm") print_row(bench_gemm(), a.json);
+  if (a.mode == "all" || a.mode == "gemm") {
+    print_row(bench_gemm(false), a.json);
+    if (nn::gemm_bf16_available()) print_row(bench_gemm(true), a.json);  // the peak bf16 training is read against
+  }
   for (const BenchConfig& c : kConfigs) {
     if (a.config != "all" && a.config != c.name) continue;
     const int big = c.hidden >= 1024 ? 1 : c.hidden >= 512 ? 2 : 4;
