@@ -6,6 +6,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -70,5 +71,14 @@ inline CliResult run_shell(const std::string& command) {
 
 // Runs `chor ARGS` through the shell, capturing its output.
 inline CliResult run_chor(const std::string& args) { return run_shell(std::string(CHOR_BINARY) + " " + args); }
+
+// count draws of N(0, 1) from a seeded mt19937_64: test inputs the same on every machine.
+inline std::vector<float> normal_values(std::size_t count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> n(0, 1);
+  std::vector<float> v(count);
+  for (float& e : v) e = n(rng);
+  return v;
+}
 
 }  // namespace chor::test

@@ -54,7 +54,7 @@ struct BenchArgs {
   bool no_overlap = false;  // data-parallel training: sum after the backward pass, not during it
   int repeats = 0;  // 0: by size
   std::vector<int> streams = {1, 16};  // generation
-  bool bf16 = false;                    // generation in bfloat16 products
+  bool bf16 = false;                    // bfloat16 products: generation's, and training's (issue 35)
   bool vocabulary = false;              // training: a vocabulary's VAE around the model (issue 32)
   bool json = false;
 };
@@ -138,6 +138,10 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
   std::mt19937_64 rng(2 + static_cast<std::uint64_t>(job.rank()));
   const std::vector<float> x = smooth_frames(c.seq + 1, shard.count, 75, rng);
   nn::ModelWorkspace<float> ws;
+  if (a.bf16 && a.vocabulary) throw ParameterError("--bf16: a vocabulary's training is float32 (not with --vocabulary)");
+  if (a.bf16 && !nn::bf16_training_available(L.config))
+    throw ParameterError("--bf16: this CPU has no AVX512_BF16 (or chor's AVX-512 kernels are off)");
+  ws.bf16 = a.bf16;
   train::GradientReducer reducer(job, L.parameters, static_cast<std::size_t>(a.bucket_mb) << 18,
                                  static_cast<double>(shard.count) / batch);
   const bool parallel = job.size() > 1;
@@ -163,7 +167,7 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
     }
   }
   const double t = median(times), rows = static_cast<double>(batch) * c.seq;
-  nlohmann::json r = report(c, a.vocabulary ? "train-vocab" : "train", batch, c.seq, rows / t,
+  nlohmann::json r = report(c, a.vocabulary ? "train-vocab" : a.bf16 ? "train-bf16" : "train", batch, c.seq, rows / t,
                             3 * n.flops_per_row * rows / t / 1e9);
   if (!parallel) return r;
   // The exchange alone: one blocking sum of the whole gradient.
@@ -389,7 +393,8 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--vocabulary", a->vocabulary,
                 "Training: a movement vocabulary's steps (chor train --vocabulary: the VAE around the model, phrases of "
                 "32 frames, codes of 32)");
-  cmd->add_flag("--bf16", a->bf16, "Generate with bfloat16 products (float32 sums), where the CPU has AVX512_BF16");
+  cmd->add_flag("--bf16", a->bf16,
+                "Generate and train with bfloat16 products (float32 sums), where the CPU has AVX512_BF16");
   cmd->add_option("--batch", a->batch, "Training: windows per step (0: the config's; under mpirun, over all ranks)")
       ->check(CLI::Range(0, 100000));
   cmd->add_option("--bucket-mb", a->bucket_mb, "Under mpirun: MiB of gradients per sum")

@@ -284,6 +284,9 @@ CLI::Option* add_optimization_options(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--lr", c.optimizer.lr, "Learning rate")->capture_default_str();
   cmd->add_option("--clip", c.optimizer.clip_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
   cmd->add_option("--weight-decay", c.optimizer.weight_decay, "L2 weight decay")->capture_default_str();
+  cmd->add_flag("--bf16", c.bf16,
+                "Mixed precision: every big product of training in bfloat16 with float32 sums (AVX512_BF16; weights, "
+                "optimizer state, cell state and loss stay float32)");
   cmd->add_flag("--tbptt", c.tbptt, "Truncated BPTT: carry the LSTM state across consecutive windows of each clip");
   return steps;
 }

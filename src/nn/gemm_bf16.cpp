@@ -1,8 +1,8 @@
 // bfloat16 GEMM: op(A) packed as blocks of 12 rows, op(B) as panels of 32
 // columns, both as bf16 pairs along K (the k and k + 1 vdpbf16ps multiplies
 // in one 32-bit lane); each tile of C, 12 x 32, sums in 24 zmm registers.
-// Packing converts with vector instructions first, in whichever layout the
-// operand's memory gives contiguously, then copies words into the blocks.
+// Packing converts with vector instructions straight into the blocks, along
+// whichever direction the operand's memory is contiguous.
 #include "nn/gemm_bf16.hpp"
 
 #include <immintrin.h>
@@ -26,72 +26,75 @@ namespace {
 constexpr int kRows = 12;  // rows of a tile: one broadcast of A each
 constexpr int kCols = 32;  // columns of a tile: two zmm of B
 constexpr int kPairCols = 2 * kCols;  // bf16 values of a packed B panel per pair of k
+// K is taken 512 at a time: the packed operands stay a few MB (M x 1 KB and N x 1 KB) and a B panel's chunk
+// (32 KB) stays in L1/L2 while A's blocks pass; C sums the chunks in float32.
+constexpr int kChunkPairs = 512;
 
 // The first `cols` of 16 lanes (none for cols <= 0).
 __mmask16 columns_mask(int cols) {
   return cols >= 16 ? 0xFFFF : cols <= 0 ? 0 : static_cast<__mmask16>((1u << cols) - 1);
 }
 
-// Stage one of packing, vectorized: op(X) (rows x K) as bf16 pairs along K, one 32-bit word
-// (k = 2p) | (k = 2p + 1) << 16 each, K padded to even with zero. Where X holds op(X)'s rows
-// (k contiguous), words [row][p]; where it holds op(X)'s columns (rows contiguous), words [p][row].
-// vcvtneps2bf16 rounds to nearest even and keeps a NaN a NaN.
-CHOR_AVX512_BF16 void row_pairs(const float* x, int ld, int rows, int K, std::uint32_t* out) {
-  const int pairs = (K + 1) / 2;
-  for (int r = 0; r < rows; ++r) {
-    const float* row = x + static_cast<std::size_t>(r) * ld;
-    std::uint32_t* words = out + static_cast<std::size_t>(r) * pairs;
-    for (int k = 0; k < K; k += 32) {
-      const int left = K - k;
-      const __m512 lo = _mm512_maskz_loadu_ps(columns_mask(left), row + k);
-      const __m512 hi = _mm512_maskz_loadu_ps(columns_mask(left - 16), row + k + 16);
-      const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo));
-      _mm512_mask_storeu_epi32(words + k / 2, columns_mask((left + 1) / 2), both);
-    }
-  }
+// At least n elements, never fewer: the scratch of one call's shape is not zero-filled again when a smaller
+// call came between (resize up value-initializes: megabytes of memset a training step).
+template <typename V>
+void grow(V& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
 }
 
-CHOR_AVX512_BF16 void pair_rows(const float* x, int ld, int rows, int K, std::uint32_t* out) {
-  const int pairs = (K + 1) / 2;
-  const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7, 22, 6,
-                                              21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
-  for (int p = 0; p < pairs; ++p) {
-    const float* lo_row = x + static_cast<std::size_t>(2 * p) * ld;
-    const float* hi_row = 2 * p + 1 < K ? lo_row + ld : nullptr;
-    std::uint32_t* words = out + static_cast<std::size_t>(p) * rows;
-    for (int r = 0; r < rows; r += 16) {
-      const __mmask16 m = columns_mask(rows - r);
-      const __m512 lo = _mm512_maskz_loadu_ps(m, lo_row + r);
-      const __m512 hi = hi_row ? _mm512_maskz_loadu_ps(m, hi_row + r) : _mm512_setzero_ps();
-      // [lo 0..15 | hi 0..15] as bf16, then interleaved: lo r, hi r in word r.
-      const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo));
-      _mm512_mask_storeu_epi32(words + r, m, _mm512_permutexvar_epi16(interleave, both));
-    }
+// op(X)'s rows [first, first + count) as [pairs][width] words, each (k = 2p) | (k = 2p + 1) << 16 in bf16
+// rounded to nearest even by vcvtne2ps2bf16 (a NaN stays a NaN), rows past count and k past K zero.
+// X is row-major, [rows, K] (k contiguous) or, transposed, [K, rows] (rows contiguous).
+struct Operand {
+  const float* x;
+  int ld;
+  bool trans;
+  int K;
+  // The same operand from k0 on, kn of its k.
+  Operand chunk(int k0, int kn) const {
+    return {trans ? x + static_cast<std::size_t>(k0) * ld : x + k0, ld, trans, kn};
   }
-}
-
-// op(X) of a row-major X stored [rows, K], or transposed [K, rows], as pair words; `by_pair` says which
-// layout stage one gave: [p][rows] (true) or [rows][p].
-struct Words {
-  std::vector<std::uint32_t> words;
-  int rows = 0, pairs = 0;
-  bool by_pair = false;
-  void make(const float* x, int ld, bool trans, int rows_, int K) {
-    rows = rows_, pairs = (K + 1) / 2, by_pair = trans;
-    words.resize(static_cast<std::size_t>(rows) * pairs);
-    if (trans) pair_rows(x, ld, rows, K, words.data());
-    else row_pairs(x, ld, rows, K, words.data());
-  }
-  // Stage two: rows [first, first + count) (count at most `width`, the rest zero) as [pairs][width].
   void pack(int first, int count, int width, std::uint32_t* out) const {
-    for (int p = 0; p < pairs; ++p) {
-      std::uint32_t* to = out + static_cast<std::size_t>(p) * width;
-      if (by_pair) {
-        std::memcpy(to, words.data() + static_cast<std::size_t>(p) * rows + first, sizeof(std::uint32_t) * count);
-      } else {
-        for (int r = 0; r < count; ++r) to[r] = words[static_cast<std::size_t>(first + r) * pairs + p];
+    if (trans) pack_by_pair(first, count, width, out);
+    else pack_by_row(first, count, width, out);
+  }
+
+ private:
+  // Rows contiguous: k = 2p and 2p + 1 are two rows of X; 16 of op(X)'s rows at once, interleaved.
+  CHOR_AVX512_BF16 void pack_by_pair(int first, int count, int width, std::uint32_t* out) const {
+    const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7,
+                                                22, 6, 21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
+    for (int p = 0; p < (K + 1) / 2; ++p) {
+      const float* lo = x + static_cast<std::size_t>(2 * p) * ld + first;
+      const bool has_hi = 2 * p + 1 < K;
+      for (int r = 0; r < width; r += 16) {
+        const __mmask16 m = columns_mask(count - r);
+        const __m512 l = _mm512_maskz_loadu_ps(m, lo + r);
+        const __m512 h = has_hi ? _mm512_maskz_loadu_ps(m, lo + ld + r) : _mm512_setzero_ps();
+        const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(h, l));
+        _mm512_mask_storeu_epi32(out + static_cast<std::size_t>(p) * width + r, columns_mask(width - r),
+                                 _mm512_permutexvar_epi16(interleave, both));
       }
-      std::memset(to + count, 0, sizeof(std::uint32_t) * (width - count));
+    }
+  }
+
+  // k contiguous: each row's 32 floats become 16 words at once, then turned [pair][row] through L1.
+  CHOR_AVX512_BF16 void pack_by_row(int first, int count, int width, std::uint32_t* out) const {
+    alignas(64) std::uint32_t words[kCols][16];
+    const int pairs = (K + 1) / 2;
+    for (int p0 = 0; p0 < pairs; p0 += 16) {
+      const int left = K - 2 * p0;
+      for (int r = 0; r < width; ++r) {
+        const float* row = x + static_cast<std::size_t>(first + r) * ld + 2 * p0;
+        const bool real = r < count;
+        const __m512 lo = real ? _mm512_maskz_loadu_ps(columns_mask(left), row) : _mm512_setzero_ps();
+        const __m512 hi = real ? _mm512_maskz_loadu_ps(columns_mask(left - 16), row + 16) : _mm512_setzero_ps();
+        _mm512_store_si512(words[r], reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo)));
+      }
+      for (int p = 0; p < std::min(16, pairs - p0); ++p) {
+        std::uint32_t* to = out + static_cast<std::size_t>(p0 + p) * width;
+        for (int r = 0; r < width; ++r) to[r] = words[r][p];
+      }
     }
   }
 };
@@ -142,41 +145,35 @@ void gemm_bf16(bool trans_a, bool trans_b, int M, int N, int K, float alpha, con
   if (!gemm_bf16_available()) throw std::runtime_error("bfloat16 products need a CPU with AVX512_BF16");
   if (M <= 0 || N <= 0) return;
   if (K <= 0) return scale(M, N, beta, C, ldc);
-  const int pairs = (K + 1) / 2, blocks = (M + kRows - 1) / kRows, panels = (N + kCols - 1) / kCols;
+  const int blocks = (M + kRows - 1) / kRows, panels = (N + kCols - 1) / kCols;
+  const int pairs = std::min((K + 1) / 2, kChunkPairs);
   const std::size_t block_words = static_cast<std::size_t>(pairs) * kRows;
-  const std::size_t panel_values = static_cast<std::size_t>(pairs) * kPairCols;
+  const std::size_t panel_words = static_cast<std::size_t>(pairs) * kCols;
   // Scratch kept between calls (a training step makes dozens): no page faults after the first.
-  static thread_local Words words_a, words_b;
   static thread_local std::vector<std::uint32_t> packed_a, packed_b;
-  packed_a.resize(block_words * blocks);
-  packed_b.resize(panel_values / 2 * panels);
-  std::uint32_t* pa = packed_a.data();
+  grow(packed_a, block_words * blocks);
+  grow(packed_b, panel_words * panels);
+  std::uint32_t* pa = packed_a.data();  // the caller's thread_local scratch: the team's threads share it
   std::uint32_t* pb = packed_b.data();
-  Words& a = words_a;  // the caller's thread_local scratch, by reference: the team's threads share it
-  Words& b = words_b;
+  // op(B)'s columns are op(B)^T's rows: B's rows when B is transposed.
+  const Operand a_all{A, lda, trans_a, K}, b_all{B, ldb, !trans_b, K};
   const bool threaded = 2.0 * M * N * K > 4e6;
 #pragma omp parallel if (threaded)
-  {
-    // op(B)'s columns are B's rows when B is transposed.
-#pragma omp sections
-    {
-#pragma omp section
-      a.make(A, lda, trans_a, M, K);
-#pragma omp section
-      b.make(B, ldb, !trans_b, N, K);
-    }
+  for (int k0 = 0; k0 < K; k0 += 2 * kChunkPairs) {
+    const int kn = std::min(K - k0, 2 * kChunkPairs), np = (kn + 1) / 2;
+    const Operand a = a_all.chunk(k0, kn), b = b_all.chunk(k0, kn);
+    const float scale_c = k0 == 0 ? beta : 1.0f;  // later chunks add onto the first's sums
 #pragma omp for schedule(static) nowait
     for (int i = 0; i < blocks; ++i) a.pack(i * kRows, std::min(kRows, M - i * kRows), kRows, pa + i * block_words);
 #pragma omp for schedule(static)
-    for (int j = 0; j < panels; ++j)
-      b.pack(j * kCols, std::min(kCols, N - j * kCols), kCols, pb + j * panel_values / 2);
+    for (int j = 0; j < panels; ++j) b.pack(j * kCols, std::min(kCols, N - j * kCols), kCols, pb + j * panel_words);
     // Panel-major: a thread's tiles share a B panel (held in L2) while A's blocks stream past.
 #pragma omp for collapse(2) schedule(static)
     for (int j = 0; j < panels; ++j)
       for (int i = 0; i < blocks; ++i)
-        tile(pa + i * block_words, reinterpret_cast<const std::uint16_t*>(pb + j * panel_values / 2), pairs,
+        tile(pa + i * block_words, reinterpret_cast<const std::uint16_t*>(pb + j * panel_words), np,
              C + static_cast<std::size_t>(i) * kRows * ldc + j * kCols, ldc, std::min(kRows, M - i * kRows),
-             std::min(kCols, N - j * kCols), alpha, beta);
+             std::min(kCols, N - j * kCols), alpha, scale_c);
   }
 }
 

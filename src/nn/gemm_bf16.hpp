@@ -4,6 +4,9 @@
 // packed (once a call), then a register-tiled kernel of vdpbf16ps, which
 // does two multiply-adds a float32 lane.
 #pragma once
+#include <type_traits>
+
+#include "nn/blas.hpp"
 
 namespace chor::nn {
 
@@ -15,5 +18,14 @@ bool gemm_bf16_available();
 // does not read C. Needs gemm_bf16_available().
 void gemm_bf16(bool trans_a, bool trans_b, int M, int N, int K, float alpha, const float* A, int lda,
                const float* B, int ldb, float beta, float* C, int ldc);
+
+// nn::gemm, or with bf16 (float only) gemm_bf16: a training pass's products in its precision.
+template <typename T>
+void gemm_in(bool bf16, bool trans_a, bool trans_b, int M, int N, int K, T alpha, const T* A, int lda, const T* B,
+             int ldb, T beta, T* C, int ldc) {
+  if constexpr (std::is_same_v<T, float>)
+    if (bf16) return gemm_bf16(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
+  gemm(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
+}
 
 }  // namespace chor::nn

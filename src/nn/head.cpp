@@ -6,14 +6,15 @@
 #include <vector>
 
 #include "nn/blas.hpp"
+#include "nn/gemm_bf16.hpp"
 
 namespace chor::nn {
 
 template <typename T>
-void head_project(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, int rows, T* z) {
+void head_project(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, int rows, T* z, bool bf16) {
   const int out = shape.outputs();
   broadcast_rows(w.bias, rows, out, z);
-  gemm(false, true, rows, out, shape.hidden, T(1), h, shape.hidden, w.weight, shape.hidden, T(1), z, out);
+  gemm_in(bf16, false, true, rows, out, shape.hidden, T(1), h, shape.hidden, w.weight, shape.hidden, T(1), z, out);
 }
 
 namespace {
@@ -140,20 +141,20 @@ void point_prediction(const HeadShape& s, const T* z, int rows, T* out) {
 
 template <typename T>
 void head_project_backward(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, const T* dz, int rows,
-                          HeadWeights<T>& grads, T* dh) {
+                          HeadWeights<T>& grads, T* dh, bool bf16) {
   const int out = shape.outputs();
-  gemm(true, false, out, shape.hidden, rows, T(1), dz, out, h, shape.hidden, T(1), grads.weight, shape.hidden);
+  gemm_in(bf16, true, false, out, shape.hidden, rows, T(1), dz, out, h, shape.hidden, T(1), grads.weight, shape.hidden);
   add_column_sums(dz, rows, out, grads.bias);
-  if (dh) gemm(false, false, rows, shape.hidden, out, T(1), dz, out, w.weight, shape.hidden, T(0), dh, shape.hidden);
+  if (dh) gemm_in(bf16, false, false, rows, shape.hidden, out, T(1), dz, out, w.weight, shape.hidden, T(0), dh, shape.hidden);
 }
 
 #define CHOR_INSTANTIATE_HEAD(T)                                                                            \
-  template void head_project<T>(const HeadShape&, const HeadWeights<const T>&, const T*, int, T*);                  \
+  template void head_project<T>(const HeadShape&, const HeadWeights<const T>&, const T*, int, T*, bool);            \
   template double mdn_nll<T>(const HeadShape&, const T*, const T*, int, T*, double);                        \
   template double mse_loss<T>(const HeadShape&, const T*, const T*, int, T*, double);                       \
   template void point_prediction<T>(const HeadShape&, const T*, int, T*);                                   \
   template void head_project_backward<T>(const HeadShape&, const HeadWeights<const T>&, const T*, const T*, int,    \
-                                        HeadWeights<T>&, T*);
+                                        HeadWeights<T>&, T*, bool);
 CHOR_INSTANTIATE_HEAD(float)
 CHOR_INSTANTIATE_HEAD(double)
 

@@ -40,9 +40,10 @@ HeadWeights<T> head_weights(const HeadShape& shape, T* base) {
   return {base, base + static_cast<std::size_t>(shape.outputs()) * shape.hidden};
 }
 
-// z [N, outputs] = h [N, hidden] W^T + b
+// z [N, outputs] = h [N, hidden] W^T + b; bf16 (float only, needs nn::gemm_bf16_available()): the product in
+// bfloat16 with float32 sums (mixed-precision training).
 template <typename T>
-void head_project(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, int rows, T* z);
+void head_project(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, int rows, T* z, bool bf16 = false);
 
 // The NLL of each target row [N, dims] given z [N, outputs], summed (not
 // averaged) into the return value; dz (if not null) gets d(sum NLL * scale)/dz.
@@ -58,9 +59,9 @@ double mse_loss(const HeadShape& shape, const T* z, const T* target, int rows, T
 template <typename T>
 void point_prediction(const HeadShape& shape, const T* z, int rows, T* out);
 
-// Backward of head_project: grads += dz^T h (weight), sum dz (bias); dh = dz W.
+// Backward of head_project: grads += dz^T h (weight), sum dz (bias); dh = dz W (bf16: both products in bfloat16).
 template <typename T>
 void head_project_backward(const HeadShape& shape, const HeadWeights<const T>& w, const T* h, const T* dz, int rows,
-                          HeadWeights<T>& grads, T* dh);
+                          HeadWeights<T>& grads, T* dh, bool bf16 = false);
 
 }  // namespace chor::nn

@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "nn/blas.hpp"
+#include "nn/gemm_bf16.hpp"
 #include "nn/lstm_kernels.hpp"
 
 namespace chor::nn {
@@ -197,7 +198,8 @@ void backward_steps(const LstmWeights<const T>& w, const T* packed, int H, const
 template <typename T>
 void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const T* x, const LstmActivations<T>& acts,
                    const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
-                   LstmBackwardScratch<T>& s, const T* packed_w_hh) {
+                   LstmBackwardScratch<T>& s, const T* packed_w_hh, const std::uint16_t* bf16_w_hh) {
+  const bool bf16 = bf16_w_hh != nullptr;
   const int H = shape.hidden, G = 4 * H, steps = acts.steps, batch = acts.batch;
   const std::size_t frame = static_cast<std::size_t>(batch) * H;
   s.dgates.resize(static_cast<std::size_t>(steps) * batch * G);
@@ -207,16 +209,24 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const 
   else std::fill(s.dc.begin(), s.dc.end(), T(0));
   if (dh_last) std::copy(dh_last, dh_last + frame, s.dh.begin());
   else std::fill(s.dh.begin(), s.dh.end(), T(0));
-  backward_steps(w, packed_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads);
+  if constexpr (std::is_same_v<T, float>) {
+    if (bf16)
+      kernels::backward_steps_bf16(w, bf16_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads,
+                                   s.dg_pairs);
+    else
+      backward_steps(w, packed_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads);
+  } else {
+    backward_steps(w, packed_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads);
+  }
   if (dh0) std::copy(s.dh.begin(), s.dh.end(), dh0);
   if (dc0) std::copy(s.dc.begin(), s.dc.end(), dc0);
   // Weight gradients over the whole window in large GEMMs.
   const int rows = steps * batch;
   const T* dgates = s.dgates.data();
-  gemm(true, false, G, H, rows, T(1), dgates, G, acts.hidden.data(), H, T(1), grads.w_hh, H);  // h_{t-1}
-  gemm(true, false, G, shape.input, rows, T(1), dgates, G, x, shape.input, T(1), grads.w_ih, shape.input);
+  gemm_in(bf16, true, false, G, H, rows, T(1), dgates, G, acts.hidden.data(), H, T(1), grads.w_hh, H);  // h_{t-1}
+  gemm_in(bf16, true, false, G, shape.input, rows, T(1), dgates, G, x, shape.input, T(1), grads.w_ih, shape.input);
   add_column_sums(dgates, rows, G, grads.bias);
-  if (dx) gemm(false, false, rows, shape.input, G, T(1), dgates, G, w.w_ih, shape.input, T(0), dx, shape.input);
+  if (dx) gemm_in(bf16, false, false, rows, shape.input, G, T(1), dgates, G, w.w_ih, shape.input, T(0), dx, shape.input);
 }
 
 #define CHOR_INSTANTIATE_LSTM(T)                                                                                    \
@@ -228,7 +238,7 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const 
                                 LstmActivations<T>&, const T*);                                                     \
   template void lstm_backward<T>(const LstmShape&, const LstmWeights<const T>&, const T*, const LstmActivations<T>&,      \
                                  const T*, const T*, const T*, LstmWeights<T>&, T*, T*, T*,                         \
-                                 LstmBackwardScratch<T>&, const T*);
+                                 LstmBackwardScratch<T>&, const T*, const std::uint16_t*);
 CHOR_INSTANTIATE_LSTM(float)
 CHOR_INSTANTIATE_LSTM(double)
 

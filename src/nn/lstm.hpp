@@ -59,6 +59,7 @@ struct LstmBackwardScratch {
   std::vector<T> dgates;  // [T, B, 4H] pre-activation gradients
   std::vector<T> dh;      // [B, H]
   std::vector<T> dc;      // [B, H]
+  std::vector<std::uint32_t> dg_pairs;  // bf16: each step's dgates as bfloat16 pairs
 };
 
 // Sizes the activations for T steps and puts the initial state (zeros where
@@ -83,9 +84,14 @@ void lstm_forward_bf16(const LstmShape& shape, const LstmWeights<const float>& w
 // Backward: dy [T, B, H] is the loss gradient of every output h_t, dh_last and
 // dc_last [B, H] (may be null) that of the final state. Accumulates into grads
 // (+=); writes dx [T, B, in] if not null, and dh0, dc0 [B, H] if not null.
+// bf16_w_hh (float only, W_hh packed by kernels::pack_recurrent_bf16; needs
+// nn::bf16_training_available): mixed-precision training, every product of
+// the pass in bfloat16 with float32 sums: the time loop's, the weight
+// gradients' and dx's.
 template <typename T>
 void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const T* x, const LstmActivations<T>& acts,
                    const T* dy, const T* dh_last, const T* dc_last, LstmWeights<T>& grads, T* dx, T* dh0, T* dc0,
-                   LstmBackwardScratch<T>& scratch, const T* packed_w_hh = nullptr);
+                   LstmBackwardScratch<T>& scratch, const T* packed_w_hh = nullptr,
+                   const std::uint16_t* bf16_w_hh = nullptr);
 
 }  // namespace chor::nn

@@ -255,10 +255,7 @@ CHOR_AVX512 void backward_dh_tile(const float* blocks, int H, const float* dg, f
   const int G = 4 * H;
   const std::size_t block_size = static_cast<std::size_t>(G) * kBlock;
   __m512 acc[R][Z];
-#pragma GCC unroll 16
-  for (int r = 0; r < R; ++r)
-#pragma GCC unroll 2
-    for (int z = 0; z < Z; ++z) acc[r][z] = _mm512_setzero_ps();
+  zero_tile(acc);
   for (int n = 0; n < G; ++n) {
     __m512 wz[Z];
 #pragma GCC unroll 2
@@ -270,10 +267,7 @@ CHOR_AVX512 void backward_dh_tile(const float* blocks, int H, const float* dg, f
       for (int z = 0; z < Z; ++z) acc[r][z] = _mm512_fmadd_ps(d, wz[z], acc[r][z]);
     }
   }
-#pragma GCC unroll 16
-  for (int r = 0; r < R; ++r)
-#pragma GCC unroll 2
-    for (int z = 0; z < Z; ++z) _mm512_storeu_ps(dh + static_cast<std::size_t>(r) * H + unit + 16 * z, acc[r][z]);
+  store_tile(acc, H, dh, unit);
 }
 
 constexpr int kBackwardRows = 12;  // 12 x 2 accumulators + 2 weights + 1 broadcast
@@ -283,50 +277,6 @@ template <int Z, int... R>
 constexpr BackwardTile backward_tile_of(int rows, std::integer_sequence<int, R...>) {
   BackwardTile table[] = {backward_dh_tile<R + 1, Z>...};
   return table[rows - 1];
-}
-
-// One step's cell backward for units [u0, u1) of every row (see lstm.cpp's
-// lstm_cell_backward for the scalar form of the same equations).
-CHOR_AVX512 void cell_backward(int B, int H, int u0, int u1, const LstmWeights<const float>& w, const float* g,
-                               const float* c_prev, const float* c, const float* tc, const float* dy, float* dh,
-                               float* dc, float* dg, LstmWeights<float>& grads) {
-  const std::size_t G = 4 * static_cast<std::size_t>(H);
-  const __m512 one = _mm512_set1_ps(1.0f);
-  for (int u = u0; u < u1; u += kBlock) {
-    const __m512 wci = _mm512_loadu_ps(w.w_ci + u), wcf = _mm512_loadu_ps(w.w_cf + u),
-                 wco = _mm512_loadu_ps(w.w_co + u);
-    __m512 gci = _mm512_setzero_ps(), gcf = _mm512_setzero_ps(), gco = _mm512_setzero_ps();
-    for (int b = 0; b < B; ++b) {
-      const std::size_t row = static_cast<std::size_t>(b) * H + u;
-      const float* gr = g + b * G + u;
-      const __m512 i = _mm512_loadu_ps(gr), f = _mm512_loadu_ps(gr + H), gv = _mm512_loadu_ps(gr + 2 * H),
-                   o = _mm512_loadu_ps(gr + 3 * H);
-      const __m512 t = _mm512_loadu_ps(tc + row), cp = _mm512_loadu_ps(c_prev + row);
-      const __m512 dhv = _mm512_add_ps(_mm512_loadu_ps(dh + row), _mm512_loadu_ps(dy + row));
-      const __m512 da_o = _mm512_mul_ps(_mm512_mul_ps(dhv, t), _mm512_mul_ps(o, _mm512_sub_ps(one, o)));
-      __m512 dcv = _mm512_add_ps(_mm512_loadu_ps(dc + row),
-                                 _mm512_mul_ps(_mm512_mul_ps(dhv, o), _mm512_fnmadd_ps(t, t, one)));
-      dcv = _mm512_fmadd_ps(da_o, wco, dcv);
-      const __m512 da_i = _mm512_mul_ps(_mm512_mul_ps(dcv, gv), _mm512_mul_ps(i, _mm512_sub_ps(one, i)));
-      const __m512 da_f = _mm512_mul_ps(_mm512_mul_ps(dcv, cp), _mm512_mul_ps(f, _mm512_sub_ps(one, f)));
-      const __m512 da_g = _mm512_mul_ps(_mm512_mul_ps(dcv, i), _mm512_fnmadd_ps(gv, gv, one));
-      float* dr = dg + b * G + u;
-      _mm512_storeu_ps(dr, da_i);
-      _mm512_storeu_ps(dr + H, da_f);
-      _mm512_storeu_ps(dr + 2 * H, da_g);
-      _mm512_storeu_ps(dr + 3 * H, da_o);
-      __m512 dcp = _mm512_mul_ps(dcv, f);
-      dcp = _mm512_fmadd_ps(da_i, wci, dcp);
-      dcp = _mm512_fmadd_ps(da_f, wcf, dcp);
-      _mm512_storeu_ps(dc + row, dcp);
-      gci = _mm512_fmadd_ps(da_i, cp, gci);
-      gcf = _mm512_fmadd_ps(da_f, cp, gcf);
-      gco = _mm512_fmadd_ps(da_o, _mm512_loadu_ps(c + row), gco);
-    }
-    _mm512_storeu_ps(grads.w_ci + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_ci + u), gci));
-    _mm512_storeu_ps(grads.w_cf + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_cf + u), gcf));
-    _mm512_storeu_ps(grads.w_co + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_co + u), gco));
-  }
 }
 
 // dh for units [u0, u1) of every row from dg of the whole step, in strips of
@@ -351,31 +301,12 @@ void backward_dh(const float* packed_t, int B, int H, int u0, int u1, const floa
 void backward_steps(const LstmWeights<const float>& w, const float* packed, int H, const LstmActivations<float>& acts,
                     const float* dy, float* dh, float* dc, float* dgates, LstmWeights<float>& grads) {
   const float* packed_t = packed + packed_size(H) / 2;
-  const int T = acts.steps, B = acts.batch, blocks = H / kBlock;
-  const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
-  const int threads = threads_for(8.0 * B * H * H, (blocks + 1) / 2);
-  StepBarrier barrier;
-#pragma omp parallel num_threads(threads)
-  {
-#pragma omp single
-    barrier.set_threads(omp_get_num_threads());
-    // Whole 32-unit strips per thread, so that its dh tiles and cells coincide.
-    const Slice strips = slice_of((blocks + 1) / 2, omp_get_thread_num(), omp_get_num_threads());
-    const int u0 = strips.begin * 2 * kBlock, u1 = std::min(H, strips.end * 2 * kBlock);
-    auto cell = [&](int t) {
-      cell_backward(B, H, u0, u1, w, acts.gates.data() + t * B * G, acts.cell.data() + t * frame,
-                    acts.cell.data() + (t + 1) * frame, acts.tanh_c.data() + t * frame, dy + t * frame, dh, dc,
-                    dgates + t * B * G, grads);
-    };
-    cell(T - 1);
-    barrier.wait();
-    for (int t = T - 1; t >= 0; --t) {
-      // dh_{t-1} = dg_t W_hh for my units, then step t-1's cells of the same units.
-      backward_dh(packed_t, B, H, u0, u1, dgates + t * B * G, dh);
-      if (t > 0) cell(t - 1);
-      barrier.wait();
-    }
-  }
+  const int B = acts.batch;
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  backward_time_loop(
+      acts.steps, H, threads_for(8.0 * B * H * H, (H / kBlock + 1) / 2),
+      [&](int t, int u0, int u1) { cell_backward_at(t, u0, u1, w, acts, dy, dh, dc, dgates, grads); },
+      [&](int t, int u0, int u1) { backward_dh(packed_t, B, H, u0, u1, dgates + t * B * G, dh); });
 }
 
 }  // namespace chor::nn::kernels

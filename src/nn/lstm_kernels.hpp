@@ -83,4 +83,15 @@ void forward_steps_bf16(const LstmWeights<const float>& w, const std::uint16_t* 
                         const std::uint16_t* packed_w_ih, int input, int hidden, LstmActivations<float>& acts,
                         const float* x, std::vector<std::uint32_t>& pairs);
 
+// Mixed-precision training's backward loop: W_hh's columns per block of 16
+// units as bf16 pairs of its rows, [H/16][2H][16][2] (packed_recurrent_bf16_size
+// values, half the float backward layout's bytes), and the backward time loop
+// of backward_steps with each step's dh product in bf16 (the cells' gradients
+// and dgates stay float32); `pairs` is scratch for each step's dg as bf16.
+std::size_t packed_recurrent_bf16_size(int hidden);
+void pack_recurrent_bf16(const float* w_hh, int hidden, std::uint16_t* packed);
+void backward_steps_bf16(const LstmWeights<const float>& w, const std::uint16_t* packed_t, int hidden,
+                         const LstmActivations<float>& acts, const float* dy, float* dh, float* dc, float* dgates,
+                         LstmWeights<float>& grads, std::vector<std::uint32_t>& pairs);
+
 }  // namespace chor::nn::kernels

@@ -1,5 +1,7 @@
-// The bfloat16 forward loop (AVX512_BF16): products of bf16 pairs summed in
-// float32, the weights rounded once when packed. An inference option.
+// The bfloat16 time loops (AVX512_BF16): products of bf16 pairs summed in
+// float32, the weights rounded once when packed. The forward loop serves
+// inference (weights packed once) and mixed-precision training (packed each
+// pass); the backward loop, training.
 #include "nn/lstm_kernels.hpp"
 
 #include <cstdint>
@@ -20,24 +22,25 @@ bool bf16_available() {
 
 namespace {
 
-// Round to nearest even: the upper half of the float's bits, inputs finite.
-std::uint16_t to_bf16(float v) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  bits += 0x7FFF + ((bits >> 16) & 1);
-  return static_cast<std::uint16_t>(bits >> 16);
+// The first n of 16 lanes (none for n <= 0).
+__mmask16 lanes(int n) { return n >= 16 ? 0xFFFF : n <= 0 ? 0 : static_cast<__mmask16>((1u << n) - 1); }
+
+// x[0, n) as bf16 pairs (k even, k + 1) in one 32-bit word each, (n + 1) / 2 words, an odd n padded with a zero;
+// 32 floats at a time, rounded to nearest even by vcvtne2ps2bf16 (a NaN stays a NaN).
+CHOR_AVX512_BF16 void floats_to_pairs(const float* x, int n, std::uint32_t* out) {
+  for (int k = 0; k < n; k += 32) {
+    const int left = n - k;
+    const __m512 lo = _mm512_maskz_loadu_ps(lanes(left), x + k);
+    const __m512 hi = _mm512_maskz_loadu_ps(lanes(left - 16), x + k + 16);
+    _mm512_mask_storeu_epi32(out + k / 2, lanes((left + 1) / 2), reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo)));
+  }
 }
 
-// Rows of x [rows, K] as bf16 pairs (k even, k + 1) in one 32-bit word each,
-// K padded to even with a zero.
-void to_bf16_pairs(const float* x, int rows, int K, std::uint32_t* out) {
+// Rows [first, last) of x [rows, K] as pairs, (K + 1) / 2 words a row.
+void rows_to_pairs(const float* x, int first, int last, int K, std::uint32_t* out) {
   const int pairs = (K + 1) / 2;
-  for (int r = 0; r < rows; ++r)
-    for (int p = 0; p < pairs; ++p) {
-      const float lo = x[static_cast<std::size_t>(r) * K + 2 * p];
-      const float hi = 2 * p + 1 < K ? x[static_cast<std::size_t>(r) * K + 2 * p + 1] : 0.0f;
-      out[static_cast<std::size_t>(r) * pairs + p] = to_bf16(lo) | (static_cast<std::uint32_t>(to_bf16(hi)) << 16);
-    }
+  for (int r = first; r < last; ++r)
+    floats_to_pairs(x + static_cast<std::size_t>(r) * K, K, out + static_cast<std::size_t>(r) * pairs);
 }
 
 // acc[r] += x[r] (bf16 pairs) times a panel [K/2][4 gates][16 units][2]:
@@ -83,7 +86,93 @@ constexpr ForwardTileBf16 forward_tile_bf16_of(int rows, std::integer_sequence<i
   return table[rows - 1];
 }
 
+// dh[r, 16 Z units from `unit`] = sum over gate rows n of dg[r, n] W_hh[n, unit...], in pairs of n:
+// dg as bf16 pair words [R][2H], W_hh's columns per block as [2H][16][2] bf16.
+template <int R, int Z>
+CHOR_AVX512_BF16 void backward_dh_tile_bf16(const std::uint16_t* blocks, int H, const std::uint32_t* dg, float* dh,
+                                            int unit) {
+  const int pairs = 2 * H;
+  const std::size_t block_size = static_cast<std::size_t>(pairs) * 2 * kBlock;
+  __m512 acc[R][Z];
+  zero_tile(acc);
+  for (int p = 0; p < pairs; ++p) {
+    __m512bh wz[Z];
+#pragma GCC unroll 2
+    for (int z = 0; z < Z; ++z)
+      wz[z] = reinterpret_cast<__m512bh>(_mm512_loadu_si512(blocks + z * block_size + static_cast<std::size_t>(p) * 32));
+#pragma GCC unroll 16
+    for (int r = 0; r < R; ++r) {
+      const __m512bh d = reinterpret_cast<__m512bh>(_mm512_set1_epi32(static_cast<int>(dg[static_cast<std::size_t>(r) * pairs + p])));
+#pragma GCC unroll 2
+      for (int z = 0; z < Z; ++z) acc[r][z] = _mm512_dpbf16_ps(acc[r][z], d, wz[z]);
+    }
+  }
+  store_tile(acc, H, dh, unit);
+}
+
+constexpr int kBackwardRowsBf16 = 12;  // 12 x 2 accumulators + 2 weights + 1 broadcast
+
+using BackwardTileBf16 = void (*)(const std::uint16_t*, int, const std::uint32_t*, float*, int);
+template <int Z, int... R>
+constexpr BackwardTileBf16 backward_tile_bf16_of(int rows, std::integer_sequence<int, R...>) {
+  BackwardTileBf16 table[] = {backward_dh_tile_bf16<R + 1, Z>...};
+  return table[rows - 1];
+}
+
+// dh for units [u0, u1) of every row from the step's dg pairs, in strips of 32 units (16 for an odd last block).
+void backward_dh_bf16(const std::uint16_t* packed_t, int B, int H, int u0, int u1, const std::uint32_t* dg, float* dh) {
+  const std::size_t block_size = static_cast<std::size_t>(4) * H * kBlock;
+  const RowTiles tiles(B, kBackwardRowsBf16);
+  for (int u = u0; u < u1; u += 2 * kBlock) {
+    const bool pair = u + 2 * kBlock <= u1;
+    const std::uint16_t* blocks = packed_t + static_cast<std::size_t>(u / kBlock) * block_size;
+    for (int i = 0; i < tiles.count; ++i) {
+      const int r = tiles.begin(i), rows = tiles.begin(i + 1) - r;
+      const auto rows_seq = std::make_integer_sequence<int, kBackwardRowsBf16>{};
+      const BackwardTileBf16 bt = pair ? backward_tile_bf16_of<2>(rows, rows_seq) : backward_tile_bf16_of<1>(rows, rows_seq);
+      bt(blocks, H, dg + static_cast<std::size_t>(r) * 2 * H, dh + static_cast<std::size_t>(r) * H, u);
+    }
+  }
+}
+
 }  // namespace
+
+std::size_t packed_recurrent_bf16_size(int H) { return static_cast<std::size_t>(4) * H * H; }
+
+CHOR_AVX512_BF16 void pack_recurrent_bf16(const float* w_hh, int H, std::uint16_t* packed) {
+  const int blocks = H / kBlock;
+  // Rows 2p and 2p + 1 of a block's 16 columns, interleaved: [lo u, hi u] per unit.
+  const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7, 22, 6,
+                                              21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < blocks; ++b)
+    for (int p = 0; p < 2 * H; ++p) {
+      const float* lo = w_hh + static_cast<std::size_t>(2 * p) * H + b * kBlock;
+      const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(_mm512_loadu_ps(lo + H), _mm512_loadu_ps(lo)));
+      _mm512_storeu_si512(packed + (static_cast<std::size_t>(b) * 2 * H + p) * 2 * kBlock,
+                          _mm512_permutexvar_epi16(interleave, both));
+    }
+}
+
+void backward_steps_bf16(const LstmWeights<const float>& w, const std::uint16_t* packed_t, int H,
+                         const LstmActivations<float>& acts, const float* dy, float* dh, float* dc, float* dgates,
+                         LstmWeights<float>& grads, std::vector<std::uint32_t>& pairs) {
+  const int B = acts.batch;
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  // Each step's dg as bf16 pairs, shared by the threads; two buffers, so that step t - 1's cells write theirs
+  // while another thread still reads step t's.
+  const std::size_t step_pairs = static_cast<std::size_t>(B) * 2 * H;
+  pairs.resize(2 * step_pairs);
+  auto dgp = [&](int t) { return pairs.data() + (t & 1) * step_pairs; };
+  auto cell = [&](int t, int u0, int u1) {
+    cell_backward_at(t, u0, u1, w, acts, dy, dh, dc, dgates, grads);
+    const float* dg = dgates + t * B * G;
+    for (int b = 0; b < B; ++b)  // my units of each gate, as pairs for the next product
+      for (int q = 0; q < 4; ++q) floats_to_pairs(dg + b * G + q * H + u0, u1 - u0, dgp(t) + (b * G + q * H + u0) / 2);
+  };
+  backward_time_loop(acts.steps, H, threads_for(8.0 * B * H * H, (H / kBlock + 1) / 2), cell,
+                     [&](int t, int u0, int u1) { backward_dh_bf16(packed_t, B, H, u0, u1, dgp(t), dh); });
+}
 
 std::size_t packed_bf16_size(int K, int H) { return static_cast<std::size_t>(4) * H * 2 * ((K + 1) / 2); }
 
@@ -92,12 +181,16 @@ void pack_bf16(const float* w, int K, int H, std::uint16_t* packed) {
 #pragma omp parallel for schedule(static)
   for (int b = 0; b < blocks; ++b)
     for (int q = 0; q < 4; ++q)
-      for (int u = 0; u < kBlock; ++u) {
-        const float* row = w + (static_cast<std::size_t>(q) * H + b * kBlock + u) * K;
-        std::uint16_t* out = packed + static_cast<std::size_t>(b) * pairs * 128 + q * 32 + u * 2;
-        for (int p = 0; p < pairs; ++p) {
-          out[p * 128] = to_bf16(row[2 * p]);
-          out[p * 128 + 1] = 2 * p + 1 < K ? to_bf16(row[2 * p + 1]) : 0;
+      for (int p0 = 0; p0 < pairs; p0 += kBlock) {
+        // 16 units' rows, 16 pairs each, converted at once; then each pair's 16 words where the kernel reads them.
+        std::uint32_t words[kBlock][kBlock];
+        const int n = std::min(kBlock, pairs - p0);
+        for (int u = 0; u < kBlock; ++u)
+          floats_to_pairs(w + (static_cast<std::size_t>(q) * H + b * kBlock + u) * K + 2 * p0, std::min(2 * kBlock, K - 2 * p0),
+                          words[u]);
+        for (int p = 0; p < n; ++p) {
+          std::uint16_t* out = packed + (static_cast<std::size_t>(b) * pairs + p0 + p) * 128 + q * 32;
+          for (int u = 0; u < kBlock; ++u) std::memcpy(out + 2 * u, &words[u][p], sizeof(std::uint32_t));
         }
       }
 }
@@ -121,10 +214,9 @@ void forward_steps_bf16(const LstmWeights<const float>& w, const std::uint16_t* 
     const int id = omp_get_thread_num(), team = omp_get_num_threads();
     const Slice mine = slice_of(blocks, id, team);
     for (int t = 0; t < T; ++t) {
-      if (id == 0) {
-        to_bf16_pairs(x + static_cast<std::size_t>(t) * B * input, B, input, xp);
-        to_bf16_pairs(acts.hidden.data() + t * frame, B, H, hp);
-      }
+      const Slice rows = slice_of(B, id, team);  // each thread converts a share of the step's inputs
+      rows_to_pairs(x + static_cast<std::size_t>(t) * B * input, rows.begin, rows.end, input, xp);
+      rows_to_pairs(acts.hidden.data() + t * frame, rows.begin, rows.end, H, hp);
       barrier.wait();
       float* g = acts.gates.data() + t * B * G;
       const float* c_prev = acts.cell.data() + t * frame;

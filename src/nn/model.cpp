@@ -161,6 +161,39 @@ const T* pack_recurrent_for_pass(const ModelLayout& L, const LstmWeights<const T
   return nullptr;
 }
 
+// W_ih and W_hh of layer l as bf16 panels for the pass's forward time loop.
+void pack_bf16_for_pass(const ModelLayout& L, const LstmWeights<const float>& w, int l, ModelWorkspace<float>& ws) {
+  const int H = L.config.hidden, input = L.lstm[l].input;
+  for (auto* panels : {&ws.bf16_recurrent, &ws.bf16_input, &ws.bf16_recurrent_t}) panels->resize(L.lstm.size());
+  ws.bf16_recurrent[l].resize(kernels::packed_bf16_size(H, H));
+  ws.bf16_input[l].resize(kernels::packed_bf16_size(input, H));
+  ws.bf16_recurrent_t[l].resize(kernels::packed_recurrent_bf16_size(H));
+  kernels::pack_bf16(w.w_hh, H, H, ws.bf16_recurrent[l].data());
+  kernels::pack_bf16(w.w_ih, input, H, ws.bf16_input[l].data());
+  kernels::pack_recurrent_bf16(w.w_hh, H, ws.bf16_recurrent_t[l].data());
+}
+
+// One layer's forward pass: in bfloat16 where the workspace says so, else float32 (or double).
+template <typename T>
+void layer_forward(const ModelLayout& L, const LstmWeights<const T>& w, int l, const T* in, int steps, int batch,
+                   ModelWorkspace<T>& ws, RecurrentState<T>* state) {
+  if constexpr (std::is_same_v<T, float>) {
+    if (ws.bf16) {  // the float32 panels stay unpacked (and unallocated): the backward loop reads bf16 ones
+      pack_bf16_for_pass(L, w, l, ws);
+      return lstm_forward_bf16(L.lstm[l], w, in, steps, batch, initial_h(state, l), initial_c(state, l), ws.layers[l],
+                               ws.bf16_recurrent[l].data(), ws.bf16_input[l].data(), ws.bf16_pairs);
+    }
+  }
+  lstm_forward(L.lstm[l], w, in, steps, batch, initial_h(state, l), initial_c(state, l), ws.layers[l],
+               pack_recurrent_for_pass(L, w, l, ws));
+}
+
+// Layer l's W_hh for the bfloat16 backward loop, or null for a float32 pass.
+template <typename T>
+const std::uint16_t* bf16_panel(const ModelWorkspace<T>& ws, int l) {
+  return ws.bf16 && std::is_same_v<T, float> ? ws.bf16_recurrent_t[l].data() : nullptr;
+}
+
 // The forward pass on parameters that may change between calls. Returns
 // whether it applied `dropout` (masks given, and checked to fit).
 template <typename T>
@@ -178,12 +211,11 @@ bool forward(const ModelLayout& L, const T* params, const T* x, int steps, int b
       mask_values(ws.layers[l - 1].outputs(), dropout->masks[l - 1], ws.dropped[l - 1].data());
     }
     const LstmWeights<const T> w = L.lstm[l].weights(params + L.lstm_offset(l));
-    lstm_forward(L.lstm[l], w, layer_input(x, l, ws, dropped), steps, batch, initial_h(state, l),
-                 initial_c(state, l), ws.layers[l], pack_recurrent_for_pass(L, w, l, ws));
+    layer_forward(L, w, l, layer_input(x, l, ws, dropped), steps, batch, ws, state);
   }
   ws.z.resize(static_cast<std::size_t>(steps) * batch * L.head.outputs());
   head_project(L.head, head_weights(L.head, params + L.head_offset()), ws.layers[layers - 1].outputs(), steps * batch,
-               ws.z.data());
+               ws.z.data(), ws.bf16);
   keep_final_state(L, batch, ws, state);
   return dropped;
 }
@@ -242,6 +274,10 @@ double head_loss(const ModelLayout& L, const T* x, const T* read, int steps, int
 
 }  // namespace
 
+bool bf16_training_available(const ModelConfig& config) {
+  return kernels::bf16_available() && kernels::applies(config.hidden);
+}
+
 template <typename T>
 void model_forward(const ModelLayout& L, const T* params, const T* x, int steps, int batch, ModelWorkspace<T>& ws,
                    RecurrentState<T>* state) {
@@ -290,7 +326,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
   HeadWeights<T> head_grads = head_weights(L.head, grads + L.head_offset());
   ws.dtop.resize(static_cast<std::size_t>(rows) * H);
   head_project_backward(L.head, head_weights(L.head, params + L.head_offset()), ws.layers[layers - 1].outputs(),
-                        ws.dz.data(), rows, head_grads, ws.dtop.data());
+                        ws.dz.data(), rows, head_grads, ws.dtop.data(), ws.bf16);
   if (gradients_ready) gradients_ready(L.head_offset());
   for (int l = layers - 1; l >= 0; --l) {
     LstmWeights<T> g = L.lstm[l].weights(grads + L.lstm_offset(l));
@@ -303,7 +339,7 @@ double model_loss(const ModelLayout& L, const T* params, const T* x, int steps, 
     const std::vector<T>& panel = ws.recurrent_panels[l];
     lstm_backward<T>(L.lstm[l], L.lstm[l].weights(params + L.lstm_offset(l)), layer_input(read, l, ws, dropped),
                      ws.layers[l], ws.dtop.data(), nullptr, nullptr, g, dx, nullptr, nullptr, ws.scratch[0],
-                     panel.empty() ? nullptr : panel.data());
+                     panel.empty() ? nullptr : panel.data(), bf16_panel(ws, l));
     if (gradients_ready) gradients_ready(L.lstm_offset(l));
     if (l == 0) continue;
     // dx is the gradient of what layer l read: through the mask to the outputs of the layer below.

@@ -88,11 +88,21 @@ struct ModelWorkspace {
   // (float only), packed by the pass for its forward and backward time loops:
   // the weights change between passes.
   std::vector<std::vector<T>> recurrent_panels;
+  // Mixed-precision training (float only; set by the trainer where
+  // bf16_training_available): every big product of model_loss's passes in
+  // bfloat16 with float32 sums, W_ih and W_hh packed as bf16 by each pass.
+  // Parameters, gradients, the cell state and the loss stay float32.
+  bool bf16 = false;
+  std::vector<std::vector<std::uint16_t>> bf16_recurrent, bf16_input;  // the forward loop's (kernels::pack_bf16)
+  std::vector<std::vector<std::uint16_t>> bf16_recurrent_t;            // the backward loop's (pack_recurrent_bf16)
   // An inference pass's scratch: a single step's layers in one region, each
   // step's inputs as bfloat16 pairs.
   std::vector<kernels::ForwardLayer> step_plan;
   std::vector<std::uint32_t> bf16_pairs;
 };
+
+// Whether training passes can run in bfloat16 here: an AVX512_BF16 CPU, chor's kernels on, H a multiple of 16.
+bool bf16_training_available(const ModelConfig& config);
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.
 template <typename T>

@@ -1,6 +1,7 @@
 // The AVX-512 pieces the float32 and the bfloat16 time loops share
 // (lstm_kernels.cpp, lstm_kernels_bf16.cpp): vector exp/sigmoid/tanh, the
-// threads' slices and step barrier, the cell update from gates in registers.
+// threads' slices and step barrier, the cell update from gates in registers
+// and its backward.
 // Private to src/nn: include it only from those two files.
 #pragma once
 #include <immintrin.h>
@@ -155,6 +156,100 @@ CHOR_AVX512 inline void cell_update(const __m512 (&acc)[R][4], int H, float* g, 
     _mm512_storeu_ps(c + row, cv);
     _mm512_storeu_ps(tc + row, t);
     _mm512_storeu_ps(h + row, _mm512_mul_ps(o, t));
+  }
+}
+
+// One step's cell backward for units [u0, u1) of every row (see lstm.cpp's
+// lstm_cell_backward for the scalar form of the same equations).
+CHOR_AVX512 void cell_backward(int B, int H, int u0, int u1, const LstmWeights<const float>& w, const float* g,
+                               const float* c_prev, const float* c, const float* tc, const float* dy, float* dh,
+                               float* dc, float* dg, LstmWeights<float>& grads) {
+  const std::size_t G = 4 * static_cast<std::size_t>(H);
+  const __m512 one = _mm512_set1_ps(1.0f);
+  for (int u = u0; u < u1; u += kBlock) {
+    const __m512 wci = _mm512_loadu_ps(w.w_ci + u), wcf = _mm512_loadu_ps(w.w_cf + u),
+                 wco = _mm512_loadu_ps(w.w_co + u);
+    __m512 gci = _mm512_setzero_ps(), gcf = _mm512_setzero_ps(), gco = _mm512_setzero_ps();
+    for (int b = 0; b < B; ++b) {
+      const std::size_t row = static_cast<std::size_t>(b) * H + u;
+      const float* gr = g + b * G + u;
+      const __m512 i = _mm512_loadu_ps(gr), f = _mm512_loadu_ps(gr + H), gv = _mm512_loadu_ps(gr + 2 * H),
+                   o = _mm512_loadu_ps(gr + 3 * H);
+      const __m512 t = _mm512_loadu_ps(tc + row), cp = _mm512_loadu_ps(c_prev + row);
+      const __m512 dhv = _mm512_add_ps(_mm512_loadu_ps(dh + row), _mm512_loadu_ps(dy + row));
+      const __m512 da_o = _mm512_mul_ps(_mm512_mul_ps(dhv, t), _mm512_mul_ps(o, _mm512_sub_ps(one, o)));
+      __m512 dcv = _mm512_add_ps(_mm512_loadu_ps(dc + row),
+                                 _mm512_mul_ps(_mm512_mul_ps(dhv, o), _mm512_fnmadd_ps(t, t, one)));
+      dcv = _mm512_fmadd_ps(da_o, wco, dcv);
+      const __m512 da_i = _mm512_mul_ps(_mm512_mul_ps(dcv, gv), _mm512_mul_ps(i, _mm512_sub_ps(one, i)));
+      const __m512 da_f = _mm512_mul_ps(_mm512_mul_ps(dcv, cp), _mm512_mul_ps(f, _mm512_sub_ps(one, f)));
+      const __m512 da_g = _mm512_mul_ps(_mm512_mul_ps(dcv, i), _mm512_fnmadd_ps(gv, gv, one));
+      float* dr = dg + b * G + u;
+      _mm512_storeu_ps(dr, da_i);
+      _mm512_storeu_ps(dr + H, da_f);
+      _mm512_storeu_ps(dr + 2 * H, da_g);
+      _mm512_storeu_ps(dr + 3 * H, da_o);
+      __m512 dcp = _mm512_mul_ps(dcv, f);
+      dcp = _mm512_fmadd_ps(da_i, wci, dcp);
+      dcp = _mm512_fmadd_ps(da_f, wcf, dcp);
+      _mm512_storeu_ps(dc + row, dcp);
+      gci = _mm512_fmadd_ps(da_i, cp, gci);
+      gcf = _mm512_fmadd_ps(da_f, cp, gcf);
+      gco = _mm512_fmadd_ps(da_o, _mm512_loadu_ps(c + row), gco);
+    }
+    _mm512_storeu_ps(grads.w_ci + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_ci + u), gci));
+    _mm512_storeu_ps(grads.w_cf + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_cf + u), gcf));
+    _mm512_storeu_ps(grads.w_co + u, _mm512_add_ps(_mm512_loadu_ps(grads.w_co + u), gco));
+  }
+}
+
+// A dh tile's accumulators, R rows x 16 Z units: zeroed, and stored into dh [rows, H] from `unit`.
+template <int R, int Z>
+CHOR_AVX512 inline void zero_tile(__m512 (&acc)[R][Z]) {
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 2
+    for (int z = 0; z < Z; ++z) acc[r][z] = _mm512_setzero_ps();
+}
+template <int R, int Z>
+CHOR_AVX512 inline void store_tile(const __m512 (&acc)[R][Z], int H, float* dh, int unit) {
+#pragma GCC unroll 16
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 2
+    for (int z = 0; z < Z; ++z) _mm512_storeu_ps(dh + static_cast<std::size_t>(r) * H + unit + 16 * z, acc[r][z]);
+}
+
+// Step t's cell backward for units [u0, u1) of every row, from the pass's activations.
+inline void cell_backward_at(int t, int u0, int u1, const LstmWeights<const float>& w, const LstmActivations<float>& acts,
+                             const float* dy, float* dh, float* dc, float* dgates, LstmWeights<float>& grads) {
+  const int B = acts.batch, H = acts.size;
+  const std::size_t frame = static_cast<std::size_t>(B) * H, G = 4 * static_cast<std::size_t>(H);
+  cell_backward(B, H, u0, u1, w, acts.gates.data() + t * B * G, acts.cell.data() + t * frame,
+                acts.cell.data() + (t + 1) * frame, acts.tanh_c.data() + t * frame, dy + t * frame, dh, dc,
+                dgates + t * B * G, grads);
+}
+
+// The backward time loop of both precisions: each thread owns whole 32-unit
+// strips [u0, u1), so that its dh tiles and its cells coincide; per step,
+// dh_{t-1} = dg_t W_hh for its units (dh_product(t, u0, u1)), then step t-1's
+// cells of the same units (cell(t - 1, u0, u1)), then one barrier.
+template <typename Cell, typename Product>
+void backward_time_loop(int T, int H, int threads, const Cell& cell, const Product& dh_product) {
+  const int strips_of_32 = (H / kBlock + 1) / 2;
+  StepBarrier barrier;
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp single
+    barrier.set_threads(omp_get_num_threads());
+    const Slice strips = slice_of(strips_of_32, omp_get_thread_num(), omp_get_num_threads());
+    const int u0 = strips.begin * 2 * kBlock, u1 = std::min(H, strips.end * 2 * kBlock);
+    cell(T - 1, u0, u1);
+    barrier.wait();
+    for (int t = T - 1; t >= 0; --t) {
+      dh_product(t, u0, u1);
+      if (t > 0) cell(t - 1, u0, u1);
+      barrier.wait();
+    }
   }
 }
 

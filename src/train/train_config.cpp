@@ -51,6 +51,7 @@ void TrainConfig::validate_vocabulary() const {
        fmt::format("{} frames is not a whole number of {}-frame phrases", seq, v.phrase_frames));
   need(!tbptt, "--tbptt", "does not combine with --vocabulary (each window's phrases are encoded whole)");
   need(dropout == 0, "--dropout", "does not combine with --vocabulary");
+  need(!bf16, "--bf16", "does not combine with --vocabulary yet (its encoder's passes are float32)");
   need(v.beta >= 0 && v.beta <= 100, "--beta", "must be between 0 and 100");
   need(v.free_bits >= 0 && v.free_bits <= 100, "--free-bits", "must be between 0 and 100 nats");
   need(v.kl_anneal_steps >= 0, "--kl-anneal", "must be 0 or more steps");
@@ -79,6 +80,7 @@ json to_json(const TrainConfig& c) {
   // Only a partner run says so, likewise.
   if (c.partner) out["partner"] = model::to_json(*c.partner);
   if (c.vocabulary) out["vocabulary"] = model::to_json(*c.vocabulary);
+  if (c.bf16) out["bf16"] = true;  // likewise
   return out;
 }
 
@@ -111,6 +113,7 @@ TrainConfig train_config_from_json(const json& j, const std::string& file) {
   if (j.contains("augment")) c.augment = augment_from_json(j["augment"], file);
   c.partner = model::partner_roles_from_json(j, file);
   c.vocabulary = model::vocabulary_from_json(j, file);
+  c.bf16 = j.value("bf16", false);
   return c;
 }
 

@@ -68,6 +68,10 @@ struct TrainConfig {
   // recurrent VAE whose decoder is `model` reading each phrase's latent code;
   // windows of seq frames hold seq / phrase_frames phrases. None: chor-rnn.
   std::optional<model::VocabularyShape> vocabulary;
+  // Mixed precision (issue 35): the big products of every training pass in
+  // bfloat16 with float32 sums (AVX512_BF16; nn::ModelWorkspace::bf16); the
+  // weights, optimizer state, cell state and loss stay float32.
+  bool bf16 = false;
   void validate() const;
 
  private:

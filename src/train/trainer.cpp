@@ -49,6 +49,12 @@ void check_config(const TrainConfig& config, const ModelFrames& frames, int rank
                                      config.model.read_width(), config.model.condition, frames.dims, frames.condition,
                                      to_string(config.coords)));
   config.validate();
+  if (config.bf16 && !nn::bf16_training_available(config.model))
+    throw ParameterError(config.model.hidden % 16 != 0
+                             ? fmt::format("--bf16: the bfloat16 kernels need --hidden a multiple of 16, not {}",
+                                           config.model.hidden)
+                             : "--bf16: this CPU has no AVX512_BF16 (or chor's AVX-512 kernels are off): train "
+                               "without --bf16, in float32");
   if (config.batch < ranks)
     throw ParameterError(fmt::format("--batch {}: fewer windows than the job's {} ranks (each rank takes a share of "
                                      "every batch)",
@@ -196,6 +202,7 @@ TrainingLoop::TrainingLoop(Collective& comm, const TrainConfig& config, const fs
     sampler.set_lanes(state.lanes);
   }
   if (comm.size() > 1) gradients_ready = [&](std::size_t offset) { reducer.ready_from(offset); };
+  ws.bf16 = config.bf16;
   if (lead) log.open(run / "log.jsonl", std::ios::app);
 }
 

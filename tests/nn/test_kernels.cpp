@@ -11,6 +11,7 @@
 #include <omp.h>
 
 #include "nn/lstm.hpp"
+#include "test_util.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/model.hpp"
 #include "nn/packed_model.hpp"
@@ -119,13 +120,7 @@ SmallModel small_model(int input, int hidden, int mixtures, std::uint64_t seed, 
   return m;
 }
 
-std::vector<float> normal_values(std::size_t count, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<float> n(0, 1);
-  std::vector<float> v(count);
-  for (float& e : v) e = n(rng);
-  return v;
-}
+using test::normal_values;
 
 class LstmKernels : public ::testing::Test {
  protected:

@@ -127,6 +127,45 @@ TEST(Training, ResumingGivesTheSameWeightsAsOneRun) {
   }
 }
 
+// A bfloat16 run resumes exactly too (the trainer keeps no bf16 state between
+// steps: each pass packs its weights from the float32 master copy).
+TEST(Training, ABfloat16RunResumesExactly) {
+  if (!nn::bf16_training_available(small_config(100).model)) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  test::TempDir tmp;
+  TrainConfig c = small_config(60);
+  c.bf16 = true;
+  train(dance_corpus(), "corpus", c, tmp.path / "once", false, [](const StepReport&) {});
+  c.steps = 30;
+  train(dance_corpus(), "corpus", c, tmp.path / "twice", false, [](const StepReport&) {});
+  c.steps = 60;  // (chor train --resume reads the run's config.json: "bf16": true)
+  train(dance_corpus(), "corpus", c, tmp.path / "twice", true, [](const StepReport&) {});
+  EXPECT_TRUE(weights_of(tmp.path / "once") == weights_of(tmp.path / "twice"));
+}
+
+// --bf16 where it cannot run: a clear error naming the flag, before any run folder is written.
+TEST(Training, Bf16IsRefusedClearly) {
+  test::TempDir tmp;
+  TrainConfig c = small_config(10);
+  c.bf16 = true;
+  c.model.hidden = 40;
+  try {
+    train(dance_corpus(), "corpus", c, tmp.path / "run", false, [](const StepReport&) {});
+    ADD_FAILURE() << "--bf16 with --hidden 40 trained";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("--bf16: the bfloat16 kernels need --hidden a multiple of 16"), std::string::npos) << e.what();
+  }
+  c.model.hidden = 64;
+  nn::kernels::set_enabled(false);  // as on a CPU without AVX-512 (and so without AVX512_BF16)
+  try {
+    train(dance_corpus(), "corpus", c, tmp.path / "run", false, [](const StepReport&) {});
+    ADD_FAILURE() << "--bf16 trained without the kernels";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("--bf16: this CPU has no AVX512_BF16"), std::string::npos) << e.what();
+  }
+  nn::kernels::set_enabled(true);
+  EXPECT_FALSE(fs::exists(tmp.path / "run" / "config.json"));
+}
+
 // The validation NLLs a run logged, by step: every validation is logged.
 std::vector<std::pair<long, double>> logged_validations(const fs::path& run) {
   std::vector<std::pair<long, double>> vals;
@@ -206,6 +245,34 @@ TEST(Training, Bfloat16ProductsKeepALearnedModelWithinOnePercentOfFloat32) {
               100 * std::abs(bf16 - f32) / std::abs(f32));
   EXPECT_LT(std::abs(bf16 - f32), 0.01 * std::abs(f32));
   EXPECT_NE(bf16, f32) << "the bf16 path ran";
+}
+
+// Mixed-precision training (issue 35): the same run with every big product in
+// bfloat16 learns as the float32 run does: its last validation NLL within 1 %
+// of float32's (each along the way within 3 %: the two runs' rounding differs
+// from the first step, and a small model's path wanders), and config.json says so.
+TEST(Training, Bfloat16TrainingLearnsAsFloat32Does) {
+  if (!nn::bf16_training_available(small_learned_run().config.model))
+    GTEST_SKIP() << "this CPU has no AVX512_BF16: chor train --bf16 refuses to run (Training.Bf16IsRefusedClearly)";
+  const LearnedRun& f32 = small_learned_run();
+  test::TempDir tmp;
+  TrainConfig c = f32.config;
+  c.bf16 = true;
+  const double last_val = train_to_last_validation(c, dance_corpus(), tmp.path / "run");
+  const auto b16 = logged_validations(tmp.path / "run"), f = logged_validations(f32.run);
+  ASSERT_EQ(b16.size(), f.size());
+  double worst = 0;
+  std::printf("  validation NLL every 25 steps, bf16 (float32):");
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    std::printf(" %.1f (%.1f)", b16[i].second, f[i].second);
+    worst = std::max(worst, std::abs(b16[i].second - f[i].second) / std::abs(f[i].second));
+  }
+  std::printf("; at most %.2f %% apart\n", 100 * worst);
+  EXPECT_NE(last_val, f32.last_val) << "the bf16 run rounded";
+  EXPECT_LT(std::abs(last_val - f32.last_val), 0.01 * std::abs(f32.last_val));
+  EXPECT_LT(worst, 0.03);
+  const nlohmann::json config = nlohmann::json::parse(std::ifstream(tmp.path / "run" / "config.json"));
+  EXPECT_EQ(config["train"].value("bf16", false), true);
 }
 
 TEST(Training, ThePapersAbsoluteTargetLearnsToo) {
