@@ -139,19 +139,26 @@ void backward_dh_bf16(const std::uint16_t* packed_t, int B, int H, int u0, int u
 
 std::size_t packed_recurrent_bf16_size(int H) { return static_cast<std::size_t>(4) * H * H; }
 
-CHOR_AVX512_BF16 void pack_recurrent_bf16(const float* w_hh, int H, std::uint16_t* packed) {
-  const int blocks = H / kBlock;
-  // Rows 2p and 2p + 1 of a block's 16 columns, interleaved: [lo u, hi u] per unit.
+namespace {
+
+// Block b of pack_recurrent_bf16: rows 2p and 2p + 1 of its 16 columns, interleaved ([lo u, hi u] per unit).
+CHOR_AVX512_BF16 void pack_recurrent_block_bf16(const float* w_hh, int H, int b, std::uint16_t* packed) {
   const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7, 22, 6,
                                               21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
+  for (int p = 0; p < 2 * H; ++p) {
+    const float* lo = w_hh + static_cast<std::size_t>(2 * p) * H + b * kBlock;
+    const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(_mm512_loadu_ps(lo + H), _mm512_loadu_ps(lo)));
+    _mm512_storeu_si512(packed + (static_cast<std::size_t>(b) * 2 * H + p) * 2 * kBlock,
+                        _mm512_permutexvar_epi16(interleave, both));
+  }
+}
+
+}  // namespace
+
+// The OpenMP loop outside any target attribute: clang outlines a parallel region without its function's.
+void pack_recurrent_bf16(const float* w_hh, int H, std::uint16_t* packed) {
 #pragma omp parallel for schedule(static)
-  for (int b = 0; b < blocks; ++b)
-    for (int p = 0; p < 2 * H; ++p) {
-      const float* lo = w_hh + static_cast<std::size_t>(2 * p) * H + b * kBlock;
-      const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(_mm512_loadu_ps(lo + H), _mm512_loadu_ps(lo)));
-      _mm512_storeu_si512(packed + (static_cast<std::size_t>(b) * 2 * H + p) * 2 * kBlock,
-                          _mm512_permutexvar_epi16(interleave, both));
-    }
+  for (int b = 0; b < H / kBlock; ++b) pack_recurrent_block_bf16(w_hh, H, b, packed);
 }
 
 void backward_steps_bf16(const LstmWeights<const float>& w, const std::uint16_t* packed_t, int H,
