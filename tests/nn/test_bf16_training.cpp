@@ -79,7 +79,7 @@ TEST(Bf16Training, LossAndEveryGradientStayNearDoubles) {
     const Pass f32 = pass<float>(layout, params, x, s.steps, s.batch, false);
     const Pass b16 = pass<float>(layout, params, x, s.steps, s.batch, true);
     SCOPED_TRACE(testing::Message() << "input " << width << ", H " << s.hidden << ", batch " << s.batch);
-    // The loss: bf16 operands (8 significant bits) in float32 sums; measured 2e-6 relative.
+    // The loss: bf16 operands (8 significant bits) in float32 sums; measured 1.6e-6 to 1.4e-5 relative.
     EXPECT_NEAR(b16.loss, exact.loss, 1e-3 * std::abs(exact.loss));
     EXPECT_NE(b16.loss, f32.loss) << "the bfloat16 pass ran";
     std::printf("  input %d, H %d, batch %d: loss bf16 %.5f, float32 %.5f, double %.5f\n", width, s.hidden, s.batch,
