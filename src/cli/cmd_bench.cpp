@@ -139,8 +139,7 @@ nlohmann::json bench_train(const BenchConfig& c, int repeats, train::Collective&
   const std::vector<float> x = smooth_frames(c.seq + 1, shard.count, 75, rng);
   nn::ModelWorkspace<float> ws;
   if (a.bf16 && a.vocabulary) throw ParameterError("--bf16: a vocabulary's training is float32 (not with --vocabulary)");
-  if (a.bf16 && !nn::bf16_training_available(L.config))
-    throw ParameterError("--bf16: this CPU has no AVX512_BF16 (or chor's AVX-512 kernels are off)");
+  if (a.bf16 && !nn::bf16_training_available(L.config)) throw ParameterError(nn::bf16_training_refusal(L.config));
   ws.bf16 = a.bf16;
   train::GradientReducer reducer(job, L.parameters, static_cast<std::size_t>(a.bucket_mb) << 18,
                                  static_cast<double>(shard.count) / batch);
@@ -306,13 +305,15 @@ nlohmann::json bench_generate(const BenchConfig& c, int streams, int frames, boo
 nlohmann::json bench_gemm(bool bf16) {
   const int n = 2048;
   std::vector<float> a(static_cast<std::size_t>(n) * n, 0.5f), b(a), c(a.size());
-  const auto product = bf16 ? nn::gemm_bf16 : static_cast<void (*)(bool, bool, int, int, int, float, const float*, int,
-                                                                    const float*, int, float, float*, int)>(nn::gemm);
-  product(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+  const auto product = [&] {
+    if (bf16) nn::gemm_bf16(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+    else nn::gemm(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+  };
+  product();
   std::vector<double> times;
   for (int i = 0; i < 5; ++i) {
     const auto t0 = Clock::now();
-    product(false, false, n, n, n, 1.f, a.data(), n, b.data(), n, 0.f, c.data(), n);
+    product();
     times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
   }
   return {{"config", "gemm2048"}, {"mode", bf16 ? "gemm-bf16" : "gemm"}, {"frames_per_s", nullptr},

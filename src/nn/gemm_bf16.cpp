@@ -15,13 +15,12 @@
 #include <stdexcept>
 #include <vector>
 
+#include "nn/bf16_pairs.hpp"
 #include "nn/lstm_kernels.hpp"
 
 namespace chor::nn {
 
 namespace {
-
-#define CHOR_AVX512_BF16 __attribute__((target("avx512f,avx512dq,avx512bw,avx512bf16,fma")))
 
 constexpr int kRows = 12;  // rows of a tile: one broadcast of A each
 constexpr int kCols = 32;  // columns of a tile: two zmm of B
@@ -29,11 +28,6 @@ constexpr int kPairCols = 2 * kCols;  // bf16 values of a packed B panel per pai
 // K is taken 512 at a time: the packed operands stay a few MB (M x 1 KB and N x 1 KB) and a B panel's chunk
 // (32 KB) stays in L1/L2 while A's blocks pass; C sums the chunks in float32.
 constexpr int kChunkPairs = 512;
-
-// The first `cols` of 16 lanes (none for cols <= 0).
-__mmask16 columns_mask(int cols) {
-  return cols >= 16 ? 0xFFFF : cols <= 0 ? 0 : static_cast<__mmask16>((1u << cols) - 1);
-}
 
 // At least n elements, never fewer: the scratch of one call's shape is not zero-filled again when a smaller
 // call came between (resize up value-initializes: megabytes of memset a training step).
@@ -62,34 +56,27 @@ struct Operand {
  private:
   // Rows contiguous: k = 2p and 2p + 1 are two rows of X; 16 of op(X)'s rows at once, interleaved.
   CHOR_AVX512_BF16 void pack_by_pair(int first, int count, int width, std::uint32_t* out) const {
-    const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7,
-                                                22, 6, 21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
     for (int p = 0; p < (K + 1) / 2; ++p) {
       const float* lo = x + static_cast<std::size_t>(2 * p) * ld + first;
       const bool has_hi = 2 * p + 1 < K;
       for (int r = 0; r < width; r += 16) {
-        const __mmask16 m = columns_mask(count - r);
-        const __m512 l = _mm512_maskz_loadu_ps(m, lo + r);
+        const __mmask16 m = lanes(count - r);
         const __m512 h = has_hi ? _mm512_maskz_loadu_ps(m, lo + ld + r) : _mm512_setzero_ps();
-        const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(h, l));
-        _mm512_mask_storeu_epi32(out + static_cast<std::size_t>(p) * width + r, columns_mask(width - r),
-                                 _mm512_permutexvar_epi16(interleave, both));
+        _mm512_mask_storeu_epi32(out + static_cast<std::size_t>(p) * width + r, lanes(width - r),
+                                 interleaved_pairs(_mm512_maskz_loadu_ps(m, lo + r), h));
       }
     }
   }
 
   // k contiguous: each row's 32 floats become 16 words at once, then turned [pair][row] through L1.
   CHOR_AVX512_BF16 void pack_by_row(int first, int count, int width, std::uint32_t* out) const {
-    alignas(64) std::uint32_t words[kCols][16];
+    std::uint32_t words[kCols][16];
     const int pairs = (K + 1) / 2;
     for (int p0 = 0; p0 < pairs; p0 += 16) {
       const int left = K - 2 * p0;
       for (int r = 0; r < width; ++r) {
-        const float* row = x + static_cast<std::size_t>(first + r) * ld + 2 * p0;
-        const bool real = r < count;
-        const __m512 lo = real ? _mm512_maskz_loadu_ps(columns_mask(left), row) : _mm512_setzero_ps();
-        const __m512 hi = real ? _mm512_maskz_loadu_ps(columns_mask(left - 16), row + 16) : _mm512_setzero_ps();
-        _mm512_store_si512(words[r], reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo)));
+        if (r < count) floats_to_pairs(x + static_cast<std::size_t>(first + r) * ld + 2 * p0, std::min(32, left), words[r]);
+        else std::fill(words[r], words[r] + 16, 0u);
       }
       for (int p = 0; p < std::min(16, pairs - p0); ++p) {
         std::uint32_t* to = out + static_cast<std::size_t>(p0 + p) * width;
@@ -116,7 +103,7 @@ CHOR_AVX512_BF16 void tile(const std::uint32_t* a, const std::uint16_t* b, int p
       acc[r][1] = _mm512_dpbf16_ps(acc[r][1], av, b1);
     }
   }
-  const __mmask16 mask[2] = {columns_mask(cols), columns_mask(cols - 16)};
+  const __mmask16 mask[2] = {lanes(cols), lanes(cols - 16)};
   const __m512 va = _mm512_set1_ps(alpha), vb = _mm512_set1_ps(beta);
   for (int r = 0; r < rows; ++r)
     for (int h = 0; h < 2; ++h) {

@@ -184,12 +184,16 @@ void blas_backward_steps(const LstmWeights<const T>& w, int H, const LstmActivat
   }
 }
 
-// The AVX-512 loop where it applies, else the BLAS one.
+// The bf16 loop for a mixed-precision pass, else the AVX-512 loop where it applies, else the BLAS one.
 template <typename T>
-void backward_steps(const LstmWeights<const T>& w, const T* packed, int H, const LstmActivations<T>& acts, const T* dy,
-                    T* dh, T* dc, T* dgates, LstmWeights<T>& grads) {
-  if constexpr (std::is_same_v<T, float>)
+void backward_steps(const LstmWeights<const T>& w, const T* packed, const std::uint16_t* bf16_w_hh, int H,
+                    const LstmActivations<T>& acts, const T* dy, T* dh, T* dc, T* dgates, LstmWeights<T>& grads,
+                    std::vector<std::uint32_t>& dg_pairs) {
+  if constexpr (std::is_same_v<T, float>) {
+    if (bf16_w_hh)
+      return kernels::backward_steps_bf16(w, bf16_w_hh, H, acts, dy, dh, dc, dgates, grads, dg_pairs);
     if (packed && kernels::applies(H)) return kernels::backward_steps(w, packed, H, acts, dy, dh, dc, dgates, grads);
+  }
   blas_backward_steps(w, H, acts, dy, dh, dc, dgates, grads);
 }
 
@@ -209,15 +213,7 @@ void lstm_backward(const LstmShape& shape, const LstmWeights<const T>& w, const 
   else std::fill(s.dc.begin(), s.dc.end(), T(0));
   if (dh_last) std::copy(dh_last, dh_last + frame, s.dh.begin());
   else std::fill(s.dh.begin(), s.dh.end(), T(0));
-  if constexpr (std::is_same_v<T, float>) {
-    if (bf16)
-      kernels::backward_steps_bf16(w, bf16_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads,
-                                   s.dg_pairs);
-    else
-      backward_steps(w, packed_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads);
-  } else {
-    backward_steps(w, packed_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads);
-  }
+  backward_steps(w, packed_w_hh, bf16_w_hh, H, acts, dy, s.dh.data(), s.dc.data(), s.dgates.data(), grads, s.dg_pairs);
   if (dh0) std::copy(s.dh.begin(), s.dh.end(), dh0);
   if (dc0) std::copy(s.dc.begin(), s.dc.end(), dc0);
   // Weight gradients over the whole window in large GEMMs.

@@ -9,11 +9,11 @@
 #include <utility>
 #include <vector>
 
+#include "nn/bf16_pairs.hpp"
 #include "nn/simd.hpp"
 
 namespace chor::nn::kernels {
 
-#define CHOR_AVX512_BF16 __attribute__((target("avx512f,avx512dq,avx512bf16,fma")))
 
 bool bf16_available() {
   static const bool cpu = __builtin_cpu_supports("avx512bf16");
@@ -21,20 +21,6 @@ bool bf16_available() {
 }
 
 namespace {
-
-// The first n of 16 lanes (none for n <= 0).
-__mmask16 lanes(int n) { return n >= 16 ? 0xFFFF : n <= 0 ? 0 : static_cast<__mmask16>((1u << n) - 1); }
-
-// x[0, n) as bf16 pairs (k even, k + 1) in one 32-bit word each, (n + 1) / 2 words, an odd n padded with a zero;
-// 32 floats at a time, rounded to nearest even by vcvtne2ps2bf16 (a NaN stays a NaN).
-CHOR_AVX512_BF16 void floats_to_pairs(const float* x, int n, std::uint32_t* out) {
-  for (int k = 0; k < n; k += 32) {
-    const int left = n - k;
-    const __m512 lo = _mm512_maskz_loadu_ps(lanes(left), x + k);
-    const __m512 hi = _mm512_maskz_loadu_ps(lanes(left - 16), x + k + 16);
-    _mm512_mask_storeu_epi32(out + k / 2, lanes((left + 1) / 2), reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo)));
-  }
-}
 
 // Rows [first, last) of x [rows, K] as pairs, (K + 1) / 2 words a row.
 void rows_to_pairs(const float* x, int first, int last, int K, std::uint32_t* out) {
@@ -143,13 +129,10 @@ namespace {
 
 // Block b of pack_recurrent_bf16: rows 2p and 2p + 1 of its 16 columns, interleaved ([lo u, hi u] per unit).
 CHOR_AVX512_BF16 void pack_recurrent_block_bf16(const float* w_hh, int H, int b, std::uint16_t* packed) {
-  const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7, 22, 6,
-                                              21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
   for (int p = 0; p < 2 * H; ++p) {
     const float* lo = w_hh + static_cast<std::size_t>(2 * p) * H + b * kBlock;
-    const __m512i both = reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(_mm512_loadu_ps(lo + H), _mm512_loadu_ps(lo)));
     _mm512_storeu_si512(packed + (static_cast<std::size_t>(b) * 2 * H + p) * 2 * kBlock,
-                        _mm512_permutexvar_epi16(interleave, both));
+                        interleaved_pairs(_mm512_loadu_ps(lo), _mm512_loadu_ps(lo + H)));
   }
 }
 

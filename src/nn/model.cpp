@@ -274,8 +274,14 @@ double head_loss(const ModelLayout& L, const T* x, const T* read, int steps, int
 
 }  // namespace
 
-bool bf16_training_available(const ModelConfig& config) {
-  return kernels::bf16_available() && kernels::applies(config.hidden);
+bool bf16_training_available(const ModelConfig& config) { return bf16_training_refusal(config).empty(); }
+
+std::string bf16_training_refusal(const ModelConfig& config) {
+  if (config.hidden % 16 != 0)
+    return "--bf16: the bfloat16 kernels need --hidden a multiple of 16, not " + std::to_string(config.hidden);
+  if (!kernels::bf16_available())
+    return "--bf16: this CPU has no AVX512_BF16 (or chor's AVX-512 kernels are off): train without --bf16, in float32";
+  return "";
 }
 
 template <typename T>

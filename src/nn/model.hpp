@@ -101,8 +101,10 @@ struct ModelWorkspace {
   std::vector<std::uint32_t> bf16_pairs;
 };
 
-// Whether training passes can run in bfloat16 here: an AVX512_BF16 CPU, chor's kernels on, H a multiple of 16.
+// Whether training passes can run in bfloat16 here: an AVX512_BF16 CPU, chor's kernels on, H a multiple of 16;
+// and if not, why (a message for --bf16's refusal; empty where it can).
 bool bf16_training_available(const ModelConfig& config);
+std::string bf16_training_refusal(const ModelConfig& config);
 
 // The state carried between windows (truncated BPTT) or generation steps: [layers][B, H] each.
 template <typename T>

@@ -50,11 +50,7 @@ void check_config(const TrainConfig& config, const ModelFrames& frames, int rank
                                      to_string(config.coords)));
   config.validate();
   if (config.bf16 && !nn::bf16_training_available(config.model))
-    throw ParameterError(config.model.hidden % 16 != 0
-                             ? fmt::format("--bf16: the bfloat16 kernels need --hidden a multiple of 16, not {}",
-                                           config.model.hidden)
-                             : "--bf16: this CPU has no AVX512_BF16 (or chor's AVX-512 kernels are off): train "
-                               "without --bf16, in float32");
+    throw ParameterError(nn::bf16_training_refusal(config.model));
   if (config.batch < ranks)
     throw ParameterError(fmt::format("--batch {}: fewer windows than the job's {} ranks (each rank takes a share of "
                                      "every batch)",
